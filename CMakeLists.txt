@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(mograd VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless told otherwise: every number mograd reports is an optimised build's.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(MOGRAD_NATIVE "Compile for the build machine's instruction set (-march=native)" ON)
+option(MOGRAD_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(MOGRAD_BUILD_BENCH "Build the Google Benchmark suite" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(fmt REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 CONFIG QUIET)
+if(NOT CLI11_FOUND)
+  find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+  add_library(CLI11::CLI11 INTERFACE IMPORTED)
+  target_include_directories(CLI11::CLI11 INTERFACE ${CLI11_INCLUDE_DIR})
+endif()
+
+# Flags every mograd target shares.
+add_library(mograd_options INTERFACE)
+# -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512
+# intrinsics when Eigen inlines them (a known GCC bug), which would drown real warnings.
+target_compile_options(mograd_options INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -Wno-uninitialized)
+if(MOGRAD_NATIVE)
+  target_compile_options(mograd_options INTERFACE -march=native)
+endif()
+# Headers are included as "tensor/tensor.h", "autograd/var.h", ... from the top.
+target_include_directories(mograd_options INTERFACE ${PROJECT_SOURCE_DIR})
+
+add_subdirectory(tensor)
+add_subdirectory(autograd)
+add_subdirectory(layers)
+add_subdirectory(optim)
+add_subdirectory(train)
+
+if(MOGRAD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MOGRAD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

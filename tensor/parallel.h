@@ -1,0 +1,39 @@
+#pragma once
+// The process-wide thread count and the one parallel loop kernels use.
+//
+// The count comes from MOGRAD_THREADS (default: all cores) and can be changed with
+// set_num_threads (the CLI's --threads). It drives both OpenMP loops and Eigen's GEMM.
+//
+// Determinism rule for kernels: split work over outputs that do not overlap, and when a
+// reduction must be split, split it into chunks whose size does not depend on the thread
+// count and add the partial results in a fixed order.
+#include <cstdint>
+#include <omp.h>
+
+namespace mograd {
+
+int num_threads();
+void set_num_threads(int n);
+
+// Below this many elements an elementwise kernel stays on one thread: waking the team
+// costs more than it saves.
+inline constexpr std::int64_t kParallelGrain = 1 << 15;
+
+// Calls body(begin, end) over [0, n) cut into contiguous pieces, in parallel when n is at
+// least `grain`. Pieces never overlap, so results do not depend on the thread count.
+template <class Body>
+void parallel_for(std::int64_t n, std::int64_t grain, Body&& body) {
+  int threads = num_threads();
+  if (n < grain || threads == 1 || omp_in_parallel()) {
+    body(std::int64_t{0}, n);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    std::int64_t begin = n * t / nt, end = n * (t + 1) / nt;
+    if (begin < end) body(begin, end);
+  }
+}
+
+}  // namespace mograd
