@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(mograd VERSION 0.1.0 LANGUAGES CXX)
+project(mograd VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with a C compiler
 
 # Release unless told otherwise: every number mograd reports is an optimised build's.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

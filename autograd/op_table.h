@@ -1,0 +1,26 @@
+#pragma once
+// The registry of differentiable ops: each op once, with a maker of float64 sample inputs
+// (chosen away from kinks, where finite differences are meaningless) and the highest order
+// its gradient supports. The tests and `mograd gradcheck` both check every entry.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "autograd/gradcheck.h"
+
+namespace mograd {
+
+struct OpCase {
+  std::string name;
+  int max_order;  // 1: gradient only; 2: gradient of the gradient too
+  std::function<std::vector<Tensor>(Generator&)> inputs;
+  VarFunction fn;
+};
+
+const std::vector<OpCase>& op_table();
+const OpCase* find_op(const std::string& name);
+
+// Checks one op at one order (1 or 2) with inputs drawn from a generator seeded by `seed`.
+GradcheckResult check_op(const OpCase& op, int order, std::uint64_t seed = 1);
+
+}  // namespace mograd

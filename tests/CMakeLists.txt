@@ -1,0 +1,5 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_subdirectory(tensor)
+add_subdirectory(autograd)
+add_subdirectory(cli)

@@ -1,0 +1,32 @@
+// The `mograd` program: one binary, one subcommand per job.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "tensor/error.h"
+#include "tensor/parallel.h"
+#include "train/cli/gradcheck_command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
+  app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("--threads", threads, "Worker threads (default: MOGRAD_THREADS, else all cores)")->check(CLI::Range(1, 1024));
+
+  mograd::GradcheckArgs gradcheck;
+  mograd::add_gradcheck_command(app, gradcheck);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (threads > 0) mograd::set_num_threads(threads);
+    mograd::num_threads();  // surfaces a bad MOGRAD_THREADS as a clear error now
+    if (app.got_subcommand("gradcheck")) return mograd::run_gradcheck(gradcheck);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "mograd: error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}
