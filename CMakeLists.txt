@@ -33,6 +33,13 @@ add_library(mograd_options INTERFACE)
 target_compile_options(mograd_options INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -Wno-uninitialized)
 if(MOGRAD_NATIVE)
   target_compile_options(mograd_options INTERFACE -march=native)
+  # GCC 12's SLP vectoriser miscompiles some constants when tuning for AVX-512: with
+  # -O2 -march=native, `std::vector<double> v{1, 1, 0, 0}` holds {1, 1, 1, 1}. Eigen's
+  # kernels use explicit SIMD packets, so turning SLP off costs them nothing.
+  # tests/tensor/test_toolchain.cpp is the canary.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(mograd_options INTERFACE -fno-tree-slp-vectorize)
+  endif()
 endif()
 # Headers are included as "tensor/tensor.h", "autograd/var.h", ... from the top.
 target_include_directories(mograd_options INTERFACE ${PROJECT_SOURCE_DIR})

@@ -52,6 +52,7 @@ Tensor conv1d_forward(const Tensor& x, const Tensor& w, const Tensor& bias, cons
   ConvDims d = dims_of(x.shape(), w.shape(), g);
   if (bias.defined() && !(bias.shape() == Shape{d.cout}))
     fail("[conv1d] bias must be [{}], got {}", d.cout, bias.shape().str());
+  if (bias.defined()) check_same_dtype(x, bias, "conv1d");
   Tensor xp = padded(x, g.padding);
   Tensor y = Tensor::empty(Shape{d.batch, d.out_length, d.cout}, x.dtype());
   dispatch(x.dtype(), [&](auto tag) {

@@ -257,6 +257,9 @@ void scale_(Tensor& x, double s) {
 
 void add_(Tensor& x, const Tensor& y) {
   if (x.shape() == y.shape()) return axpy_(x, 1.0, y);
+  // y must broadcast to x's own shape (leading 1s aside), never x to a larger one.
+  if (broadcast_shapes(x.shape(), y.shape(), "add_").numel() != x.numel())
+    fail("[add_] cannot add {} into {} in place", y.shape().str(), x.shape().str());
   x.copy_from(add(x, y).reshape(x.shape()));
 }
 

@@ -46,6 +46,8 @@ Tensor matmul(const Tensor& a, const Tensor& b, bool ta, bool tb) {
 }
 
 void matmul_into(Tensor& out, const Tensor& a, const Tensor& b, bool ta, bool tb, double beta) {
+  // check_dims indexes dims rank-1 and rank-2: anything but matrices would read out of bounds.
+  if (a.rank() != 2 || b.rank() != 2) fail("[matmul] expected two matrices, got {} and {}", a.shape().str(), b.shape().str());
   check_same_dtype(a, b, "matmul");
   check_same_dtype(out, a, "matmul");
   GemmDims d = check_dims(a.shape(), b.shape(), ta, tb, "matmul");

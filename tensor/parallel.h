@@ -8,6 +8,7 @@
 // reduction must be split, split it into chunks whose size does not depend on the thread
 // count and add the partial results in a fixed order.
 #include <cstdint>
+#include <exception>
 #include <omp.h>
 
 namespace mograd {
@@ -21,6 +22,8 @@ inline constexpr std::int64_t kParallelGrain = 1 << 15;
 
 // Calls body(begin, end) over [0, n) cut into contiguous pieces, in parallel when n is at
 // least `grain`. Pieces never overlap, so results do not depend on the thread count.
+// An exception thrown by a piece is rethrown here, after the team has finished (an
+// exception escaping an OpenMP region would terminate the process).
 template <class Body>
 void parallel_for(std::int64_t n, std::int64_t grain, Body&& body) {
   int threads = num_threads();
@@ -28,12 +31,19 @@ void parallel_for(std::int64_t n, std::int64_t grain, Body&& body) {
     body(std::int64_t{0}, n);
     return;
   }
+  std::exception_ptr error;
 #pragma omp parallel num_threads(threads)
   {
     int t = omp_get_thread_num(), nt = omp_get_num_threads();
     std::int64_t begin = n * t / nt, end = n * (t + 1) / nt;
-    if (begin < end) body(begin, end);
+    try {
+      if (begin < end) body(begin, end);
+    } catch (...) {
+#pragma omp critical(mograd_parallel_for_error)
+      if (!error) error = std::current_exception();
+    }
   }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace mograd
