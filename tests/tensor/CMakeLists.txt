@@ -4,6 +4,7 @@ add_executable(test_tensor
   test_conv1d.cpp
   test_elementwise.cpp
   test_linalg.cpp
+  test_parallel.cpp
   test_random.cpp
   test_reduce.cpp
   test_shape.cpp
@@ -13,3 +14,7 @@ add_executable(test_tensor
   test_tensor.cpp)
 target_link_libraries(test_tensor PRIVATE mograd_tensor GTest::gtest_main)
 gtest_discover_tests(test_tensor)
+
+# The thread count must come from MOGRAD_THREADS when it is set.
+add_test(NAME tensor.threads_from_environment COMMAND test_tensor --gtest_filter=Threads.FollowMogradThreadsOrUseEveryCore)
+set_tests_properties(tensor.threads_from_environment PROPERTIES ENVIRONMENT MOGRAD_THREADS=1)
