@@ -20,12 +20,49 @@ struct Frame {
   std::size_t next_input;
 };
 
+// The pass's working memory, kept per thread between passes: a training step runs a
+// backward pass each iteration, and re-growing these vectors every time costs more than
+// the bookkeeping they hold.
+struct Workspace {
+  std::vector<std::shared_ptr<VarImpl>> order;
+  std::vector<Frame> stack;
+  std::vector<char> needed, needs;
+  std::vector<Var> slots;
+  bool busy = false;
+};
+
+// The thread's workspace, or a fresh one when a pass is already running on this thread
+// (a backward function that itself differentiates).
+class WorkspaceLease {
+ public:
+  WorkspaceLease() {
+    thread_local Workspace shared;
+    if (!shared.busy) {
+      ws_ = &shared;
+      ws_->busy = true;
+    } else {
+      own_ = std::make_unique<Workspace>();
+      ws_ = own_.get();
+    }
+  }
+  ~WorkspaceLease() {
+    ws_->order.clear();
+    ws_->stack.clear();
+    ws_->slots.clear();
+    ws_->busy = false;
+  }
+  Workspace& operator*() { return *ws_; }
+
+ private:
+  Workspace* ws_;
+  std::unique_ptr<Workspace> own_;
+};
+
 // Post-order of the Vars with a grad_fn reachable from the roots; each gets its index in
 // `order` and visit_epoch = epoch. The order owns them: releasing a node during the pass
 // drops its inputs, which would otherwise free Vars still waiting for their turn.
-std::vector<std::shared_ptr<VarImpl>> topological_order(const std::vector<Var>& roots, std::uint64_t epoch) {
-  std::vector<std::shared_ptr<VarImpl>> order;
-  std::vector<Frame> stack;
+void topological_order(const std::vector<Var>& roots, std::uint64_t epoch, std::vector<std::shared_ptr<VarImpl>>& order,
+                       std::vector<Frame>& stack) {
   for (const Var& r : roots) {
     VarImpl* v = r.impl();
     if (!v->grad_fn || v->visit_epoch == epoch) continue;
@@ -50,7 +87,6 @@ std::vector<std::shared_ptr<VarImpl>> topological_order(const std::vector<Var>& 
       stack.pop_back();
     }
   }
-  return order;
 }
 
 void accumulate(Var& slot, Var g) { slot = slot.defined() ? add(slot, g) : std::move(g); }
@@ -90,14 +126,18 @@ std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root
   const std::uint64_t epoch = next_epoch();
   const bool to_leaves = targets.empty();
   for (std::size_t i = 0; i < targets.size(); ++i) targets[i].impl()->target = static_cast<std::int64_t>(i);
-  std::vector<std::shared_ptr<VarImpl>> order = topological_order(roots, epoch);
+  WorkspaceLease lease;
+  Workspace& ws = *lease;
+  std::vector<std::shared_ptr<VarImpl>>& order = ws.order;
+  topological_order(roots, epoch, order, ws.stack);
   auto is_target = [&](VarImpl* v) {
     return !to_leaves && v->target >= 0 && v->target < static_cast<std::int64_t>(targets.size()) &&
            targets[v->target].impl() == v;
   };
 
   // needed[i]: some target (or some leaf that requires grad) is reachable from order[i].
-  std::vector<char> needed(order.size(), 0);
+  std::vector<char>& needed = ws.needed;
+  needed.assign(order.size(), 0);
   for (std::size_t i = 0; i < order.size(); ++i) {
     VarImpl* v = order[i].get();
     bool need = is_target(v);
@@ -110,7 +150,8 @@ std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root
     needed[i] = need;
   }
 
-  std::vector<Var> slots(order.size());
+  std::vector<Var>& slots = ws.slots;
+  slots.resize(order.size());
   std::vector<Var> results(targets.size());
   auto deliver = [&](VarImpl* v, Var g) {
     if (v->grad_fn && v->visit_epoch == epoch) accumulate(slots[v->order], std::move(g));
@@ -119,7 +160,7 @@ std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root
   };
   for (std::size_t i = 0; i < roots.size(); ++i) deliver(roots[i].impl(), root_grads[i]);
 
-  std::vector<char> needs;
+  std::vector<char>& needs = ws.needs;
   for (std::size_t i = order.size(); i-- > 0;) {
     std::shared_ptr<VarImpl> owned = std::move(order[i]);  // freed after its turn
     VarImpl* v = owned.get();

@@ -2,7 +2,7 @@
 
 namespace mograd {
 
-bool should_record(const std::vector<Var>& inputs) {
+bool should_record(std::span<const Var> inputs) {
   if (!grad_enabled()) return false;
   for (const Var& v : inputs)
     if (v.requires_grad()) return true;

@@ -9,7 +9,9 @@
 //
 // When gradients are disabled or no input requires them, nothing is recorded and the
 // result is a constant.
+#include <initializer_list>
 #include <optional>
+#include <span>
 #include <utility>
 
 #include "autograd/node.h"
@@ -17,7 +19,7 @@
 namespace mograd {
 
 // True when ops called now must record: gradients enabled and some input requires them.
-bool should_record(const std::vector<Var>& inputs);
+bool should_record(std::span<const Var> inputs);
 
 template <class Backward> class LambdaNode final : public Node {
  public:
@@ -35,6 +37,14 @@ template <class Backward> Var record(const char* name, Tensor value, std::vector
   if (!should_record(inputs)) return Var(std::move(value));
   auto node = std::make_shared<LambdaNode<std::decay_t<Backward>>>(name, std::move(inputs), true, std::forward<Backward>(backward));
   return make_result(std::move(value), std::move(node));
+}
+
+// The same for a fixed list of inputs: nothing is allocated when nothing is recorded (no-grad
+// evaluation, and every op inside a first-order backward pass).
+template <class Backward>
+Var record(const char* name, Tensor value, std::initializer_list<Var> inputs, Backward&& backward) {
+  if (!should_record(std::span(inputs.begin(), inputs.size()))) return Var(std::move(value));
+  return record(name, std::move(value), std::vector<Var>(inputs), std::forward<Backward>(backward));
 }
 
 // Records a fused op whose backward works on plain tensors. Its gradient is first-order
