@@ -23,14 +23,7 @@ Var permute(const Var& x, const std::vector<int>& perm) {
                 [perm](const GradContext& c) { return grads(permute(c.grad, inverse_permutation(perm))); });
 }
 
-Var transpose(const Var& x, int a, int b) {
-  a = x.shape().axis(a, "transpose");
-  b = x.shape().axis(b, "transpose");
-  std::vector<int> perm(x.rank());
-  for (int i = 0; i < x.rank(); ++i) perm[i] = i;
-  std::swap(perm[a], perm[b]);
-  return permute(x, perm);
-}
+Var transpose(const Var& x, int a, int b) { return permute(x, transposition(x.shape(), a, b)); }
 
 Var concat(const std::vector<Var>& parts, int axis_in) {
   std::vector<Tensor> values;

@@ -70,14 +70,16 @@ Tensor permute(const Tensor& x, const std::vector<int>& perm) {
   return out;
 }
 
-Tensor transpose(const Tensor& x, int a, int b) {
-  a = x.shape().axis(a, "transpose");
-  b = x.shape().axis(b, "transpose");
-  std::vector<int> perm(x.rank());
-  for (int i = 0; i < x.rank(); ++i) perm[i] = i;
+std::vector<int> transposition(const Shape& shape, int a, int b) {
+  a = shape.axis(a, "transpose");
+  b = shape.axis(b, "transpose");
+  std::vector<int> perm(shape.rank());
+  for (int i = 0; i < shape.rank(); ++i) perm[i] = i;
   std::swap(perm[a], perm[b]);
-  return permute(x, perm);
+  return perm;
 }
+
+Tensor transpose(const Tensor& x, int a, int b) { return permute(x, transposition(x.shape(), a, b)); }
 
 Tensor concat(const std::vector<Tensor>& parts, int axis_in) {
   if (parts.empty()) fail("[concat] nothing to concatenate");

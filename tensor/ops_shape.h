@@ -20,6 +20,8 @@ Tensor index_select(const Tensor& x, int axis, const std::vector<std::int64_t>& 
 // zeros(shape) with src's slices added at indices along axis: the adjoint of index_select.
 Tensor index_add(const Shape& shape, int axis, const std::vector<std::int64_t>& indices, const Tensor& src);
 
+// The permutation that swaps axes a and b (negative axes allowed) of a tensor of `shape`.
+std::vector<int> transposition(const Shape& shape, int a, int b);
 // The inverse of a permutation.
 std::vector<int> inverse_permutation(const std::vector<int>& perm);
 
