@@ -101,8 +101,8 @@ const std::vector<OpCase>& op_table() {
   return table;
 }
 
-const OpCase* find_op(const std::string& name) {
-  for (const OpCase& op : op_table())
+const OpCase* find_op(const std::vector<OpCase>& table, const std::string& name) {
+  for (const OpCase& op : table)
     if (op.name == name) return &op;
   return nullptr;
 }

@@ -18,7 +18,7 @@ struct OpCase {
 };
 
 const std::vector<OpCase>& op_table();
-const OpCase* find_op(const std::string& name);
+const OpCase* find_op(const std::vector<OpCase>& table, const std::string& name);
 
 // Checks one op at one order (1 or 2) with inputs drawn from a generator seeded by `seed`.
 GradcheckResult check_op(const OpCase& op, int order, std::uint64_t seed = 1);

@@ -7,5 +7,6 @@ add_executable(mograd_bench
   bench_gemm.cpp
   bench_elementwise.cpp
   bench_conv1d.cpp
-  bench_graph.cpp)
-target_link_libraries(mograd_bench PRIVATE mograd_autograd benchmark::benchmark)
+  bench_graph.cpp
+  bench_lstm.cpp)
+target_link_libraries(mograd_bench PRIVATE mograd_layers benchmark::benchmark)

@@ -24,6 +24,7 @@ void register_gemm();
 void register_elementwise();
 void register_conv1d();
 void register_graph();
+void register_lstm();
 
 // One implementation of a benchmark case: its variant name and the benchmark function.
 struct Variant {

@@ -2,11 +2,12 @@
 // its reference measured in the same process.
 //
 // Naming scheme (bench::add_twins in bench.h):   <family>/<variant>/<case>/threads:<n>/real_time
-//   family   one per benchmark file: gemm, elementwise, conv1d, autograd
+//   family   one per benchmark file: gemm, elementwise, conv1d, autograd, lstm
 //   variant  mograd | graph                     what mograd ships
 //            raw_eigen | reference | no_graph   what it is measured against
 //   case     the problem size: gemm MxKxN ([M,K]·[K,N]), elementwise <op>_16M,
-//            conv1d b<B>_t<T>_c<Cin>to<Cout>_k<K>, autograd chain<N>x4
+//            conv1d b<B>_t<T>_c<Cin>to<Cout>_k<K>, autograd chain<N>x4,
+//            lstm b<B>_t<T>_c<in>_h<H>
 // Counters (GFLOP, GB, frames, ops) are amounts per iteration reported as rates, which the
 // console prints with a "/s"; per_op is the inverse, time per op.
 // Twins are runs whose names are equal once the variant is taken out. The "Ratios" section
@@ -58,6 +59,7 @@ constexpr Family kFamilies[] = {
     {"elementwise", "GB", "GB/s", false},
     {"conv1d", "GFLOP", "GFLOP/s", false},
     {"autograd", "ops", "ns/op", true},
+    {"lstm", "frames", "frames/s", false},
 };
 constexpr std::pair<const char*, const char*> kTwins[] = {
     {"mograd", "raw_eigen"}, {"mograd", "reference"}, {"graph", "no_graph"}};
@@ -226,6 +228,7 @@ int main(int argc, char** argv) {
   bench::register_elementwise();
   bench::register_conv1d();
   bench::register_graph();
+  bench::register_lstm();
 
   // Make the process multi-threaded before anything is timed. The first time a process
   // starts a second thread (here: the first 2-thread benchmark's OpenMP team), glibc and

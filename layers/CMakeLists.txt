@@ -1,4 +1,4 @@
-# Module, the layers and the losses arrive with the layers issue; the target exists now so
-# that the folder layout and the link order (layers -> autograd) are fixed from the start.
-add_library(mograd_layers INTERFACE)
-target_link_libraries(mograd_layers INTERFACE mograd_autograd)
+# Every .cpp here is part of the library (one file per layer family).
+file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(mograd_layers ${layer_sources})
+target_link_libraries(mograd_layers PUBLIC mograd_autograd)

@@ -1,3 +1,3 @@
-# Optimizers and schedules arrive with the layers issue (see layers/CMakeLists.txt).
-add_library(mograd_optim INTERFACE)
-target_link_libraries(mograd_optim INTERFACE mograd_layers)
+file(GLOB optim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(mograd_optim ${optim_sources})
+target_link_libraries(mograd_optim PUBLIC mograd_layers)

@@ -19,6 +19,11 @@ void set_num_threads(int n);
 // Below this many elements an elementwise kernel stays on one thread: waking the team
 // costs more than it saves.
 inline constexpr std::int64_t kParallelGrain = 1 << 15;
+// Pieces start at multiples of this many indices. Vectorised kernels treat a piece's ragged
+// tail with scalar code, which may round differently from the SIMD body (FMA contraction,
+// approximations): with aligned piece boundaries every element is computed by the same
+// code path at any thread count, so results are bit-identical.
+inline constexpr std::int64_t kParallelAlign = 64;
 
 // Calls body(begin, end) over [0, n) cut into contiguous pieces, in parallel when n is at
 // least `grain`. Pieces never overlap, so results do not depend on the thread count.
@@ -35,7 +40,8 @@ void parallel_for(std::int64_t n, std::int64_t grain, Body&& body) {
 #pragma omp parallel num_threads(threads)
   {
     int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    std::int64_t begin = n * t / nt, end = n * (t + 1) / nt;
+    auto boundary = [&](int k) { return k == nt ? n : n * k / nt / kParallelAlign * kParallelAlign; };
+    std::int64_t begin = boundary(t), end = boundary(t + 1);
     try {
       if (begin < end) body(begin, end);
     } catch (...) {

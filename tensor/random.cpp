@@ -73,6 +73,20 @@ std::uint64_t Generator::below(std::uint64_t n) {
   return x % n;
 }
 
+GeneratorState Generator::state() const {
+  GeneratorState st{};
+  for (int i = 0; i < 4; ++i) st.words[i] = s_[i];
+  st.spare_normal = spare_normal_;
+  st.has_spare = has_spare_;
+  return st;
+}
+
+void Generator::set_state(const GeneratorState& st) {
+  for (int i = 0; i < 4; ++i) s_[i] = st.words[i];
+  spare_normal_ = st.spare_normal;
+  has_spare_ = st.has_spare;
+}
+
 Generator& default_generator() {
   static Generator g;
   return g;

@@ -9,6 +9,13 @@
 
 namespace mograd {
 
+// Everything a Generator is, for checkpoints: restoring it continues the same stream.
+struct GeneratorState {
+  std::uint64_t words[4];
+  double spare_normal;
+  bool has_spare;
+};
+
 class Generator {
  public:
   explicit Generator(std::uint64_t seed = 0x6d6f67726164ULL);
@@ -20,6 +27,9 @@ class Generator {
   double normal();                       // mean 0, std 1 (Box-Muller)
   bool bernoulli(double p);
   std::uint64_t below(std::uint64_t n);  // uniform integer in [0, n), unbiased
+
+  GeneratorState state() const;
+  void set_state(const GeneratorState& state);
 
  private:
   std::uint64_t s_[4];

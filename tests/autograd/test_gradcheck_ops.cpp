@@ -48,7 +48,7 @@ TEST(OpTable, CoversTheFoundationOps) {
   for (const char* required : {"add", "sub", "mul", "div", "neg", "pow", "exp", "log", "sqrt", "abs", "sigmoid", "tanh", "relu",
                                "leaky_relu", "elu", "matmul", "sum", "mean", "reshape", "transpose", "concat", "slice", "clamp",
                                "where", "conv1d"}) {
-    const OpCase* op = find_op(required);
+    const OpCase* op = find_op(op_table(), required);
     ASSERT_NE(op, nullptr) << required;
     EXPECT_EQ(op->max_order, 2) << required;
   }

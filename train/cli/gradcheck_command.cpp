@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "autograd/op_table.h"
+#include "layers/op_cases.h"
 #include "tensor/error.h"
 #include "train/cli/json.h"
 
@@ -16,15 +16,16 @@ void add_gradcheck_command(CLI::App& app, GradcheckArgs& args) {
 }
 
 int run_gradcheck(const GradcheckArgs& args) {
+  const std::vector<OpCase>& table = all_op_cases();
   std::vector<const OpCase*> ops;
   if (args.ops.empty()) {
-    for (const OpCase& op : op_table()) ops.push_back(&op);
+    for (const OpCase& op : table) ops.push_back(&op);
   } else {
     for (const std::string& name : args.ops) {
-      const OpCase* op = find_op(name);
+      const OpCase* op = find_op(table, name);
       if (!op) {
         std::vector<std::string> names;
-        for (const OpCase& o : op_table()) names.push_back(o.name);
+        for (const OpCase& o : table) names.push_back(o.name);
         fail("no op named '{}' is registered; registered ops: {}", name, fmt::join(names, ", "));
       }
       ops.push_back(op);

@@ -1,0 +1,37 @@
+#pragma once
+// Checkpoints: everything needed to resume a training exactly where it stopped.
+//
+// File layout (HDF5, readable by h5py):
+//   /            attrs: format = "mograd.checkpoint", version = 1, model, step, epoch
+//   /config      attrs: the model's configuration, one string attribute per key
+//   /weights/<name>    the module's parameters and buffers (state_dict names)
+//   /optimizer/<name>  the optimizer's (and schedule's) state
+//   /rng               [6] uint64: the generator's four words, its spare normal's bits, has-spare
+// Written atomically (a temporary file renamed over the old one), so an interrupted write
+// leaves the previous checkpoint intact.
+#include <map>
+#include <optional>
+#include <string>
+
+#include "layers/module.h"
+#include "tensor/random.h"
+
+namespace mograd {
+
+struct Checkpoint {
+  std::string model;  // which model this is ("cleaner", "regressor", ...): checked on load
+  std::map<std::string, std::string> config;
+  StateDict weights;
+  StateDict optimizer;
+  std::int64_t step = 0;
+  std::int64_t epoch = 0;
+  std::optional<GeneratorState> rng;
+};
+
+void save_checkpoint(const std::string& path, const Checkpoint& checkpoint);
+// Reads and validates a checkpoint; `expected_model`, when given, must match its model.
+Checkpoint load_checkpoint(const std::string& path, const std::string& expected_model = "");
+// Copies a checkpoint's weights into `module`, naming the file and the first mismatch.
+void load_weights(Module& module, const Checkpoint& checkpoint, const std::string& path);
+
+}  // namespace mograd

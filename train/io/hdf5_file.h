@@ -1,0 +1,67 @@
+#pragma once
+// A small RAII layer over the HDF5 C API: the datasets and attributes mograd's files use
+// (tensors, strings, integers), with errors that name the file, the path inside it and what
+// was expected. HDF5's own error printing is switched off; its failures become mograd::Error.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tensor/tensor.h"
+
+namespace mograd::h5 {
+
+class File {
+ public:
+  // Creates (or truncates) a file for writing.
+  static File create(const std::string& path);
+  // Opens an existing file read-only.
+  static File open(const std::string& path);
+  File(File&& other) noexcept;
+  File& operator=(File&& other) noexcept;
+  File(const File&) = delete;
+  File& operator=(const File&) = delete;
+  ~File();
+
+  const std::string& path() const { return path_; }
+  bool exists(const std::string& object) const;  // a group or dataset at this path
+  // Names directly inside a group, sorted.
+  std::vector<std::string> list(const std::string& group) const;
+
+  // Creates a group and any missing parents (nothing if it exists).
+  void create_group(const std::string& group);
+
+  // Datasets. Intermediate groups are created as needed.
+  void write_tensor(const std::string& dataset, const Tensor& t);
+  // A float32 or float64 dataset of any rank up to kMaxRank, as a tensor of its own dtype.
+  Tensor read_tensor(const std::string& dataset) const;
+  void write_u64(const std::string& dataset, const std::vector<std::uint64_t>& values);
+  std::vector<std::uint64_t> read_u64(const std::string& dataset) const;
+
+  // Attributes on a group or dataset ("/" is the root).
+  void write_attr(const std::string& object, const std::string& name, const std::string& value);
+  void write_attr(const std::string& object, const std::string& name, std::int64_t value);
+  void write_attr(const std::string& object, const std::string& name, double value);
+  bool has_attr(const std::string& object, const std::string& name) const;
+  std::string read_string_attr(const std::string& object, const std::string& name) const;
+  std::int64_t read_int_attr(const std::string& object, const std::string& name) const;
+  double read_double_attr(const std::string& object, const std::string& name) const;
+  std::vector<std::string> attr_names(const std::string& object) const;
+
+  // Flushes and closes (also done by the destructor, which cannot report errors).
+  void close();
+
+ private:
+  File(std::int64_t id, std::string path) : id_(id), path_(std::move(path)) {}
+  [[noreturn]] void fail_at(const std::string& object, const std::string& what) const;
+
+  std::int64_t id_ = -1;
+  std::string path_;
+};
+
+// Writes `path` atomically: `fill` writes a temporary file beside it, which is flushed to
+// disk and then renamed over `path`. A crash at any point leaves either the old file or
+// the new one, never a partial file.
+void write_atomically(const std::string& path, const std::function<void(File&)>& fill);
+
+}  // namespace mograd::h5
