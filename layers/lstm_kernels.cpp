@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <utility>
 #include <memory>
 
@@ -94,6 +95,79 @@ void step_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W,
       for (std::int64_t k = 0; k < K; ++k) acc = scalar_madd(A[m * lda + k], W[k * ldw + j], acc);
       C[m * ldc + j] = Acc ? C[m * ldc + j] + acc : acc;
     }
+}
+
+// --- the gate math ---------------------------------------------------------------------
+// On explicit SIMD packets: Eigen's array .tanh() on these maps compiled to a scalar tanhf
+// loop (a third of the layer's time). float uses Eigen's fast rational approximations
+// (a few ulp); double, kept for the gradient checks, the libm functions lane by lane. A
+// partial packet (a unit range not a multiple of the width) goes through the same packet
+// code on a zero-padded copy, so an element's value never depends on where a range starts.
+template <class T> struct Packets {
+  using P = typename ei::packet_traits<T>::type;
+  static constexpr int L = ei::packet_traits<T>::size;
+  static P sigmoid(const P& x) {
+    if constexpr (std::is_same_v<T, float>) {
+      return ei::scalar_logistic_op<float>().packetOp(x);
+    } else {
+      return lanes(x, [](T v) { return T(1) / (T(1) + std::exp(-v)); });
+    }
+  }
+  static P tanh(const P& x) {
+    if constexpr (std::is_same_v<T, float>) {
+      return ei::ptanh(x);
+    } else {
+      return lanes(x, [](T v) { return std::tanh(v); });
+    }
+  }
+  template <class F> static P lanes(const P& x, F f) {
+    alignas(64) T v[L];
+    ei::pstore(v, x);
+    for (int l = 0; l < L; ++l) v[l] = f(v[l]);
+    return ei::pload<P>(v);
+  }
+  // The first m ≤ L elements at p (zeros after them).
+  static P load(const T* p, std::int64_t m) {
+    if (m == L) return ei::ploadu<P>(p);
+    alignas(64) T v[L] = {};
+    std::copy_n(p, m, v);
+    return ei::pload<P>(v);
+  }
+  static void store(T* p, const P& x, std::int64_t m) {
+    if (m == L) return ei::pstoreu(p, x);
+    alignas(64) T v[L];
+    ei::pstore(v, x);
+    std::copy_n(v, m, p);
+  }
+};
+
+// One row of the forward gate pass over units [u0, u1): a holds the pre-activations
+// (x·W_ih + h·W_hh) and receives the activated gates; cp is c_{t−1} (null: zeros); h_next,
+// when not null, receives a copy of h for the next step's product.
+template <class T>
+inline void gate_row(T* a, const T* bias, const T* cp, T* c, T* tc, T* h, T* h_next, std::int64_t H, std::int64_t u0,
+                     std::int64_t u1) {
+  using K = Packets<T>;
+  using P = typename K::P;
+  for (std::int64_t j = u0; j < u1; j += K::L) {
+    const std::int64_t m = std::min<std::int64_t>(K::L, u1 - j);
+    const P i = K::sigmoid(ei::padd(K::load(a + j, m), K::load(bias + j, m)));
+    const P f = K::sigmoid(ei::padd(K::load(a + H + j, m), K::load(bias + H + j, m)));
+    const P g = K::tanh(ei::padd(K::load(a + 2 * H + j, m), K::load(bias + 2 * H + j, m)));
+    const P o = K::sigmoid(ei::padd(K::load(a + 3 * H + j, m), K::load(bias + 3 * H + j, m)));
+    const P ig = ei::pmul(i, g);
+    const P cn = cp ? ei::padd(ei::pmul(f, K::load(cp + j, m)), ig) : ig;
+    const P tcn = K::tanh(cn);
+    const P hn = ei::pmul(o, tcn);
+    K::store(a + j, i, m);
+    K::store(a + H + j, f, m);
+    K::store(a + 2 * H + j, g, m);
+    K::store(a + 3 * H + j, o, m);
+    K::store(c + j, cn, m);
+    K::store(tc + j, tcn, m);
+    K::store(h + j, hn, m);
+    if (h_next) K::store(h_next + j, hn, m);
+  }
 }
 
 // --- the whole-sequence products --------------------------------------------------------
@@ -266,20 +340,9 @@ void forward_impl(const Geometry& g, const T* x, std::span<const LstmDirection> 
     // The gate math, one pass over this lane's units of every row.
     const T* bs = bias.data() + d * G4;
     for (std::int64_t b = 0; b < B; ++b) {
-      T* a = gates + g.gate_at(b, t, d);
-      Segment<T> ai(a + u0, n), af(a + H + u0, n), ag(a + 2 * H + u0, n), ao(a + 3 * H + u0, n);
-      ai = (ai + ConstSegment<T>(bs + u0, n)).logistic();
-      af = (af + ConstSegment<T>(bs + H + u0, n)).logistic();
-      ag = (ag + ConstSegment<T>(bs + 2 * H + u0, n)).tanh();
-      ao = (ao + ConstSegment<T>(bs + 3 * H + u0, n)).logistic();
-      Segment<T> c(cells + g.state_at(b, t, d) + u0, n), tc(tanh_cells + g.state_at(b, t, d) + u0, n);
       const T* cp = s > 0 ? cells + g.state_at(b, t_prev, d) : (dir.c0.defined() ? dir.c0.data<T>() + b * H : nullptr);
-      if (cp) c = af * ConstSegment<T>(cp + u0, n) + ai * ag;
-      else c = ai * ag;
-      tc = c.tanh();
-      Segment<T> h(y + g.out_at(b, t, d) + u0, n);
-      h = ao * tc;
-      if (s + 1 < g.T) Segment<T>(hprev + g.state_at(b, t_next, d) + u0, n) = h;
+      gate_row<T>(gates + g.gate_at(b, t, d), bs, cp, cells + g.state_at(b, t, d), tanh_cells + g.state_at(b, t, d),
+                  y + g.out_at(b, t, d), s + 1 < g.T ? hprev + g.state_at(b, t_next, d) : nullptr, H, u0, u1);
     }
   });
 

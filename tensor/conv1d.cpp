@@ -31,10 +31,13 @@ ConvDims dims_of(const Shape& x, const Shape& w, const Conv1dGeometry& g) {
 
 Tensor padded(const Tensor& x, std::int64_t padding) { return padding ? pad(x, 1, padding, padding) : x; }
 
-// Batches in parallel with single-threaded GEMMs when there are enough of them;
-// otherwise one at a time with Eigen's threaded GEMM.
-template <class Body> void for_each_batch(std::int64_t batch, Body body) {
-  parallel_for(batch, num_threads(), [&](std::int64_t b, std::int64_t e) {
+// Batches in parallel with single-threaded GEMMs when there are enough of them and enough
+// work to pay for waking the team (tiny convolutions stay on one thread); otherwise one at a
+// time with Eigen's threaded GEMM. `work` is the multiply-adds of one sequence.
+template <class Body> void for_each_batch(std::int64_t batch, std::int64_t work, Body body) {
+  constexpr std::int64_t kMinParallelWork = 1 << 18;
+  std::int64_t grain = batch * work < kMinParallelWork ? batch + 1 : num_threads();
+  parallel_for(batch, grain, [&](std::int64_t b, std::int64_t e) {
     for (std::int64_t i = b; i < e; ++i) body(i);
   });
 }
@@ -60,7 +63,7 @@ Tensor conv1d_forward(const Tensor& x, const Tensor& w, const Tensor& bias, cons
     const T* xs = xp.data<T>();
     const T* ws = w.data<T>();
     T* ys = y.data<T>();
-    for_each_batch(d.batch, [&](std::int64_t b) {
+    for_each_batch(d.batch, d.out_length * d.kernel * d.cin * d.cout, [&](std::int64_t b) {
       const T* xb = xs + b * d.padded * d.cin;
       MatrixMap<T> Y(ys + b * d.out_length * d.cout, d.out_length, d.cout);
       Eigen::OuterStride<> row_step(g.stride * d.cin);
@@ -95,7 +98,7 @@ Tensor conv1d_input_grad(const Tensor& gy, const Tensor& w, std::int64_t length,
     const T* gs = gy.data<T>();
     T* gx = gxp.data<T>();
     const std::int64_t window = d.kernel * d.cin;
-    for_each_batch(d.batch, [&](std::int64_t b) {
+    for_each_batch(d.batch, d.out_length * d.kernel * d.cin * d.cout, [&](std::int64_t b) {
       // Each output frame's gradient, spread back over its window, then added into place.
       RowMatrix<T> cols = ConstMatrixMap<T>(gs + b * d.out_length * d.cout, d.out_length, d.cout) * W.transpose();
       T* gxb = gx + b * d.padded * d.cin;

@@ -15,7 +15,7 @@ template <class F> Tensor map_unary(const Tensor& x, F f) {
     using T = decltype(tag);
     const T* in = x.data<T>();
     T* o = out.data<T>();
-    parallel_for(x.numel(), kParallelGrain, [&](std::int64_t b, std::int64_t e) {
+    parallel_for_elements(x.numel(), [&](std::int64_t b, std::int64_t e) {
       Segment<T>(o + b, e - b) = f(ConstSegment<T>(in + b, e - b));
     });
   });
@@ -76,7 +76,7 @@ template <class F> Tensor map_binary_to(const Shape& shape, const Tensor& a, con
     T* po = out.data<T>();
     if (out.numel() == 0) return;
     if (a.shape() == shape && b.shape() == shape) {
-      parallel_for(out.numel(), kParallelGrain, [&](std::int64_t s, std::int64_t e) {
+      parallel_for_elements(out.numel(), [&](std::int64_t s, std::int64_t e) {
         Segment<T>(po + s, e - s) = f(ConstSegment<T>(pa + s, e - s), ConstSegment<T>(pb + s, e - s));
       });
       return;
@@ -226,7 +226,7 @@ Tensor where(const Tensor& cond, const Tensor& a, const Tensor& b) {
     using T = decltype(tag);
     const T *c = cond.data<T>(), *pa = a.data<T>(), *pb = b.data<T>();
     T* o = out.data<T>();
-    parallel_for(a.numel(), kParallelGrain, [&](std::int64_t s, std::int64_t e) {
+    parallel_for_elements(a.numel(), [&](std::int64_t s, std::int64_t e) {
       for (std::int64_t i = s; i < e; ++i) o[i] = c[i] != T(0) ? pa[i] : pb[i];
     });
   });
@@ -251,7 +251,7 @@ void scale_(Tensor& x, double s) {
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
     T* p = x.data<T>();
-    parallel_for(x.numel(), kParallelGrain, [&](std::int64_t b, std::int64_t e) { Segment<T>(p + b, e - b) *= T(s); });
+    parallel_for_elements(x.numel(), [&](std::int64_t b, std::int64_t e) { Segment<T>(p + b, e - b) *= T(s); });
   });
 }
 
@@ -270,7 +270,7 @@ void axpy_(Tensor& x, double alpha, const Tensor& y) {
     using T = decltype(tag);
     T* p = x.data<T>();
     const T* q = y.data<T>();
-    parallel_for(x.numel(), kParallelGrain, [&](std::int64_t b, std::int64_t e) {
+    parallel_for_elements(x.numel(), [&](std::int64_t b, std::int64_t e) {
       Segment<T>(p + b, e - b) += T(alpha) * ConstSegment<T>(q + b, e - b);
     });
   });

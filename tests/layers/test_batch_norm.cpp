@@ -3,9 +3,7 @@
 // eval, and the in-place buffers.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -297,31 +295,6 @@ TEST(BatchNorm1D, ErrorsNameTheShapes) {
             std::string::npos);
   EXPECT_NE(error_of([&] { bn(Var(Tensor::zeros({2, 3, C}))); }).find("float32"), std::string::npos);
   EXPECT_NE(error_of([] { BatchNorm1D(0); }).find("positive"), std::string::npos);
-}
-
-}  // namespace
-}  // namespace mograd
-
-namespace mograd {
-namespace {
-
-// Not a check: forward + backward of one BatchNorm1D on a U-Net-sized activation.
-TEST(BatchNorm1D, DISABLED_TimeTrainingStep) {
-  Generator g(1);
-  BatchNorm1D bn(192);
-  Var x(rand_normal({128, 64, 192}, 0, 1, g), true);
-  Tensor r = rand_normal({128, 64, 192}, 0, 1, g);
-  auto step = [&] { backward(bn(x), Var(r)); };
-  step();
-  const int n = 20;
-  auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < n; ++i) step();
-  double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / n;
-  std::printf("BatchNorm1D [128, 64, 192] forward + backward: %.2f ms\n", ms);
-  t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < n; ++i) backward(elu(x), Var(r));
-  ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / n;
-  std::printf("elu [128, 64, 192] forward + backward: %.2f ms\n", ms);
 }
 
 }  // namespace

@@ -2,9 +2,7 @@
 // parameters' gradients against finite differences, and the ch. 5 freezing pattern.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <random>
 
 #include "autograd/engine.h"
@@ -208,39 +206,6 @@ TEST(UNet1D, LinearUpsamplingAndDepthZeroWork) {
   UNet1D flat(2, 2, g, {.widths = {3}, .blocks_per_level = 1, .dtype = f64});
   EXPECT_EQ(flat.depth(), 0);
   EXPECT_EQ(flat(Var(random_tensor({2, 5, 2}, 16))).shape(), (Shape{2, 5, 2}));
-}
-
-}  // namespace
-}  // namespace mograd
-
-namespace mograd {
-namespace {
-
-// Not a check: the time of one training step of the thesis regressor (batch 128, window 64,
-// widths {64, 128, 256}), for profiling. Run with --gtest_also_run_disabled_tests.
-TEST(UNet1D, DISABLED_TimeOneTrainingStep) {
-  Generator g(1);
-  UNet1D net(8, 29, g);
-  Var x(rand_normal({128, 64, 8}, 0, 1, g)), target(rand_normal({128, 64, 29}, 0, 1, g));
-  auto step = [&] {
-    net.zero_grad();
-    Var d = net(x) - target;
-    backward(mean(d * d));
-  };
-  step();
-  const int n = 10;
-  auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < n; ++i) step();
-  double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / n;
-  std::printf("UNet1D training step (B 128, T 64, widths {64, 128, 256}, 2 blocks per level): %.2f ms\n", ms);
-  net.eval();
-  t0 = std::chrono::steady_clock::now();
-  {
-    NoGradGuard no_grad;
-    for (int i = 0; i < n; ++i) net(x);
-  }
-  ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / n;
-  std::printf("UNet1D eval forward: %.2f ms\n", ms);
 }
 
 }  // namespace
