@@ -23,7 +23,8 @@ demo: build
 	@$(BUILD)/train/mograd gradcheck
 
 bench: build
-	@$(BUILD)/bench/mograd_bench
+	@scripts/install-deps bench
+	@bench/compare_pytorch.py $(BUILD)/bench/mograd_bench
 
 clean:
 	@rm -rf $(BUILD)

@@ -44,7 +44,8 @@ void LSTMCell::check_state(const char* who, const LSTMState& state, std::int64_t
     if (!v->defined()) continue;
     if (!(v->shape() == Shape{batch, hidden}))
       fail("[{}] expected {}state {} [{}, {}] (batch, hidden), got {}", who, which, name, batch, hidden, v->shape().str());
-    if (v->dtype() != dtype) fail("[{}] {}state {} is {}, the input is {}", who, which, name, dtype_name(v->dtype()), dtype_name(dtype));
+    if (v->dtype() != dtype)
+      fail("[{}] {}state {} is {}, the input is {}", who, which, name, dtype_name(v->dtype()), dtype_name(dtype));
   }
 }
 

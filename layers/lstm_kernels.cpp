@@ -5,9 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <type_traits>
-#include <utility>
 #include <memory>
+#include <type_traits>
 
 #include "autograd/record.h"
 #include "tensor/eigen_map.h"
@@ -17,92 +16,15 @@
 namespace mograd {
 namespace {
 
-template <class T> using Strided = Eigen::Map<RowMatrix<T>, 0, Eigen::OuterStride<>>;
-template <class T> using ConstStrided = Eigen::Map<const RowMatrix<T>, 0, Eigen::OuterStride<>>;
-using Stride = Eigen::OuterStride<>;
 namespace ei = Eigen::internal;
 
-// --- the per-step product -------------------------------------------------------------
-// C[m, n] = (or +=) Σ_k A[m, k]·W[k, n], every row-major with its own leading dimension.
-// Each element is one FMA chain over k from 0, added to C at the end, whichever tile, SIMD
-// lane or scalar tail computes it: the bits do not depend on how M and N are split among
-// threads (Eigen's GEMM gives no such promise: its results change with the block shape).
-// W is read in place, unpacked: per step it is the same matrix, and at these sizes
-// (B ≈ 32 rows) repacking it every step would cost as much as the product.
-template <class T> inline T scalar_madd(T a, T b, T c) {
-#if defined(__FMA__)
-  return std::fma(a, b, c);
-#else
-  return a * b + c;  // what Eigen's pmadd does without FMA
-#endif
-}
-
-template <class T, bool Acc, int R, int P>
-inline void step_tile(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K) {
-  using Pk = typename ei::packet_traits<T>::type;
-  constexpr int L = ei::packet_traits<T>::size;
-  Pk acc[R][P];
-  for (int r = 0; r < R; ++r)
-    for (int p = 0; p < P; ++p) acc[r][p] = ei::pset1<Pk>(T(0));
-  for (std::int64_t k = 0; k < K; ++k) {
-    Pk w[P];
-    for (int p = 0; p < P; ++p) w[p] = ei::ploadu<Pk>(W + k * ldw + p * L);
-    for (int r = 0; r < R; ++r) {
-      const Pk a = ei::pset1<Pk>(A[r * lda + k]);
-      for (int p = 0; p < P; ++p) acc[r][p] = ei::pmadd(a, w[p], acc[r][p]);
-    }
-  }
-  for (int r = 0; r < R; ++r)
-    for (int p = 0; p < P; ++p) {
-      T* c = C + r * ldc + p * L;
-      ei::pstoreu(c, Acc ? ei::padd(ei::ploadu<Pk>(c), acc[r][p]) : acc[r][p]);
-    }
-}
-
-template <class T, bool Acc, int P>
-void step_rows(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
-               std::int64_t K) {
-  constexpr int R = 6;  // 6 rows × 4 packets: 24 accumulators of the 32 vector registers
-  std::int64_t m = 0;
-  for (; m + R <= M; m += R) step_tile<T, Acc, R, P>(C + m * ldc, ldc, A + m * lda, lda, W, ldw, K);
-  T* c = C + m * ldc;
-  const T* a = A + m * lda;
-  switch (M - m) {
-    case 5: step_tile<T, Acc, 5, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 4: step_tile<T, Acc, 4, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 3: step_tile<T, Acc, 3, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 2: step_tile<T, Acc, 2, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 1: step_tile<T, Acc, 1, P>(c, ldc, a, lda, W, ldw, K); break;
-    default: break;
-  }
-}
-
-template <class T, bool Acc>
-void step_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
-               std::int64_t K, std::int64_t N) {
-  constexpr int L = ei::packet_traits<T>::size;
-  std::int64_t j = 0;
-  for (; j + 4 * L <= N; j += 4 * L) step_rows<T, Acc, 4>(C + j, ldc, A, lda, W + j, ldw, M, K);
-  switch ((N - j) / L) {
-    case 3: step_rows<T, Acc, 3>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 3 * L; break;
-    case 2: step_rows<T, Acc, 2>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 2 * L; break;
-    case 1: step_rows<T, Acc, 1>(C + j, ldc, A, lda, W + j, ldw, M, K); j += L; break;
-    default: break;
-  }
-  for (; j < N; ++j)
-    for (std::int64_t m = 0; m < M; ++m) {
-      T acc = T(0);
-      for (std::int64_t k = 0; k < K; ++k) acc = scalar_madd(A[m * lda + k], W[k * ldw + j], acc);
-      C[m * ldc + j] = Acc ? C[m * ldc + j] + acc : acc;
-    }
-}
-
-// --- the gate math ---------------------------------------------------------------------
-// On explicit SIMD packets: Eigen's array .tanh() on these maps compiled to a scalar tanhf
-// loop (a third of the layer's time). float uses Eigen's fast rational approximations
-// (a few ulp); double, kept for the gradient checks, the libm functions lane by lane. A
-// partial packet (a unit range not a multiple of the width) goes through the same packet
-// code on a zero-padded copy, so an element's value never depends on where a range starts.
+// --- SIMD packets ------------------------------------------------------------------------
+// The gate math runs on explicit packets: Eigen's array .tanh() on these maps compiled to a
+// scalar tanhf loop (a third of the layer's time). float uses Eigen's fast rational
+// approximations (a few ulp); double, kept for the gradient checks, the libm functions lane
+// by lane. A partial packet (a unit range not a multiple of the width) goes through the same
+// packet code on a zero-padded copy, so an element's value never depends on where a range
+// starts.
 template <class T> struct Packets {
   using P = typename ei::packet_traits<T>::type;
   static constexpr int L = ei::packet_traits<T>::size;
@@ -141,6 +63,165 @@ template <class T> struct Packets {
   }
 };
 
+// --- the products ------------------------------------------------------------------------
+// Every product of the layer (the input projection of all steps, h·W_hh per step, da·W_hhᵀ
+// per step, dx and the weight gradients over all steps) is made by one of three small
+// kernels here rather than Eigen's GEMM:
+//   step_gemm  C = (or +=) A·W, all row-major with their own leading dimensions: tiles of
+//              6 rows × 4 SIMD packets of columns in 24 registers, A broadcast, W read in
+//              place (no packing: per step it is the same matrix, and at B ≈ 32 rows
+//              repacking it every step would cost as much as the product), no zero-fill.
+//   dot_gemm   C = (or +=) A·Wᵀ with W row-major, for the few-row products of the one-step cell.
+//   gemm_at_w  C = Aᵀ·W over B·T rows, for the weight gradients.
+// Each element is computed the same way (an FMA chain, or a SIMD dot product reduced in a
+// fixed order) whichever tile, lane or tail computes it, so the bits do not depend on how M
+// and N are split among threads. Eigen's GEMM makes no such promise (its results change with
+// the block shape and, through its blocking, with the thread count), and its packing and
+// zero-fill cost more than they save at these shapes: these kernels ran the benchmark layer
+// ~10 % faster than Eigen's GEMM did.
+
+// Below this many multiply-adds a product stays on one thread.
+constexpr std::int64_t kPieceWork = 1 << 16;
+
+template <class T> inline T scalar_madd(T a, T b, T c) {
+#if defined(__FMA__)
+  return std::fma(a, b, c);
+#else
+  return a * b + c;  // what Eigen's pmadd does without FMA
+#endif
+}
+
+// With TransA, A is read transposed: A(m, k) = A[k·lda + m] (the weight gradients read
+// h_prevᵀ and xᵀ that way, with no transposed copy).
+template <class T, bool Acc, bool TransA, int R, int P>
+inline void step_tile(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K) {
+  using Pk = typename ei::packet_traits<T>::type;
+  constexpr int L = ei::packet_traits<T>::size;
+  Pk acc[R][P];
+  for (int r = 0; r < R; ++r)
+    for (int p = 0; p < P; ++p) acc[r][p] = ei::pset1<Pk>(T(0));
+  for (std::int64_t k = 0; k < K; ++k) {
+    Pk w[P];
+    for (int p = 0; p < P; ++p) w[p] = ei::ploadu<Pk>(W + k * ldw + p * L);
+    for (int r = 0; r < R; ++r) {
+      const Pk a = ei::pset1<Pk>(TransA ? A[k * lda + r] : A[r * lda + k]);
+      for (int p = 0; p < P; ++p) acc[r][p] = ei::pmadd(a, w[p], acc[r][p]);
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int p = 0; p < P; ++p) {
+      T* c = C + r * ldc + p * L;
+      ei::pstoreu(c, Acc ? ei::padd(ei::ploadu<Pk>(c), acc[r][p]) : acc[r][p]);
+    }
+}
+
+template <class T, bool Acc, bool TransA, int P>
+void step_rows(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
+               std::int64_t K) {
+  constexpr int R = 6;  // 6 rows × 4 packets: 24 accumulators of the 32 vector registers
+  auto row = [&](std::int64_t m) { return TransA ? A + m : A + m * lda; };
+  std::int64_t m = 0;
+  for (; m + R <= M; m += R) step_tile<T, Acc, TransA, R, P>(C + m * ldc, ldc, row(m), lda, W, ldw, K);
+  T* c = C + m * ldc;
+  const T* a = row(m);
+  switch (M - m) {
+    case 5: step_tile<T, Acc, TransA, 5, P>(c, ldc, a, lda, W, ldw, K); break;
+    case 4: step_tile<T, Acc, TransA, 4, P>(c, ldc, a, lda, W, ldw, K); break;
+    case 3: step_tile<T, Acc, TransA, 3, P>(c, ldc, a, lda, W, ldw, K); break;
+    case 2: step_tile<T, Acc, TransA, 2, P>(c, ldc, a, lda, W, ldw, K); break;
+    case 1: step_tile<T, Acc, TransA, 1, P>(c, ldc, a, lda, W, ldw, K); break;
+    default: break;
+  }
+}
+
+template <class T, bool Acc, bool TransA = false>
+void step_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
+               std::int64_t K, std::int64_t N) {
+  constexpr int L = ei::packet_traits<T>::size;
+  std::int64_t j = 0;
+  for (; j + 4 * L <= N; j += 4 * L) step_rows<T, Acc, TransA, 4>(C + j, ldc, A, lda, W + j, ldw, M, K);
+  switch ((N - j) / L) {
+    case 3: step_rows<T, Acc, TransA, 3>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 3 * L; break;
+    case 2: step_rows<T, Acc, TransA, 2>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 2 * L; break;
+    case 1: step_rows<T, Acc, TransA, 1>(C + j, ldc, A, lda, W + j, ldw, M, K); j += L; break;
+    default: break;
+  }
+  for (; j < N; ++j)
+    for (std::int64_t m = 0; m < M; ++m) {
+      T acc = T(0);
+      for (std::int64_t k = 0; k < K; ++k)
+        acc = scalar_madd(TransA ? A[k * lda + m] : A[m * lda + k], W[k * ldw + j], acc);
+      C[m * ldc + j] = Acc ? C[m * ldc + j] + acc : acc;
+    }
+}
+
+// C[m, n] = (or +=) Σ_k A[m, k]·W[n, k]: a product with Wᵀ, W row-major [N, K], read in place
+// (backward's da·W_hhᵀ and da·W_ihᵀ, without transposed copies of the weights). Tiles of
+// 4 rows × 4 columns, each element a SIMD dot product over k (zero-padded at the end of a
+// row) reduced across lanes in a fixed order: again the same bits however M and N are split.
+template <class T, bool Acc, int R, int NC>
+inline void dot_tile(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K) {
+  using K_ = Packets<T>;
+  using Pk = typename K_::P;
+  constexpr int L = K_::L;
+  Pk acc[R][NC];
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < NC; ++c) acc[r][c] = ei::pset1<Pk>(T(0));
+  for (std::int64_t k = 0; k < K; k += L) {
+    const std::int64_t m = std::min<std::int64_t>(L, K - k);
+    Pk w[NC];
+    for (int c = 0; c < NC; ++c) w[c] = K_::load(W + c * ldw + k, m);
+    for (int r = 0; r < R; ++r) {
+      const Pk a = K_::load(A + r * lda + k, m);
+      for (int c = 0; c < NC; ++c) acc[r][c] = ei::pmadd(a, w[c], acc[r][c]);
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < NC; ++c) {
+      const T v = ei::predux(acc[r][c]);
+      C[r * ldc + c] = Acc ? C[r * ldc + c] + v : v;
+    }
+}
+
+template <class T, bool Acc, int R>
+void dot_cols(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K,
+              std::int64_t N) {
+  constexpr int NC = 4;
+  std::int64_t n = 0;
+  for (; n + NC <= N; n += NC) dot_tile<T, Acc, R, NC>(C + n, ldc, A, lda, W + n * ldw, ldw, K);
+  for (; n < N; ++n) dot_tile<T, Acc, R, 1>(C + n, ldc, A, lda, W + n * ldw, ldw, K);
+}
+
+template <class T, bool Acc>
+void dot_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
+              std::int64_t K, std::int64_t N) {
+  constexpr int R = 4;
+  std::int64_t m = 0;
+  for (; m + R <= M; m += R) dot_cols<T, Acc, R>(C + m * ldc, ldc, A + m * lda, lda, W, ldw, K, N);
+  for (; m < M; ++m) dot_cols<T, Acc, 1>(C + m * ldc, ldc, A + m * lda, lda, W, ldw, K, N);
+}
+
+// C[M, N] = Aᵀ·W for A [K, M] and W [K, N] (row-major, leading dimensions lda, ldw), as the
+// weight gradients need it (K = B·T rows). K is cut into fixed chunks so that a chunk of W
+// stays in L1 while every row tile reads it (a chunk's sum is added to C: the bits depend
+// on the chunk size, a constant, not on the threads); the columns are split over threads.
+template <class T>
+void gemm_at_w(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
+               std::int64_t K, std::int64_t N) {
+  constexpr std::int64_t KC = 128, L = ei::packet_traits<T>::size;
+  const std::int64_t packets = (N + L - 1) / L;
+  parallel_for(packets, std::max<std::int64_t>(1, kPieceWork / std::max<std::int64_t>(M * K * L, 1)),
+               [&](std::int64_t p0, std::int64_t p1) {
+                 const std::int64_t c0 = p0 * L, c1 = std::min(N, p1 * L);
+                 for (std::int64_t k0 = 0; k0 < K; k0 += KC) {
+                   const std::int64_t kn = std::min(KC, K - k0);
+                   if (k0 == 0) step_gemm<T, false, true>(C + c0, ldc, A, lda, W + c0, ldw, M, kn, c1 - c0);
+                   else step_gemm<T, true, true>(C + c0, ldc, A + k0 * lda, lda, W + k0 * ldw + c0, ldw, M, kn, c1 - c0);
+                 }
+               });
+}
+
+// --- the gate math ---------------------------------------------------------------------
 // One row of the forward gate pass over units [u0, u1): a holds the pre-activations
 // (x·W_ih + h·W_hh) and receives the activated gates; cp is c_{t−1} (null: zeros); h_next,
 // when not null, receives a copy of h for the next step's product.
@@ -170,28 +251,42 @@ inline void gate_row(T* a, const T* bias, const T* cp, T* c, T* tc, T* h, T* h_n
   }
 }
 
-// --- the whole-sequence products --------------------------------------------------------
-// Eigen's GEMM, cut into a number of pieces fixed by the problem's size (never by the
-// thread count); the pieces run on the threads with Eigen single-threaded inside. Eigen's
-// own threading would change its blocking, hence the bits, with the thread count.
-// Below kPieceWork multiply-adds there is one piece, which Eigen never splits itself
-// (it needs 2 × 50 000).
-constexpr std::int64_t kPieceWork = 1 << 16;
-
-template <class F> void in_pieces(std::int64_t work, F&& piece) {
-  const int pieces = work >= kPieceWork ? 2 : 1;
-  const int threads = omp_in_parallel() ? 1 : std::min(num_threads(), pieces);
-  if (threads <= 1) {
-    for (int p = 0; p < pieces; ++p) piece(p, pieces);
-    return;
+// One row of the backward gate pass over units [u0, u1) (see lstm_kernels.h for the
+// formulas). dh_rec holds da_{t+1}·W_hhᵀ and dc the cell gradient from step t+1 (both
+// ignored at the last step, where dc starts from dy_c: the final cell's gradient, or zeros
+// when null); dc receives dc_{t−1}. da receives the pre-activation gradients, db adds them.
+template <class T>
+inline void backward_row(const T* a, const T* tc, const T* cp, const T* dy_h, const T* dy_c, const T* dh_rec, T* dc,
+                         T* da, T* db, bool last, std::int64_t H, std::int64_t u0, std::int64_t u1) {
+  using K = Packets<T>;
+  using P = typename K::P;
+  const P one = ei::pset1<P>(T(1));
+  for (std::int64_t j = u0; j < u1; j += K::L) {
+    const std::int64_t m = std::min<std::int64_t>(K::L, u1 - j);
+    const P i = K::load(a + j, m), f = K::load(a + H + j, m), g = K::load(a + 2 * H + j, m), o = K::load(a + 3 * H + j, m);
+    const P t = K::load(tc + j, m);
+    P dh = K::load(dy_h + j, m);
+    if (!last) dh = ei::padd(K::load(dh_rec + j, m), dh);
+    P dcv = ei::pmul(ei::pmul(dh, o), ei::psub(one, ei::pmul(t, t)));
+    if (!last) dcv = ei::padd(K::load(dc + j, m), dcv);
+    else if (dy_c) dcv = ei::padd(K::load(dy_c + j, m), dcv);
+    const P di = ei::pmul(ei::pmul(ei::pmul(dcv, g), i), ei::psub(one, i));
+    const P df = cp ? ei::pmul(ei::pmul(ei::pmul(dcv, K::load(cp + j, m)), f), ei::psub(one, f)) : ei::pset1<P>(T(0));
+    const P dg = ei::pmul(ei::pmul(dcv, i), ei::psub(one, ei::pmul(g, g)));
+    const P dout = ei::pmul(ei::pmul(ei::pmul(dh, t), o), ei::psub(one, o));
+    K::store(dc + j, ei::pmul(dcv, f), m);
+    const P grads[4] = {di, df, dg, dout};
+    for (int q = 0; q < 4; ++q) {
+      K::store(da + q * H + j, grads[q], m);
+      K::store(db + q * H + j, ei::padd(K::load(db + q * H + j, m), grads[q]), m);
+    }
   }
-#pragma omp parallel for num_threads(threads) schedule(static, 1)
-  for (int p = 0; p < pieces; ++p) piece(p, pieces);
 }
 
-// [begin, end) of piece p of n items cut in `pieces`.
-inline std::pair<std::int64_t, std::int64_t> piece_range(std::int64_t n, int p, int pieces) {
-  return {n * p / pieces, n * (p + 1) / pieces};
+// body(r0, r1) over row ranges of [0, rows) split over the threads, for products made with
+// step_gemm (whose bits do not depend on the split); `per_row` is the work of one row.
+template <class F> void parallel_rows(std::int64_t rows, std::int64_t per_row, F&& body) {
+  parallel_for(rows, std::max<std::int64_t>(1, kPieceWork / std::max<std::int64_t>(per_row, 1)), body);
 }
 
 // Below this many multiply-adds per step (B·H·4H per direction) the time loop stays on
@@ -221,11 +316,9 @@ struct Lanes {
   int lanes = 1, per_dir = 1, threads = 1;
   std::int64_t H = 0;
   int dir(int k) const { return k / per_dir; }
-  std::int64_t bound(int r) const {
-    if (r >= per_dir) return H;
-    std::int64_t u = H * r / per_dir;
-    return H >= 32 * per_dir ? u / 16 * 16 : u;  // whole SIMD registers where H allows
-  }
+  // Boundaries fall on whole SIMD packets (16 floats), so every element keeps its place in a
+  // packet at any thread count.
+  std::int64_t bound(int r) const { return r >= per_dir ? H : H * r / per_dir / 16 * 16; }
   std::int64_t unit_begin(int k) const { return bound(k % per_dir); }
   std::int64_t unit_end(int k) const { return bound(k % per_dir + 1); }
 };
@@ -242,7 +335,7 @@ Lanes plan_lanes(const Geometry& g) {
     return p;
   }
   p.per_dir = std::max<int>(1, nt / static_cast<int>(g.D));
-  if (g.H < 2 * p.per_dir) p.per_dir = 1;
+  if (g.H < 32 * p.per_dir) p.per_dir = 1;  // too few units to cut into packets
   p.lanes = static_cast<int>(g.D) * p.per_dir;
   p.threads = p.lanes;
   return p;
@@ -295,14 +388,12 @@ template <class T>
 void forward_impl(const Geometry& g, const T* x, std::span<const LstmDirection> dirs, bool final_cell, T* y, T* gates,
                   T* cells, T* tanh_cells, T* hprev) {
   const std::int64_t B = g.B, H = g.H, G4 = 4 * H, BT = B * g.T;
-  // The input projection of every step, per direction: one GEMM into the gate buffer
-  // (in row pieces).
+  // The input projection of every step, per direction: one product into the gate buffer,
+  // its rows split over the threads.
   for (std::int64_t d = 0; d < g.D; ++d) {
-    ConstMatrixMap<T> W(dirs[d].w_ih.data<T>(), g.In, G4);
-    in_pieces(BT * g.In * G4, [&](int p, int pieces) {
-      auto [r0, r1] = piece_range(BT, p, pieces);
-      Strided<T> A(gates + r0 * g.D * G4 + d * G4, r1 - r0, G4, Stride(g.D * G4));
-      A.noalias() = ConstMatrixMap<T>(x + r0 * g.In, r1 - r0, g.In) * W;
+    const T* w = dirs[d].w_ih.data<T>();
+    parallel_rows(BT, g.In * G4, [&](std::int64_t r0, std::int64_t r1) {
+      step_gemm<T, false>(gates + r0 * g.D * G4 + d * G4, g.D * G4, x + r0 * g.In, g.In, w, G4, r1 - r0, g.In, G4);
     });
   }
   // b_ih + b_hh, added in the gate pass; h0 (or zeros) as the first step's h_prev.
@@ -371,9 +462,13 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
   Tensor db_t = Tensor::zeros({g.D * G4}, dt);
   T *da = da_t.data<T>(), *dc_run = dc_t.data<T>(), *dh_run = dh_t.data<T>(), *db = db_t.data<T>();
   const std::int64_t run_stride = g.D * H;
-  // W_hhᵀ [4H, H] per direction, so that da·W_hhᵀ is the same row-major product as forward's.
+  // Products with W_hhᵀ and W_ihᵀ: with few rows (the one-step cell), dot_gemm on W in place;
+  // with many, transposed copies W_hhᵀ [4H, H], W_ihᵀ [4H, in] made once and the faster
+  // step_gemm (the copies cost about what 64 rows of products save). Chosen by size alone,
+  // never by the thread count.
+  const bool use_dot = BT < 64;
   std::vector<Tensor> w_hh_t(static_cast<std::size_t>(g.D));
-  for (std::int64_t d = 0; d < g.D; ++d) {
+  if (!use_dot) for (std::int64_t d = 0; d < g.D; ++d) {
     w_hh_t[d] = Tensor::empty({G4, H}, dt);
     as_matrix<T>(w_hh_t[d], G4, H) = ConstMatrixMap<T>(dirs[d].w_hh.data<T>(), H, G4).transpose();
   }
@@ -388,57 +483,35 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
     const std::int64_t t_prev = time_of(g, dir.reverse, s - 1), t_next = time_of(g, dir.reverse, s + 1);
     const bool last = s == g.T - 1;
     // dh from the step after: da_{t_next}·W_hhᵀ for this lane's units.
-    if (!last)
-      step_gemm<T, false>(dh_run + d * H + u0, run_stride, da + g.gate_at(0, t_next, d), g.gate_stride(),
-                          w_hh_t[d].data<T>() + u0, H, B, G4, n);
-    T* dbias = db + d * G4;
+    if (!last) {
+      if (use_dot)
+        dot_gemm<T, false>(dh_run + d * H + u0, run_stride, da + g.gate_at(0, t_next, d), g.gate_stride(),
+                           dir.w_hh.data<T>() + u0 * G4, G4, B, G4, n);
+      else
+        step_gemm<T, false>(dh_run + d * H + u0, run_stride, da + g.gate_at(0, t_next, d), g.gate_stride(),
+                            w_hh_t[d].data<T>() + u0, H, B, G4, n);
+    }
     for (std::int64_t b = 0; b < B; ++b) {
-      const T* a = gates + g.gate_at(b, t, d);
-      ConstSegment<T> i(a + u0, n), f(a + H + u0, n), gg(a + 2 * H + u0, n), o(a + 3 * H + u0, n);
-      ConstSegment<T> tc(tanh_cells + g.state_at(b, t, d) + u0, n);
-      Segment<T> dh(dh_run + b * run_stride + d * H + u0, n), dc(dc_run + b * run_stride + d * H + u0, n);
-      ConstSegment<T> dy_h(dy + g.out_at(b, t, d) + u0, n);
-      if (last) dh = dy_h;
-      else dh += dy_h;
-      if (!last) dc += dh * o * (T(1) - tc.square());
-      else if (final_cell) dc = ConstSegment<T>(dy + g.out_at(b, g.T, d) + u0, n) + dh * o * (T(1) - tc.square());
-      else dc = dh * o * (T(1) - tc.square());
-      T* r = da + g.gate_at(b, t, d);
-      Segment<T> di(r + u0, n), df(r + H + u0, n), dg(r + 2 * H + u0, n), dout(r + 3 * H + u0, n);
-      di = dc * gg * i * (T(1) - i);
-      dg = dc * i * (T(1) - gg.square());
-      dout = dh * tc * o * (T(1) - o);
       const T* cp = s > 0 ? cells + g.state_at(b, t_prev, d) : (dir.c0.defined() ? dir.c0.data<T>() + b * H : nullptr);
-      if (cp) df = dc * ConstSegment<T>(cp + u0, n) * f * (T(1) - f);
-      else df.setZero();
-      dc *= f;  // dc_{t−1}
-      for (std::int64_t q = 0; q < 4; ++q) Segment<T>(dbias + q * H + u0, n) += ConstSegment<T>(r + q * H + u0, n);
+      const T* dy_c = last && final_cell ? dy + g.out_at(b, g.T, d) : nullptr;
+      backward_row<T>(gates + g.gate_at(b, t, d), tanh_cells + g.state_at(b, t, d), cp, dy + g.out_at(b, t, d), dy_c,
+                      dh_run + b * run_stride + d * H, dc_run + b * run_stride + d * H, da + g.gate_at(b, t, d),
+                      db + d * G4, last, H, u0, u1);
     }
   });
 
-  // The weight and input gradients: one GEMM each over all steps.
-  ConstMatrixMap<T> X(x, BT, g.In);
+  // The weight and input gradients: one product each over all steps.
   for (std::int64_t d = 0; d < g.D; ++d) {
     const std::array<bool, 6>& want = wanted[d];
     LstmDirectionGrads& out = grads[d];
     const LstmDirection& dir = dirs[d];
-    ConstStrided<T> A(da + d * G4, BT, G4, Stride(g.D * G4));
     if (want[0]) {
       out.w_ih = Tensor::empty({g.In, G4}, dt);
-      MatrixMap<T> W = as_matrix<T>(out.w_ih, g.In, G4);
-      in_pieces(BT * g.In * G4, [&](int p, int pieces) {
-        auto [c0, c1] = piece_range(G4, p, pieces);
-        W.middleCols(c0, c1 - c0).noalias() = X.transpose() * A.middleCols(c0, c1 - c0);
-      });
+      gemm_at_w<T>(out.w_ih.data<T>(), G4, x, g.In, da + d * G4, g.D * G4, g.In, BT, G4);
     }
     if (want[1]) {
       out.w_hh = Tensor::empty({H, G4}, dt);
-      MatrixMap<T> W = as_matrix<T>(out.w_hh, H, G4);
-      ConstStrided<T> Hp(hprev + d * H, BT, H, Stride(g.D * H));
-      in_pieces(BT * H * G4, [&](int p, int pieces) {
-        auto [c0, c1] = piece_range(G4, p, pieces);
-        W.middleCols(c0, c1 - c0).noalias() = Hp.transpose() * A.middleCols(c0, c1 - c0);
-      });
+      gemm_at_w<T>(out.w_hh.data<T>(), G4, hprev + d * H, g.D * H, da + d * G4, g.D * G4, H, BT, G4);
     }
     if (want[2] || want[3]) {
       Tensor bias_grad = db_t.narrow_rows(d * G4, (d + 1) * G4);
@@ -454,7 +527,9 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
     if (want[4]) {
       const std::int64_t t0 = time_of(g, dir.reverse, 0);
       out.h0 = Tensor::empty({B, H}, dt);
-      step_gemm<T, false>(out.h0.data<T>(), H, da + g.gate_at(0, t0, d), g.gate_stride(), w_hh_t[d].data<T>(), H, B, G4, H);
+      const T* a0 = da + g.gate_at(0, t0, d);
+      if (use_dot) dot_gemm<T, false>(out.h0.data<T>(), H, a0, g.gate_stride(), dir.w_hh.data<T>(), G4, B, G4, H);
+      else step_gemm<T, false>(out.h0.data<T>(), H, a0, g.gate_stride(), w_hh_t[d].data<T>(), H, B, G4, H);
     }
     if (want[5]) {
       out.c0 = Tensor::empty({B, H}, dt);
@@ -462,15 +537,27 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
       for (std::int64_t b = 0; b < B; ++b) std::copy_n(dc_run + b * run_stride + d * H, H, c0 + b * H);
     }
   }
-  if (dx) {
-    in_pieces(BT * g.D * G4 * g.In, [&](int p, int pieces) {
-      auto [r0, r1] = piece_range(BT, p, pieces);
-      MatrixMap<T> DX(dx + r0 * g.In, r1 - r0, g.In);
+  if (dx && use_dot) {
+    // dx = Σ_d da_d·W_ih,dᵀ.
+    parallel_rows(BT, g.D * G4 * g.In, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t d = 0; d < g.D; ++d) {
-        ConstStrided<T> A(da + r0 * g.D * G4 + d * G4, r1 - r0, G4, Stride(g.D * G4));
-        auto W = ConstMatrixMap<T>(dirs[d].w_ih.data<T>(), g.In, G4).transpose();
-        if (d == 0) DX.noalias() = A * W;
-        else DX.noalias() += A * W;
+        const T* a = da + r0 * g.D * G4 + d * G4;
+        if (d == 0) dot_gemm<T, false>(dx + r0 * g.In, g.In, a, g.D * G4, dirs[d].w_ih.data<T>(), G4, r1 - r0, G4, g.In);
+        else dot_gemm<T, true>(dx + r0 * g.In, g.In, a, g.D * G4, dirs[d].w_ih.data<T>(), G4, r1 - r0, G4, g.In);
+      }
+    });
+  } else if (dx) {
+    // dx = Σ_d da_d·W_ih,dᵀ, with W_ih,dᵀ [4H, in] made once.
+    std::vector<Tensor> w_ih_t(static_cast<std::size_t>(g.D));
+    for (std::int64_t d = 0; d < g.D; ++d) {
+      w_ih_t[d] = Tensor::empty({G4, g.In}, dt);
+      as_matrix<T>(w_ih_t[d], G4, g.In) = ConstMatrixMap<T>(dirs[d].w_ih.data<T>(), g.In, G4).transpose();
+    }
+    parallel_rows(BT, g.D * G4 * g.In, [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t d = 0; d < g.D; ++d) {
+        const T* a = da + r0 * g.D * G4 + d * G4;
+        if (d == 0) step_gemm<T, false>(dx + r0 * g.In, g.In, a, g.D * G4, w_ih_t[d].data<T>(), g.In, r1 - r0, G4, g.In);
+        else step_gemm<T, true>(dx + r0 * g.In, g.In, a, g.D * G4, w_ih_t[d].data<T>(), g.In, r1 - r0, G4, g.In);
       }
     });
   }
@@ -568,7 +655,8 @@ Var lstm_cell_fused(const Var& x, const Var& h, const Var& c, const Var& w_ih, c
   // One step of the sequence kernel: x as [B, 1, in], the new cell state in slot T = 1,
   // so that the output [B, 2, H] is [h' | c'] row by row, i.e. [B, 2H].
   const Shape x_shape{B, 1, x.size(1)}, y_shape{B, 2, H};
-  const LstmDirection dirs[1] = {{w_ih.value(), w_hh.value(), b_ih.value(), b_hh.value(), value_or_none(h), value_or_none(c), false}};
+  const LstmDirection dirs[1] = {
+      {w_ih.value(), w_hh.value(), b_ih.value(), b_hh.value(), value_or_none(h), value_or_none(c), false}};
   auto saved = std::make_shared<LstmSaved>();
   Tensor y = lstm_sequence_forward(x.value().reshape(x_shape), dirs, true, *saved).reshape({B, 2 * H});
   return record_first_order("lstm_cell_fused", std::move(y), {x, w_ih, w_hh, b_ih, b_hh, h, c},

@@ -15,18 +15,23 @@
 //   dx = da·W_ihᵀ,  dW_ih = xᵀ·da,  dW_hh = h_prevᵀ·da,  db_ih = db_hh = Σ_rows da
 //
 // How it is fast:
-// - The input projection of all T steps is ONE GEMM ([B·T, in]·[in, 4H]); a step only adds
-//   h_{t−1}·W_hh and runs the gate math in one pass over its rows.
-// - Backward keeps da for every step in one buffer, so dx, dW_ih and dW_hh are one GEMM each
-//   over all steps; per step only da_t·W_hhᵀ remains.
-// - Everything is batch-major, as the public API ([B, T, C]): step t's rows are strided maps
-//   into the [B, T, ·] buffers (GEMMs read and write leading dimensions, nothing is copied
-//   to or from time-major).
+// - The input projection of all T steps is ONE product ([B·T, in]·[in, 4H]); a step only
+//   adds h_{t−1}·W_hh and runs the gate math in one pass over its rows (on SIMD packets).
+// - Backward keeps da for every step in one buffer, so dx, dW_ih and dW_hh are one product
+//   each over all steps; per step only da_t·W_hhᵀ remains, and Σ da (the bias gradient) is
+//   summed while da_t is in cache.
+// - The products are small register-tiled kernels of the .cpp: no packing, no zero-fill,
+//   and the same bits however the work is split.
+// - Everything is batch-major, as the public API ([B, T, C]): step t's rows are read and
+//   written with the stride of the [B, T, ·] buffers, nothing is copied to or from time-major.
 // - With two threads the time loop runs in one parallel region: each thread owns a range
 //   of hidden units (or, bidirectional, a direction) — its gate columns, its cells, its
 //   outputs — and the threads meet at one barrier per step. No float is reduced across
-//   threads, so 1 and 2 threads give the same bits.
+//   threads, so 1 and 2 threads give the same bits (tested).
 // - The reverse direction walks time backwards inside the kernel: no reversed copies.
+//
+// Saved for backward (LstmSaved): the activated gates, c_t, tanh(c_t) and the h_{t−1} each
+// step read; the inputs come from the node itself. Nothing else.
 #include <array>
 #include <span>
 #include <vector>

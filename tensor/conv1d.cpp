@@ -1,16 +1,16 @@
 #include "tensor/conv1d.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "tensor/eigen_map.h"
-#include "tensor/ops_shape.h"
 #include "tensor/parallel.h"
 
 namespace mograd {
 namespace {
 
 struct ConvDims {
-  std::int64_t batch, length, padded, out_length, cin, cout, kernel;
+  std::int64_t batch, length, out_length, cin, cout, kernel;
 };
 
 void check_geometry(const Conv1dGeometry& g) {
@@ -26,19 +26,180 @@ ConvDims dims_of(const Shape& x, const Shape& w, const Conv1dGeometry& g) {
   std::int64_t out = conv1d_output_length(x[1], w[0], g);
   if (out < 1)
     fail("[conv1d] input {} is too short for kernel {} with padding {} and dilation {}", x.str(), w[0], g.padding, g.dilation);
-  return {x[0], x[1], x[1] + 2 * g.padding, out, x[2], w[2], w[0]};
+  return {x[0], x[1], out, x[2], w[2], w[0]};
 }
 
-Tensor padded(const Tensor& x, std::int64_t padding) { return padding ? pad(x, 1, padding, padding) : x; }
+// ---- Work decomposition -------------------------------------------------------------------
+//
+// Every GEMM below covers a block of output frames of one sequence, and blocks are cut from
+// the shapes alone. So each output value is computed by the same GEMMs, in the same order,
+// at any thread count: results are bit-identical at 1 and 2 threads.
 
-// Batches in parallel with single-threaded GEMMs when there are enough of them and enough
-// work to pay for waking the team (tiny convolutions stay on one thread); otherwise one at a
-// time with Eigen's threaded GEMM. `work` is the multiply-adds of one sequence.
-template <class Body> void for_each_batch(std::int64_t batch, std::int64_t work, Body body) {
-  constexpr std::int64_t kMinParallelWork = 1 << 18;
-  std::int64_t grain = batch * work < kMinParallelWork ? batch + 1 : num_threads();
-  parallel_for(batch, grain, [&](std::int64_t b, std::int64_t e) {
-    for (std::int64_t i = b; i < e; ++i) body(i);
+// At most this many output frames per GEMM: long sequences (or a batch of one) still give
+// the team several blocks, and the GEMM's inner dimension over frames (weight grad) stays
+// below Eigen's inner blocking size, so Eigen never splits it.
+constexpr std::int64_t kFrameBlock = 256;
+// Eigen threads a GEMM only above 2 × 50000 multiply-adds (its kMinTaskSize). Below that
+// much work in total we stay serial, and every GEMM is then single-threaded. Above it we
+// always run inside our own team, even for a single block, because inside a parallel
+// region Eigen's GEMMs are single-threaded: a threaded Eigen GEMM blocks its inner
+// dimension differently (at most 320) and would round differently from one thread.
+constexpr std::int64_t kMinParallelWork = 100000;
+// Frames whose window hangs over an end of the sequence are copied (im2col) this many at a
+// time into a small scratch buffer; there are about padding / stride of them at each end.
+constexpr std::int64_t kBoundaryRows = 32;
+// The weight gradient sums over every block of the batch: in this many fixed chunks (one
+// partial sum each, added in chunk order), so the summation order does not depend on the
+// thread count. 8 keeps 1, 2, 4 or 8 threads balanced.
+constexpr std::int64_t kWeightGradChunks = 8;
+
+// Output frames [begin, end) of sequence `seq`.
+struct Block {
+  std::int64_t seq, begin, end;
+};
+
+// `batch` sequences of `frames` output frames, each cut into equal blocks of at most
+// kFrameBlock frames.
+struct Blocks {
+  std::int64_t frames, per_seq, count;
+  Blocks(std::int64_t batch, std::int64_t frames)
+      : frames(frames), per_seq((frames + kFrameBlock - 1) / kFrameBlock), count(batch * per_seq) {}
+  Block operator[](std::int64_t i) const {
+    std::int64_t j = i % per_seq;
+    return {i / per_seq, frames * j / per_seq, frames * (j + 1) / per_seq};
+  }
+};
+
+// body(begin, end) over tasks [0, n), whose total is `work` multiply-adds (see kMinParallelWork).
+template <class Body> void run_tasks(std::int64_t n, std::int64_t work, Body body) {
+  parallel_for(n, work < kMinParallelWork ? n + 1 : 1, body);
+}
+
+// ---- Windows ------------------------------------------------------------------------------
+
+// How the output frames of a convolution see one channels-last sequence x [length, channels]:
+// the window of output frame t has `kernel` taps `dilation` frames apart, the first at frame
+// t·stride − offset, and frames outside [0, length) read as zeros. With offset = padding
+// this is the zero-padded input without a padded copy (a negative offset crops).
+struct Window {
+  std::int64_t length, channels, kernel, stride, dilation, offset;
+
+  std::int64_t first(std::int64_t t) const { return t * stride - offset; }
+  std::int64_t width() const { return kernel * channels; }
+
+  // The output frames within [t0, t1) whose taps all lie inside the sequence: [lo, hi).
+  std::pair<std::int64_t, std::int64_t> inside(std::int64_t t0, std::int64_t t1) const {
+    std::int64_t lo = offset > 0 ? (offset + stride - 1) / stride : 0;
+    std::int64_t last = length - 1 - (kernel - 1) * dilation + offset;  // largest first(t) that fits
+    std::int64_t hi = last < 0 ? 0 : last / stride + 1;
+    lo = std::clamp(lo, t0, t1);
+    return {lo, std::clamp(hi, lo, t1)};
+  }
+
+  // im2col of output frames [t0, t1): one row of width() values per frame.
+  template <class T> void copy(const T* x, std::int64_t t0, std::int64_t t1, T* cols) const {
+    for (std::int64_t t = t0; t < t1; ++t)
+      for (std::int64_t k = 0; k < kernel; ++k) {
+        std::int64_t f = first(t) + k * dilation;
+        T* dst = cols + (t - t0) * width() + k * channels;
+        if (f >= 0 && f < length) std::memcpy(dst, x + f * channels, sizeof(T) * channels);
+        else std::fill_n(dst, channels, T(0));
+      }
+  }
+};
+
+// Hands the window matrix of output frames [t0, t1) of one sequence (row t: the window of
+// frame t) to product(P, t, c) in pieces: P is a strided map of its rows [t, t + P.rows())
+// and columns [c, c + P.cols()). Frames whose window lies inside the sequence are read in
+// place (row t of the map starts stride·channels after row t − 1; with dilation 1 a window
+// is one contiguous run, otherwise each tap is its own piece). The few frames at the ends
+// are copied with their zeros into `scratch` (kBoundaryRows × width) first.
+template <class T, class Product>
+void for_window_pieces(const T* x, const Window& v, std::int64_t t0, std::int64_t t1, T* scratch, Product product) {
+  auto [lo, hi] = v.inside(t0, t1);
+  if (lo < hi) {
+    const T* start = x + v.first(lo) * v.channels;
+    Eigen::OuterStride<> step(v.stride * v.channels);
+    if (v.dilation == 1) {
+      product(ConstStridedMatrixMap<T>(start, hi - lo, v.width(), step), lo, 0);
+    } else {
+      for (std::int64_t k = 0; k < v.kernel; ++k)
+        product(ConstStridedMatrixMap<T>(start + k * v.dilation * v.channels, hi - lo, v.channels, step), lo,
+                k * v.channels);
+    }
+  }
+  auto copied = [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t t = begin; t < end; t += kBoundaryRows) {
+      std::int64_t n = std::min(kBoundaryRows, end - t);
+      v.copy(x, t, t + n, scratch);
+      product(ConstStridedMatrixMap<T>(scratch, n, v.width(), Eigen::OuterStride<>(v.width())), t, 0);
+    }
+  };
+  copied(t0, lo);
+  copied(hi, t1);
+}
+
+// y[s, t, :] = bias + Σ_k x_s[window tap k of frame t] · w[k]  for `batch` sequences x_s read
+// through `v`, with w [K·C, cout] and y [batch, out_length, cout]; bias may be null.
+// Both the forward pass and (for stride 1) the input gradient are this.
+template <class T>
+void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std::int64_t cout, const T* bias, T* y,
+               std::int64_t out_length) {
+  Blocks blocks(batch, out_length);
+  ConstMatrixMap<T> W(w, v.width(), cout);
+  run_tasks(blocks.count, batch * out_length * v.width() * cout, [&](std::int64_t b, std::int64_t e) {
+    Tensor scratch = Tensor::empty(Shape{kBoundaryRows, v.width()}, dtype_of<T>());
+    for (std::int64_t i = b; i < e; ++i) {
+      Block blk = blocks[i];
+      MatrixMap<T> Y(y + blk.seq * out_length * cout, out_length, cout);
+      // Start from the bias and let the GEMMs add to it: a GEMM's `=` zeroes its output
+      // first anyway, so this costs no extra pass.
+      auto rows = Y.middleRows(blk.begin, blk.end - blk.begin);
+      if (bias) rows.rowwise() = Eigen::Map<const Eigen::Matrix<T, 1, Eigen::Dynamic>>(bias, cout);
+      else rows.setZero();
+      for_window_pieces(x + blk.seq * v.length * v.channels, v, blk.begin, blk.end, scratch.data<T>(),
+                        [&](const auto& P, std::int64_t t, std::int64_t c) {
+                          Y.middleRows(t, P.rows()).noalias() += P * W.middleRows(c, P.cols());
+                        });
+    }
+  });
+}
+
+// w [K, Cin, Cout] flipped in time with each tap transposed: [K, Cout, Cin], tap k = w[K−1−k]ᵀ.
+Tensor flipped_transposed(const Tensor& w) {
+  const std::int64_t kernel = w.shape()[0], cin = w.shape()[1], cout = w.shape()[2];
+  Tensor wf = Tensor::empty(Shape{kernel, cout, cin}, w.dtype());
+  dispatch(w.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    for (std::int64_t k = 0; k < kernel; ++k)
+      MatrixMap<T>(wf.data<T>() + k * cout * cin, cout, cin) =
+          ConstMatrixMap<T>(w.data<T>() + (kernel - 1 - k) * cin * cout, cin, cout).transpose();
+  });
+  return wf;
+}
+
+// The input gradient for any geometry: each output frame's gradient, spread over its window
+// (gy · Wᵀ), scatter-added into place. Sequences in parallel: their gradients do not overlap.
+template <class T> void input_grad_scatter(const T* gy, const T* w, const ConvDims& d, const Window& v, T* gx) {
+  ConstMatrixMap<T> W(w, v.width(), d.cout);
+  run_tasks(d.batch, d.batch * d.out_length * v.width() * d.cout, [&](std::int64_t b, std::int64_t e) {
+    const std::int64_t rows = std::min(kFrameBlock, d.out_length);
+    Tensor cols = Tensor::empty(Shape{rows, v.width()}, dtype_of<T>());
+    for (std::int64_t s = b; s < e; ++s) {
+      T* gxs = gx + s * d.length * d.cin;
+      std::fill_n(gxs, d.length * d.cin, T(0));
+      for (std::int64_t t0 = 0; t0 < d.out_length; t0 += rows) {
+        const std::int64_t n = std::min(rows, d.out_length - t0);
+        MatrixMap<T> C(cols.data<T>(), n, v.width());
+        C.noalias() = ConstMatrixMap<T>(gy + (s * d.out_length + t0) * d.cout, n, d.cout) * W.transpose();
+        for (std::int64_t t = t0; t < t0 + n; ++t)
+          for (std::int64_t k = 0; k < d.kernel; ++k) {
+            std::int64_t f = v.first(t) + k * v.dilation;
+            if (f >= 0 && f < d.length)
+              Segment<T>(gxs + f * d.cin, d.cin) += ConstSegment<T>(C.data() + (t - t0) * v.width() + k * d.cin, d.cin);
+          }
+      }
+    }
   });
 }
 
@@ -56,30 +217,12 @@ Tensor conv1d_forward(const Tensor& x, const Tensor& w, const Tensor& bias, cons
   if (bias.defined() && !(bias.shape() == Shape{d.cout}))
     fail("[conv1d] bias must be [{}], got {}", d.cout, bias.shape().str());
   if (bias.defined()) check_same_dtype(x, bias, "conv1d");
-  Tensor xp = padded(x, g.padding);
   Tensor y = Tensor::empty(Shape{d.batch, d.out_length, d.cout}, x.dtype());
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
-    const T* xs = xp.data<T>();
-    const T* ws = w.data<T>();
-    T* ys = y.data<T>();
-    for_each_batch(d.batch, d.out_length * d.kernel * d.cin * d.cout, [&](std::int64_t b) {
-      const T* xb = xs + b * d.padded * d.cin;
-      MatrixMap<T> Y(ys + b * d.out_length * d.cout, d.out_length, d.cout);
-      Eigen::OuterStride<> row_step(g.stride * d.cin);
-      if (g.dilation == 1) {
-        // Row t of this map is the K·Cin window of output frame t.
-        ConstStridedMatrixMap<T> windows(xb, d.out_length, d.kernel * d.cin, row_step);
-        Y.noalias() = windows * ConstMatrixMap<T>(ws, d.kernel * d.cin, d.cout);
-      } else {
-        Y.setZero();
-        for (std::int64_t k = 0; k < d.kernel; ++k) {
-          ConstStridedMatrixMap<T> tap(xb + k * g.dilation * d.cin, d.out_length, d.cin, row_step);
-          Y.noalias() += tap * ConstMatrixMap<T>(ws + k * d.cin * d.cout, d.cin, d.cout);
-        }
-      }
-      if (bias.defined()) Y.rowwise() += Eigen::Map<const Eigen::Matrix<T, 1, Eigen::Dynamic>>(bias.data<T>(), d.cout);
-    });
+    const Window v{d.length, d.cin, d.kernel, g.stride, g.dilation, g.padding};
+    correlate(x.data<T>(), d.batch, v, w.data<T>(), d.cout, bias.defined() ? bias.data<T>() : nullptr, y.data<T>(),
+              d.out_length);
   });
   return y;
 }
@@ -91,25 +234,26 @@ Tensor conv1d_input_grad(const Tensor& gy, const Tensor& w, std::int64_t length,
   ConvDims d = dims_of(Shape{gy.shape()[0], length, w.shape()[1]}, w.shape(), g);
   if (gy.shape()[1] != d.out_length)
     fail("[conv1d_input_grad] gradient {} has {} frames, the convolution gives {}", gy.shape().str(), gy.shape()[1], d.out_length);
-  Tensor gxp = Tensor::zeros(Shape{d.batch, d.padded, d.cin}, gy.dtype());
+  Tensor gx = Tensor::empty(Shape{d.batch, d.length, d.cin}, gy.dtype());
+  if (g.stride == 1) {
+    // With stride 1 the input gradient is itself a correlation, of gy with the kernel
+    // flipped in time and transposed per tap:
+    //   gx[s] = Σ_k gy[s + k·dilation − q] · w[K−1−k]ᵀ,   q = (K−1)·dilation − padding,
+    // with gy zero outside its frames: the forward GEMM on gy, no scatter.
+    Tensor wf = flipped_transposed(w);
+    dispatch(gy.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const Window v{d.out_length, d.cout, d.kernel, 1, g.dilation, (d.kernel - 1) * g.dilation - g.padding};
+      correlate(gy.data<T>(), d.batch, v, wf.data<T>(), d.cin, static_cast<const T*>(nullptr), gx.data<T>(), d.length);
+    });
+    return gx;
+  }
   dispatch(gy.dtype(), [&](auto tag) {
     using T = decltype(tag);
-    ConstMatrixMap<T> W(w.data<T>(), d.kernel * d.cin, d.cout);
-    const T* gs = gy.data<T>();
-    T* gx = gxp.data<T>();
-    const std::int64_t window = d.kernel * d.cin;
-    for_each_batch(d.batch, d.out_length * d.kernel * d.cin * d.cout, [&](std::int64_t b) {
-      // Each output frame's gradient, spread back over its window, then added into place.
-      RowMatrix<T> cols = ConstMatrixMap<T>(gs + b * d.out_length * d.cout, d.out_length, d.cout) * W.transpose();
-      T* gxb = gx + b * d.padded * d.cin;
-      for (std::int64_t t = 0; t < d.out_length; ++t)
-        for (std::int64_t k = 0; k < d.kernel; ++k) {
-          Segment<T>(gxb + (t * g.stride + k * g.dilation) * d.cin, d.cin) +=
-              ConstSegment<T>(cols.data() + t * window + k * d.cin, d.cin);
-        }
-    });
+    const Window v{d.length, d.cin, d.kernel, g.stride, g.dilation, g.padding};
+    input_grad_scatter(gy.data<T>(), w.data<T>(), d, v, gx.data<T>());
   });
-  return g.padding ? slice(gxp, 1, g.padding, g.padding + length) : gxp;
+  return gx;
 }
 
 Tensor conv1d_weight_grad(const Tensor& x, const Tensor& gy, std::int64_t kernel, const Conv1dGeometry& g) {
@@ -119,26 +263,36 @@ Tensor conv1d_weight_grad(const Tensor& x, const Tensor& gy, std::int64_t kernel
   ConvDims d = dims_of(x.shape(), Shape{kernel, x.shape()[2], gy.shape()[2]}, g);
   if (gy.shape()[1] != d.out_length)
     fail("[conv1d_weight_grad] gradient {} has {} frames, the convolution gives {}", gy.shape().str(), gy.shape()[1], d.out_length);
-  Tensor xp = padded(x, g.padding);
-  const std::int64_t window = d.kernel * d.cin, rows = d.batch * d.out_length;
-  // im2col: one row per output frame of every sequence, so that the whole batch is one GEMM
-  // with a long inner dimension (and a summation order fixed by the shapes).
-  Tensor cols = Tensor::empty(Shape{rows, window}, x.dtype());
+  const Window v{d.length, d.cin, d.kernel, g.stride, g.dilation, g.padding};
+  const std::int64_t width = v.width(), work = d.batch * d.out_length * width * d.cout;
+  Blocks blocks(d.batch, d.out_length);
+  const std::int64_t chunks = work < kMinParallelWork ? 1 : std::min(kWeightGradChunks, blocks.count);
+  // Each chunk's sum is column-major [K·Cin, Cout]: Eigen's GEMM then runs its long
+  // register-blocked dimension over K·Cin rather than Cout (and no im2col copy is needed,
+  // the windows are read in place as in the forward pass).
+  Tensor partial = Tensor::empty(Shape{chunks, width, d.cout}, x.dtype());
   Tensor gw = Tensor::empty(Shape{d.kernel, d.cin, d.cout}, x.dtype());
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
-    const T* xs = xp.data<T>();
-    T* cs = cols.data<T>();
-    parallel_for(rows, 256, [&](std::int64_t s, std::int64_t e) {
-      for (std::int64_t r = s; r < e; ++r) {
-        std::int64_t b = r / d.out_length, t = r % d.out_length;
-        const T* xb = xs + b * d.padded * d.cin;
-        for (std::int64_t k = 0; k < d.kernel; ++k)
-          std::memcpy(cs + r * window + k * d.cin, xb + (t * g.stride + k * g.dilation) * d.cin, sizeof(T) * d.cin);
+    using ColMatrixMap = Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>>;
+    run_tasks(chunks, work, [&](std::int64_t cb, std::int64_t ce) {
+      Tensor scratch = Tensor::empty(Shape{kBoundaryRows, width}, x.dtype());
+      for (std::int64_t c = cb; c < ce; ++c) {
+        ColMatrixMap acc(partial.data<T>() + c * width * d.cout, width, d.cout);
+        acc.setZero();
+        for (std::int64_t i = blocks.count * c / chunks; i < blocks.count * (c + 1) / chunks; ++i) {
+          Block blk = blocks[i];
+          ConstMatrixMap<T> G(gy.data<T>() + blk.seq * d.out_length * d.cout, d.out_length, d.cout);
+          for_window_pieces(x.data<T>() + blk.seq * d.length * d.cin, v, blk.begin, blk.end, scratch.data<T>(),
+                            [&](const auto& P, std::int64_t t, std::int64_t col) {
+                              acc.middleRows(col, P.cols()).noalias() += P.transpose() * G.middleRows(t, P.rows());
+                            });
+        }
       }
     });
-    MatrixMap<T>(gw.data<T>(), window, d.cout).noalias() =
-        ConstMatrixMap<T>(cs, rows, window).transpose() * ConstMatrixMap<T>(gy.data<T>(), rows, d.cout);
+    MatrixMap<T> GW(gw.data<T>(), width, d.cout);
+    GW = ColMatrixMap(partial.data<T>(), width, d.cout);
+    for (std::int64_t c = 1; c < chunks; ++c) GW += ColMatrixMap(partial.data<T>() + c * width * d.cout, width, d.cout);
   });
   return gw;
 }

@@ -265,15 +265,18 @@ INSTANTIATE_TEST_SUITE_P(
                       StackCase{"residual_everywhere", 2, 6, 5, 5, 3, false, true, 0.0},
                       StackCase{"bidirectional", 2, 5, 3, 4, 2, true, true, 0.3},
                       StackCase{"one_step", 2, 1, 3, 4, 2, true, false, 0.0},
-                      // Above the size where the time loop splits over threads (when there are two).
-                      StackCase{"threaded_split", 4, 6, 16, 80, 1, false, false, 0.0},
-                      StackCase{"threaded_bidirectional", 4, 6, 16, 64, 2, true, false, 0.0}),
+                      // Above the size where the time loop splits over threads (when there are two)
+                      // and where backward uses transposed weight copies (B·T ≥ 64).
+                      StackCase{"threaded_split", 4, 16, 16, 80, 1, false, false, 0.0},
+                      StackCase{"threaded_bidirectional", 4, 16, 16, 64, 2, true, true, 0.3}),
     [](const ::testing::TestParamInfo<StackCase>& info) { return std::string(info.param.name); });
 
 TEST(Lstm, SameBitsAtOneAndTwoThreads) {
-  for (bool bidirectional : {false, true}) {
+  // H = 72 splits its units 32 + 40 between two threads: a range that is not a whole
+  // number of SIMD packets.
+  for (auto [bidirectional, hidden] : {std::pair{false, 64}, std::pair{true, 64}, std::pair{false, 72}}) {
     Generator g(6);
-    LSTM lstm(32, 64, g, {.num_layers = 2, .bidirectional = bidirectional});
+    LSTM lstm(32, hidden, g, {.num_layers = 2, .bidirectional = bidirectional});
     Var x = leaf(randn(g, {16, 12, 32}, 1.0, Dtype::f32));
     std::vector<std::string> names;
     std::vector<Var> leaves = leaves_of(lstm, names, {x}, {"x"});
@@ -283,7 +286,7 @@ TEST(Lstm, SameBitsAtOneAndTwoThreads) {
     set_num_threads(2);
     Outcome two = evaluate([&] { return lstm(x); }, leaves);
     set_num_threads(before);
-    SCOPED_TRACE(bidirectional ? "bidirectional" : "unidirectional");
+    SCOPED_TRACE(std::string(bidirectional ? "bidirectional" : "unidirectional") + " H " + std::to_string(hidden));
     expect_bitwise(one, two);
   }
 }
