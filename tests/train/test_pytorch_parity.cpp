@@ -10,6 +10,7 @@
 #include "layers/batch_norm.h"
 #include "layers/conv.h"
 #include "layers/linear.h"
+#include "layers/lstm.h"
 #include "layers/losses.h"
 #include "layers/spectral_norm.h"
 #include "tensor/ops_elementwise.h"
@@ -22,7 +23,7 @@ constexpr Dtype f64 = Dtype::f64;
 constexpr double kTolerance = 1e-10;
 
 class PyTorchParity : public ::testing::Test {
- protected:
+ public:
   static h5::File& file() {
     static h5::File f = h5::File::open(MOGRAD_PARITY_FILE);
     return f;
@@ -38,6 +39,33 @@ class PyTorchParity : public ::testing::Test {
     m.state_dict().at(entry).copy_from(ref(group, name));
   }
 };
+
+// A 2-layer LSTM (or BiLSTM) with PyTorch's weights, through both implementations.
+void check_lstm(const std::string& group, bool bidirectional, LSTMImpl impl) {
+  Generator g(1);
+  LSTM lstm(4, 5, g, {.num_layers = 2, .bidirectional = bidirectional, .impl = impl, .dtype = f64});
+  for (int layer = 0; layer < 2; ++layer)
+    for (int d = 0; d < (bidirectional ? 2 : 1); ++d) {
+      std::string ours = std::to_string(layer) + (d ? "_reverse" : ""), theirs = "layer" + std::to_string(layer) + (d ? "_reverse" : "_forward");
+      for (const char* w : {"w_ih", "w_hh", "b_ih", "b_hh"}) PyTorchParity::set(lstm, ours + "." + w, group, theirs + "/" + w);
+    }
+  Var x(PyTorchParity::ref(group, "x"), true);
+  Var y = lstm(x);
+  backward(y, Var(PyTorchParity::ref(group, "grad_output")));
+  PyTorchParity::expect_matches(y.value(), group, "y");
+  PyTorchParity::expect_matches(x.grad().value(), group, "grad_x");
+  for (auto& [name, p] : lstm.named_parameters()) {
+    std::string layer = name.substr(0, name.find('.')), w = name.substr(name.find('.') + 1);
+    bool reverse = layer.find("_reverse") != std::string::npos;
+    std::string theirs = "layer" + layer.substr(0, 1) + (reverse ? "_reverse" : "_forward") + "/grad_" + w;
+    PyTorchParity::expect_matches(p.grad().value(), group, theirs);
+  }
+}
+
+TEST_F(PyTorchParity, LSTMFused) { check_lstm("lstm", false, LSTMImpl::fused); }
+TEST_F(PyTorchParity, LSTMComposite) { check_lstm("lstm", false, LSTMImpl::composite); }
+TEST_F(PyTorchParity, BiLSTMFused) { check_lstm("bilstm", true, LSTMImpl::fused); }
+TEST_F(PyTorchParity, BiLSTMComposite) { check_lstm("bilstm", true, LSTMImpl::composite); }
 
 TEST_F(PyTorchParity, Conv1D) {
   Generator g(1);
