@@ -5,20 +5,15 @@
 #include "autograd/ops.h"
 #include "autograd/record.h"
 #include "tensor/ops_elementwise.h"
+#include "tests/support/test_support.h"
 
 namespace mograd {
 namespace {
 
-Var leaf(std::initializer_list<double> v, Shape s) { return Var(Tensor::from(v, s, Dtype::f64), true); }
+using test::error_of;
+using test::random_tensor;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+Var leaf(std::initializer_list<double> v, Shape s) { return Var(Tensor::from(v, s, Dtype::f64), true); }
 
 TEST(Backward, SumsTheGradientsOfAVarUsedTwice) {
   Var x = leaf({1.0, -2.0, 3.0}, {3});

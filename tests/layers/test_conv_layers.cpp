@@ -14,28 +14,15 @@
 #include "layers/pooling.h"
 #include "layers/sequential.h"
 #include "tensor/conv1d.h"
+#include "tests/support/test_support.h"
 
 namespace mograd {
 namespace {
 
+using test::error_of;
+using test::random_tensor;
+
 constexpr Dtype f64 = Dtype::f64;
-
-Tensor random_tensor(const Shape& shape, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<double> v(static_cast<std::size_t>(shape.numel()));
-  for (double& x : v) x = u(rng);
-  return Tensor::from(v, shape, f64);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 void expect_close(const Tensor& got, const std::vector<double>& want, double tol = 1e-12) {
   std::vector<double> g = got.to_vector();

@@ -14,9 +14,13 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_shape.h"
 #include "tensor/parallel.h"
+#include "tests/support/test_support.h"
 
 namespace mograd {
 namespace {
+
+using test::error_of;
+using test::random_tensor;
 
 constexpr Dtype f64 = Dtype::f64;
 
@@ -26,15 +30,6 @@ Tensor randn(Generator& g, const Shape& s, double scale = 1.0, Dtype dt = f64) {
 Var leaf(Tensor t) { return Var(std::move(t), true); }
 
 double sigmoid_d(double v) { return 1.0 / (1.0 + std::exp(-v)); }
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 // Values and gradients of one run: out, then d<out, probe>/d(leaf) for every leaf.
 struct Outcome {
@@ -176,7 +171,7 @@ TEST(LstmCell, SecondOrderThroughTheFusedCellNamesTheOp) {
   Var x = leaf(randn(g, {2, 3}));
   LSTMState s = cell(x);
   Var gx = grad({sum(square(s.h))}, {x}, {}, {.create_graph = true})[0];
-  std::string msg = message_of([&] { grad({sum(square(gx))}, {x}); });
+  std::string msg = error_of([&] { grad({sum(square(gx))}, {x}); });
   EXPECT_NE(msg.find("lstm_cell_fused"), std::string::npos) << msg;
   EXPECT_NE(msg.find("first-order"), std::string::npos) << msg;
   // The composite cell is the route for gradients of gradients.
@@ -189,11 +184,11 @@ TEST(LstmCell, SecondOrderThroughTheFusedCellNamesTheOp) {
 TEST(LstmCell, ShapeErrorsNameTheLayerAndTheShapes) {
   Generator g(1);
   LSTMCell cell(3, 4, g);
-  std::string msg = message_of([&] { cell(Var(Tensor::zeros({2, 5}))); });
+  std::string msg = error_of([&] { cell(Var(Tensor::zeros({2, 5}))); });
   EXPECT_NE(msg.find("[LSTMCell]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[B, 3]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[2, 5]"), std::string::npos) << msg;
-  msg = message_of([&] { cell(Var(Tensor::zeros({2, 3})), {Var(Tensor::zeros({2, 5})), Var()}); });
+  msg = error_of([&] { cell(Var(Tensor::zeros({2, 3})), {Var(Tensor::zeros({2, 5})), Var()}); });
   EXPECT_NE(msg.find("[LSTMCell]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[2, 4]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[2, 5]"), std::string::npos) << msg;
@@ -296,7 +291,7 @@ TEST(Lstm, SecondOrderThroughTheFusedLayerNamesTheOp) {
   LSTM lstm(3, 4, g, {.num_layers = 2, .dtype = f64});
   Var x = leaf(randn(g, {2, 5, 3}));
   Var gx = grad({sum(square(lstm(x)))}, {x}, {}, {.create_graph = true})[0];
-  std::string msg = message_of([&] { grad({sum(square(gx))}, {x}); });
+  std::string msg = error_of([&] { grad({sum(square(gx))}, {x}); });
   EXPECT_NE(msg.find("lstm_fused"), std::string::npos) << msg;
   lstm.set_impl(LSTMImpl::composite);
   gx = grad({sum(square(lstm(x)))}, {x}, {}, {.create_graph = true})[0];
@@ -421,15 +416,15 @@ TEST(BiLstm, FinalStateOfTheReverseDirectionIsAtTimeZero) {
 TEST(Lstm, ShapeErrorsNameTheLayerAndTheShapes) {
   Generator g(1);
   LSTM lstm(3, 4, g, {.num_layers = 2});
-  std::string msg = message_of([&] { lstm(Var(Tensor::zeros({2, 5, 7}))); });
+  std::string msg = error_of([&] { lstm(Var(Tensor::zeros({2, 5, 7}))); });
   EXPECT_NE(msg.find("[LSTM]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[B, T, 3]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[2, 5, 7]"), std::string::npos) << msg;
-  msg = message_of([&] { lstm(Var(Tensor::zeros({2, 3}))); });
+  msg = error_of([&] { lstm(Var(Tensor::zeros({2, 3}))); });
   EXPECT_NE(msg.find("[2, 3]"), std::string::npos) << msg;
-  msg = message_of([&] { lstm.forward(Var(Tensor::zeros({2, 5, 3})), {LSTMState{}}); });
+  msg = error_of([&] { lstm.forward(Var(Tensor::zeros({2, 5, 3})), {LSTMState{}}); });
   EXPECT_NE(msg.find("expected 2 initial states"), std::string::npos) << msg;
-  msg = message_of([&] {
+  msg = error_of([&] {
     lstm.forward(Var(Tensor::zeros({2, 5, 3})), {LSTMState{}, LSTMState{Var(Tensor::zeros({3, 4})), Var()}});
   });
   EXPECT_NE(msg.find("[LSTM]"), std::string::npos) << msg;
@@ -437,7 +432,7 @@ TEST(Lstm, ShapeErrorsNameTheLayerAndTheShapes) {
   EXPECT_NE(msg.find("[2, 4]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[3, 4]"), std::string::npos) << msg;
   BiLSTM bi(3, 4, g);
-  msg = message_of([&] { bi(Var(Tensor::zeros({2, 5, 4}))); });
+  msg = error_of([&] { bi(Var(Tensor::zeros({2, 5, 4}))); });
   EXPECT_NE(msg.find("[BiLSTM]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("[2, 5, 4]"), std::string::npos) << msg;
 }

@@ -7,9 +7,13 @@
 #include "autograd/ops.h"
 #include "layers/linear.h"
 #include "tensor/ops_elementwise.h"
+#include "tests/support/test_support.h"
 
 namespace mograd {
 namespace {
+
+using test::error_of;
+using test::random_tensor;
 
 // Two Linears under one parent, with a buffer.
 class TwoLayer : public Module {
@@ -24,15 +28,6 @@ class TwoLayer : public Module {
   std::shared_ptr<Linear> first, second;
   Tensor& counter;
 };
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(Module, NamesAreHierarchicalInRegistrationOrder) {
   Generator g(1);

@@ -13,29 +13,16 @@
 #include "autograd/ops.h"
 #include "tensor/ops_elementwise.h"
 #include "layers/spectral_norm.h"
+#include "tests/support/test_support.h"
 
 namespace mograd {
 namespace {
 
+using test::error_of;
+using test::random_tensor;
+
 constexpr Dtype f64 = Dtype::f64;
 using Matrix = Eigen::MatrixXd;
-
-Tensor random_tensor(const Shape& shape, std::uint64_t seed, double lo = -1.0, double hi = 1.0) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(lo, hi);
-  std::vector<double> v(static_cast<std::size_t>(shape.numel()));
-  for (double& x : v) x = u(rng);
-  return Tensor::from(v, shape, f64);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 // PyTorch's weight_mat, written out: Conv1d [Cout, Cin, K] -> [Cout, Cin·K]; our conv weight
 // is [K, Cin, Cout], so M(o, c·K + k) = w[k, c, o]. Linear: M(o, i) = w[i, o].

@@ -7,9 +7,13 @@
 #include "layers/linear.h"
 #include "train/io/checkpoint.h"
 #include "train/io/hdf5_file.h"
+#include "tests/support/test_support.h"
 
 namespace mograd {
 namespace {
+
+using test::error_of;
+using test::random_tensor;
 
 namespace fs = std::filesystem;
 
@@ -24,15 +28,6 @@ class TempDir : public ::testing::Test {
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   fs::path dir_;
 };
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 Checkpoint sample_checkpoint(Module& m) {
   Checkpoint c;

@@ -1,0 +1,35 @@
+#pragma once
+// Helpers every test folder shares.
+#include <cstdint>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tensor/error.h"
+#include "tensor/tensor.h"
+
+namespace mograd::test {
+
+// The message of the mograd::Error that f throws, or "(no error)".
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// Values uniform in [lo, hi) from a standard-library generator: test data independent of
+// mograd's own Generator, which is among the things under test.
+inline Tensor random_tensor(const Shape& shape, std::uint64_t seed, double lo = -1.0, double hi = 1.0,
+                            Dtype dtype = Dtype::f64) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(lo, hi);
+  std::vector<double> v(static_cast<std::size_t>(shape.numel()));
+  for (double& x : v) x = u(rng);
+  return Tensor::from(v, shape, dtype);
+}
+
+}  // namespace mograd::test
