@@ -41,10 +41,6 @@ if(MOGRAD_NATIVE)
     target_compile_options(mograd_options INTERFACE -fno-tree-slp-vectorize)
   endif()
 endif()
-# Exact sqrt (and no other approximations) in Eigen's SIMD code: its fast-math default
-# approximates sqrt under AVX-512, which is both less accurate and different from the scalar
-# path, so results would change with where a piece of work starts.
-target_compile_definitions(mograd_options INTERFACE EIGEN_FAST_MATH=0)
 # Headers are included as "tensor/tensor.h", "autograd/var.h", ... from the top.
 target_include_directories(mograd_options INTERFACE ${PROJECT_SOURCE_DIR})
 

@@ -75,6 +75,82 @@ template <class Body> void run_tasks(std::int64_t n, std::int64_t work, Body bod
   parallel_for(n, work < kMinParallelWork ? n + 1 : 1, body);
 }
 
+// ---- An unpacked GEMM kernel --------------------------------------------------------------
+//
+// Eigen's GEMM copies ("packs") both operands into panels before multiplying. For a
+// convolution one operand is the window matrix, K times the size of the input it views,
+// so packing it costs a fifth of the whole step. This kernel reads A in place instead, one
+// value at a time as a broadcast, and B and C as rows of packets: C += A · B with
+//   A(r, d) = a[r·row + d·depth]  (any strides: a window matrix, or its transpose),
+//   B[d, :], C[r, :]              contiguous rows, ldb and ldc apart.
+// Each C value is one chain of multiply-adds over d in order, starting from C's value: so
+// the result does not depend on how the rows, columns or d are cut.
+
+template <class T> using Packet = typename Eigen::internal::packet_traits<T>::type;
+
+template <class T> struct StridedA {
+  const T* data;
+  std::int64_t row, depth;
+  StridedA rows_from(std::int64_t r) const { return {data + r * row, row, depth}; }
+};
+
+// A register tile: C[0, R) × [0, NP packets) += A(0..R, 0..depth) · B. Pk may be a plain
+// scalar (a one-element packet) for the last columns.
+template <class Pk, int R, int NP, class T>
+void gemm_tile(StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c, std::int64_t ldc) {
+  using namespace Eigen::internal;
+  constexpr int P = unpacket_traits<Pk>::size;
+  Pk acc[R][NP];
+  for (int r = 0; r < R; ++r)
+    for (int q = 0; q < NP; ++q) acc[r][q] = ploadu<Pk>(c + r * ldc + q * P);
+  for (std::int64_t d = 0; d < depth; ++d) {
+    Pk bq[NP];
+    for (int q = 0; q < NP; ++q) bq[q] = ploadu<Pk>(b + d * ldb + q * P);
+    const T* ad = a.data + d * a.depth;
+    for (int r = 0; r < R; ++r) {
+      Pk ar = pset1<Pk>(ad[r * a.row]);
+      for (int q = 0; q < NP; ++q) acc[r][q] = pmadd(ar, bq[q], acc[r][q]);
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int q = 0; q < NP; ++q) pstoreu(c + r * ldc + q * P, acc[r][q]);
+}
+
+// Register tiles: kTileRows rows × kTilePackets packets, the accumulators using 24 of 32
+// vector registers (AVX-512), or 12 of 16 (AVX2). Two packets wide, B's panel (depth × 2
+// packets) stays in L1 while the tile walks down the rows.
+constexpr int kTilePackets = 2;
+constexpr int kTileRows = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32 ? 12 : 6;
+
+// The last m < R rows of a column strip, as one tile of exactly m rows.
+template <class Pk, int NP, int R, class T>
+void gemm_tail_rows(std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c,
+                    std::int64_t ldc) {
+  if constexpr (R > 0) {
+    if (m == R) gemm_tile<Pk, R, NP>(a, depth, b, ldb, c, ldc);
+    else gemm_tail_rows<Pk, NP, R - 1>(m, a, depth, b, ldb, c, ldc);
+  }
+}
+
+// One column strip (NP packets wide) of C, all m rows.
+template <class Pk, int NP, class T>
+void gemm_strip(std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c, std::int64_t ldc) {
+  std::int64_t r = 0;
+  for (; r + kTileRows <= m; r += kTileRows) gemm_tile<Pk, kTileRows, NP>(a.rows_from(r), depth, b, ldb, c + r * ldc, ldc);
+  gemm_tail_rows<Pk, NP, kTileRows - 1>(m - r, a.rows_from(r), depth, b, ldb, c + r * ldc, ldc);
+}
+
+// C [m × n] += A [m × depth] · B [depth × n].
+template <class T>
+void gemm_unpacked(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> a, const T* b, std::int64_t ldb, T* c,
+                   std::int64_t ldc) {
+  constexpr std::int64_t P = Eigen::internal::unpacket_traits<Packet<T>>::size;
+  std::int64_t o = 0;
+  for (; o + kTilePackets * P <= n; o += kTilePackets * P) gemm_strip<Packet<T>, kTilePackets>(m, a, depth, b + o, ldb, c + o, ldc);
+  for (; o + P <= n; o += P) gemm_strip<Packet<T>, 1>(m, a, depth, b + o, ldb, c + o, ldc);
+  for (; o < n; ++o) gemm_strip<T, 1>(m, a, depth, b + o, ldb, c + o, ldc);
+}
+
 // ---- Windows ------------------------------------------------------------------------------
 
 // How the output frames of a convolution see one channels-last sequence x [length, channels]:
@@ -108,31 +184,36 @@ struct Window {
   }
 };
 
-// Hands the window matrix of output frames [t0, t1) of one sequence (row t: the window of
-// frame t) to product(P, t, c) in pieces: P is a strided map of its rows [t, t + P.rows())
-// and columns [c, c + P.cols()). Frames whose window lies inside the sequence are read in
-// place (row t of the map starts stride·channels after row t − 1; with dilation 1 a window
-// is one contiguous run, otherwise each tap is its own piece). The few frames at the ends
-// are copied with their zeros into `scratch` (kBoundaryRows × width) first.
+// Rows [t, t + rows) and columns [col, col + cols) of the window matrix of one sequence
+// (row t: the window of output frame t), row_step apart in memory.
+template <class T> struct Piece {
+  const T* data;
+  std::int64_t rows, cols, row_step, t, col;
+};
+
+// Hands the window matrix of output frames [t0, t1) of one sequence to product(piece) in
+// pieces. Frames whose window lies inside the sequence are read in place (row t of the
+// window matrix starts stride·channels after row t − 1; with dilation 1 a window is one
+// contiguous run, otherwise each tap is its own piece). The few frames at the ends are
+// copied with their zeros into `scratch` (kBoundaryRows × width) first.
 template <class T, class Product>
 void for_window_pieces(const T* x, const Window& v, std::int64_t t0, std::int64_t t1, T* scratch, Product product) {
   auto [lo, hi] = v.inside(t0, t1);
   if (lo < hi) {
     const T* start = x + v.first(lo) * v.channels;
-    Eigen::OuterStride<> step(v.stride * v.channels);
+    const std::int64_t step = v.stride * v.channels;
     if (v.dilation == 1) {
-      product(ConstStridedMatrixMap<T>(start, hi - lo, v.width(), step), lo, 0);
+      product(Piece<T>{start, hi - lo, v.width(), step, lo, 0});
     } else {
       for (std::int64_t k = 0; k < v.kernel; ++k)
-        product(ConstStridedMatrixMap<T>(start + k * v.dilation * v.channels, hi - lo, v.channels, step), lo,
-                k * v.channels);
+        product(Piece<T>{start + k * v.dilation * v.channels, hi - lo, v.channels, step, lo, k * v.channels});
     }
   }
   auto copied = [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t t = begin; t < end; t += kBoundaryRows) {
       std::int64_t n = std::min(kBoundaryRows, end - t);
       v.copy(x, t, t + n, scratch);
-      product(ConstStridedMatrixMap<T>(scratch, n, v.width(), Eigen::OuterStride<>(v.width())), t, 0);
+      product(Piece<T>{scratch, n, v.width(), v.width(), t, 0});
     }
   };
   copied(t0, lo);
@@ -146,20 +227,19 @@ template <class T>
 void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std::int64_t cout, const T* bias, T* y,
                std::int64_t out_length) {
   Blocks blocks(batch, out_length);
-  ConstMatrixMap<T> W(w, v.width(), cout);
   run_tasks(blocks.count, batch * out_length * v.width() * cout, [&](std::int64_t b, std::int64_t e) {
     Tensor scratch = Tensor::empty(Shape{kBoundaryRows, v.width()}, dtype_of<T>());
     for (std::int64_t i = b; i < e; ++i) {
       Block blk = blocks[i];
-      MatrixMap<T> Y(y + blk.seq * out_length * cout, out_length, cout);
-      // Start from the bias and let the GEMMs add to it: a GEMM's `=` zeroes its output
-      // first anyway, so this costs no extra pass.
-      auto rows = Y.middleRows(blk.begin, blk.end - blk.begin);
+      T* ys = y + blk.seq * out_length * cout;
+      // The GEMMs add to the bias (or zero).
+      auto rows = MatrixMap<T>(ys, out_length, cout).middleRows(blk.begin, blk.end - blk.begin);
       if (bias) rows.rowwise() = Eigen::Map<const Eigen::Matrix<T, 1, Eigen::Dynamic>>(bias, cout);
       else rows.setZero();
       for_window_pieces(x + blk.seq * v.length * v.channels, v, blk.begin, blk.end, scratch.data<T>(),
-                        [&](const auto& P, std::int64_t t, std::int64_t c) {
-                          Y.middleRows(t, P.rows()).noalias() += P * W.middleRows(c, P.cols());
+                        [&](const Piece<T>& p) {
+                          gemm_unpacked(p.rows, cout, p.cols, StridedA<T>{p.data, p.row_step, 1}, w + p.col * cout, cout,
+                                        ys + p.t * cout, cout);
                         });
     }
   });
@@ -267,32 +347,30 @@ Tensor conv1d_weight_grad(const Tensor& x, const Tensor& gy, std::int64_t kernel
   const std::int64_t width = v.width(), work = d.batch * d.out_length * width * d.cout;
   Blocks blocks(d.batch, d.out_length);
   const std::int64_t chunks = work < kMinParallelWork ? 1 : std::min(kWeightGradChunks, blocks.count);
-  // Each chunk's sum is column-major [K·Cin, Cout]: Eigen's GEMM then runs its long
-  // register-blocked dimension over K·Cin rather than Cout (and no im2col copy is needed,
-  // the windows are read in place as in the forward pass).
   Tensor partial = Tensor::empty(Shape{chunks, width, d.cout}, x.dtype());
   Tensor gw = Tensor::empty(Shape{d.kernel, d.cin, d.cout}, x.dtype());
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
-    using ColMatrixMap = Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>>;
     run_tasks(chunks, work, [&](std::int64_t cb, std::int64_t ce) {
       Tensor scratch = Tensor::empty(Shape{kBoundaryRows, width}, x.dtype());
       for (std::int64_t c = cb; c < ce; ++c) {
-        ColMatrixMap acc(partial.data<T>() + c * width * d.cout, width, d.cout);
-        acc.setZero();
+        T* acc = partial.data<T>() + c * width * d.cout;
+        std::fill_n(acc, width * d.cout, T(0));
         for (std::int64_t i = blocks.count * c / chunks; i < blocks.count * (c + 1) / chunks; ++i) {
           Block blk = blocks[i];
-          ConstMatrixMap<T> G(gy.data<T>() + blk.seq * d.out_length * d.cout, d.out_length, d.cout);
+          const T* gys = gy.data<T>() + blk.seq * d.out_length * d.cout;
+          // acc[K·Cin, Cout] += windowsᵀ · gy: A is the window matrix read transposed.
           for_window_pieces(x.data<T>() + blk.seq * d.length * d.cin, v, blk.begin, blk.end, scratch.data<T>(),
-                            [&](const auto& P, std::int64_t t, std::int64_t col) {
-                              acc.middleRows(col, P.cols()).noalias() += P.transpose() * G.middleRows(t, P.rows());
+                            [&](const Piece<T>& p) {
+                              gemm_unpacked(p.cols, d.cout, p.rows, StridedA<T>{p.data, 1, p.row_step}, gys + p.t * d.cout,
+                                            d.cout, acc + p.col * d.cout, d.cout);
                             });
         }
       }
     });
-    MatrixMap<T> GW(gw.data<T>(), width, d.cout);
-    GW = ColMatrixMap(partial.data<T>(), width, d.cout);
-    for (std::int64_t c = 1; c < chunks; ++c) GW += ColMatrixMap(partial.data<T>() + c * width * d.cout, width, d.cout);
+    ArrayMap<T> sum(gw.data<T>(), width * d.cout);
+    sum = ConstArrayMap<T>(partial.data<T>(), width * d.cout);
+    for (std::int64_t c = 1; c < chunks; ++c) sum += ConstArrayMap<T>(partial.data<T>() + c * width * d.cout, width * d.cout);
   });
   return gw;
 }

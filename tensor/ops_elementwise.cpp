@@ -132,17 +132,19 @@ Tensor relu(const Tensor& x) {
   return map_unary(x, [](const auto& v) { return v.max(typename std::decay_t<decltype(v)>::Scalar(0)); });
 }
 
+// Written with max/min rather than select(): Eigen 3.4 does not vectorise select, and these
+// run over every activation of the U-Net.
 Tensor leaky_relu(const Tensor& x, double slope) {
   return map_unary(x, [slope](const auto& v) {
     using T = typename std::decay_t<decltype(v)>::Scalar;
-    return (v > T(0)).select(v, v * T(slope));
+    return v.max(T(0)) + T(slope) * v.min(T(0));
   });
 }
 
 Tensor elu(const Tensor& x, double alpha) {
   return map_unary(x, [alpha](const auto& v) {
     using T = typename std::decay_t<decltype(v)>::Scalar;
-    return (v > T(0)).select(v, T(alpha) * (v.exp() - T(1)));
+    return v.max(T(0)) + T(alpha) * (v.min(T(0)).exp() - T(1));
   });
 }
 
@@ -186,7 +188,8 @@ Tensor in_range(const Tensor& x, double lo, double hi) {
 Tensor positive_or(const Tensor& x, double otherwise) {
   return map_unary(x, [otherwise](const auto& v) {
     using T = typename std::decay_t<decltype(v)>::Scalar;
-    return (v > T(0)).select(Arr<T>::Ones(v.size()), Arr<T>::Constant(v.size(), T(otherwise)));
+    auto positive = (v > T(0)).template cast<T>();  // exactly 1 or `otherwise`, no select
+    return positive + T(otherwise) * (T(1) - positive);
   });
 }
 
