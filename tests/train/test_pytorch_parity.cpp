@@ -140,7 +140,8 @@ TEST_F(PyTorchParity, MaskedGradientPenaltyThroughASpectrallyNormalisedCritic) {
   expect_matches(head.weight().grad().value(), G, "grad_linear_weight");
   // The biases do not shape ∇_U D: PyTorch leaves no gradient, mograd none or zeros.
   for (Var* b : {sn->bias(), head.bias()}) {
-    if (b->grad().defined()) EXPECT_LT(max_abs_diff(b->grad().value(), Tensor::zeros(b->shape(), f64)), kTolerance);
+    if (!b->grad().defined()) continue;
+    EXPECT_LT(max_abs_diff(b->grad().value(), Tensor::zeros(b->shape(), f64)), kTolerance);
   }
 }
 
