@@ -31,26 +31,25 @@ ConvDims dims_of(const Shape& x, const Shape& w, const Conv1dGeometry& g) {
 
 // ---- Work decomposition -------------------------------------------------------------------
 //
-// Every GEMM below covers a block of output frames of one sequence, and blocks are cut from
-// the shapes alone. So each output value is computed by the same GEMMs, in the same order,
-// at any thread count: results are bit-identical at 1 and 2 threads.
+// The work is cut into blocks of output frames of one sequence, from the shapes alone, and
+// each output value is computed inside one task in a fixed order; the weight gradient's
+// sum over the batch is cut into fixed chunks added in a fixed order. So results are
+// bit-identical at any thread count.
 
-// At most this many output frames per GEMM: long sequences (or a batch of one) still give
-// the team several blocks, and the GEMM's inner dimension over frames (weight grad) stays
-// below Eigen's inner blocking size, so Eigen never splits it.
+// At most this many output frames per block, so that long sequences (or a batch of one)
+// still give the team several blocks.
 constexpr std::int64_t kFrameBlock = 256;
-// Eigen threads a GEMM only above 2 × 50000 multiply-adds (its kMinTaskSize). Below that
-// much work in total we stay serial, and every GEMM is then single-threaded. Above it we
-// always run inside our own team, even for a single block, because inside a parallel
-// region Eigen's GEMMs are single-threaded: a threaded Eigen GEMM blocks its inner
-// dimension differently (at most 320) and would round differently from one thread.
+// Below this much work (multiply-adds) the kernels stay serial: waking the team costs more.
+// At or above it they run inside our own team even for a single block, since inside a
+// parallel region Eigen's GEMMs (used for narrow outputs) are single-threaded; a threaded
+// Eigen GEMM blocks its inner dimension differently and rounds differently. Eigen threads
+// a GEMM only above 2 × 50000 multiply-adds (its kMinTaskSize), so below this no GEMM is.
 constexpr std::int64_t kMinParallelWork = 100000;
 // Frames whose window hangs over an end of the sequence are copied (im2col) this many at a
 // time into a small scratch buffer; there are about padding / stride of them at each end.
 constexpr std::int64_t kBoundaryRows = 32;
-// The weight gradient sums over every block of the batch: in this many fixed chunks (one
-// partial sum each, added in chunk order), so the summation order does not depend on the
-// thread count. 8 keeps 1, 2, 4 or 8 threads balanced.
+// The weight gradient sums over every block of the batch in this many fixed chunks (one
+// partial sum each, added in chunk order). 8 keeps 1, 2, 4 or 8 threads balanced.
 constexpr std::int64_t kWeightGradChunks = 8;
 
 // Output frames [begin, end) of sequence `seq`.
@@ -79,50 +78,62 @@ template <class Body> void run_tasks(std::int64_t n, std::int64_t work, Body bod
 //
 // Eigen's GEMM copies ("packs") both operands into panels before multiplying. For a
 // convolution one operand is the window matrix, K times the size of the input it views,
-// so packing it costs a fifth of the whole step. This kernel reads A in place instead, one
+// and packing it cost about a fifth of the whole step. This kernel reads A in place, one
 // value at a time as a broadcast, and B and C as rows of packets: C += A · B with
-//   A(r, d) = a[r·row + d·depth]  (any strides: a window matrix, or its transpose),
+//   A(r, d) = a[r·row + d·depth]  (a window matrix read in place, or its transpose),
 //   B[d, :], C[r, :]              contiguous rows, ldb and ldc apart.
-// Each C value is one chain of multiply-adds over d in order, starting from C's value: so
-// the result does not depend on how the rows, columns or d are cut.
+// Each C value is one chain of multiply-adds over d in order, starting from C's value, so
+// the result does not depend on how rows, columns or depth are cut.
 
 template <class T> using Packet = typename Eigen::internal::packet_traits<T>::type;
 
+// The tile's loops have fixed trip counts and must be unrolled for its accumulators to live
+// in registers; -O3 does that by itself, -O2 (RelWithDebInfo) only when asked.
+#if defined(__GNUC__) && !defined(__clang__)
+#define CONV1D_UNROLL _Pragma("GCC unroll 32")
+#else
+#define CONV1D_UNROLL
+#endif
+
+// The A operand: A(r, d) = data[r·row + d·depth].
 template <class T> struct StridedA {
   const T* data;
   std::int64_t row, depth;
   StridedA rows_from(std::int64_t r) const { return {data + r * row, row, depth}; }
 };
 
-// A register tile: C[0, R) × [0, NP packets) += A(0..R, 0..depth) · B. Pk may be a plain
-// scalar (a one-element packet) for the last columns.
+// A register tile: C[0, R) × [0, NP packets) += A(0..R, 0..depth) · B.
 template <class Pk, int R, int NP, class T>
 void gemm_tile(StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c, std::int64_t ldc) {
   using namespace Eigen::internal;
   constexpr int P = unpacket_traits<Pk>::size;
   Pk acc[R][NP];
-  for (int r = 0; r < R; ++r)
-    for (int q = 0; q < NP; ++q) acc[r][q] = ploadu<Pk>(c + r * ldc + q * P);
+  CONV1D_UNROLL for (int r = 0; r < R; ++r)
+    CONV1D_UNROLL for (int q = 0; q < NP; ++q) acc[r][q] = ploadu<Pk>(c + r * ldc + q * P);
   for (std::int64_t d = 0; d < depth; ++d) {
     Pk bq[NP];
-    for (int q = 0; q < NP; ++q) bq[q] = ploadu<Pk>(b + d * ldb + q * P);
+    CONV1D_UNROLL for (int q = 0; q < NP; ++q) bq[q] = ploadu<Pk>(b + d * ldb + q * P);
     const T* ad = a.data + d * a.depth;
-    for (int r = 0; r < R; ++r) {
+    CONV1D_UNROLL for (int r = 0; r < R; ++r) {
       Pk ar = pset1<Pk>(ad[r * a.row]);
-      for (int q = 0; q < NP; ++q) acc[r][q] = pmadd(ar, bq[q], acc[r][q]);
+      CONV1D_UNROLL for (int q = 0; q < NP; ++q) acc[r][q] = pmadd(ar, bq[q], acc[r][q]);
     }
   }
-  for (int r = 0; r < R; ++r)
-    for (int q = 0; q < NP; ++q) pstoreu(c + r * ldc + q * P, acc[r][q]);
+  CONV1D_UNROLL for (int r = 0; r < R; ++r)
+    CONV1D_UNROLL for (int q = 0; q < NP; ++q) pstoreu(c + r * ldc + q * P, acc[r][q]);
 }
 
-// Register tiles: kTileRows rows × kTilePackets packets, the accumulators using 24 of 32
-// vector registers (AVX-512), or 12 of 16 (AVX2). Two packets wide, B's panel (depth × 2
-// packets) stays in L1 while the tile walks down the rows.
-constexpr int kTilePackets = 2;
-constexpr int kTileRows = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32 ? 12 : 6;
+// Register tiles of kTileRows rows × kTilePackets packets: 24 accumulators of AVX-512's 32
+// vector registers (8 of 16 elsewhere), leaving room for B's packets and the broadcast.
+constexpr bool kManyRegisters = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32;
+constexpr int kTilePackets = kManyRegisters ? 4 : 2;
+constexpr int kTileRows = kManyRegisters ? 6 : 4;
+// The depth is cut into blocks of this many so that the slice of B one column strip reads
+// (128 rows × 4 packets: 32 KB) stays in L1 while the tiles walk down the rows. Cutting the
+// depth does not change the result: each tile resumes the chain from C.
+constexpr std::int64_t kDepthBlock = 128;
 
-// The last m < R rows of a column strip, as one tile of exactly m rows.
+// Tiles of exactly R rows, for the m < kTileRows rows left at the bottom of a strip.
 template <class Pk, int NP, int R, class T>
 void gemm_tail_rows(std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c,
                     std::int64_t ldc) {
@@ -140,15 +151,53 @@ void gemm_strip(std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, s
   gemm_tail_rows<Pk, NP, kTileRows - 1>(m - r, a.rows_from(r), depth, b, ldb, c + r * ldc, ldc);
 }
 
-// C [m × n] += A [m × depth] · B [depth × n].
+// A strip of exactly NP packets, for the np < kTilePackets whole packets left at the right.
+template <class T, int NP>
+void gemm_tail_packets(std::int64_t np, std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb,
+                       T* c, std::int64_t ldc) {
+  if constexpr (NP > 0) {
+    if (np == NP) gemm_strip<Packet<T>, NP>(m, a, depth, b, ldb, c, ldc);
+    else gemm_tail_packets<T, NP - 1>(np, m, a, depth, b, ldb, c, ldc);
+  }
+}
+
+// C [m × n] += A [m × depth] · B [depth × n], n a whole number of packets.
 template <class T>
 void gemm_unpacked(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> a, const T* b, std::int64_t ldb, T* c,
                    std::int64_t ldc) {
-  constexpr std::int64_t P = Eigen::internal::unpacket_traits<Packet<T>>::size;
-  std::int64_t o = 0;
-  for (; o + kTilePackets * P <= n; o += kTilePackets * P) gemm_strip<Packet<T>, kTilePackets>(m, a, depth, b + o, ldb, c + o, ldc);
-  for (; o + P <= n; o += P) gemm_strip<Packet<T>, 1>(m, a, depth, b + o, ldb, c + o, ldc);
-  for (; o < n; ++o) gemm_strip<T, 1>(m, a, depth, b + o, ldb, c + o, ldc);
+  constexpr std::int64_t P = Eigen::internal::packet_traits<T>::size, strip = kTilePackets * P;
+  for (std::int64_t d0 = 0; d0 < depth; d0 += kDepthBlock) {
+    const std::int64_t dn = std::min(kDepthBlock, depth - d0);
+    const StridedA<T> ad{a.data + d0 * a.depth, a.row, a.depth};
+    const T* bd = b + d0 * ldb;
+    std::int64_t o = 0;
+    for (; o + strip <= n; o += strip) gemm_strip<Packet<T>, kTilePackets>(m, ad, dn, bd + o, ldb, c + o, ldc);
+    gemm_tail_packets<T, kTilePackets - 1>((n - o) / P, m, ad, dn, bd + o, ldb, c + o, ldc);
+  }
+}
+
+// The same product through Eigen's GEMM, for A with row or depth stride 1.
+template <class T>
+void gemm_eigen(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> a, const T* b, std::int64_t ldb, T* c,
+                std::int64_t ldc) {
+  using ColStridedMap = Eigen::Map<const Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
+  Eigen::Map<RowMatrix<T>, 0, Eigen::OuterStride<>> C(c, m, n, Eigen::OuterStride<>(ldc));
+  ConstStridedMatrixMap<T> B(b, depth, n, Eigen::OuterStride<>(ldb));
+  if (a.depth == 1) C.noalias() += ConstStridedMatrixMap<T>(a.data, m, depth, Eigen::OuterStride<>(a.row)) * B;
+  else C.noalias() += ColStridedMap(a.data, m, depth, Eigen::OuterStride<>(a.depth)) * B;
+}
+
+// C [m × n] += A [m × depth] · B [depth × n] for A a window matrix (depth stride 1) or its
+// transpose (row stride 1). The unpacked kernel takes the whole packets of columns; the
+// last n mod P columns (all of them when n < P, as for a conv with few channels) go to
+// Eigen, which vectorises them along another dimension where the kernel would be scalar.
+template <class T>
+void gemm_add(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> a, const T* b, std::int64_t ldb, T* c,
+              std::int64_t ldc) {
+  constexpr std::int64_t P = Eigen::internal::packet_traits<T>::size;
+  const std::int64_t whole = n / P * P;
+  if (whole > 0) gemm_unpacked(m, whole, depth, a, b, ldb, c, ldc);
+  if (whole < n) gemm_eigen(m, n - whole, depth, a, b + whole, ldb, c + whole, ldc);
 }
 
 // ---- Windows ------------------------------------------------------------------------------
@@ -191,33 +240,26 @@ template <class T> struct Piece {
   std::int64_t rows, cols, row_step, t, col;
 };
 
-// Hands the window matrix of output frames [t0, t1) of one sequence to product(piece) in
-// pieces. Frames whose window lies inside the sequence are read in place (row t of the
-// window matrix starts stride·channels after row t − 1; with dilation 1 a window is one
-// contiguous run, otherwise each tap is its own piece). The few frames at the ends are
-// copied with their zeros into `scratch` (kBoundaryRows × width) first.
-template <class T, class Product>
-void for_window_pieces(const T* x, const Window& v, std::int64_t t0, std::int64_t t1, T* scratch, Product product) {
+// Splits output frames [t0, t1) of one sequence in two. Frames whose window lies inside
+// the sequence go to in_place(piece) as pieces of the window matrix read in place (row t
+// starts stride·channels after row t − 1; with dilation 1 a window is one contiguous run,
+// otherwise each tap is its own piece). The few frames at the ends, whose windows need
+// zeros, go to at_ends(begin, end) as ranges.
+template <class T, class InPlace, class AtEnds>
+void split_windows(const T* x, const Window& v, std::int64_t t0, std::int64_t t1, InPlace in_place, AtEnds at_ends) {
   auto [lo, hi] = v.inside(t0, t1);
   if (lo < hi) {
     const T* start = x + v.first(lo) * v.channels;
     const std::int64_t step = v.stride * v.channels;
     if (v.dilation == 1) {
-      product(Piece<T>{start, hi - lo, v.width(), step, lo, 0});
+      in_place(Piece<T>{start, hi - lo, v.width(), step, lo, 0});
     } else {
       for (std::int64_t k = 0; k < v.kernel; ++k)
-        product(Piece<T>{start + k * v.dilation * v.channels, hi - lo, v.channels, step, lo, k * v.channels});
+        in_place(Piece<T>{start + k * v.dilation * v.channels, hi - lo, v.channels, step, lo, k * v.channels});
     }
   }
-  auto copied = [&](std::int64_t begin, std::int64_t end) {
-    for (std::int64_t t = begin; t < end; t += kBoundaryRows) {
-      std::int64_t n = std::min(kBoundaryRows, end - t);
-      v.copy(x, t, t + n, scratch);
-      product(Piece<T>{scratch, n, v.width(), v.width(), t, 0});
-    }
-  };
-  copied(t0, lo);
-  copied(hi, t1);
+  if (t0 < lo) at_ends(t0, lo);
+  if (hi < t1) at_ends(hi, t1);
 }
 
 // y[s, t, :] = bias + Σ_k x_s[window tap k of frame t] · w[k]  for `batch` sequences x_s read
@@ -229,18 +271,26 @@ void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std:
   Blocks blocks(batch, out_length);
   run_tasks(blocks.count, batch * out_length * v.width() * cout, [&](std::int64_t b, std::int64_t e) {
     Tensor scratch = Tensor::empty(Shape{kBoundaryRows, v.width()}, dtype_of<T>());
+    T* cols = scratch.data<T>();
     for (std::int64_t i = b; i < e; ++i) {
       Block blk = blocks[i];
+      const T* xs = x + blk.seq * v.length * v.channels;
       T* ys = y + blk.seq * out_length * cout;
       // The GEMMs add to the bias (or zero).
       auto rows = MatrixMap<T>(ys, out_length, cout).middleRows(blk.begin, blk.end - blk.begin);
       if (bias) rows.rowwise() = Eigen::Map<const Eigen::Matrix<T, 1, Eigen::Dynamic>>(bias, cout);
       else rows.setZero();
-      for_window_pieces(x + blk.seq * v.length * v.channels, v, blk.begin, blk.end, scratch.data<T>(),
-                        [&](const Piece<T>& p) {
-                          gemm_unpacked(p.rows, cout, p.cols, StridedA<T>{p.data, p.row_step, 1}, w + p.col * cout, cout,
-                                        ys + p.t * cout, cout);
-                        });
+      auto product = [&](const Piece<T>& p) {
+        gemm_add(p.rows, cout, p.cols, StridedA<T>{p.data, p.row_step, 1}, w + p.col * cout, cout, ys + p.t * cout,
+                      cout);
+      };
+      split_windows(xs, v, blk.begin, blk.end, product, [&](std::int64_t begin, std::int64_t end) {
+        for (std::int64_t t = begin; t < end; t += kBoundaryRows) {  // im2col, a few rows at a time
+          std::int64_t n = std::min(kBoundaryRows, end - t);
+          v.copy(xs, t, t + n, cols);
+          product(Piece<T>{cols, n, v.width(), v.width(), t, 0});
+        }
+      });
     }
   });
 }
@@ -283,6 +333,33 @@ template <class T> void input_grad_scatter(const T* gy, const T* w, const ConvDi
   });
 }
 
+// Frames at the ends of the sequences for the weight gradient: their windows (with zeros)
+// and gradient rows are gathered until kBoundaryRows of them make one GEMM; a GEMM per
+// frame would read and write all of acc for a single multiply-add each.
+template <class T> class EndFrames {
+ public:
+  EndFrames(std::int64_t width, std::int64_t cout)
+      : width_(width), cout_(cout), buffer_(Tensor::empty(Shape{kBoundaryRows, width + cout}, dtype_of<T>())) {}
+
+  // Gathers output frame t of sequence x (gradient row gy_row); flushes into acc when full.
+  void add(const T* x, const Window& v, std::int64_t t, const T* gy_row, T* acc) {
+    v.copy(x, t, t + 1, windows() + count_ * width_);
+    std::copy_n(gy_row, cout_, grads() + count_ * cout_);
+    if (++count_ == kBoundaryRows) flush(acc);
+  }
+  // acc [width, cout] += windowsᵀ · grads over the gathered frames.
+  void flush(T* acc) {
+    if (count_) gemm_add(width_, cout_, count_, StridedA<T>{windows(), 1, width_}, grads(), cout_, acc, cout_);
+    count_ = 0;
+  }
+
+ private:
+  T* windows() { return buffer_.data<T>(); }
+  T* grads() { return buffer_.data<T>() + kBoundaryRows * width_; }
+  std::int64_t width_, cout_, count_ = 0;
+  Tensor buffer_;
+};
+
 }  // namespace
 
 std::int64_t conv1d_output_length(std::int64_t length, std::int64_t kernel, const Conv1dGeometry& g) {
@@ -315,23 +392,23 @@ Tensor conv1d_input_grad(const Tensor& gy, const Tensor& w, std::int64_t length,
   if (gy.shape()[1] != d.out_length)
     fail("[conv1d_input_grad] gradient {} has {} frames, the convolution gives {}", gy.shape().str(), gy.shape()[1], d.out_length);
   Tensor gx = Tensor::empty(Shape{d.batch, d.length, d.cin}, gy.dtype());
-  if (g.stride == 1) {
+  dispatch(gy.dtype(), [&](auto tag) {
+    using T = decltype(tag);
     // With stride 1 the input gradient is itself a correlation, of gy with the kernel
     // flipped in time and transposed per tap:
     //   gx[s] = Σ_k gy[s + k·dilation − q] · w[K−1−k]ᵀ,   q = (K−1)·dilation − padding,
-    // with gy zero outside its frames: the forward GEMM on gy, no scatter.
-    Tensor wf = flipped_transposed(w);
-    dispatch(gy.dtype(), [&](auto tag) {
-      using T = decltype(tag);
+    // with gy zero outside its frames: the forward GEMM on gy, no scatter. Its GEMM has
+    // Cin columns, though: with fewer than a packet of them and more output channels, the
+    // scatter form (whose GEMM reads gy itself, not its K times wider windows) is cheaper.
+    const bool narrow = d.cin < Eigen::internal::packet_traits<T>::size && d.cin < d.cout;
+    if (g.stride == 1 && !narrow) {
+      Tensor wf = flipped_transposed(w);
       const Window v{d.out_length, d.cout, d.kernel, 1, g.dilation, (d.kernel - 1) * g.dilation - g.padding};
       correlate(gy.data<T>(), d.batch, v, wf.data<T>(), d.cin, static_cast<const T*>(nullptr), gx.data<T>(), d.length);
-    });
-    return gx;
-  }
-  dispatch(gy.dtype(), [&](auto tag) {
-    using T = decltype(tag);
-    const Window v{d.length, d.cin, d.kernel, g.stride, g.dilation, g.padding};
-    input_grad_scatter(gy.data<T>(), w.data<T>(), d, v, gx.data<T>());
+    } else {
+      const Window v{d.length, d.cin, d.kernel, g.stride, g.dilation, g.padding};
+      input_grad_scatter(gy.data<T>(), w.data<T>(), d, v, gx.data<T>());
+    }
   });
   return gx;
 }
@@ -352,20 +429,24 @@ Tensor conv1d_weight_grad(const Tensor& x, const Tensor& gy, std::int64_t kernel
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
     run_tasks(chunks, work, [&](std::int64_t cb, std::int64_t ce) {
-      Tensor scratch = Tensor::empty(Shape{kBoundaryRows, width}, x.dtype());
+      EndFrames<T> ends(width, d.cout);
       for (std::int64_t c = cb; c < ce; ++c) {
         T* acc = partial.data<T>() + c * width * d.cout;
         std::fill_n(acc, width * d.cout, T(0));
         for (std::int64_t i = blocks.count * c / chunks; i < blocks.count * (c + 1) / chunks; ++i) {
           Block blk = blocks[i];
+          const T* xs = x.data<T>() + blk.seq * d.length * d.cin;
           const T* gys = gy.data<T>() + blk.seq * d.out_length * d.cout;
-          // acc[K·Cin, Cout] += windowsᵀ · gy: A is the window matrix read transposed.
-          for_window_pieces(x.data<T>() + blk.seq * d.length * d.cin, v, blk.begin, blk.end, scratch.data<T>(),
-                            [&](const Piece<T>& p) {
-                              gemm_unpacked(p.cols, d.cout, p.rows, StridedA<T>{p.data, 1, p.row_step}, gys + p.t * d.cout,
-                                            d.cout, acc + p.col * d.cout, d.cout);
-                            });
+          // acc [K·Cin, Cout] += windowsᵀ · gy: A is the window matrix read transposed.
+          auto product = [&](const Piece<T>& p) {
+            gemm_add(p.cols, d.cout, p.rows, StridedA<T>{p.data, 1, p.row_step}, gys + p.t * d.cout, d.cout,
+                          acc + p.col * d.cout, d.cout);
+          };
+          split_windows(xs, v, blk.begin, blk.end, product, [&](std::int64_t begin, std::int64_t end) {
+            for (std::int64_t t = begin; t < end; ++t) ends.add(xs, v, t, gys + t * d.cout, acc);
+          });
         }
+        ends.flush(acc);
       }
     });
     ArrayMap<T> sum(gw.data<T>(), width * d.cout);

@@ -1,4 +1,5 @@
 #include "tensor/conv1d.h"
+#include "tensor/random.h"
 
 #include <gtest/gtest.h>
 
@@ -183,6 +184,30 @@ TEST(Conv1d, GradientErrors) {
                            {"[conv1d_weight_grad]", "[2, 6, 4]"}));
   EXPECT_TRUE(throws_error([&] { (void)conv1d_weight_grad(x, Tensor::zeros(Shape{B + 1, 7, Cout}), K, g); },
                            {"[conv1d_weight_grad]", "[2, 9, 3]", "[3, 7, 4]"}));
+}
+
+}  // namespace
+}  // namespace mograd
+
+namespace mograd {
+namespace {
+
+// The three kernels give the same bits at 1 and 2 threads (work is split over outputs that
+// do not overlap, and batch sums go in fixed chunks in a fixed order).
+TEST(Conv1dDeterminism, SameBitsAtOneAndTwoThreads) {
+  Generator g(3);
+  for (Conv1dGeometry geo : {Conv1dGeometry{1, 1, 1}, Conv1dGeometry{2, 1, 1}, Conv1dGeometry{1, 2, 2}}) {
+    Tensor x = rand_normal({32, 200, 64}, 0, 1, g), w = rand_normal({3, 64, 64}, 0, 0.1, g), b = rand_normal({64}, 0, 1, g);
+    std::int64_t out = conv1d_output_length(200, 3, geo);
+    Tensor gy = rand_normal({32, out, 64}, 0, 1, g);
+    std::vector<std::vector<double>> results[2];
+    for (int threads : {1, 2}) {
+      test::ThreadCount scoped(threads);
+      results[threads - 1] = {conv1d_forward(x, w, b, geo).to_vector(), conv1d_input_grad(gy, w, 200, geo).to_vector(),
+                              conv1d_weight_grad(x, gy, 3, geo).to_vector()};
+    }
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(results[0][k], results[1][k]) << "kernel " << k << " stride " << geo.stride;
+  }
 }
 
 }  // namespace
