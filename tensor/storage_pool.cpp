@@ -1,6 +1,8 @@
 #include "tensor/storage_pool.h"
 
+#include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cstdlib>
 #include <mutex>
@@ -38,12 +40,87 @@ SizeClass classify(std::size_t bytes) {
 struct Pool {
   std::mutex mutex;
   std::array<std::vector<void*>, kClasses> free_lists;
-  PoolStats stats;
+  PoolStats stats;  // of the shared lists, plus what exited threads' caches handed back
 };
 
 Pool& pool() {
   static Pool* p = new Pool;  // never destroyed: tensors in static storage may outlive main()
   return *p;
+}
+
+// Small blocks (≤ 4 KiB: a graph's scalars, gradients of biases) are served from a cache
+// per thread first, without taking the pool's lock: a training step allocates thousands of
+// them, and the uncontended lock alone cost ~8 % of recording and back-propagating a tiny op.
+constexpr int kThreadClasses = 33;  // the class indices of sizes up to 4 KiB
+constexpr std::size_t kThreadCacheDepth = 32;
+
+// A counter written by its own thread only and read by stats() from any thread.
+struct Counter {
+  std::atomic<std::int64_t> value{0};
+  void add(std::int64_t d) { value.store(value.load(std::memory_order_relaxed) + d, std::memory_order_relaxed); }
+  std::int64_t get() const { return value.load(std::memory_order_relaxed); }
+};
+
+struct ThreadCache {
+  std::array<std::vector<void*>, kThreadClasses> lists;
+  Counter live, cached, hits, misses;
+
+  ThreadCache();
+  ~ThreadCache();
+};
+
+struct Registry {
+  std::mutex mutex;
+  std::vector<ThreadCache*> caches;
+};
+
+Registry& registry() {
+  static Registry* r = new Registry;
+  return *r;
+}
+
+ThreadCache::ThreadCache() {
+  for (auto& l : lists) l.reserve(kThreadCacheDepth);
+  std::lock_guard lock(registry().mutex);
+  registry().caches.push_back(this);
+}
+
+// A thread that ends hands its blocks and its counts to the shared pool.
+ThreadCache::~ThreadCache() {
+  {
+    std::lock_guard lock(registry().mutex);
+    auto& v = registry().caches;
+    v.erase(std::remove(v.begin(), v.end(), this), v.end());
+  }
+  Pool& p = pool();
+  std::lock_guard lock(p.mutex);
+  for (int i = 0; i < kThreadClasses; ++i)
+    p.free_lists[i].insert(p.free_lists[i].end(), lists[i].begin(), lists[i].end());
+  p.stats.live_bytes += static_cast<std::size_t>(live.get());
+  p.stats.cached_bytes += static_cast<std::size_t>(cached.get());
+  p.stats.hits += static_cast<std::uint64_t>(hits.get());
+  p.stats.misses += static_cast<std::uint64_t>(misses.get());
+}
+
+// The calling thread's cache, or null once the thread is exiting (tensors in static storage
+// are destroyed after the main thread's thread_locals: they go to the shared pool). The
+// pointer and the flag are trivially destructible, so they stay valid through that.
+thread_local ThreadCache* t_cache = nullptr;
+thread_local bool t_cache_closed = false;
+
+struct ThreadCacheOwner {
+  ~ThreadCacheOwner() {
+    delete t_cache;
+    t_cache = nullptr;
+    t_cache_closed = true;
+  }
+};
+
+ThreadCache* thread_cache() {
+  if (t_cache || t_cache_closed) return t_cache;
+  thread_local ThreadCacheOwner owner;
+  t_cache = new ThreadCache;
+  return t_cache;
 }
 
 }  // namespace
@@ -52,6 +129,22 @@ std::size_t size_class(std::size_t bytes) { return classify(bytes).bytes; }
 
 void* allocate(std::size_t bytes) {
   SizeClass cls = classify(bytes);
+  if (ThreadCache* cache = cls.index < kThreadClasses ? thread_cache() : nullptr) {
+    ThreadCache& tc = *cache;
+    std::vector<void*>& list = tc.lists[cls.index];
+    tc.live.add(static_cast<std::int64_t>(cls.bytes));
+    if (!list.empty()) {
+      void* ptr = list.back();
+      list.pop_back();
+      tc.cached.add(-static_cast<std::int64_t>(cls.bytes));
+      tc.hits.add(1);
+      return ptr;
+    }
+    tc.misses.add(1);
+    void* ptr = std::aligned_alloc(kAlign, cls.bytes);
+    if (!ptr) throw std::bad_alloc();
+    return ptr;
+  }
   Pool& p = pool();
   {
     std::lock_guard lock(p.mutex);
@@ -78,6 +171,18 @@ void* allocate(std::size_t bytes) {
 void release(void* ptr, std::size_t bytes) {
   if (!ptr) return;
   SizeClass cls = classify(bytes);
+  if (ThreadCache* cache = cls.index < kThreadClasses ? thread_cache() : nullptr) {
+    ThreadCache& tc = *cache;
+    std::vector<void*>& list = tc.lists[cls.index];
+    tc.live.add(-static_cast<std::int64_t>(cls.bytes));
+    if (list.size() < kThreadCacheDepth) {
+      list.push_back(ptr);
+      tc.cached.add(static_cast<std::int64_t>(cls.bytes));
+    } else {
+      std::free(ptr);  // a deep enough cache already: small blocks are cheap to get again
+    }
+    return;
+  }
   Pool& p = pool();
   std::lock_guard lock(p.mutex);
   p.free_lists[cls.index].push_back(ptr);
@@ -86,6 +191,13 @@ void release(void* ptr, std::size_t bytes) {
 }
 
 void empty_cache() {
+  if (ThreadCache* tc = thread_cache()) {
+    for (std::vector<void*>& blocks : tc->lists) {
+      for (void* b : blocks) std::free(b);
+      blocks.clear();
+    }
+    tc->cached.add(-tc->cached.get());
+  }
   Pool& p = pool();
   std::lock_guard lock(p.mutex);
   for (std::vector<void*>& blocks : p.free_lists) {
@@ -96,9 +208,20 @@ void empty_cache() {
 }
 
 PoolStats stats() {
-  Pool& p = pool();
-  std::lock_guard lock(p.mutex);
-  return p.stats;
+  PoolStats s;
+  {
+    Pool& p = pool();
+    std::lock_guard lock(p.mutex);
+    s = p.stats;
+  }
+  std::lock_guard lock(registry().mutex);
+  for (const ThreadCache* tc : registry().caches) {
+    s.live_bytes += static_cast<std::size_t>(tc->live.get());
+    s.cached_bytes += static_cast<std::size_t>(tc->cached.get());
+    s.hits += static_cast<std::uint64_t>(tc->hits.get());
+    s.misses += static_cast<std::uint64_t>(tc->misses.get());
+  }
+  return s;
 }
 
 }  // namespace mograd::storage_pool
