@@ -51,8 +51,11 @@ Pool& pool() {
 // Small blocks (≤ 4 KiB: a graph's scalars, gradients of biases) are served from a cache
 // per thread first, without taking the pool's lock: a training step allocates thousands of
 // them, and the uncontended lock alone cost ~8 % of recording and back-propagating a tiny op.
+// A graph frees its thousands of small tensors at once and allocates them again on the next
+// step, so a thread's lists are deep; past this depth blocks go to the shared lists, which
+// bounds what one thread can hold back from the others.
 constexpr int kThreadClasses = 33;  // the class indices of sizes up to 4 KiB
-constexpr std::size_t kThreadCacheDepth = 32;
+constexpr std::size_t kThreadCacheDepth = 4096;
 
 // A counter written by its own thread only and read by stats() from any thread.
 struct Counter {
@@ -80,7 +83,6 @@ Registry& registry() {
 }
 
 ThreadCache::ThreadCache() {
-  for (auto& l : lists) l.reserve(kThreadCacheDepth);
   std::lock_guard lock(registry().mutex);
   registry().caches.push_back(this);
 }
@@ -129,20 +131,13 @@ std::size_t size_class(std::size_t bytes) { return classify(bytes).bytes; }
 
 void* allocate(std::size_t bytes) {
   SizeClass cls = classify(bytes);
-  if (ThreadCache* cache = cls.index < kThreadClasses ? thread_cache() : nullptr) {
-    ThreadCache& tc = *cache;
-    std::vector<void*>& list = tc.lists[cls.index];
-    tc.live.add(static_cast<std::int64_t>(cls.bytes));
-    if (!list.empty()) {
-      void* ptr = list.back();
-      list.pop_back();
-      tc.cached.add(-static_cast<std::int64_t>(cls.bytes));
-      tc.hits.add(1);
-      return ptr;
-    }
-    tc.misses.add(1);
-    void* ptr = std::aligned_alloc(kAlign, cls.bytes);
-    if (!ptr) throw std::bad_alloc();
+  ThreadCache* cache = cls.index < kThreadClasses ? thread_cache() : nullptr;
+  if (cache && !cache->lists[cls.index].empty()) {
+    void* ptr = cache->lists[cls.index].back();
+    cache->lists[cls.index].pop_back();
+    cache->live.add(static_cast<std::int64_t>(cls.bytes));
+    cache->cached.add(-static_cast<std::int64_t>(cls.bytes));
+    cache->hits.add(1);
     return ptr;
   }
   Pool& p = pool();
@@ -171,16 +166,11 @@ void* allocate(std::size_t bytes) {
 void release(void* ptr, std::size_t bytes) {
   if (!ptr) return;
   SizeClass cls = classify(bytes);
-  if (ThreadCache* cache = cls.index < kThreadClasses ? thread_cache() : nullptr) {
-    ThreadCache& tc = *cache;
-    std::vector<void*>& list = tc.lists[cls.index];
-    tc.live.add(-static_cast<std::int64_t>(cls.bytes));
-    if (list.size() < kThreadCacheDepth) {
-      list.push_back(ptr);
-      tc.cached.add(static_cast<std::int64_t>(cls.bytes));
-    } else {
-      std::free(ptr);  // a deep enough cache already: small blocks are cheap to get again
-    }
+  ThreadCache* cache = cls.index < kThreadClasses ? thread_cache() : nullptr;
+  if (cache && cache->lists[cls.index].size() < kThreadCacheDepth) {
+    cache->lists[cls.index].push_back(ptr);
+    cache->live.add(-static_cast<std::int64_t>(cls.bytes));
+    cache->cached.add(static_cast<std::int64_t>(cls.bytes));
     return;
   }
   Pool& p = pool();
