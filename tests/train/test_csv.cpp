@@ -22,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string fixture(const std::string& name) {
-  return (fs::path(MOGRAD_PARITY_FILE).parent_path() / "csv" / name).string();
+  return (fs::path(MOGRAD_TEST_DATA) / "csv" / name).string();
 }
 
 // The rig's channel list in these tests: the 52 ARKit blendshapes and one the files lack.

@@ -25,7 +25,7 @@ constexpr double kTolerance = 1e-10;
 class PyTorchParity : public ::testing::Test {
  public:
   static h5::File& file() {
-    static h5::File f = h5::File::open(MOGRAD_PARITY_FILE);
+    static h5::File f = h5::File::open(std::string(MOGRAD_TEST_DATA) + "/pytorch_reference.h5");
     return f;
   }
   static Tensor ref(const std::string& group, const std::string& name) { return file().read_tensor("/" + group + "/" + name); }

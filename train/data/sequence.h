@@ -11,6 +11,22 @@
 //   /sequences/<id>/time   [T] float64 seconds (or attr fps for uniform sampling)
 //   /sequences/<id>/visemes [T] int8 class per frame                   (optional)
 //   /sequences/<id>        attrs: subject, fps, split (train|val|test), group
+//
+// As stored (what h5py users see):
+//   - format and version are root attributes: a string and an integer.
+//   - /channels and every string column are 1-D variable-length UTF-8 string datasets
+//     (h5py: `f["channels"].asstr()[()]`); fixed-length strings are accepted on reading.
+//   - /rig/distances is a group of parallel 1-D datasets, one per column, one row per
+//     distance: name (str), vertex_a (int64), vertex_b (int64), axis (str "x"|"y"|"z"),
+//     role (str "loss"|"control"). In h5py: `zip(*(d[k][()] for k in ("name", ...)))`.
+//     /rig/neutral may be absent only when there are no distances.
+//   - clean and noisy are float32 (float64 is accepted and converted on reading); time is
+//     float64 (float32 accepted); visemes is int8 (any integer type accepted if it fits).
+//   - time may be absent when the sequence has attribute fps: then t[i] = i / fps. When fps
+//     is absent, Sequence::fps becomes the mean rate of the time stamps, (T − 1)/(t_last − t0).
+//   - subject, split and group are string attributes, read as "" when absent; a present
+//     split must be train, val or test (or "").
+//   - Sequences are read in the sorted order of their ids.
 #include <cstdint>
 #include <optional>
 #include <string>

@@ -36,6 +36,15 @@ class Handle {
   }
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
+  Handle& operator=(Handle&& other) noexcept {
+    if (this != &other) {
+      if (id_ >= 0) close_(id_);
+      id_ = other.id_;
+      close_ = other.close_;
+      other.id_ = -1;
+    }
+    return *this;
+  }
   hid_t get() const { return id_; }
   bool ok() const { return id_ >= 0; }
 
@@ -219,6 +228,123 @@ std::vector<std::uint64_t> File::read_u64(const std::string& dataset) const {
 
 namespace {
 
+// Opens a 1-D dataset, checking it exists, is a dataset and has rank 1; returns its length.
+hsize_t open_1d(hid_t file, const File& f, const std::string& dataset, Handle& d) {
+  if (!f.exists(dataset)) fail("{}: {}: no such dataset", f.path(), dataset);
+  d = Handle(H5Dopen2(file, dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.ok()) fail("{}: {}: expected a dataset, found a group", f.path(), dataset);
+  Handle space(H5Dget_space(d.get()), H5Sclose);
+  int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank != 1) fail("{}: {}: expected a 1-D dataset, found rank {}", f.path(), dataset, rank);
+  hsize_t n = 0;
+  H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+  if (n > (1ULL << 28)) fail("{}: {}: declares more elements than mograd will load", f.path(), dataset);
+  return n;
+}
+
+}  // namespace
+
+void File::write_i8(const std::string& dataset, const std::vector<std::int8_t>& values) {
+  create_group(parent_of(dataset));
+  hsize_t n = values.size();
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Handle d(H5Dcreate2(id_, dataset.c_str(), H5T_NATIVE_INT8, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!d.ok()) fail_at(dataset, "cannot create the dataset");
+  if (n && H5Dwrite(d.get(), H5T_NATIVE_INT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+    fail_at(dataset, "cannot write the dataset");
+}
+
+void File::write_i64(const std::string& dataset, const std::vector<std::int64_t>& values) {
+  create_group(parent_of(dataset));
+  hsize_t n = values.size();
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Handle d(H5Dcreate2(id_, dataset.c_str(), H5T_NATIVE_INT64, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!d.ok()) fail_at(dataset, "cannot create the dataset");
+  if (n && H5Dwrite(d.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+    fail_at(dataset, "cannot write the dataset");
+}
+
+std::vector<std::int64_t> File::read_ints(const std::string& dataset) const {
+  Handle d(-1, H5Dclose);
+  hsize_t n = open_1d(id_, *this, dataset, d);
+  Handle type(H5Dget_type(d.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_INTEGER)
+    fail_at(dataset, "expected integers, found " + describe_type(type.get()));
+  std::vector<std::int64_t> values(n);
+  if (n && H5Dread(d.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+    fail_at(dataset, "cannot read the values (out of range, truncated or corrupt?)");
+  return values;
+}
+
+void File::write_strings(const std::string& dataset, const std::vector<std::string>& values) {
+  create_group(parent_of(dataset));
+  hsize_t n = values.size();
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  std::vector<const char*> ptrs;
+  for (const std::string& v : values) ptrs.push_back(v.c_str());
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Handle d(H5Dcreate2(id_, dataset.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!d.ok()) fail_at(dataset, "cannot create the dataset");
+  if (n && H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
+    fail_at(dataset, "cannot write the dataset");
+}
+
+std::vector<std::string> File::read_strings(const std::string& dataset) const {
+  Handle d(-1, H5Dclose);
+  hsize_t n = open_1d(id_, *this, dataset, d);
+  Handle type(H5Dget_type(d.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING)
+    fail_at(dataset, "expected strings, found " + describe_type(type.get()));
+  std::vector<std::string> out;
+  out.reserve(n);
+  if (H5Tis_variable_str(type.get()) > 0) {
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+    std::vector<char*> ptrs(n, nullptr);
+    if (n && H5Dread(d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
+      fail_at(dataset, "cannot read the strings");
+    for (char* p : ptrs) {
+      out.emplace_back(p ? p : "");
+      if (p) H5free_memory(p);
+    }
+    return out;
+  }
+  std::size_t width = H5Tget_size(type.get()) + 1;  // room for the terminator (see read_string_attr)
+  Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(mem.get(), width);
+  std::vector<char> buf(n * width);
+  if (n && H5Dread(d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    fail_at(dataset, "cannot read the strings");
+  for (hsize_t i = 0; i < n; ++i) {
+    const char* p = buf.data() + i * width;
+    out.emplace_back(p, strnlen(p, width));
+  }
+  return out;
+}
+
+std::vector<std::int64_t> File::dataset_shape(const std::string& dataset) const {
+  if (!exists(dataset)) fail_at(dataset, "no such dataset");
+  Handle d(H5Dopen2(id_, dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.ok()) fail_at(dataset, "expected a dataset, found a group");
+  Handle space(H5Dget_space(d.get()), H5Sclose);
+  int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) fail_at(dataset, "cannot read the shape");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  return std::vector<std::int64_t>(dims.begin(), dims.end());
+}
+
+bool File::is_group(const std::string& object) const {
+  if (!exists(object)) return false;
+  Handle g(H5Gopen2(id_, object.c_str(), H5P_DEFAULT), H5Gclose);
+  return g.ok();
+}
+
+namespace {
+
 // Opens the object an attribute hangs on and (re)creates the attribute.
 template <class Write>
 void write_attribute(hid_t file, const std::string& path, const std::string& object, const std::string& name, hid_t type,
@@ -295,7 +421,9 @@ std::string File::read_string_attr(const std::string& object, const std::string&
     H5free_memory(p);
     return s;
   }
-  std::size_t n = H5Tget_size(a.type.get());
+  // One byte more than stored: a null-terminated memory type keeps every stored character
+  // (a fixed-length, null-padded string that fills its width has no terminator of its own).
+  std::size_t n = H5Tget_size(a.type.get()) + 1;
   std::string s(n, '\0');
   Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(mem.get(), n);

@@ -37,6 +37,18 @@ class File {
   Tensor read_tensor(const std::string& dataset) const;
   void write_u64(const std::string& dataset, const std::vector<std::uint64_t>& values);
   std::vector<std::uint64_t> read_u64(const std::string& dataset) const;
+  // 1-D integer datasets stored as int8 / int64; read_ints accepts any integer type and
+  // converts (HDF5 fails, and so do we, on values that do not fit int64).
+  void write_i8(const std::string& dataset, const std::vector<std::int8_t>& values);
+  void write_i64(const std::string& dataset, const std::vector<std::int64_t>& values);
+  std::vector<std::int64_t> read_ints(const std::string& dataset) const;
+  // 1-D string datasets, written as variable-length UTF-8 (h5py's str); read_strings also
+  // accepts fixed-length strings (numpy 'S' arrays).
+  void write_strings(const std::string& dataset, const std::vector<std::string>& values);
+  std::vector<std::string> read_strings(const std::string& dataset) const;
+  // The shape of a dataset without reading it; fails naming the path when it is missing.
+  std::vector<std::int64_t> dataset_shape(const std::string& dataset) const;
+  bool is_group(const std::string& object) const;
 
   // Attributes on a group or dataset ("/" is the root).
   void write_attr(const std::string& object, const std::string& name, const std::string& value);

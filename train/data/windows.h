@@ -1,0 +1,71 @@
+#pragma once
+// Training windows over sequences, batches of them, seeded shuffling, splits and
+// resampling.
+//
+// A window is `length` consecutive frames of one sequence; consecutive windows of a
+// sequence start `hop = round(length * (1 − overlap))` frames apart (ch. 5: 64 frames,
+// overlap 0.75, hop 16). Only whole windows are made: a sequence shorter than `length`
+// gives none, and a tail shorter than a hop past the last window is not covered.
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tensor/random.h"
+#include "train/data/sequence.h"
+
+namespace mograd {
+
+struct Window {
+  std::size_t sequence = 0;  // index into the sequence list the windows were made from
+  std::int64_t start = 0;    // first frame
+  bool operator==(const Window&) const = default;
+};
+
+// hop = max(1, round(length * (1 − overlap))); overlap in [0, 1).
+std::int64_t window_hop(std::int64_t length, double overlap);
+
+// All windows of `length` frames over `sequences`, sequence by sequence, in frame order.
+std::vector<Window> make_windows(const std::vector<Sequence>& sequences, std::int64_t length, double overlap);
+
+// Fisher–Yates with `gen`: the same seed gives the same order everywhere.
+void shuffle_windows(std::vector<Window>& windows, Generator& gen);
+
+// Per-frame time steps Δt[n] = t[n+1] − t[n], the last one repeating the one before
+// ([T] float64; a single frame gets 1/fps, or 0 without fps).
+Tensor frame_deltas(const Sequence& sequence);
+
+// One batch of windows as [B, T, …] float32 tensors (B = windows.size(), T = length).
+// A track is undefined when any sequence of the batch lacks it.
+struct Batch {
+  Tensor clean;    // [B, T, C]
+  Tensor noisy;    // [B, T, C]
+  Tensor dt;       // [B, T, 1] seconds between a frame and the next
+  Tensor visemes;  // [B, T] class index per frame (as float32)
+  std::vector<Window> windows;
+};
+
+Batch make_batch(const std::vector<Sequence>& sequences, std::span<const Window> windows, std::int64_t length);
+
+// The windows cut into batches of `batch_size` (the last one smaller unless drop_last).
+std::vector<std::span<const Window>> batch_ranges(const std::vector<Window>& windows, std::size_t batch_size,
+                                                  bool drop_last = false);
+
+// Sequences whose attribute split is `split` ("train", "val" or "test").
+std::vector<Sequence> select_split(const std::vector<Sequence>& sequences, const std::string& split);
+
+// The distinct subjects, sorted.
+std::vector<std::string> subjects(const std::vector<Sequence>& sequences);
+
+// Leave-one-subject-out: `train` holds every other subject's sequences, `test` subject's.
+struct SubjectSplit {
+  std::vector<Sequence> train, test;
+};
+SubjectSplit leave_one_subject_out(const std::vector<Sequence>& sequences, const std::string& subject);
+
+// The sequence on a uniform grid t0 + k / fps (k = 0 … while ≤ the last time stamp):
+// clean and noisy by linear interpolation between the neighbouring frames, visemes from the
+// nearest frame. The result has time stamps and attribute fps = `fps`.
+Sequence resample(const Sequence& sequence, double fps);
+
+}  // namespace mograd
