@@ -11,3 +11,19 @@ set_tests_properties(cli.gradcheck_unknown_op PROPERTIES WILL_FAIL TRUE)
 
 add_test(NAME cli.bad_thread_count COMMAND ${CMAKE_COMMAND} -E env MOGRAD_THREADS=zero $<TARGET_FILE:mograd> gradcheck add)
 set_tests_properties(cli.bad_thread_count PROPERTIES WILL_FAIL TRUE)
+
+# A Live Link Face take through import, info and export; a ragged CSV fails and writes nothing.
+set(csv_dir ${PROJECT_SOURCE_DIR}/tests/train/data/csv)
+set(cli_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
+file(MAKE_DIRECTORY ${cli_dir})
+add_test(NAME cli.import_info_export COMMAND sh -c
+  "set -e; rm -f ${cli_dir}/take.h5 ${cli_dir}/take.csv
+   $<TARGET_FILE:mograd> import --csv ${csv_dir}/llf_60fps.csv --out ${cli_dir}/take.h5 --subject s1
+   $<TARGET_FILE:mograd> info ${cli_dir}/take.h5 | grep -q 'channels   34'
+   $<TARGET_FILE:mograd> info --json ${cli_dir}/take.h5 | grep -q '\"frames\": 9'
+   $<TARGET_FILE:mograd> export --in ${cli_dir}/take.h5 --seq llf_60fps --out ${cli_dir}/take.csv --layout llf
+   head -n 1 ${cli_dir}/take.csv | grep -q '^Timecode,BlendshapeCount,EyeBlinkLeft'")
+add_test(NAME cli.import_rejects_a_ragged_csv COMMAND sh -c
+  "rm -f ${cli_dir}/bad.h5
+   if $<TARGET_FILE:mograd> import --csv ${csv_dir}/ragged.csv --out ${cli_dir}/bad.h5 2> ${cli_dir}/err.txt; then exit 1; fi
+   grep -q 'ragged.csv:3' ${cli_dir}/err.txt && test ! -e ${cli_dir}/bad.h5")

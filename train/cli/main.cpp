@@ -4,6 +4,7 @@
 
 #include "tensor/error.h"
 #include "tensor/parallel.h"
+#include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
 
 int main(int argc, char** argv) {
@@ -14,6 +15,12 @@ int main(int argc, char** argv) {
 
   mograd::GradcheckArgs gradcheck;
   mograd::add_gradcheck_command(app, gradcheck);
+  mograd::InfoArgs info;
+  mograd::add_info_command(app, info);
+  mograd::ImportArgs import_args;
+  mograd::add_import_command(app, import_args);
+  mograd::ExportArgs export_args;
+  mograd::add_export_command(app, export_args);
 
   try {
     app.parse(argc, argv);
@@ -24,6 +31,9 @@ int main(int argc, char** argv) {
     if (threads > 0) mograd::set_num_threads(threads);
     mograd::num_threads();  // surfaces a bad MOGRAD_THREADS as a clear error now
     if (app.got_subcommand("gradcheck")) return mograd::run_gradcheck(gradcheck);
+    if (app.got_subcommand("info")) return mograd::run_info(info);
+    if (app.got_subcommand("import")) return mograd::run_import(import_args);
+    if (app.got_subcommand("export")) return mograd::run_export(export_args);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;

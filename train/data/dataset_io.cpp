@@ -66,8 +66,8 @@ void check_rig(const Where& w, const RigData& rig, std::int64_t channels) {
     if (r.vertex_a < 0 || r.vertex_a >= v || r.vertex_b < 0 || r.vertex_b >= v)
       w.bad(obj, fmt::format("expected vertex indices in [0, {}), found {} and {}", v, r.vertex_a, r.vertex_b));
     if (r.axis != 'x' && r.axis != 'y' && r.axis != 'z') w.bad(obj, fmt::format("expected axis x, y or z, found '{}'", r.axis));
-    if (r.role != "loss" && r.role != "control")
-      w.bad(obj, fmt::format("expected role 'loss' or 'control', found '{}'", r.role));
+    if (r.role != "loss" && r.role != "control" && r.role != "control_upper")
+      w.bad(obj, fmt::format("expected role 'loss', 'control' or 'control_upper', found '{}'", r.role));
   }
 }
 

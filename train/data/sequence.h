@@ -5,7 +5,7 @@
 //   /channels              [C] strings, blendshape names (ARKit names where they exist)
 //   /rig/neutral           [V, 3] landmark positions          (optional; needed for distances)
 //   /rig/deltas            [C, V, 3] displacement per blendshape
-//   /rig/distances         table: name, vertex a, vertex b, axis (x|y|z), role (loss|control)
+//   /rig/distances         table: name, vertex a, vertex b, axis (x|y|z), role (loss|control|control_upper)
 //   /sequences/<id>/clean  [T, C] float32 ground truth
 //   /sequences/<id>/noisy  [T, C] float32 tracker-like input          (optional)
 //   /sequences/<id>/time   [T] float64 seconds (or attr fps for uniform sampling)
@@ -18,7 +18,7 @@
 //     (h5py: `f["channels"].asstr()[()]`); fixed-length strings are accepted on reading.
 //   - /rig/distances is a group of parallel 1-D datasets, one per column, one row per
 //     distance: name (str), vertex_a (int64), vertex_b (int64), axis (str "x"|"y"|"z"),
-//     role (str "loss"|"control"). In h5py: `zip(*(d[k][()] for k in ("name", ...)))`.
+//     role (str "loss"|"control"|"control_upper"). In h5py: `zip(*(d[k][()] for k in ("name", ...)))`.
 //     /rig/neutral may be absent only when there are no distances.
 //   - clean and noisy are float32 (float64 is accepted and converted on reading); time is
 //     float64 (float32 accepted); visemes is int8 (any integer type accepted if it fits).
@@ -42,7 +42,9 @@ struct RigDistance {
   std::string name;
   std::int64_t vertex_a = 0, vertex_b = 0;
   char axis = 'y';           // 'x', 'y' or 'z'
-  std::string role;          // "loss" (the 6 loss distances) or "control" (the 8 controls)
+  // "loss" (the 6 loss distances), "control" (the thesis's 8 controls) or "control_upper"
+  // (mograd's brow heights for the upper-face network, which the thesis leaves unnamed)
+  std::string role;
 };
 
 struct RigData {

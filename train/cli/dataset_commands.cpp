@@ -1,0 +1,156 @@
+#include "train/cli/dataset_commands.h"
+
+#include <filesystem>
+#include <fmt/format.h>
+#include <map>
+#include <set>
+
+#include "tensor/error.h"
+#include "train/cli/json.h"
+#include "train/data/csv.h"
+#include "train/data/dataset_io.h"
+#include "train/face/rig.h"
+
+namespace mograd {
+namespace {
+
+CsvLayout parse_layout(const std::string& name) {
+  if (name == "auto") return CsvLayout::automatic;
+  if (name == "llf") return CsvLayout::live_link_face;
+  if (name == "plain") return CsvLayout::plain;
+  fail("--layout must be auto, llf or plain, got '{}'", name);
+}
+
+double duration_of(const Sequence& s) {
+  if (s.frames() < 2) return 0.0;
+  const double* t = s.time.data<double>();
+  return t[s.frames() - 1] - t[0];
+}
+
+}  // namespace
+
+void add_info_command(CLI::App& app, InfoArgs& args) {
+  CLI::App* cmd = app.add_subcommand("info", "What a dataset holds: channels, rig, sequences, frames, splits, subjects");
+  cmd->add_option("file", args.path, "A mograd dataset (.h5)")->required();
+  cmd->add_flag("--json", args.json, "One JSON object per sequence, then one for the whole file");
+}
+
+void add_import_command(CLI::App& app, ImportArgs& args) {
+  CLI::App* cmd = app.add_subcommand("import", "Import a Live Link Face / ARKit CSV or a plain CSV (a time column plus channels)");
+  cmd->add_option("--csv", args.csv, "The CSV file")->required();
+  cmd->add_option("--out", args.out, "The dataset to write (.h5)")->required();
+  cmd->add_option("--layout", args.layout, "auto (default), llf or plain");
+  cmd->add_option("--fps", args.fps, "Frame rate of the take (default: from the timecodes, or estimated)");
+  cmd->add_option("--id", args.id, "Sequence id (default: the CSV's file name)");
+  cmd->add_option("--subject", args.subject, "Subject attribute");
+  cmd->add_option("--split", args.split, "train (default), val or test");
+  cmd->add_option("--group", args.group, "Group attribute (free-form)");
+  cmd->add_flag("--as-noisy", args.as_noisy, "Store the curves as the noisy track too (tracker output to be cleaned)");
+}
+
+void add_export_command(CLI::App& app, ExportArgs& args) {
+  CLI::App* cmd = app.add_subcommand("export", "Write one sequence of a dataset as CSV");
+  cmd->add_option("--in", args.in, "The dataset (.h5)")->required();
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->required();
+  cmd->add_option("--out", args.out, "The CSV file to write")->required();
+  cmd->add_option("--layout", args.layout, "plain (default) or llf (Live Link Face)");
+  cmd->add_flag("--noisy", args.noisy, "Write the noisy track instead of the clean one");
+}
+
+int run_info(const InfoArgs& args) {
+  Dataset ds = read_dataset(args.path);
+  std::int64_t frames = 0;
+  double seconds = 0.0;
+  std::map<std::string, int> splits;
+  std::set<std::string> subjects, rates;
+  int with_noisy = 0, with_visemes = 0;
+  for (const Sequence& s : ds.sequences) {
+    frames += s.frames();
+    seconds += duration_of(s);
+    ++splits[s.split];
+    subjects.insert(s.subject);
+    rates.insert(fmt::format("{:g}", s.fps));
+    with_noisy += s.noisy.defined();
+    with_visemes += !s.visemes.empty();
+    if (args.json) {
+      JsonLine l;
+      l.field("sequence", s.id).field("subject", s.subject).field("split", s.split).field("group", s.group).field("fps", s.fps)
+          .field("frames", static_cast<long long>(s.frames())).field("seconds", duration_of(s))
+          .field("noisy", s.noisy.defined()).field("visemes", !s.visemes.empty());
+      fmt::print("{}\n", l.str());
+    }
+  }
+  if (args.json) {
+    JsonLine l;
+    l.field("file", args.path).field("channels", static_cast<long long>(ds.channels.size())).field("rig", ds.rig.has_value())
+        .field("sequences", static_cast<long long>(ds.sequences.size())).field("frames", static_cast<long long>(frames))
+        .field("seconds", seconds).field("subjects", static_cast<long long>(subjects.size()));
+    fmt::print("{}\n", l.str());
+    return 0;
+  }
+  fmt::print("{}\n", args.path);
+  fmt::print("  channels   {} ({}{})\n", ds.channels.size(), fmt::join(ds.channels.begin(), ds.channels.begin() + std::min<std::size_t>(4, ds.channels.size()), ", "),
+             ds.channels.size() > 4 ? ", ..." : "");
+  if (ds.rig)
+    fmt::print("  rig        {} landmarks, {} distances\n", ds.rig->neutral.shape()[0], ds.rig->distances.size());
+  else
+    fmt::print("  rig        none (distance-based losses and controls need one)\n");
+  fmt::print("  sequences  {} ({} with a noisy track, {} with visemes)\n", ds.sequences.size(), with_noisy, with_visemes);
+  fmt::print("  frames     {} ({:.1f} minutes)\n", frames, seconds / 60.0);
+  fmt::print("  fps        {}\n", fmt::join(rates, ", "));
+  std::vector<std::string> split_counts;
+  for (const auto& [name, n] : splits) split_counts.push_back(fmt::format("{} {}", name.empty() ? "(none)" : name, n));
+  fmt::print("  splits     {}\n", fmt::join(split_counts, ", "));
+  fmt::print("  subjects   {}\n", subjects.size());
+  return 0;
+}
+
+int run_import(const ImportArgs& args) {
+  Rig rig = standard_rig();
+  CsvImportOptions opts;
+  opts.layout = parse_layout(args.layout);
+  opts.fps = args.fps;
+  CsvImportResult r = import_csv(args.csv, rig.channel_names(), opts);
+  if (!r.unknown_columns.empty())
+    fmt::print(stderr, "mograd: note: {} columns are not rig channels and were skipped: {}\n", r.unknown_columns.size(),
+               fmt::join(r.unknown_columns, ", "));
+  if (!r.missing_channels.empty())
+    fmt::print(stderr, "mograd: note: {} rig channels are not in the file and were set to 0: {}\n", r.missing_channels.size(),
+               fmt::join(r.missing_channels, ", "));
+  if (r.fps_source == "default")
+    fmt::print(stderr, "mograd: note: the take never crosses a second, so its frame rate was assumed to be {:g}; pass --fps\n",
+               r.sequence.fps);
+  Sequence s = std::move(r.sequence);
+  s.id = args.id.empty() ? std::filesystem::path(args.csv).stem().string() : args.id;
+  s.subject = args.subject;
+  s.split = args.split;
+  s.group = args.group;
+  if (args.as_noisy) s.noisy = s.clean.clone();
+  Dataset ds;
+  ds.channels = rig.channel_names();
+  ds.rig = rig.to_data();
+  ds.sequences.push_back(std::move(s));
+  write_dataset(args.out, ds);
+  fmt::print("{}: sequence '{}', {} frames at {:g} fps\n", args.out, ds.sequences[0].id, ds.sequences[0].frames(), ds.sequences[0].fps);
+  return 0;
+}
+
+int run_export(const ExportArgs& args) {
+  Dataset ds = read_dataset(args.in);
+  const Sequence* seq = nullptr;
+  for (const Sequence& s : ds.sequences)
+    if (s.id == args.seq) seq = &s;
+  if (!seq) fail("{}: no sequence '{}' (mograd info lists them)", args.in, args.seq);
+  CsvExportOptions opts;
+  opts.layout = parse_layout(args.layout);
+  if (opts.layout == CsvLayout::automatic) fail("--layout must be plain or llf for export");
+  opts.noisy = args.noisy;
+  CsvExportResult r = export_csv(args.out, *seq, ds.channels, opts);
+  if (!r.unwritten_channels.empty())
+    fmt::print(stderr, "mograd: note: channels not in the Live Link Face layout were not written: {}\n",
+               fmt::join(r.unwritten_channels, ", "));
+  fmt::print("{}: {} frames\n", args.out, seq->frames());
+  return 0;
+}
+
+}  // namespace mograd
