@@ -9,6 +9,7 @@
 #include "train/cli/json.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
+#include "train/eval/corpus_stats.h"
 #include "train/face/rig.h"
 
 namespace mograd {
@@ -33,7 +34,44 @@ void add_info_command(CLI::App& app, InfoArgs& args) {
   CLI::App* cmd = app.add_subcommand("info", "What a dataset holds: channels, rig, sequences, frames, splits, subjects");
   cmd->add_option("file", args.path, "A mograd dataset (.h5)")->required();
   cmd->add_flag("--json", args.json, "One JSON object per sequence, then one for the whole file");
+  cmd->add_flag("--stats", args.stats,
+                "Corpus statistics: noisy-vs-clean MSE and what the smoothing baselines leave of it, blinks, channel ranges");
 }
+
+namespace {
+
+void print_stats(const CorpusStats& st, bool json) {
+  if (json) {
+    JsonLine l;
+    l.field("stats", "corpus").field("minutes", st.minutes).field("noisy_mse", st.noisy_mse).field("best_smoothing", st.best.method)
+        .field("best_smoothing_mse", st.best.mse).field("blinks_per_minute", st.blinks_per_minute)
+        .field("blink_depth_clean", st.blink_depth_clean).field("blink_depth_noisy", st.blink_depth_noisy);
+    fmt::print("{}\n", l.str());
+    for (const SmoothingResult& r : st.smoothing) {
+      JsonLine m;
+      m.field("stats", "smoothing").field("method", r.method).field("mse", r.mse);
+      fmt::print("{}\n", m.str());
+    }
+    return;
+  }
+  fmt::print("statistics\n");
+  if (st.noisy_sequences == 0) {
+    fmt::print("  no noisy tracks: nothing to compare\n");
+  } else {
+    fmt::print("  MSE noisy vs clean         {:.5f} ({} sequences)\n", st.noisy_mse, st.noisy_sequences);
+    for (const SmoothingResult& r : st.smoothing)
+      fmt::print("  after {:<8}             {:.5f} (removes {:.0f} %)\n", r.method, r.mse, 100.0 * (1.0 - r.mse / st.noisy_mse));
+    fmt::print("  best smoothing             {} removes {:.0f} % of the noisy error\n", st.best.method,
+               100.0 * (1.0 - st.best.mse / st.noisy_mse));
+  }
+  fmt::print("  blinks                     {:.1f} a minute, peak eyeBlinkLeft {:.2f} clean, {:.2f} noisy\n", st.blinks_per_minute,
+             st.blink_depth_clean, st.blink_depth_noisy);
+  fmt::print("  channel ranges (clean)\n");
+  for (std::size_t c = 0; c < st.channels.size(); ++c)
+    fmt::print("    {:<20} [{:.3f}, {:.3f}]\n", st.channels[c], st.channel_min[c], st.channel_max[c]);
+}
+
+}  // namespace
 
 void add_import_command(CLI::App& app, ImportArgs& args) {
   CLI::App* cmd = app.add_subcommand("import", "Import a Live Link Face / ARKit CSV or a plain CSV (a time column plus channels)");
@@ -86,6 +124,7 @@ int run_info(const InfoArgs& args) {
         .field("sequences", static_cast<long long>(ds.sequences.size())).field("frames", static_cast<long long>(frames))
         .field("seconds", seconds).field("subjects", static_cast<long long>(subjects.size()));
     fmt::print("{}\n", l.str());
+    if (args.stats) print_stats(corpus_stats(ds), true);
     return 0;
   }
   fmt::print("{}\n", args.path);
@@ -102,6 +141,7 @@ int run_info(const InfoArgs& args) {
   for (const auto& [name, n] : splits) split_counts.push_back(fmt::format("{} {}", name.empty() ? "(none)" : name, n));
   fmt::print("  splits     {}\n", fmt::join(split_counts, ", "));
   fmt::print("  subjects   {}\n", subjects.size());
+  if (args.stats) print_stats(corpus_stats(ds), false);
   return 0;
 }
 

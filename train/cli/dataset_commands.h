@@ -8,6 +8,7 @@ namespace mograd {
 struct InfoArgs {
   std::string path;
   bool json = false;
+  bool stats = false;
 };
 
 struct ImportArgs {

@@ -1,0 +1,316 @@
+#include "train/eval/svg_plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <system_error>
+#include <unistd.h>
+
+#include "tensor/error.h"
+
+namespace mograd::svg {
+namespace {
+
+constexpr double kMarginLeft = 70.0, kMarginRight = 20.0;
+constexpr double kFigureTitle = 30.0;  // height of the figure title row, when there is one
+constexpr double kHeader = 24.0;       // panel title and legend row
+constexpr double kTickLabels = 20.0;   // under the x axis
+constexpr double kXLabel = 16.0;       // under the tick labels, when there is an x label
+constexpr double kBandHeight = 14.0;
+constexpr double kCharWidth = 6.6;     // rough width of a 11-12 px sans-serif character
+
+// A coordinate as text: finite by construction, two decimals are plenty.
+std::string num(double v) {
+  if (!std::isfinite(v)) v = 0.0;
+  std::string s = fmt::format("{:.2f}", v);
+  if (s == "-0.00") s = "0.00";
+  return s;
+}
+
+double nice_step(double raw) {
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / p;
+  const double m = f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0;
+  return m * p;
+}
+
+struct Range {
+  double lo = 0.0, hi = 0.0;
+  bool any = false;
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    if (!any) lo = hi = v, any = true;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+};
+
+const char* dash_of(LineStyle s) {
+  switch (s) {
+    case LineStyle::dashed: return " stroke-dasharray=\"6 4\"";
+    case LineStyle::dotted: return " stroke-dasharray=\"1.5 3\"";
+    case LineStyle::solid: break;
+  }
+  return "";
+}
+
+const std::string& colour_of(const Series& s, std::size_t index) {
+  const auto& p = palette();
+  const std::size_t i = s.colour >= 0 ? static_cast<std::size_t>(s.colour) : index;
+  return p[i % p.size()];
+}
+
+// Maps data to pixels for one panel.
+struct Frame {
+  double left, top, width, height;  // plot area, pixels
+  double x0, x1, y0, y1;            // axis limits, data
+  double px(double x) const { return left + (x - x0) / (x1 - x0) * width; }
+  double py(double y) const { return top + height - (y - y0) / (y1 - y0) * height; }
+};
+
+// Axis limits and ticks from the data (or the fixed limits).
+std::vector<double> axis(const Range& r, std::optional<double> fixed_lo, std::optional<double> fixed_hi, double& lo,
+                         double& hi) {
+  double a = fixed_lo.value_or(r.any ? r.lo : 0.0), b = fixed_hi.value_or(r.any ? r.hi : 1.0);
+  std::vector<double> ticks = nice_ticks(a, b);
+  if (fixed_lo && fixed_hi && std::isfinite(*fixed_lo) && std::isfinite(*fixed_hi) && *fixed_lo < *fixed_hi) {
+    lo = *fixed_lo, hi = *fixed_hi;
+    std::erase_if(ticks, [&](double t) { return t < lo - 1e-9 * (hi - lo) || t > hi + 1e-9 * (hi - lo); });
+  } else {
+    lo = ticks.front(), hi = ticks.back();
+  }
+  return ticks;
+}
+
+void render_panel(std::string& out, const Panel& panel, double top, double figure_width, double panel_height) {
+  Range xr, yr;
+  for (const Series& s : panel.series) {
+    const std::size_t n = std::min(s.x.size(), s.y.size());
+    for (std::size_t i = 0; i < n; ++i)
+      if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) xr.add(s.x[i]), yr.add(s.y[i]);
+  }
+  for (const Band& b : panel.bands) xr.add(b.x0), xr.add(b.x1);
+
+  Frame f{};
+  f.left = kMarginLeft;
+  f.top = top + kHeader;
+  f.width = std::max(10.0, figure_width - kMarginLeft - kMarginRight);
+  f.height = std::max(10.0, panel_height - kHeader - kTickLabels - (panel.x_label.empty() ? 0.0 : kXLabel));
+  const std::vector<double> xt = axis(xr, panel.x_min, panel.x_max, f.x0, f.x1);
+  const std::vector<double> yt = axis(yr, panel.y_min, panel.y_max, f.y0, f.y1);
+  const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
+
+  out += "<g class=\"panel\">\n";
+  // plot area, grid and ticks
+  out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#ffffff\" stroke=\"#888888\" stroke-width=\"1\"/>\n",
+                     num(f.left), num(f.top), num(f.width), num(f.height));
+  out += "<g class=\"ticks\" font-size=\"11\" fill=\"#333333\">\n";
+  for (double t : xt) {
+    const double x = f.px(t);
+    out += fmt::format("<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"#e4e4e4\" stroke-width=\"1\"/>\n", num(x),
+                       num(f.top), num(f.top + f.height));
+    out += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", num(x), num(f.top + f.height + 14),
+                       escape_xml(format_tick(t, xstep)));
+  }
+  for (double t : yt) {
+    const double y = f.py(t);
+    out += fmt::format("<line x1=\"{0}\" y1=\"{1}\" x2=\"{2}\" y2=\"{1}\" stroke=\"#e4e4e4\" stroke-width=\"1\"/>\n", num(f.left),
+                       num(y), num(f.left + f.width));
+    out += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>\n", num(f.left - 5), num(y + 4),
+                       escape_xml(format_tick(t, ystep)));
+  }
+  out += "</g>\n";
+
+  // bands: a strip along the top of the plot area
+  if (!panel.bands.empty()) {
+    out += "<g class=\"bands\" font-size=\"10\" fill=\"#333333\">\n";
+    for (const Band& b : panel.bands) {
+      if (!std::isfinite(b.x0) || !std::isfinite(b.x1)) continue;
+      const double a = std::clamp(f.px(std::min(b.x0, b.x1)), f.left, f.left + f.width);
+      const double z = std::clamp(f.px(std::max(b.x0, b.x1)), f.left, f.left + f.width);
+      out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>\n", num(a), num(f.top), num(z - a),
+                         num(kBandHeight), b.shade % 2 ? "#d0d7e2" : "#e8ecf2");
+      if (!b.label.empty() && (z - a) > kCharWidth * static_cast<double>(b.label.size()) * 0.85 + 2)
+        out += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", num((a + z) / 2), num(f.top + 10.5),
+                           escape_xml(b.label));
+    }
+    out += "</g>\n";
+  }
+
+  // series, clipped to the plot area by clamping (values outside fixed limits stay on the edge)
+  out += "<g class=\"series\" fill=\"none\" stroke-linejoin=\"round\" stroke-linecap=\"round\">\n";
+  for (std::size_t si = 0; si < panel.series.size(); ++si) {
+    const Series& s = panel.series[si];
+    const std::size_t n = std::min(s.x.size(), s.y.size());
+    std::string points;
+    std::size_t count = 0;
+    auto flush = [&] {
+      if (count > 0)
+        out += fmt::format("<polyline data-series=\"{}\" stroke=\"{}\" stroke-width=\"{}\"{} points=\"{}\"/>\n", escape_xml(s.name),
+                           colour_of(s, si), num(s.width), dash_of(s.style), points);
+      points.clear();
+      count = 0;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        flush();
+        continue;
+      }
+      const double x = std::clamp(f.px(s.x[i]), f.left, f.left + f.width);
+      const double y = std::clamp(f.py(s.y[i]), f.top, f.top + f.height);
+      if (count > 0) points += ' ';
+      points += num(x) + ',' + num(y);
+      ++count;
+    }
+    flush();
+  }
+  out += "</g>\n";
+
+  // header: title, then the legend
+  out += "<g class=\"legend\" font-size=\"12\" fill=\"#222222\">\n";
+  double x = f.left;
+  if (!panel.title.empty()) {
+    out += fmt::format("<text x=\"{}\" y=\"{}\" font-weight=\"bold\">{}</text>\n", num(x), num(top + 16), escape_xml(panel.title));
+    x += kCharWidth * 1.1 * static_cast<double>(panel.title.size()) + 18;
+  }
+  for (std::size_t si = 0; si < panel.series.size(); ++si) {
+    const Series& s = panel.series[si];
+    if (s.name.empty()) continue;
+    out += fmt::format("<line x1=\"{0}\" y1=\"{2}\" x2=\"{1}\" y2=\"{2}\" stroke=\"{3}\" stroke-width=\"{4}\"{5}/>\n", num(x), num(x + 22),
+                       num(top + 12), colour_of(s, si), num(std::max(2.0, s.width)), dash_of(s.style));
+    out += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", num(x + 27), num(top + 16), escape_xml(s.name));
+    x += 27 + kCharWidth * static_cast<double>(s.name.size()) + 16;
+  }
+  out += "</g>\n";
+
+  // axis labels
+  if (!panel.x_label.empty())
+    out += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" fill=\"#222222\">{}</text>\n",
+                       num(f.left + f.width / 2), num(f.top + f.height + kTickLabels + 11), escape_xml(panel.x_label));
+  if (!panel.y_label.empty()) {
+    const double lx = 14, ly = f.top + f.height / 2;
+    out += fmt::format(
+        "<text x=\"{0}\" y=\"{1}\" font-size=\"12\" text-anchor=\"middle\" fill=\"#222222\" transform=\"rotate(-90 {0} {1})\">{2}</text>\n",
+        num(lx), num(ly), escape_xml(panel.y_label));
+  }
+  out += "</g>\n";
+}
+
+}  // namespace
+
+const std::vector<std::string>& palette() {
+  // Tableau 10: distinguishable, colour-blind friendlier than the CSS primaries.
+  static const std::vector<std::string> p = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+                                             "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
+  return p;
+}
+
+std::vector<double> nice_ticks(double lo, double hi, int target) {
+  if (!std::isfinite(lo) || !std::isfinite(hi)) {
+    if (std::isfinite(lo)) hi = lo;
+    else if (std::isfinite(hi)) lo = hi;
+    else lo = 0.0, hi = 1.0;
+  }
+  if (lo > hi) std::swap(lo, hi);
+  const double mag = std::max(std::abs(lo), std::abs(hi));
+  if (hi - lo <= mag * 1e-9 || hi - lo < std::numeric_limits<double>::min()) {  // constant
+    const double pad = mag > 0 ? mag * 0.1 : 1.0;
+    lo -= pad;
+    hi += pad;
+  }
+  target = std::max(1, target);
+  const double step = nice_step((hi - lo) / target);
+  const double first = std::floor(lo / step + 1e-9), last = std::ceil(hi / step - 1e-9);
+  std::vector<double> ticks;
+  for (double k = first; k <= last + 0.5; k += 1.0) {
+    double t = k * step;
+    if (std::abs(t) < step * 1e-9) t = 0.0;
+    ticks.push_back(t);
+  }
+  if (ticks.size() < 2) ticks.push_back(ticks.back() + step);
+  return ticks;
+}
+
+std::string format_tick(double value, double step) {
+  if (!std::isfinite(value)) return "";
+  if (!(step > 0) || !std::isfinite(step)) step = std::abs(value) > 0 ? std::abs(value) : 1.0;
+  if (std::abs(value) < step * 1e-6) value = 0.0;
+  const double mag = std::max(std::abs(value), step);
+  if (mag >= 1e6 || step < 1e-4) return fmt::format("{:g}", value);
+  const int decimals = std::max(0, static_cast<int>(std::ceil(-std::log10(step) - 1e-9)));
+  std::string s = fmt::format("{:.{}f}", value, decimals);
+  if (s.find_first_not_of("-0.") == std::string::npos) s = "0";
+  return s;
+}
+
+std::string escape_xml(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default:
+        // control characters are not allowed in XML 1.0 (tab, newline, return are)
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') out += ' ';
+        else out += c;
+    }
+  }
+  return out;
+}
+
+std::string render_svg(const Figure& figure) {
+  const double width = std::isfinite(figure.width) && figure.width > 100 ? figure.width : 900.0;
+  const double ph = std::isfinite(figure.panel_height) && figure.panel_height > 60 ? figure.panel_height : 220.0;
+  const double head = figure.title.empty() ? 6.0 : kFigureTitle;
+  const double height = head + ph * static_cast<double>(figure.panels.size()) + 6.0;
+  std::string out;
+  out += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  out += fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}\" height=\"{1}\" viewBox=\"0 0 {0} {1}\" "
+      "font-family=\"Helvetica, Arial, sans-serif\">\n",
+      num(width), num(height));
+  out += fmt::format("<rect x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>\n", num(width), num(height));
+  if (!figure.title.empty())
+    out += fmt::format("<text x=\"{}\" y=\"20\" font-size=\"15\" font-weight=\"bold\" text-anchor=\"middle\" fill=\"#111111\">{}</text>\n",
+                       num(width / 2), escape_xml(figure.title));
+  for (std::size_t i = 0; i < figure.panels.size(); ++i)
+    render_panel(out, figure.panels[i], head + ph * static_cast<double>(i), width, ph);
+  out += "</svg>\n";
+  return out;
+}
+
+void write_svg_file(const std::string& path, const std::string& svg) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  fs::path tmp = target;
+  tmp += fmt::format(".tmp{}", static_cast<long>(::getpid()));
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) fail("{}: cannot write (does the directory exist?)", path);
+    f.write(svg.data(), static_cast<std::streamsize>(svg.size()));
+    f.flush();
+    if (!f) {
+      f.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      fail("{}: write failed", path);
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    fail("{}: cannot rename the temporary file over it: {}", path, ec.message());
+  }
+}
+
+}  // namespace mograd::svg
