@@ -6,6 +6,7 @@
 #include "tensor/parallel.h"
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
+#include "train/cli/plot_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
@@ -21,6 +22,8 @@ int main(int argc, char** argv) {
   mograd::add_import_command(app, import_args);
   mograd::ExportArgs export_args;
   mograd::add_export_command(app, export_args);
+  mograd::PlotArgs plot;
+  mograd::add_plot_command(app, plot);
 
   try {
     app.parse(argc, argv);
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("info")) return mograd::run_info(info);
     if (app.got_subcommand("import")) return mograd::run_import(import_args);
     if (app.got_subcommand("export")) return mograd::run_export(export_args);
+    if (app.got_subcommand("plot")) return mograd::run_plot(plot);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;

@@ -27,7 +27,7 @@ constexpr double kCharWidth = 6.6;     // rough width of a 11-12 px sans-serif c
 std::string num(double v) {
   if (!std::isfinite(v)) v = 0.0;
   std::string s = fmt::format("{:.2f}", v);
-  if (s == "-0.00") s = "0.00";
+  if (s == "-0.00") return std::string("0.00");
   return s;
 }
 
@@ -73,12 +73,16 @@ struct Frame {
 };
 
 // Axis limits and ticks from the data (or the fixed limits).
-std::vector<double> axis(const Range& r, std::optional<double> fixed_lo, std::optional<double> fixed_hi, double& lo,
-                         double& hi) {
+// tight: the axis spans the data exactly (ticks inside it), as time axes do; otherwise it
+// extends to the round ticks around the data.
+std::vector<double> axis(const Range& r, std::optional<double> fixed_lo, std::optional<double> fixed_hi, bool tight,
+                         double& lo, double& hi) {
   double a = fixed_lo.value_or(r.any ? r.lo : 0.0), b = fixed_hi.value_or(r.any ? r.hi : 1.0);
   std::vector<double> ticks = nice_ticks(a, b);
-  if (fixed_lo && fixed_hi && std::isfinite(*fixed_lo) && std::isfinite(*fixed_hi) && *fixed_lo < *fixed_hi) {
-    lo = *fixed_lo, hi = *fixed_hi;
+  const bool fixed = fixed_lo && fixed_hi && std::isfinite(*fixed_lo) && std::isfinite(*fixed_hi) && *fixed_lo < *fixed_hi;
+  const bool tight_ok = tight && std::isfinite(a) && std::isfinite(b) && b - a > 1e-9 * std::max(std::abs(a), std::abs(b));
+  if (fixed || tight_ok) {
+    lo = fixed ? *fixed_lo : std::min(a, b), hi = fixed ? *fixed_hi : std::max(a, b);
     std::erase_if(ticks, [&](double t) { return t < lo - 1e-9 * (hi - lo) || t > hi + 1e-9 * (hi - lo); });
   } else {
     lo = ticks.front(), hi = ticks.back();
@@ -100,8 +104,8 @@ void render_panel(std::string& out, const Panel& panel, double top, double figur
   f.top = top + kHeader;
   f.width = std::max(10.0, figure_width - kMarginLeft - kMarginRight);
   f.height = std::max(10.0, panel_height - kHeader - kTickLabels - (panel.x_label.empty() ? 0.0 : kXLabel));
-  const std::vector<double> xt = axis(xr, panel.x_min, panel.x_max, f.x0, f.x1);
-  const std::vector<double> yt = axis(yr, panel.y_min, panel.y_max, f.y0, f.y1);
+  const std::vector<double> xt = axis(xr, panel.x_min, panel.x_max, true, f.x0, f.x1);
+  const std::vector<double> yt = axis(yr, panel.y_min, panel.y_max, false, f.y0, f.y1);
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
 
   out += "<g class=\"panel\">\n";
@@ -223,15 +227,22 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
     hi += pad;
   }
   target = std::max(1, target);
+  // step = mult * 10^e, and each tick is computed as an integer times mult, divided (or
+  // multiplied) by an exact power of ten, so 0.6 comes out as 0.6 and not 0.6000000000000001.
   const double step = nice_step((hi - lo) / target);
-  const double first = std::floor(lo / step + 1e-9), last = std::ceil(hi / step - 1e-9);
+  const int e = static_cast<int>(std::floor(std::log10(step) + 1e-9));
+  const double mult = std::round(step / std::pow(10.0, e));
+  const double scale = std::pow(10.0, std::abs(e));
+  auto tick = [&](double k) {
+    const double t = e < 0 ? (k * mult) / scale : (k * mult) * scale;
+    return t == 0.0 ? 0.0 : t;  // no -0
+  };
+  double first = std::floor(lo / step + 1e-9), last = std::ceil(hi / step - 1e-9);
+  while (tick(first) > lo) first -= 1.0;
+  while (tick(last) < hi) last += 1.0;
   std::vector<double> ticks;
-  for (double k = first; k <= last + 0.5; k += 1.0) {
-    double t = k * step;
-    if (std::abs(t) < step * 1e-9) t = 0.0;
-    ticks.push_back(t);
-  }
-  if (ticks.size() < 2) ticks.push_back(ticks.back() + step);
+  for (double k = first; k <= last + 0.5; k += 1.0) ticks.push_back(tick(k));
+  if (ticks.size() < 2) ticks.push_back(tick(last + 1.0));
   return ticks;
 }
 
@@ -243,7 +254,7 @@ std::string format_tick(double value, double step) {
   if (mag >= 1e6 || step < 1e-4) return fmt::format("{:g}", value);
   const int decimals = std::max(0, static_cast<int>(std::ceil(-std::log10(step) - 1e-9)));
   std::string s = fmt::format("{:.{}f}", value, decimals);
-  if (s.find_first_not_of("-0.") == std::string::npos) s = "0";
+  if (s.find_first_not_of("-0.") == std::string::npos) return std::string("0");
   return s;
 }
 

@@ -47,7 +47,9 @@ struct Panel {
   std::string y_label;  // rotated, left of the y axis
   std::vector<Series> series;
   std::vector<Band> bands;
-  std::optional<double> x_min, x_max, y_min, y_max;  // fixed axis limits (default: from the data)
+  // Fixed axis limits. By default the x axis spans the data exactly (ticks inside it) and
+  // the y axis extends to the round ticks around the data.
+  std::optional<double> x_min, x_max, y_min, y_max;
 };
 
 struct Figure {

@@ -1,0 +1,148 @@
+#include "train/cli/plot_command.h"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "tensor/error.h"
+#include "train/data/dataset_io.h"
+
+namespace mograd {
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t") - a + 1);
+}
+
+std::vector<std::size_t> parse_channels(const std::string& list, const std::vector<std::string>& available,
+                                        const std::string& where) {
+  std::vector<std::size_t> out;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', start), list.size());
+    const std::string name = trim(list.substr(start, comma - start));
+    start = comma + 1;
+    if (name.empty()) continue;
+    std::size_t found = available.size();
+    for (std::size_t c = 0; c < available.size(); ++c)
+      if (available[c] == name) found = c;  // an exact match wins over a case-insensitive one
+    if (found == available.size())
+      for (std::size_t c = 0; c < available.size(); ++c)
+        if (lower(available[c]) == lower(name)) {
+          found = c;
+          break;
+        }
+    if (found == available.size())
+      fail("{}: no channel '{}'; the channels are: {}", where, name, fmt::join(available, ", "));
+    out.push_back(found);
+  }
+  if (out.empty()) fail("--channels is empty; the channels of {} are: {}", where, fmt::join(available, ", "));
+  return out;
+}
+
+const Sequence& find_sequence(const Dataset& ds, const std::string& id, const std::string& where) {
+  for (const Sequence& s : ds.sequences)
+    if (s.id == id) return s;
+  if (ds.sequences.empty()) fail("{}: no sequence '{}': the file has no sequences", where, id);
+  constexpr std::size_t kShown = 8;
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < std::min(kShown, ds.sequences.size()); ++i) ids.push_back(ds.sequences[i].id);
+  const std::string more = ds.sequences.size() > kShown ? fmt::format(", ... ({} in all; mograd info lists them)", ds.sequences.size()) : "";
+  fail("{}: no sequence '{}'; sequences: {}{}", where, id, fmt::join(ids, ", "), more);
+}
+
+std::vector<double> column(const Tensor& t, std::int64_t frames, std::size_t channels, std::size_t c) {
+  std::vector<double> v(static_cast<std::size_t>(frames));
+  const float* p = t.data<float>();
+  for (std::int64_t i = 0; i < frames; ++i) v[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(i) * channels + c];
+  return v;
+}
+
+// Runs of equal viseme classes, as bands from the time of their first frame to the next run's.
+std::vector<svg::Band> viseme_bands(const Sequence& s, const std::vector<double>& time) {
+  std::vector<svg::Band> bands;
+  const std::size_t n = std::min(s.visemes.size(), time.size());
+  const double last = n >= 2 ? time[n - 1] + (time[n - 1] - time[n - 2]) : (n == 1 ? time[0] + 1.0 / std::max(1.0, s.fps) : 0.0);
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i + 1;
+    while (j < n && s.visemes[j] == s.visemes[i]) ++j;
+    svg::Band b;
+    b.x0 = time[i];
+    b.x1 = j < n ? time[j] : last;
+    b.label = fmt::format("{}", static_cast<int>(s.visemes[i]));
+    b.shade = static_cast<int>(bands.size() % 2);
+    bands.push_back(b);
+    i = j;
+  }
+  return bands;
+}
+
+}  // namespace
+
+svg::Figure sequence_figure(const Dataset& ds, const std::string& seq_id, const std::string& channels,
+                            const std::string& where) {
+  const Sequence& s = find_sequence(ds, seq_id, where);
+  const std::vector<std::size_t> picked = parse_channels(channels, ds.channels, where);
+  const std::int64_t frames = s.frames();
+  const std::size_t nc = ds.channels.size();
+  std::vector<double> time(static_cast<std::size_t>(frames));
+  if (s.time.defined() && s.time.numel() == frames) {
+    const double* t = s.time.data<double>();
+    std::copy(t, t + frames, time.begin());
+  } else {
+    for (std::int64_t i = 0; i < frames; ++i) time[static_cast<std::size_t>(i)] = s.fps > 0 ? static_cast<double>(i) / s.fps : static_cast<double>(i);
+  }
+  const std::vector<svg::Band> bands = s.visemes.empty() ? std::vector<svg::Band>{} : viseme_bands(s, time);
+
+  svg::Figure fig;
+  std::string info = s.subject.empty() ? "" : "subject " + s.subject;
+  if (!s.split.empty()) info += (info.empty() ? "" : ", ") + s.split;
+  fig.title = fmt::format("{}: {}{}", std::filesystem::path(where).filename().string(), s.id, info.empty() ? "" : " (" + info + ")");
+  fig.panel_height = !bands.empty() ? 200.0 : 190.0;
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    const std::size_t c = picked[k];
+    svg::Panel& p = fig.panels.emplace_back();
+    p.title = ds.channels[c];
+    p.y_label = "weight";
+    if (k + 1 == picked.size()) p.x_label = "time (s)";
+    if (frames > 0) {
+      p.series.push_back({"clean", time, column(s.clean, frames, nc, c), svg::LineStyle::solid, 0, 1.6});
+      if (s.noisy.defined()) p.series.push_back({"noisy", time, column(s.noisy, frames, nc, c), svg::LineStyle::dashed, 1, 1.2});
+    }
+    if (!bands.empty()) {
+      p.bands = bands;
+      if (k == 0) p.title += "  (strip: viseme class)";
+    }
+  }
+  return fig;
+}
+
+void add_plot_command(CLI::App& app, PlotArgs& args) {
+  CLI::App* cmd = app.add_subcommand("plot", "Draw the curves of a sequence over time (clean and noisy tracks) as an SVG");
+  cmd->add_option("file", args.file, "A mograd dataset (.h5)")->required();
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->required();
+  cmd->add_option("--channels", args.channels, "Comma-separated channel names, matched case-insensitively (e.g. jawOpen,mouthClose)")
+      ->required();
+  cmd->add_option("--out", args.out, "The SVG file to write")->required();
+}
+
+int run_plot(const PlotArgs& args) {
+  const Dataset ds = read_dataset(args.file);
+  const svg::Figure fig = sequence_figure(ds, args.seq, args.channels, args.file);
+  svg::write_svg_file(args.out, svg::render_svg(fig));
+  const Sequence* s = nullptr;
+  for (const Sequence& q : ds.sequences)
+    if (q.id == args.seq) s = &q;
+  fmt::print("{}: {} panels, {} frames\n", args.out, fig.panels.size(), s ? s->frames() : 0);
+  return 0;
+}
+
+}  // namespace mograd
