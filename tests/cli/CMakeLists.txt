@@ -27,3 +27,7 @@ add_test(NAME cli.import_rejects_a_ragged_csv COMMAND sh -c
   "rm -f ${cli_dir}/bad.h5
    if $<TARGET_FILE:mograd> import --csv ${csv_dir}/ragged.csv --out ${cli_dir}/bad.h5 2> ${cli_dir}/err.txt; then exit 1; fi
    grep -q 'ragged.csv:3' ${cli_dir}/err.txt && test ! -e ${cli_dir}/bad.h5")
+add_test(NAME cli.plot_a_take COMMAND sh -c
+  "set -e; $<TARGET_FILE:mograd> import --csv ${csv_dir}/llf_60fps.csv --out ${cli_dir}/plot.h5
+   $<TARGET_FILE:mograd> plot ${cli_dir}/plot.h5 --seq llf_60fps --channels jawOpen,eyeblinkleft --out ${cli_dir}/take.svg
+   grep -q '<polyline' ${cli_dir}/take.svg && grep -q 'jawOpen' ${cli_dir}/take.svg")
