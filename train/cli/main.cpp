@@ -7,6 +7,7 @@
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
 #include "train/cli/plot_command.h"
+#include "train/cli/synth_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
@@ -24,6 +25,8 @@ int main(int argc, char** argv) {
   mograd::add_export_command(app, export_args);
   mograd::PlotArgs plot;
   mograd::add_plot_command(app, plot);
+  mograd::SynthArgs synth;
+  mograd::add_synth_command(app, synth);
 
   try {
     app.parse(argc, argv);
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("import")) return mograd::run_import(import_args);
     if (app.got_subcommand("export")) return mograd::run_export(export_args);
     if (app.got_subcommand("plot")) return mograd::run_plot(plot);
+    if (app.got_subcommand("synth")) return mograd::run_synth(synth);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;

@@ -1,0 +1,18 @@
+#pragma once
+// `mograd synth`: write a simulated dataset (train/face/simulator.h) — clean tracks, noisy
+// tracker-like twins and per-frame visemes — for the demo or the thesis-sized preset.
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+
+namespace mograd {
+
+struct SynthArgs {
+  std::string out, preset = "demo";
+  std::uint64_t seed = 1;
+};
+
+void add_synth_command(CLI::App& app, SynthArgs& args);
+int run_synth(const SynthArgs& args);
+
+}  // namespace mograd

@@ -1,0 +1,655 @@
+#include "train/face/simulator.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <fmt/format.h>
+#include <map>
+
+#include "tensor/error.h"
+
+namespace mograd::synth {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+// Channel indices of the standard names (-1 when the rig lacks one).
+struct Ch {
+  std::int64_t jaw, close, funnel, pucker, left, right, smileL, smileR, frownL, frownR, stretchL, stretchR, rollLower,
+      rollUpper, shrugLower, shrugUpper, pressL, pressR, lowerDownL, lowerDownR, upperUpL, upperUpR, puff, blinkL,
+      blinkR, wideL, wideR, squintL, squintR, browDownL, browDownR, browInnerUp, browOuterL, browOuterR;
+  explicit Ch(const Rig& r) {
+    auto f = [&](const char* n) { return r.has_channel(n) ? r.channel_index(n) : -1; };
+    jaw = f("jawOpen"), close = f("mouthClose"), funnel = f("mouthFunnel"), pucker = f("mouthPucker");
+    left = f("mouthLeft"), right = f("mouthRight"), smileL = f("mouthSmileLeft"), smileR = f("mouthSmileRight");
+    frownL = f("mouthFrownLeft"), frownR = f("mouthFrownRight"), stretchL = f("mouthStretchLeft");
+    stretchR = f("mouthStretchRight"), rollLower = f("mouthRollLower"), rollUpper = f("mouthRollUpper");
+    shrugLower = f("mouthShrugLower"), shrugUpper = f("mouthShrugUpper"), pressL = f("mouthPressLeft");
+    pressR = f("mouthPressRight"), lowerDownL = f("mouthLowerDownLeft"), lowerDownR = f("mouthLowerDownRight");
+    upperUpL = f("mouthUpperUpLeft"), upperUpR = f("mouthUpperUpRight"), puff = f("cheekPuff");
+    blinkL = f("eyeBlinkLeft"), blinkR = f("eyeBlinkRight"), wideL = f("eyeWideLeft"), wideR = f("eyeWideRight");
+    squintL = f("eyeSquintLeft"), squintR = f("eyeSquintRight"), browDownL = f("browDownLeft");
+    browDownR = f("browDownRight"), browInnerUp = f("browInnerUp"), browOuterL = f("browOuterUpLeft");
+    browOuterR = f("browOuterUpRight");
+  }
+};
+
+// A sparse pose: (channel, weight) pairs, symmetric pairs written out.
+using Pose = std::vector<std::pair<std::int64_t, double>>;
+
+struct VisemeInfo {
+  const char* name;
+  double dominance;  // strength of the dominance function
+  bool vowel;
+};
+constexpr std::array<VisemeInfo, kNumVisemes> kVisemes = {{
+    {"sil", 0.8, false},     {"AO+OY", 1.0, true},  {"AA+AE+AY", 1.0, true}, {"EH+EY", 1.0, true},
+    {"IH+IY+EE+IX", 1.0, true}, {"OH+OW", 1.0, true}, {"AH+ER", 1.0, true}, {"UW+AW+UH", 1.1, true},
+    {"JH", 0.9, false},      {"G+K+H", 0.35, false}, {"L+N+T+D", 0.4, false}, {"S+Z", 0.7, false},
+    {"Sh+Ch+Zh", 0.9, false}, {"TH+DH", 0.6, false}, {"F+V", 2.0, false},   {"M+B+P", 3.0, false},
+    {"W", 1.3, false},       {"R", 0.8, false},
+}};
+
+Pose viseme_pose(const Ch& c, int v) {
+  auto both = [](std::int64_t l, std::int64_t r, double w) { return Pose{{l, w}, {r, w}}; };
+  Pose p;
+  auto add = [&](Pose q) { p.insert(p.end(), q.begin(), q.end()); };
+  switch (v) {
+    case 0: add({{c.jaw, 0.02}}); break;
+    case 1: add({{c.jaw, 0.45}, {c.funnel, 0.35}, {c.pucker, 0.1}}); break;
+    case 2: add({{c.jaw, 0.6}}); add(both(c.stretchL, c.stretchR, 0.1)); add(both(c.lowerDownL, c.lowerDownR, 0.2)); break;
+    case 3: add({{c.jaw, 0.35}}); add(both(c.stretchL, c.stretchR, 0.25)); add(both(c.smileL, c.smileR, 0.1));
+            add(both(c.lowerDownL, c.lowerDownR, 0.15)); break;
+    case 4: add({{c.jaw, 0.18}}); add(both(c.stretchL, c.stretchR, 0.35)); add(both(c.smileL, c.smileR, 0.2));
+            add(both(c.upperUpL, c.upperUpR, 0.1)); break;
+    case 5: add({{c.jaw, 0.35}, {c.funnel, 0.5}, {c.pucker, 0.25}}); break;
+    case 6: add({{c.jaw, 0.4}, {c.funnel, 0.1}}); add(both(c.lowerDownL, c.lowerDownR, 0.15)); break;
+    case 7: add({{c.jaw, 0.15}, {c.pucker, 0.7}, {c.funnel, 0.3}}); break;
+    case 8: add({{c.jaw, 0.15}, {c.funnel, 0.45}, {c.pucker, 0.2}}); add(both(c.upperUpL, c.upperUpR, 0.2)); break;
+    case 9: add({{c.jaw, 0.3}}); add(both(c.stretchL, c.stretchR, 0.1)); break;
+    case 10: add({{c.jaw, 0.22}}); add(both(c.stretchL, c.stretchR, 0.1)); add(both(c.upperUpL, c.upperUpR, 0.1)); break;
+    case 11: add({{c.jaw, 0.08}}); add(both(c.stretchL, c.stretchR, 0.3)); add(both(c.smileL, c.smileR, 0.1));
+             add(both(c.upperUpL, c.upperUpR, 0.15)); add(both(c.lowerDownL, c.lowerDownR, 0.1)); break;
+    case 12: add({{c.jaw, 0.12}, {c.funnel, 0.5}, {c.pucker, 0.3}}); add(both(c.upperUpL, c.upperUpR, 0.2)); break;
+    case 13: add({{c.jaw, 0.15}}); add(both(c.lowerDownL, c.lowerDownR, 0.1)); break;
+    // F/V: lower lip raised and rolled in under the upper teeth.
+    case 14: add({{c.jaw, 0.1}, {c.rollLower, 0.6}, {c.shrugLower, 0.3}}); add(both(c.upperUpL, c.upperUpR, 0.2)); break;
+    // M/B/P: lips pressed; contact itself is enforced after blending.
+    case 15: add({{c.jaw, 0.05}}); add(both(c.pressL, c.pressR, 0.5)); break;
+    case 16: add({{c.jaw, 0.1}, {c.pucker, 0.8}, {c.funnel, 0.2}}); break;
+    case 17: add({{c.jaw, 0.15}, {c.pucker, 0.4}, {c.funnel, 0.3}}); break;
+    default: break;
+  }
+  p.erase(std::remove_if(p.begin(), p.end(), [](const auto& e) { return e.first < 0; }), p.end());
+  return p;
+}
+
+struct Phone {
+  double start, end;
+  int viseme;
+  bool stressed;
+};
+
+// Vowel and consonant viseme draws (rough English frequencies).
+int draw_vowel(Generator& g) {
+  static const std::array<std::pair<int, double>, 7> v = {{{1, 0.1}, {2, 0.22}, {3, 0.15}, {4, 0.22}, {5, 0.09}, {6, 0.14}, {7, 0.08}}};
+  double u = g.uniform();
+  for (auto [k, p] : v) {
+    if (u < p) return k;
+    u -= p;
+  }
+  return 2;
+}
+int draw_consonant(Generator& g) {
+  static const std::array<std::pair<int, double>, 10> v = {
+      {{8, 0.03}, {9, 0.12}, {10, 0.3}, {11, 0.12}, {12, 0.04}, {13, 0.06}, {14, 0.07}, {15, 0.12}, {16, 0.06}, {17, 0.08}}};
+  double u = g.uniform();
+  for (auto [k, p] : v) {
+    if (u < p) return k;
+    u -= p;
+  }
+  return 10;
+}
+
+// One sentence from time t; returns the end time (after the trailing sentence pause is not added).
+double add_sentence(std::vector<Phone>& phones, double t, double rate, Generator& g) {
+  const int words = 5 + static_cast<int>(g.below(14));  // 5–18 words
+  for (int w = 0; w < words; ++w) {
+    const int syllables = 1 + static_cast<int>(g.below(3));
+    const int stressed = static_cast<int>(g.below(syllables));
+    for (int s = 0; s < syllables; ++s) {
+      if (g.bernoulli(0.8)) {  // onset
+        const double d = g.uniform(0.045, 0.12) / rate;
+        phones.push_back({t, t + d, draw_consonant(g), false});
+        t += d;
+      }
+      const double d = g.uniform(0.07, 0.2) / rate * (s == stressed ? 1.25 : 1.0);
+      phones.push_back({t, t + d, draw_vowel(g), s == stressed});
+      t += d;
+      if (g.bernoulli(0.35)) {  // coda
+        const double dc = g.uniform(0.045, 0.12) / rate;
+        phones.push_back({t, t + dc, draw_consonant(g), false});
+        t += dc;
+      }
+    }
+    if (w + 1 < words && g.bernoulli(0.15)) {
+      const double d = g.uniform(0.12, 0.35);
+      phones.push_back({t, t + d, kVisemeSil, false});
+      t += d;
+    }
+  }
+  return t;
+}
+
+struct Blink {
+  double start, close, hold, open, depthL, depthR, offsetR;
+};
+
+double blink_profile(const Blink& b, double t) {
+  double u = t - b.start;
+  if (u <= 0) return 0.0;
+  if (u < b.close) return smoothstep(u / b.close);
+  u -= b.close;
+  if (u < b.hold) return 1.0;
+  u -= b.hold;
+  if (u < b.open) return 1.0 - smoothstep(u / b.open);
+  return 0.0;
+}
+
+struct ExprSegment {
+  double start, end;
+  int emotion;
+  double intensity;
+  double trans;  // transition duration into the next segment
+};
+
+Pose emotion_pose(const Ch& c, int e) {
+  Pose p;
+  switch (e) {
+    case 1: p = {{c.smileL, 0.7}, {c.smileR, 0.7}, {c.squintL, 0.3}, {c.squintR, 0.3}, {c.puff, 0.05}}; break;
+    case 2: p = {{c.frownL, 0.5}, {c.frownR, 0.5}, {c.browInnerUp, 0.6}, {c.shrugLower, 0.2}}; break;
+    case 3: p = {{c.browInnerUp, 0.6}, {c.browOuterL, 0.7}, {c.browOuterR, 0.7}, {c.wideL, 0.5}, {c.wideR, 0.5}, {c.jaw, 0.12}}; break;
+    case 4: p = {{c.browDownL, 0.7}, {c.browDownR, 0.7}, {c.squintL, 0.3}, {c.squintR, 0.3}, {c.pressL, 0.3}, {c.pressR, 0.3},
+                 {c.frownL, 0.2}, {c.frownR, 0.2}}; break;
+    case 5: p = {{c.upperUpL, 0.4}, {c.upperUpR, 0.4}, {c.browDownL, 0.4}, {c.browDownR, 0.4}, {c.squintL, 0.3},
+                 {c.squintR, 0.3}, {c.shrugUpper, 0.3}}; break;
+    case 6: p = {{c.browInnerUp, 0.6}, {c.wideL, 0.5}, {c.wideR, 0.5}, {c.stretchL, 0.4}, {c.stretchR, 0.4}}; break;
+    default: break;
+  }
+  p.erase(std::remove_if(p.begin(), p.end(), [](const auto& x) { return x.first < 0; }), p.end());
+  return p;
+}
+
+bool is_left(const std::string& n) { return n.ends_with("Left"); }
+bool is_right(const std::string& n) { return n.ends_with("Right"); }
+
+Tensor to_tensor(const std::vector<float>& w, std::int64_t T, std::int64_t C) {
+  Tensor t = Tensor::empty({T, C});
+  if (T * C > 0) std::memcpy(t.data<float>(), w.data(), w.size() * sizeof(float));
+  return t;
+}
+
+}  // namespace
+
+const char* viseme_name(int viseme) {
+  if (viseme < 0 || viseme >= kNumVisemes) fail("[synth] viseme {} out of range [0, {})", viseme, kNumVisemes);
+  return kVisemes[viseme].name;
+}
+
+SubjectStyle sample_subject_style(Generator& g) {
+  SubjectStyle s;
+  s.amplitude = g.uniform(0.75, 1.25);
+  s.speech_rate = g.uniform(0.8, 1.25);
+  s.blink_rate = g.uniform(10.0, 25.0);
+  s.asymmetry = g.uniform(-0.15, 0.15);
+  s.expressiveness = g.uniform(0.3, 1.0);
+  return s;
+}
+
+TrackerParams sample_tracker_params(Generator& g) {
+  TrackerParams p;
+  p.eye_cap = g.uniform(0.5, 0.75);
+  p.face_cap = g.uniform(0.6, 0.95);
+  p.lag_s = g.uniform(0.0, 0.06);
+  p.tau_s = g.uniform(0.02, 0.08);
+  p.crosstalk = g.uniform(0.6, 1.4);
+  p.spike_rate = g.uniform(2.0, 10.0);
+  p.drift_amp = g.uniform(0.015, 0.06);
+  p.occlusion_rate = g.uniform(0.5, 3.0);
+  p.jitter = g.uniform(0.003, 0.012);
+  return p;
+}
+
+Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const SequenceSpec& spec, std::uint64_t seed) {
+  if (!(spec.fps > 0)) fail("[synth] sequence '{}': fps must be > 0, got {}", spec.id, spec.fps);
+  Generator g(seed);
+  const Ch c(rig);
+  const std::int64_t C = rig.num_channels();
+  const double rate = style.speech_rate;
+
+  // --- phone timeline -----------------------------------------------------------------
+  std::vector<Phone> phones;
+  double duration = 0.0;
+  if (spec.sentences > 0) {
+    double t = g.uniform(0.3, 0.8);
+    phones.push_back({0.0, t, kVisemeSil, false});
+    for (int s = 0; s < spec.sentences; ++s) {
+      t = add_sentence(phones, t, rate, g);
+      const double pause = s + 1 < spec.sentences ? g.uniform(0.35, 1.0) : g.uniform(0.3, 0.8);
+      phones.push_back({t, t + pause, kVisemeSil, false});
+      t += pause;
+    }
+    duration = t;
+  } else {
+    if (spec.frames < 1) fail("[synth] sequence '{}': a performance needs frames ≥ 1", spec.id);
+    duration = static_cast<double>(spec.frames) / spec.fps;
+    double t = 0.0;
+    while (t < duration) {
+      const double silence = g.uniform(0.8, 5.0);
+      phones.push_back({t, t + silence, kVisemeSil, false});
+      t += silence;
+      const int burst = 1 + static_cast<int>(g.below(4));
+      for (int s = 0; s < burst && t < duration; ++s) {
+        t = add_sentence(phones, t, rate, g);
+        const double pause = g.uniform(0.35, 1.0);
+        phones.push_back({t, t + pause, kVisemeSil, false});
+        t += pause;
+      }
+    }
+  }
+  const std::int64_t T = spec.sentences > 0 ? std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(duration * spec.fps)))
+                                            : spec.frames;
+
+  std::vector<Pose> vis_pose(kNumVisemes);
+  for (int v = 0; v < kNumVisemes; ++v) vis_pose[v] = viseme_pose(c, v);
+
+  // --- blinks ---------------------------------------------------------------------------
+  std::vector<Blink> blinks;
+  {
+    const double mean = 60.0 / style.blink_rate;
+    double t = g.uniform(0.0, mean);
+    while (t < duration) {
+      Blink b;
+      b.start = t;
+      const double d = g.uniform(0.1, 0.4);
+      b.hold = g.uniform(0.0, 0.03);
+      b.close = 0.3 * (d - b.hold);
+      b.open = d - b.hold - b.close;
+      b.offsetR = g.uniform(-0.008, 0.008);
+      const double kind = g.uniform();
+      if (kind < 0.83) {
+        b.depthL = b.depthR = 1.0;
+      } else if (kind < 0.96) {
+        b.depthL = g.uniform(0.35, 0.7);
+        b.depthR = std::clamp(b.depthL + g.uniform(-0.05, 0.05), 0.0, 1.0);
+      } else if (g.bernoulli(0.5)) {
+        b.depthL = 1.0, b.depthR = 0.0;
+      } else {
+        b.depthL = 0.0, b.depthR = 1.0;
+      }
+      blinks.push_back(b);
+      // renewal: 30 % of the mean fixed, the rest exponential (min gap 0.3 s)
+      t += std::max(0.3, 0.3 * mean + 0.7 * mean * -std::log(1.0 - g.uniform()));
+    }
+  }
+
+  // --- expressions ----------------------------------------------------------------------
+  std::vector<ExprSegment> segs;
+  {
+    double t = 0.0;
+    while (t < duration + 1.0) {
+      ExprSegment s;
+      s.start = t;
+      s.end = t + g.uniform(2.0, 8.0);
+      s.emotion = g.bernoulli(0.3) ? 0 : 1 + static_cast<int>(g.below(6));
+      s.intensity = g.uniform(0.3, 1.0) * style.expressiveness;
+      s.trans = g.uniform(0.4, 1.5);
+      segs.push_back(s);
+      t = s.end;
+    }
+  }
+  std::vector<Pose> emo_pose(7);
+  for (int e = 0; e < 7; ++e) emo_pose[e] = emotion_pose(c, e);
+
+  // brow emphasis pulses on stressed syllables
+  struct Pulse {
+    double centre, width, inner, outer;
+  };
+  std::vector<Pulse> pulses;
+  for (const Phone& p : phones)
+    if (p.stressed && g.bernoulli(0.5)) {
+      const double a = g.uniform(0.15, 0.4) * style.expressiveness;
+      pulses.push_back({0.5 * (p.start + p.end), g.uniform(0.08, 0.16), a, a * g.uniform(0.3, 1.0)});
+    }
+
+  // micro-motion: 3 sinusoids per channel
+  struct Sine {
+    double amp, freq, phase;
+  };
+  std::vector<std::array<Sine, 3>> micro(C);
+  for (auto& m : micro)
+    for (Sine& s : m) s = {g.uniform(0.002, 0.01) / 3.0, g.uniform(0.1, 1.5), g.uniform(0.0, 2 * kPi)};
+
+  std::vector<double> side(C, 1.0);
+  for (std::int64_t k = 0; k < C; ++k) {
+    const std::string& n = rig.channel_names()[k];
+    if (is_left(n)) side[k] = 1.0 + style.asymmetry;
+    if (is_right(n)) side[k] = 1.0 - style.asymmetry;
+  }
+
+  // rig coefficients for the lip contact
+  const DistanceCoefficients& dc = rig.distance_coefficients();
+  const std::int64_t D = rig.num_distances();
+  const bool can_close = c.close >= 0 && [&] {
+    for (const auto& d : rig.distance_definitions())
+      if (d.name == "lip_gap_mid") return true;
+    return false;
+  }();
+  const std::int64_t gap_mid = can_close ? rig.distance_index("lip_gap_mid") : -1;
+  const float* A = dc.a.data<float>();
+  const double d0_mid = can_close ? dc.d0.data<float>()[gap_mid] : 0.0;
+  const double a_close = can_close ? A[c.close * D + gap_mid] : 0.0;
+
+  // --- sample ---------------------------------------------------------------------------
+  std::vector<float> W(static_cast<std::size_t>(T * C), 0.0f);
+  std::vector<std::int8_t> vis(static_cast<std::size_t>(T), kVisemeSil);
+  std::vector<double> w(C), num(C);
+  std::size_t p0 = 0, cover = 0, b0 = 0, s0 = 0, q0 = 0;
+  const std::size_t P = phones.size();
+  for (std::int64_t i = 0; i < T; ++i) {
+    const double t = static_cast<double>(i) / spec.fps;
+    std::fill(w.begin(), w.end(), 0.0);
+
+    // speech: dominance-weighted blend of targets over nearby phones
+    // (Gaussian dominance, width ≤ 0.15 s, cut at 6 widths so the window never jumps; a long
+    // pause gets two sil anchors 0.1 s inside its ends, and the rest pose between them)
+    while (p0 < P && phones[p0].end < t - 1.0) ++p0;
+    std::fill(num.begin(), num.end(), 0.0);
+    double den = 1e-3;  // rest (neutral) dominance
+    double contact = 0.0;
+    for (std::size_t k = p0; k < P && phones[k].start < t + 1.0; ++k) {
+      const Phone& ph = phones[k];
+      const double len = ph.end - ph.start;
+      std::array<double, 2> centres = {0.5 * (ph.start + ph.end), 0.0};
+      int anchors = 1;
+      double width = std::clamp(0.4 * len, 0.035, 0.15);
+      if (ph.viseme == kVisemeSil && len > 0.3) centres = {ph.start + 0.1, ph.end - 0.1}, anchors = 2, width = 0.1;
+      const double amp = style.amplitude * (ph.stressed ? 1.2 : 1.0);
+      for (int a = 0; a < anchors; ++a) {
+        const double z = (t - centres[a]) / width;
+        if (std::abs(z) > 6.0) continue;
+        const double dom = kVisemes[ph.viseme].dominance * std::exp(-0.5 * z * z);
+        for (const auto& [ch, v] : vis_pose[ph.viseme]) num[ch] += dom * v * (ch == c.jaw || kVisemes[ph.viseme].vowel ? amp : 1.0);
+        den += dom;
+      }
+      if (ph.viseme == kVisemeMBP) {
+        const double ramp = 0.08;  // anticipation / release
+        double l = 1.0;
+        if (t < ph.start) l = smoothstep(1.0 - (ph.start - t) / ramp);
+        if (t > ph.end) l = smoothstep(1.0 - (t - ph.end) / ramp);
+        contact = std::max(contact, l);
+      }
+    }
+    for (std::int64_t k = 0; k < C; ++k) w[k] = num[k] / den;
+    while (cover < P && phones[cover].end <= t) ++cover;
+    if (cover < P && phones[cover].start <= t) vis[i] = static_cast<std::int8_t>(phones[cover].viseme);
+
+    // expressions, with smooth transitions at the end of each segment
+    while (s0 + 1 < segs.size() && segs[s0].end <= t - segs[s0].trans) ++s0;
+    for (std::size_t k = s0; k < segs.size() && segs[k].start <= t + 2.0; ++k) {
+      const ExprSegment& s = segs[k];
+      const double prev_trans = k > 0 ? segs[k - 1].trans : 0.0;
+      const double in = k == 0 ? 1.0 : smoothstep((t - s.start + 0.5 * prev_trans) / std::max(prev_trans, 1e-6));
+      const double out = 1.0 - smoothstep((t - s.end + 0.5 * s.trans) / std::max(s.trans, 1e-6));
+      const double a = in * out * s.intensity;
+      if (a <= 0) continue;
+      for (const auto& [ch, v] : emo_pose[s.emotion]) w[ch] += a * v;
+    }
+
+    // brow emphasis
+    while (q0 < pulses.size() && pulses[q0].centre < t - 1.0) ++q0;
+    for (std::size_t k = q0; k < pulses.size() && pulses[k].centre < t + 1.0; ++k) {
+      const double z = (t - pulses[k].centre) / pulses[k].width;
+      if (std::abs(z) > 6.0) continue;
+      const double b = std::exp(-0.5 * z * z);
+      if (c.browInnerUp >= 0) w[c.browInnerUp] += b * pulses[k].inner;
+      if (c.browOuterL >= 0) w[c.browOuterL] += b * pulses[k].outer;
+      if (c.browOuterR >= 0) w[c.browOuterR] += b * pulses[k].outer;
+    }
+
+    // micro-motion and asymmetry
+    for (std::int64_t k = 0; k < C; ++k) {
+      double m = 0.0;
+      for (const Sine& s : micro[k]) m += s.amp * (1.0 + std::sin(2 * kPi * s.freq * t + s.phase));
+      w[k] = std::clamp(w[k] * side[k] + 0.5 * m, 0.0, 1.0);
+    }
+
+    // bilabial contact: press the lips (0.9 takes up most of the neutral 2 mm gap, so that
+    // mouthClose stays ≈ ≤ jawOpen as in ARKit) and solve mouthClose so that lip_gap_mid = 0
+    if (contact > 0 && can_close) {
+      for (std::int64_t ch : {c.pressL, c.pressR})
+        if (ch >= 0) w[ch] = std::max(w[ch], 0.9 * contact);
+      // shapes that part the lips give way while they are pressed together
+      for (std::int64_t ch : {c.funnel, c.lowerDownL, c.lowerDownR, c.upperUpL, c.upperUpR, c.shrugUpper})
+        if (ch >= 0) w[ch] *= 1.0 - 0.8 * contact;
+      double gap = d0_mid;
+      for (std::int64_t k = 0; k < C; ++k)
+        if (k != c.close) gap += w[k] * A[k * D + gap_mid];
+      const double needed = std::clamp(gap / -a_close, 0.0, 1.0);
+      w[c.close] = (1.0 - contact) * w[c.close] + contact * needed;
+    }
+
+    // blinks (after everything else: the lid closes fully over any expression)
+    while (b0 < blinks.size() && blinks[b0].start + 0.5 < t) ++b0;
+    double bl = 0.0, br = 0.0;
+    for (std::size_t k = b0; k < blinks.size() && blinks[k].start < t + 0.05; ++k) {
+      bl = std::max(bl, blinks[k].depthL * blink_profile(blinks[k], t));
+      br = std::max(br, blinks[k].depthR * blink_profile(blinks[k], t - blinks[k].offsetR));
+    }
+    if (c.blinkL >= 0) w[c.blinkL] = bl + (1.0 - bl) * w[c.blinkL];
+    if (c.blinkR >= 0) w[c.blinkR] = br + (1.0 - br) * w[c.blinkR];
+    if (c.wideL >= 0) w[c.wideL] *= 1.0 - bl;
+    if (c.wideR >= 0) w[c.wideR] *= 1.0 - br;
+
+    float* row = W.data() + i * C;
+    for (std::int64_t k = 0; k < C; ++k) row[k] = static_cast<float>(std::clamp(w[k], 0.0, 1.0));
+  }
+
+  Sequence seq;
+  seq.id = spec.id;
+  seq.subject = spec.subject;
+  seq.split = spec.split;
+  seq.group = spec.group;
+  seq.fps = spec.fps;
+  seq.time = Tensor::empty({T}, Dtype::f64);
+  double* tt = seq.time.data<double>();
+  for (std::int64_t i = 0; i < T; ++i) tt[i] = static_cast<double>(i) / spec.fps;
+  seq.clean = to_tensor(W, T, C);
+  if (spec.store_visemes) seq.visemes = std::move(vis);
+  if (spec.noisy) {
+    Generator tg(g.next_u64());
+    const TrackerParams tp = sample_tracker_params(tg);
+    seq.noisy = apply_tracker(rig, seq.clean, spec.fps, tp, tg);
+  }
+  return seq;
+}
+
+Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const TrackerParams& p, Generator& g) {
+  if (clean.rank() != 2 || clean.size(1) != rig.num_channels())
+    fail("[synth] tracker: clean must be [T, {}], got {}", rig.num_channels(), clean.shape().str());
+  const Ch c(rig);
+  const std::int64_t T = clean.size(0), C = clean.size(1);
+  const float* x = clean.data<float>();
+  const double dt = 1.0 / fps;
+  std::vector<double> y(static_cast<std::size_t>(T * C));
+
+  // cross-talk (source → target, gain), then compression
+  struct Leak {
+    std::int64_t from, to;
+    double gain;
+  };
+  std::vector<Leak> leaks;
+  auto leak = [&](std::int64_t a, std::int64_t b, double lo, double hi) {
+    if (a >= 0 && b >= 0) leaks.push_back({a, b, p.crosstalk * g.uniform(lo, hi)});
+  };
+  leak(c.jaw, c.funnel, 0.1, 0.25);
+  leak(c.jaw, c.lowerDownL, 0.05, 0.15);
+  leak(c.jaw, c.lowerDownR, 0.05, 0.15);
+  leak(c.pucker, c.funnel, 0.1, 0.3);
+  leak(c.blinkL, c.squintL, 0.1, 0.25);
+  leak(c.blinkR, c.squintR, 0.1, 0.25);
+  leak(c.blinkL, c.blinkR, 0.05, 0.15);
+  leak(c.blinkR, c.blinkL, 0.05, 0.15);
+  leak(c.smileL, c.squintL, 0.05, 0.2);
+  leak(c.smileR, c.squintR, 0.05, 0.2);
+  leak(c.browInnerUp, c.browOuterL, 0.1, 0.25);
+  leak(c.browInnerUp, c.browOuterR, 0.1, 0.25);
+  leak(c.close, c.pressL, 0.05, 0.2);
+  leak(c.close, c.pressR, 0.05, 0.2);
+  std::vector<double> cap(C, p.face_cap);
+  for (std::int64_t k : {c.blinkL, c.blinkR})
+    if (k >= 0) cap[k] = p.eye_cap;
+  for (std::int64_t i = 0; i < T; ++i) {
+    const float* xi = x + i * C;
+    double* yi = y.data() + i * C;
+    for (std::int64_t k = 0; k < C; ++k) yi[k] = xi[k];
+    for (const Leak& l : leaks) yi[l.to] += l.gain * xi[l.from];
+    for (std::int64_t k = 0; k < C; ++k) yi[k] = cap[k] * std::tanh(std::max(0.0, yi[k]) / cap[k]);
+  }
+
+  // lag (linear interpolation of a delay) and first-order low-pass
+  std::vector<double> z(y.size());
+  const double lag = p.lag_s * fps;
+  const double alpha = 1.0 - std::exp(-dt / p.tau_s);
+  for (std::int64_t i = 0; i < T; ++i) {
+    const double src = std::max(0.0, static_cast<double>(i) - lag);
+    const std::int64_t a = static_cast<std::int64_t>(std::floor(src));
+    const std::int64_t b = std::min(a + 1, T - 1);
+    const double f = src - static_cast<double>(a);
+    for (std::int64_t k = 0; k < C; ++k) {
+      const double v = (1 - f) * y[a * C + k] + f * y[b * C + k];
+      z[i * C + k] = i == 0 ? v : z[(i - 1) * C + k] + alpha * (v - z[(i - 1) * C + k]);
+    }
+  }
+
+  // slow drift: one sinusoid per channel, random period and phase
+  for (std::int64_t k = 0; k < C; ++k) {
+    const double amp = g.uniform(0.3, 1.0) * p.drift_amp, period = g.uniform(10.0, 60.0), phase = g.uniform(0.0, 2 * kPi);
+    for (std::int64_t i = 0; i < T; ++i) z[i * C + k] += amp * std::sin(2 * kPi * i * dt / period + phase);
+  }
+
+  // occlusions: whole face, lower face or eyes; frozen or dropped to neutral
+  const double seconds = T * dt;
+  const int occlusions = static_cast<int>(std::floor(p.occlusion_rate * seconds / 60.0 + g.uniform()));
+  const auto lower = rig.channels_in(FaceGroup::lower_face);
+  for (int o = 0; o < occlusions; ++o) {
+    const double len = g.uniform(0.2, 3.0);
+    const std::int64_t a = static_cast<std::int64_t>(g.uniform(0.0, std::max(0.0, seconds - len)) * fps);
+    const std::int64_t b = std::min(T, a + std::max<std::int64_t>(1, static_cast<std::int64_t>(len * fps)));
+    const bool frozen = g.bernoulli(0.5);
+    const double which = g.uniform();
+    std::vector<std::int64_t> chans;
+    if (which < 0.5) {
+      chans = lower;
+    } else {
+      chans.resize(C);
+      for (std::int64_t k = 0; k < C; ++k) chans[k] = k;
+    }
+    for (std::int64_t i = a; i < b; ++i)
+      for (std::int64_t k : chans) z[i * C + k] = frozen && a > 0 ? z[(a - 1) * C + k] : 0.0;
+  }
+
+  // impulsive spikes
+  const int spikes = static_cast<int>(std::floor(p.spike_rate * seconds / 60.0 + g.uniform()));
+  for (int s = 0; s < spikes; ++s) {
+    const std::int64_t a = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(T)));
+    const std::int64_t len = 1 + static_cast<std::int64_t>(g.below(3));
+    const std::int64_t k = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(C)));
+    const double amp = g.uniform(0.2, 0.6) * (g.bernoulli(0.7) ? 1.0 : -1.0);
+    for (std::int64_t i = a; i < std::min(T, a + len); ++i) z[i * C + k] += amp;
+  }
+
+  Tensor out = Tensor::empty({T, C});
+  float* o = out.data<float>();
+  for (std::size_t i = 0; i < z.size(); ++i) o[i] = static_cast<float>(std::clamp(z[i] + p.jitter * g.normal(), 0.0, 1.0));
+  return out;
+}
+
+Dataset synthesize_preset(const std::string& preset, std::uint64_t seed,
+                          const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& s) {
+    if (progress) progress(s);
+  };
+  int actors, perf_seqs, speakers, sentences_per_speaker, sentences_per_seq;
+  std::int64_t perf_frames;
+  if (preset == "demo") {
+    actors = 4, perf_seqs = 4, perf_frames = 4 * 1500, speakers = 4, sentences_per_speaker = 5, sentences_per_seq = 1;
+  } else if (preset == "thesis") {
+    actors = 8, perf_seqs = 56, perf_frames = 286000, speakers = 14, sentences_per_speaker = 40, sentences_per_seq = 1;
+  } else {
+    fail("[synth] unknown preset '{}' (expected demo or thesis)", preset);
+  }
+  const Rig rig = standard_rig();
+  Dataset ds;
+  ds.channels = rig.channel_names();
+  ds.rig = rig.to_data();
+  Generator master(seed);
+  auto split_of = [](int subject, int subjects) {
+    return subject == subjects - 2 ? "val" : subject == subjects - 1 ? "test" : "train";
+  };
+
+  // performance set: frame counts drawn around the mean, rescaled to the exact total
+  std::vector<SubjectStyle> actor_style(actors);
+  for (auto& s : actor_style) s = sample_subject_style(master);
+  std::vector<double> share(perf_seqs);
+  double total = 0.0;
+  for (double& s : share) total += (s = master.uniform(0.7, 1.3));
+  std::int64_t assigned = 0;
+  // thesis: mostly 120 fps, some 60 and a few 30 (≈ 50 minutes for 286 000 frames); demo: one of each
+  auto rate_of = [&](int q) {
+    if (preset == "demo") return std::array<double, 4>{30.0, 60.0, 120.0, 30.0}[q % 4];
+    const int r = q % 20;
+    return r == 0 ? 30.0 : (r % 5 == 0 ? 60.0 : 120.0);
+  };
+  for (int q = 0; q < perf_seqs; ++q) {
+    SequenceSpec spec;
+    const int a = q % actors;
+    spec.id = fmt::format("perf_a{:02d}_{:03d}", a + 1, q + 1);
+    spec.subject = fmt::format("actor{:02d}", a + 1);
+    spec.split = split_of(a, actors);
+    spec.group = "performance";
+    spec.fps = rate_of(q);
+    spec.sentences = 0;
+    spec.frames = q + 1 < perf_seqs ? static_cast<std::int64_t>(std::llround(perf_frames * share[q] / total)) : perf_frames - assigned;
+    assigned += spec.frames;
+    spec.store_visemes = false;
+    ds.sequences.push_back(simulate_sequence(rig, actor_style[a], spec, master.next_u64()));
+    if (preset == "thesis" && (q + 1) % 8 == 0)
+      say(fmt::format("performance: {}/{} sequences, {} frames", q + 1, perf_seqs, assigned));
+  }
+
+  // speech set: one sequence per sentence, visemes stored
+  for (int s = 0; s < speakers; ++s) {
+    const SubjectStyle style = sample_subject_style(master);
+    for (int k = 0; k < sentences_per_speaker; k += sentences_per_seq) {
+      SequenceSpec spec;
+      spec.id = fmt::format("speech_s{:02d}_{:03d}", s + 1, k + 1);
+      spec.subject = fmt::format("speaker{:02d}", s + 1);
+      spec.split = split_of(s, speakers);
+      spec.group = "speech";
+      spec.fps = 25.0;
+      spec.sentences = sentences_per_seq;
+      ds.sequences.push_back(simulate_sequence(rig, style, spec, master.next_u64()));
+    }
+    if (preset == "thesis") say(fmt::format("speech: {}/{} subjects", s + 1, speakers));
+  }
+  return ds;
+}
+
+}  // namespace mograd::synth
