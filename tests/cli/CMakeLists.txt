@@ -33,7 +33,7 @@ add_test(NAME cli.plot_a_take COMMAND sh -c
    grep -q '<polyline' ${cli_dir}/take.svg && grep -q 'jawOpen' ${cli_dir}/take.svg")
 
 # The thesis-sized corpus is fit for purpose: smoothing removes under a quarter of the
-# tracking error, and noisy blinks lose depth (mograd info --stats --json).
+# tracking error, noisy blinks lose depth, and bilabials close in clean (mograd info --stats --json).
 add_test(NAME cli.thesis_corpus_is_fit_for_purpose COMMAND sh -c
   "set -e; $<TARGET_FILE:mograd> synth --preset thesis --out ${cli_dir}/thesis.h5 > /dev/null
    $<TARGET_FILE:mograd> info --stats --json ${cli_dir}/thesis.h5 | /usr/bin/python3 -c '
@@ -42,4 +42,5 @@ s = [r for r in map(json.loads, sys.stdin) if r.get(\"stats\") == \"corpus\"][0]
 assert s[\"best_smoothing_mse\"] > 0.75 * s[\"noisy_mse\"], s
 assert s[\"blink_depth_noisy\"] < 0.8 * s[\"blink_depth_clean\"], s
 assert 10 <= s[\"blinks_per_minute\"] <= 25, s
+assert s[\"bilabial_closure_clean\"] > 0.9 and s[\"bilabial_closure_noisy\"] < s[\"bilabial_closure_clean\"], s
 '")

@@ -45,7 +45,9 @@ void print_stats(const CorpusStats& st, bool json) {
     JsonLine l;
     l.field("stats", "corpus").field("minutes", st.minutes).field("noisy_mse", st.noisy_mse).field("best_smoothing", st.best.method)
         .field("best_smoothing_mse", st.best.mse).field("blinks_per_minute", st.blinks_per_minute)
-        .field("blink_depth_clean", st.blink_depth_clean).field("blink_depth_noisy", st.blink_depth_noisy);
+        .field("blink_depth_clean", st.blink_depth_clean).field("blink_depth_noisy", st.blink_depth_noisy)
+        .field("bilabial_runs", static_cast<long long>(st.bilabial_runs)).field("bilabial_closure_clean", st.bilabial_closure_clean)
+        .field("bilabial_closure_noisy", st.bilabial_closure_noisy);
     fmt::print("{}\n", l.str());
     for (const SmoothingResult& r : st.smoothing) {
       JsonLine m;
@@ -66,6 +68,9 @@ void print_stats(const CorpusStats& st, bool json) {
   }
   fmt::print("  blinks                     {:.1f} a minute, peak eyeBlinkLeft {:.2f} clean, {:.2f} noisy\n", st.blinks_per_minute,
              st.blink_depth_clean, st.blink_depth_noisy);
+  if (st.bilabial_runs)
+    fmt::print("  bilabials (M, B, P)        lips meet in {:.0f} % of {} runs clean, {:.0f} % noisy\n",
+               100.0 * st.bilabial_closure_clean, st.bilabial_runs, 100.0 * st.bilabial_closure_noisy);
   fmt::print("  channel ranges (clean)\n");
   for (std::size_t c = 0; c < st.channels.size(); ++c)
     fmt::print("    {:<20} [{:.3f}, {:.3f}]\n", st.channels[c], st.channel_min[c], st.channel_max[c]);

@@ -4,8 +4,11 @@
 #include <fmt/format.h>
 #include <functional>
 #include <limits>
+#include <optional>
 
 #include "train/eval/smoothing.h"
+#include "train/face/rig.h"
+#include "train/face/visemes.h"
 
 namespace mograd {
 namespace {
@@ -13,6 +16,22 @@ namespace {
 std::int64_t channel_index(const std::vector<std::string>& channels, const std::string& name) {
   auto it = std::find(channels.begin(), channels.end(), name);
   return it == channels.end() ? -1 : it - channels.begin();
+}
+
+// Lip contact inside runs of bilabial frames, for one track. Adds to runs/closed.
+void count_bilabial_closures(const Sequence& s, const Tensor& track, const Rig& rig, std::int64_t& runs, std::int64_t& closed) {
+  constexpr double kContactCm = 0.1;
+  Tensor gap = rig.distances(track);  // [T, D]
+  const std::int64_t D = gap.shape()[1], lip = rig.distance_index("lip_gap_mid");
+  const float* g = gap.data<float>();
+  const std::int64_t T = s.frames();
+  for (std::int64_t t = 0; t < T; ++t) {
+    if (s.visemes[t] != kVisemeMBP) continue;
+    double smallest = g[t * D + lip];
+    while (t + 1 < T && s.visemes[t + 1] == kVisemeMBP) smallest = std::min<double>(smallest, g[++t * D + lip]);
+    ++runs;
+    closed += smallest < kContactCm;
+  }
 }
 
 }  // namespace
@@ -34,6 +53,9 @@ CorpusStats corpus_stats(const Dataset& ds) {
   double noisy_se = 0.0, noisy_elements = 0.0, blink_clean = 0.0, blink_noisy = 0.0;
   std::int64_t blinks = 0, blinks_with_noisy = 0;
   const std::int64_t blink = channel_index(ds.channels, "eyeBlinkLeft");
+  std::optional<Rig> rig;
+  if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
+  std::int64_t runs = 0, closed_clean = 0, noisy_runs = 0, closed_noisy = 0;
   for (const Sequence& s : ds.sequences) {
     const std::int64_t T = s.frames();
     st.frames += T;
@@ -50,6 +72,10 @@ CorpusStats corpus_stats(const Dataset& ds) {
       noisy_se += mean_squared_error(s.noisy, s.clean) * n;
       noisy_elements += n;
       for (std::size_t k = 0; k < smoothers.size(); ++k) smoothed_se[k] += mean_squared_error(smoothers[k].second(s.noisy), s.clean) * n;
+    }
+    if (rig && !s.visemes.empty()) {
+      count_bilabial_closures(s, s.clean, *rig, runs, closed_clean);
+      if (s.noisy.defined()) count_bilabial_closures(s, s.noisy, *rig, noisy_runs, closed_noisy);
     }
     if (blink < 0) continue;
     // Blink events: from a rising crossing of 0.5 to the next falling one.
@@ -80,6 +106,9 @@ CorpusStats corpus_stats(const Dataset& ds) {
   if (st.minutes > 0) st.blinks_per_minute = static_cast<double>(blinks) / st.minutes;
   if (blinks) st.blink_depth_clean = blink_clean / static_cast<double>(blinks);
   if (blinks_with_noisy) st.blink_depth_noisy = blink_noisy / static_cast<double>(blinks_with_noisy);
+  st.bilabial_runs = runs;
+  if (runs) st.bilabial_closure_clean = static_cast<double>(closed_clean) / static_cast<double>(runs);
+  if (noisy_runs) st.bilabial_closure_noisy = static_cast<double>(closed_noisy) / static_cast<double>(noisy_runs);
   return st;
 }
 

@@ -25,6 +25,11 @@ struct CorpusStats {
   double blinks_per_minute = 0.0;
   double blink_depth_clean = 0.0;
   double blink_depth_noisy = 0.0;  // the noisy track's peak over the same frames
+  // Bilabials (M, B, P): the share of runs of M+B+P frames whose smallest middle lip gap
+  // (the rig's lip_gap_mid) is under 0.1 cm — real contact — in clean and in noisy.
+  std::int64_t bilabial_runs = 0;
+  double bilabial_closure_clean = 0.0;
+  double bilabial_closure_noisy = 0.0;
   std::vector<std::string> channels;
   std::vector<double> channel_min, channel_max;  // of the clean tracks
 };

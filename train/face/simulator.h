@@ -38,14 +38,14 @@
 #include "tensor/random.h"
 #include "train/data/sequence.h"
 #include "train/face/rig.h"
+#include "train/face/visemes.h"
 
 namespace mograd::synth {
 
-inline constexpr int kNumVisemes = 18;
-// Table 6.1 order: 0 sil, 1 AO+OY, 2 AA+AE+AY, 3 EH+EY, 4 IH+IY+EE+IX, 5 OH+OW, 6 AH+ER,
-// 7 UW+AW+UH, 8 JH, 9 G+K+H, 10 L+N+T+D, 11 S+Z, 12 Sh+Ch+Zh, 13 TH+DH, 14 F+V, 15 M+B+P,
-// 16 W, 17 R.
-inline constexpr int kVisemeSil = 0, kVisemeFV = 14, kVisemeMBP = 15;
+using mograd::kNumVisemes;  // the classes of train/face/visemes.h
+using mograd::kVisemeSil;
+using mograd::kVisemeFV;
+using mograd::kVisemeMBP;
 const char* viseme_name(int viseme);
 
 struct SubjectStyle {
