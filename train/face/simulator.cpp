@@ -119,7 +119,8 @@ int draw_consonant(Generator& g) {
 
 // One sentence from time t; returns the end time (after the trailing sentence pause is not added).
 double add_sentence(std::vector<Phone>& phones, double t, double rate, Generator& g) {
-  const int words = 5 + static_cast<int>(g.below(14));  // 5–18 words
+  // 8–22 words: sentences of ~9 s on average, as the B3D(AC)² corpus (560 sentences, ~85 min)
+  const int words = 8 + static_cast<int>(g.below(15));
   for (int w = 0; w < words; ++w) {
     const int syllables = 1 + static_cast<int>(g.below(3));
     const int stressed = static_cast<int>(g.below(syllables));
