@@ -95,20 +95,17 @@ Generator& default_generator() {
 void manual_seed(std::uint64_t seed) { default_generator().seed(seed); }
 
 Tensor rand_uniform(const Shape& shape, double lo, double hi, Generator& gen, Dtype dtype) {
-  Tensor t = Tensor::empty(shape, dtype);
-  dispatch(dtype, [&](auto tag) {
-    using T = decltype(tag);
-    // A draw just below hi can round to hi itself in T (for float32, about one in 2^25):
-    // step such draws back by one ulp so that the range stays [lo, hi).
-    const T top = static_cast<T>(hi), below = std::nextafter(top, static_cast<T>(lo));
-    const bool can_step = top > static_cast<T>(lo);
-    T* p = t.data<T>();
-    for (std::int64_t i = 0; i < t.numel(); ++i) {
-      T v = static_cast<T>(gen.uniform(lo, hi));
-      p[i] = (v < top || !can_step) ? v : below;
-    }
+  // A draw just below hi can round to hi itself in the tensor's type (for float32, about one
+  // in 2^25): such draws step back by one value so that the range stays [lo, hi).
+  const bool f32 = dtype == Dtype::f32;
+  const double top = f32 ? static_cast<float>(hi) : hi;
+  const double below = f32 ? std::nextafter(static_cast<float>(hi), static_cast<float>(lo)) : std::nextafter(hi, lo);
+  const bool can_step = top > (f32 ? static_cast<float>(lo) : lo);
+  return fill_sequential(shape, dtype, [&] {
+    double v = gen.uniform(lo, hi);
+    double stored = f32 ? static_cast<float>(v) : v;
+    return can_step && stored >= top ? below : v;
   });
-  return t;
 }
 
 Tensor rand_normal(const Shape& shape, double mean, double stddev, Generator& gen, Dtype dtype) {

@@ -1,6 +1,10 @@
 #pragma once
 // Helpers every test folder shares.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <random>
 #include <string>
@@ -31,5 +35,19 @@ inline Tensor random_tensor(const Shape& shape, std::uint64_t seed, double lo = 
   for (double& x : v) x = u(rng);
   return Tensor::from(v, shape, dtype);
 }
+
+// A fixture with a fresh folder per test (removed afterwards), for tests that write files.
+class TempDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("mograd_test_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->test_suite_name() +
+            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::filesystem::path dir_;
+};
 
 }  // namespace mograd::test

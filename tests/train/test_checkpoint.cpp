@@ -17,17 +17,7 @@ using test::random_tensor;
 
 namespace fs = std::filesystem;
 
-class TempDir : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mograd_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
-};
+using test::TempDirTest;
 
 Checkpoint sample_checkpoint(Module& m) {
   Checkpoint c;
@@ -43,7 +33,7 @@ Checkpoint sample_checkpoint(Module& m) {
   return c;
 }
 
-using Hdf5 = TempDir;
+using Hdf5 = TempDirTest;
 
 TEST_F(Hdf5, TensorsAndAttributesRoundTrip) {
   std::string p = path("a.h5");
@@ -105,7 +95,7 @@ TEST_F(Hdf5, AtomicWriteKeepsTheOldFileWhenTheNewOneFails) {
     EXPECT_EQ(entry.path().filename(), "c.h5");
 }
 
-using Checkpoints = TempDir;
+using Checkpoints = TempDirTest;
 
 TEST_F(Checkpoints, RoundTripEverything) {
   Generator g(1);

@@ -18,17 +18,7 @@ namespace {
 using test::error_of;
 namespace fs = std::filesystem;
 
-class DatasetIo : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mograd_dsio_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
-};
+using DatasetIo = test::TempDirTest;
 
 // The dataset both interop directions use; h5py_interop.py writes and checks the same.
 Dataset interop_dataset() {

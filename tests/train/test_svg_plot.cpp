@@ -219,12 +219,10 @@ TEST(SvgPlot, FixedLimitsClampPoints) {
   EXPECT_NE(s.find(">1.0</text>"), std::string::npos);
 }
 
-class Plot : public ::testing::Test {
+class Plot : public test::TempDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mograd_plot_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
+    TempDirTest::SetUp();
     Dataset d;
     d.channels = {"jawOpen", "mouthClose", "eyeBlinkLeft"};
     for (int k = 0; k < 12; ++k) {
@@ -250,15 +248,12 @@ class Plot : public ::testing::Test {
     file_ = path("data.h5");
     write_dataset(file_, d);
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
   static std::string slurp(const std::string& p) {
     std::ifstream f(p);
     std::stringstream ss;
     ss << f.rdbuf();
     return ss.str();
   }
-  fs::path dir_;
   std::string file_;
 };
 

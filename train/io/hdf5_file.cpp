@@ -200,32 +200,6 @@ Tensor File::read_tensor(const std::string& dataset) const {
   return t;
 }
 
-void File::write_u64(const std::string& dataset, const std::vector<std::uint64_t>& values) {
-  create_group(parent_of(dataset));
-  hsize_t n = values.size();
-  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-  Handle d(H5Dcreate2(id_, dataset.c_str(), H5T_NATIVE_UINT64, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (!d.ok()) fail_at(dataset, "cannot create the dataset");
-  if (n && H5Dwrite(d.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-    fail_at(dataset, "cannot write the dataset");
-}
-
-std::vector<std::uint64_t> File::read_u64(const std::string& dataset) const {
-  if (!exists(dataset)) fail_at(dataset, "no such dataset");
-  Handle d(H5Dopen2(id_, dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  Handle type(H5Dget_type(d.get()), H5Tclose);
-  if (!d.ok() || H5Tget_class(type.get()) != H5T_INTEGER) fail_at(dataset, "expected a dataset of integers");
-  Handle space(H5Dget_space(d.get()), H5Sclose);
-  if (H5Sget_simple_extent_ndims(space.get()) != 1) fail_at(dataset, "expected a 1-D dataset");
-  hsize_t n = 0;
-  H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-  if (n > (1u << 20)) fail_at(dataset, "declares more elements than expected");
-  std::vector<std::uint64_t> values(n);
-  if (n && H5Dread(d.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-    fail_at(dataset, "cannot read the values");
-  return values;
-}
-
 namespace {
 
 // Opens a 1-D dataset, checking it exists, is a dataset and has rank 1; returns its length.
@@ -244,24 +218,36 @@ hsize_t open_1d(hid_t file, const File& f, const std::string& dataset, Handle& d
 
 }  // namespace
 
-void File::write_i8(const std::string& dataset, const std::vector<std::int8_t>& values) {
+void File::write_1d(const std::string& dataset, std::int64_t type, const void* values, std::size_t count) {
   create_group(parent_of(dataset));
-  hsize_t n = values.size();
+  hsize_t n = count;
   Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-  Handle d(H5Dcreate2(id_, dataset.c_str(), H5T_NATIVE_INT8, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle d(H5Dcreate2(id_, dataset.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
   if (!d.ok()) fail_at(dataset, "cannot create the dataset");
-  if (n && H5Dwrite(d.get(), H5T_NATIVE_INT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-    fail_at(dataset, "cannot write the dataset");
+  if (n && H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) fail_at(dataset, "cannot write the dataset");
+}
+
+void File::write_u64(const std::string& dataset, const std::vector<std::uint64_t>& values) {
+  write_1d(dataset, H5T_NATIVE_UINT64, values.data(), values.size());
+}
+
+void File::write_i8(const std::string& dataset, const std::vector<std::int8_t>& values) {
+  write_1d(dataset, H5T_NATIVE_INT8, values.data(), values.size());
 }
 
 void File::write_i64(const std::string& dataset, const std::vector<std::int64_t>& values) {
-  create_group(parent_of(dataset));
-  hsize_t n = values.size();
-  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-  Handle d(H5Dcreate2(id_, dataset.c_str(), H5T_NATIVE_INT64, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (!d.ok()) fail_at(dataset, "cannot create the dataset");
-  if (n && H5Dwrite(d.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-    fail_at(dataset, "cannot write the dataset");
+  write_1d(dataset, H5T_NATIVE_INT64, values.data(), values.size());
+}
+
+std::vector<std::uint64_t> File::read_u64(const std::string& dataset) const {
+  Handle d(-1, H5Dclose);
+  hsize_t n = open_1d(id_, *this, dataset, d);
+  Handle type(H5Dget_type(d.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_INTEGER) fail_at(dataset, "expected integers, found " + describe_type(type.get()));
+  std::vector<std::uint64_t> values(n);
+  if (n && H5Dread(d.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+    fail_at(dataset, "cannot read the values");
+  return values;
 }
 
 std::vector<std::int64_t> File::read_ints(const std::string& dataset) const {

@@ -66,6 +66,8 @@ class File {
  private:
   File(std::int64_t id, std::string path) : id_(id), path_(std::move(path)) {}
   [[noreturn]] void fail_at(const std::string& object, const std::string& what) const;
+  // A 1-D dataset of `count` values of the HDF5 native type `type`.
+  void write_1d(const std::string& dataset, std::int64_t type, const void* values, std::size_t count);
 
   std::int64_t id_ = -1;
   std::string path_;
