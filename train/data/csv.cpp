@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 
 #include "tensor/error.h"
+#include "train/io/text_file.h"
 
 namespace mograd {
 
@@ -629,28 +630,10 @@ CsvExportResult export_csv(const std::string& path, const Sequence& seq, const s
                            const CsvExportOptions& options) {
   CsvExportResult res;
   const std::string text = format_csv(seq, channels, options, &res);
-  const std::string tmp = fmt::format("{}.tmp.{}", path, ::getpid());
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) fail("[csv] {}: cannot create {}: {}", path, tmp, std::strerror(errno));
-  bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  ok = std::fflush(f) == 0 && ok;
-  ok = ::fsync(::fileno(f)) == 0 && ok;
-  const int saved = errno;
-  ok = std::fclose(f) == 0 && ok;
-  if (!ok) {
-    std::remove(tmp.c_str());
-    fail("[csv] {}: could not write {}: {}", path, tmp, std::strerror(saved ? saved : errno));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    std::remove(tmp.c_str());
-    fail("[csv] {}: could not replace it with {}: {}", path, tmp, std::strerror(e));
-  }
-  std::string dir = std::filesystem::path(path).parent_path().string();
-  int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
+  try {
+    write_text_atomically(path, text);
+  } catch (const Error& e) {
+    fail("[csv] {}", e.what());
   }
   return res;
 }

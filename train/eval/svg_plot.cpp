@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "tensor/error.h"
+#include "train/io/text_file.h"
 
 namespace mograd::svg {
 namespace {
@@ -298,30 +299,6 @@ std::string render_svg(const Figure& figure) {
   return out;
 }
 
-void write_svg_file(const std::string& path, const std::string& svg) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  fs::path tmp = target;
-  tmp += fmt::format(".tmp{}", static_cast<long>(::getpid()));
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) fail("{}: cannot write (does the directory exist?)", path);
-    f.write(svg.data(), static_cast<std::streamsize>(svg.size()));
-    f.flush();
-    if (!f) {
-      f.close();
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      fail("{}: write failed", path);
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    fail("{}: cannot rename the temporary file over it: {}", path, ec.message());
-  }
-}
+void write_svg_file(const std::string& path, const std::string& svg) { write_text_atomically(path, svg); }
 
 }  // namespace mograd::svg

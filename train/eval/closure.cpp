@@ -1,0 +1,51 @@
+#include "train/eval/closure.h"
+
+#include <cmath>
+
+#include "tensor/error.h"
+
+namespace mograd {
+
+void ClosureCounts::add(const ClosureCounts& o) {
+  true_pos += o.true_pos;
+  false_neg += o.false_neg;
+  false_pos += o.false_pos;
+  true_neg += o.true_neg;
+}
+
+double ClosureCounts::tpr() const {
+  return positives() ? static_cast<double>(true_pos) / static_cast<double>(positives()) : NAN;
+}
+
+double ClosureCounts::fpr() const {
+  return negatives() ? static_cast<double>(false_pos) / static_cast<double>(negatives()) : NAN;
+}
+
+ClosureCounts count_closures(const Tensor& truth, const Tensor& method, std::int64_t column, double threshold_cm) {
+  return closure_curve(truth, method, column, {threshold_cm}).front();
+}
+
+std::vector<ClosureCounts> closure_curve(const Tensor& truth, const Tensor& method, std::int64_t column,
+                                         const std::vector<double>& thresholds) {
+  if (truth.rank() != 2 || !(truth.shape() == method.shape()) || truth.dtype() != Dtype::f32 ||
+      method.dtype() != Dtype::f32)
+    fail("[closure] expected two float32 [T, D] distance tracks of the same shape, got {} and {}",
+         truth.shape().str(), method.shape().str());
+  const std::int64_t T = truth.shape()[0], D = truth.shape()[1];
+  if (column < 0 || column >= D) fail("[closure] column {} is outside the {} distances", column, D);
+  const float* t = truth.data<float>();
+  const float* m = method.data<float>();
+  std::vector<ClosureCounts> out(thresholds.size());
+  for (std::size_t k = 0; k < thresholds.size(); ++k) {
+    ClosureCounts& c = out[k];
+    for (std::int64_t i = 0; i < T; ++i) {
+      const bool closed = t[i * D + column] < thresholds[k];
+      const bool detected = m[i * D + column] < thresholds[k];
+      if (closed) (detected ? c.true_pos : c.false_neg)++;
+      else (detected ? c.false_pos : c.true_neg)++;
+    }
+  }
+  return out;
+}
+
+}  // namespace mograd

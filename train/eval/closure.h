@@ -1,0 +1,41 @@
+#pragma once
+// Closure detection (blinks, lip contact), the thesis's measure of whether a method keeps
+// the face's most telling motion (ch. 4 Fig. 4.3, ch. 5 Fig. 5.10).
+//
+// A frame is *closed* when a distance of the rig (cm) is below a threshold: the truth's
+// closed frames are the positives, and a method detects a closure when its own distance on
+// that frame is below the same threshold.
+//   TPR = closed in both / closed in the truth      (closures kept)
+//   FPR = closed in the method only / open in the truth   (closures invented)
+// Sweeping the threshold gives Fig. 5.10's curves.
+#include <cstdint>
+#include <vector>
+
+#include "tensor/tensor.h"
+
+namespace mograd {
+
+// Defaults for the standard rig: the eyelids are 1 cm apart at rest and ~0.05 cm in a full
+// blink, so a quarter of the opening is a blink; lips within 1 mm touch (as in corpus_stats).
+inline constexpr double kEyelidClosedCm = 0.25;
+inline constexpr double kLipContactCm = 0.1;
+
+struct ClosureCounts {
+  std::int64_t true_pos = 0, false_neg = 0, false_pos = 0, true_neg = 0;
+
+  void add(const ClosureCounts& other);
+  std::int64_t positives() const { return true_pos + false_neg; }
+  std::int64_t negatives() const { return false_pos + true_neg; }
+  double tpr() const;  // NaN without positives
+  double fpr() const;  // NaN without negatives
+};
+
+// Counts over frames, on column `column` of two [T, D] float32 distance tracks (as
+// Rig::distances gives them).
+ClosureCounts count_closures(const Tensor& truth, const Tensor& method, std::int64_t column, double threshold_cm);
+
+// The same for each threshold of `thresholds` (one pass over the frames per threshold).
+std::vector<ClosureCounts> closure_curve(const Tensor& truth, const Tensor& method, std::int64_t column,
+                                         const std::vector<double>& thresholds);
+
+}  // namespace mograd

@@ -1,0 +1,155 @@
+#include "train/loop/training_run.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "tensor/error.h"
+#include "train/io/text_file.h"
+
+namespace mograd {
+namespace {
+
+std::string stem_of(const std::string& out) {
+  const std::string ext = ".h5";
+  if (out.size() > ext.size() && out.compare(out.size() - ext.size(), ext.size(), ext) == 0)
+    return out.substr(0, out.size() - ext.size());
+  return out;
+}
+
+double config_number(const Checkpoint& c, const std::string& key, const std::string& path) {
+  const auto it = c.config.find(key);
+  if (it == c.config.end()) fail("{}: config has no '{}': not a checkpoint mograd's training wrote", path, key);
+  try {
+    return std::stod(it->second);
+  } catch (const std::exception&) {
+    fail("{}: config '{}' is '{}', expected a number", path, key, it->second);
+  }
+}
+
+// The log rows of the epochs a resumed run keeps (epoch ≤ `epoch`), and its header.
+void read_log(const std::string& path, std::int64_t epoch, std::vector<std::string>& header,
+              std::vector<std::string>& rows) {
+  std::ifstream in(path);
+  if (!in) return;  // a run without a log (it was removed) starts a new one
+  std::string line;
+  if (std::getline(in, line)) {
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) header.push_back(cell);
+  }
+  while (std::getline(in, line)) {
+    const std::int64_t e = std::atoll(line.c_str());
+    if (e >= 1 && e <= epoch) rows.push_back(line);
+  }
+}
+
+}  // namespace
+
+std::string TrainingRun::last_path(const std::string& out) { return stem_of(out) + ".last.h5"; }
+std::string TrainingRun::log_path(const std::string& out) { return stem_of(out) + ".log.csv"; }
+
+TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
+    : model_(std::move(model)),
+      options_(std::move(options)),
+      progress_(options_.quiet),
+      best_val_(std::numeric_limits<double>::infinity()),
+      start_(std::chrono::steady_clock::now()) {
+  if (options_.out.empty()) fail("[train] no output checkpoint given (--out)");
+  if (options_.epochs < 1) fail("[train] epochs must be at least 1, got {}", options_.epochs);
+  const std::string dir = std::filesystem::path(options_.out).parent_path().string();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) fail("{}: the directory {} does not exist", options_.out, dir);
+  if (!options_.resume) return;
+  const std::string last = last_path(options_.out);
+  if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
+  resumed_ = load_checkpoint(last, model_);
+  epoch_ = resumed_->epoch;
+  best_val_ = config_number(*resumed_, "run.best_val", last);
+  best_epoch_ = static_cast<std::int64_t>(config_number(*resumed_, "run.best_epoch", last));
+  seconds_before_ = config_number(*resumed_, "run.seconds", last);
+  read_log(log_path(options_.out), epoch_, log_header_, log_rows_);
+  progress_.line(fmt::format("resuming {} after epoch {} (best val_loss {:.6g} at epoch {})", last, epoch_, best_val_,
+                             best_epoch_));
+}
+
+double TrainingRun::seconds() const {
+  return seconds_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+bool TrainingRun::next_epoch() {
+  if (epoch_ >= options_.epochs) return false;
+  if (options_.max_seconds > 0 && seconds() >= options_.max_seconds) {
+    progress_.line(fmt::format("time budget of {} spent after epoch {}", format_duration(options_.max_seconds), epoch_));
+    return false;
+  }
+  if (options_.patience > 0 && best_epoch_ > 0 && epoch_ - best_epoch_ >= options_.patience) {
+    progress_.line(fmt::format("no better validation loss for {} epochs: stopping", options_.patience));
+    return false;
+  }
+  ++epoch_;
+  epoch_start_ = std::chrono::steady_clock::now();
+  epoch_frames_ = 0;
+  return true;
+}
+
+void TrainingRun::batch_done(std::int64_t batch, std::int64_t batches, std::int64_t frames, double loss) {
+  epoch_frames_ += frames;
+  const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start_).count();
+  const double left = batch > 0 ? spent * static_cast<double>(batches - batch) / static_cast<double>(batch) : NAN;
+  progress_.update(fmt::format("epoch {}/{}  batch {}/{}  loss {:.5g}  {} frames/s  epoch ends in ~{}", epoch_,
+                               options_.epochs, batch, batches, loss, format_rate(epoch_frames_ / std::max(spent, 1e-9)),
+                               format_duration(left)));
+}
+
+bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Checkpoint snapshot) {
+  const bool best = val_loss < best_val_;
+  if (best) {
+    best_val_ = val_loss;
+    best_epoch_ = epoch_;
+  }
+  const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start_).count();
+  snapshot.model = model_;
+  snapshot.epoch = epoch_;
+  snapshot.config["run.best_val"] = fmt::format("{:.17g}", best_val_);
+  snapshot.config["run.best_epoch"] = std::to_string(best_epoch_);
+  snapshot.config["run.seconds"] = fmt::format("{:.3f}", seconds());
+  // Best first: were the run killed between the two writes, the resumable state (last)
+  // would be older than the best, never claim a best that was not saved.
+  if (best) save_checkpoint(options_.out, snapshot);
+  save_checkpoint(last_path(options_.out), snapshot);
+
+  std::vector<std::string> header{"epoch", "seconds"};
+  std::string row = fmt::format("{},{:.3f}", epoch_, seconds());
+  for (const auto& [name, value] : train_metrics) {
+    header.push_back(name);
+    row += fmt::format(",{:.9g}", value);
+  }
+  header.push_back("val_loss");
+  header.push_back("best");
+  row += fmt::format(",{:.9g},{}", val_loss, best ? 1 : 0);
+  if (!log_header_.empty() && log_header_ != header)
+    fail("{}: the log's columns changed between epochs (a resumed run must train the same model)",
+         log_path(options_.out));
+  log_header_ = std::move(header);
+  log_rows_.push_back(std::move(row));
+  write_log();
+
+  std::string summary = fmt::format("epoch {}/{}  {}", epoch_, options_.epochs, format_duration(spent));
+  for (const auto& [name, value] : train_metrics) summary += fmt::format("  {} {:.5g}", name, value);
+  summary += fmt::format("  {} frames/s  val_loss {:.5g}{}", format_rate(epoch_frames_ / std::max(spent, 1e-9)),
+                         val_loss, best ? "  (best, saved)" : "");
+  progress_.line(summary);
+  return best;
+}
+
+void TrainingRun::write_log() const {
+  std::string text;
+  for (std::size_t i = 0; i < log_header_.size(); ++i) text += (i ? "," : "") + log_header_[i];
+  text += '\n';
+  for (const std::string& row : log_rows_) text += row + '\n';
+  write_text_atomically(log_path(options_.out), text);
+}
+
+}  // namespace mograd
