@@ -8,5 +8,6 @@ add_executable(mograd_bench
   bench_elementwise.cpp
   bench_conv1d.cpp
   bench_graph.cpp
-  bench_lstm.cpp)
-target_link_libraries(mograd_bench PRIVATE mograd_layers benchmark::benchmark)
+  bench_lstm.cpp
+  bench_stream.cpp)
+target_link_libraries(mograd_bench PRIVATE mograd_train benchmark::benchmark)

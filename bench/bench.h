@@ -25,6 +25,7 @@ void register_elementwise();
 void register_conv1d();
 void register_graph();
 void register_lstm();
+void register_stream();
 
 // One implementation of a benchmark case: its variant name and the benchmark function.
 struct Variant {

@@ -1,0 +1,223 @@
+#include "train/cli/cleaner_eval_command.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "tensor/ops_elementwise.h"
+#include "train/cli/json.h"
+#include "train/data/dataset_io.h"
+#include "train/eval/cleaner_eval.h"
+#include "train/eval/cleaner_plots.h"
+#include "train/eval/smoothing.h"
+#include "train/face/simulator.h"
+#include "train/models/cleaner_training.h"
+
+namespace mograd {
+namespace {
+
+std::vector<CleanerMethod> smoothing_methods() {
+  auto exp = [](double g) { return [g](const Sequence& s) { return exponential_smoothing(s.noisy, g); }; };
+  auto gauss = [](double sigma) { return [sigma](const Sequence& s) { return gaussian_smoothing(s.noisy, sigma); }; };
+  return {{"raw", "Raw input", "4.1", 0.0173, [](const Sequence& s) { return s.noisy; }},
+          {"exp_0.3", "Exponential (γ: 0.3)", "4.1", 0.0170, exp(0.3)},
+          {"exp_0.8", "Exponential (γ: 0.8)", "4.1", 0.0172, exp(0.8)},
+          {"gauss_1", "Gaussian (σ: 1)", "4.1", 0.0170, gauss(1.0)},
+          {"gauss_5", "Gaussian (σ: 5)", "4.1", 0.0167, gauss(5.0)}};
+}
+
+std::string number(double v, int digits = 5) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
+
+void print_method_table(const std::string& table, const std::string& title, const std::vector<MethodScore>& scores,
+                        bool json) {
+  if (!json) {
+    fmt::print("\nTable {}  {}\n", table, title);
+    fmt::print("  {:<24} {:>8} {:>9} {:>9} {:>10} {:>10}\n", "method", "thesis", "MSE", "MAE", "blink TPR", "blink FPR");
+  }
+  for (const MethodScore& s : scores) {
+    const CleanerMethod& m = *s.method;
+    if (m.table.find(table) == std::string::npos) continue;
+    if (json) {
+      fmt::print("{}\n", JsonLine()
+                             .field("table", table)
+                             .field("method", m.name)
+                             .field("mse", s.mse)
+                             .field("mae", s.mae)
+                             .field("thesis_mse", m.thesis_mse)
+                             .field("tpr", s.blinks.tpr())
+                             .field("fpr", s.blinks.fpr())
+                             .field("seconds", s.seconds)
+                             .str());
+    } else {
+      fmt::print("  {:<24} {:>8} {:>9} {:>9} {:>10} {:>10}\n", m.label, number(m.thesis_mse, 4), number(s.mse),
+                 number(s.mae), number(s.blinks.tpr(), 3), number(s.blinks.fpr(), 4));
+    }
+  }
+}
+
+const MethodScore& score_of(const std::vector<MethodScore>& scores, const std::string& name) {
+  for (const MethodScore& s : scores)
+    if (s.method->name == name) return s;
+  fail("[eval cleaner] no method '{}'", name);
+}
+
+// A long sequence of the synthetic corpus's kind (a new subject, the same tracker model).
+Sequence drift_sequence(double minutes) {
+  Generator gen(20210611);
+  synth::SequenceSpec spec;
+  spec.id = "drift";
+  spec.subject = "drift_subject";
+  spec.group = "performance";
+  spec.fps = 60.0;
+  spec.sentences = 0;
+  spec.frames = std::llround(minutes * 60.0 * spec.fps);
+  spec.store_visemes = false;
+  return synth::simulate_sequence(standard_rig(), synth::sample_subject_style(gen), spec, gen.next_u64());
+}
+
+struct Claim {
+  std::string what;
+  bool holds;
+  std::string detail;
+};
+
+}  // namespace
+
+void add_cleaner_eval_command(CLI::App& eval, CleanerEvalArgs& a) {
+  CLI::App* cmd = eval.add_subcommand("cleaner", "Tables 4.1/4.2, blinks, frame rates, drift and ablations of the ch. 4 cleaner");
+  cmd->add_option("--model", a.model, "The cleaner checkpoint (mograd train cleaner)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--group", a.group, "Score this sequence group when the data has it (default performance; '' = all)");
+  cmd->add_option("--ablation", a.ablations, "A checkpoint trained with --variant (repeat for each ablation)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--drift-minutes", a.drift_minutes, "Length of the drift sequence (default 10; 0 = skip)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--plots", a.plots, "Write curves like Fig. 4.3-4.5 (SVG) into this directory");
+  cmd->add_flag("--json", a.json, "One JSON object per table row");
+}
+
+int run_cleaner_eval(const CleanerEvalArgs& a) {
+  const Dataset ds = read_dataset(a.data);
+  Generator gen(1);
+  std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);
+  if (model->config().channels != ds.channels)
+    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
+         model->config().num_channels(), a.data, ds.channels.size());
+  const std::vector<Sequence> test = cleaner_sequences(ds, "test", a.group);
+  if (test.empty()) fail("{}: no test sequences with a noisy track", a.data);
+  std::optional<Rig> rig;
+  if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
+  std::int64_t frames = 0;
+  for (const Sequence& s : test) frames += s.frames();
+
+  std::vector<CleanerMethod> methods = smoothing_methods();
+  methods.push_back({"ours", "Ours", "4.1 4.2", 0.0140, cleaner_method(*model, false)});
+  methods.push_back({"ours_clip", "Ours + Clip", "4.2", 0.012, cleaner_method(*model, true)});
+  const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);
+  const std::string where = fmt::format("{} test sequences, {} frames", test.size(), frames);
+  print_method_table("4.1", "Comparison with exponential and Gaussian smoothing (MSE; " + where + ")", scores, a.json);
+  print_method_table("4.2", "Comparison with non-recurrent methods (MSE; " + where + ")", scores, a.json);
+
+  std::vector<Claim> claims;
+  const MethodScore& ours = score_of(scores, "ours");
+  const MethodScore& ours_clip = score_of(scores, "ours_clip");
+  const MethodScore* best_baseline = nullptr;
+  const MethodScore* best_smoothing = nullptr;
+  for (const MethodScore& s : scores) {
+    if (s.method->name.rfind("ours", 0) == 0) continue;
+    if (!best_baseline || s.mse < best_baseline->mse) best_baseline = &s;
+    const bool smoothing = s.method->name.rfind("exp_", 0) == 0 || s.method->name.rfind("gauss_", 0) == 0;
+    if (smoothing && (!best_smoothing || s.mse < best_smoothing->mse)) best_smoothing = &s;
+  }
+  claims.push_back({"ours beats every baseline in MSE", ours.mse < best_baseline->mse,
+                    fmt::format("ours {} vs best baseline {} {}", number(ours.mse), best_baseline->method->name,
+                                number(best_baseline->mse))});
+  claims.push_back({"ours + clip is not worse than ours", ours_clip.mse <= ours.mse,
+                    fmt::format("{} vs {}", number(ours_clip.mse), number(ours.mse))});
+  if (rig)
+    claims.push_back({"blinks regain their depth (closure TPR above the best smoothing's)",
+                      ours.blinks.tpr() > best_smoothing->blinks.tpr(),
+                      fmt::format("ours {} vs {} {}, raw {}", number(ours.blinks.tpr(), 3),
+                                  best_smoothing->method->name, number(best_smoothing->blinks.tpr(), 3),
+                                  number(score_of(scores, "raw").blinks.tpr(), 3))});
+
+  // Error per frame rate: one model, the same content at 30, 60 and 120 fps.
+  const std::vector<RateScore> rates = score_frame_rates(*model, test, {30.0, 60.0, 120.0});
+  if (!a.json) fmt::print("\nError per frame rate (the highest-rate test sequences resampled; one model)\n  {:>5} {:>9} {:>9} {:>8}\n", "fps", "ours", "raw", "frames");
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (const RateScore& r : rates) {
+    lo = std::min(lo, r.mse);
+    hi = std::max(hi, r.mse);
+    if (a.json)
+      fmt::print("{}\n", JsonLine().field("table", "fps").field("method", "ours").field("fps", r.fps).field("mse", r.mse)
+                             .field("raw_mse", r.raw_mse).field("frames", static_cast<long long>(r.frames)).str());
+    else
+      fmt::print("  {:>5.0f} {:>9} {:>9} {:>8}\n", r.fps, number(r.mse), number(r.raw_mse), r.frames);
+  }
+  claims.push_back({"error per frame rate differs by less than 25 %", hi / lo - 1.0 < 0.25,
+                    fmt::format("spread {:.1f} %", 100.0 * (hi / lo - 1.0))});
+
+  // Drift on a long sequence, and the ablations (Fig. 4.7, 4.8).
+  const bool synthetic_rig = ds.channels == standard_rig().channel_names();
+  std::optional<Sequence> long_seq;
+  if (a.drift_minutes > 0 && synthetic_rig) long_seq = drift_sequence(a.drift_minutes);
+  auto drift_of = [&](Cleaner& m) { return long_seq ? measure_drift(m, *long_seq) : DriftScore{0, NAN, NAN}; };
+  struct Row {
+    std::string name;
+    double mse, mae;
+    DriftScore drift;
+  };
+  std::vector<Row> rows{{cleaner_variant_name(model->config().variant), ours.mse, ours.mae, drift_of(*model)}};
+  for (const std::string& path : a.ablations) {
+    std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
+    if (m->config().channels != ds.channels) fail("{}: the model's channels are not {}'s", path, a.data);
+    CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
+    const MethodScore s = score_methods(test, {method}, nullptr).front();
+    rows.push_back({cleaner_variant_name(m->config().variant), s.mse, s.mae, drift_of(*m)});
+  }
+  if (!a.json)
+    fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<24} {:>9} {:>9} {:>8}\n",
+               a.drift_minutes, long_seq ? "" : ": skipped, not the synthetic rig", "variant", "MSE", "MAE", "drift");
+  for (const Row& r : rows) {
+    if (a.json)
+      fmt::print("{}\n", JsonLine().field("table", "4.7").field("method", r.name).field("mse", r.mse).field("mae", r.mae)
+                             .field("drift", r.drift.ratio()).field("drift_minutes", r.drift.minutes).str());
+    else
+      fmt::print("  {:<24} {:>9} {:>9} {:>8}\n", r.name, number(r.mse), number(r.mae), number(r.drift.ratio(), 3));
+  }
+  if (long_seq)
+    claims.push_back({"no drift (ratio <= 1.2)", rows.front().drift.ratio() <= 1.2,
+                      fmt::format("ratio {:.3f} over {:.0f} minutes", rows.front().drift.ratio(), rows.front().drift.minutes)});
+  auto mse_of = [&](const char* variant) -> double {
+    for (const Row& r : rows)
+      if (r.name == variant) return r.mse;
+    return NAN;
+  };
+  if (rows.size() == 4) {
+    const double full = mse_of("full"), nl = mse_of("no_loop"), nc = mse_of("no_corrective"),
+                 nn = mse_of("no_loop_no_corrective");
+    claims.push_back({"ablations rank as Fig. 4.7 (full best, the loop matters most)",
+                      full <= std::min({nl, nc, nn}) * 1.02 && nl > nc,
+                      fmt::format("full {}, no_corrective {}, no_loop {}, neither {}", number(full), number(nc),
+                                  number(nl), number(nn))});
+  }
+
+  if (!a.plots.empty()) {
+    const std::vector<std::string> files = write_cleaner_plots(a.plots, test, *model, ds.channels);
+    if (!a.json)
+      for (const std::string& f : files) fmt::print("wrote {}\n", f);
+  }
+
+  if (a.json) {
+    for (const Claim& c : claims)
+      fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
+                             .field("detail", c.detail).str());
+  } else {
+    fmt::print("\nThe thesis's claims on this data\n");
+    for (const Claim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
+  }
+  return 0;
+}
+
+}  // namespace mograd

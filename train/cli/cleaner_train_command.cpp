@@ -1,0 +1,52 @@
+#include "train/cli/cleaner_train_command.h"
+
+#include <fmt/format.h>
+
+#include "train/data/dataset_io.h"
+#include "train/loop/progress.h"
+
+namespace mograd {
+
+void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
+  CLI::App* cmd = train.add_subcommand("cleaner", "The real-time cleaner of chapter 4 (noisy capture -> clean animation)");
+  cmd->add_option("--data", a.data, "Dataset (.h5) with noisy tracks and train/val splits")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")->required();
+  cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
+  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 40)")->check(CLI::PositiveNumber);
+  a.options.run.epochs = 40;
+  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (0 = never)");
+  cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
+  cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
+  cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
+  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
+  cmd->add_option("--window", a.options.window_seconds, "Window length in seconds (default 2; the thesis: >= 1.7)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));
+  cmd->add_option("--lr", a.options.lr, "Adam learning rate (default 1e-3)")->check(CLI::PositiveNumber);
+  cmd->add_option("--clip-grad", a.options.clip_grad, "Max gradient norm (default 1; 0 = off)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--w-der", a.options.loss.der, "Weight of L_der (default 0.01)");
+  cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 0.1)");
+  cmd->add_option("--alpha-dis", a.options.loss.alpha_dis, "alpha_dis inside L_dis (default 0.8)");
+  cmd->add_option("--layers", a.config.layers, "LSTM layers (default 2)")->check(CLI::Range(1, 16));
+  cmd->add_option("--hidden", a.config.hidden, "LSTM hidden units (default 128)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--order", a.config.order, "K, the derivatives predicted (default 1)")->check(CLI::Range(1, 4));
+  cmd->add_option("--dropout", a.config.dropout, "Dropout (default 0.3)")->check(CLI::Range(0.0, 0.95));
+  cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
+      ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));
+  cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
+}
+
+int run_cleaner_train(CleanerTrainArgs a) {
+  const Dataset ds = read_dataset(a.data);
+  a.config.channels = ds.channels;
+  a.config.variant = parse_cleaner_variant(a.variant);
+  a.options.run.max_seconds = a.minutes * 60.0;
+  if (!ds.rig) fmt::print("{}: no rig, so no distance loss (L_dis)\n", a.data);
+  const CleanerTrainResult r = train_cleaner(ds, a.group, a.config, a.options);
+  fmt::print("{}: best validation MSE {:.6f} at epoch {} of {}, trained in {}\n", a.options.run.out, r.best_val_mse,
+             r.best_epoch, r.epochs, format_duration(r.seconds));
+  return 0;
+}
+
+}  // namespace mograd

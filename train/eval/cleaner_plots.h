@@ -1,0 +1,18 @@
+#pragma once
+// Curves like the thesis's Fig. 4.3–4.5 for `mograd eval cleaner --plots DIR`: a few seconds
+// of a test sequence around its deepest blink, the noisy input, smoothing, the cleaner and
+// the ground truth on eyelid, lip and brow channels.
+#include <string>
+#include <vector>
+
+#include "train/data/sequence.h"
+#include "train/models/cleaner.h"
+
+namespace mograd {
+
+// Writes DIR/fig4_3_blink.svg, DIR/fig4_4_face.svg and DIR/fig4_5_smoothing.svg (the
+// directory is created); returns the paths.
+std::vector<std::string> write_cleaner_plots(const std::string& dir, const std::vector<Sequence>& test, Cleaner& model,
+                                             const std::vector<std::string>& channels);
+
+}  // namespace mograd

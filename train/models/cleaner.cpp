@@ -1,0 +1,258 @@
+#include "train/models/cleaner.h"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "autograd/ops.h"
+#include "layers/activations.h"
+#include "tensor/ops_elementwise.h"
+#include "tensor/ops_reduce.h"
+#include "tensor/ops_shape.h"
+#include "train/data/windows.h"
+#include "train/models/derivatives.h"
+
+namespace mograd {
+namespace {
+
+constexpr const char* kVariantNames[] = {"full", "no_loop", "no_corrective", "no_loop_no_corrective"};
+
+bool has_loop(CleanerVariant v) { return v == CleanerVariant::full || v == CleanerVariant::no_corrective; }
+bool has_corrective(CleanerVariant v) { return v == CleanerVariant::full || v == CleanerVariant::no_loop; }
+
+// Row n of a time-major [T, B, M] tensor as [B, M] (a view).
+Tensor frame_of(const Tensor& x, std::int64_t n) {
+  return x.narrow_rows(n, n + 1).reshape({x.shape()[1], x.shape()[2]});
+}
+
+std::string config_value(const std::map<std::string, std::string>& config, const std::string& key,
+                         const std::string& path) {
+  const auto it = config.find(key);
+  if (it == config.end()) fail("{}: config has no '{}': not a cleaner checkpoint", path, key);
+  return it->second;
+}
+
+std::int64_t config_int(const std::map<std::string, std::string>& config, const std::string& key,
+                        const std::string& path, std::int64_t lo, std::int64_t hi) {
+  const std::string s = config_value(config, key, path);
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || v < lo || v > hi)
+    fail("{}: config '{}' is '{}', expected an integer in [{}, {}]", path, key, s, lo, hi);
+  return v;
+}
+
+}  // namespace
+
+const char* cleaner_variant_name(CleanerVariant v) { return kVariantNames[static_cast<int>(v)]; }
+
+CleanerVariant parse_cleaner_variant(const std::string& name) {
+  for (int i = 0; i < 4; ++i)
+    if (name == kVariantNames[i]) return static_cast<CleanerVariant>(i);
+  fail("[cleaner] unknown variant '{}' (expected full, no_loop, no_corrective or no_loop_no_corrective)", name);
+}
+
+std::int64_t CleanerConfig::input_features() const {
+  const std::int64_t M = num_channels(), K = order;
+  const std::int64_t loop = has_loop(variant) ? M * (1 + K) : 0;
+  const std::int64_t signal = has_corrective(variant) ? M * K : M * (K + 1);
+  return loop + signal;
+}
+
+void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
+  std::string names;
+  for (const std::string& c : channels) names += (names.empty() ? "" : ",") + c;
+  config["cleaner.channels"] = names;
+  config["cleaner.layers"] = std::to_string(layers);
+  config["cleaner.hidden"] = std::to_string(hidden);
+  config["cleaner.order"] = std::to_string(order);
+  config["cleaner.dropout"] = fmt::format("{}", dropout);
+  config["cleaner.variant"] = cleaner_variant_name(variant);
+}
+
+CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
+  CleanerConfig c;
+  const std::string names = config_value(config, "cleaner.channels", path);
+  for (std::size_t start = 0; start <= names.size();) {
+    const std::size_t comma = std::min(names.find(',', start), names.size());
+    if (comma == start) fail("{}: config 'cleaner.channels' has an empty channel name", path);
+    c.channels.push_back(names.substr(start, comma - start));
+    start = comma + 1;
+  }
+  c.layers = config_int(config, "cleaner.layers", path, 1, 64);
+  c.hidden = config_int(config, "cleaner.hidden", path, 1, 1 << 16);
+  c.order = config_int(config, "cleaner.order", path, 1, 8);
+  const std::string dropout = config_value(config, "cleaner.dropout", path);
+  c.dropout = std::atof(dropout.c_str());
+  if (!(c.dropout >= 0.0 && c.dropout < 1.0)) fail("{}: config 'cleaner.dropout' is '{}', expected [0, 1)", path, dropout);
+  try {
+    c.variant = parse_cleaner_variant(config_value(config, "cleaner.variant", path));
+  } catch (const Error& e) {
+    fail("{}: {}", path, e.what());
+  }
+  return c;
+}
+
+Cleaner::Cleaner(CleanerConfig config, Generator& gen) : config_(std::move(config)), dropout_gen_(&gen) {
+  if (config_.channels.empty()) fail("[cleaner] no channels");
+  if (config_.layers < 1 || config_.hidden < 1 || config_.order < 1)
+    fail("[cleaner] layers, hidden and order must be positive, got {}, {}, {}", config_.layers, config_.hidden,
+         config_.order);
+  const std::int64_t F = config_.input_features(), M = config_.num_channels();
+  for (std::int64_t l = 0; l < config_.layers; ++l)
+    cells_.push_back(register_module(std::to_string(l), std::make_shared<LSTMCell>(l == 0 ? F : config_.hidden,
+                                                                                   config_.hidden, gen)));
+  output_ = register_module("out", std::make_shared<Linear>(config_.hidden, config_.order * M, gen));
+  // A zero correction to start from: the untrained model is its output residual alone.
+  for (Tensor t : {output_->weight().value(), output_->bias()->value()}) fill_(t, 0.0);  // shares the storage
+  feature_mean_ = &register_buffer("feature_mean", Tensor::zeros({F}));
+  feature_inv_std_ = &register_buffer("feature_inv_std", Tensor::ones({F}));
+  output_scale_ = &register_buffer("output_scale", Tensor::ones({config_.order * M}));
+}
+
+void Cleaner::set_cell_impl(LSTMImpl impl) {
+  for (auto& cell : cells_) cell->set_impl(impl);
+}
+
+std::string Cleaner::describe() const {
+  return fmt::format("Cleaner({} channels, {} x LSTM({}), K {}, dropout {}, {})", config_.num_channels(),
+                     config_.layers, config_.hidden, config_.order, config_.dropout,
+                     cleaner_variant_name(config_.variant));
+}
+
+std::vector<Var> Cleaner::signal(const CleanerState& state, const std::vector<Var>& u, const Var& dt) const {
+  if (!has_corrective(config_.variant)) return u;
+  std::vector<Var> corrective;
+  for (std::int64_t k = 1; k <= config_.order; ++k) {
+    const Var& e = k == 1 ? state.estimate : state.estimate_derivs[k - 2];
+    corrective.push_back((u[k - 1] - e) / dt);
+  }
+  return corrective;
+}
+
+Var Cleaner::features(const CleanerState& state, const std::vector<Var>& signal) const {
+  std::vector<Var> parts;
+  if (has_loop(config_.variant)) {
+    parts.push_back(state.estimate);
+    for (const Var& d : state.estimate_derivs) parts.push_back(d);
+  }
+  parts.insert(parts.end(), signal.begin(), signal.end());
+  return (concat(parts, 1) - Var(*feature_mean_)) * Var(*feature_inv_std_);
+}
+
+CleanerState Cleaner::initial_state(const Var& first) const {
+  CleanerState s;
+  s.estimate = first;
+  const Tensor zero = Tensor::zeros(first.value().shape());
+  s.estimate_derivs.assign(config_.order, Var(zero));
+  s.input_levels.assign(config_.order, Var(zero));
+  s.input_levels[0] = first;
+  s.cells.resize(config_.layers);
+  return s;
+}
+
+Var Cleaner::step(CleanerState& state, const Var& next_input, const Var& dt) {
+  const std::int64_t K = config_.order, M = config_.num_channels();
+  std::vector<Var> u{next_input};
+  for (std::int64_t k = 1; k <= K; ++k) u.push_back((u[k - 1] - state.input_levels[k - 1]) / dt);
+  const std::vector<Var> sig = signal(state, u, dt);
+  Var x = features(state, sig);
+  for (std::size_t l = 0; l < cells_.size(); ++l) {
+    state.cells[l] = cells_[l]->forward(x, state.cells[l]);
+    Var h = state.cells[l].h;
+    if (x.value().shape() == h.value().shape()) h = h + x;
+    x = config_.dropout > 0 && is_training() ? dropout(h, config_.dropout, true, *dropout_gen_) : h;
+  }
+  // The output's residual: the signal's derivatives (x_c^(k) or u^(k)) plus a learned
+  // correction. With the correction at zero the corrective variants reproduce the input.
+  const std::vector<Var> skip(sig.end() - K, sig.end());
+  Var d = concat(skip, 1) + output_->forward(x) * Var(*output_scale_);
+  state.estimate = state.estimate + dt * slice(d, 1, 0, M);
+  for (std::int64_t k = 0; k < K; ++k) state.estimate_derivs[k] = slice(d, 1, k * M, (k + 1) * M);
+  state.input_levels.assign(u.begin(), u.begin() + K);
+  return d;
+}
+
+Cleaner::Output Cleaner::forward(const Tensor& noisy, const Tensor& dt) {
+  if (noisy.rank() != 3 || noisy.shape()[2] != config_.num_channels())
+    fail("[cleaner] expected noisy [T, B, {}], got {}", config_.num_channels(), noisy.shape().str());
+  const std::int64_t T = noisy.shape()[0], B = noisy.shape()[1], M = noisy.shape()[2];
+  if (!(dt.shape() == Shape({T, B, 1}))) fail("[cleaner] expected dt [{}, {}, 1], got {}", T, B, dt.shape().str());
+  if (T < 2) fail("[cleaner] a window needs at least 2 frames, got {}", T);
+  CleanerState state = initial_state(Var(frame_of(noisy, 0)));
+  std::vector<Var> estimates{reshape(state.estimate, {1, B, M})}, derivs;
+  for (std::int64_t n = 0; n + 1 < T; ++n) {
+    const Var d = step(state, Var(frame_of(noisy, n + 1)), Var(frame_of(dt, n)));
+    estimates.push_back(reshape(state.estimate, {1, B, M}));
+    derivs.push_back(reshape(d, {1, B, config_.order * M}));
+  }
+  return {concat(estimates, 0), concat(derivs, 0)};
+}
+
+Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt) {
+  NoGradGuard no_grad;
+  const std::int64_t T = noisy.shape()[0], M = config_.num_channels();
+  if (noisy.rank() != 2 || noisy.shape()[1] != M)
+    fail("[cleaner] expected a [T, {}] sequence, got {}", M, noisy.shape().str());
+  Tensor out = Tensor::empty({T, M});
+  if (T == 0) return out;
+  const Tensor dt32 = dt.to(Dtype::f32);
+  CleanerState state = initial_state(Var(noisy.narrow_rows(0, 1)));
+  out.narrow_rows(0, 1).copy_from(noisy.narrow_rows(0, 1));
+  for (std::int64_t n = 0; n + 1 < T; ++n) {
+    step(state, Var(noisy.narrow_rows(n + 1, n + 2)), Var(dt32.narrow_rows(n, n + 1).reshape({1, 1})));
+    out.narrow_rows(n + 1, n + 2).copy_from(state.estimate.value());
+  }
+  return out;
+}
+
+void Cleaner::fit_normalisation(const std::vector<Sequence>& sequences) {
+  NoGradGuard no_grad;
+  const std::int64_t K = config_.order, M = config_.num_channels(), F = config_.input_features();
+  std::vector<double> f_sum(F, 0.0), f_sq(F, 0.0), d_sq(K * M, 0.0);
+  double rows = 0.0;
+  // features() standardises with the current statistics: measure the raw features.
+  fill_(*feature_mean_, 0.0);
+  fill_(*feature_inv_std_, 1.0);
+  for (const Sequence& s : sequences) {
+    const std::int64_t T = s.frames();
+    if (T < K + 2 || !s.noisy.defined()) continue;
+    if (s.clean.shape()[1] != M) fail("[cleaner] sequence {} has {} channels, the model {}", s.id, s.clean.shape()[1], M);
+    const Tensor dt = frame_deltas(s).to(Dtype::f32).reshape({T, 1});
+    // Every frame at once, time as the batch: the clean track stands in for the estimate.
+    std::vector<Tensor> clean_d{s.clean}, noisy_u{s.noisy};
+    for (std::int64_t k = 1; k <= K; ++k) {
+      clean_d.push_back(pad(forward_difference(clean_d.back(), dt), 0, 0, 1));  // x^(k)[n], 0 past the end
+      noisy_u.push_back(backward_difference(noisy_u.back(), dt));
+    }
+    CleanerState st;
+    st.estimate = Var(slice(s.clean, 0, 0, T - 1));
+    for (std::int64_t k = 1; k <= K; ++k) st.estimate_derivs.push_back(Var(pad(slice(clean_d[k], 0, 0, T - 2), 0, 1, 0)));
+    std::vector<Var> u;
+    for (std::int64_t k = 0; k <= K; ++k) u.push_back(Var(slice(noisy_u[k], 0, 1, T)));
+    const Tensor raw = features(st, signal(st, u, Var(slice(dt, 0, 0, T - 1)))).value();
+    const float* f = raw.data<float>();
+    for (std::int64_t r = 0; r < T - 1; ++r)
+      for (std::int64_t j = 0; j < F; ++j) {
+        f_sum[j] += f[r * F + j];
+        f_sq[j] += static_cast<double>(f[r * F + j]) * f[r * F + j];
+      }
+    for (std::int64_t k = 1; k <= K; ++k) {
+      const float* d = clean_d[k].data<float>();
+      for (std::int64_t r = 0; r < T - k; ++r)
+        for (std::int64_t c = 0; c < M; ++c) d_sq[(k - 1) * M + c] += static_cast<double>(d[r * M + c]) * d[r * M + c];
+    }
+    rows += static_cast<double>(T - 1);
+  }
+  if (rows < 2) fail("[cleaner] no training sequence with a noisy track and at least {} frames", K + 2);
+  float* mean = feature_mean_->data<float>();
+  float* inv = feature_inv_std_->data<float>();
+  for (std::int64_t j = 0; j < F; ++j) {
+    const double m = f_sum[j] / rows, var = std::max(0.0, f_sq[j] / rows - m * m);
+    mean[j] = static_cast<float>(m);
+    inv[j] = static_cast<float>(1.0 / std::max(std::sqrt(var), 1e-4));
+  }
+  float* scale = output_scale_->data<float>();
+  for (std::int64_t j = 0; j < K * M; ++j) scale[j] = static_cast<float>(std::max(std::sqrt(d_sq[j] / rows), 1e-3));
+}
+
+}  // namespace mograd

@@ -1,0 +1,130 @@
+#pragma once
+// The real-time cleaner of chapter 4: noisy motion capture in, clean animation out, one
+// frame at a time, at any frame rate.
+//
+// Frame-rate independence (eq. 4.1): the network works on derivatives divided by the real
+// time step Δt[n] = t[n+1] − t[n], never on frame indices. At step n (0 ≤ n < T−1) it has
+//   x̂[n]            the estimate at frame n (x̂[0] = x_i[0], the first input frame)
+//   x̂^(k)[n−1]      its own previous derivative estimates, k = 1..K (zeros at n = 0)
+//   u^(k)[n+1]      the input's causal derivatives at frame n+1: u^(0) = x_i[n+1],
+//                   u^(k)[n+1] = (u^(k−1)[n+1] − u^(k−1)[n]) / Δt[n]
+// and predicts x̂^(k)[n], k = 1..K; the estimate is integrated and fed back (the "loop"):
+//   x̂[n+1] = x̂[n] + Δt[n] · x̂^(1)[n].
+// The corrective input (eq. 4.2) measures how far the estimate is from the input:
+//   x_c^(k)[n] = (u^(k−1)[n+1] − e^(k−1)) / Δt[n],   e^(0) = x̂[n], e^(k) = x̂^(k)[n−1]
+// (for K = 1, the thesis's setting, x_c = (x_i[n+1] − x̂[n]) / Δt[n] exactly; for k ≥ 2 the
+// seed's x̂^(k−1)[n] is not known yet when x̂^(k)[n] is predicted, so its latest value,
+// x̂^(k−1)[n−1], stands in).
+//
+// What the network reads per step, by variant (the ablations of Fig. 4.7):
+//   full                    x̂[n], x̂^(1..K)[n−1], x_c^(1..K)[n]          M·(1 + 2K)
+//   no_loop                 x_c^(1..K)[n]        (the estimate enters only through x_c)
+//   no_corrective           x̂[n], x̂^(1..K)[n−1], u^(0..K)[n+1]          (eq. 4.1 inputs)
+//   no_loop_no_corrective   u^(0..K)[n+1]        (open loop: integrates blindly)
+// Each feature is standardised ((f − mean) / std, statistics from the training data, see
+// fit_normalisation) so that inputs in [0, 1] and derivatives of tens per second meet the
+// LSTM on the same scale; the dense output is multiplied by the ground truth derivatives'
+// per-channel std for the same reason. Both are buffers, saved with the weights.
+//
+// Output: x̂^(k)[n] = s^(k) + σ_k ⊙ dense(h), with s^(k) the signal's k-th derivative (x_c^(k)
+// in the corrective variants, u^(k) in the others) — the residual between the network's
+// input and output of Martinez et al., which the thesis adopts. The dense layer starts at
+// zero, so an untrained corrective cleaner returns its input exactly (x_c^(1) integrates to
+// x_i[n+1]) and training learns the correction, not the identity.
+//
+// Network: `layers` LSTM cells of `hidden` units, a residual connection around every cell
+// whose input and output sizes agree (Martinez et al. 2017; the first cell's input is the
+// M·(1+2K) features, so it has none — a projection would add weights the thesis does not
+// describe), dropout between cells and before the dense output (training only), and a dense
+// layer to the K·M derivatives. Cells, not a whole-sequence LSTM: the loop feeds each step's
+// output into the next step's input.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "layers/linear.h"
+#include "layers/lstm_cell.h"
+#include "layers/module.h"
+#include "tensor/random.h"
+#include "train/data/sequence.h"
+
+namespace mograd {
+
+enum class CleanerVariant { full, no_loop, no_corrective, no_loop_no_corrective };
+const char* cleaner_variant_name(CleanerVariant v);  // "full", "no_loop", ...
+CleanerVariant parse_cleaner_variant(const std::string& name);
+
+struct CleanerConfig {
+  std::vector<std::string> channels;  // the M blendshapes, in the order of the data
+  std::int64_t layers = 2;
+  std::int64_t hidden = 128;
+  std::int64_t order = 1;  // K
+  double dropout = 0.3;
+  CleanerVariant variant = CleanerVariant::full;
+
+  std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
+  std::int64_t input_features() const;  // per step, by variant (table above)
+  // Checkpoint config entries (cleaner.*) and back; a missing or bad entry names the key.
+  void write_to(std::map<std::string, std::string>& config) const;
+  static CleanerConfig read_from(const std::map<std::string, std::string>& config, const std::string& path);
+};
+
+// The recurrent state between steps, batch B (all [B, M] unless noted).
+struct CleanerState {
+  Var estimate;                       // x̂[n]
+  std::vector<Var> estimate_derivs;   // x̂^(k)[n−1], k = 1..K
+  std::vector<Var> input_levels;      // u^(k)[n], k = 0..K−1
+  std::vector<LSTMState> cells;       // per layer
+};
+
+class Cleaner : public Module {
+ public:
+  Cleaner(CleanerConfig config, Generator& gen);
+
+  const CleanerConfig& config() const { return config_; }
+  std::string describe() const override;
+
+  // Standardisation statistics from training sequences (their noisy and clean tracks):
+  // the features are measured with the clean track standing in for the estimate (what the
+  // estimate should be), the output scale is the clean derivatives' std per channel.
+  void fit_normalisation(const std::vector<Sequence>& sequences);
+
+  // The state before the first frame of a batch: x̂[0] = first [B, M].
+  CleanerState initial_state(const Var& first) const;
+  // One step: the next input frame x_i[n+1] [B, M] and Δt[n] [B, 1] → x̂^(1..K)[n] as
+  // [B, K·M] (k-major: columns k·M .. k·M + M − 1 hold order k + 1); advances `state` to
+  // frame n+1. Differentiable (the loop included) when grad mode is on; dropout in
+  // training mode draws from `dropout_gen`.
+  Var step(CleanerState& state, const Var& next_input, const Var& dt);
+
+  // A whole batch of windows: noisy [T, B, M] and dt [T, B, 1], time-major → the estimates
+  // x̂[0..T−1] [T, B, M] and the derivatives x̂^(1..K)[0..T−2] [T−1, B, K·M].
+  struct Output {
+    Var estimate, derivatives;
+  };
+  Output forward(const Tensor& noisy, const Tensor& dt);
+
+  // A whole sequence [T, M] with its per-frame Δt [T] (float64, frame_deltas) → [T, M],
+  // no gradient, evaluation mode left as it is (call eval() first).
+  Tensor clean(const Tensor& noisy, const Tensor& dt);
+
+  void set_dropout_generator(Generator& gen) { dropout_gen_ = &gen; }
+  // Fused cells (the default) or composite ones (the reference the benchmarks compare with).
+  void set_cell_impl(LSTMImpl impl);
+
+ private:
+  // x_c^(1..K) (corrective variants) or u^(0..K) (the others), from u^(0..K).
+  std::vector<Var> signal(const CleanerState& state, const std::vector<Var>& u, const Var& dt) const;
+  // The standardised network input: the loop's part (by variant) and the signal.
+  Var features(const CleanerState& state, const std::vector<Var>& signal) const;
+
+  CleanerConfig config_;
+  std::vector<std::shared_ptr<LSTMCell>> cells_;
+  std::shared_ptr<Linear> output_;
+  Tensor *feature_mean_, *feature_inv_std_, *output_scale_;
+  Generator* dropout_gen_;
+};
+
+}  // namespace mograd
