@@ -4,5 +4,17 @@ list(FILTER train_sources EXCLUDE REGEX "/cli/main\\.cpp$")
 add_library(mograd_train ${train_sources})
 target_link_libraries(mograd_train PUBLIC mograd_optim mograd_layers CLI11::CLI11 hdf5::hdf5)
 
+# XGBoost's C API, for the GBT baseline (models/gbt.cpp). Found by hand: Debian's
+# libxgboost-dev ships a CMake config, but it also imports the `xgboost` program of another
+# package, so find_package(xgboost) fails without that one installed.
+find_path(XGBOOST_INCLUDE_DIR xgboost/c_api.h)
+find_library(XGBOOST_LIBRARY xgboost)
+if(NOT XGBOOST_INCLUDE_DIR OR NOT XGBOOST_LIBRARY)
+  message(FATAL_ERROR "XGBoost not found (xgboost/c_api.h, libxgboost.so): install Debian's libxgboost-dev "
+                      "(scripts/install-deps does)")
+endif()
+target_include_directories(mograd_train PRIVATE ${XGBOOST_INCLUDE_DIR})
+target_link_libraries(mograd_train PRIVATE ${XGBOOST_LIBRARY})
+
 add_executable(mograd cli/main.cpp)
 target_link_libraries(mograd PRIVATE mograd_train)
