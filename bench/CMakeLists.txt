@@ -11,3 +11,8 @@ add_executable(mograd_bench
   bench_lstm.cpp
   bench_stream.cpp)
 target_link_libraries(mograd_bench PRIVATE mograd_train benchmark::benchmark)
+
+# `mograd edit` on a 202-frame take, the thesis's interactive case (< 15 ms): a benchmark of
+# its own, with no reference twin for the ratio table above.
+add_executable(mograd_bench_edit bench_edit.cpp)
+target_link_libraries(mograd_bench_edit PRIVATE mograd_train benchmark::benchmark benchmark::benchmark_main)

@@ -1,0 +1,33 @@
+# Chapter 5 through the program (included by CMakeLists.txt): a tiny editing model trained
+# on the demo corpus, its evaluation (JSON rows of Table 5.1, Fig. 5.10 as SVG), edits by
+# expression and by controls CSV, and the errors of bad edits (which write nothing).
+set(reg_dir ${CMAKE_CURRENT_BINARY_DIR}/regressor_work)
+file(MAKE_DIRECTORY ${reg_dir})
+add_test(NAME cli.regressor_train COMMAND sh -c
+  "set -e; cd ${reg_dir}; rm -rf m.h5 m.runs
+   $<TARGET_FILE:mograd> synth --preset demo --out demo.h5 > /dev/null
+   $<TARGET_FILE:mograd> train regressor --data demo.h5 --out m.h5 --epochs 2 --widths 8,16 --quiet
+   test -e m.runs/lower_face.autoencoder.log.csv")
+set_tests_properties(cli.regressor_train PROPERTIES FIXTURES_SETUP regressor_model)
+
+add_test(NAME cli.regressor_eval_and_edit COMMAND sh -c
+  "set -e; cd ${reg_dir}; M=$<TARGET_FILE:mograd>
+   $M eval regressor --data demo.h5 --model m.h5 --json --svg fig.svg > eval.json
+   grep -q '\"table\": \"5.1\", \"method\": \"ours\", \"group\": \"lower_face\", \"mse\": [0-9.e-]*, \"thesis_mse\": 0.0082' eval.json
+   grep -q '\"table\": \"robustness\", \"method\": \"regressor\", \"scenario\": \"mouth_x2.5\"' eval.json
+   grep -q '<polyline' fig.svg
+   $M export --in demo.h5 --seq speech_s04_001 --out take.csv > /dev/null
+   $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --out edited.csv --controls-out c.csv | grep -q 'frames edited'
+   head -n 1 c.csv | grep -q '^frame,inner_lip_vertical,'
+   $M edit --model m.h5 --in demo.h5 --seq speech_s04_001 --controls c.csv --out edited.h5 > /dev/null
+   $M info edited.h5 | grep -q 'sequences  1'")
+set_tests_properties(cli.regressor_eval_and_edit PROPERTIES FIXTURES_REQUIRED regressor_model)
+
+add_test(NAME cli.edit_rejects_bad_controls COMMAND sh -c
+  "cd ${reg_dir}; M=$<TARGET_FILE:mograd>; rm -f bad_out.csv
+   if $M edit --model m.h5 --in demo.h5 --seq speech_s04_001 --controls 'smile*2' --out bad_out.csv 2> err1.txt; then exit 1; fi
+   grep -q \"edit 'smile\\*2' at column 1: expected a control\" err1.txt || exit 1
+   printf 'frame,eyelid_left\\n0,abc\\n' > bad_controls.csv
+   if $M edit --model m.h5 --in demo.h5 --seq speech_s04_001 --controls bad_controls.csv --out bad_out.csv 2> err2.txt; then exit 1; fi
+   grep -q \"bad_controls.csv:2: column 2 ('eyelid_left') is 'abc', expected a number\" err2.txt && test ! -e bad_out.csv")
+set_tests_properties(cli.edit_rejects_bad_controls PROPERTIES FIXTURES_REQUIRED regressor_model)

@@ -1,0 +1,124 @@
+// The ch. 5 model's pieces that need no training: its layout of the standard rig, the model
+// file, whole-take animation of any length, salt and pepper, and the plausibility test.
+#include <gtest/gtest.h>
+
+#include "../support/test_support.h"
+#include "tensor/ops_elementwise.h"
+#include "train/eval/plausibility.h"
+#include "train/models/editing_system.h"
+#include "train/models/regressor_windows.h"
+
+namespace mograd {
+namespace {
+
+EditingLayout rest_layout() {
+  Sequence s;
+  s.id = "rest";
+  s.clean = Tensor::zeros({4, 34});
+  s.clean.data<float>()[0] = 0.5f;  // jawOpen moves in frame 0: channel range [0, 0.5]
+  return make_editing_layout(standard_rig(), {s});
+}
+
+TEST(EditingLayout, TheStandardRigsThreeGroups) {
+  const EditingLayout l = rest_layout();
+  ASSERT_EQ(l.groups.size(), 3u);
+  const GroupLayout& lower = l.group(FaceGroup::lower_face);
+  EXPECT_EQ(lower.channels.size(), 23u);
+  EXPECT_EQ(lower.controls.size(), 6u);
+  EXPECT_EQ(l.group(FaceGroup::eyelids).controls.size(), 2u);
+  EXPECT_EQ(l.group(FaceGroup::upper_face).controls.size(), 4u);
+  EXPECT_TRUE(l.group(FaceGroup::upper_face).closeness.empty());
+  EXPECT_EQ(l.group(FaceGroup::eyelids).closeness.size(), 2u);  // the two eyelid gaps
+  EXPECT_FLOAT_EQ(l.channel_max[0], 0.5f);
+}
+
+TEST(EditingLayout, ConfigRoundTripAndItsErrors) {
+  const EditingLayout l = rest_layout();
+  const auto config = l.to_config();
+  const EditingLayout back = EditingLayout::from_config(config, l.d0.clone(), l.a.clone(), "m.h5");
+  EXPECT_EQ(back.channels, l.channels);
+  EXPECT_EQ(back.group(FaceGroup::lower_face).controls, l.group(FaceGroup::lower_face).controls);
+  EXPECT_EQ(back.distance_mean, l.distance_mean);
+  auto broken = config;
+  broken["layout.eyelids.channels"] = "23,99";
+  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, l.d0, l.a, "m.h5"); })
+                .find("m.h5: config 'layout.eyelids.channels' has index 99, outside [0, 34)"),
+            std::string::npos);
+  broken = config;
+  broken.erase("layout.channel_max");
+  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, l.d0, l.a, "m.h5"); }).find("m.h5: config has no 'layout.channel_max'"),
+            std::string::npos);
+}
+
+class EditingFile : public test::TempDirTest {};
+
+TEST_F(EditingFile, AnyTakeLengthAnimatesAndTheFileGivesItBack) {
+  Generator gen(3);
+  for (EditingArchitecture arch : {EditingArchitecture::ours, EditingArchitecture::holden}) {
+    EditingConfig config;
+    config.system = arch;
+    config.widths = {8, 16};
+    EditingSystem system(rest_layout(), config, gen);
+    const Tensor controls = system.layout().measure(test::random_tensor({37, 34}, 4, 0.0, 1.0, Dtype::f32));
+    const EditingMethod method = system.methods().back();
+    const Tensor y = system.animate(controls, method);  // 37 frames: padded to the pooling factor, then cropped
+    EXPECT_EQ(y.shape(), (Shape{37, 34}));
+    save_checkpoint(path("m.h5"), system.checkpoint());
+    const auto back = EditingSystem::load(path("m.h5"));
+    EXPECT_EQ(max_abs_diff(back->animate(controls, method), y), 0.0);
+  }
+  EditingConfig baseline;
+  baseline.system = EditingArchitecture::holden;
+  EditingSystem holden(rest_layout(), baseline, gen);
+  EXPECT_NE(test::error_of([&] { holden.animate(Tensor::zeros({4, 18}), EditingMethod::ours); }).find("has only the 'holden' output"),
+            std::string::npos);
+  EXPECT_NE(test::error_of([&] { holden.animate(Tensor::zeros({4, 3}), EditingMethod::holden); }).find("expected float32 control distances [T, 18]"),
+            std::string::npos);
+}
+
+TEST(SaltAndPepper, ReplacesAboutTheShareAskedWithTheExtremes) {
+  const EditingLayout l = rest_layout();
+  const GroupLayout& g = l.group(FaceGroup::lower_face);
+  Generator gen(9);
+  const Tensor clean = Tensor::full({100, 64, 6}, 0.123);
+  const Tensor noisy = salt_and_pepper(clean, l, g, 0.2, gen);
+  std::int64_t changed = 0, extreme = 0;
+  const float* v = noisy.data<float>();
+  for (std::int64_t i = 0; i < noisy.numel(); ++i) {
+    const std::int64_t d = g.controls[i % 6];
+    if (v[i] == 0.123f) continue;
+    ++changed;
+    extreme += v[i] == l.distance_max[d] - l.distance_mean[d] || v[i] == l.distance_min[d] - l.distance_mean[d];
+  }
+  EXPECT_NEAR(static_cast<double>(changed) / static_cast<double>(noisy.numel()), 0.2, 0.01);
+  EXPECT_EQ(extreme, changed);
+}
+
+TEST(Plausibility, TheRestPoseIsPlausibleAnOverdrivenJawIsNot) {
+  const EditingLayout l = rest_layout();
+  Tensor w = Tensor::zeros({3, 34});
+  EXPECT_EQ(check_plausibility(l, w).implausible, 0);
+  w.data<float>()[34 + 0] = 0.9f;  // jawOpen 0.9 in frame 1, the data's range ending at 0.5
+  const Plausibility p = check_plausibility(l, w);
+  EXPECT_EQ(p.implausible, 1);
+  EXPECT_EQ(p.out_of_range, 1);
+  EXPECT_DOUBLE_EQ(p.share(), 1.0 / 3.0);
+}
+
+TEST(Plausibility, CrossedEyelidsAreCaught) {
+  const EditingLayout l = rest_layout();
+  const std::int64_t gap = l.distance_index("eyelid_gap_right"), blink = 24;  // eyeBlinkRight
+  ASSERT_EQ(l.channels[blink], "eyeBlinkRight");
+  // The blink weight that puts the right lids half a millimetre past each other.
+  const float per_unit = l.a.data<float>()[blink * l.a.size(1) + gap], rest = l.d0.data<float>()[gap];
+  Tensor w = Tensor::zeros({1, 34});
+  w.data<float>()[blink] = (-0.06f - rest) / per_unit;
+  EditingLayout wide = l;
+  wide.channel_max[blink] = 10.0f;  // so that only the crossing counts
+  const Plausibility p = check_plausibility(wide, w);
+  EXPECT_EQ(p.lids_crossed, 1);
+  EXPECT_EQ(p.implausible, 1);
+}
+
+}  // namespace
+}  // namespace mograd

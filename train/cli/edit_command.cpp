@@ -1,0 +1,114 @@
+#include "train/cli/edit_command.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "tensor/error.h"
+#include "tensor/ops_shape.h"
+#include "train/data/csv.h"
+#include "train/data/dataset_io.h"
+#include "train/io/text_file.h"
+#include "train/models/control_edits.h"
+
+namespace mograd {
+namespace {
+
+bool is_csv(const std::string& path) { return std::filesystem::path(path).extension() == ".csv"; }
+
+// The take and the dataset around it (channels, rig) when it came from one.
+struct Take {
+  Sequence sequence;
+  Dataset source;
+};
+
+Take read_take(const EditArgs& a, const std::vector<std::string>& channels) {
+  Take take;
+  if (is_csv(a.in)) {
+    take.sequence = import_csv(a.in, channels).sequence;
+    take.source.channels = channels;
+    return take;
+  }
+  take.source = read_dataset(a.in);
+  std::vector<Sequence>& seqs = take.source.sequences;
+  if (seqs.empty()) fail("{}: no sequence to edit", a.in);
+  if (a.seq.empty() && seqs.size() > 1)
+    fail("{}: {} sequences; choose one with --seq (mograd info lists them)", a.in, seqs.size());
+  const auto it = a.seq.empty() ? seqs.begin() : std::find_if(seqs.begin(), seqs.end(), [&](const Sequence& s) { return s.id == a.seq; });
+  if (it == seqs.end()) fail("{}: no sequence '{}' (mograd info lists them)", a.in, a.seq);
+  take.sequence = *it;
+  // The model's channels, in its order: a dataset with more channels or another order is fine.
+  std::vector<std::int64_t> columns;
+  for (const std::string& c : channels) {
+    const auto at = std::find(take.source.channels.begin(), take.source.channels.end(), c);
+    if (at == take.source.channels.end()) fail("{}: no channel '{}', which the model animates", a.in, c);
+    columns.push_back(at - take.source.channels.begin());
+  }
+  take.sequence.clean = index_select(take.sequence.clean, 1, columns);
+  return take;
+}
+
+void write_take(const EditArgs& a, Take& take, const std::vector<std::string>& channels) {
+  take.sequence.noisy = Tensor();  // the edit replaces the animation; a tracker track would not match it
+  if (is_csv(a.out)) {
+    CsvExportOptions opts;
+    if (a.layout == "llf") opts.layout = CsvLayout::live_link_face;
+    else if (a.layout != "plain") fail("--layout must be plain or llf, got '{}'", a.layout);
+    export_csv(a.out, take.sequence, channels, opts);
+    return;
+  }
+  Dataset out;
+  out.channels = channels;
+  if (take.source.rig && take.source.channels == channels) out.rig = take.source.rig;
+  out.sequences.push_back(std::move(take.sequence));
+  write_dataset(a.out, out);
+}
+
+}  // namespace
+
+Tensor edit_take(EditingSystem& model, const Tensor& weights, const std::string& controls, EditingMethod method,
+                 Tensor* controls_out) {
+  Tensor distances = model.layout().measure(weights);
+  if (!controls.empty()) {
+    if (is_csv(controls) || std::filesystem::exists(controls)) apply_control_csv(distances, controls, model.layout());
+    else apply_control_edits(distances, parse_control_edits(controls, model.layout()));
+  }
+  if (controls_out) *controls_out = distances;
+  return model.animate(distances, method);
+}
+
+void add_edit_command(CLI::App& app, EditArgs& a) {
+  CLI::App* cmd = app.add_subcommand("edit", "Edit a take through its control curves with a chapter 5 model");
+  cmd->add_option("--model", a.model, "A model of `mograd train regressor`")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--in", a.in, "The take: a dataset (.h5) or a CSV (Live Link Face or plain, as mograd import reads)")
+      ->required()->check(CLI::ExistingFile);
+  cmd->add_option("--seq", a.seq, "Sequence id, when the dataset holds several");
+  cmd->add_option("--controls", a.controls,
+                  "Edits such as 'mouth_corners*1.3@40:120; eyelids=0.05@200:210', or a controls CSV (see --controls-out)");
+  cmd->add_option("--out", a.out, "The edited take: .h5, or .csv")->required();
+  cmd->add_option("--controls-out", a.controls_out, "Also write the (edited) control curves as a controls CSV");
+  cmd->add_option("--output", a.output, "ours (default: regressor + autoencoder), regressor (alone), holden (a baseline model)");
+  cmd->add_option("--layout", a.layout, "CSV output: plain (default) or llf (Live Link Face)")->check(CLI::IsMember({"plain", "llf"}));
+}
+
+int run_edit(const EditArgs& a) {
+  const auto model = EditingSystem::load(a.model);
+  // By default the system's own output: ours (regressor + autoencoder), or a baseline's holden.
+  const EditingMethod method = a.output.empty() ? model->methods().back() : parse_editing_method(a.output);
+  if (std::find(model->methods().begin(), model->methods().end(), method) == model->methods().end())
+    fail("{}: this model has no '{}' output", a.model, editing_method_name(method));
+  const std::vector<std::string>& channels = model->layout().channels;
+  Take take = read_take(a, channels);
+  const auto start = std::chrono::steady_clock::now();
+  Tensor controls;
+  take.sequence.clean = edit_take(*model, take.sequence.clean, a.controls, method, &controls);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (!a.controls_out.empty()) write_text_atomically(a.controls_out, format_control_csv(controls, model->layout()));
+  const std::int64_t frames = take.sequence.frames();
+  write_take(a, take, channels);
+  fmt::print("{}: {} frames edited with {} ({}) in {:.1f} ms\n", a.out, frames, a.model, editing_method_name(method), ms);
+  return 0;
+}
+
+}  // namespace mograd

@@ -1,0 +1,202 @@
+#include "train/cli/regressor_eval_command.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <optional>
+
+#include "tensor/error.h"
+#include "train/cli/json.h"
+#include "train/cli/regressor_train_command.h"
+#include "train/data/dataset_io.h"
+#include "train/data/windows.h"
+#include "train/eval/editing_eval.h"
+#include "train/eval/svg_plot.h"
+
+namespace mograd {
+namespace {
+
+// Table 5.1 of the thesis: MSE lower face / eyelids.
+std::optional<double> thesis_mse(EditingMethod m, FaceGroup g) {
+  if (g == FaceGroup::upper_face) return std::nullopt;
+  const bool lower = g == FaceGroup::lower_face;
+  switch (m) {
+    case EditingMethod::regressor: return lower ? 0.0028 : 0.0064;
+    case EditingMethod::holden: return lower ? 0.004 : 0.009;
+    case EditingMethod::ours: return lower ? 0.0082 : 0.0086;
+  }
+  return std::nullopt;
+}
+
+const char* method_label(EditingMethod m) {
+  switch (m) {
+    case EditingMethod::regressor: return "regressor only";
+    case EditingMethod::holden: return "Holden et al. 2016";
+    case EditingMethod::ours: return "our system";
+  }
+  return "?";
+}
+
+std::size_t threshold_index(const EditingReport& r, double value) {
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < r.thresholds.size(); ++i)
+    if (std::abs(r.thresholds[i] - value) < std::abs(r.thresholds[best] - value)) best = i;
+  return best;
+}
+
+void print_json(const EditingReport& r) {
+  for (const auto& [m, s] : r.methods) {
+    for (std::size_t g = 0; g < r.layout.groups.size(); ++g) {
+      JsonLine l;
+      const FaceGroup group = r.layout.groups[g].group;
+      l.field("table", "5.1").field("method", editing_method_name(m)).field("group", face_group_name(group)).field("mse", s.mse(g));
+      l.field("thesis_mse", thesis_mse(m, group).value_or(NAN)).field("frames", static_cast<long long>(r.frames));
+      fmt::print("{}\n", l.str());
+    }
+    for (const auto& [name, counts] : {std::pair{"mouth", &s.mouth}, std::pair{"eyelid", &s.eyelid}})
+      for (std::size_t i = 0; i < r.thresholds.size(); ++i) {
+        JsonLine l;
+        l.field("table", "5.10").field("method", editing_method_name(m)).field("closure", name).field("threshold", r.thresholds[i]);
+        l.field("tpr", (*counts)[i].tpr()).field("fpr", (*counts)[i].fpr());
+        fmt::print("{}\n", l.str());
+      }
+    for (const auto& [scenario, p] : s.robustness) {
+      JsonLine l;
+      l.field("table", "robustness").field("method", editing_method_name(m)).field("scenario", scenario).field("implausible", p.share());
+      l.field("frames", static_cast<long long>(p.frames)).field("out_of_range", static_cast<long long>(p.out_of_range));
+      l.field("lips_crossed", static_cast<long long>(p.lips_crossed)).field("lids_crossed", static_cast<long long>(p.lids_crossed));
+      fmt::print("{}\n", l.str());
+    }
+  }
+}
+
+void print_tables(const EditingReport& r) {
+  fmt::print("held out: {} ({} takes, {} frames)\n\n", fmt::join(r.subjects, ", "), r.takes, r.frames);
+  fmt::print("Table 5.1: MSE on the held-out takes (thesis beside)\n  {:<20}", "method");
+  for (const GroupLayout& g : r.layout.groups) fmt::print("  {:>21}", face_group_name(g.group));
+  fmt::print("\n");
+  for (const auto& [m, s] : r.methods) {
+    fmt::print("  {:<20}", method_label(m));
+    for (std::size_t g = 0; g < r.layout.groups.size(); ++g) {
+      const auto thesis = thesis_mse(m, r.layout.groups[g].group);
+      fmt::print("  {:>9.5f} {:>11}", s.mse(g), thesis ? fmt::format("({:.4f})", *thesis) : "");
+    }
+    fmt::print("\n");
+  }
+  const std::size_t lip = threshold_index(r, kLipContactCm), lid = threshold_index(r, kEyelidClosedCm);
+  fmt::print("\nFig. 5.10 at the default thresholds: TPR / FPR of closures\n  {:<20}  {:>22}  {:>22}\n", "method",
+             fmt::format("mouth (< {:g} cm)", r.thresholds[lip]), fmt::format("right eyelid (< {:g} cm)", r.thresholds[lid]));
+  for (const auto& [m, s] : r.methods)
+    fmt::print("  {:<20}  {:>10.3f} / {:<9.4f}  {:>10.3f} / {:<9.4f}\n", method_label(m), s.mouth[lip].tpr(), s.mouth[lip].fpr(),
+               s.eyelid[lid].tpr(), s.eyelid[lid].fpr());
+  fmt::print("\nRobustness: share of implausible output frames (out of range / lips crossed / lids crossed)\n  {:<16}", "scenario");
+  for (const auto& [m, s] : r.methods) fmt::print("  {:>30}", method_label(m));
+  fmt::print("\n");
+  for (const Scenario& sc : robustness_scenarios()) {
+    fmt::print("  {:<16}", sc.name);
+    for (const auto& [m, s] : r.methods) {
+      const Plausibility& p = s.robustness.at(sc.name);
+      fmt::print("  {:>30}", fmt::format("{:5.1f} % ({}/{}/{})", 100.0 * p.share(), p.out_of_range, p.lips_crossed, p.lids_crossed));
+    }
+    fmt::print("\n");
+  }
+}
+
+std::vector<std::string> config_list(const Checkpoint& c, const std::string& key) {
+  std::vector<std::string> out;
+  const auto it = c.config.find(key);
+  if (it == c.config.end()) return out;
+  std::string item;
+  for (char ch : it->second + ",")
+    if (ch == ',') {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else {
+      item += ch;
+    }
+  return out;
+}
+
+EditingReport evaluate_models(const RegressorEvalArgs& a, const Dataset& ds) {
+  const Checkpoint ours_file = load_checkpoint(a.model, kRegressorModel);
+  auto ours = EditingSystem::from_checkpoint(ours_file, a.model);
+  std::unique_ptr<EditingSystem> holden;
+  if (!a.holden.empty()) holden = EditingSystem::load(a.holden);
+  std::vector<std::string> subjects = a.subjects.empty() ? config_list(ours_file, "heldout") : parse_holdout(a.subjects, ds, a.train.group);
+  if (subjects.empty()) fail("{}: the model held out no subject, so there is nothing unseen to test on; pass --subjects", a.model);
+  const std::vector<Sequence> takes = with_subjects(group_sequences(ds, a.train.group), subjects, true);
+  if (takes.empty()) fail("{}: no '{}' takes of {}", a.data, a.train.group, fmt::join(subjects, ", "));
+  std::vector<EditingSystem*> systems{ours.get()};
+  if (holden) systems.push_back(holden.get());
+  return evaluate_editing(systems, takes, a.train.seed);
+}
+
+// Leave-one-subject-out over K subjects spread over the sorted list: per fold, both systems
+// trained on every other subject within the budget, then tested on the one left out.
+EditingReport evaluate_loso(const RegressorEvalArgs& a, const Dataset& ds) {
+  const std::vector<Sequence> all = group_sequences(ds, a.train.group);
+  const std::vector<std::string> names = subjects(all);
+  if (a.loso > static_cast<int>(names.size())) fail("--loso {}: the data has only {} subjects", a.loso, names.size());
+  const bool temporary = a.work.empty();
+  const std::string work = temporary ? (std::filesystem::temp_directory_path() / fmt::format("mograd_loso_{}", ::getpid())).string() : a.work;
+  std::filesystem::create_directories(work);
+  std::optional<EditingReport> pooled;
+  for (int k = 0; k < a.loso; ++k) {
+    const std::string& subject = names[static_cast<std::size_t>((k + 0.5) * names.size() / a.loso)];
+    std::vector<std::unique_ptr<EditingSystem>> trained;
+    for (EditingArchitecture arch : {EditingArchitecture::ours, EditingArchitecture::holden}) {
+      RegressorTrainOptions o = a.train;
+      o.architecture.system = arch;
+      o.heldout = {subject};
+      o.budget_seconds = a.minutes * 60.0;
+      o.quiet = true;
+      o.out = fmt::format("{}/{}_{}.h5", work, subject, arch == EditingArchitecture::ours ? "ours" : "holden");
+      if (!a.json) fmt::print("fold {}/{}: holding out {}, training {}\n", k + 1, a.loso, subject, o.out);
+      std::fflush(stdout);
+      trained.push_back(train_editing_system(ds, o));
+    }
+    EditingReport r = evaluate_editing({trained[0].get(), trained[1].get()}, with_subjects(all, {subject}, true), a.train.seed);
+    if (pooled) pooled->add(r);
+    else pooled = std::move(r);
+  }
+  if (temporary) std::filesystem::remove_all(work);
+  return *pooled;
+}
+
+}  // namespace
+
+void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
+  CLI::App* cmd = eval.add_subcommand("regressor", "Table 5.1, Fig. 5.10 and the robustness test of chapter 5 on held-out subjects");
+  cmd->add_option("--data", a.data, "Dataset (.h5) with a rig")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--model", a.model, "A model of `mograd train regressor` (tested on the subjects it held out)")->check(CLI::ExistingFile);
+  cmd->add_option("--holden", a.holden, "A baseline of `mograd train regressor --baseline holden`, for its row")->check(CLI::ExistingFile);
+  cmd->add_option("--subjects", a.subjects, "Test on these subjects instead (comma-separated)");
+  cmd->add_option("--loso", a.loso, "Leave-one-subject-out: train both systems for K held-out subjects, pool the results")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--minutes", a.minutes, "--loso: time budget of each training (per fold and system)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(CLI::PositiveNumber);
+  cmd->add_option("--work", a.work, "--loso: keep the folds' models in this folder (default: a temporary one)");
+  cmd->add_option("--group", a.train.group, "The sequences to test (and, with --loso, train) on (default speech)");
+  cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file");
+  cmd->add_option("--seed", a.train.seed, "Seed of the robustness test's noise and of --loso's trainings (default 1)");
+  cmd->add_flag("--json", a.json, "One JSON object per row: table 5.1, 5.10 and robustness");
+}
+
+int run_regressor_eval(RegressorEvalArgs a) {
+  if (a.model.empty() == (a.loso == 0)) fail("give either --model (and --holden) or --loso K");
+  const Dataset ds = read_dataset(a.data);
+  const EditingReport report = a.loso ? evaluate_loso(a, ds) : evaluate_models(a, ds);
+  if (a.json) print_json(report);
+  else print_tables(report);
+  if (!a.svg.empty()) {
+    svg::write_svg_file(a.svg, closure_figure_svg(report));
+    if (!a.json) fmt::print("\n{}: Fig. 5.10\n", a.svg);
+  }
+  return 0;
+}
+
+}  // namespace mograd

@@ -1,0 +1,125 @@
+#include "train/eval/editing_eval.h"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <set>
+
+#include "tensor/error.h"
+#include "train/eval/svg_plot.h"
+
+namespace mograd {
+namespace {
+
+void add_counts(std::vector<ClosureCounts>& into, const std::vector<ClosureCounts>& from) {
+  if (into.empty()) into.resize(from.size());
+  for (std::size_t i = 0; i < from.size(); ++i) into[i].add(from[i]);
+}
+
+void add_score(MethodScore& into, const MethodScore& from) {
+  if (into.sse.empty()) into.sse.assign(from.sse.size(), 0.0), into.values.assign(from.values.size(), 0);
+  for (std::size_t g = 0; g < from.sse.size(); ++g) into.sse[g] += from.sse[g], into.values[g] += from.values[g];
+  add_counts(into.mouth, from.mouth);
+  add_counts(into.eyelid, from.eyelid);
+  for (const auto& [name, p] : from.robustness) into.robustness[name].add(p);
+}
+
+// The squared error of `predicted` against `truth` per group, and the closures.
+MethodScore score_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
+                       const std::vector<double>& thresholds) {
+  MethodScore s;
+  const std::int64_t T = truth.size(0), C = truth.size(1);
+  const float* x = truth.data<float>();
+  const float* y = predicted.data<float>();
+  for (const GroupLayout& g : layout.groups) {
+    double sse = 0.0;
+    for (std::int64_t t = 0; t < T; ++t)
+      for (std::int64_t c : g.channels) sse += std::pow(double(y[t * C + c]) - double(x[t * C + c]), 2);
+    s.sse.push_back(sse);
+    s.values.push_back(T * static_cast<std::int64_t>(g.channels.size()));
+  }
+  const Tensor dt = layout.measure(truth), dp = layout.measure(predicted);
+  s.mouth = closure_curve(dt, dp, layout.distance_index(kMouthClosureDistance), thresholds);
+  s.eyelid = closure_curve(dt, dp, layout.distance_index(kEyelidClosureDistance), thresholds);
+  return s;
+}
+
+}  // namespace
+
+std::vector<double> closure_thresholds() {
+  std::vector<double> t;
+  for (int i = 1; i <= 24; ++i) t.push_back(0.025 * i);
+  return t;
+}
+
+double MethodScore::mse(std::size_t group) const {
+  return values.at(group) ? sse.at(group) / static_cast<double>(values.at(group)) : NAN;
+}
+
+void EditingReport::add(const EditingReport& o) {
+  if (o.thresholds != thresholds) fail("[editing] cannot pool reports over different thresholds");
+  subjects.insert(subjects.end(), o.subjects.begin(), o.subjects.end());
+  takes += o.takes;
+  frames += o.frames;
+  for (const auto& [m, s] : o.methods) add_score(methods[m], s);
+}
+
+EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes, std::uint64_t seed) {
+  if (systems.empty()) fail("[editing] nothing to evaluate");
+  EditingReport r;
+  r.layout = systems.front()->layout();
+  r.thresholds = closure_thresholds();
+  for (const EditingSystem* s : systems)
+    if (s->layout().channels != r.layout.channels) fail("[editing] the models to compare have different channels");
+  std::set<std::string> subjects;
+  for (const Sequence& take : takes) {
+    subjects.insert(take.subject);
+    ++r.takes;
+    r.frames += take.frames();
+    for (EditingSystem* system : systems) {
+      const EditingLayout& layout = system->layout();
+      const Tensor controls = layout.measure(take.clean);
+      for (EditingMethod m : system->methods()) {
+        MethodScore score = score_take(r.layout, take.clean, system->animate(controls, m), r.thresholds);
+        // Every method sees the same edited controls: one generator per take and scenario.
+        Generator gen(seed + static_cast<std::uint64_t>(r.takes));
+        for (const Scenario& sc : robustness_scenarios()) {
+          Tensor edited = controls.clone();
+          sc.apply(edited, layout, gen);
+          score.robustness[sc.name] = check_plausibility(layout, system->animate(edited, m));
+        }
+        add_score(r.methods[m], score);
+      }
+    }
+  }
+  r.subjects.assign(subjects.begin(), subjects.end());
+  return r;
+}
+
+std::string closure_figure_svg(const EditingReport& report) {
+  svg::Figure fig;
+  fig.title = fmt::format("Closures kept (TPR) and invented (FPR) against the detection threshold — held out: {}",
+                          fmt::join(report.subjects, ", "));
+  struct PanelSpec {
+    const char* title;
+    bool mouth, tpr;
+  };
+  for (const PanelSpec& p : {PanelSpec{"mouth closures: TPR", true, true}, PanelSpec{"mouth closures: FPR", true, false},
+                             PanelSpec{"right eyelid closures: TPR", false, true}, PanelSpec{"right eyelid closures: FPR", false, false}}) {
+    svg::Panel& panel = fig.panels.emplace_back();
+    panel.title = p.title;
+    panel.x_label = fmt::format("threshold on {} (cm)", p.mouth ? kMouthClosureDistance : kEyelidClosureDistance);
+    panel.y_label = p.tpr ? "TPR" : "FPR";
+    panel.y_min = 0.0;
+    if (p.tpr) panel.y_max = 1.0;
+    for (const auto& [method, score] : report.methods) {
+      const std::vector<ClosureCounts>& counts = p.mouth ? score.mouth : score.eyelid;
+      svg::Series s{editing_method_name(method), report.thresholds, {}};
+      for (const ClosureCounts& c : counts) s.y.push_back(p.tpr ? c.tpr() : c.fpr());
+      panel.series.push_back(std::move(s));
+    }
+  }
+  return svg::render_svg(fig);
+}
+
+}  // namespace mograd

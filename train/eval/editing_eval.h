@@ -1,0 +1,53 @@
+#pragma once
+// Evaluation of ch. 5's editing models on held-out takes, their own controls in
+// (c_e = c_gt, ch. 5.3.1): Table 5.1's MSE per face group, Fig. 5.10's mouth and right-eyelid
+// closure TPR / FPR against the detection threshold, and the robustness test
+// (train/eval/plausibility.h) — per method: regressor only, ours (the full system), holden.
+//
+// MSE: over every frame and channel of the group, the whole takes run at once (not in
+// windows). Closures: train/eval/closure.h on the rig's lip_gap_mid and eyelid_gap_right,
+// pooled over the takes. Note its FPR is over the open frames of the truth; the thesis
+// divides false positives by the actual closures instead.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "train/eval/closure.h"
+#include "train/eval/plausibility.h"
+#include "train/models/editing_system.h"
+
+namespace mograd {
+
+inline constexpr const char* kMouthClosureDistance = "lip_gap_mid";
+inline constexpr const char* kEyelidClosureDistance = "eyelid_gap_right";
+
+// Thresholds of Fig. 5.10: 0.025 to 0.6 cm in steps of 0.025 (so kLipContactCm and
+// kEyelidClosedCm are among them).
+std::vector<double> closure_thresholds();
+
+struct MethodScore {
+  std::vector<double> sse;            // per group of the layout
+  std::vector<std::int64_t> values;   // elements per group
+  std::vector<ClosureCounts> mouth, eyelid;  // per threshold
+  std::map<std::string, Plausibility> robustness;  // per scenario
+  double mse(std::size_t group) const;
+};
+
+struct EditingReport {
+  EditingLayout layout;   // the groups the MSE columns follow
+  std::vector<double> thresholds;
+  std::vector<std::string> subjects;
+  std::int64_t takes = 0, frames = 0;
+  std::map<EditingMethod, MethodScore> methods;
+  void add(const EditingReport& other);  // pooled over folds (same layout and thresholds)
+};
+
+// Runs every method of `systems` (ours gives regressor and ours, a Holden model holden) on
+// `takes`. The systems must share the channel layout.
+EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes,
+                               std::uint64_t seed = 1);
+
+// Fig. 5.10: TPR and FPR of mouth and eyelid closures against the threshold, one series per method.
+std::string closure_figure_svg(const EditingReport& report);
+
+}  // namespace mograd

@@ -1,0 +1,200 @@
+#include "train/models/editing_layout.h"
+
+#include <algorithm>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <limits>
+#include <sstream>
+
+#include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
+#include "tensor/ops_linalg.h"
+#include "tensor/ops_shape.h"
+
+namespace mograd {
+namespace {
+
+constexpr FaceGroup kGroups[] = {FaceGroup::lower_face, FaceGroup::upper_face, FaceGroup::eyelids};
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  if (text.empty()) return out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
+  return out;
+}
+
+const std::string& config_entry(const std::map<std::string, std::string>& config, const std::string& key,
+                                const std::string& where) {
+  const auto it = config.find(key);
+  if (it == config.end()) fail("{}: config has no '{}' (not a model `mograd train regressor` wrote)", where, key);
+  return it->second;
+}
+
+template <class T>
+std::vector<T> parse_numbers(const std::map<std::string, std::string>& config, const std::string& key,
+                             std::size_t expected, const std::string& where) {
+  std::vector<T> out;
+  for (const std::string& item : split_list(config_entry(config, key, where))) {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used != item.size()) throw std::invalid_argument(item);
+      out.push_back(static_cast<T>(v));
+    } catch (const std::exception&) {
+      fail("{}: config '{}' holds '{}', expected numbers separated by commas", where, key, item);
+    }
+  }
+  if (expected != 0 && out.size() != expected)
+    fail("{}: config '{}' has {} values, expected {}", where, key, out.size(), expected);
+  return out;
+}
+
+std::vector<std::int64_t> parse_indices(const std::map<std::string, std::string>& config, const std::string& key,
+                                        std::int64_t bound, const std::string& where) {
+  std::vector<std::int64_t> out = parse_numbers<std::int64_t>(config, key, 0, where);
+  for (std::int64_t i : out)
+    if (i < 0 || i >= bound) fail("{}: config '{}' has index {}, outside [0, {})", where, key, i, bound);
+  return out;
+}
+
+template <class T> std::string join_numbers(const std::vector<T>& values) {
+  std::string out;
+  for (std::size_t i = 0; i < values.size(); ++i) out += fmt::format("{}{:.9g}", i ? "," : "", static_cast<double>(values[i]));
+  return out;
+}
+
+}  // namespace
+
+Tensor EditingLayout::measure(const Tensor& weights) const {
+  if (weights.rank() != 2 || weights.size(1) != a.size(0) || weights.dtype() != Dtype::f32)
+    fail("[editing] expected float32 weights [T, {}], got {} {}", a.size(0), weights.shape().str(), dtype_name(weights.dtype()));
+  return add(matmul(weights, a), d0);
+}
+
+Tensor EditingLayout::group_controls(const Tensor& distances, const GroupLayout& g) const {
+  std::vector<double> mean;
+  for (std::int64_t d : g.controls) mean.push_back(distance_mean[d]);
+  return sub(index_select(distances, 1, g.controls), Tensor::from(mean, {static_cast<std::int64_t>(mean.size())}));
+}
+
+std::int64_t EditingLayout::distance_index(const std::string& name) const {
+  const auto it = std::find(distances.begin(), distances.end(), name);
+  if (it == distances.end()) fail("no distance '{}' in the model's rig (it has {})", name, fmt::join(distances, ", "));
+  return it - distances.begin();
+}
+
+const GroupLayout& EditingLayout::group(FaceGroup g) const {
+  for (const GroupLayout& l : groups)
+    if (l.group == g) return l;
+  fail("the model has no {} network", face_group_name(g));
+}
+
+std::map<std::string, std::string> EditingLayout::to_config() const {
+  std::map<std::string, std::string> c;
+  c["layout.channels"] = fmt::format("{}", fmt::join(channels, ","));
+  c["layout.distances"] = fmt::format("{}", fmt::join(distances, ","));
+  std::vector<std::string> names;
+  for (const GroupLayout& g : groups) {
+    const std::string p = fmt::format("layout.{}.", face_group_name(g.group));
+    names.push_back(face_group_name(g.group));
+    c[p + "channels"] = join_numbers(g.channels);
+    c[p + "controls"] = join_numbers(g.controls);
+    c[p + "closeness"] = join_numbers(g.closeness);
+  }
+  c["layout.groups"] = fmt::format("{}", fmt::join(names, ","));
+  c["layout.distance_mean"] = join_numbers(distance_mean);
+  c["layout.distance_min"] = join_numbers(distance_min);
+  c["layout.distance_max"] = join_numbers(distance_max);
+  c["layout.channel_min"] = join_numbers(channel_min);
+  c["layout.channel_max"] = join_numbers(channel_max);
+  return c;
+}
+
+EditingLayout EditingLayout::from_config(const std::map<std::string, std::string>& config, Tensor d0, Tensor a,
+                                         const std::string& where) {
+  EditingLayout l;
+  l.channels = split_list(config_entry(config, "layout.channels", where));
+  l.distances = split_list(config_entry(config, "layout.distances", where));
+  const auto C = static_cast<std::int64_t>(l.channels.size()), D = static_cast<std::int64_t>(l.distances.size());
+  if (!(d0.shape() == Shape{D}) || !(a.shape() == Shape{C, D}))
+    fail("{}: the rig's distance tensors are {} and {}, expected [{}] and [{}, {}]", where, d0.shape().str(), a.shape().str(), D,
+         C, D);
+  l.d0 = std::move(d0);
+  l.a = std::move(a);
+  for (const std::string& name : split_list(config_entry(config, "layout.groups", where))) {
+    GroupLayout g;
+    try {
+      g.group = parse_face_group(name);
+    } catch (const Error&) {
+      fail("{}: config 'layout.groups' names '{}', not a face group", where, name);
+    }
+    const std::string p = fmt::format("layout.{}.", name);
+    g.channels = parse_indices(config, p + "channels", C, where);
+    g.controls = parse_indices(config, p + "controls", D, where);
+    g.closeness = parse_indices(config, p + "closeness", D, where);
+    l.groups.push_back(std::move(g));
+  }
+  l.distance_mean = parse_numbers<float>(config, "layout.distance_mean", D, where);
+  l.distance_min = parse_numbers<float>(config, "layout.distance_min", D, where);
+  l.distance_max = parse_numbers<float>(config, "layout.distance_max", D, where);
+  l.channel_min = parse_numbers<float>(config, "layout.channel_min", C, where);
+  l.channel_max = parse_numbers<float>(config, "layout.channel_max", C, where);
+  return l;
+}
+
+EditingLayout make_editing_layout(const Rig& rig, const std::vector<Sequence>& train) {
+  if (train.empty()) fail("[editing] no training sequences to take the control statistics from");
+  EditingLayout l;
+  l.channels = rig.channel_names();
+  for (const RigDistance& d : rig.distance_definitions()) l.distances.push_back(d.name);
+  l.d0 = rig.distance_coefficients().d0.clone();
+  l.a = rig.distance_coefficients().a.clone();
+  const std::vector<std::int64_t> loss = rig.distance_indices(kRoleLoss);
+  for (FaceGroup g : kGroups) {
+    GroupLayout gl;
+    gl.group = g;
+    gl.channels = rig.channels_in(g);
+    gl.controls = rig.control_indices(g);
+    for (std::int64_t d : loss)
+      if (rig.distance_group(d) == g) gl.closeness.push_back(d);
+    if (gl.channels.empty()) continue;  // a rig without this part of the face
+    if (gl.controls.empty())
+      fail("[editing] the rig has {} channels of the {} but no control distance for them", gl.channels.size(),
+           face_group_name(g));
+    l.groups.push_back(std::move(gl));
+  }
+
+  const std::int64_t C = rig.num_channels(), D = rig.num_distances();
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  l.distance_min.assign(D, inf);
+  l.distance_max.assign(D, -inf);
+  l.channel_min.assign(C, inf);
+  l.channel_max.assign(C, -inf);
+  std::vector<double> sum(D, 0.0);
+  std::int64_t frames = 0;
+  for (const Sequence& s : train) {
+    if (s.clean.size(1) != C) fail("[editing] sequence '{}' has {} channels, the rig {}", s.id, s.clean.size(1), C);
+    const Tensor d = l.measure(s.clean);
+    const float* dp = d.data<float>();
+    const float* wp = s.clean.data<float>();
+    for (std::int64_t t = 0; t < s.frames(); ++t) {
+      for (std::int64_t k = 0; k < D; ++k) {
+        const float v = dp[t * D + k];
+        sum[k] += v;
+        l.distance_min[k] = std::min(l.distance_min[k], v);
+        l.distance_max[k] = std::max(l.distance_max[k], v);
+      }
+      for (std::int64_t c = 0; c < C; ++c) {
+        l.channel_min[c] = std::min(l.channel_min[c], wp[t * C + c]);
+        l.channel_max[c] = std::max(l.channel_max[c], wp[t * C + c]);
+      }
+    }
+    frames += s.frames();
+  }
+  if (frames == 0) fail("[editing] the training sequences have no frames");
+  for (std::int64_t k = 0; k < D; ++k) l.distance_mean.push_back(static_cast<float>(sum[k] / static_cast<double>(frames)));
+  return l;
+}
+
+}  // namespace mograd

@@ -1,0 +1,102 @@
+#include "train/models/regressor_stage.h"
+
+#include <numeric>
+
+#include "autograd/engine.h"
+#include "optim/adam.h"
+#include "optim/schedule.h"
+#include "tensor/error.h"
+
+namespace mograd {
+namespace {
+
+constexpr const char* kPlateauPrefix = "plateau.";
+
+// The checkpoint's optimizer entries hold the Adam state and the schedule's side by side.
+void restore(const Checkpoint& c, const std::string& path, const Stage& stage, Optimizer& opt, ReduceLROnPlateau& plateau,
+             Generator& gen) {
+  load_weights(*stage.module, c, path);
+  StateDict adam, schedule;
+  for (const auto& [name, t] : c.optimizer) (name.starts_with(kPlateauPrefix) ? schedule : adam)[name] = t;
+  opt.load_state_dict(adam);
+  plateau.load_state_dict(schedule);
+  if (!c.rng) fail("{}: no generator state to resume the shuffling from", path);
+  gen.set_state(*c.rng);
+}
+
+std::vector<std::vector<std::int64_t>> shuffled_batches(std::int64_t n, std::int64_t batch, Generator& gen) {
+  std::vector<std::int64_t> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  for (std::int64_t i = n - 1; i > 0; --i) std::swap(order[i], order[gen.below(static_cast<std::uint64_t>(i + 1))]);
+  std::vector<std::vector<std::int64_t>> out;
+  for (std::int64_t s = 0; s < n; s += batch) out.emplace_back(order.begin() + s, order.begin() + std::min(n, s + batch));
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> mean_over_batches(const GroupWindows& windows, std::int64_t batch,
+                                      const std::function<std::vector<double>(const GroupWindows&)>& batch_values) {
+  const std::int64_t n = windows.size();
+  if (n == 0) fail("[editing] no validation windows (the validation sequences are all shorter than a window)");
+  std::vector<double> total;
+  for (std::int64_t s = 0; s < n; s += batch) {
+    std::vector<std::int64_t> idx(static_cast<std::size_t>(std::min(n, s + batch) - s));
+    std::iota(idx.begin(), idx.end(), s);
+    const std::vector<double> values = batch_values(windows.select(idx));
+    total.resize(values.size(), 0.0);
+    for (std::size_t k = 0; k < values.size(); ++k) total[k] += values[k] * static_cast<double>(idx.size());
+  }
+  for (double& t : total) t /= static_cast<double>(n);
+  return total;
+}
+
+StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_t batch, double lr,
+                      const TrainingRunOptions& run_options, Generator& gen) {
+  if (train.size() == 0) fail("[editing] {}: no training windows (every sequence is shorter than a window)", stage.name);
+  TrainingRun run(stage.name, run_options);
+  Adam opt(stage.trainable, AdamOptions{.lr = lr});
+  ReduceLROnPlateau plateau(opt, PlateauOptions{.factor = 0.95, .patience = 5});
+  if (run.resumed()) restore(*run.resumed(), TrainingRun::last_path(run_options.out), stage, opt, plateau, gen);
+  const std::int64_t frames_per_window = train.controls.size(1);
+
+  while (run.next_epoch()) {
+    const auto batches = shuffled_batches(train.size(), batch, gen);
+    double loss_sum = 0.0;
+    std::int64_t seen = 0;
+    stage.train_mode();
+    for (std::size_t b = 0; b < batches.size(); ++b) {
+      opt.zero_grad();
+      const Var loss = stage.loss(train.select(batches[b]), gen);
+      backward(loss);
+      opt.step();
+      const auto n = static_cast<std::int64_t>(batches[b].size());
+      loss_sum += loss.item() * static_cast<double>(n);
+      seen += n;
+      run.batch_done(static_cast<std::int64_t>(b) + 1, static_cast<std::int64_t>(batches.size()), n * frames_per_window,
+                     loss.item());
+    }
+    ValidationResult val;
+    {
+      NoGradGuard no_grad;
+      stage.module->eval();
+      val = stage.validate();
+    }
+    plateau.step(val.loss);
+    Checkpoint snapshot;
+    snapshot.weights = stage.module->state_dict();
+    snapshot.optimizer = opt.state_dict();
+    for (auto& [k, v] : plateau.state_dict()) snapshot.optimizer[k] = v;
+    snapshot.step = opt.steps();
+    snapshot.rng = gen.state();
+    Metrics metrics{{"loss", loss_sum / static_cast<double>(seen)}, {"lr", opt.lr()}};
+    metrics.insert(metrics.end(), val.parts.begin(), val.parts.end());
+    run.epoch_done(metrics, val.loss, std::move(snapshot));
+  }
+  if (run.best_epoch() == 0)
+    fail("[editing] {}: no epoch finished within the time budget; give it more (--budget) or fewer stages", stage.name);
+  load_weights(*stage.module, load_checkpoint(run_options.out, stage.name), run_options.out);
+  return {run.best_val(), run.best_epoch(), run.epoch(), run.seconds()};
+}
+
+}  // namespace mograd

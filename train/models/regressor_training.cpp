@@ -1,0 +1,257 @@
+#include "train/models/regressor_training.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <set>
+
+#include "autograd/ops.h"
+#include "layers/losses.h"
+#include "optim/regularization.h"
+#include "tensor/error.h"
+#include "tensor/ops_shape.h"
+#include "train/data/windows.h"
+#include "train/models/regressor.h"
+#include "train/models/regressor_stage.h"
+
+namespace mograd {
+namespace {
+
+NamedParameters parameters_under(Module& m, const std::string& prefix) {
+  return filter_parameters(m.named_parameters(), [&](const std::string& name, const Var&) { return name.starts_with(prefix); });
+}
+
+Var weight_penalty(const NamedParameters& params, double beta) { return mul(l2_penalty(params, weights_only), beta); }
+
+// d(distance)/d(weight) of the group's L_distance distances, [N_out, M]; undefined when none.
+Tensor closeness_map(const EditingLayout& layout, const GroupLayout& g) {
+  if (g.closeness.empty()) return {};
+  return index_select(index_select(layout.a, 0, g.channels), 1, g.closeness);
+}
+
+// The MSE of the distances between x_out and x_gt: the distances are linear in the weights,
+// so their difference is (x_out − x_gt) · a, whatever the other groups' channels are.
+Var distance_loss(const Var& out, const Var& target, const Tensor& map) {
+  const Var diff = reshape(out - target, {-1, out.size(2)});
+  return mean(square(matmul(diff, Var(map))));
+}
+
+// A validation loss that is one MSE against the targets, over batches.
+ValidationResult validation_mse(const GroupWindows& val, std::int64_t batch, const std::function<Var(const GroupWindows&)>& predict) {
+  return {mean_over_batches(val, batch, [&](const GroupWindows& b) { return std::vector{mse_loss(predict(b), Var(b.targets)).item()}; })[0], {}};
+}
+
+std::string stem_of(const std::string& out) {
+  return out.ends_with(".h5") ? out.substr(0, out.size() - 3) : out;
+}
+
+// Shares the remaining time budget among the stages still to run, by their weight.
+class Budget {
+ public:
+  Budget(double total, double weights) : total_(total), weights_left_(weights), start_(std::chrono::steady_clock::now()) {}
+  double for_stage(double weight) {
+    const double left = weights_left_;
+    weights_left_ -= weight;
+    if (total_ <= 0) return 0.0;
+    const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    return std::max(1.0, (total_ - spent) * weight / left);
+  }
+
+ private:
+  double total_, weights_left_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+struct Context {
+  const RegressorTrainOptions& o;
+  const EditingLayout& layout;
+  std::string runs_dir;
+  Budget budget;
+  Generator& gen;
+  std::map<std::string, std::string> results;  // config entries: each stage's best val and epoch
+
+  TrainingRunOptions run_options(const std::string& stage, double weight) {
+    TrainingRunOptions r;
+    r.out = runs_dir + "/" + stage + ".h5";
+    r.epochs = o.epochs;
+    r.max_seconds = budget.for_stage(weight);
+    r.patience = o.patience;
+    r.resume = o.resume && std::filesystem::exists(TrainingRun::last_path(r.out));
+    r.quiet = o.quiet;
+    return r;
+  }
+  void fit(const Stage& stage, const GroupWindows& train, double weight) {
+    if (!o.quiet) fmt::print("{}\n", stage.name);
+    const StageResult r = fit_stage(stage, train, o.batch, o.lr, run_options(stage.name, weight), gen);
+    results["stage." + stage.name] = fmt::format("best val {:.6g} at epoch {} of {}, {:.1f} s", r.best_val, r.best_epoch, r.epochs, r.seconds);
+  }
+};
+
+void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const GroupWindows& train, const GroupWindows& val,
+                double weight) {
+  const RegressorTrainOptions& o = ctx.o;
+  const std::string name = face_group_name(g.group);
+  Stage reg;
+  reg.name = name + ".regressor";
+  reg.module = &net;
+  reg.trainable = parameters_under(net, "regressor.");
+  reg.train_mode = [&] { net.train(); };
+  reg.loss = [&](const GroupWindows& b, Generator&) {
+    return mse_loss(net.regressor()(Var(b.controls)), Var(b.targets)) + weight_penalty(reg.trainable, o.beta);
+  };
+  reg.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return net.regressor()(Var(b.controls)); }); };
+  ctx.fit(reg, train, weight / 2);
+
+  net.stack();
+  net.stacked_regressor().requires_grad(false);
+  const Tensor map = closeness_map(ctx.layout, g);
+  // The validation noise is drawn once, so that every epoch is judged on the same inputs.
+  Generator val_noise(o.seed ^ 0x5a17ULL);
+  const GroupWindows noisy_val{salt_and_pepper(val.controls, ctx.layout, g, o.noise, val_noise), val.targets};
+  auto full = [&](const Tensor& controls) { return net.autoencoder()(net.stacked_regressor()(Var(controls))); };
+  // MSE and L_distance of the full system's output.
+  auto terms = [&](const Tensor& controls, const Tensor& targets) {
+    const Var out = full(controls);
+    return std::pair{mse_loss(out, Var(targets)), map.defined() ? distance_loss(out, Var(targets), map) : Var(Tensor::scalar(0.0))};
+  };
+  Stage ae;
+  ae.name = name + ".autoencoder";
+  ae.module = &net;
+  ae.trainable = parameters_under(net, "autoencoder.");
+  // The frozen regressor stays in training mode: its BatchNorm statistics follow the noisy inputs.
+  ae.train_mode = [&] { net.train(); };
+  ae.loss = [&](const GroupWindows& b, Generator& gen) {
+    const auto [mse, distance] = terms(salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets);
+    return mse + mul(distance, o.alpha);
+  };
+  // Judged on the training objective; the log also shows the MSE on the unedited controls.
+  ae.validate = [&] {
+    const std::vector<double> noisy = mean_over_batches(noisy_val, o.batch, [&](const GroupWindows& b) {
+      const auto [mse, distance] = terms(b.controls, b.targets);
+      return std::vector{mse.item(), distance.item()};
+    });
+    const double clean = validation_mse(val, o.batch, [&](const GroupWindows& b) { return full(b.controls); }).loss;
+    return ValidationResult{noisy[0] + o.alpha * noisy[1], {{"val_mse", noisy[0]}, {"val_distance", noisy[1]}, {"val_clean_mse", clean}}};
+  };
+  ctx.fit(ae, train, weight / 2);
+}
+
+void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const GroupWindows& train, const GroupWindows& val,
+                  double weight) {
+  const RegressorTrainOptions& o = ctx.o;
+  const std::string name = face_group_name(g.group);
+  auto reconstruct = [&](const Tensor& x) { return net.decode(net.encode(Var(x))); };
+  Stage ae;
+  ae.name = name + ".holden_autoencoder";
+  ae.module = &net;
+  ae.trainable = filter_parameters(net.named_parameters(), [](const std::string& n, const Var&) { return !n.starts_with("regressor."); });
+  ae.train_mode = [&] { net.train(); };
+  ae.loss = [&](const GroupWindows& b, Generator&) {
+    return mse_loss(reconstruct(b.targets), Var(b.targets)) + weight_penalty(ae.trainable, o.beta);
+  };
+  ae.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return reconstruct(b.targets); }); };
+  ctx.fit(ae, train, weight / 2);
+
+  net.encoder().requires_grad(false);
+  net.decoder().requires_grad(false);
+  Stage reg;
+  reg.name = name + ".holden_regressor";
+  reg.module = &net;
+  reg.trainable = parameters_under(net, "regressor.");
+  reg.train_mode = [&] { net.train(); };
+  reg.loss = [&](const GroupWindows& b, Generator&) {
+    Var code;
+    {
+      NoGradGuard no_grad;
+      code = net.encode(Var(b.targets));
+    }
+    return mse_loss(net.regress(Var(b.controls)), code) + weight_penalty(reg.trainable, o.beta);
+  };
+  // Judged where it matters, on the animation the decoder makes of the regressed code.
+  reg.validate = [&] {
+    return validation_mse(val, o.batch, [&](const GroupWindows& b) { return net.run(Var(b.controls), EditingMethod::holden); });
+  };
+  ctx.fit(reg, train, weight / 2);
+}
+
+}  // namespace
+
+std::vector<Sequence> group_sequences(const Dataset& ds, const std::string& group) {
+  std::vector<Sequence> out;
+  for (const Sequence& s : ds.sequences)
+    if (group.empty() || s.group == group) out.push_back(s);
+  if (out.empty()) {
+    std::set<std::string> groups;
+    for (const Sequence& s : ds.sequences) groups.insert(s.group);
+    fail("no sequences of group '{}' (the dataset has {})", group, fmt::join(groups, ", "));
+  }
+  return out;
+}
+
+std::vector<Sequence> with_subjects(const std::vector<Sequence>& sequences, const std::vector<std::string>& subjects, bool keep) {
+  std::vector<Sequence> out;
+  for (const Sequence& s : sequences)
+    if ((std::find(subjects.begin(), subjects.end(), s.subject) != subjects.end()) == keep) out.push_back(s);
+  return out;
+}
+
+std::vector<std::string> test_subjects(const Dataset& ds, const std::string& group) {
+  std::set<std::string> out;
+  for (const Sequence& s : group_sequences(ds, group))
+    if (s.split == "test") out.insert(s.subject);
+  return {out.begin(), out.end()};
+}
+
+std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const RegressorTrainOptions& o) {
+  if (!ds.rig) fail("the dataset has no rig: the control curves are distances measured on it");
+  if (o.out.empty()) fail("[train] no output model given (--out)");
+  if (!(o.noise >= 0.0 && o.noise <= 1.0)) fail("--noise must be in [0, 1], got {}", o.noise);
+  if (o.batch < 1) fail("--batch must be at least 1, got {}", o.batch);
+  const std::vector<Sequence> all = group_sequences(ds, o.group);
+  const std::vector<std::string> known = subjects(all);
+  for (const std::string& s : o.heldout)
+    if (std::find(known.begin(), known.end(), s) == known.end())
+      fail("held-out subject '{}' has no '{}' sequence (subjects: {})", s, o.group, fmt::join(known, ", "));
+  Generator gen(o.seed + 1);
+  const SequenceSplit split = split_train_val(with_subjects(all, o.heldout, false), o.train_share, gen);
+  const Rig rig = Rig::from_data(*ds.rig, ds.channels);
+  EditingLayout layout = make_editing_layout(rig, split.train);
+  Generator init(o.seed);
+  auto system = std::make_unique<EditingSystem>(layout, o.architecture, init);
+
+  const std::string runs_dir = stem_of(o.out) + ".runs";
+  std::filesystem::create_directories(runs_dir);
+  double channels = 0;
+  for (const GroupLayout& g : system->layout().groups) channels += static_cast<double>(g.channels.size());
+  Context ctx{o, system->layout(), runs_dir, Budget(o.budget_seconds, channels), gen, {}};
+  const auto start = std::chrono::steady_clock::now();
+  for (const GroupLayout& g : system->layout().groups) {
+    const GroupWindows train = cut_group_windows(system->layout(), g, split.train, o.window, o.overlap);
+    const GroupWindows val = cut_group_windows(system->layout(), g, split.val, o.window, o.overlap);
+    if (!o.quiet)
+      fmt::print("{}: {} channels from {} controls; {} train / {} validation windows of {} frames\n", face_group_name(g.group),
+                 g.channels.size(), g.controls.size(), train.size(), val.size(), o.window);
+    const double weight = static_cast<double>(g.channels.size());
+    GroupNet& net = system->net(g.group);
+    if (o.architecture.system == EditingArchitecture::ours) train_ours(ctx, dynamic_cast<GroupEditor&>(net), g, train, val, weight);
+    else train_holden(ctx, dynamic_cast<HoldenNet&>(net), g, train, val, weight);
+  }
+
+  Checkpoint c = system->checkpoint();
+  for (auto& [k, v] : ctx.results) c.config[k] = v;
+  c.config["heldout"] = fmt::format("{}", fmt::join(o.heldout, ","));
+  c.config["group"] = o.group;
+  c.config["train.window"] = std::to_string(o.window);
+  c.config["train.overlap"] = fmt::format("{}", o.overlap);
+  c.config["train.beta"] = fmt::format("{}", o.beta);
+  c.config["train.alpha"] = fmt::format("{}", o.alpha);
+  c.config["train.noise"] = fmt::format("{}", o.noise);
+  c.config["train.seed"] = std::to_string(o.seed);
+  c.config["train.seconds"] = fmt::format("{:.1f}", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  save_checkpoint(o.out, c);
+  return system;
+}
+
+}  // namespace mograd
