@@ -44,3 +44,9 @@ assert s[\"blink_depth_noisy\"] < 0.8 * s[\"blink_depth_clean\"], s
 assert 10 <= s[\"blinks_per_minute\"] <= 25, s
 assert s[\"bilabial_closure_clean\"] > 0.9 and s[\"bilabial_closure_noisy\"] < s[\"bilabial_closure_clean\"], s
 '")
+
+# mograd clean --stream as a live filter: equals the whole-file output, passes unknown
+# columns through byte for byte, flushes per row (FIFOs), and fails clearly on bad rows.
+add_test(NAME cli.clean_stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/clean_stream.sh $<TARGET_FILE:mograd>
+         ${cli_dir}/clean_stream ${csv_dir})
+set_tests_properties(cli.clean_stream PROPERTIES TIMEOUT 300)

@@ -16,6 +16,8 @@
 // are skipped and listed; channels the file lacks are filled with 0 and listed. Every
 // malformed input raises mograd::Error naming the file, the line, the column and what was
 // expected.
+// The reader is built from the line-at-a-time pieces of csv_rows.h, which a stream of rows
+// (mograd clean --stream) uses too.
 #include <cstddef>
 #include <cstdint>
 #include <string>
