@@ -1,6 +1,7 @@
 #include "train/cli/cleaner_eval_command.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -12,7 +13,10 @@
 #include "train/eval/cleaner_plots.h"
 #include "train/eval/smoothing.h"
 #include "train/face/simulator.h"
+#include "train/loop/progress.h"
 #include "train/models/cleaner_training.h"
+#include "train/models/gbt.h"
+#include "train/models/nonrecurrent.h"
 
 namespace mograd {
 namespace {
@@ -76,6 +80,29 @@ Sequence drift_sequence(double minutes) {
   return synth::simulate_sequence(standard_rig(), synth::sample_subject_style(gen), spec, gen.next_u64());
 }
 
+std::string beside(const std::string& model, const std::string& suffix) {
+  const std::string stem = model.size() > 3 && model.ends_with(".h5") ? model.substr(0, model.size() - 3) : model;
+  return stem + suffix;
+}
+
+// A baseline loaded from its file beside the model, or trained on the train/val splits and
+// saved there (so a second evaluation does not train it again).
+template <class Baseline, class Options>
+Baseline trained_baseline(const std::string& path, const char* name, const Dataset& ds, const std::string& group,
+                          bool retrain, Options options) {
+  if (!retrain && std::filesystem::exists(path)) return Baseline::load(path);
+  Progress progress;
+  progress.line(fmt::format("training the {} baseline (saved to {})", name, path));
+  Baseline b = Baseline::train(cleaner_sequences(ds, "train", group), cleaner_sequences(ds, "val", group), options,
+                               [&](const BaselineProgress& p) {
+                                 progress.update(fmt::format("{}: {}/{}  train {:.5g}  val {:.5g}  {}", name, p.step,
+                                                             p.steps, p.train_loss, p.val_loss,
+                                                             format_duration(p.seconds)));
+                               });
+  b.save(path);
+  return b;
+}
+
 struct Claim {
   std::string what;
   bool holds;
@@ -94,6 +121,9 @@ void add_cleaner_eval_command(CLI::App& eval, CleanerEvalArgs& a) {
   cmd->add_option("--drift-minutes", a.drift_minutes, "Length of the drift sequence (default 10; 0 = skip)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--plots", a.plots, "Write curves like Fig. 4.3-4.5 (SVG) into this directory");
+  cmd->add_flag("--no-baselines", a.no_baselines, "Leave out the FC and GBT baselines of Table 4.2");
+  cmd->add_flag("--retrain-baselines", a.retrain_baselines,
+                "Train FC and GBT again (default: reuse <model>.fc.h5 and <model>.gbt.json when present)");
   cmd->add_flag("--json", a.json, "One JSON object per table row");
 }
 
@@ -112,6 +142,15 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   for (const Sequence& s : test) frames += s.frames();
 
   std::vector<CleanerMethod> methods = smoothing_methods();
+  std::optional<FcBaseline> fc;
+  std::optional<GbtBaseline> gbt;
+  if (!a.no_baselines) {
+    fc = trained_baseline<FcBaseline>(beside(a.model, ".fc.h5"), "FC", ds, a.group, a.retrain_baselines, FcOptions{});
+    gbt = trained_baseline<GbtBaseline>(beside(a.model, ".gbt.json"), "GBT", ds, a.group, a.retrain_baselines,
+                                        GbtOptions{});
+    methods.push_back({"gbt_clip", "GBT + Clip", "4.2", 0.0451, [&](const Sequence& s) { return clip_unit(gbt->clean(s)); }});
+    methods.push_back({"fc_clip", "FC + Clip", "4.2", 0.0462, [&](const Sequence& s) { return clip_unit(fc->clean(s)); }});
+  }
   methods.push_back({"ours", "Ours", "4.1 4.2", 0.0140, cleaner_method(*model, false)});
   methods.push_back({"ours_clip", "Ours + Clip", "4.2", 0.012, cleaner_method(*model, true)});
   const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);

@@ -12,10 +12,12 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) with noisy tracks and train/val splits")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")->required();
   cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
-  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 40)")->check(CLI::PositiveNumber);
-  a.options.run.epochs = 40;
+  // Defaults: ~1 minute on the demo corpus, ~35 on the thesis preset (2 cores).
+  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(CLI::PositiveNumber);
+  a.options.run.epochs = 100;
+  a.options.run.patience = 10;
   cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (0 = never)");
+  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (default 10; 0 = never)");
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");

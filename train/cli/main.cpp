@@ -4,6 +4,9 @@
 
 #include "tensor/error.h"
 #include "tensor/parallel.h"
+#include "train/cli/clean_command.h"
+#include "train/cli/cleaner_eval_command.h"
+#include "train/cli/cleaner_train_command.h"
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
 #include "train/cli/plot_command.h"
@@ -28,6 +31,18 @@ int main(int argc, char** argv) {
   mograd::SynthArgs synth;
   mograd::add_synth_command(app, synth);
 
+  // `train` and `eval` take the model as a subcommand of their own.
+  CLI::App* train = app.add_subcommand("train", "Train a model: cleaner (ch. 4), regressor (ch. 5), inpaint (ch. 6)");
+  train->require_subcommand(1);
+  CLI::App* eval = app.add_subcommand("eval", "Evaluate a model against the thesis's baselines and tables");
+  eval->require_subcommand(1);
+  mograd::CleanerTrainArgs train_cleaner;
+  mograd::add_cleaner_train_command(*train, train_cleaner);
+  mograd::CleanerEvalArgs eval_cleaner;
+  mograd::add_cleaner_eval_command(*eval, eval_cleaner);
+  mograd::CleanArgs clean;
+  mograd::add_clean_command(app, clean);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -42,6 +57,9 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("export")) return mograd::run_export(export_args);
     if (app.got_subcommand("plot")) return mograd::run_plot(plot);
     if (app.got_subcommand("synth")) return mograd::run_synth(synth);
+    if (train->got_subcommand("cleaner")) return mograd::run_cleaner_train(train_cleaner);
+    if (eval->got_subcommand("cleaner")) return mograd::run_cleaner_eval(eval_cleaner);
+    if (app.got_subcommand("clean")) return mograd::run_clean(clean);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;

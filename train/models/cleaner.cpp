@@ -67,6 +67,7 @@ void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
   config["cleaner.order"] = std::to_string(order);
   config["cleaner.dropout"] = fmt::format("{}", dropout);
   config["cleaner.variant"] = cleaner_variant_name(variant);
+  config["cleaner.offset_decay_s"] = fmt::format("{}", offset_decay_s);
 }
 
 CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
@@ -84,6 +85,10 @@ CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>&
   const std::string dropout = config_value(config, "cleaner.dropout", path);
   c.dropout = std::atof(dropout.c_str());
   if (!(c.dropout >= 0.0 && c.dropout < 1.0)) fail("{}: config 'cleaner.dropout' is '{}', expected [0, 1)", path, dropout);
+  const std::string tau = config_value(config, "cleaner.offset_decay_s", path);
+  c.offset_decay_s = std::atof(tau.c_str());
+  if (!(c.offset_decay_s > 0 && std::isfinite(c.offset_decay_s)))
+    fail("{}: config 'cleaner.offset_decay_s' is '{}', expected seconds > 0", path, tau);
   try {
     c.variant = parse_cleaner_variant(config_value(config, "cleaner.variant", path));
   } catch (const Error& e) {
@@ -94,6 +99,7 @@ CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>&
 
 Cleaner::Cleaner(CleanerConfig config, Generator& gen) : config_(std::move(config)), dropout_gen_(&gen) {
   if (config_.channels.empty()) fail("[cleaner] no channels");
+  if (!(config_.offset_decay_s > 0)) fail("[cleaner] offset_decay_s must be positive, got {}", config_.offset_decay_s);
   if (config_.layers < 1 || config_.hidden < 1 || config_.order < 1)
     fail("[cleaner] layers, hidden and order must be positive, got {}, {}, {}", config_.layers, config_.hidden,
          config_.order);
@@ -162,9 +168,11 @@ Var Cleaner::step(CleanerState& state, const Var& next_input, const Var& dt) {
     if (x.value().shape() == h.value().shape()) h = h + x;
     x = config_.dropout > 0 && is_training() ? dropout(h, config_.dropout, true, *dropout_gen_) : h;
   }
-  // The output's residual: the signal's derivatives (x_c^(k) or u^(k)) plus a learned
-  // correction. With the correction at zero the corrective variants reproduce the input.
-  const std::vector<Var> skip(sig.end() - K, sig.end());
+  // The output's residual (see the header): the input's own derivatives, the offset from
+  // the input decaying with time constant τ, and the learned correction.
+  std::vector<Var> skip(u.begin() + 1, u.end());
+  const Var decay = (1.0 - exp(dt * (-1.0 / config_.offset_decay_s))) / dt;
+  skip[0] = skip[0] - decay * (state.estimate - state.input_levels[0]);
   Var d = concat(skip, 1) + output_->forward(x) * Var(*output_scale_);
   state.estimate = state.estimate + dt * slice(d, 1, 0, M);
   for (std::int64_t k = 0; k < K; ++k) state.estimate_derivs[k] = slice(d, 1, k * M, (k + 1) * M);

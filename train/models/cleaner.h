@@ -26,11 +26,19 @@
 // LSTM on the same scale; the dense output is multiplied by the ground truth derivatives'
 // per-channel std for the same reason. Both are buffers, saved with the weights.
 //
-// Output: x̂^(k)[n] = s^(k) + σ_k ⊙ dense(h), with s^(k) the signal's k-th derivative (x_c^(k)
-// in the corrective variants, u^(k) in the others) — the residual between the network's
-// input and output of Martinez et al., which the thesis adopts. The dense layer starts at
-// zero, so an untrained corrective cleaner returns its input exactly (x_c^(1) integrates to
-// x_i[n+1]) and training learns the correction, not the identity.
+// Output, the residual between the network's input and output of Martinez et al., which the
+// thesis adopts: the input's own derivatives plus a learned correction c = σ ⊙ dense(h),
+//   x̂^(1)[n] = u^(1)[n+1] − λ(Δt[n]) · (x̂[n] − x_i[n]) + c^(1),   λ(Δt) = (1 − e^(−Δt/τ)) / Δt
+//   x̂^(k)[n] = u^(k)[n+1] + c^(k),  k ≥ 2
+// so that the offset o = x̂ − x_i evolves as o[n+1] = e^(−Δt/τ) o[n] + Δt c^(1)[n]: a
+// correction builds an offset from the input (a blink the tracker flattened regains its
+// depth) that decays with time constant τ (offset_decay_s) unless the network sustains it.
+// Why this form: frame-rate independent (the decay is exact for any Δt, the correction is a
+// rate of the size of the motion's own speed), bounded (|o| ≤ τ·max|c|: no drift however long
+// the take), and it starts from the identity — the dense layer starts at zero, so an
+// untrained cleaner of any variant returns its input exactly and training learns the
+// correction, not the identity. (A residual on x_c alone would reset x̂ to x_i every frame
+// and need corrections growing with the frame rate; one on u alone lets the offset drift.)
 //
 // Network: `layers` LSTM cells of `hidden` units, a residual connection around every cell
 // whose input and output sizes agree (Martinez et al. 2017; the first cell's input is the
@@ -63,6 +71,7 @@ struct CleanerConfig {
   std::int64_t order = 1;  // K
   double dropout = 0.3;
   CleanerVariant variant = CleanerVariant::full;
+  double offset_decay_s = 0.2;  // τ of the output residual (see above)
 
   std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
   std::int64_t input_features() const;  // per step, by variant (table above)
