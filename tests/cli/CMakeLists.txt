@@ -50,4 +50,5 @@ assert s[\"bilabial_closure_clean\"] > 0.9 and s[\"bilabial_closure_noisy\"] < s
 add_test(NAME cli.clean_stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/clean_stream.sh $<TARGET_FILE:mograd>
          ${cli_dir}/clean_stream ${csv_dir})
 set_tests_properties(cli.clean_stream PROPERTIES TIMEOUT 300)
+include(${CMAKE_CURRENT_SOURCE_DIR}/regressor.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cleaner.cmake)

@@ -10,6 +10,9 @@
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
 #include "train/cli/plot_command.h"
+#include "train/cli/edit_command.h"
+#include "train/cli/regressor_eval_command.h"
+#include "train/cli/regressor_train_command.h"
 #include "train/cli/synth_command.h"
 
 int main(int argc, char** argv) {
@@ -40,6 +43,12 @@ int main(int argc, char** argv) {
   mograd::add_cleaner_train_command(*train, train_cleaner);
   mograd::CleanerEvalArgs eval_cleaner;
   mograd::add_cleaner_eval_command(*eval, eval_cleaner);
+  mograd::RegressorTrainArgs train_regressor;
+  mograd::add_regressor_train_command(*train, train_regressor);
+  mograd::RegressorEvalArgs eval_regressor;
+  mograd::add_regressor_eval_command(*eval, eval_regressor);
+  mograd::EditArgs edit;
+  mograd::add_edit_command(app, edit);
   mograd::CleanArgs clean;
   mograd::add_clean_command(app, clean);
 
@@ -59,6 +68,9 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("synth")) return mograd::run_synth(synth);
     if (train->got_subcommand("cleaner")) return mograd::run_cleaner_train(train_cleaner);
     if (eval->got_subcommand("cleaner")) return mograd::run_cleaner_eval(eval_cleaner);
+    if (train->got_subcommand("regressor")) return mograd::run_regressor_train(train_regressor);
+    if (eval->got_subcommand("regressor")) return mograd::run_regressor_eval(eval_regressor);
+    if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());

@@ -31,6 +31,8 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_option("--beta", o.beta, fmt::format("Weight of the L2 penalty on the kernels (default {:g})", o.beta))->check(CLI::NonNegativeNumber);
   cmd->add_option("--alpha", o.alpha, "Weight of L_distance in stage 2 (default 1)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--noise", o.noise, "Share of control values salt-and-peppered in stage 2 (default 0.2)")->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("!--keep-regressor-statistics", o.track_stacked_statistics,
+                "Stage 2: keep the frozen regressor's BatchNorm statistics from stage 1 (default: they follow the noisy inputs, as in the thesis)");
   cmd->add_option("--train-share", o.train_share, "Share of the sequences trained on, the rest validates (default 0.95)")
       ->check(CLI::Range(0.05, 0.99));
   cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(CLI::PositiveNumber);

@@ -19,7 +19,7 @@
 
 namespace mograd {
 
-inline constexpr double kRangeMargin = 0.05;  // blendshape weight
+inline constexpr double kRangeMargin = 0.15;  // blendshape weight: 15 % of a full activation
 inline constexpr double kCrossingCm = 0.05;   // half a millimetre
 
 struct Plausibility {

@@ -24,13 +24,6 @@ std::vector<std::string> split_list(const std::string& text) {
   return out;
 }
 
-const std::string& config_entry(const std::map<std::string, std::string>& config, const std::string& key,
-                                const std::string& where) {
-  const auto it = config.find(key);
-  if (it == config.end()) fail("{}: config has no '{}' (not a model `mograd train regressor` wrote)", where, key);
-  return it->second;
-}
-
 template <class T>
 std::vector<T> parse_numbers(const std::map<std::string, std::string>& config, const std::string& key,
                              std::size_t expected, const std::string& where) {
@@ -65,6 +58,13 @@ template <class T> std::string join_numbers(const std::vector<T>& values) {
 }
 
 }  // namespace
+
+const std::string& config_entry(const std::map<std::string, std::string>& config, const std::string& key,
+                                const std::string& where) {
+  const auto it = config.find(key);
+  if (it == config.end()) fail("{}: config has no '{}' (not a model `mograd train regressor` wrote)", where, key);
+  return it->second;
+}
 
 Tensor EditingLayout::measure(const Tensor& weights) const {
   if (weights.rank() != 2 || weights.size(1) != a.size(0) || weights.dtype() != Dtype::f32)

@@ -1,6 +1,7 @@
 #include "train/models/editing_system.h"
 
 #include <algorithm>
+#include <charconv>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -12,24 +13,17 @@
 namespace mograd {
 namespace {
 
-const std::string& entry(const std::map<std::string, std::string>& config, const std::string& key, const std::string& where) {
-  const auto it = config.find(key);
-  if (it == config.end()) fail("{}: config has no '{}' (not a model `mograd train regressor` wrote)", where, key);
-  return it->second;
+// `text` as a positive integer, or an error naming the file and the config key.
+std::int64_t positive_integer(const std::string& text, const std::string& key, const std::string& where) {
+  std::int64_t v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || ptr != text.data() + text.size() || v < 1)
+    fail("{}: config '{}' holds '{}', expected a positive integer", where, key, text);
+  return v;
 }
 
-std::int64_t positive_integer(const std::map<std::string, std::string>& config, const std::string& key,
-                              const std::string& where) {
-  const std::string& text = entry(config, key, where);
-  std::int64_t v = 0;
-  try {
-    std::size_t used = 0;
-    v = std::stoll(text, &used);
-    if (used != text.size()) v = 0;
-  } catch (const std::exception&) {
-  }
-  if (v < 1) fail("{}: config '{}' is '{}', expected a positive integer", where, key, text);
-  return v;
+std::int64_t positive_integer(const std::map<std::string, std::string>& config, const std::string& key, const std::string& where) {
+  return positive_integer(config_entry(config, key, where), key, where);
 }
 
 }  // namespace
@@ -44,16 +38,15 @@ std::map<std::string, std::string> editing_config_entries(const EditingConfig& c
 
 EditingConfig parse_editing_config(const std::map<std::string, std::string>& config, const std::string& where) {
   EditingConfig c;
-  const std::string& system = entry(config, "system", where);
+  const std::string& system = config_entry(config, "system", where);
   if (system == "ours") c.system = EditingArchitecture::ours;
   else if (system == "holden") c.system = EditingArchitecture::holden;
   else fail("{}: config 'system' is '{}', expected ours or holden", where, system);
   c.widths.clear();
-  const std::string& widths = entry(config, "unet.widths", where);
+  const std::string& widths = config_entry(config, "unet.widths", where);
   for (std::size_t start = 0; start <= widths.size();) {
     const std::size_t comma = std::min(widths.find(',', start), widths.size());
-    std::map<std::string, std::string> one{{"width", widths.substr(start, comma - start)}};
-    c.widths.push_back(positive_integer(one, "width", where + " (config 'unet.widths')"));
+    c.widths.push_back(positive_integer(widths.substr(start, comma - start), "unet.widths", where));
     start = comma + 1;
   }
   c.blocks_per_level = static_cast<int>(positive_integer(config, "unet.blocks_per_level", where));

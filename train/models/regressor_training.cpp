@@ -120,8 +120,12 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   ae.name = name + ".autoencoder";
   ae.module = &net;
   ae.trainable = parameters_under(net, "autoencoder.");
-  // The frozen regressor stays in training mode: its BatchNorm statistics follow the noisy inputs.
-  ae.train_mode = [&] { net.train(); };
+  // The frozen regressor stays in training mode, so that its BatchNorm statistics follow the
+  // noisy inputs, unless asked to keep those of stage 1.
+  ae.train_mode = [&] {
+    net.train();
+    if (!o.track_stacked_statistics) net.stacked_regressor().eval();
+  };
   ae.loss = [&](const GroupWindows& b, Generator& gen) {
     const auto [mse, distance] = terms(salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets);
     return mse + mul(distance, o.alpha);
@@ -248,6 +252,7 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
   c.config["train.beta"] = fmt::format("{}", o.beta);
   c.config["train.alpha"] = fmt::format("{}", o.alpha);
   c.config["train.noise"] = fmt::format("{}", o.noise);
+  c.config["train.track_stacked_statistics"] = std::to_string(static_cast<int>(o.track_stacked_statistics));
   c.config["train.seed"] = std::to_string(o.seed);
   c.config["train.seconds"] = fmt::format("{:.1f}", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   save_checkpoint(o.out, c);

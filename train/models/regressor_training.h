@@ -44,6 +44,10 @@ struct RegressorTrainOptions {
   double beta = 1e-5;
   double alpha = 1.0;
   double noise = 0.2;
+  // Stage 2: the frozen regressor's BatchNorm statistics follow the noisy inputs (the
+  // thesis), or stay those of stage 1 (false), so that the autoencoder learns on exactly
+  // what the regressor gives at inference.
+  bool track_stacked_statistics = true;
   double train_share = 0.95;
   std::int64_t epochs = 60;            // per stage
   std::int64_t patience = 20;          // per stage: stop after this many epochs without a better val loss (0: never)
