@@ -175,8 +175,10 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   claims.push_back({"ours + clip is not worse than ours", ours_clip.mse <= ours.mse,
                     fmt::format("{} vs {}", number(ours_clip.mse), number(ours.mse))});
   if (rig)
-    claims.push_back({"blinks regain their depth (closure TPR above the best smoothing's)",
-                      ours.blinks.tpr() > best_smoothing->blinks.tpr(),
+    // "Regain their depth": more closed frames found than the best smoothing finds, and at
+    // least half of them (a TPR of a few per cent above a smoothing's zero is no blink).
+    claims.push_back({"blinks regain their depth (closure TPR above the best smoothing's, and >= 0.5)",
+                      ours.blinks.tpr() > best_smoothing->blinks.tpr() && ours.blinks.tpr() >= 0.5,
                       fmt::format("ours {} vs {} {}, raw {}", number(ours.blinks.tpr(), 3),
                                   best_smoothing->method->name, number(best_smoothing->blinks.tpr(), 3),
                                   number(score_of(scores, "raw").blinks.tpr(), 3))});
@@ -217,7 +219,8 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   }
   if (!a.json)
     fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<24} {:>9} {:>9} {:>8}\n",
-               a.drift_minutes, long_seq ? "" : ": skipped, not the synthetic rig", "variant", "MSE", "MAE", "drift");
+               a.drift_minutes, long_seq ? "" : a.drift_minutes > 0 ? ": skipped, not the synthetic rig" : ": skipped",
+               "variant", "MSE", "MAE", "drift");
   for (const Row& r : rows) {
     if (a.json)
       fmt::print("{}\n", JsonLine().field("table", "4.7").field("method", r.name).field("mse", r.mse).field("mae", r.mae)
