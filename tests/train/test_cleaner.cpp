@@ -12,6 +12,7 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_shape.h"
 #include "tensor/parallel.h"
+#include "tests/support/synthetic_corpus.h"
 #include "tests/support/test_support.h"
 #include "train/data/windows.h"
 #include "train/eval/cleaner_eval.h"
@@ -44,28 +45,17 @@ void randomize(Cleaner& model, Generator& gen) {
 
 // A small corpus from the simulator: performance takes at 30 fps, split by subject.
 Dataset tiny_corpus(int train_subjects, double seconds) {
-  const Rig rig = standard_rig();
-  Dataset ds;
-  ds.channels = rig.channel_names();
-  ds.rig = rig.to_data();
-  Generator gen(5);
-  const char* splits[] = {"val", "test"};
-  for (int s = 0; s < train_subjects + 2; ++s) {
-    const synth::SubjectStyle style = synth::sample_subject_style(gen);
-    for (int take = 0; take < 2; ++take) {
-      synth::SequenceSpec spec;
-      spec.id = "s" + std::to_string(s) + "_" + std::to_string(take);
-      spec.subject = "subject" + std::to_string(s);
-      spec.split = s < train_subjects ? "train" : splits[s - train_subjects];
-      spec.group = "performance";
-      spec.fps = 30.0;
-      spec.sentences = 0;
-      spec.frames = static_cast<std::int64_t>(seconds * spec.fps);
-      spec.store_visemes = false;
-      ds.sequences.push_back(synth::simulate_sequence(rig, style, spec, gen.next_u64()));
-    }
-  }
-  return ds;
+  return test::simulated_corpus(train_subjects + 2, 2, [&](int s, int take, synth::SequenceSpec& spec) {
+    const char* held_out[] = {"val", "test"};
+    spec.id = "s" + std::to_string(s) + "_" + std::to_string(take);
+    spec.subject = "subject" + std::to_string(s);
+    spec.split = s < train_subjects ? "train" : held_out[s - train_subjects];
+    spec.group = "performance";
+    spec.fps = 30.0;
+    spec.sentences = 0;
+    spec.frames = static_cast<std::int64_t>(seconds * spec.fps);
+    spec.store_visemes = false;
+  });
 }
 
 TEST(CleanerConfig, RoundTripsThroughCheckpointConfig) {

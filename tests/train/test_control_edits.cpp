@@ -2,7 +2,7 @@
 // name the edit, the column, the file and the line.
 #include <gtest/gtest.h>
 
-#include "../support/test_support.h"
+#include "tests/support/test_support.h"
 #include "train/models/control_edits.h"
 
 namespace mograd {

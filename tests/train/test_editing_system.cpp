@@ -2,7 +2,7 @@
 // file, whole-take animation of any length, salt and pepper, and the plausibility test.
 #include <gtest/gtest.h>
 
-#include "../support/test_support.h"
+#include "tests/support/test_support.h"
 #include "tensor/ops_elementwise.h"
 #include "train/eval/plausibility.h"
 #include "train/models/editing_system.h"

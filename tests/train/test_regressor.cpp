@@ -3,10 +3,11 @@
 // model file gives back the same animation.
 #include <gtest/gtest.h>
 
-#include "../support/test_support.h"
+#include "tests/support/test_support.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
+#include "tests/support/synthetic_corpus.h"
 #include "train/face/simulator.h"
 #include "train/models/regressor_training.h"
 #include "train/models/regressor_windows.h"
@@ -15,24 +16,13 @@ namespace mograd {
 namespace {
 
 Dataset speakers(int count, int takes) {
-  const Rig rig = standard_rig();
-  Dataset ds;
-  ds.channels = rig.channel_names();
-  ds.rig = rig.to_data();
-  Generator gen(5);
-  for (int s = 0; s < count; ++s) {
-    const synth::SubjectStyle style = synth::sample_subject_style(gen);
-    for (int k = 0; k < takes; ++k) {
-      synth::SequenceSpec spec;
-      spec.id = fmt::format("s{}_{}", s, k);
-      spec.subject = fmt::format("s{}", s);
-      spec.split = s + 1 == count ? "test" : "train";
-      spec.sentences = 1;
-      spec.noisy = false;
-      ds.sequences.push_back(synth::simulate_sequence(rig, style, spec, gen.next_u64()));
-    }
-  }
-  return ds;
+  return test::simulated_corpus(count, takes, [&](int s, int k, synth::SequenceSpec& spec) {
+    spec.id = fmt::format("s{}_{}", s, k);
+    spec.subject = fmt::format("s{}", s);
+    spec.split = s + 1 == count ? "test" : "train";
+    spec.sentences = 1;
+    spec.noisy = false;
+  });
 }
 
 // MSE of predicting `predicted` ([N, L, K] or broadcastable) for the targets.
