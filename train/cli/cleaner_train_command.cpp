@@ -12,7 +12,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) with noisy tracks and train/val splits")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")->required();
   cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
-  // Defaults: ~1 minute on the demo corpus, ~35 on the thesis preset (2 cores).
+  // Defaults: the demo corpus stops early (its validation set is small), in seconds.
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(CLI::PositiveNumber);
   a.options.run.epochs = 100;
   a.options.run.patience = 10;
