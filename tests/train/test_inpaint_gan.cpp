@@ -1,0 +1,245 @@
+// The chapter 6 inpainting GAN: its masks and guidance, the two networks' shapes, the
+// losses term by term, and the WGAN-GP penalty's gradient through the spectrally
+// normalised discriminator against finite differences.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "autograd/engine.h"
+#include "autograd/ops.h"
+#include "layers/losses.h"
+#include "tests/support/test_support.h"
+#include "train/face/visemes.h"
+#include "train/models/inpaint_gan.h"
+#include "train/models/inpaint_inputs.h"
+#include "train/models/inpaint_loss.h"
+
+namespace mograd {
+namespace {
+
+using test::error_of;
+using test::random_tensor;
+
+std::vector<std::string> names(int n) {
+  std::vector<std::string> out;
+  for (int i = 0; i < n; ++i) out.push_back("c" + std::to_string(i));
+  return out;
+}
+
+TEST(InpaintMasks, SegmentsRangeFromOneFrameToTheWholeWindow) {
+  Generator gen(1);
+  constexpr std::int64_t B = 400, T = 200;
+  const Tensor mask = random_frame_mask(B, T, gen);
+  const float* m = mask.data<float>();
+  std::int64_t whole = 0, short_ones = 0;
+  for (std::int64_t b = 0; b < B; ++b) {
+    std::int64_t erased = 0;
+    for (std::int64_t t = 0; t < T; ++t) erased += m[b * T + t] == 1.0f;
+    EXPECT_GE(erased, 1) << "sample " << b;
+    whole += erased == T;
+    short_ones += erased <= 20;
+  }
+  EXPECT_GT(whole, 0);
+  EXPECT_GT(short_ones, B / 10);
+}
+
+TEST(InpaintMasks, KeyframesLieInsideErasedRunsAtMostEightTenthsOfASecondApart) {
+  Generator gen(2);
+  constexpr std::int64_t B = 100, T = 200;
+  const double fps = 25;
+  const Tensor mask = random_frame_mask(B, T, gen);
+  const Tensor keys = random_keyframes(mask, fps, gen);
+  const float *m = mask.data<float>(), *k = keys.data<float>();
+  std::int64_t count = 0, max_gap = 0;
+  for (std::int64_t b = 0; b < B; ++b) {
+    std::int64_t last = -1;
+    for (std::int64_t t = 0; t < T; ++t) {
+      if (m[b * T + t] == 0.0f) {
+        EXPECT_EQ(k[b * T + t], 0.0f);
+        last = -1;
+        continue;
+      }
+      if (k[b * T + t] == 1.0f) {
+        ++count;
+        if (last >= 0) max_gap = std::max(max_gap, t - last);
+        last = t;
+      }
+    }
+  }
+  EXPECT_GT(count, 0);
+  EXPECT_LE(max_gap, 1 + static_cast<std::int64_t>(0.8 * fps));
+  EXPECT_GT(max_gap, 10);  // spacings do spread over the range
+}
+
+Batch toy_batch(std::int64_t B, std::int64_t T, std::int64_t N) {
+  Batch b;
+  b.clean = random_tensor({B, T, N}, 3, 0.1, 1.0, Dtype::f32);
+  b.noisy = random_tensor({B, T, N}, 4, 0.1, 1.0, Dtype::f32);
+  b.visemes = Tensor::full({B, T}, kVisemeMBP);
+  return b;
+}
+
+TEST(InpaintInputs, GuidanceOnlyWhereTheAnimationIsErased) {
+  constexpr std::int64_t B = 4, T = 30, N = 5;
+  const Batch batch = toy_batch(B, T, N);
+  Generator gen(5);
+  const Tensor mask = random_frame_mask(B, T, gen);
+  const Tensor control_a = random_tensor({N, 8}, 6, -1, 1, Dtype::f32);
+  for (InpaintGuide g : {InpaintGuide::none, InpaintGuide::keyframes, InpaintGuide::noisy, InpaintGuide::visemes,
+                         InpaintGuide::controls}) {
+    InpaintConfig config{.channels = names(N), .guide = g};
+    const InpaintInputs in = make_inpaint_inputs(g, batch, mask, control_a, 25, gen);
+    const float *m = mask.data<float>(), *x = in.masked.data<float>();
+    for (std::int64_t i = 0; i < B * T; ++i)
+      for (std::int64_t c = 0; c < N; ++c)
+        EXPECT_EQ(x[i * N + c], m[i] == 1.0f ? 0.0f : batch.clean.data<float>()[i * N + c]);
+    if (g == InpaintGuide::none) {
+      EXPECT_FALSE(in.constraint.defined());
+      continue;
+    }
+    const std::int64_t F = config.guide_features();
+    ASSERT_EQ(in.constraint.shape(), Shape({B, T, F})) << inpaint_guide_name(g);
+    double inside = 0;
+    for (std::int64_t i = 0; i < B * T; ++i)
+      for (std::int64_t f = 0; f < F; ++f) {
+        const float v = in.constraint.data<float>()[i * F + f];
+        if (m[i] == 0.0f) {
+          EXPECT_EQ(v, 0.0f) << inpaint_guide_name(g);
+        }
+        inside += std::abs(v);
+      }
+    EXPECT_GT(inside, 0.0) << inpaint_guide_name(g);
+  }
+  Batch no_noisy = batch;
+  no_noisy.noisy = Tensor();
+  EXPECT_NE(error_of([&] { make_inpaint_inputs(InpaintGuide::noisy, no_noisy, mask, {}, 25, gen); }).find("noisy track"),
+            std::string::npos);
+}
+
+TEST(InpaintGan, ShapesAndTheirErrors) {
+  InpaintConfig config{.channels = names(34), .guide = InpaintGuide::visemes};
+  EXPECT_EQ(config.critic_frames(), 13);  // 200 → 100 → 50 → 25 → 13
+  EXPECT_EQ(config.generator_inputs(), 34 + 2 + kNumVisemes);
+  Generator gen(7);
+  InpaintGenerator g(config, gen);
+  InpaintDiscriminator d(config, gen);
+  constexpr std::int64_t B = 2, T = 200;
+  const Var frame(Tensor::zeros({B, T, 1}));
+  const Var fill = g.forward(Var(Tensor::zeros({B, T, 34})), frame, frame, Var(Tensor::zeros({B, T, kNumVisemes})));
+  EXPECT_EQ(fill.shape(), Shape({B, T, 34}));
+  EXPECT_EQ(d.forward(critic_input(fill, Tensor::zeros({34, 6}))).shape(), Shape({B, 1}));
+  EXPECT_NE(error_of([&] { g.forward(Var(Tensor::zeros({B, T, 34})), frame, frame, Var()); }).find("visemes guidance"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { d.forward(Var(Tensor::zeros({B, 100, 40}))); }).find("expected Y [B, 200, 40]"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { parse_inpaint_guide("audio"); }).find("unknown guidance 'audio'"), std::string::npos);
+}
+
+// A critic whose score is Σ w ⊙ Y: its gradient with respect to Y is w everywhere.
+Critic linear_critic(const Tensor& w) {
+  return [w](const Var& y) { return sum(y * expand(Var(w), y.shape()), {1, 2}); };
+}
+
+TEST(InpaintLoss, TermsAsTheThesisWritesThem) {
+  constexpr std::int64_t B = 2, T = 4, N = 2;
+  const Tensor truth = random_tensor({B, T, N}, 8);
+  const Tensor mask = Tensor::from({0, 1, 1, 0, 1, 1, 1, 1}, {B, T, 1}, Dtype::f64);
+  const Tensor a = random_tensor({N, 6}, 9);
+  Var fill(random_tensor({B, T, N}, 10), true);
+  const Critic two = [](const Var& y) { return sum(y, {1, 2}) * 0.0 + 2.0; };
+  InpaintLossWeights w;
+  const GeneratorLoss gl = generator_loss(two, fill, truth, mask, a, w);
+  double feat = 0, dis = 0;
+  const std::vector<double> f = fill.value().to_vector(), x = truth.to_vector(), m = mask.to_vector(),
+                            av = a.to_vector();
+  for (std::int64_t i = 0; i < B * T; ++i) {
+    for (std::int64_t c = 0; c < N; ++c) feat += (m[i] == 1 ? 1.0 : 10.0) * std::abs(f[i * N + c] - x[i * N + c]);
+    for (std::int64_t k = 0; k < 6; ++k) {
+      double d = 0;
+      for (std::int64_t c = 0; c < N; ++c) d += (f[i * N + c] - x[i * N + c]) * av[c * 6 + k];
+      dis += d * d;
+    }
+  }
+  EXPECT_NEAR(gl.adversarial, 1.0 - 2.0, 1e-12);
+  EXPECT_NEAR(gl.feat, feat / (B * T * N), 1e-12);
+  EXPECT_NEAR(gl.dis, dis / (B * T * 6), 1e-12);
+  EXPECT_NEAR(gl.total.value().item(), gl.adversarial + gl.feat + gl.dis, 1e-12);
+
+  // L_D: with D ≡ 2 the WGAN form gives (1 − 2) + (1 + 2), the hinge clips the first at 0.
+  Generator gen(11);
+  w.form = AdversarialForm::wgan;
+  const DiscriminatorLoss wgan = discriminator_loss(two, fill, truth, mask, a, w, gen);
+  EXPECT_NEAR(wgan.real, -1.0, 1e-12);
+  EXPECT_NEAR(wgan.fake, 3.0, 1e-12);
+  w.form = AdversarialForm::hinge;
+  const DiscriminatorLoss hinge = discriminator_loss(two, fill, truth, mask, a, w, gen);
+  EXPECT_NEAR(hinge.real, 0.0, 1e-12);
+  EXPECT_NEAR(hinge.fake, 3.0, 1e-12);
+
+  // L_gp with a linear critic: ∇_U D = w, so each sample's norm is ‖w ⊙ M_b‖.
+  const Tensor cw = random_tensor({1, T, N + 6}, 12);
+  const DiscriminatorLoss lin = discriminator_loss(linear_critic(cw), fill, truth, mask, a, w, gen);
+  double want = 0;
+  const std::vector<double> c = cw.to_vector();
+  for (std::int64_t b = 0; b < B; ++b) {
+    double sq = 0;
+    for (std::int64_t t = 0; t < T; ++t)
+      for (std::int64_t k = 0; k < N + 6; ++k) sq += m[b * T + t] * c[t * (N + 6) + k] * c[t * (N + 6) + k];
+    want += (std::sqrt(sq) - 1) * (std::sqrt(sq) - 1) / B;
+  }
+  EXPECT_NEAR(lin.gp, want, 1e-9);
+  EXPECT_NEAR(lin.total.value().item(), lin.real + lin.fake + 10 * lin.gp, 1e-9);
+}
+
+// The must-hold of issue 7: ∂L_gp/∂θ, a derivative of ∇_U D, equals finite differences of
+// L_gp itself over every weight of a small float64 discriminator with the model's structure
+// (four spectrally normalised stride-2 convolutions, LeakyReLU, linear score).
+TEST(InpaintLoss, PenaltyGradientThroughTheSpectralNormCriticMatchesFiniteDifferences) {
+  InpaintConfig config{.channels = names(3), .frames = 16, .critic_channels = {4, 3, 3, 2}, .dtype = Dtype::f64};
+  Generator gen(13);
+  InpaintDiscriminator d(config, gen);
+  {
+    // Power iterations in training mode, then frozen (eval): every evaluation below must
+    // see the same function of the weights.
+    NoGradGuard no_grad;
+    for (int i = 0; i < 20; ++i) d.forward(Var(random_tensor({1, 16, 9}, 100 + i)));
+  }
+  d.eval();
+  constexpr std::int64_t B = 3;
+  const Tensor u = random_tensor({B, 16, 9}, 14, -2, 2);
+  Tensor mask = Tensor::zeros({B, 16, 1}, Dtype::f64);
+  for (std::int64_t i = 0; i < B * 16; ++i) mask.data<double>()[i] = (i % 16) >= 4 + 3 * (i / 16);  // a gap per sample
+  const Critic critic = [&](const Var& y) { return d.forward(y); };
+  auto penalty = [&] { return gradient_penalty(critic, Var(u), mask); };
+
+  d.zero_grad();
+  backward(penalty());
+  constexpr double eps = 1e-6;
+  double max_err = 0, max_grad = 0;
+  std::int64_t checked = 0;
+  for (auto& [name, p] : d.named_parameters()) {
+    Tensor value = p.value();
+    double* w = value.data<double>();
+    // The score's bias does not enter ∇_U D, so the penalty leaves it without a gradient.
+    const std::vector<double> analytical =
+        p.grad().defined() ? p.grad().value().to_vector() : std::vector<double>(value.numel(), 0.0);
+    for (std::int64_t i = 0; i < value.numel(); ++i) {
+      const double keep = w[i];
+      w[i] = keep + eps;
+      const double plus = penalty().value().item();
+      w[i] = keep - eps;
+      const double minus = penalty().value().item();
+      w[i] = keep;
+      const double numerical = (plus - minus) / (2 * eps);
+      max_err = std::max(max_err, std::abs(numerical - analytical[i]) / std::max(1.0, std::abs(numerical)));
+      max_grad = std::max(max_grad, std::abs(analytical[i]));
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, d.parameter_count());
+  EXPECT_LT(max_err, 1e-6);
+  EXPECT_GT(max_grad, 1e-3);  // the penalty does reach the weights
+}
+
+}  // namespace
+}  // namespace mograd

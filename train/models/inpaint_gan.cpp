@@ -1,0 +1,116 @@
+#include "train/models/inpaint_gan.h"
+
+#include <fmt/format.h>
+
+#include "autograd/ops.h"
+#include "tensor/error.h"
+#include "train/face/visemes.h"
+
+namespace mograd {
+namespace {
+
+constexpr const char* kGuideNames[] = {"none", "keyframes", "noisy", "visemes", "controls"};
+constexpr std::int64_t kControlDistances = 8;
+const Conv1dGeometry kCriticGeometry{.stride = 2, .padding = 1, .dilation = 1};
+constexpr std::int64_t kCriticKernel = 3;
+
+}  // namespace
+
+const char* inpaint_guide_name(InpaintGuide g) { return kGuideNames[static_cast<int>(g)]; }
+
+InpaintGuide parse_inpaint_guide(const std::string& name) {
+  for (int i = 0; i < 5; ++i)
+    if (name == kGuideNames[i]) return static_cast<InpaintGuide>(i);
+  fail("[inpaint] unknown guidance '{}' (expected none, keyframes, noisy, visemes or controls)", name);
+}
+
+std::int64_t InpaintConfig::guide_features() const {
+  switch (guide) {
+    case InpaintGuide::none: return 0;
+    case InpaintGuide::keyframes: return num_channels() + 1;
+    case InpaintGuide::noisy: return num_channels();
+    case InpaintGuide::visemes: return kNumVisemes;
+    case InpaintGuide::controls: return kControlDistances;
+  }
+  return 0;
+}
+
+std::int64_t InpaintConfig::critic_frames() const {
+  std::int64_t t = frames;
+  for (std::size_t i = 0; i < critic_channels.size(); ++i) t = conv1d_output_length(t, kCriticKernel, kCriticGeometry);
+  return t;
+}
+
+InpaintGenerator::InpaintGenerator(const InpaintConfig& config, Generator& gen) : config_(config) {
+  if (config_.channels.empty()) fail("[inpaint] no channels");
+  if (config_.layers < 1 || config_.hidden < 1)
+    fail("[inpaint] layers and hidden must be positive, got {} and {}", config_.layers, config_.hidden);
+  // Fused BiLSTM: the generator is only ever differentiated once (the penalty's second
+  // order runs through the discriminator, on a detached fill).
+  lstm_ = register_module("lstm", std::make_shared<BiLSTM>(config_.generator_inputs(), config_.hidden, gen,
+                                                            LSTMOptions{.num_layers = config_.layers,
+                                                                        .dropout = config_.dropout,
+                                                                        .dtype = config_.dtype,
+                                                                        .dropout_generator = &gen}));
+  out_ = register_module("out", std::make_shared<Linear>(lstm_->output_size(), config_.num_channels(), gen,
+                                                         LinearOptions{.dtype = config_.dtype}));
+}
+
+std::string InpaintGenerator::describe() const {
+  return fmt::format("InpaintGenerator({} guidance, {} inputs -> {} channels)", inpaint_guide_name(config_.guide),
+                     config_.generator_inputs(), config_.num_channels());
+}
+
+Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noise, const Var& constraint) {
+  const std::int64_t N = config_.num_channels(), F = config_.guide_features();
+  if (masked.rank() != 3 || masked.shape()[2] != N)
+    fail("[inpaint generator] expected the masked animation [B, T, {}], got {}", N, masked.shape().str());
+  const Shape frame{masked.shape()[0], masked.shape()[1], 1};
+  if (!(mask.shape() == frame) || !(noise.shape() == frame))
+    fail("[inpaint generator] expected mask and noise {}, got {} and {}", frame.str(), mask.shape().str(),
+         noise.shape().str());
+  std::vector<Var> parts{masked, mask, noise};
+  if (F > 0) {
+    const Shape want{frame[0], frame[1], F};
+    if (!constraint.defined() || !(constraint.shape() == want))
+      fail("[inpaint generator] {} guidance expects a constraint {}, got {}", inpaint_guide_name(config_.guide),
+           want.str(), constraint.defined() ? constraint.shape().str() : "none");
+    parts.push_back(constraint);
+  }
+  return out_->forward(lstm_->forward(concat(parts, 2)));
+}
+
+InpaintDiscriminator::InpaintDiscriminator(const InpaintConfig& config, Generator& gen) : config_(config) {
+  if (config_.critic_frames() < 1) fail("[inpaint discriminator] {} frames are too few", config_.frames);
+  std::int64_t in = config_.critic_inputs();
+  for (std::size_t i = 0; i < config_.critic_channels.size(); ++i) {
+    const std::int64_t out = config_.critic_channels[i];
+    auto conv = std::make_shared<Conv1D>(in, out, kCriticKernel, gen,
+                                         Conv1DOptions{.stride = kCriticGeometry.stride,
+                                                       .padding = kCriticGeometry.padding,
+                                                       .dtype = config_.dtype});
+    convs_.push_back(register_module(fmt::format("conv{}", i), std::make_shared<SpectralNorm>(conv, gen)));
+    in = out;
+  }
+  score_ = register_module("score", std::make_shared<Linear>(config_.critic_frames() * in, 1, gen,
+                                                             LinearOptions{.dtype = config_.dtype}));
+}
+
+std::string InpaintDiscriminator::describe() const {
+  return fmt::format("InpaintDiscriminator([{}, {}] -> 1)", config_.frames, config_.critic_inputs());
+}
+
+Var InpaintDiscriminator::forward(const Var& y) {
+  if (y.rank() != 3 || y.shape()[1] != config_.frames || y.shape()[2] != config_.critic_inputs())
+    fail("[inpaint discriminator] expected Y [B, {}, {}], got {}", config_.frames, config_.critic_inputs(),
+         y.shape().str());
+  Var h = y;
+  for (auto& conv : convs_) h = leaky_relu(conv->forward(h), config_.leaky_slope);
+  return score_->forward(reshape(h, {y.shape()[0], -1}));
+}
+
+Var critic_input(const Var& animation, const Tensor& distance_a) {
+  return concat({animation, matmul(animation, Var(distance_a))}, 2);
+}
+
+}  // namespace mograd

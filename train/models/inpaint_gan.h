@@ -1,0 +1,104 @@
+#pragma once
+// The generative inpainting networks of chapter 6 (THESIS.md, Model 3).
+//
+// Generator G: per frame it reads
+//   X_i = (1 − M) ⊙ X_gt   the masked animation                     [N]
+//   M                      the mask, 1 where the frame is erased     [1]
+//   z ~ N(0, 1)            one noise value                           [1]
+//   C = M̃ ⊙ C_gt           the guidance of the network's kind, zeros [F] (F = 0 for none)
+// through 2 BiLSTM layers of 128 units (dropout 0.3 between them, training only) and a dense
+// layer to the N blendshapes: [B, T, N + 2 + F] -> [B, T, N]. The mask is one column, not
+// the thesis's L × N matrix: the thesis erases whole frames, so its N columns are equal.
+//
+// Discriminator D: reads Y = X ⊕ (X·A) [B, T, N + 6], the animation beside its 6 loss
+// distances (A the rig's [N, 6] coefficients; the neutral d0 is left out: a constant offset
+// the first convolution's bias can absorb, and without it every input is near 0). Four
+// Conv1D (kernel 3, stride 2, padding 1), channels 64/32/16/8, each under spectral
+// normalisation and followed by LeakyReLU(0.2), then a Linear layer from the flattened
+// [T/16, 8] features to one score [B, 1]. The seed puts LeakyReLU "after every layer except
+// the last one": the fully connected layer is that last one (a conv with no activation
+// straight into a Linear would be two linear maps in a row). The Linear is not spectrally
+// normalised: the seed normalises the convolutions.
+//
+// Guidance kinds (one trained network each) and their F:
+//   none       0
+//   keyframes  N + 1   the ground-truth frame at each keyframe, zeros elsewhere, plus a
+//                      keyframe indicator (mograd's addition: without it a keyframe whose
+//                      weights are 0 cannot be told from no keyframe)
+//   noisy      N       the tracker's twin
+//   visemes    18      one-hot class (Table 6.1)
+//   controls   8       the rig's 8 "control" distances (ch. 5's control curves; Table 6.4)
+// all multiplied by the frame mask: guidance is given only where the animation is erased.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "layers/linear.h"
+#include "layers/lstm.h"
+#include "layers/spectral_norm.h"
+#include "tensor/random.h"
+
+namespace mograd {
+
+enum class InpaintGuide { none, keyframes, noisy, visemes, controls };
+const char* inpaint_guide_name(InpaintGuide g);       // "none", "keyframes", ...
+InpaintGuide parse_inpaint_guide(const std::string& name);  // throws on an unknown name
+
+struct InpaintConfig {
+  std::vector<std::string> channels;  // the N blendshapes
+  InpaintGuide guide = InpaintGuide::none;
+  std::int64_t frames = 200;          // L: the discriminator's Linear is sized by it
+  std::int64_t layers = 2;
+  std::int64_t hidden = 128;
+  double dropout = 0.3;
+  std::int64_t distances = 6;         // loss distances beside the animation in Y
+  std::array<std::int64_t, 4> critic_channels{64, 32, 16, 8};
+  double leaky_slope = 0.2;
+  Dtype dtype = Dtype::f32;           // f64 for gradient checks
+
+  std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
+  std::int64_t guide_features() const;      // F, by guide (table above)
+  std::int64_t generator_inputs() const { return num_channels() + 2 + guide_features(); }
+  std::int64_t critic_inputs() const { return num_channels() + distances; }
+  std::int64_t critic_frames() const;       // T after the four stride-2 convolutions
+};
+
+class InpaintGenerator : public Module {
+ public:
+  InpaintGenerator(const InpaintConfig& config, Generator& gen);
+  std::string describe() const override;
+
+  // masked [B, T, N], mask [B, T, 1], noise [B, T, 1], constraint [B, T, F] (undefined
+  // when F = 0) -> G(X_i) [B, T, N]. Dropout (training mode) draws from `gen` of the
+  // constructor, which must outlive the module: one seeded, checkpointed generator drives
+  // a whole run.
+  Var forward(const Var& masked, const Var& mask, const Var& noise, const Var& constraint);
+
+ private:
+  InpaintConfig config_;
+  std::shared_ptr<LSTM> lstm_;
+  std::shared_ptr<Linear> out_;
+};
+
+class InpaintDiscriminator : public UnaryModule {
+ public:
+  InpaintDiscriminator(const InpaintConfig& config, Generator& gen);
+  std::string describe() const override;
+
+  // Y [B, T, N + 6] -> score [B, 1]. In training mode each spectral norm advances its power
+  // iteration once per call (as PyTorch's).
+  Var forward(const Var& y) override;
+  SpectralNorm& conv(std::size_t i) { return *convs_[i]; }
+
+ private:
+  InpaintConfig config_;
+  std::vector<std::shared_ptr<SpectralNorm>> convs_;
+  std::shared_ptr<Linear> score_;
+};
+
+// Y = X ⊕ X·A: the animation [B, T, N] and its loss distances (A [N, 6] constant).
+Var critic_input(const Var& animation, const Tensor& distance_a);
+
+}  // namespace mograd

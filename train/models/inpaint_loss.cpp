@@ -1,0 +1,62 @@
+#include "train/models/inpaint_loss.h"
+
+#include <string>
+
+#include "autograd/ops.h"
+#include "layers/losses.h"
+#include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
+#include "train/models/inpaint_gan.h"
+
+namespace mograd {
+
+const char* adversarial_form_name(AdversarialForm f) { return f == AdversarialForm::hinge ? "hinge" : "wgan"; }
+
+AdversarialForm parse_adversarial_form(const std::string& name) {
+  if (name == "hinge") return AdversarialForm::hinge;
+  if (name == "wgan") return AdversarialForm::wgan;
+  fail("[inpaint] unknown adversarial form '{}' (expected hinge or wgan)", name);
+}
+
+Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask) {
+  const Tensor kept = mul(truth, add_scalar(neg(mask), 1.0));
+  return Var(kept) + fill * expand(Var(mask), fill.shape());
+}
+
+GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
+                             const Tensor& distance_a, const InpaintLossWeights& w) {
+  if (!(fill.shape() == truth.shape()))
+    fail("[inpaint loss] fill {} and truth {} differ in shape", fill.shape().str(), truth.shape().str());
+  GeneratorLoss l;
+  const Var adversarial = mean(1.0 - critic(critic_input(recompose(fill, truth, mask), distance_a)));
+  // α_gt where the animation was kept, 1 where it was erased.
+  const Var feat = weighted_l1_loss(fill, Var(truth), add_scalar(mul_scalar(mask, 1.0 - w.alpha_gt), w.alpha_gt));
+  const Var a(distance_a);
+  const Var dis = mean(square(matmul(fill - Var(truth), a)));
+  l.total = adversarial + feat * w.feat + dis * w.dis;
+  l.adversarial = adversarial.value().item();
+  l.feat = feat.value().item();
+  l.dis = dis.value().item();
+  return l;
+}
+
+DiscriminatorLoss discriminator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
+                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen) {
+  const Var y_gt = critic_input(Var(truth), distance_a);
+  const Var y_rec = critic_input(recompose(fill.detach(), truth, mask), distance_a);
+  Var real = 1.0 - critic(y_gt), fake = 1.0 + critic(y_rec);
+  if (w.form == AdversarialForm::hinge) {
+    real = relu(real);
+    fake = relu(fake);
+  }
+  const Var real_term = mean(real), fake_term = mean(fake);
+  const Var gp = gradient_penalty(critic, interpolate_samples(y_gt, y_rec, gen), mask);
+  DiscriminatorLoss l;
+  l.total = real_term + fake_term + gp * w.gp;
+  l.real = real_term.value().item();
+  l.fake = fake_term.value().item();
+  l.gp = gp.value().item();
+  return l;
+}
+
+}  // namespace mograd
