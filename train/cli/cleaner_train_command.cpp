@@ -34,6 +34,9 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--hidden", a.config.hidden, "LSTM hidden units (default 128)")->check(CLI::Range(1, 4096));
   cmd->add_option("--order", a.config.order, "K, the derivatives predicted (default 1)")->check(CLI::Range(1, 4));
   cmd->add_option("--dropout", a.config.dropout, "Dropout (default 0.3)")->check(CLI::Range(0.0, 0.95));
+  cmd->add_option("--offset-decay", a.config.offset_decay_s,
+                  "Time constant (s) of the output residual's offset from the input (default 0.2; see cleaner.h)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
       ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));
   cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
