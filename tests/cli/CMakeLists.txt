@@ -52,3 +52,4 @@ add_test(NAME cli.clean_stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/clean_st
 set_tests_properties(cli.clean_stream PROPERTIES TIMEOUT 300)
 include(${CMAKE_CURRENT_SOURCE_DIR}/regressor.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cleaner.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/inpaint.cmake)

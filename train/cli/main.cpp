@@ -9,6 +9,7 @@
 #include "train/cli/cleaner_train_command.h"
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
+#include "train/cli/inpaint_train_command.h"
 #include "train/cli/plot_command.h"
 #include "train/cli/edit_command.h"
 #include "train/cli/regressor_eval_command.h"
@@ -47,6 +48,8 @@ int main(int argc, char** argv) {
   mograd::add_regressor_train_command(*train, train_regressor);
   mograd::RegressorEvalArgs eval_regressor;
   mograd::add_regressor_eval_command(*eval, eval_regressor);
+  mograd::InpaintTrainArgs train_inpaint;
+  mograd::add_inpaint_train_command(*train, train_inpaint);
   mograd::EditArgs edit;
   mograd::add_edit_command(app, edit);
   mograd::CleanArgs clean;
@@ -70,6 +73,7 @@ int main(int argc, char** argv) {
     if (eval->got_subcommand("cleaner")) return mograd::run_cleaner_eval(eval_cleaner);
     if (train->got_subcommand("regressor")) return mograd::run_regressor_train(train_regressor);
     if (eval->got_subcommand("regressor")) return mograd::run_regressor_eval(eval_regressor);
+    if (train->got_subcommand("inpaint")) return mograd::run_inpaint_train(train_inpaint);
     if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
   } catch (const std::exception& e) {

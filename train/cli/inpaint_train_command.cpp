@@ -1,0 +1,52 @@
+#include "train/cli/inpaint_train_command.h"
+
+#include <fmt/format.h>
+
+#include "train/data/dataset_io.h"
+#include "train/loop/progress.h"
+
+namespace mograd {
+
+void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
+  CLI::App* cmd = train.add_subcommand("inpaint", "The generative inpainting GAN of chapter 6 (fills erased frames)");
+  cmd->add_option("--data", a.data, "Dataset (.h5) with a rig and train/val splits")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")->required();
+  cmd->add_option("--guide", a.guide, "Guidance: none (default), keyframes, noisy, visemes or controls")
+      ->check(CLI::IsMember({"none", "keyframes", "noisy", "visemes", "controls"}));
+  cmd->add_option("--loss", a.loss, "Adversarial form of L_D: hinge (default) or wgan")
+      ->check(CLI::IsMember({"hinge", "wgan"}));
+  cmd->add_option("--group", a.options.group, "Train on this sequence group (default speech; '' = all)");
+  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(CLI::PositiveNumber);
+  a.options.run.epochs = 100;
+  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation L1 (0 = never, the default)");
+  cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
+  cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
+  cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
+  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", a.config.frames, "Window length in frames at 25 fps (default 200)")->check(CLI::Range(16, 100000));
+  cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));
+  cmd->add_option("--lr", a.options.lr, "Adam learning rate of both networks (default 1e-3)")->check(CLI::PositiveNumber);
+  cmd->add_option("--alpha-gt", a.options.loss.alpha_gt, "alpha_gt in L_feat (default 10)");
+  cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)");
+  cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)");
+  cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)");
+  cmd->add_option("--layers", a.config.layers, "BiLSTM layers (default 2)")->check(CLI::Range(1, 16));
+  cmd->add_option("--hidden", a.config.hidden, "BiLSTM hidden units per direction (default 128)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--dropout", a.config.dropout, "Dropout between BiLSTM layers (default 0.3)")->check(CLI::Range(0.0, 0.95));
+  cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
+}
+
+int run_inpaint_train(InpaintTrainArgs a) {
+  const Dataset ds = read_dataset(a.data);
+  a.config.channels = ds.channels;
+  a.config.guide = parse_inpaint_guide(a.guide);
+  a.options.loss.form = parse_adversarial_form(a.loss);
+  a.options.run.max_seconds = a.minutes * 60.0;
+  const InpaintTrainResult r = train_inpaint(ds, a.config, a.options);
+  fmt::print("{}: best validation L1 over erased frames {:.6f} at epoch {} of {}, trained in {}\n", a.options.run.out,
+             r.best_val_l1, r.best_epoch, r.epochs, format_duration(r.seconds));
+  return 0;
+}
+
+}  // namespace mograd

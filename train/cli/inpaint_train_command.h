@@ -1,0 +1,22 @@
+#pragma once
+// `mograd train inpaint`: the chapter 6 inpainting GAN (train/models/inpaint_training.h).
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "train/models/inpaint_gan.h"
+#include "train/models/inpaint_training.h"
+
+namespace mograd {
+
+struct InpaintTrainArgs {
+  std::string data, guide = "none", loss = "hinge";
+  InpaintConfig config;
+  InpaintTrainOptions options;
+  double minutes = 0;
+};
+
+// Adds "inpaint" under the `train` subcommand.
+void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& args);
+int run_inpaint_train(InpaintTrainArgs args);
+
+}  // namespace mograd

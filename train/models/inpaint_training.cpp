@@ -1,0 +1,199 @@
+#include "train/models/inpaint_training.h"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <map>
+
+#include "autograd/engine.h"
+#include "autograd/ops.h"
+#include "layers/losses.h"
+#include "optim/adam.h"
+#include "tensor/error.h"
+#include "tensor/ops_reduce.h"
+#include "tensor/ops_shape.h"
+#include "train/data/windows.h"
+#include "train/face/rig.h"
+#include "train/models/inpaint_inputs.h"
+
+namespace mograd {
+namespace {
+
+constexpr const char* kModel = "inpaint";
+
+StateDict prefixed(const StateDict& state, const std::string& prefix) {
+  StateDict out;
+  for (const auto& [name, t] : state) out[prefix + name] = t;
+  return out;
+}
+
+StateDict unprefixed(const StateDict& state, const std::string& prefix) {
+  StateDict out;
+  for (const auto& [name, t] : state)
+    if (name.rfind(prefix, 0) == 0) out[name.substr(prefix.size())] = t;
+  return out;
+}
+
+// The rig's coefficients of one role as [N, D] (relative to the neutral face).
+Tensor role_coefficients(const Dataset& ds, const char* role, std::int64_t want, const char* what) {
+  if (!ds.rig) fail("[train inpaint] the dataset has no rig: {} need one", what);
+  const Rig rig = Rig::from_data(*ds.rig, ds.channels);
+  const std::vector<std::int64_t> idx = rig.distance_indices(role);
+  if (static_cast<std::int64_t>(idx.size()) != want)
+    fail("[train inpaint] {} need {} '{}' distances in the rig, it has {}", what, want, role, idx.size());
+  return index_select(rig.distance_coefficients().a, 1, idx);
+}
+
+struct Nets {
+  InpaintGenerator& gen;
+  InpaintDiscriminator& disc;
+  const Tensor& distance_a;
+  const Tensor& control_a;
+  InpaintGuide guide;
+};
+
+Var fill_of(Nets& n, const InpaintInputs& in) {
+  return n.gen.forward(Var(in.masked), Var(in.mask), Var(in.noise),
+                       in.constraint.defined() ? Var(in.constraint) : Var());
+}
+
+// Mean |G − X_gt| over the erased frames of every validation window, masks from `seed`.
+double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows, std::int64_t frames,
+                     std::uint64_t seed) {
+  NoGradGuard no_grad;
+  n.gen.eval();
+  Generator gen(seed);
+  double sum = 0, count = 0;
+  for (std::span<const Window> w : batch_ranges(windows, 32)) {
+    const Batch b = make_batch(val, w, frames);
+    const Tensor mask = random_frame_mask(b.clean.shape()[0], frames, gen);
+    const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.control_a, kInpaintFps, gen);
+    const double erased = sum_all(mask).item();
+    sum += masked_l1_loss(fill_of(n, in), Var(b.clean), mask).value().item() * erased;
+    count += erased;
+  }
+  n.gen.train();
+  return count > 0 ? sum / count : NAN;
+}
+
+}  // namespace
+
+InpaintNetworks load_inpaint_networks(const std::string& path, const InpaintConfig& config, Generator& gen) {
+  const Checkpoint c = load_checkpoint(path, kModel);
+  InpaintNetworks n{std::make_shared<InpaintGenerator>(config, gen), std::make_shared<InpaintDiscriminator>(config, gen)};
+  try {
+    n.gen->load_state_dict(unprefixed(c.weights, "gen."));
+    n.disc->load_state_dict(unprefixed(c.weights, "disc."));
+  } catch (const Error& e) {
+    fail("{}: {}", path, e.what());
+  }
+  n.gen->eval();
+  n.disc->eval();
+  return n;
+}
+
+std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group) {
+  std::vector<Sequence> out;
+  for (const Sequence& s : ds.sequences)
+    if ((split.empty() || s.split == split) && (group.empty() || s.group == group))
+      out.push_back(std::abs(s.fps - kInpaintFps) < 1e-9 ? s : resample(s, kInpaintFps));
+  return out;
+}
+
+InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options) {
+  if (config.channels != ds.channels) fail("[train inpaint] the model's channels are not the dataset's");
+  const std::vector<Sequence> train = inpaint_sequences(ds, "train", options.group),
+                              val = inpaint_sequences(ds, "val", options.group);
+  const std::vector<Window> val_windows = make_windows(val, config.frames, 0.0);
+  std::vector<Window> windows = make_windows(train, config.frames, options.overlap);
+  if (windows.empty() || val_windows.empty())
+    fail("[train inpaint] no {}-frame windows in the {} split{}", config.frames, windows.empty() ? "train" : "val",
+         options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
+  const Tensor distance_a = role_coefficients(ds, kRoleLoss, config.distances, "the loss distances");
+  const Tensor control_a = config.guide == InpaintGuide::controls
+                               ? role_coefficients(ds, kRoleControl, 8, "controls guidance")
+                               : Tensor();
+
+  Generator gen(options.seed);
+  InpaintGenerator g(config, gen);
+  InpaintDiscriminator d(config, gen);
+  Adam opt_g(g.named_parameters(), AdamOptions{.lr = options.lr});
+  Adam opt_d(d.named_parameters(), AdamOptions{.lr = options.lr});
+  TrainingRun run(kModel, options.run);
+  if (const auto& c = run.resumed()) {
+    g.load_state_dict(unprefixed(c->weights, "gen."));
+    d.load_state_dict(unprefixed(c->weights, "disc."));
+    opt_g.load_state_dict(unprefixed(c->optimizer, "gen."));
+    opt_d.load_state_dict(unprefixed(c->optimizer, "disc."));
+    if (!c->rng) fail("{}: no generator state to resume from", TrainingRun::last_path(options.run.out));
+    gen.set_state(*c->rng);
+  }
+  Nets nets{g, d, distance_a, control_a, config.guide};
+  const Critic critic = [&](const Var& y) { return d.forward(y); };
+  run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
+                                  windows.size(), val_windows.size(), config.frames, inpaint_guide_name(config.guide),
+                                  adversarial_form_name(options.loss.form)));
+  std::map<std::string, std::string> saved_config{{"inpaint.guide", inpaint_guide_name(config.guide)},
+                                                  {"inpaint.frames", std::to_string(config.frames)},
+                                                  {"inpaint.layers", std::to_string(config.layers)},
+                                                  {"inpaint.hidden", std::to_string(config.hidden)},
+                                                  {"inpaint.group", options.group},
+                                                  {"inpaint.loss", adversarial_form_name(options.loss.form)}};
+
+  while (run.next_epoch()) {
+    shuffle_windows(windows, gen);
+    std::vector<std::span<const Window>> batches = batch_ranges(windows, static_cast<std::size_t>(options.batch));
+    if (options.max_batches_per_epoch > 0 && batches.size() > static_cast<std::size_t>(options.max_batches_per_epoch))
+      batches.resize(options.max_batches_per_epoch);
+    double sums[7] = {};  // L_G, adversarial, feat, dis, L_D, real + fake, gp
+    for (std::size_t i = 0; i < batches.size(); ++i) {
+      const Batch b = make_batch(train, batches[i], config.frames);
+      const Tensor mask = random_frame_mask(b.clean.shape()[0], config.frames, gen);
+      const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, control_a, kInpaintFps, gen);
+
+      Var fill;
+      {
+        NoGradGuard no_grad;  // the D step does not train G
+        fill = fill_of(nets, in);
+      }
+      const DiscriminatorLoss ld = discriminator_loss(critic, fill, b.clean, mask, distance_a, options.loss, gen);
+      opt_d.zero_grad();
+      backward(ld.total);
+      opt_d.step();
+
+      const GeneratorLoss lg = generator_loss(critic, fill_of(nets, in), b.clean, mask, distance_a, options.loss);
+      opt_g.zero_grad();
+      backward(lg.total);
+      opt_g.step();
+
+      const double total_g = lg.total.value().item(), total_d = ld.total.value().item();
+      if (!std::isfinite(total_g) || !std::isfinite(total_d))
+        fail("[train inpaint] epoch {} batch {}: L_G {} L_D {} (gp {}); the last good checkpoint is {}", run.epoch(),
+             i + 1, total_g, total_d, ld.gp, TrainingRun::last_path(options.run.out));
+      const double terms[7] = {total_g, lg.adversarial, lg.feat, lg.dis, total_d, ld.real + ld.fake, ld.gp};
+      for (int k = 0; k < 7; ++k) sums[k] += terms[k];
+      run.batch_done(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(batches.size()),
+                     b.clean.shape()[0] * config.frames, total_g);
+    }
+    const double nb = static_cast<double>(batches.size());
+    const double val_l1 = validation_l1(nets, val, val_windows, config.frames, options.seed + 1);
+    Checkpoint snapshot;
+    snapshot.config = saved_config;
+    snapshot.weights = prefixed(g.state_dict(), "gen.");
+    snapshot.weights.merge(prefixed(d.state_dict(), "disc."));
+    snapshot.optimizer = prefixed(opt_g.state_dict(), "gen.");
+    snapshot.optimizer.merge(prefixed(opt_d.state_dict(), "disc."));
+    snapshot.step = opt_g.steps();
+    snapshot.rng = gen.state();
+    run.epoch_done({{"loss_g", sums[0] / nb},
+                    {"adv_g", sums[1] / nb},
+                    {"feat", sums[2] / nb},
+                    {"dis", sums[3] / nb},
+                    {"loss_d", sums[4] / nb},
+                    {"adv_d", sums[5] / nb},
+                    {"gp", sums[6] / nb}},
+                   val_l1, std::move(snapshot));
+  }
+  return {run.best_val(), run.best_epoch(), run.epoch(), run.seconds()};
+}
+
+}  // namespace mograd

@@ -1,0 +1,61 @@
+#pragma once
+// Training the chapter 6 inpainting GAN (`mograd train inpaint`).
+//
+// Data: the sequences of one group (default "speech", the B3D(AC)²-like set with visemes
+// and noisy twins), resampled to 25 fps, cut into windows of config.frames (200) frames.
+// Each batch draws fresh masks (and keyframes), then
+//   D step: L_D on the detached fill (hinge or WGAN, + w_gp L_gp), Adam on D;
+//   G step: L_G with the updated D, Adam on G;
+// both Adam at lr 1e-3 (the seed). Validation (the val split, evaluation mode, masks from a
+// fixed seed so epochs compare) is the mean |G − X_gt| over the erased frames: what the
+// best checkpoint keeps. The epoch's log row and summary hold L_G, L_D, L_gp and their terms.
+//
+// Checkpoint weights are the generator's under "gen." and the discriminator's under "disc.",
+// the two optimizers' states under "gen." and "disc." likewise.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "train/data/sequence.h"
+#include "train/loop/training_run.h"
+#include "train/models/inpaint_gan.h"
+#include "train/models/inpaint_loss.h"
+
+namespace mograd {
+
+inline constexpr double kInpaintFps = 25.0;
+
+struct InpaintTrainOptions {
+  std::string group = "speech";  // "" = every sequence
+  double overlap = 0.5;          // between consecutive windows of a sequence
+  std::int64_t batch = 32;
+  double lr = 1e-3;
+  std::int64_t max_batches_per_epoch = 0;  // 0 = every window once per epoch
+  InpaintLossWeights loss;
+  std::uint64_t seed = 1;
+  TrainingRunOptions run;
+};
+
+// The sequences of `split` ("" = all) in `group` ("" = any), at 25 fps.
+std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group);
+
+struct InpaintTrainResult {
+  double best_val_l1 = 0;
+  std::int64_t best_epoch = 0, epochs = 0;
+  double seconds = 0;
+};
+
+// Trains on ds's train split (validating on val) and writes options.run.out.
+// `config.channels` must be ds.channels; ds needs a rig (the loss distances; the controls).
+InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options);
+
+// The two networks of a checkpoint written by train_inpaint, built with `config`, in
+// evaluation mode; a name or shape that does not match is an error naming `path`.
+struct InpaintNetworks {
+  std::shared_ptr<InpaintGenerator> gen;
+  std::shared_ptr<InpaintDiscriminator> disc;
+};
+InpaintNetworks load_inpaint_networks(const std::string& path, const InpaintConfig& config, Generator& gen);
+
+}  // namespace mograd
