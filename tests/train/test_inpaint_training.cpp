@@ -1,13 +1,17 @@
 // Training the chapter 6 GAN end to end on the demo corpus's speech set: the run writes its
-// checkpoint and a log with both losses and the penalty, and the checkpoint loads back into
-// networks of the same configuration (and not into others).
+// checkpoint and a log with both losses and the penalty, and the checkpoint rebuilds
+// both networks from the file alone (and a checkpoint whose config is bad or disagrees with
+// its weights is an error naming the file).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 #include "tests/support/test_support.h"
 #include "train/face/simulator.h"
+#include "train/io/checkpoint.h"
 #include "train/models/inpaint_training.h"
 
 namespace mograd {
@@ -32,12 +36,40 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "val_loss"})
     EXPECT_NE(header.find(column), std::string::npos) << column << " in " << header;
 
+  // The checkpoint alone rebuilds both networks.
   Generator gen(7);
-  const InpaintNetworks nets = load_inpaint_networks(options.run.out, config, gen);
+  const InpaintNetworks nets = load_inpaint_networks(options.run.out, gen);
   EXPECT_FALSE(nets.gen->is_training());
-  config.hidden = 8;
-  EXPECT_NE(test::error_of([&] { load_inpaint_networks(options.run.out, config, gen); }).find("gan.h5"),
-            std::string::npos);
+  EXPECT_FALSE(nets.disc->is_training());
+  EXPECT_EQ(nets.config.channels, ds.channels);
+  EXPECT_EQ(nets.config.guide, InpaintGuide::none);
+  EXPECT_EQ(nets.config.frames, 48);
+  EXPECT_EQ(nets.config.layers, 2);
+  EXPECT_EQ(nets.config.hidden, 16);
+  EXPECT_DOUBLE_EQ(nets.config.dropout, 0.3);
+  EXPECT_EQ(nets.config.critic_channels, config.critic_channels);
+  EXPECT_EQ(nets.loss.form, AdversarialForm::hinge);
+  EXPECT_DOUBLE_EQ(nets.loss.alpha_gt, 10.0);
+  EXPECT_DOUBLE_EQ(nets.loss.gp, 10.0);
+
+  // A missing, malformed or disagreeing key is an error naming the file (and the key).
+  const Checkpoint saved = load_checkpoint(options.run.out);
+  const auto error_with = [&](const char* key, const char* value) {
+    Checkpoint c = saved;
+    if (value) c.config[key] = value; else c.config.erase(key);
+    const std::string p = path("edited.h5");
+    save_checkpoint(p, c);
+    return test::error_of([&] { load_inpaint_networks(p, gen); });
+  };
+  for (const auto& [key, value] : std::vector<std::pair<const char*, const char*>>{
+           {"inpaint.channels", nullptr}, {"inpaint.hidden", "many"}, {"inpaint.guide", "sketch"},
+           {"inpaint.dropout", "1.5"}, {"inpaint.critic_channels", "64,32"}, {"inpaint.loss", "lsgan"}}) {
+    const std::string e = error_with(key, value);
+    EXPECT_NE(e.find("edited.h5"), std::string::npos) << e;
+    EXPECT_NE(e.find(key), std::string::npos) << e;
+  }
+  // Weights that do not fit the stored sizes.
+  EXPECT_NE(error_with("inpaint.hidden", "8").find("edited.h5"), std::string::npos);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "train/models/inpaint_gan.h"
 
+#include <cmath>
+#include <cstdlib>
 #include <fmt/format.h>
 
 #include "autograd/ops.h"
@@ -14,7 +16,89 @@ constexpr std::int64_t kControlDistances = 8;
 const Conv1dGeometry kCriticGeometry{.stride = 2, .padding = 1, .dilation = 1};
 constexpr std::int64_t kCriticKernel = 3;
 
+std::string config_value(const std::map<std::string, std::string>& config, const std::string& key,
+                         const std::string& path) {
+  const auto it = config.find(key);
+  if (it == config.end()) fail("{}: config has no '{}': not an inpainting checkpoint", path, key);
+  return it->second;
+}
+
+std::int64_t parse_int(const std::string& s, const std::string& key, const std::string& path, std::int64_t lo,
+                       std::int64_t hi) {
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || v < lo || v > hi)
+    fail("{}: config '{}' is '{}', expected an integer in [{}, {}]", path, key, s, lo, hi);
+  return v;
+}
+
+std::int64_t config_int(const std::map<std::string, std::string>& config, const std::string& key,
+                        const std::string& path, std::int64_t lo, std::int64_t hi) {
+  return parse_int(config_value(config, key, path), key, path, lo, hi);
+}
+
+double config_real(const std::map<std::string, std::string>& config, const std::string& key, const std::string& path,
+                   double lo, double hi, const char* expected) {
+  const std::string s = config_value(config, key, path);
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !std::isfinite(v) || v < lo || v >= hi)
+    fail("{}: config '{}' is '{}', expected {}", path, key, s, expected);
+  return v;
+}
+
+// "a,b,c" -> {a, b, c}; an empty item is an error naming the key.
+std::vector<std::string> split_list(const std::string& s, const std::string& key, const std::string& path) {
+  std::vector<std::string> out;
+  for (std::size_t start = 0; start <= s.size();) {
+    const std::size_t comma = std::min(s.find(',', start), s.size());
+    if (comma == start) fail("{}: config '{}' has an empty item in '{}'", path, key, s);
+    out.push_back(s.substr(start, comma - start));
+    start = comma + 1;
+  }
+  return out;
+}
+
 }  // namespace
+
+void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
+  std::string names, critic;
+  for (const std::string& c : channels) names += (names.empty() ? "" : ",") + c;
+  for (const std::int64_t c : critic_channels) critic += (critic.empty() ? "" : ",") + std::to_string(c);
+  config["inpaint.channels"] = names;
+  config["inpaint.guide"] = inpaint_guide_name(guide);
+  config["inpaint.frames"] = std::to_string(frames);
+  config["inpaint.layers"] = std::to_string(layers);
+  config["inpaint.hidden"] = std::to_string(hidden);
+  config["inpaint.dropout"] = fmt::format("{}", dropout);
+  config["inpaint.distances"] = std::to_string(distances);
+  config["inpaint.critic_channels"] = critic;
+  config["inpaint.leaky_slope"] = fmt::format("{}", leaky_slope);
+}
+
+InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
+  InpaintConfig c;
+  c.channels = split_list(config_value(config, "inpaint.channels", path), "inpaint.channels", path);
+  try {
+    c.guide = parse_inpaint_guide(config_value(config, "inpaint.guide", path));
+  } catch (const Error& e) {
+    fail("{}: config 'inpaint.guide': {}", path, e.what());
+  }
+  c.frames = config_int(config, "inpaint.frames", path, 16, 1 << 24);
+  c.layers = config_int(config, "inpaint.layers", path, 1, 64);
+  c.hidden = config_int(config, "inpaint.hidden", path, 1, 1 << 16);
+  c.dropout = config_real(config, "inpaint.dropout", path, 0.0, 1.0, "a probability in [0, 1)");
+  c.distances = config_int(config, "inpaint.distances", path, 0, 1 << 16);
+  const std::vector<std::string> critic =
+      split_list(config_value(config, "inpaint.critic_channels", path), "inpaint.critic_channels", path);
+  if (critic.size() != c.critic_channels.size())
+    fail("{}: config 'inpaint.critic_channels' is '{}', expected {} channel counts", path,
+         config_value(config, "inpaint.critic_channels", path), c.critic_channels.size());
+  for (std::size_t i = 0; i < critic.size(); ++i)
+    c.critic_channels[i] = parse_int(critic[i], "inpaint.critic_channels", path, 1, 1 << 16);
+  c.leaky_slope = config_real(config, "inpaint.leaky_slope", path, 0.0, 1.0, "a slope in [0, 1)");
+  return c;
+}
 
 const char* inpaint_guide_name(InpaintGuide g) { return kGuideNames[static_cast<int>(g)]; }
 

@@ -31,6 +31,7 @@
 // all multiplied by the frame mask: guidance is given only where the animation is erased.
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -63,6 +64,13 @@ struct InpaintConfig {
   std::int64_t generator_inputs() const { return num_channels() + 2 + guide_features(); }
   std::int64_t critic_inputs() const { return num_channels() + distances; }
   std::int64_t critic_frames() const;       // T after the four stride-2 convolutions
+
+  // The checkpoint's description of both networks ("inpaint.channels", ".guide", ".frames",
+  // ".layers", ".hidden", ".dropout", ".distances", ".critic_channels", ".leaky_slope"):
+  // enough to rebuild them from the file alone. read_from's errors name `path` and the key.
+  // The dtype is not stored (checkpoints are f32).
+  void write_to(std::map<std::string, std::string>& config) const;
+  static InpaintConfig read_from(const std::map<std::string, std::string>& config, const std::string& path);
 };
 
 class InpaintGenerator : public Module {

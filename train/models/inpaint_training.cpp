@@ -1,8 +1,10 @@
 #include "train/models/inpaint_training.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <fmt/format.h>
 #include <map>
+#include <utility>
 
 #include "autograd/engine.h"
 #include "autograd/ops.h"
@@ -77,10 +79,31 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
 
 }  // namespace
 
-InpaintNetworks load_inpaint_networks(const std::string& path, const InpaintConfig& config, Generator& gen) {
+InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   const Checkpoint c = load_checkpoint(path, kModel);
-  InpaintNetworks n{std::make_shared<InpaintGenerator>(config, gen), std::make_shared<InpaintDiscriminator>(config, gen)};
+  InpaintNetworks n;
+  n.config = InpaintConfig::read_from(c.config, path);
+  const auto value = [&](const char* key) {
+    const auto it = c.config.find(key);
+    if (it == c.config.end()) fail("{}: config has no '{}': not an inpainting checkpoint", path, key);
+    return it->second;
+  };
   try {
+    n.loss.form = parse_adversarial_form(value("inpaint.loss"));
+  } catch (const Error& e) {
+    fail("{}: config 'inpaint.loss': {}", path, e.what());
+  }
+  for (auto [key, w] : {std::pair{"inpaint.alpha_gt", &n.loss.alpha_gt}, std::pair{"inpaint.w_feat", &n.loss.feat},
+                        std::pair{"inpaint.w_dis", &n.loss.dis}, std::pair{"inpaint.w_gp", &n.loss.gp}}) {
+    const std::string s = value(key);
+    char* end = nullptr;
+    *w = std::strtod(s.c_str(), &end);
+    if (s.empty() || *end != '\0' || !std::isfinite(*w) || *w < 0)
+      fail("{}: config '{}' is '{}', expected a weight >= 0", path, key, s);
+  }
+  try {
+    n.gen = std::make_shared<InpaintGenerator>(n.config, gen);
+    n.disc = std::make_shared<InpaintDiscriminator>(n.config, gen);
     n.gen->load_state_dict(unprefixed(c.weights, "gen."));
     n.disc->load_state_dict(unprefixed(c.weights, "disc."));
   } catch (const Error& e) {
@@ -132,12 +155,15 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config,
   run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
                                   windows.size(), val_windows.size(), config.frames, inpaint_guide_name(config.guide),
                                   adversarial_form_name(options.loss.form)));
-  std::map<std::string, std::string> saved_config{{"inpaint.guide", inpaint_guide_name(config.guide)},
-                                                  {"inpaint.frames", std::to_string(config.frames)},
-                                                  {"inpaint.layers", std::to_string(config.layers)},
-                                                  {"inpaint.hidden", std::to_string(config.hidden)},
-                                                  {"inpaint.group", options.group},
-                                                  {"inpaint.loss", adversarial_form_name(options.loss.form)}};
+  std::map<std::string, std::string> saved_config{{"inpaint.group", options.group},
+                                                  {"inpaint.overlap", fmt::format("{}", options.overlap)},
+                                                  {"inpaint.lr", fmt::format("{}", options.lr)},
+                                                  {"inpaint.loss", adversarial_form_name(options.loss.form)},
+                                                  {"inpaint.alpha_gt", fmt::format("{}", options.loss.alpha_gt)},
+                                                  {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
+                                                  {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
+                                                  {"inpaint.w_gp", fmt::format("{}", options.loss.gp)}};
+  config.write_to(saved_config);
 
   while (run.next_epoch()) {
     shuffle_windows(windows, gen);

@@ -50,12 +50,18 @@ struct InpaintTrainResult {
 // `config.channels` must be ds.channels; ds needs a rig (the loss distances; the controls).
 InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options);
 
-// The two networks of a checkpoint written by train_inpaint, built with `config`, in
-// evaluation mode; a name or shape that does not match is an error naming `path`.
+// The two networks of a checkpoint written by train_inpaint, rebuilt from the checkpoint's
+// config alone (InpaintConfig::read_from; the adversarial form and loss weights beside it),
+// in evaluation mode; a missing or bad key, name or shape is an error naming `path`.
+// Checkpoint config keys: InpaintConfig's "inpaint.*", plus "inpaint.loss" (hinge|wgan),
+// "inpaint.alpha_gt", "inpaint.w_feat", "inpaint.w_dis", "inpaint.w_gp", "inpaint.group",
+// "inpaint.overlap", "inpaint.lr".
 struct InpaintNetworks {
+  InpaintConfig config;
+  InpaintLossWeights loss;
   std::shared_ptr<InpaintGenerator> gen;
   std::shared_ptr<InpaintDiscriminator> disc;
 };
-InpaintNetworks load_inpaint_networks(const std::string& path, const InpaintConfig& config, Generator& gen);
+InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen);
 
 }  // namespace mograd
