@@ -4,6 +4,7 @@
 
 #include "tensor/error.h"
 #include "tensor/parallel.h"
+#include "train/cli/bench_command.h"
 #include "train/cli/clean_command.h"
 #include "train/cli/cleaner_eval_command.h"
 #include "train/cli/cleaner_train_command.h"
@@ -52,6 +53,8 @@ int main(int argc, char** argv) {
   mograd::add_inpaint_train_command(*train, train_inpaint);
   mograd::EditArgs edit;
   mograd::add_edit_command(app, edit);
+  mograd::BenchArgs bench;
+  mograd::add_bench_command(app, bench);
   mograd::CleanArgs clean;
   mograd::add_clean_command(app, clean);
 
@@ -76,6 +79,7 @@ int main(int argc, char** argv) {
     if (train->got_subcommand("inpaint")) return mograd::run_inpaint_train(train_inpaint);
     if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
+    if (app.got_subcommand("bench")) return mograd::run_bench(bench);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;
