@@ -7,6 +7,7 @@
 // Determinism rule for kernels: split work over outputs that do not overlap, and when a
 // reduction must be split, split it into chunks whose size does not depend on the thread
 // count and add the partial results in a fixed order.
+#include <algorithm>
 #include <cstdint>
 #include <exception>
 #include <utility>
@@ -27,14 +28,14 @@ inline constexpr std::int64_t kParallelGrain = 1 << 15;
 inline constexpr std::int64_t kElementAlign = 64;
 
 // Calls body(begin, end) over [0, n) cut into contiguous pieces, in parallel when n is at
-// least `grain`; inner piece boundaries are multiples of `align`. Pieces never overlap, so
+// least `grain` (and at least 2); inner piece boundaries are multiples of `align`. Pieces never overlap, so
 // results do not depend on the thread count.
 // An exception thrown by a piece is rethrown here, after the team has finished (an
 // exception escaping an OpenMP region would terminate the process).
 template <class Body>
 void parallel_for(std::int64_t n, std::int64_t grain, Body&& body, std::int64_t align = 1) {
   int threads = num_threads();
-  if (n < grain || threads == 1 || omp_in_parallel()) {
+  if (n < std::max<std::int64_t>(grain, 2) || threads == 1 || omp_in_parallel()) {  // one unit cannot be split
     body(std::int64_t{0}, n);
     return;
   }
