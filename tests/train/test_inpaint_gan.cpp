@@ -153,7 +153,7 @@ TEST(InpaintLoss, TermsAsTheThesisWritesThem) {
   const std::vector<double> f = fill.value().to_vector(), x = truth.to_vector(), m = mask.to_vector(),
                             av = a.to_vector();
   for (std::int64_t i = 0; i < B * T; ++i) {
-    for (std::int64_t c = 0; c < N; ++c) feat += (m[i] == 1 ? 1.0 : 10.0) * std::abs(f[i * N + c] - x[i * N + c]);
+    for (std::int64_t c = 0; c < N; ++c) feat += (m[i] == 1 ? 10.0 : 1.0) * std::abs(f[i * N + c] - x[i * N + c]);
     for (std::int64_t k = 0; k < 6; ++k) {
       double d = 0;
       for (std::int64_t c = 0; c < N; ++c) d += (f[i * N + c] - x[i * N + c]) * av[c * 6 + k];
@@ -163,7 +163,17 @@ TEST(InpaintLoss, TermsAsTheThesisWritesThem) {
   EXPECT_NEAR(gl.adversarial, 1.0 - 2.0, 1e-12);
   EXPECT_NEAR(gl.feat, feat / (B * T * N), 1e-12);
   EXPECT_NEAR(gl.dis, dis / (B * T * 6), 1e-12);
-  EXPECT_NEAR(gl.total.value().item(), gl.adversarial + gl.feat + gl.dis, 1e-12);
+  EXPECT_NEAR(gl.total.value().item(), 0.05 * gl.adversarial + gl.feat + gl.dis, 1e-12);
+  // The thesis's weighting: α_gt on the kept frames, the adversarial term unweighted.
+  InpaintLossWeights thesis;
+  thesis.alpha_on_kept = true;
+  thesis.adversarial = 1;
+  const GeneratorLoss tl = generator_loss(two, fill, truth, mask, a, thesis);
+  double kept_feat = 0;
+  for (std::int64_t i = 0; i < B * T; ++i)
+    for (std::int64_t c = 0; c < N; ++c) kept_feat += (m[i] == 1 ? 1.0 : 10.0) * std::abs(f[i * N + c] - x[i * N + c]);
+  EXPECT_NEAR(tl.feat, kept_feat / (B * T * N), 1e-12);
+  EXPECT_NEAR(tl.total.value().item(), tl.adversarial + tl.feat + tl.dis, 1e-12);
 
   // L_D: with D ≡ 2 the WGAN form gives (1 − 2) + (1 + 2), the hinge clips the first at 0.
   Generator gen(11);

@@ -51,6 +51,11 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   EXPECT_EQ(nets.loss.form, AdversarialForm::hinge);
   EXPECT_DOUBLE_EQ(nets.loss.alpha_gt, 10.0);
   EXPECT_DOUBLE_EQ(nets.loss.gp, 10.0);
+  EXPECT_DOUBLE_EQ(nets.loss.adversarial, 0.05);
+  EXPECT_FALSE(nets.loss.alpha_on_kept);
+  // Fitted to the data: the distances (cm) are larger than the weights, so scaled down.
+  EXPECT_GT(nets.config.distance_scale, 0.0);
+  EXPECT_LT(nets.config.distance_scale, 1.0);
 
   // A missing, malformed or disagreeing key is an error naming the file (and the key).
   const Checkpoint saved = load_checkpoint(options.run.out);
@@ -63,7 +68,8 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   };
   for (const auto& [key, value] : std::vector<std::pair<const char*, const char*>>{
            {"inpaint.channels", nullptr}, {"inpaint.hidden", "many"}, {"inpaint.guide", "sketch"},
-           {"inpaint.dropout", "1.5"}, {"inpaint.critic_channels", "64,32"}, {"inpaint.loss", "lsgan"}}) {
+           {"inpaint.dropout", "1.5"}, {"inpaint.critic_channels", "64,32"}, {"inpaint.loss", "lsgan"},
+           {"inpaint.distance_scale", "0"}, {"inpaint.alpha_on", "both"}, {"inpaint.w_adv", "-1"}}) {
     const std::string e = error_with(key, value);
     EXPECT_NE(e.find("edited.h5"), std::string::npos) << e;
     EXPECT_NE(e.find(key), std::string::npos) << e;

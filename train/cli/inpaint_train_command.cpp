@@ -28,6 +28,9 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));
   cmd->add_option("--lr", a.options.lr, "Adam learning rate of both networks (default 1e-3)")->check(CLI::PositiveNumber);
   cmd->add_option("--alpha-gt", a.options.loss.alpha_gt, "alpha_gt in L_feat (default 10)");
+  cmd->add_option("--w-adv", a.options.loss.adversarial, "Weight of L_G's adversarial term (default 0.05; the thesis 1)");
+  cmd->add_flag("--alpha-on-kept", a.options.loss.alpha_on_kept, "alpha_gt weighs the kept frames as the thesis writes (default: the erased ones)");
+  cmd->add_flag("!--no-fit-distance-scale", a.options.fit_distance_scale, "The critic reads raw distances in cm (default: scaled to the weights' rms)");
   cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)");
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)");
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)");

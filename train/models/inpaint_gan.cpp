@@ -74,6 +74,7 @@ void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
   config["inpaint.distances"] = std::to_string(distances);
   config["inpaint.critic_channels"] = critic;
   config["inpaint.leaky_slope"] = fmt::format("{}", leaky_slope);
+  config["inpaint.distance_scale"] = fmt::format("{}", distance_scale);
 }
 
 InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
@@ -97,6 +98,7 @@ InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>&
   for (std::size_t i = 0; i < critic.size(); ++i)
     c.critic_channels[i] = parse_int(critic[i], "inpaint.critic_channels", path, 1, 1 << 16);
   c.leaky_slope = config_real(config, "inpaint.leaky_slope", path, 0.0, 1.0, "a slope in [0, 1)");
+  c.distance_scale = config_real(config, "inpaint.distance_scale", path, 1e-12, 1e12, "a scale > 0");
   return c;
 }
 
@@ -176,6 +178,11 @@ InpaintDiscriminator::InpaintDiscriminator(const InpaintConfig& config, Generato
     convs_.push_back(register_module(fmt::format("conv{}", i), std::make_shared<SpectralNorm>(conv, gen)));
     in = out;
   }
+  if (!(config_.distance_scale > 0 && std::isfinite(config_.distance_scale)))
+    fail("[inpaint discriminator] distance_scale must be positive, got {}", config_.distance_scale);
+  std::vector<double> scale(static_cast<std::size_t>(config_.critic_inputs()), 1.0);
+  for (std::int64_t k = config_.num_channels(); k < config_.critic_inputs(); ++k) scale[k] = config_.distance_scale;
+  column_scale_ = Tensor::from(scale, {1, 1, config_.critic_inputs()}, config_.dtype);
   score_ = register_module("score", std::make_shared<Linear>(config_.critic_frames() * in, 1, gen,
                                                              LinearOptions{.dtype = config_.dtype}));
 }
@@ -188,7 +195,7 @@ Var InpaintDiscriminator::forward(const Var& y) {
   if (y.rank() != 3 || y.shape()[1] != config_.frames || y.shape()[2] != config_.critic_inputs())
     fail("[inpaint discriminator] expected Y [B, {}, {}], got {}", config_.frames, config_.critic_inputs(),
          y.shape().str());
-  Var h = y;
+  Var h = config_.distance_scale == 1.0 ? y : y * expand(Var(column_scale_), y.shape());
   for (auto& conv : convs_) h = leaky_relu(conv->forward(h), config_.leaky_slope);
   return score_->forward(reshape(h, {y.shape()[0], -1}));
 }

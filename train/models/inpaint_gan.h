@@ -10,7 +10,8 @@
 // layer to the N blendshapes: [B, T, N + 2 + F] -> [B, T, N]. The mask is one column, not
 // the thesis's L × N matrix: the thesis erases whole frames, so its N columns are equal.
 //
-// Discriminator D: reads Y = X ⊕ (X·A) [B, T, N + 6], the animation beside its 6 loss
+// Discriminator D: reads Y = X ⊕ (X·A) [B, T, N + 6] (the distances scaled inside by
+// config.distance_scale), the animation beside its 6 loss
 // distances (A the rig's [N, 6] coefficients; the neutral d0 is left out: a constant offset
 // the first convolution's bias can absorb, and without it every input is near 0). Four
 // Conv1D (kernel 3, stride 2, padding 1), channels 64/32/16/8, each under spectral
@@ -57,6 +58,11 @@ struct InpaintConfig {
   std::int64_t distances = 6;         // loss distances beside the animation in Y
   std::array<std::int64_t, 4> critic_channels{64, 32, 16, 8};
   double leaky_slope = 0.2;
+  // The discriminator reads its distance columns × this (mograd's addition). The distances
+  // are in cm, several times the blendshape weights in [0, 1], so unscaled they dominate the
+  // critic's input and its gradient penalty; train_inpaint fits it to the training data
+  // (rms of the weights / rms of the distances) and the checkpoint keeps it.
+  double distance_scale = 1.0;
   Dtype dtype = Dtype::f32;           // f64 for gradient checks
 
   std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
@@ -66,7 +72,7 @@ struct InpaintConfig {
   std::int64_t critic_frames() const;       // T after the four stride-2 convolutions
 
   // The checkpoint's description of both networks ("inpaint.channels", ".guide", ".frames",
-  // ".layers", ".hidden", ".dropout", ".distances", ".critic_channels", ".leaky_slope"):
+  // ".layers", ".hidden", ".dropout", ".distances", ".critic_channels", ".leaky_slope", ".distance_scale"):
   // enough to rebuild them from the file alone. read_from's errors name `path` and the key.
   // The dtype is not stored (checkpoints are f32).
   void write_to(std::map<std::string, std::string>& config) const;
@@ -104,6 +110,7 @@ class InpaintDiscriminator : public UnaryModule {
   InpaintConfig config_;
   std::vector<std::shared_ptr<SpectralNorm>> convs_;
   std::shared_ptr<Linear> score_;
+  Tensor column_scale_;  // [1, 1, N + 6]: 1 for the animation, distance_scale for the distances
 };
 
 // Y = X ⊕ X·A: the animation [B, T, N] and its loss distances (A [N, 6] constant).

@@ -29,11 +29,13 @@ GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor
     fail("[inpaint loss] fill {} and truth {} differ in shape", fill.shape().str(), truth.shape().str());
   GeneratorLoss l;
   const Var adversarial = mean(1.0 - critic(critic_input(recompose(fill, truth, mask), distance_a)));
-  // α_gt where the animation was kept, 1 where it was erased.
-  const Var feat = weighted_l1_loss(fill, Var(truth), add_scalar(mul_scalar(mask, 1.0 - w.alpha_gt), w.alpha_gt));
+  // α_gt where the animation was erased (1 where kept), or the thesis's other way round.
+  const Tensor weight = w.alpha_on_kept ? add_scalar(mul_scalar(mask, 1.0 - w.alpha_gt), w.alpha_gt)
+                                        : add_scalar(mul_scalar(mask, w.alpha_gt - 1.0), 1.0);
+  const Var feat = weighted_l1_loss(fill, Var(truth), weight);
   const Var a(distance_a);
   const Var dis = mean(square(matmul(fill - Var(truth), a)));
-  l.total = adversarial + feat * w.feat + dis * w.dis;
+  l.total = adversarial * w.adversarial + feat * w.feat + dis * w.dis;
   l.adversarial = adversarial.value().item();
   l.feat = feat.value().item();
   l.dis = dis.value().item();

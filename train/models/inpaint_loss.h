@@ -3,9 +3,11 @@
 //   X_rec = (1 − M) ⊙ X_gt + M ⊙ G(X_i),   Y = X ⊕ X·A (critic_input, the 6 loss distances)
 //
 //   L_feat = mean(α_gt (1 − M) ⊙ |G − X_gt| + M ⊙ |G − X_gt|)                       (6.1)
+//            (by default α_gt weighs M instead: see InpaintLossWeights)
 //   L_dis  = mean((G·A − X_gt·A)²)   eq. 4.8's first term: ch. 6 has no tracker input whose
 //                                    distances the second term (α_dis ‖D_i − D̂‖²) would use
-//   L_G    = E[1 − D(Y_rec)] + w_feat L_feat + w_dis L_dis                          (6.2)
+//   L_G    = w_adv E[1 − D(Y_rec)] + w_feat L_feat + w_dis L_dis                    (6.2)
+//            (w_adv = 1 in the thesis, 0.05 by default: see InpaintLossWeights)
 //   L_D    = E[1 − D(Y_gt)] + E[1 + D(Y_rec)] + w_gp L_gp                           (6.3)
 //   L_gp   = E[(‖∇_U D(U) ⊙ M‖ − 1)²],  U = t Y_gt + (1 − t) Y_rec, t ~ U(0, 1) per sample
 //
@@ -29,8 +31,22 @@ enum class AdversarialForm { hinge, wgan };
 const char* adversarial_form_name(AdversarialForm f);         // "hinge", "wgan"
 AdversarialForm parse_adversarial_form(const std::string& name);  // throws on an unknown name
 
+// Two departures from the thesis's set-up, both measured by the seconds-long training test
+// (tests/train/test_inpaint_quality.cpp), each with a switch back to the thesis:
+//  - `adversarial` weighs L_G's adversarial term (the thesis: 1). Against L_feat, a mean
+//    over every element of which the erased frames are a fraction, an unweighted critic
+//    term (unbounded scores, gradient norm ~1 per sample under the penalty) drowns the
+//    reconstruction: the fill drifted to worse than zero-filling within seconds and the
+//    game oscillated. 0.05 follows the small adversarial weights of the inpainting papers
+//    the thesis builds on (SC-FEGAN, Jo & Park 2019: β = 0.001).
+//  - α_gt weighs the erased frames (`alpha_on_kept` = false), not the kept ones as the
+//    thesis writes (6.1): the kept frames are thrown away by the recomposition, so α_gt on
+//    them trains an identity nobody sees while the fill, the only output that matters,
+//    gets the small weight. Inpainting losses weigh the hole (Yu et al. 2019, Jo & Park).
 struct InpaintLossWeights {
   double alpha_gt = 10, feat = 1, dis = 1, gp = 10;
+  double adversarial = 0.05;  // the thesis: 1
+  bool alpha_on_kept = false; // the thesis: true
   AdversarialForm form = AdversarialForm::hinge;
 };
 

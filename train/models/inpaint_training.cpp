@@ -11,6 +11,8 @@
 #include "layers/losses.h"
 #include "optim/adam.h"
 #include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
+#include "tensor/ops_linalg.h"
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
@@ -43,6 +45,21 @@ Tensor role_coefficients(const Dataset& ds, const char* role, std::int64_t want,
   if (static_cast<std::int64_t>(idx.size()) != want)
     fail("[train inpaint] {} need {} '{}' distances in the rig, it has {}", what, want, role, idx.size());
   return index_select(rig.distance_coefficients().a, 1, idx);
+}
+
+// rms of the weights / rms of their distances X·A over every frame of `sequences`.
+double fitted_distance_scale(const std::vector<Sequence>& sequences, const Tensor& distance_a) {
+  double weights = 0, distances = 0, n_weights = 0, n_distances = 0;
+  for (const Sequence& s : sequences) {
+    const Tensor& x = s.clean;  // float32
+    const Tensor d = matmul(x, distance_a);
+    weights += sum_all(mul(x, x)).item();
+    distances += sum_all(mul(d, d)).item();
+    n_weights += static_cast<double>(x.numel());
+    n_distances += static_cast<double>(d.numel());
+  }
+  if (!(weights > 0 && distances > 0)) return 1.0;
+  return std::sqrt((weights / n_weights) / (distances / n_distances));
 }
 
 struct Nets {
@@ -93,7 +110,12 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   } catch (const Error& e) {
     fail("{}: config 'inpaint.loss': {}", path, e.what());
   }
-  for (auto [key, w] : {std::pair{"inpaint.alpha_gt", &n.loss.alpha_gt}, std::pair{"inpaint.w_feat", &n.loss.feat},
+  const std::string alpha_on = value("inpaint.alpha_on");
+  if (alpha_on != "erased" && alpha_on != "kept")
+    fail("{}: config 'inpaint.alpha_on' is '{}', expected erased or kept", path, alpha_on);
+  n.loss.alpha_on_kept = alpha_on == "kept";
+  for (auto [key, w] : {std::pair{"inpaint.alpha_gt", &n.loss.alpha_gt}, std::pair{"inpaint.w_adv", &n.loss.adversarial},
+                        std::pair{"inpaint.w_feat", &n.loss.feat},
                         std::pair{"inpaint.w_dis", &n.loss.dis}, std::pair{"inpaint.w_gp", &n.loss.gp}}) {
     const std::string s = value(key);
     char* end = nullptr;
@@ -122,7 +144,8 @@ std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& sp
   return out;
 }
 
-InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options) {
+InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, const InpaintTrainOptions& options) {
+  InpaintConfig config = given;
   if (config.channels != ds.channels) fail("[train inpaint] the model's channels are not the dataset's");
   const std::vector<Sequence> train = inpaint_sequences(ds, "train", options.group),
                               val = inpaint_sequences(ds, "val", options.group);
@@ -132,6 +155,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config,
     fail("[train inpaint] no {}-frame windows in the {} split{}", config.frames, windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
   const Tensor distance_a = role_coefficients(ds, kRoleLoss, config.distances, "the loss distances");
+  if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, distance_a);
   const Tensor control_a = config.guide == InpaintGuide::controls
                                ? role_coefficients(ds, kRoleControl, 8, "controls guidance")
                                : Tensor();
@@ -160,6 +184,8 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config,
                                                   {"inpaint.lr", fmt::format("{}", options.lr)},
                                                   {"inpaint.loss", adversarial_form_name(options.loss.form)},
                                                   {"inpaint.alpha_gt", fmt::format("{}", options.loss.alpha_gt)},
+                                                  {"inpaint.alpha_on", options.loss.alpha_on_kept ? "kept" : "erased"},
+                                                  {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
                                                   {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
                                                   {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
                                                   {"inpaint.w_gp", fmt::format("{}", options.loss.gp)}};

@@ -33,6 +33,9 @@ struct InpaintTrainOptions {
   double lr = 1e-3;
   std::int64_t max_batches_per_epoch = 0;  // 0 = every window once per epoch
   InpaintLossWeights loss;
+  // Replace config.distance_scale by rms(weights) / rms(distances) over the training
+  // sequences (inpaint_gan.h); false keeps the config's (1 = the thesis's raw centimetres).
+  bool fit_distance_scale = true;
   std::uint64_t seed = 1;
   TrainingRunOptions run;
 };
@@ -54,11 +57,15 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config,
 // config alone (InpaintConfig::read_from; the adversarial form and loss weights beside it),
 // in evaluation mode; a missing or bad key, name or shape is an error naming `path`.
 // Checkpoint config keys: InpaintConfig's "inpaint.*", plus "inpaint.loss" (hinge|wgan),
-// "inpaint.alpha_gt", "inpaint.w_feat", "inpaint.w_dis", "inpaint.w_gp", "inpaint.group",
+// "inpaint.alpha_gt", "inpaint.alpha_on" (erased|kept), "inpaint.w_adv", "inpaint.w_feat",
+// "inpaint.w_dis", "inpaint.w_gp", "inpaint.group",
 // "inpaint.overlap", "inpaint.lr".
 struct InpaintNetworks {
   InpaintConfig config;
   InpaintLossWeights loss;
+  // Replace config.distance_scale by rms(weights) / rms(distances) over the training
+  // sequences (inpaint_gan.h); false keeps the config's (1 = the thesis's raw centimetres).
+  bool fit_distance_scale = true;
   std::shared_ptr<InpaintGenerator> gen;
   std::shared_ptr<InpaintDiscriminator> disc;
 };

@@ -1,0 +1,89 @@
+// A seconds-long training of a small chapter 6 GAN: on held-out windows the discriminator
+// must score real sequences above the same sequences with their gaps left unfilled (zeros)
+// on a clear majority, and the generator's fill must beat zero-filling clearly (gap MSE).
+//
+// The corpus is a simulated speech set (8 subjects × 4 takes of 3 sentences, split by
+// subject), not the demo preset: the demo's speech set gives one batch an epoch, too few
+// steps for a game. The run is a fixed number of epochs, so the numbers do not depend on
+// the machine's load. What made the first attempt fail (the discriminator ranked real
+// above unfilled on half the windows; the fill barely beat zeros) and what fixed it is in
+// train/models/inpaint_loss.h (the adversarial weight, α_gt on the erased frames) and
+// inpaint_gan.h (the critic's distance columns scaled to the weights').
+#include <gtest/gtest.h>
+
+#include "autograd/ops.h"
+#include "autograd/var.h"
+#include "tensor/ops_elementwise.h"
+#include "tensor/ops_reduce.h"
+#include "tensor/ops_shape.h"
+#include "tensor/parallel.h"
+#include "tests/support/synthetic_corpus.h"
+#include "tests/support/test_support.h"
+#include "train/data/windows.h"
+#include "train/face/rig.h"
+#include "train/models/inpaint_inputs.h"
+#include "train/models/inpaint_loss.h"
+#include "train/models/inpaint_training.h"
+
+namespace mograd {
+namespace {
+
+class InpaintQuality : public test::TempDirTest {};
+
+// Mean squared error of `fill` against `truth` over the erased frames of `mask` [B, T, 1].
+double gap_mse(const Tensor& fill, const Tensor& truth, const Tensor& mask) {
+  const Tensor m = expand(Var(mask), Shape(truth.shape())).value();
+  const Tensor d = sub(fill, truth);
+  return sum_all(mul(mul(d, d), m)).item() / sum_all(m).item();
+}
+
+TEST_F(InpaintQuality, ASecondsLongGanSeparatesRealFromUnfilledAndFillsBetterThanZeros) {
+  set_num_threads(1);
+  constexpr int kTrainSubjects = 6;
+  const Dataset ds = test::simulated_corpus(kTrainSubjects + 2, 4, [&](int s, int k, synth::SequenceSpec& spec) {
+    spec.id = fmt::format("s{}t{}", s, k);
+    spec.subject = fmt::format("s{}", s);
+    spec.split = s < kTrainSubjects ? "train" : s == kTrainSubjects ? "val" : "test";
+    spec.sentences = 3;
+  });
+  InpaintConfig config{.channels = ds.channels, .frames = 48, .hidden = 32};
+  InpaintTrainOptions options;
+  options.batch = 8;
+  options.run.out = path("gan.h5");
+  options.run.epochs = 30;
+  options.run.max_seconds = 60;  // a guard on a slow machine; the run is its epochs
+  options.run.quiet = true;
+  const InpaintTrainResult r = train_inpaint(ds, config, options);
+  ASSERT_EQ(r.epochs, options.run.epochs);
+
+  // The last epoch's pair: the best checkpoint is chosen by the generator's validation L1
+  // alone, its discriminator is whichever it was then.
+  Generator gen(7);
+  const InpaintNetworks nets = load_inpaint_networks(TrainingRun::last_path(options.run.out), gen);
+  const std::vector<Sequence> test = inpaint_sequences(ds, "test", "speech");
+  const std::vector<Window> windows = make_windows(test, config.frames, 0.0);
+  ASSERT_GE(windows.size(), 40u);
+  const Batch b = make_batch(test, windows, config.frames);
+  const Tensor mask = random_frame_mask(static_cast<std::int64_t>(windows.size()), config.frames, gen);
+  const InpaintInputs in = make_inpaint_inputs(InpaintGuide::none, b, mask, {}, kInpaintFps, gen);
+  const Tensor distance_a = [&] {
+    const Rig rig = Rig::from_data(*ds.rig, ds.channels);
+    return index_select(rig.distance_coefficients().a, 1, rig.distance_indices(kRoleLoss));
+  }();
+
+  NoGradGuard no_grad;
+  const std::vector<double> real = nets.disc->forward(critic_input(Var(b.clean), distance_a)).value().to_vector();
+  const std::vector<double> unfilled = nets.disc->forward(critic_input(Var(in.masked), distance_a)).value().to_vector();
+  std::size_t separated = 0;
+  for (std::size_t i = 0; i < real.size(); ++i) separated += real[i] > unfilled[i];
+  EXPECT_GE(separated, 4 * real.size() / 5) << separated << " of " << real.size();
+
+  const Tensor fill = nets.gen->forward(Var(in.masked), Var(in.mask), Var(in.noise), Var()).value();
+  const double gan = gap_mse(fill, b.clean, mask), zeros = gap_mse(in.masked, b.clean, mask);
+  EXPECT_LT(gan, 0.7 * zeros) << "gap MSE: GAN " << gan << ", zero-filling " << zeros;
+  std::printf("epochs %lld in %.1f s, windows %zu, separated %zu/%zu, gap MSE GAN %.4f zero-filling %.4f (%.2fx)\n",
+              static_cast<long long>(r.epochs), r.seconds, windows.size(), separated, real.size(), gan, zeros, gan / zeros);
+}
+
+}  // namespace
+}  // namespace mograd
