@@ -10,6 +10,7 @@
 #include "train/cli/cleaner_train_command.h"
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
+#include "train/cli/inpaint_eval_command.h"
 #include "train/cli/inpaint_train_command.h"
 #include "train/cli/plot_command.h"
 #include "train/cli/edit_command.h"
@@ -51,6 +52,8 @@ int main(int argc, char** argv) {
   mograd::add_regressor_eval_command(*eval, eval_regressor);
   mograd::InpaintTrainArgs train_inpaint;
   mograd::add_inpaint_train_command(*train, train_inpaint);
+  mograd::InpaintEvalArgs eval_inpaint;
+  mograd::add_inpaint_eval_command(*eval, eval_inpaint);
   mograd::EditArgs edit;
   mograd::add_edit_command(app, edit);
   mograd::BenchArgs bench;
@@ -77,6 +80,7 @@ int main(int argc, char** argv) {
     if (train->got_subcommand("regressor")) return mograd::run_regressor_train(train_regressor);
     if (eval->got_subcommand("regressor")) return mograd::run_regressor_eval(eval_regressor);
     if (train->got_subcommand("inpaint")) return mograd::run_inpaint_train(train_inpaint);
+    if (eval->got_subcommand("inpaint")) return mograd::run_inpaint_eval(eval_inpaint);
     if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);

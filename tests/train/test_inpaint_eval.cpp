@@ -1,0 +1,80 @@
+// The gap-filling baselines and statistics of `mograd eval inpaint` against hand values.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tensor/error.h"
+#include "train/eval/gap_interpolation.h"
+#include "train/eval/inpaint_eval.h"
+
+namespace mograd {
+namespace {
+
+// One channel: x[t] = values[t].
+Tensor track(const std::vector<double>& values) {
+  return Tensor::from(values, {static_cast<std::int64_t>(values.size()), 1});
+}
+
+TEST(GapInterpolation, LinearJoinsTheKeptFramesAndLeavesTheRest) {
+  const Tensor x = track({0, 1, 9, 9, 9, 5, 6});
+  const Tensor y = linear_gap_fill(x, {2, 5});  // from x[1] = 1 to x[5] = 5 over 4 steps
+  EXPECT_EQ(y.to_vector(), (std::vector<double>{0, 1, 2, 3, 4, 5, 6}));
+}
+
+TEST(GapInterpolation, CubicMatchesHandValuesAndItsBoundarySlopes) {
+  // Kept: x[0] = 0, x[1] = 1 (slope 1 in), x[5] = 1, x[6] = 1 (slope 0 out); h = 4.
+  const Tensor x = track({0, 1, 7, 7, 7, 1, 1});
+  const Tensor y = cubic_gap_fill(x, {2, 5});
+  // H(s) = h00·1 + h10·(1·4) + h01·1 + h11·0 = 1 + 4(s³ − 2s² + s) at s = 1/4, 1/2, 3/4.
+  for (int k = 1; k <= 3; ++k) {
+    const double s = k / 4.0;
+    EXPECT_NEAR(y.at({1 + k, 0}), 1 + 4 * (s * s * s - 2 * s * s + s), 1e-6);
+  }
+  // A line through the kept frames is reproduced: its slopes are the boundary slopes.
+  const Tensor ramp = track({0, 1, 0, 0, 0, 5, 6});
+  const Tensor r = cubic_gap_fill(ramp, {2, 5});
+  for (int t = 2; t < 5; ++t) EXPECT_NEAR(r.at({t, 0}), t, 1e-6);
+}
+
+TEST(GapInterpolation, GapsWithoutKeptFramesAreErrors) {
+  const Tensor x = track({0, 1, 2, 3, 4});
+  EXPECT_THROW(cubic_gap_fill(x, {1, 3}), Error);
+  EXPECT_THROW(cubic_gap_fill(x, {2, 4}), Error);
+  EXPECT_THROW(linear_gap_fill(x, {0, 2}), Error);
+  EXPECT_NO_THROW(linear_gap_fill(x, {1, 4}));
+}
+
+TEST(MotionStatistics, ConstantFillHasZeroRatiosAndTheTruthOne) {
+  const Tensor truth = track({0, 1, 3, 2, 5, 4, 8, 6, 7, 9});
+  const Tensor constant = track({0, 1, 1, 1, 1, 1, 1, 1, 7, 9});
+  const Tensor line = linear_gap_fill(truth, {2, 8});
+  const FrameGap gap{2, 8};
+  MotionEnergy t, c, l;
+  t.add(truth, gap);
+  c.add(constant, gap);
+  l.add(line, gap);
+  EXPECT_DOUBLE_EQ(motion_ratio(t.velocity, t.velocity).mean, 1.0);
+  EXPECT_DOUBLE_EQ(motion_ratio(t.acceleration, t.acceleration).log_error, 0.0);
+  EXPECT_DOUBLE_EQ(motion_ratio(c.velocity, t.velocity).mean, 0.0);
+  EXPECT_NEAR(motion_ratio(c.velocity, t.velocity).log_error, -std::log(1e-3), 1e-12);  // floored
+  EXPECT_GT(motion_ratio(l.velocity, t.velocity).mean, 0.0);
+  EXPECT_NEAR(motion_ratio(l.acceleration, t.acceleration).mean, 0.0, 1e-6);  // a line does not accelerate
+}
+
+TEST(MotionStatistics, GapsArePlacedReproduciblyWithKeptFramesEitherSide) {
+  Sequence s;
+  s.clean = Tensor::zeros({450, 2});
+  s.fps = 25;
+  const std::vector<GapCase> a = place_gaps({s}, 200, 75, 3), b = place_gaps({s}, 200, 75, 3);
+  ASSERT_EQ(a.size(), 2u);  // non-overlapping 200-frame windows
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].gap.begin, b[i].gap.begin);
+    EXPECT_EQ(a[i].gap.frames(), 75);
+    EXPECT_GE(a[i].gap.begin, 2);
+    EXPECT_LE(a[i].gap.end, 198);
+  }
+  EXPECT_THROW(place_gaps({s}, 50, 48, 3), Error);
+}
+
+}  // namespace
+}  // namespace mograd

@@ -1,0 +1,179 @@
+#include "train/cli/inpaint_eval_command.h"
+
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "autograd/engine.h"
+#include "tensor/error.h"
+#include "tensor/parallel.h"
+#include "tensor/ops_shape.h"
+#include "train/cli/json.h"
+#include "train/data/dataset_io.h"
+#include "train/eval/inpaint_eval.h"
+#include "train/models/inpaint_inputs.h"
+
+namespace mograd {
+namespace {
+
+std::string number(double v, int digits = 5) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
+
+struct Row {
+  std::string method, label;
+  double thesis_mse;  // NaN: the thesis gives no figure for this row
+  GapScore score;
+};
+
+struct Claim {
+  std::string what;
+  bool holds;
+  std::string detail;
+};
+
+// Seconds for the generator to fill the middle third of `s` in one pass (the thesis's
+// "full-sequence CPU inference"), the best of three runs.
+double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequence& s, const Tensor& control_a) {
+  NoGradGuard no_grad;
+  const std::int64_t T = s.frames();
+  const Batch b = make_batch({s}, std::vector<Window>{{0, 0}}, T);
+  Tensor mask = Tensor::zeros({1, T, 1});
+  for (std::int64_t t = T / 3; t < 2 * T / 3; ++t) mask.data<float>()[t] = 1.0f;
+  Generator gen(1);
+  const InpaintInputs in = make_inpaint_inputs(guide, b, mask, control_a, kInpaintFps, gen);
+  double best = INFINITY;
+  for (int run = 0; run < 3; ++run) {
+    const auto start = std::chrono::steady_clock::now();
+    g.forward(Var(in.masked), Var(in.mask), Var(in.noise), in.constraint.defined() ? Var(in.constraint) : Var());
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return best;
+}
+
+}  // namespace
+
+void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
+  CLI::App* cmd = eval.add_subcommand("inpaint", "Gap filling of the ch. 6 GAN against linear and cubic interpolation");
+  cmd->add_option("--model", a.model, "The inpainting checkpoint (mograd train inpaint)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--group", a.group, "Score this sequence group (default speech; '' = all)");
+  cmd->add_option("--gap", a.gap, "Frames erased per window, at 25 fps (default 75)")->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", a.seed, "Seed of the gap placement and the generator's noise (default 7)");
+  cmd->add_flag("--json", a.json, "One JSON object per table row");
+}
+
+int run_inpaint_eval(const InpaintEvalArgs& a) {
+  const Dataset ds = read_dataset(a.data);
+  Generator gen(a.seed);
+  InpaintNetworks nets = load_inpaint_networks(a.model, gen);
+  const InpaintConfig& config = nets.config;
+  if (config.channels != ds.channels)
+    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
+         config.num_channels(), a.data, ds.channels.size());
+  const std::vector<Sequence> test = inpaint_sequences(ds, "test", a.group);
+  const std::int64_t frames = config.frames;
+  const std::vector<GapCase> cases = place_gaps(test, frames, a.gap, a.seed);
+  if (cases.empty()) fail("{}: no test sequence of group '{}' is {} frames long at 25 fps", a.data, a.group, frames);
+  std::optional<Rig> rig;
+  if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
+  Tensor control_a;
+  if (config.guide == InpaintGuide::controls) {
+    if (!rig) fail("{}: controls guidance needs the dataset's rig", a.data);
+    control_a = index_select(rig->distance_coefficients().a, 1, rig->distance_indices(kRoleControl));
+  }
+
+  // Every method's fill of every case, then the same scoring for all (the truth scored as
+  // a fill gives real motion's rates and ratio 1).
+  std::vector<Tensor> truth, linear, cubic;
+  for (const GapCase& c : cases) {
+    truth.push_back(window_truth(test, c, frames));
+    linear.push_back(linear_gap_fill(truth.back(), c.gap));
+    cubic.push_back(cubic_gap_fill(truth.back(), c.gap));
+  }
+  const std::vector<Tensor> gan = generator_gap_fills(*nets.gen, config.guide, test, cases, frames, control_a, gen);
+  const Rig* r = rig ? &*rig : nullptr;
+  auto score = [&](const std::vector<Tensor>& fills) { return score_gap_fills(test, cases, fills, frames, r, kInpaintFps); };
+  const std::string guide = inpaint_guide_name(config.guide);
+  const std::vector<Row> rows{
+      {"truth", "Real motion", NAN, score(truth)},
+      {"linear", "Linear interpolation", NAN, score(linear)},
+      {"cubic", "Cubic (Hermite) interpolation", NAN, score(cubic)},
+      // The thesis's one gap-filling figure is the noisy-guided GAN's.
+      {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(gan)}};
+
+  if (!a.json) {
+    fmt::print("\nTable 6.2  Filling {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)\n", a.gap,
+               cases.size(), frames, test.size());
+    fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", "method", "thesis", "MSE", "vel ratio",
+               "vel |log|", "acc ratio", "acc |log|", "blinks/min", "lips/min", "bilabials");
+  }
+  for (const Row& row : rows) {
+    const GapScore& s = row.score;
+    if (a.json) {
+      fmt::print("{}\n", JsonLine()
+                             .field("table", "6.2")
+                             .field("method", row.method)
+                             .field("mse", s.mse)
+                             .field("thesis_mse", row.thesis_mse)
+                             .field("velocity_ratio", s.velocity.mean)
+                             .field("velocity_log_error", s.velocity.log_error)
+                             .field("acceleration_ratio", s.acceleration.mean)
+                             .field("acceleration_log_error", s.acceleration.log_error)
+                             .field("blinks_per_minute", s.blinks_per_minute)
+                             .field("lip_closures_per_minute", s.lip_closures_per_minute)
+                             .field("bilabials", static_cast<long long>(s.bilabials))
+                             .field("bilabial_closed_share", s.bilabial_share())
+                             .str());
+    } else {
+      fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", row.label, number(row.thesis_mse, 3),
+                 number(s.mse), number(s.velocity.mean, 3), number(s.velocity.log_error, 3),
+                 number(s.acceleration.mean, 3), number(s.acceleration.log_error, 3), number(s.blinks_per_minute, 1),
+                 number(s.lip_closures_per_minute, 1),
+                 s.bilabials ? fmt::format("{:.0f}% of {}", 100 * s.bilabial_share(), s.bilabials) : "-");
+    }
+  }
+
+  const Sequence* longest = &test.front();
+  for (const Sequence& s : test)
+    if (s.frames() > longest->frames()) longest = &s;
+  const double seconds = full_sequence_seconds(*nets.gen, config.guide, *longest, control_a);
+  if (a.json)
+    fmt::print("{}\n", JsonLine().field("table", "6.3").field("method", "gan_" + guide).field("seconds", seconds)
+                           .field("frames", static_cast<long long>(longest->frames())).field("thesis_seconds", 0.13).str());
+  else
+    fmt::print("\nTable 6.3  Full-sequence CPU inference: {} s for {} frames ({} thread(s)); thesis 0.12-0.14 s\n",
+               number(seconds, 4), longest->frames(), num_threads());
+
+  // The claims: closer to real motion than both interpolations in velocity and in
+  // acceleration (mean |log ratio| over channels), and bilabials closing the mouth.
+  const GapScore &real = rows[0].score, &lin = rows[1].score, &cub = rows[2].score, &ours = rows[3].score;
+  std::vector<Claim> claims;
+  for (auto [what, pick] : {std::pair{"velocity", &GapScore::velocity}, std::pair{"acceleration", &GapScore::acceleration}}) {
+    const double o = (ours.*pick).log_error, l = (lin.*pick).log_error, c = (cub.*pick).log_error;
+    claims.push_back({fmt::format("the GAN's fills are closer to real motion's {} than both interpolations", what),
+                      o < l && o < c,
+                      fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {} (ratios {} / {} / {})", number(o, 3),
+                                  number(l, 3), number(c, 3), number((ours.*pick).mean, 3), number((lin.*pick).mean, 3),
+                                  number((cub.*pick).mean, 3))});
+  }
+  if (config.guide == InpaintGuide::visemes)
+    claims.push_back({"bilabial visemes inside the gap close the mouth in >= 80 % of cases",
+                      ours.bilabials > 0 && ours.bilabial_share() >= 0.8,
+                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)", number(100 * ours.bilabial_share(), 1),
+                                  ours.bilabials, number(100 * real.bilabial_share(), 1),
+                                  number(100 * cub.bilabial_share(), 1))});
+  if (a.json) {
+    for (const Claim& c : claims)
+      fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
+                             .field("detail", c.detail).str());
+  } else {
+    fmt::print("\nThe thesis's claims on this data ({} guidance{})\n", guide,
+               config.guide == InpaintGuide::visemes ? "" : "; the bilabial claim needs a --guide visemes model");
+    for (const Claim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
+  }
+  return 0;
+}
+
+}  // namespace mograd

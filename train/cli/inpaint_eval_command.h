@@ -1,0 +1,23 @@
+#pragma once
+// `mograd eval inpaint`: chapter 6's gap filling of long occlusions on the test split, the
+// GAN against linear and cubic (Hermite) interpolation: MSE inside the gap, how close the
+// fill's velocity and acceleration come to real motion's, blink and lip-closure rates, the
+// share of bilabials that close the mouth, and the generator's time on a whole sequence;
+// then the thesis's claims marked holds / does not hold.
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+
+namespace mograd {
+
+struct InpaintEvalArgs {
+  std::string model, data, group = "speech";
+  std::int64_t gap = 75;  // frames at 25 fps: 3 s, the thesis's long occlusions
+  std::uint64_t seed = 7;
+  bool json = false;
+};
+
+void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& args);
+int run_inpaint_eval(const InpaintEvalArgs& args);
+
+}  // namespace mograd

@@ -1,0 +1,50 @@
+#include "train/eval/gap_interpolation.h"
+
+#include "tensor/error.h"
+
+namespace mograd {
+namespace {
+
+void check_gap(const Tensor& track, FrameGap gap, std::int64_t before, std::int64_t after, const char* what) {
+  if (track.rank() != 2 || track.dtype() != Dtype::f32) fail("[{} gap fill] expects a [T, C] float32 track", what);
+  const std::int64_t T = track.shape()[0];
+  if (gap.begin < before || gap.end <= gap.begin || gap.end > T - after)
+    fail("[{} gap fill] gap [{}, {}) of a {}-frame track needs {} kept frame(s) before it and {} after", what,
+         gap.begin, gap.end, T, before, after);
+}
+
+// Fills [a, b) of every channel with curve(p0, p1, m0, m1, s), s ∈ (0, 1) the position
+// between the kept frames a − 1 (s = 0) and b (s = 1), the slopes m in units per frame.
+template <class Curve>
+Tensor fill(const Tensor& track, FrameGap gap, bool slopes, Curve curve) {
+  Tensor out = track.clone();
+  const std::int64_t C = track.shape()[1], a = gap.begin, b = gap.end;
+  const float* x = track.data<float>();
+  float* y = out.data<float>();
+  const double h = static_cast<double>(b - (a - 1));
+  for (std::int64_t c = 0; c < C; ++c) {
+    const double p0 = x[(a - 1) * C + c], p1 = x[b * C + c];
+    const double m0 = slopes ? p0 - x[(a - 2) * C + c] : 0.0, m1 = slopes ? x[(b + 1) * C + c] - p1 : 0.0;
+    for (std::int64_t t = a; t < b; ++t)
+      y[t * C + c] = static_cast<float>(curve(p0, p1, m0 * h, m1 * h, static_cast<double>(t - (a - 1)) / h));
+  }
+  return out;
+}
+
+}  // namespace
+
+Tensor linear_gap_fill(const Tensor& track, FrameGap gap) {
+  check_gap(track, gap, 1, 1, "linear");
+  return fill(track, gap, false, [](double p0, double p1, double, double, double s) { return p0 + s * (p1 - p0); });
+}
+
+Tensor cubic_gap_fill(const Tensor& track, FrameGap gap) {
+  check_gap(track, gap, 2, 2, "cubic");
+  // The Hermite basis; the slopes arrive scaled to the segment (m · h), as s runs over it.
+  return fill(track, gap, true, [](double p0, double p1, double m0, double m1, double s) {
+    const double s2 = s * s, s3 = s2 * s;
+    return (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * m1;
+  });
+}
+
+}  // namespace mograd

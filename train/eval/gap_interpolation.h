@@ -1,0 +1,24 @@
+#pragma once
+// The interpolation baselines of chapter 6's gap filling: an erased run of frames [a, b) of
+// a [T, C] track is filled from the frames kept either side, channel by channel.
+//   linear  the straight line from frame a − 1 to frame b;
+//   cubic   the cubic Hermite segment between the same two frames, whose end slopes are
+//           the one-sided differences of the kept frames (x[a−1] − x[a−2] and
+//           x[b+1] − x[b], per frame), so the fill leaves and rejoins the motion smoothly.
+// Both need the kept frames they read: 1 ≤ a < b < T for linear, 2 ≤ a < b ≤ T − 2 for cubic;
+// other gaps are an error. Frames outside the gap are returned unchanged.
+#include <cstdint>
+
+#include "tensor/tensor.h"
+
+namespace mograd {
+
+struct FrameGap {
+  std::int64_t begin = 0, end = 0;  // erased frames [begin, end)
+  std::int64_t frames() const { return end - begin; }
+};
+
+Tensor linear_gap_fill(const Tensor& track, FrameGap gap);  // [T, C] float32 -> [T, C]
+Tensor cubic_gap_fill(const Tensor& track, FrameGap gap);
+
+}  // namespace mograd

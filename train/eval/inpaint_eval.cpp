@@ -1,0 +1,164 @@
+#include "train/eval/inpaint_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+
+#include "autograd/engine.h"
+#include "tensor/error.h"
+#include "train/eval/closure.h"
+#include "train/face/visemes.h"
+#include "train/models/inpaint_inputs.h"
+
+namespace mograd {
+namespace {
+
+// Closures of distance column `column` starting inside the gap (open on the frame before).
+std::int64_t closure_onsets(const Tensor& distances, std::int64_t column, FrameGap gap, double threshold_cm) {
+  const std::int64_t D = distances.shape()[1];
+  const float* d = distances.data<float>();
+  std::int64_t onsets = 0;
+  for (std::int64_t t = gap.begin; t < gap.end; ++t)
+    onsets += d[t * D + column] < threshold_cm && !(d[(t - 1) * D + column] < threshold_cm);
+  return onsets;
+}
+
+}  // namespace
+
+std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int64_t frames, std::int64_t gap_frames,
+                                std::uint64_t seed) {
+  // Two kept frames either side: the cubic baseline's boundary slopes read them.
+  const std::int64_t starts = frames - gap_frames - 3;
+  if (gap_frames < 1 || starts < 1)
+    fail("[eval inpaint] a {}-frame gap does not fit a {}-frame window with two kept frames either side", gap_frames,
+         frames);
+  Generator gen(seed);
+  std::vector<GapCase> cases;
+  for (const Window& w : make_windows(sequences, frames, 0.0)) {
+    const std::int64_t begin = 2 + static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(starts)));
+    cases.push_back({w, {begin, begin + gap_frames}});
+  }
+  return cases;
+}
+
+Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, std::int64_t frames) {
+  return sequences[c.window.sequence].clean.narrow_rows(c.window.start, c.window.start + frames).clone();
+}
+
+void MotionEnergy::add(const Tensor& track, FrameGap gap) {
+  const std::int64_t C = track.shape()[1];
+  const float* x = track.data<float>();
+  velocity.resize(static_cast<std::size_t>(C), 0.0);
+  acceleration.resize(static_cast<std::size_t>(C), 0.0);
+  for (std::int64_t c = 0; c < C; ++c) {
+    auto at = [&](std::int64_t t) { return static_cast<double>(x[t * C + c]); };
+    for (std::int64_t t = gap.begin + 1; t < gap.end; ++t) velocity[c] += std::pow(at(t) - at(t - 1), 2);
+    for (std::int64_t t = gap.begin + 1; t + 1 < gap.end; ++t)
+      acceleration[c] += std::pow(at(t + 1) - 2 * at(t) + at(t - 1), 2);
+  }
+}
+
+MotionRatio motion_ratio(const std::vector<double>& fill, const std::vector<double>& truth) {
+  MotionRatio r;
+  std::int64_t n = 0;
+  for (std::size_t c = 0; c < truth.size() && c < fill.size(); ++c) {
+    if (!(truth[c] > 0)) continue;
+    const double ratio = std::sqrt(fill[c] / truth[c]);
+    r.mean += ratio;
+    r.log_error += std::abs(std::log(std::max(ratio, 1e-3)));
+    ++n;
+  }
+  if (n == 0) return {NAN, NAN};
+  return {r.mean / n, r.log_error / n};
+}
+
+double GapScore::bilabial_share() const {
+  return bilabials > 0 ? static_cast<double>(bilabials_closed) / static_cast<double>(bilabials) : NAN;
+}
+
+GapScore score_gap_fills(const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
+                         const std::vector<Tensor>& fills, std::int64_t frames, const Rig* rig, double fps) {
+  if (fills.size() != cases.size()) fail("[eval inpaint] {} fills for {} gaps", fills.size(), cases.size());
+  GapScore s;
+  MotionEnergy fill_energy, truth_energy;
+  double squared = 0, values = 0, gap_frames = 0;
+  std::int64_t eye_onsets = 0, lip_onsets = 0;
+  std::vector<std::int64_t> eyes;
+  std::int64_t lip = -1;
+  if (rig) {
+    eyes = {rig->distance_index("eyelid_gap_right"), rig->distance_index("eyelid_gap_left")};
+    lip = rig->distance_index("lip_gap_mid");
+  }
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const GapCase& c = cases[i];
+    const Tensor truth = window_truth(sequences, c, frames);
+    const Tensor& fill = fills[i];
+    if (fill.shape() != truth.shape() || fill.dtype() != Dtype::f32)
+      fail("[eval inpaint] fill {} is not a [{}, {}] float32 track", i, frames, truth.shape()[1]);
+    const std::int64_t C = truth.shape()[1];
+    const float *x = truth.data<float>(), *y = fill.data<float>();
+    for (std::int64_t k = c.gap.begin * C; k < c.gap.end * C; ++k) squared += std::pow(double(y[k]) - x[k], 2);
+    values += static_cast<double>(c.gap.frames() * C);
+    gap_frames += static_cast<double>(c.gap.frames());
+    fill_energy.add(fill, c.gap);
+    truth_energy.add(truth, c.gap);
+    if (!rig) continue;
+    const Tensor d = rig->distances(fill);
+    for (std::int64_t e : eyes) eye_onsets += closure_onsets(d, e, c.gap, kEyelidClosedCm);
+    lip_onsets += closure_onsets(d, lip, c.gap, kLipContactCm);
+    const std::vector<std::int8_t>& visemes = sequences[c.window.sequence].visemes;
+    if (visemes.empty()) continue;
+    const std::int64_t D = d.shape()[1];
+    const float* dist = d.data<float>();
+    auto bilabial = [&](std::int64_t t) { return visemes[c.window.start + t] == kVisemeMBP; };
+    for (std::int64_t t = c.gap.begin; t < c.gap.end;) {
+      if (!bilabial(t)) { ++t; continue; }
+      bool closed = false;
+      for (; t < c.gap.end && bilabial(t); ++t) closed |= dist[t * D + lip] < kLipContactCm;
+      ++s.bilabials;
+      s.bilabials_closed += closed;
+    }
+  }
+  s.mse = values > 0 ? squared / values : NAN;
+  s.velocity = motion_ratio(fill_energy.velocity, truth_energy.velocity);
+  s.acceleration = motion_ratio(fill_energy.acceleration, truth_energy.acceleration);
+  const double minutes = gap_frames / fps / 60.0;
+  s.blinks_per_minute = rig ? eye_onsets / 2.0 / minutes : NAN;
+  s.lip_closures_per_minute = rig ? lip_onsets / minutes : NAN;
+  return s;
+}
+
+std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuide guide,
+                                        const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
+                                        std::int64_t frames, const Tensor& control_a, Generator& gen) {
+  NoGradGuard no_grad;
+  generator.eval();
+  std::vector<Window> windows;
+  for (const GapCase& c : cases) windows.push_back(c.window);
+  std::vector<Tensor> fills;
+  for (std::span<const Window> w : batch_ranges(windows, 32)) {
+    const Batch b = make_batch(sequences, w, frames);
+    const std::int64_t B = b.clean.shape()[0], C = b.clean.shape()[2], first = static_cast<std::int64_t>(fills.size());
+    Tensor mask = Tensor::zeros({B, frames, 1});
+    for (std::int64_t i = 0; i < B; ++i) {
+      const FrameGap gap = cases[first + i].gap;
+      for (std::int64_t t = gap.begin; t < gap.end; ++t) mask.data<float>()[i * frames + t] = 1.0f;
+    }
+    const InpaintInputs in = make_inpaint_inputs(guide, b, mask, control_a, kInpaintFps, gen);
+    const Tensor out = generator
+                           .forward(Var(in.masked), Var(in.mask), Var(in.noise),
+                                    in.constraint.defined() ? Var(in.constraint) : Var())
+                           .value();
+    const float* g = out.data<float>();
+    for (std::int64_t i = 0; i < B; ++i) {
+      Tensor fill = window_truth(sequences, cases[first + i], frames);
+      const FrameGap gap = cases[first + i].gap;
+      float* y = fill.data<float>();
+      for (std::int64_t k = gap.begin * C; k < gap.end * C; ++k) y[k] = g[i * frames * C + k];
+      fills.push_back(std::move(fill));
+    }
+  }
+  return fills;
+}
+
+}  // namespace mograd

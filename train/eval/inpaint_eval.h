@@ -1,0 +1,73 @@
+#pragma once
+// Scoring gap fillings (`mograd eval inpaint`, chapter 6): each window of the test split
+// loses one run of frames (an occlusion), a method fills it, and the fill is compared with
+// the truth inside the gap only:
+//   MSE            over the gap's frames and channels, pooled over the gaps;
+//   motion ratios  per channel, the RMS of the fill's frame-to-frame velocity (first
+//                  differences) and acceleration (second differences) strictly inside the
+//                  gap over the truth's, pooled over the gaps; summarised as the mean over
+//                  channels (1 = real motion's energy, 0 = frozen) and as the mean
+//                  |log ratio| (0 = matched, whichever way a channel misses). Interpolation's
+//                  flatness shows as an acceleration ratio near 0;
+//   closure rates  eyelid and lip closures starting inside the gap, per minute of gap
+//                  (rig distances below kEyelidClosedCm / kLipContactCm, both eyes averaged);
+//   bilabials      each run of kVisemeMBP frames inside the gap is a case, closed when the
+//                  fill's lip_gap_mid falls below kLipContactCm somewhere in the run.
+#include <cstdint>
+#include <vector>
+
+#include "tensor/random.h"
+#include "train/data/sequence.h"
+#include "train/data/windows.h"
+#include "train/eval/gap_interpolation.h"
+#include "train/face/rig.h"
+#include "train/models/inpaint_training.h"
+
+namespace mograd {
+
+struct GapCase {
+  Window window;  // into the sequences the cases were placed on
+  FrameGap gap;   // relative to the window's first frame
+};
+
+// Consecutive non-overlapping windows of `frames` over `sequences`, each with one gap of
+// `gap_frames` at a start drawn uniformly (Generator(seed)) among those that leave the two
+// kept frames either side that cubic interpolation reads. Too short a window is an error.
+std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int64_t frames, std::int64_t gap_frames,
+                                std::uint64_t seed);
+
+// The window's clean track, [frames, C] float32.
+Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, std::int64_t frames);
+
+// Per-channel sums of squared velocity and acceleration strictly inside gaps.
+struct MotionEnergy {
+  std::vector<double> velocity, acceleration;  // [C]
+  void add(const Tensor& track, FrameGap gap);
+};
+
+// fill / truth, per channel, over the channels the truth moves (others are left out).
+struct MotionRatio {
+  double mean = 0, log_error = 0;  // mean ratio; mean |log ratio| (ratios floored at 1e-3)
+};
+MotionRatio motion_ratio(const std::vector<double>& fill, const std::vector<double>& truth);
+
+struct GapScore {
+  double mse = 0;
+  MotionRatio velocity, acceleration;
+  double blinks_per_minute = 0, lip_closures_per_minute = 0;  // NaN without a rig
+  std::int64_t bilabials = 0, bilabials_closed = 0;           // 0 without visemes or a rig
+  double bilabial_share() const;  // NaN without cases
+};
+
+// `fills[i]` is case i's window filled by a method ([frames, C]; only its gap is read).
+// `rig` (or null) gives the closure distances; `fps` the gap's minutes.
+GapScore score_gap_fills(const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
+                         const std::vector<Tensor>& fills, std::int64_t frames, const Rig* rig, double fps);
+
+// The generator's fill of every case (its guidance built as in training, keyframes drawn
+// from `gen`), recomposed: the truth outside the gap. `control_a` as make_inpaint_inputs.
+std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuide guide,
+                                        const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
+                                        std::int64_t frames, const Tensor& control_a, Generator& gen);
+
+}  // namespace mograd
