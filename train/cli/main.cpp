@@ -10,6 +10,7 @@
 #include "train/cli/cleaner_train_command.h"
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
+#include "train/cli/inpaint_command.h"
 #include "train/cli/inpaint_eval_command.h"
 #include "train/cli/inpaint_train_command.h"
 #include "train/cli/plot_command.h"
@@ -54,6 +55,8 @@ int main(int argc, char** argv) {
   mograd::add_inpaint_train_command(*train, train_inpaint);
   mograd::InpaintEvalArgs eval_inpaint;
   mograd::add_inpaint_eval_command(*eval, eval_inpaint);
+  mograd::InpaintArgs inpaint;
+  mograd::add_inpaint_command(app, inpaint);
   mograd::EditArgs edit;
   mograd::add_edit_command(app, edit);
   mograd::BenchArgs bench;
@@ -81,6 +84,7 @@ int main(int argc, char** argv) {
     if (eval->got_subcommand("regressor")) return mograd::run_regressor_eval(eval_regressor);
     if (train->got_subcommand("inpaint")) return mograd::run_inpaint_train(train_inpaint);
     if (eval->got_subcommand("inpaint")) return mograd::run_inpaint_eval(eval_inpaint);
+    if (app.got_subcommand("inpaint")) return mograd::run_inpaint(inpaint);
     if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);

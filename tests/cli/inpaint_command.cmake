@@ -1,0 +1,19 @@
+# mograd inpaint through the program: a tiny model trained for an epoch on the demo corpus
+# fills a gap of a Live Link Face export twice; both outputs keep the layout and the rows
+# before the gap byte for byte, the plot is written, and a bad mask fails with a clear line.
+add_test(NAME cli.inpaint_command COMMAND sh -c
+  "set -e; cd ${cli_dir}; M=$<TARGET_FILE:mograd>
+   rm -f inpaint_cmd_take_1.csv inpaint_cmd_take_2.csv inpaint_cmd.svg
+   $M synth --preset demo --out inpaint_cmd_demo.h5 > /dev/null
+   $M --threads 1 train inpaint --data inpaint_cmd_demo.h5 --out inpaint_cmd.h5 --frames 48 --hidden 16 --batch 8 --epochs 1 > /dev/null
+   $M export --in inpaint_cmd_demo.h5 --seq speech_s04_001 --out inpaint_cmd_in.csv --layout llf > /dev/null
+   $M --threads 1 inpaint --model inpaint_cmd.h5 --in inpaint_cmd_in.csv --mask 20:60 --samples 2 --out inpaint_cmd_take.csv --plot inpaint_cmd.svg > inpaint_cmd.txt 2>&1
+   grep -q 'inpaint_cmd_take_2.csv: 40 of [0-9]* frames filled' inpaint_cmd.txt
+   head -n 1 inpaint_cmd_take_1.csv | grep -q '^Timecode,BlendshapeCount,'
+   sed -n 1,21p inpaint_cmd_in.csv > before.txt; sed -n 1,21p inpaint_cmd_take_1.csv | cmp -s - before.txt
+   test \"$(wc -l < inpaint_cmd_take_2.csv)\" = \"$(wc -l < inpaint_cmd_in.csv)\"
+   ! cmp -s inpaint_cmd_take_1.csv inpaint_cmd_take_2.csv
+   grep -q '<polyline' inpaint_cmd.svg && grep -q 'linear' inpaint_cmd.svg && grep -q 'jawOpen' inpaint_cmd.svg
+   if $M inpaint --model inpaint_cmd.h5 --in inpaint_cmd_in.csv --mask 60:20 --out bad.csv 2> inpaint_cmd_err.txt; then exit 1; fi
+   grep -q \"error: --mask '60:20': range 1 (60:20) is empty, expected a < b\" inpaint_cmd_err.txt && test ! -e bad.csv")
+set_tests_properties(cli.inpaint_command PROPERTIES TIMEOUT 300)

@@ -1,0 +1,227 @@
+#include "train/cli/inpaint_command.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <fmt/format.h>
+
+#include "tensor/error.h"
+#include "tensor/ops_shape.h"
+#include "tensor/random.h"
+#include "train/cli/inpaint_guidance.h"
+#include "train/data/csv.h"
+#include "train/data/csv_rows.h"
+#include "train/data/dataset_io.h"
+#include "train/eval/svg_plot.h"
+#include "train/models/inpaint_apply.h"
+#include "train/models/inpaint_training.h"
+
+namespace mograd {
+namespace {
+
+// The plotted channels, where the model animates them: the jaw, the lips, an eyelid.
+constexpr const char* kPlotChannels[] = {"jawOpen", "mouthClose", "eyeBlinkLeft"};
+
+bool is_csv(const std::string& path) { return csv_lower(std::filesystem::path(path).extension().string()) == ".csv"; }
+
+// The take as read (every channel of its source) and the model's view of it.
+struct Take {
+  Sequence sequence;                  // all of the source's channels
+  std::vector<std::string> channels;  // the source's channel names
+  std::optional<RigData> rig;         // a dataset's rig, kept in a dataset output
+  CsvLayout layout = CsvLayout::plain;
+  std::vector<std::int64_t> columns;  // per model channel, its column in sequence.clean
+  Sequence model_view;                // time, clean (and noisy, visemes) in the model's channels
+};
+
+std::int64_t column_of(const std::vector<std::string>& names, const std::string& channel) {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (csv_lower(names[i]) == csv_lower(channel)) return static_cast<std::int64_t>(i);
+  return -1;
+}
+
+Take read_take(const InpaintArgs& a, const std::vector<std::string>& channels) {
+  Take take;
+  if (is_csv(a.in)) {
+    if (!a.seq.empty()) fail("--seq {}: {} is a CSV, one take; --seq picks a sequence of a dataset", a.seq, a.in);
+    // Timecodes unshifted, so the output's are the input's and keyframe files line up.
+    CsvImportOptions opts;
+    opts.zero_time = false;
+    CsvImportResult r = import_csv(a.in, channels, opts);
+    if (!r.missing_channels.empty())
+      fail("{}: no column for {}, which the model animates", a.in, csv_join(r.missing_channels));
+    take.sequence = std::move(r.sequence);
+    take.channels = channels;
+    take.layout = r.layout;
+  } else {
+    Dataset ds = read_dataset(a.in);
+    std::vector<Sequence>& seqs = ds.sequences;
+    if (seqs.empty()) fail("{}: no sequence to inpaint", a.in);
+    const auto it = a.seq.empty() ? seqs.begin()
+                                  : std::find_if(seqs.begin(), seqs.end(), [&](const Sequence& s) { return s.id == a.seq; });
+    if (it == seqs.end()) fail("{}: no sequence '{}' (mograd info lists them)", a.in, a.seq);
+    take.sequence = std::move(*it);
+    take.channels = std::move(ds.channels);
+    take.rig = std::move(ds.rig);
+  }
+  for (const std::string& c : channels) {
+    const std::int64_t col = column_of(take.channels, c);
+    if (col < 0) fail("{}: no channel '{}', which the model animates", a.in, c);
+    take.columns.push_back(col);
+  }
+  Sequence& v = take.model_view;
+  v.time = take.sequence.time;
+  v.fps = take.sequence.fps;
+  v.clean = index_select(take.sequence.clean, 1, take.columns);
+  if (take.sequence.noisy.defined()) v.noisy = index_select(take.sequence.noisy, 1, take.columns);
+  v.visemes = take.sequence.visemes;
+  return take;
+}
+
+// The take with the model's channels replaced by `filled` [T, N] inside the gaps.
+Sequence filled_take(const Take& take, const Tensor& filled, const std::vector<FrameGap>& gaps) {
+  Sequence s = take.sequence;
+  s.clean = s.clean.clone();
+  s.noisy = Tensor();  // a tracker's track of the erased frames would not match their new animation
+  const std::int64_t C = s.clean.shape()[1], N = filled.shape()[1];
+  float* out = s.clean.data<float>();
+  const float* f = filled.data<float>();
+  for (const FrameGap& g : gaps)
+    for (std::int64_t t = g.begin; t < g.end; ++t)
+      for (std::int64_t n = 0; n < N; ++n) out[t * C + take.columns[n]] = f[t * N + n];
+  return s;
+}
+
+void write_take(const std::string& path, const Take& take, Sequence sequence) {
+  if (is_csv(path)) {
+    CsvExportOptions opts;
+    opts.layout = take.layout;
+    opts.fps = sequence.fps;
+    export_csv(path, sequence, take.channels, opts);
+    return;
+  }
+  Dataset out;
+  out.channels = take.channels;
+  out.rig = take.rig;
+  out.sequences.push_back(std::move(sequence));
+  write_dataset(path, out);
+}
+
+// Channel n of x [T, N] over frames [lo, hi].
+std::vector<double> column(const Tensor& x, std::int64_t n, std::int64_t lo, std::int64_t hi) {
+  const std::int64_t N = x.shape()[1];
+  std::vector<double> y;
+  for (std::int64_t t = lo; t <= hi; ++t) y.push_back(x.data<float>()[t * N + n]);
+  return y;
+}
+
+// The interpolation baseline: each gap a straight line between its kept neighbours; a gap at
+// an end of the take has only one, so it gets no line there (NaN: the plot leaves it out).
+Tensor linear_fill(const Tensor& input, const std::vector<FrameGap>& gaps) {
+  Tensor out = input;
+  const std::int64_t T = input.shape()[0], N = input.shape()[1];
+  for (const FrameGap& g : gaps) {
+    if (g.begin >= 1 && g.end < T) {
+      out = linear_gap_fill(out, g);
+      continue;
+    }
+    out = out.clone();
+    std::fill(out.data<float>() + g.begin * N, out.data<float>() + g.end * N, std::numeric_limits<float>::quiet_NaN());
+  }
+  return out;
+}
+
+void plot_fillings(const std::string& path, const InpaintArgs& a, const Take& take, const std::vector<FrameGap>& gaps,
+                   const std::vector<Tensor>& samples, const std::vector<std::string>& channels) {
+  const Tensor& input = take.model_view.clean;
+  const Tensor linear = linear_fill(input, gaps);
+  std::int64_t longest = 0;
+  for (const FrameGap& g : gaps) longest = std::max(longest, g.end - g.begin);
+  // The gaps with context either side, to see how the fill meets the kept frames.
+  const std::int64_t margin = std::max<std::int64_t>(25, longest / 2);
+  const std::int64_t lo = std::max<std::int64_t>(0, gaps.front().begin - margin);
+  const std::int64_t hi = std::min<std::int64_t>(input.shape()[0] - 1, gaps.back().end + margin);
+  std::vector<double> frames;
+  for (std::int64_t t = lo; t <= hi; ++t) frames.push_back(static_cast<double>(t));
+  svg::Figure fig;
+  fig.title = fmt::format("{}: mask {} filled by {}", a.in, a.mask, a.model);
+  std::vector<std::int64_t> shown;
+  for (const char* name : kPlotChannels)
+    if (const std::int64_t n = column_of(channels, name); n >= 0) shown.push_back(n);
+  for (std::int64_t n = 0; shown.empty() && n < std::min<std::int64_t>(3, static_cast<std::int64_t>(channels.size())); ++n)
+    shown.push_back(n);
+  for (const std::int64_t n : shown) {
+    svg::Panel& p = fig.panels.emplace_back();
+    p.y_label = channels[n];
+    p.x_label = "frame";
+    for (const FrameGap& g : gaps)
+      p.bands.push_back({static_cast<double>(g.begin), static_cast<double>(g.end - 1), fmt::format("{}:{}", g.begin, g.end)});
+    p.series.push_back({"input", frames, column(input, n, lo, hi), svg::LineStyle::dotted});
+    p.series.push_back({"linear", frames, column(linear, n, lo, hi), svg::LineStyle::dashed});
+    for (std::size_t k = 0; k < samples.size(); ++k)
+      p.series.push_back({fmt::format("sample {} (seed {})", k + 1, a.seed + k), frames, column(samples[k], n, lo, hi)});
+  }
+  svg::write_svg_file(path, svg::render_svg(fig));
+}
+
+}  // namespace
+
+std::string inpaint_sample_path(const std::string& out, std::int64_t k, std::int64_t samples) {
+  if (samples == 1) return out;
+  std::filesystem::path p(out);
+  p.replace_filename(fmt::format("{}_{}{}", p.stem().string(), k, p.extension().string()));
+  return p.string();
+}
+
+void add_inpaint_command(CLI::App& app, InpaintArgs& a) {
+  CLI::App* cmd = app.add_subcommand("inpaint", "Fill erased frames of a take with a chapter 6 inpainting GAN");
+  cmd->add_option("--model", a.model, "A model of `mograd train inpaint`")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--in", a.in, "The take: a dataset (.h5) or a CSV (Live Link Face or plain, as mograd import reads)")
+      ->required()->check(CLI::ExistingFile);
+  cmd->add_option("--seq", a.seq, "Sequence id of a dataset (default: its first)");
+  cmd->add_option("--mask", a.mask, "Frames to fill, a:b[,c:d...]: half-open ranges [a, b) of 0-based frames")->required();
+  cmd->add_option("--keyframes", a.keyframes, "Keyframes CSV (keyframes models): the take's columns and a frame (or time) column")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--noisy", a.noisy, "Noisy track CSV in the take's layout (noisy models; default: a dataset's own)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--visemes", a.visemes, "frame,viseme CSV, class 0..17 or name (viseme models; default: a dataset's own)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", a.out, "The filled take: .csv (the input's layout) or .h5")->required();
+  cmd->add_option("--samples", a.samples, "Fillings to draw, each from its own noise; N > 1 writes OUT_1 ... OUT_N")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)");
+  cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation");
+}
+
+int run_inpaint(const InpaintArgs& a) {
+  Generator gen;
+  const InpaintNetworks nets = load_inpaint_networks(a.model, gen);
+  const std::vector<std::string>& channels = nets.config.channels;
+  const Take take = read_take(a, channels);
+  const std::int64_t T = take.model_view.frames();
+  const std::vector<FrameGap> gaps = parse_frame_ranges(a.mask, T);
+  const Tensor guidance = read_inpaint_guidance(nets.config.guide, {a.keyframes, a.noisy, a.visemes}, take.model_view,
+                                                channels, a.model);
+  // The generator learned motion at 25 fps; it runs at any rate, but fills slower or faster motion then.
+  if (std::abs(take.sequence.fps - kInpaintFps) > 0.5)
+    fmt::print(stderr, "mograd: note: {} is at {:g} fps, the model was trained at {:g} fps\n", a.in, take.sequence.fps,
+               kInpaintFps);
+  std::int64_t erased = 0;
+  for (const FrameGap& g : gaps) erased += g.end - g.begin;
+  std::vector<Tensor> samples;
+  for (std::int64_t k = 1; k <= a.samples; ++k) {
+    samples.push_back(inpaint_take(*nets.gen, take.model_view.clean, gaps, guidance, a.seed + k - 1));
+    const std::string path = inpaint_sample_path(a.out, k, a.samples);
+    write_take(path, take, filled_take(take, samples.back(), gaps));
+    fmt::print("{}: {} of {} frames filled ({} guidance, seed {})\n", path, erased, T,
+               inpaint_guide_name(nets.config.guide), a.seed + k - 1);
+  }
+  if (!a.plot.empty()) {
+    plot_fillings(a.plot, a, take, gaps, samples, channels);
+    fmt::print("{}: plot of {} sample(s) against linear interpolation\n", a.plot, samples.size());
+  }
+  return 0;
+}
+
+}  // namespace mograd
