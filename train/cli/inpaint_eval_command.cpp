@@ -1,8 +1,10 @@
 #include "train/cli/inpaint_eval_command.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -13,7 +15,9 @@
 #include "tensor/ops_shape.h"
 #include "train/cli/json.h"
 #include "train/data/dataset_io.h"
+#include "train/eval/cleaner_eval.h"
 #include "train/eval/inpaint_eval.h"
+#include "train/models/cleaner_training.h"
 #include "train/models/inpaint_inputs.h"
 
 namespace mograd {
@@ -60,6 +64,8 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
   cmd->add_option("--group", a.group, "Score this sequence group (default speech; '' = all)");
   cmd->add_option("--gap", a.gap, "Frames erased per window, at 25 fps (default 75)")->check(CLI::PositiveNumber);
+  cmd->add_option("--cleaner", a.cleaner, "A ch. 4 cleaner (mograd train cleaner) scored on the same gaps from the noisy track")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--seed", a.seed, "Seed of the gap placement and the generator's noise (default 7)");
   cmd->add_flag("--json", a.json, "One JSON object per table row");
 }
@@ -96,12 +102,34 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   const Rig* r = rig ? &*rig : nullptr;
   auto score = [&](const std::vector<Tensor>& fills) { return score_gap_fills(test, cases, fills, frames, r, kInpaintFps); };
   const std::string guide = inpaint_guide_name(config.guide);
-  const std::vector<Row> rows{
+  std::vector<Row> rows{
       {"truth", "Real motion", NAN, score(truth)},
       {"linear", "Linear interpolation", NAN, score(linear)},
       {"cubic", "Cubic (Hermite) interpolation", NAN, score(cubic)},
       // The thesis's one gap-filling figure is the noisy-guided GAN's.
       {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(gan)}};
+
+  if (!a.cleaner.empty()) {
+    // The cleaner sees the whole noisy sequence; its output replaces the truth in each gap.
+    std::shared_ptr<Cleaner> cleaner = load_cleaner(a.cleaner, gen);
+    if (cleaner->config().channels != ds.channels) fail("{}: the cleaner's channels are not {}'s", a.cleaner, a.data);
+    std::vector<Tensor> cleaned;
+    for (const Sequence& s : test) {
+      if (!s.noisy.defined()) fail("{}: test sequence '{}' has no noisy track for the cleaner", a.data, s.id);
+      cleaned.push_back(cleaner_method(*cleaner, true)(s));
+    }
+    std::vector<Tensor> fills;
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      const GapCase& c = cases[i];
+      const Tensor source = cleaned[c.window.sequence].narrow_rows(c.window.start, c.window.start + frames);
+      const std::int64_t C = source.shape()[1];
+      Tensor fill = truth[i].clone();
+      std::copy(source.data<float>() + c.gap.begin * C, source.data<float>() + c.gap.end * C,
+                fill.data<float>() + c.gap.begin * C);
+      fills.push_back(std::move(fill));
+    }
+    rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, score(fills)});
+  }
 
   if (!a.json) {
     fmt::print("\nTable 6.2  Filling {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)\n", a.gap,
@@ -164,6 +192,10 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
                       fmt::format("{} % of {} cases (real motion {} %, cubic {} %)", number(100 * ours.bilabial_share(), 1),
                                   ours.bilabials, number(100 * real.bilabial_share(), 1),
                                   number(100 * cub.bilabial_share(), 1))});
+  if (config.guide == InpaintGuide::noisy && rows.size() > 4)
+    claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's (thesis 0.013 vs 0.012)",
+                      ours.mse <= 1.25 * rows[4].score.mse,
+                      fmt::format("GAN {} vs cleaner {} inside the gaps", number(ours.mse), number(rows[4].score.mse))});
   if (a.json) {
     for (const Claim& c : claims)
       fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)

@@ -2,7 +2,8 @@
 // `mograd eval inpaint`: chapter 6's gap filling of long occlusions on the test split, the
 // GAN against linear and cubic (Hermite) interpolation: MSE inside the gap, how close the
 // fill's velocity and acceleration come to real motion's, blink and lip-closure rates, the
-// share of bilabials that close the mouth, and the generator's time on a whole sequence;
+// share of bilabials that close the mouth, optionally the ch. 4 cleaner on the same gaps
+// (beside noisy guidance), and the generator's time on a whole sequence;
 // then the thesis's claims marked holds / does not hold.
 #include <CLI/CLI.hpp>
 #include <cstdint>
@@ -12,6 +13,7 @@ namespace mograd {
 
 struct InpaintEvalArgs {
   std::string model, data, group = "speech";
+  std::string cleaner;  // a ch. 4 cleaner scored on the same gaps (optional)
   std::int64_t gap = 75;  // frames at 25 fps: 3 s, the thesis's long occlusions
   std::uint64_t seed = 7;
   bool json = false;
