@@ -1,6 +1,7 @@
 // mograd inpaint's pieces: the --mask ranges and their errors, and a generator applied to a
 // whole take longer than its training window, whose kept frames stay the input's bits and
-// whose samples differ only inside the gaps.
+// whose samples differ only inside the gaps; guidance files read into the generator's
+// columns, and a file of another kind than the model's is an error.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -9,7 +10,10 @@
 
 #include "tensor/error.h"
 #include "tensor/random.h"
+#include "tests/support/test_support.h"
 #include "train/cli/inpaint_command.h"
+#include "train/cli/inpaint_guidance.h"
+#include "train/io/text_file.h"
 #include "train/models/inpaint_apply.h"
 
 namespace mograd {
@@ -110,6 +114,39 @@ TEST(InpaintGuidance, KeyframesAndVisemesBecomeTheGeneratorsColumns) {
   ASSERT_EQ(v.shape(), Shape({3, 18}));
   EXPECT_EQ(v.data<float>()[1 * 18 + 15], 1.0f);
   EXPECT_THROW(viseme_guidance({18}), Error);
+}
+
+class InpaintGuidanceFile : public test::TempDirTest {
+ protected:
+  Sequence take;
+  void SetUp() override {
+    test::TempDirTest::SetUp();
+    take.clean = Tensor::zeros({6, 2});
+    take.time = Tensor::from({0.0, 0.04, 0.08, 0.12, 0.16, 0.2}, {6}, Dtype::f64);
+  }
+};
+
+TEST_F(InpaintGuidanceFile, VisemeRowsHoldUntilTheNextAndTakeNamesOrIndices) {
+  write_text_atomically(path("v.csv"), "frame,viseme\n2,m+b+p\n4,17\n");
+  const Tensor v = read_inpaint_guidance(InpaintGuide::visemes, {.visemes = path("v.csv")}, take, {"a", "b"}, "m.h5");
+  ASSERT_EQ(v.shape(), Shape({6, 18}));
+  const int want[] = {0, 0, 15, 15, 17, 17};  // silence before the first row
+  for (int t = 0; t < 6; ++t) EXPECT_EQ(v.data<float>()[t * 18 + want[t]], 1.0f) << "frame " << t;
+}
+
+TEST_F(InpaintGuidanceFile, AFileOfAnotherKindThanTheModelsIsAnError) {
+  write_text_atomically(path("v.csv"), "frame,viseme\n0,sil\n");
+  try {
+    read_inpaint_guidance(InpaintGuide::noisy, {.visemes = path("v.csv")}, take, {"a", "b"}, "m.h5");
+    ADD_FAILURE() << "visemes given to a noisy model";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("m.h5 was trained with noisy guidance, so it reads --noisy"), std::string::npos)
+        << e.what();
+  }
+  write_text_atomically(path("bad.csv"), "frame,viseme\n3,sil\n2,sil\n");
+  EXPECT_THROW(read_inpaint_guidance(InpaintGuide::visemes, {.visemes = path("bad.csv")}, take, {"a", "b"}, "m.h5"),
+               Error);
+  EXPECT_THROW(read_inpaint_guidance(InpaintGuide::keyframes, {}, take, {"a", "b"}, "m.h5"), Error);
 }
 
 }  // namespace
