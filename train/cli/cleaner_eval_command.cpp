@@ -109,56 +109,8 @@ struct Claim {
   std::string detail;
 };
 
-}  // namespace
-
-void add_cleaner_eval_command(CLI::App& eval, CleanerEvalArgs& a) {
-  CLI::App* cmd = eval.add_subcommand("cleaner", "Tables 4.1/4.2, blinks, frame rates, drift and ablations of the ch. 4 cleaner");
-  cmd->add_option("--model", a.model, "The cleaner checkpoint (mograd train cleaner)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--group", a.group, "Score this sequence group when the data has it (default performance; '' = all)");
-  cmd->add_option("--ablation", a.ablations, "A checkpoint trained with --variant (repeat for each ablation)")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--drift-minutes", a.drift_minutes, "Length of the drift sequence (default 10; 0 = skip)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--plots", a.plots, "Write curves like Fig. 4.3-4.5 (SVG) into this directory");
-  cmd->add_flag("--no-baselines", a.no_baselines, "Leave out the FC and GBT baselines of Table 4.2");
-  cmd->add_flag("--retrain-baselines", a.retrain_baselines,
-                "Train FC and GBT again (default: reuse <model>.fc.h5 and <model>.gbt.json when present)");
-  cmd->add_flag("--json", a.json, "One JSON object per table row");
-}
-
-int run_cleaner_eval(const CleanerEvalArgs& a) {
-  const Dataset ds = read_dataset(a.data);
-  Generator gen(1);
-  std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);
-  if (model->config().channels != ds.channels)
-    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
-         model->config().num_channels(), a.data, ds.channels.size());
-  const std::vector<Sequence> test = cleaner_sequences(ds, "test", a.group);
-  if (test.empty()) fail("{}: no test sequences with a noisy track", a.data);
-  std::optional<Rig> rig;
-  if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
-  std::int64_t frames = 0;
-  for (const Sequence& s : test) frames += s.frames();
-
-  std::vector<CleanerMethod> methods = smoothing_methods();
-  std::optional<FcBaseline> fc;
-  std::optional<GbtBaseline> gbt;
-  if (!a.no_baselines) {
-    fc = trained_baseline<FcBaseline>(beside(a.model, ".fc.h5"), "FC", ds, a.group, a.retrain_baselines, FcOptions{});
-    gbt = trained_baseline<GbtBaseline>(beside(a.model, ".gbt.json"), "GBT", ds, a.group, a.retrain_baselines,
-                                        GbtOptions{});
-    methods.push_back({"gbt_clip", "GBT + Clip", "4.2", 0.0451, [&](const Sequence& s) { return clip_unit(gbt->clean(s)); }});
-    methods.push_back({"fc_clip", "FC + Clip", "4.2", 0.0462, [&](const Sequence& s) { return clip_unit(fc->clean(s)); }});
-  }
-  methods.push_back({"ours", "Ours", "4.1 4.2", 0.0140, cleaner_method(*model, false)});
-  methods.push_back({"ours_clip", "Ours + Clip", "4.2", 0.012, cleaner_method(*model, true)});
-  const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);
-  const std::string where = fmt::format("{} test sequences, {} frames", test.size(), frames);
-  print_method_table("4.1", "Comparison with exponential and Gaussian smoothing (MSE; " + where + ")", scores, a.json);
-  print_method_table("4.2", "Comparison with non-recurrent methods (MSE; " + where + ")", scores, a.json);
-
-  std::vector<Claim> claims;
+// The claims Tables 4.1/4.2 and the blink closures support.
+void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vector<Claim>& claims) {
   const MethodScore& ours = score_of(scores, "ours");
   const MethodScore& ours_clip = score_of(scores, "ours_clip");
   const MethodScore* best_baseline = nullptr;
@@ -174,7 +126,7 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
                                 number(best_baseline->mse))});
   claims.push_back({"ours + clip is not worse than ours", ours_clip.mse <= ours.mse,
                     fmt::format("{} vs {}", number(ours_clip.mse), number(ours.mse))});
-  if (rig)
+  if (has_rig)
     // "Regain their depth": more closed frames found than the best smoothing finds, and at
     // least half of them (a TPR of a few per cent above a smoothing's zero is no blink).
     claims.push_back({"blinks regain their depth (closure TPR above the best smoothing's, and >= 0.5)",
@@ -183,14 +135,17 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
                                   best_smoothing->method->name, number(best_smoothing->blinks.tpr(), 3),
                                   number(score_of(scores, "raw").blinks.tpr(), 3))});
 
-  // Error per frame rate: one model, the same content at 30, 60 and 120 fps.
-  const std::vector<RateScore> rates = score_frame_rates(*model, test, {30.0, 60.0, 120.0});
-  if (!a.json) fmt::print("\nError per frame rate (the highest-rate test sequences resampled; one model)\n  {:>5} {:>9} {:>9} {:>8}\n", "fps", "ours", "raw", "frames");
+}
+
+// Error per frame rate: one model, the same content at 30, 60 and 120 fps.
+void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool json, std::vector<Claim>& claims) {
+  const std::vector<RateScore> rates = score_frame_rates(model, test, {30.0, 60.0, 120.0});
+  if (!json) fmt::print("\nError per frame rate (the highest-rate test sequences resampled; one model)\n  {:>5} {:>9} {:>9} {:>8}\n", "fps", "ours", "raw", "frames");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
   for (const RateScore& r : rates) {
     lo = std::min(lo, r.mse);
     hi = std::max(hi, r.mse);
-    if (a.json)
+    if (json)
       fmt::print("{}\n", JsonLine().field("table", "fps").field("method", "ours").field("fps", r.fps).field("mse", r.mse)
                              .field("raw_mse", r.raw_mse).field("frames", static_cast<long long>(r.frames)).str());
     else
@@ -199,7 +154,11 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   claims.push_back({"error per frame rate differs by less than 25 %", hi / lo - 1.0 < 0.25,
                     fmt::format("spread {:.1f} %", 100.0 * (hi / lo - 1.0))});
 
-  // Drift on a long sequence, and the ablations (Fig. 4.7, 4.8).
+}
+
+// Drift on a long sequence, and the ablations (Fig. 4.7, 4.8).
+void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScore& ours, const Dataset& ds,
+                      const std::vector<Sequence>& test, Generator& gen, std::vector<Claim>& claims) {
   const bool synthetic_rig = ds.channels == standard_rig().channel_names();
   std::optional<Sequence> long_seq;
   if (a.drift_minutes > 0 && synthetic_rig) long_seq = drift_sequence(a.drift_minutes);
@@ -209,7 +168,7 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
     double mse, mae;
     DriftScore drift;
   };
-  std::vector<Row> rows{{cleaner_variant_name(model->config().variant), ours.mse, ours.mae, drift_of(*model)}};
+  std::vector<Row> rows{{cleaner_variant_name(model.config().variant), ours.mse, ours.mae, drift_of(model)}};
   for (const std::string& path : a.ablations) {
     std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
     if (m->config().channels != ds.channels) fail("{}: the model's channels are not {}'s", path, a.data);
@@ -245,13 +204,10 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
                                   number(nl), number(nn))});
   }
 
-  if (!a.plots.empty()) {
-    const std::vector<std::string> files = write_cleaner_plots(a.plots, test, *model, ds.channels);
-    if (!a.json)
-      for (const std::string& f : files) fmt::print("wrote {}\n", f);
-  }
+}
 
-  if (a.json) {
+void print_claims(const std::vector<Claim>& claims, bool json) {
+  if (json) {
     for (const Claim& c : claims)
       fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
                              .field("detail", c.detail).str());
@@ -259,6 +215,71 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
     fmt::print("\nThe thesis's claims on this data\n");
     for (const Claim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
   }
+}
+
+}  // namespace
+
+void add_cleaner_eval_command(CLI::App& eval, CleanerEvalArgs& a) {
+  CLI::App* cmd = eval.add_subcommand("cleaner", "Tables 4.1/4.2, blinks, frame rates, drift and ablations of the ch. 4 cleaner");
+  cmd->add_option("--model", a.model, "The cleaner checkpoint (mograd train cleaner)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--group", a.group, "Score this sequence group when the data has it (default performance; '' = all)");
+  cmd->add_option("--ablation", a.ablations, "A checkpoint trained with --variant (repeat for each ablation)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--drift-minutes", a.drift_minutes, "Length of the drift sequence in minutes (default 10; at least 2; 0 = skip)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--plots", a.plots, "Write curves like Fig. 4.3-4.5 (SVG) into this directory");
+  cmd->add_flag("--no-baselines", a.no_baselines, "Leave out the FC and GBT baselines of Table 4.2");
+  cmd->add_flag("--retrain-baselines", a.retrain_baselines,
+                "Train FC and GBT again (default: reuse <model>.fc.h5 and <model>.gbt.json when present)");
+  cmd->add_flag("--json", a.json, "One JSON object per table row");
+}
+
+int run_cleaner_eval(const CleanerEvalArgs& a) {
+  if (a.drift_minutes > 0 && a.drift_minutes < 2)
+    fail("--drift-minutes must be 0 (no drift test) or at least 2 (its first and last minutes are compared), got {}",
+         a.drift_minutes);
+  const Dataset ds = read_dataset(a.data);
+  Generator gen(1);
+  std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);
+  if (model->config().channels != ds.channels)
+    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
+         model->config().num_channels(), a.data, ds.channels.size());
+  const std::vector<Sequence> test = cleaner_sequences(ds, "test", a.group);
+  if (test.empty()) fail("{}: no test sequences with a noisy track", a.data);
+  std::optional<Rig> rig;
+  if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
+  std::int64_t frames = 0;
+  for (const Sequence& s : test) frames += s.frames();
+
+  std::vector<CleanerMethod> methods = smoothing_methods();
+  std::optional<FcBaseline> fc;
+  std::optional<GbtBaseline> gbt;
+  if (!a.no_baselines) {
+    fc = trained_baseline<FcBaseline>(beside(a.model, ".fc.h5"), "FC", ds, a.group, a.retrain_baselines, FcOptions{});
+    gbt = trained_baseline<GbtBaseline>(beside(a.model, ".gbt.json"), "GBT", ds, a.group, a.retrain_baselines,
+                                        GbtOptions{});
+    methods.push_back({"gbt_clip", "GBT + Clip", "4.2", 0.0451, [&](const Sequence& s) { return clip_unit(gbt->clean(s)); }});
+    methods.push_back({"fc_clip", "FC + Clip", "4.2", 0.0462, [&](const Sequence& s) { return clip_unit(fc->clean(s)); }});
+  }
+  methods.push_back({"ours", "Ours", "4.1 4.2", 0.0140, cleaner_method(*model, false)});
+  methods.push_back({"ours_clip", "Ours + Clip", "4.2", 0.012, cleaner_method(*model, true)});
+  const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);
+  const std::string where = fmt::format("{} test sequences, {} frames", test.size(), frames);
+  print_method_table("4.1", "Comparison with exponential and Gaussian smoothing (MSE; " + where + ")", scores, a.json);
+  print_method_table("4.2", "Comparison with non-recurrent methods (MSE; " + where + ")", scores, a.json);
+
+  std::vector<Claim> claims;
+  table_claims(scores, rig.has_value(), claims);
+  frame_rate_section(*model, test, a.json, claims);
+  ablation_section(a, *model, score_of(scores, "ours"), ds, test, gen, claims);
+  if (!a.plots.empty()) {
+    const std::vector<std::string> files = write_cleaner_plots(a.plots, test, *model, ds.channels);
+    if (!a.json)
+      for (const std::string& f : files) fmt::print("wrote {}\n", f);
+  }
+
+  print_claims(claims, a.json);
   return 0;
 }
 
