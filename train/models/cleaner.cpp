@@ -198,9 +198,11 @@ Cleaner::Output Cleaner::forward(const Tensor& noisy, const Tensor& dt) {
 
 Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt) {
   NoGradGuard no_grad;
-  const std::int64_t T = noisy.shape()[0], M = config_.num_channels();
+  const std::int64_t M = config_.num_channels();
   if (noisy.rank() != 2 || noisy.shape()[1] != M)
     fail("[cleaner] expected a [T, {}] sequence, got {}", M, noisy.shape().str());
+  const std::int64_t T = noisy.shape()[0];
+  if (!(dt.shape() == Shape({T}))) fail("[cleaner] expected one time step per frame, [{}], got {}", T, dt.shape().str());
   Tensor out = Tensor::empty({T, M});
   if (T == 0) return out;
   const Tensor dt32 = dt.to(Dtype::f32);
