@@ -1,6 +1,7 @@
 #include "train/loop/training_run.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -8,6 +9,7 @@
 #include <sstream>
 
 #include "tensor/error.h"
+#include "train/io/checkpoint_config.h"
 #include "train/io/text_file.h"
 
 namespace mograd {
@@ -18,16 +20,6 @@ std::string stem_of(const std::string& out) {
   if (out.size() > ext.size() && out.compare(out.size() - ext.size(), ext.size(), ext) == 0)
     return out.substr(0, out.size() - ext.size());
   return out;
-}
-
-double config_number(const Checkpoint& c, const std::string& key, const std::string& path) {
-  const auto it = c.config.find(key);
-  if (it == c.config.end()) fail("{}: config has no '{}': not a checkpoint mograd's training wrote", path, key);
-  try {
-    return std::stod(it->second);
-  } catch (const std::exception&) {
-    fail("{}: config '{}' is '{}', expected a number", path, key, it->second);
-  }
 }
 
 // The log rows of the epochs a resumed run keeps (epoch ≤ `epoch`), and its header.
@@ -66,9 +58,10 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
   if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
   resumed_ = load_checkpoint(last, model_);
   epoch_ = resumed_->epoch;
-  best_val_ = config_number(*resumed_, "run.best_val", last);
-  best_epoch_ = static_cast<std::int64_t>(config_number(*resumed_, "run.best_epoch", last));
-  seconds_before_ = config_number(*resumed_, "run.seconds", last);
+  // May be "inf": no epoch had a finite validation loss yet.
+  best_val_ = std::strtod(config_value(resumed_->config, "run.best_val", last).c_str(), nullptr);
+  best_epoch_ = static_cast<std::int64_t>(config_int(resumed_->config, "run.best_epoch", last, 0, resumed_->epoch));
+  seconds_before_ = config_real(resumed_->config, "run.seconds", last, 0.0, HUGE_VAL, "seconds >= 0");
   read_log(log_path(options_.out), epoch_, log_header_, log_rows_);
   progress_.line(fmt::format("resuming {} after epoch {} (best val_loss {:.6g} at epoch {})", last, epoch_, best_val_,
                              best_epoch_));

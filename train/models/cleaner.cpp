@@ -9,6 +9,7 @@
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
+#include "train/io/checkpoint_config.h"
 #include "train/models/derivatives.h"
 
 namespace mograd {
@@ -22,23 +23,6 @@ bool has_corrective(CleanerVariant v) { return v == CleanerVariant::full || v ==
 // Row n of a time-major [T, B, M] tensor as [B, M] (a view).
 Tensor frame_of(const Tensor& x, std::int64_t n) {
   return x.narrow_rows(n, n + 1).reshape({x.shape()[1], x.shape()[2]});
-}
-
-std::string config_value(const std::map<std::string, std::string>& config, const std::string& key,
-                         const std::string& path) {
-  const auto it = config.find(key);
-  if (it == config.end()) fail("{}: config has no '{}': not a cleaner checkpoint", path, key);
-  return it->second;
-}
-
-std::int64_t config_int(const std::map<std::string, std::string>& config, const std::string& key,
-                        const std::string& path, std::int64_t lo, std::int64_t hi) {
-  const std::string s = config_value(config, key, path);
-  char* end = nullptr;
-  const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < lo || v > hi)
-    fail("{}: config '{}' is '{}', expected an integer in [{}, {}]", path, key, s, lo, hi);
-  return v;
 }
 
 }  // namespace
@@ -72,23 +56,12 @@ void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
 
 CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
   CleanerConfig c;
-  const std::string names = config_value(config, "cleaner.channels", path);
-  for (std::size_t start = 0; start <= names.size();) {
-    const std::size_t comma = std::min(names.find(',', start), names.size());
-    if (comma == start) fail("{}: config 'cleaner.channels' has an empty channel name", path);
-    c.channels.push_back(names.substr(start, comma - start));
-    start = comma + 1;
-  }
+  c.channels = config_list(config, "cleaner.channels", path);
   c.layers = config_int(config, "cleaner.layers", path, 1, 64);
   c.hidden = config_int(config, "cleaner.hidden", path, 1, 1 << 16);
   c.order = config_int(config, "cleaner.order", path, 1, 8);
-  const std::string dropout = config_value(config, "cleaner.dropout", path);
-  c.dropout = std::atof(dropout.c_str());
-  if (!(c.dropout >= 0.0 && c.dropout < 1.0)) fail("{}: config 'cleaner.dropout' is '{}', expected [0, 1)", path, dropout);
-  const std::string tau = config_value(config, "cleaner.offset_decay_s", path);
-  c.offset_decay_s = std::atof(tau.c_str());
-  if (!(c.offset_decay_s > 0 && std::isfinite(c.offset_decay_s)))
-    fail("{}: config 'cleaner.offset_decay_s' is '{}', expected seconds > 0", path, tau);
+  c.dropout = config_real(config, "cleaner.dropout", path, 0.0, 1.0, "a probability in [0, 1)");
+  c.offset_decay_s = config_real(config, "cleaner.offset_decay_s", path, 1e-6, 1e6, "seconds > 0");
   try {
     c.variant = parse_cleaner_variant(config_value(config, "cleaner.variant", path));
   } catch (const Error& e) {

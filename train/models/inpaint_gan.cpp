@@ -7,6 +7,7 @@
 #include "autograd/ops.h"
 #include "tensor/error.h"
 #include "train/face/visemes.h"
+#include "train/io/checkpoint_config.h"
 
 namespace mograd {
 namespace {
@@ -15,49 +16,6 @@ constexpr const char* kGuideNames[] = {"none", "keyframes", "noisy", "visemes", 
 constexpr std::int64_t kControlDistances = 8;
 const Conv1dGeometry kCriticGeometry{.stride = 2, .padding = 1, .dilation = 1};
 constexpr std::int64_t kCriticKernel = 3;
-
-std::string config_value(const std::map<std::string, std::string>& config, const std::string& key,
-                         const std::string& path) {
-  const auto it = config.find(key);
-  if (it == config.end()) fail("{}: config has no '{}': not an inpainting checkpoint", path, key);
-  return it->second;
-}
-
-std::int64_t parse_int(const std::string& s, const std::string& key, const std::string& path, std::int64_t lo,
-                       std::int64_t hi) {
-  char* end = nullptr;
-  const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < lo || v > hi)
-    fail("{}: config '{}' is '{}', expected an integer in [{}, {}]", path, key, s, lo, hi);
-  return v;
-}
-
-std::int64_t config_int(const std::map<std::string, std::string>& config, const std::string& key,
-                        const std::string& path, std::int64_t lo, std::int64_t hi) {
-  return parse_int(config_value(config, key, path), key, path, lo, hi);
-}
-
-double config_real(const std::map<std::string, std::string>& config, const std::string& key, const std::string& path,
-                   double lo, double hi, const char* expected) {
-  const std::string s = config_value(config, key, path);
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || !std::isfinite(v) || v < lo || v >= hi)
-    fail("{}: config '{}' is '{}', expected {}", path, key, s, expected);
-  return v;
-}
-
-// "a,b,c" -> {a, b, c}; an empty item is an error naming the key.
-std::vector<std::string> split_list(const std::string& s, const std::string& key, const std::string& path) {
-  std::vector<std::string> out;
-  for (std::size_t start = 0; start <= s.size();) {
-    const std::size_t comma = std::min(s.find(',', start), s.size());
-    if (comma == start) fail("{}: config '{}' has an empty item in '{}'", path, key, s);
-    out.push_back(s.substr(start, comma - start));
-    start = comma + 1;
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -79,7 +37,7 @@ void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
 
 InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
   InpaintConfig c;
-  c.channels = split_list(config_value(config, "inpaint.channels", path), "inpaint.channels", path);
+  c.channels = config_list(config, "inpaint.channels", path);
   try {
     c.guide = parse_inpaint_guide(config_value(config, "inpaint.guide", path));
   } catch (const Error& e) {
@@ -91,12 +49,12 @@ InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>&
   c.dropout = config_real(config, "inpaint.dropout", path, 0.0, 1.0, "a probability in [0, 1)");
   c.distances = config_int(config, "inpaint.distances", path, 0, 1 << 16);
   const std::vector<std::string> critic =
-      split_list(config_value(config, "inpaint.critic_channels", path), "inpaint.critic_channels", path);
+      config_list(config, "inpaint.critic_channels", path);
   if (critic.size() != c.critic_channels.size())
     fail("{}: config 'inpaint.critic_channels' is '{}', expected {} channel counts", path,
          config_value(config, "inpaint.critic_channels", path), c.critic_channels.size());
   for (std::size_t i = 0; i < critic.size(); ++i)
-    c.critic_channels[i] = parse_int(critic[i], "inpaint.critic_channels", path, 1, 1 << 16);
+    c.critic_channels[i] = parse_config_int(critic[i], "inpaint.critic_channels", path, 1, 1 << 16);
   c.leaky_slope = config_real(config, "inpaint.leaky_slope", path, 0.0, 1.0, "a slope in [0, 1)");
   c.distance_scale = config_real(config, "inpaint.distance_scale", path, 1e-12, 1e12, "a scale > 0");
   return c;

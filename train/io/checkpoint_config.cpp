@@ -1,0 +1,53 @@
+#include "train/io/checkpoint_config.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "tensor/error.h"
+
+namespace mograd {
+
+const std::string& config_value(const ConfigMap& config, const std::string& key, const std::string& path) {
+  const auto it = config.find(key);
+  if (it == config.end()) fail("{}: config has no '{}' (not a checkpoint of this model)", path, key);
+  return it->second;
+}
+
+std::int64_t parse_config_int(const std::string& s, const std::string& key, const std::string& path, std::int64_t lo,
+                              std::int64_t hi) {
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || v < lo || v > hi)
+    fail("{}: config '{}' is '{}', expected an integer in [{}, {}]", path, key, s, lo, hi);
+  return v;
+}
+
+std::int64_t config_int(const ConfigMap& config, const std::string& key, const std::string& path, std::int64_t lo,
+                        std::int64_t hi) {
+  return parse_config_int(config_value(config, key, path), key, path, lo, hi);
+}
+
+double config_real(const ConfigMap& config, const std::string& key, const std::string& path, double lo, double hi,
+                   const char* expected) {
+  const std::string& s = config_value(config, key, path);
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !std::isfinite(v) || v < lo || v >= hi)
+    fail("{}: config '{}' is '{}', expected {}", path, key, s, expected);
+  return v;
+}
+
+std::vector<std::string> config_list(const ConfigMap& config, const std::string& key, const std::string& path) {
+  const std::string& s = config_value(config, key, path);
+  std::vector<std::string> out;
+  for (std::size_t start = 0; start <= s.size();) {
+    const std::size_t comma = std::min(s.find(',', start), s.size());
+    if (comma == start) fail("{}: config '{}' has an empty item in '{}'", path, key, s);
+    out.push_back(s.substr(start, comma - start));
+    start = comma + 1;
+  }
+  return out;
+}
+
+}  // namespace mograd

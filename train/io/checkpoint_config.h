@@ -1,0 +1,26 @@
+#pragma once
+// Reading a checkpoint's config (Checkpoint::config: one string per key) back into numbers
+// and lists, with errors that name the file, the key and what was expected.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace mograd {
+
+using ConfigMap = std::map<std::string, std::string>;
+
+// The entry, or "<path>: config has no '<key>'".
+const std::string& config_value(const ConfigMap& config, const std::string& key, const std::string& path);
+// An integer in [lo, hi]: the entry, or a cell of a list entry (`text`).
+std::int64_t parse_config_int(const std::string& text, const std::string& key, const std::string& path,
+                              std::int64_t lo, std::int64_t hi);
+std::int64_t config_int(const ConfigMap& config, const std::string& key, const std::string& path, std::int64_t lo,
+                        std::int64_t hi);
+// A finite number in [lo, hi); `expected` says what in the error ("a probability in [0, 1)").
+double config_real(const ConfigMap& config, const std::string& key, const std::string& path, double lo, double hi,
+                   const char* expected);
+// "a,b,c" → {a, b, c}; an empty item is an error naming the key.
+std::vector<std::string> config_list(const ConfigMap& config, const std::string& key, const std::string& path);
+
+}  // namespace mograd
