@@ -13,6 +13,7 @@
 #include "tensor/error.h"
 #include "tensor/parallel.h"
 #include "tensor/ops_shape.h"
+#include "train/cli/inpaint_eval_tables.h"
 #include "train/cli/json.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
@@ -23,28 +24,21 @@
 namespace mograd {
 namespace {
 
-std::string number(double v, int digits = 5) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
-
 struct Row {
   std::string method, label;
   double thesis_mse;  // NaN: the thesis gives no figure for this row
   GapScore score;
 };
 
-struct Claim {
-  std::string what;
-  bool holds;
-  std::string detail;
-};
-
-// Seconds for the generator to fill the middle third of `s` in one pass (the thesis's
-// "full-sequence CPU inference"), the best of three runs.
-double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequence& s, const Tensor& control_a) {
+// Seconds for the generator to fill `erased` of the whole sequence `s` in one pass (the
+// thesis's "full-sequence CPU inference"), the best of three runs.
+double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequence& s, FrameGap erased,
+                             const Tensor& control_a) {
   NoGradGuard no_grad;
   const std::int64_t T = s.frames();
   const Batch b = make_batch({s}, std::vector<Window>{{0, 0}}, T);
   Tensor mask = Tensor::zeros({1, T, 1});
-  for (std::int64_t t = T / 3; t < 2 * T / 3; ++t) mask.data<float>()[t] = 1.0f;
+  for (std::int64_t t = erased.begin; t < erased.end; ++t) mask.data<float>()[t] = 1.0f;
   Generator gen(1);
   const InpaintInputs in = make_inpaint_inputs(guide, b, mask, control_a, kInpaintFps, gen);
   double best = INFINITY;
@@ -54,6 +48,22 @@ double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequ
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   return best;
+}
+
+// Table 6.3's rows: each gap's fill (and its real motion) fitted channel by channel, and the
+// generator timed on the gap's whole sequence.
+std::vector<EffortRow> effort_rows(InpaintGenerator& g, InpaintGuide guide, const std::vector<Sequence>& test,
+                                   const std::vector<GapCase>& cases, const std::vector<Tensor>& fills,
+                                   const std::vector<Tensor>& truth, const Tensor& control_a) {
+  std::vector<EffortRow> rows;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const GapCase& c = cases[i];
+    const Sequence& s = test[c.window.sequence];
+    const FrameGap in_sequence{c.window.start + c.gap.begin, c.window.start + c.gap.end};
+    rows.push_back({s.id, in_sequence.begin, s.frames(), editing_effort(fills[i], c.gap),
+                    editing_effort(truth[i], c.gap), full_sequence_seconds(g, guide, s, in_sequence, control_a)});
+  }
+  return rows;
 }
 
 }  // namespace
@@ -66,6 +76,11 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
   cmd->add_option("--gap", a.gap, "Frames erased per window, at 25 fps (default 75)")->check(CLI::PositiveNumber);
   cmd->add_option("--cleaner", a.cleaner, "A ch. 4 cleaner (mograd train cleaner) scored on the same gaps from the noisy track")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--editing", a.editing,
+                  "Table 6.4: a ch. 5 model (mograd train regressor) beside a --guide controls GAN")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--holden", a.holden, "Table 6.4: a ch. 5 Holden baseline (mograd train regressor --baseline holden)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--seed", a.seed, "Seed of the gap placement and the generator's noise (default 7)");
   cmd->add_flag("--json", a.json, "One JSON object per table row");
 }
@@ -75,6 +90,10 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   Generator gen(a.seed);
   InpaintNetworks nets = load_inpaint_networks(a.model, gen);
   const InpaintConfig& config = nets.config;
+  const bool table_6_4 = !a.editing.empty() || !a.holden.empty();
+  if (table_6_4 && config.guide != InpaintGuide::controls)
+    fail("{}: Table 6.4 (--editing, --holden) needs a GAN trained with --guide controls, this one has {} guidance",
+         a.model, inpaint_guide_name(config.guide));
   if (config.channels != ds.channels)
     fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
          config.num_channels(), a.data, ds.channels.size());
@@ -155,55 +174,56 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
                              .field("bilabial_closed_share", s.bilabial_share())
                              .str());
     } else {
-      fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", row.label, number(row.thesis_mse, 3),
-                 number(s.mse), number(s.velocity.mean, 3), number(s.velocity.log_error, 3),
-                 number(s.acceleration.mean, 3), number(s.acceleration.log_error, 3), number(s.blinks_per_minute, 1),
-                 number(s.lip_closures_per_minute, 1),
+      fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", row.label, format_number(row.thesis_mse, 3),
+                 format_number(s.mse), format_number(s.velocity.mean, 3), format_number(s.velocity.log_error, 3),
+                 format_number(s.acceleration.mean, 3), format_number(s.acceleration.log_error, 3), format_number(s.blinks_per_minute, 1),
+                 format_number(s.lip_closures_per_minute, 1),
                  s.bilabials ? fmt::format("{:.0f}% of {}", 100 * s.bilabial_share(), s.bilabials) : "-");
     }
   }
 
-  const Sequence* longest = &test.front();
-  for (const Sequence& s : test)
-    if (s.frames() > longest->frames()) longest = &s;
-  const double seconds = full_sequence_seconds(*nets.gen, config.guide, *longest, control_a);
-  if (a.json)
-    fmt::print("{}\n", JsonLine().field("table", "6.3").field("method", "gan_" + guide).field("seconds", seconds)
-                           .field("frames", static_cast<long long>(longest->frames())).field("thesis_seconds", 0.13).str());
-  else
-    fmt::print("\nTable 6.3  Full-sequence CPU inference: {} s for {} frames ({} thread(s)); thesis 0.12-0.14 s\n",
-               number(seconds, 4), longest->frames(), num_threads());
+  print_effort_table("gan_" + guide, effort_rows(*nets.gen, config.guide, test, cases, gan, truth, control_a), a.json);
+  if (!a.json) fmt::print("  ({} thread(s))\n", num_threads());
+
+  std::optional<InpaintClaim> controls_claim;
+  if (table_6_4) {
+    std::vector<std::string> editing;
+    for (const std::string& path : {a.editing, a.holden})
+      if (!path.empty()) editing.push_back(path);
+    controls_claim = controls_table(*nets.gen, control_a, editing, test, ds, a.data, a.seed, a.json);
+  }
 
   // The claims: closer to real motion than both interpolations in velocity and in
   // acceleration (mean |log ratio| over channels), and bilabials closing the mouth.
   const GapScore &real = rows[0].score, &lin = rows[1].score, &cub = rows[2].score, &ours = rows[3].score;
-  std::vector<Claim> claims;
+  std::vector<InpaintClaim> claims;
   for (auto [what, pick] : {std::pair{"velocity", &GapScore::velocity}, std::pair{"acceleration", &GapScore::acceleration}}) {
     const double o = (ours.*pick).log_error, l = (lin.*pick).log_error, c = (cub.*pick).log_error;
     claims.push_back({fmt::format("the GAN's fills are closer to real motion's {} than both interpolations", what),
                       o < l && o < c,
-                      fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {} (ratios {} / {} / {})", number(o, 3),
-                                  number(l, 3), number(c, 3), number((ours.*pick).mean, 3), number((lin.*pick).mean, 3),
-                                  number((cub.*pick).mean, 3))});
+                      fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {} (ratios {} / {} / {})", format_number(o, 3),
+                                  format_number(l, 3), format_number(c, 3), format_number((ours.*pick).mean, 3), format_number((lin.*pick).mean, 3),
+                                  format_number((cub.*pick).mean, 3))});
   }
   if (config.guide == InpaintGuide::visemes)
     claims.push_back({"bilabial visemes inside the gap close the mouth in >= 80 % of cases",
                       ours.bilabials > 0 && ours.bilabial_share() >= 0.8,
-                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)", number(100 * ours.bilabial_share(), 1),
-                                  ours.bilabials, number(100 * real.bilabial_share(), 1),
-                                  number(100 * cub.bilabial_share(), 1))});
+                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)", format_number(100 * ours.bilabial_share(), 1),
+                                  ours.bilabials, format_number(100 * real.bilabial_share(), 1),
+                                  format_number(100 * cub.bilabial_share(), 1))});
   if (config.guide == InpaintGuide::noisy && rows.size() > 4)
     claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's (thesis 0.013 vs 0.012)",
                       ours.mse <= 1.25 * rows[4].score.mse,
-                      fmt::format("GAN {} vs cleaner {} inside the gaps", number(ours.mse), number(rows[4].score.mse))});
+                      fmt::format("GAN {} vs cleaner {} inside the gaps", format_number(ours.mse), format_number(rows[4].score.mse))});
+  if (controls_claim) claims.push_back(*controls_claim);
   if (a.json) {
-    for (const Claim& c : claims)
+    for (const InpaintClaim& c : claims)
       fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
                              .field("detail", c.detail).str());
   } else {
     fmt::print("\nThe thesis's claims on this data ({} guidance{})\n", guide,
                config.guide == InpaintGuide::visemes ? "" : "; the bilabial claim needs a --guide visemes model");
-    for (const Claim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
+    for (const InpaintClaim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
   }
   return 0;
 }

@@ -16,7 +16,9 @@ void add_counts(std::vector<ClosureCounts>& into, const std::vector<ClosureCount
   for (std::size_t i = 0; i < from.size(); ++i) into[i].add(from[i]);
 }
 
-void add_score(MethodScore& into, const MethodScore& from) {
+}  // namespace
+
+void add_method_score(MethodScore& into, const MethodScore& from) {
   if (into.sse.empty()) into.sse.assign(from.sse.size(), 0.0), into.values.assign(from.values.size(), 0);
   for (std::size_t g = 0; g < from.sse.size(); ++g) into.sse[g] += from.sse[g], into.values[g] += from.values[g];
   add_counts(into.mouth, from.mouth);
@@ -24,9 +26,8 @@ void add_score(MethodScore& into, const MethodScore& from) {
   for (const auto& [name, p] : from.robustness) into.robustness[name].add(p);
 }
 
-// The squared error of `predicted` against `truth` per group, and the closures.
-MethodScore score_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
-                       const std::vector<double>& thresholds) {
+MethodScore score_editing_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
+                               const std::vector<double>& thresholds) {
   MethodScore s;
   const std::int64_t T = truth.size(0), C = truth.size(1);
   const float* x = truth.data<float>();
@@ -44,8 +45,6 @@ MethodScore score_take(const EditingLayout& layout, const Tensor& truth, const T
   return s;
 }
 
-}  // namespace
-
 std::vector<double> closure_thresholds() {
   std::vector<double> t;
   for (int i = 1; i <= 24; ++i) t.push_back(0.025 * i);
@@ -61,7 +60,7 @@ void EditingReport::add(const EditingReport& o) {
   subjects.insert(subjects.end(), o.subjects.begin(), o.subjects.end());
   takes += o.takes;
   frames += o.frames;
-  for (const auto& [m, s] : o.methods) add_score(methods[m], s);
+  for (const auto& [m, s] : o.methods) add_method_score(methods[m], s);
 }
 
 EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes, std::uint64_t seed) {
@@ -80,7 +79,7 @@ EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const
       const EditingLayout& layout = system->layout();
       const Tensor controls = layout.measure(take.clean);
       for (EditingMethod m : system->methods()) {
-        MethodScore score = score_take(r.layout, take.clean, system->animate(controls, m), r.thresholds);
+        MethodScore score = score_editing_take(r.layout, take.clean, system->animate(controls, m), r.thresholds);
         // Every method sees the same edited controls: one generator per take and scenario.
         Generator gen(seed + static_cast<std::uint64_t>(r.takes));
         for (const Scenario& sc : robustness_scenarios()) {
@@ -88,7 +87,7 @@ EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const
           sc.apply(edited, layout, gen);
           score.robustness[sc.name] = check_plausibility(layout, system->animate(edited, m));
         }
-        add_score(r.methods[m], score);
+        add_method_score(r.methods[m], score);
       }
     }
   }

@@ -42,6 +42,12 @@ struct EditingReport {
   void add(const EditingReport& other);  // pooled over folds (same layout and thresholds)
 };
 
+// One take's share of a MethodScore: the squared error of `predicted` against `truth`
+// ([T, C] float32) per group of `layout`, and the closures at `thresholds`; and the pooling.
+MethodScore score_editing_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
+                               const std::vector<double>& thresholds);
+void add_method_score(MethodScore& into, const MethodScore& from);
+
 // Runs every method of `systems` (ours gives regressor and ours, a Holden model holden) on
 // `takes`. The systems must share the channel layout.
 EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes,
