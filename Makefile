@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build test demo bench clean
+.PHONY: deps configure build test demo bench bench-compare clean
 
 deps:
 	@scripts/install-deps
@@ -25,6 +25,15 @@ demo: build
 bench: build
 	@scripts/install-deps bench
 	@bench/compare_pytorch.py $(BUILD)/bench/mograd_bench
+
+# The three models' training steps and inferences beside their PyTorch twins, at 1 and 2
+# threads, against issue 8's targets and the GEMM peak; appends the table to bench/RESULTS.md.
+# About 10 minutes; `make bench-compare COMPARE_FLAGS=--quick` about 3.
+COMPARE_FLAGS ?=
+bench-compare: build
+	@scripts/install-deps bench
+	@bench/compare_models.py --mograd $(BUILD)/train/mograd $(COMPARE_FLAGS) \
+	  --command "make bench-compare$(if $(COMPARE_FLAGS), COMPARE_FLAGS='$(COMPARE_FLAGS)')"
 
 clean:
 	@rm -rf $(BUILD)

@@ -31,10 +31,10 @@ def median_seconds(step, repeats=15, min_time=0.05):
     return statistics.median(times)
 
 
-def lstm_step_fn():
-    B, T, I, H = 32, 64, 128, 128
-    lstm = torch.nn.LSTM(I, H, batch_first=True)
-    x = torch.randn(B, T, I, requires_grad=True)
+def lstm_step_fn(B=32, T=64, H=128):
+    """LSTM H -> H over [B, T, H]; returns the step, the frames it processes and the layer."""
+    lstm = torch.nn.LSTM(H, H, batch_first=True)
+    x = torch.randn(B, T, H, requires_grad=True)
     g = torch.randn(B, T, H)
 
     def step():
@@ -43,12 +43,12 @@ def lstm_step_fn():
         y, _ = lstm(x)
         y.backward(g)
 
-    return step, B * T
+    return step, B * T, lstm
 
 
-def conv1d_step_fn():
-    B, C, T, K = 32, 64, 200, 3
-    conv = torch.nn.Conv1d(C, C, K, padding=1)
+def conv1d_step_fn(B=32, T=200, C=64, K=3):
+    """Conv1d C -> C, kernel K, over [B, C, T]; returns the step, its frames and the layer."""
+    conv = torch.nn.Conv1d(C, C, K, padding=K // 2)
     x = torch.randn(B, C, T, requires_grad=True)
     g = torch.randn(B, C, T)
 
@@ -57,7 +57,7 @@ def conv1d_step_fn():
         x.grad = None
         conv(x).backward(g)
 
-    return step, B * T
+    return step, B * T, conv
 
 
 def main():
@@ -67,7 +67,7 @@ def main():
     for threads in (1, 2):
         torch.set_num_threads(threads)
         for name in wanted:
-            step, frames = layers[name]()
+            step, frames, _ = layers[name]()
             s = median_seconds(step)
             print(json.dumps({"layer": name, "threads": threads, "median_s": s, "frames_per_s": frames / s,
                               "torch": str(torch.__version__)}), flush=True)

@@ -1,12 +1,29 @@
 # `mograd bench` (included by CMakeLists.txt): every workload runs at a tiny size and prints
-# its JSON row; an unknown workload is a usage error.
+# its JSON row; sizes a workload does not take, and an unknown workload, are usage errors.
+set(bench_row_tail "\\\"median_s\\\": [0-9.e-]*, \\\"frames_per_s\\\": [0-9.e+]*, \\\"params\\\": [0-9]*, \\\"flops\\\": [0-9.e+]*, \\\"gflops_per_s\\\": [0-9.e+-]*")
 add_test(NAME cli.bench_json_rows COMMAND sh -c
   "set -e; M=$<TARGET_FILE:mograd>
-   for w in cleaner regressor autoencoder lstm conv1d; do
+   for w in cleaner regressor autoencoder inpaint lstm conv1d; do
      $M --threads 1 bench $w --batch 2 --frames 16 --repeats 2 --warmup 1 --json |
-       grep -q \"^{\\\"name\\\": \\\"$w\\\", \\\"threads\\\": 1, \\\"batch\\\": 2, \\\"frames\\\": 16, \\\"median_s\\\": [0-9.e-]*, \\\"frames_per_s\\\": [0-9.e+]*}$\"
+       grep -q \"^{\\\"name\\\": \\\"$w\\\", \\\"threads\\\": 1, \\\"batch\\\": 2, \\\"frames\\\": 16, ${bench_row_tail}\"
+   done
+   for w in edit-infer inpaint-infer gemm; do
+     $M bench $w --threads 1 --frames 16 --repeats 2 --warmup 1 --json |
+       grep -q \"^{\\\"name\\\": \\\"$w\\\", \\\"threads\\\": 1, \\\"batch\\\": 1, \\\"frames\\\": 16, ${bench_row_tail}\"
    done
    $M --threads 1 bench stream --repeats 2 --json | grep -q '\"name\": \"stream\", \"threads\": 1, \"batch\": 1, \"frames\": 1'
-   $M bench cleaner --batch 2 --frames 8 --repeats 1 | grep -q '^cleaner: batch 2, 8 frames, '")
+   $M bench cleaner --batch 2 --frames 8 --repeats 1 | grep -q '^cleaner: batch 2, 8 frames, 2 LSTM layers, '")
+# bench's own --threads and --layers reach the workload: the row says so, and a third layer
+# adds its 2·4H(H + H) + 2·4H weights to the cleaner's parameters (H = 128).
+add_test(NAME cli.bench_threads_and_layers COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>
+   $M --threads 2 bench lstm --threads 1 --batch 2 --frames 4 --repeats 1 --json | grep -q '\"threads\": 1,'
+   two=$($M bench cleaner --batch 2 --frames 4 --repeats 1 --json | sed 's/.*\"params\": \\([0-9]*\\).*/\\1/')
+   three=$($M bench cleaner --layers 3 --batch 2 --frames 4 --repeats 1 --json | sed 's/.*\"params\": \\([0-9]*\\).*/\\1/')
+   test $((three - two)) -eq 132096
+   $M bench cleaner --layers 3 --batch 2 --frames 4 --repeats 1 --json | grep -q '\"layers\": 3}$'")
 add_test(NAME cli.bench_unknown_workload COMMAND mograd bench nope)
-set_tests_properties(cli.bench_unknown_workload PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.bench_batch_on_stream COMMAND mograd bench stream --batch 4 --repeats 1)
+add_test(NAME cli.bench_layers_on_regressor COMMAND mograd bench regressor --layers 3 --repeats 1)
+set_tests_properties(cli.bench_unknown_workload cli.bench_batch_on_stream cli.bench_layers_on_regressor
+                     PROPERTIES WILL_FAIL TRUE)

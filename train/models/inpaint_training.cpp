@@ -70,9 +70,8 @@ struct Nets {
   InpaintGuide guide;
 };
 
-Var fill_of(Nets& n, const InpaintInputs& in) {
-  return n.gen.forward(Var(in.masked), Var(in.mask), Var(in.noise),
-                       in.constraint.defined() ? Var(in.constraint) : Var());
+Var fill_of(InpaintGenerator& g, const InpaintInputs& in) {
+  return g.forward(Var(in.masked), Var(in.mask), Var(in.noise), in.constraint.defined() ? Var(in.constraint) : Var());
 }
 
 // Mean |G − X_gt| over the erased frames of every validation window, masks from `seed`.
@@ -87,7 +86,7 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
     const Tensor mask = random_frame_mask(b.clean.shape()[0], frames, gen);
     const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.control_a, kInpaintFps, gen);
     const double erased = sum_all(mask).item();
-    sum += masked_l1_loss(fill_of(n, in), Var(b.clean), mask).value().item() * erased;
+    sum += masked_l1_loss(fill_of(n.gen, in), Var(b.clean), mask).value().item() * erased;
     count += erased;
   }
   n.gen.train();
@@ -95,6 +94,28 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
 }
 
 }  // namespace
+
+InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
+                                         const InpaintInputs& in, const Tensor& truth, const Tensor& distance_a,
+                                         const InpaintLossWeights& w, Generator& gen) {
+  const Critic critic = [&](const Var& y) { return d.forward(y); };
+  Var fill;
+  {
+    NoGradGuard no_grad;  // the D step does not train G
+    fill = fill_of(g, in);
+  }
+  InpaintIterationLosses l;
+  l.d = discriminator_loss(critic, fill, truth, in.mask, distance_a, w, gen);
+  opt_d.zero_grad();
+  backward(l.d.total);
+  opt_d.step();
+
+  l.g = generator_loss(critic, fill_of(g, in), truth, in.mask, distance_a, w);
+  opt_g.zero_grad();
+  backward(l.g.total);
+  opt_g.step();
+  return l;
+}
 
 InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   const Checkpoint c = load_checkpoint(path, kModel);
@@ -175,7 +196,6 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     gen.set_state(*c->rng);
   }
   Nets nets{g, d, distance_a, control_a, config.guide};
-  const Critic critic = [&](const Var& y) { return d.forward(y); };
   run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
                                   windows.size(), val_windows.size(), config.frames, inpaint_guide_name(config.guide),
                                   adversarial_form_name(options.loss.form)));
@@ -202,21 +222,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
       const Tensor mask = random_frame_mask(b.clean.shape()[0], config.frames, gen);
       const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, control_a, kInpaintFps, gen);
 
-      Var fill;
-      {
-        NoGradGuard no_grad;  // the D step does not train G
-        fill = fill_of(nets, in);
-      }
-      const DiscriminatorLoss ld = discriminator_loss(critic, fill, b.clean, mask, distance_a, options.loss, gen);
-      opt_d.zero_grad();
-      backward(ld.total);
-      opt_d.step();
-
-      const GeneratorLoss lg = generator_loss(critic, fill_of(nets, in), b.clean, mask, distance_a, options.loss);
-      opt_g.zero_grad();
-      backward(lg.total);
-      opt_g.step();
-
+      const auto [lg, ld] = inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, distance_a, options.loss, gen);
       const double total_g = lg.total.value().item(), total_d = ld.total.value().item();
       if (!std::isfinite(total_g) || !std::isfinite(total_d))
         fail("[train inpaint] epoch {} batch {}: L_G {} L_D {} (gp {}); the last good checkpoint is {}", run.epoch(),

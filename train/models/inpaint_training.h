@@ -17,9 +17,11 @@
 #include <string>
 #include <vector>
 
+#include "optim/adam.h"
 #include "train/data/sequence.h"
 #include "train/loop/training_run.h"
 #include "train/models/inpaint_gan.h"
+#include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_loss.h"
 
 namespace mograd {
@@ -52,6 +54,19 @@ struct InpaintTrainResult {
 // Trains on ds's train split (validating on val) and writes options.run.out.
 // `config.channels` must be ds.channels; ds needs a rig (the loss distances; the controls).
 InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options);
+
+// One training iteration on a batch, what train_inpaint runs per batch (and `mograd bench
+// inpaint` times): the D step (L_D on G's fill, computed without a graph, with the gradient
+// penalty; Adam on D), then the G step (L_G against the updated D; Adam on G). `truth` is
+// X_gt [B, T, N], `in` the generator's inputs under in.mask; the penalty's interpolation
+// weights are drawn from `gen`.
+struct InpaintIterationLosses {
+  GeneratorLoss g;
+  DiscriminatorLoss d;
+};
+InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
+                                         const InpaintInputs& in, const Tensor& truth, const Tensor& distance_a,
+                                         const InpaintLossWeights& w, Generator& gen);
 
 // The two networks of a checkpoint written by train_inpaint, rebuilt from the checkpoint's
 // config alone (InpaintConfig::read_from; the adversarial form and loss weights beside it),

@@ -1,0 +1,221 @@
+#!/usr/bin/python3
+"""`make bench-compare`: mograd beside PyTorch on the three models, in one run (issue 8).
+
+For each figure below and for 1 and 2 threads, runs `mograd bench <workload> --threads N
+--json` and its PyTorch twin (bench/pytorch_models.py, one process serving every request, so
+that `import torch` is paid once) with torch.set_num_threads(N), the two sides interleaved
+(the side that goes first alternates) and repeated over rounds; each figure is the median
+over rounds of each run's own median. PyTorch runs at its best as a careful user would: its
+command alone has OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE removed, and each figure takes
+PyTorch's best at or below mograd's thread count. The parameter counts of the two sides must
+be equal (the twins are the same models).
+
+Beside them, the machine's float32 GEMM peak (`mograd bench gemm`: Eigen as mograd calls it,
+and PyTorch's OpenBLAS), and for each training step its achieved GFLOP/s (FLOPs counted from
+the shapes, train/cli/bench_flops.h) as a share of the peak at that thread count.
+
+Prints the table and appends it to bench/RESULTS.md as a dated section (--no-write: print
+only). About 8–10 minutes; --quick takes one round of fewer repeats (~3 minutes).
+    bench/compare_models.py [--mograd build/train/mograd] [--quick] [--rounds R] [--no-write]
+"""
+import argparse
+import datetime
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+THREADS = (1, 2)
+GEMM_SIDE = 2048
+
+
+class Figure:
+    """One row pair (1 and 2 threads) of the table: a workload at given sizes, what the issue
+    requires of it, and how many timed repeats a run takes (each run lasts ~1–3 s)."""
+
+    def __init__(self, label, name, repeats, sizes=None, ratio=None, latency=None, training=False):
+        self.label, self.name, self.repeats, self.sizes = label, name, repeats, sizes or {}
+        self.ratio = ratio or {}  # threads -> the least mograd / PyTorch throughput ratio
+        self.latency = latency    # seconds: mograd's median must stay at or below it
+        self.training = training  # a training step: its GFLOP/s is read against the peak
+
+
+FIGURES = [
+    Figure("cleaner step, 3×128, B32 T64", "cleaner", 15, {"batch": 32, "frames": 64, "layers": 3},
+           ratio={1: 2.0, 2: 3.0}, training=True),
+    Figure("cleaner step, 3×128, B32 T200", "cleaner", 5, {"batch": 32, "frames": 200, "layers": 3}, training=True),
+    Figure("regressor step, B128 T64", "regressor", 15, {"batch": 128, "frames": 64}, ratio={1: 1.2, 2: 1.2},
+           training=True),
+    Figure("autoencoder step, B128 T64", "autoencoder", 15, {"batch": 128, "frames": 64}, ratio={1: 1.2, 2: 1.2},
+           training=True),
+    Figure("GAN iteration (D+GP, G), B32 T200", "inpaint", 5, {"batch": 32, "frames": 200, "layers": 2},
+           ratio={1: 1.5, 2: 1.5}, training=True),
+    Figure("LSTM 128→128 fwd+bwd, B32 T64", "lstm", 40, {"batch": 32, "frames": 64}, ratio={1: 1.5, 2: 1.5},
+           training=True),
+    Figure("Conv1D 128→128 k3 fwd+bwd, B32 T64", "conv1d", 60, {"batch": 32, "frames": 64}, ratio={1: 1.0, 2: 1.0},
+           training=True),
+    Figure("cleaner streaming, 1 frame, B1", "stream", 5, {"layers": 3}, latency=16e-6),
+    Figure("regressor+autoencoder, 202 frames", "edit-infer", 100, {"frames": 202}, latency=3e-3),
+    Figure("generator, 200 frames", "inpaint-infer", 60, {"frames": 200, "layers": 2}, latency=5e-3),
+]
+QUICK_REPEATS = 0.4  # --quick: this share of the repeats (at least 3), one round
+
+
+def mograd_run(binary, name, threads, repeats, sizes):
+    cmd = [binary, "bench", name, "--threads", str(threads), "--json", "--repeats", str(repeats)]
+    for k, v in sizes.items():
+        cmd += [f"--{k}", str(v)]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+class PyTorch:
+    """bench/pytorch_models.py --serve: one request a line in, one JSON result a line out."""
+
+    def __init__(self):
+        env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
+        self.proc = subprocess.Popen(["/usr/bin/python3", os.path.join(HERE, "pytorch_models.py"), "--serve"], env=env,
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=HERE)
+
+    def run(self, name, threads, repeats, sizes):
+        self.proc.stdin.write(json.dumps({"name": name, "threads": threads, "repeats": repeats, **sizes}) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            sys.exit(f"compare_models: pytorch_models.py stopped on {name} at {threads} threads")
+        return json.loads(line)
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def median_of(rows, key):
+    return statistics.median(r[key] for r in rows)
+
+
+def measure(binary, rounds, repeat_share):
+    """{(name, label, threads): {"mograd": [rows], "pytorch": [rows]}}, and the GEMM peaks."""
+    torch = PyTorch()
+    runs = {}
+    jobs = [(f, t) for f in FIGURES for t in THREADS]
+    jobs += [(Figure("GEMM", "gemm", 5, {"frames": GEMM_SIDE}), t) for t in THREADS]
+    for r in range(rounds):
+        for i, (f, t) in enumerate(jobs):
+            repeats = max(3, round(f.repeats * repeat_share))
+            slot = runs.setdefault((f.name, f.label, t), {"mograd": [], "pytorch": []})
+            sides = [("mograd", lambda: mograd_run(binary, f.name, t, repeats, f.sizes)),
+                     ("pytorch", lambda: torch.run(f.name, t, repeats, f.sizes))]
+            for side, run in (sides if (r + i) % 2 == 0 else sides[::-1]):
+                slot[side].append(run())
+            print(f"  round {r + 1}/{rounds}: {f.label:<38} {t} thread{'s' if t > 1 else ' '}  "
+                  f"mograd {slot['mograd'][-1]['frames_per_s']:>12,.0f}  pytorch {slot['pytorch'][-1]['frames_per_s']:>12,.0f} "
+                  "frames/s", file=sys.stderr, flush=True)
+    torch.close()
+    return runs
+
+
+def check_parity(runs):
+    for (name, label, t), slot in runs.items():
+        if name == "gemm":
+            continue
+        ours, theirs = slot["mograd"][0]["params"], slot["pytorch"][0]["params"]
+        if ours != theirs:
+            sys.exit(f"compare_models: {label}: mograd has {ours} parameters, the PyTorch twin {theirs}: not the same model")
+
+
+def table(runs):
+    """The table's lines, and whether every target held."""
+    peak = {t: median_of(runs[("gemm", "GEMM", t)]["mograd"], "gflops_per_s") for t in THREADS}
+    blas = {t: median_of(runs[("gemm", "GEMM", t)]["pytorch"], "frames_per_s") * 2.0 * GEMM_SIDE ** 2 * 1e-9
+            for t in THREADS}
+    version = next(iter(runs.values()))["pytorch"][0]["torch"]
+    lines = [f"mograd beside PyTorch {version}: frames/s (medians); ratio = mograd / PyTorch's best at or below "
+             "mograd's threads (its thread count in brackets)",
+             f"{'workload':<38} {'thr':>3} {'mograd':>11} {'PyTorch':>15} {'ratio':>6} {'mograd time':>12} "
+             f"{'target':>9} {'':>4} {'GFLOP/s':>8} {'% peak':>6}"]
+    passed = True
+    for f in FIGURES:
+        pytorch = {t: median_of(runs[(f.name, f.label, t)]["pytorch"], "frames_per_s") for t in THREADS}
+        for t in THREADS:
+            slot = runs[(f.name, f.label, t)]
+            fps, seconds = median_of(slot["mograd"], "frames_per_s"), median_of(slot["mograd"], "median_s")
+            best_t = max((u for u in THREADS if u <= t), key=lambda u: pytorch[u])
+            ratio = fps / pytorch[best_t]
+            target, verdict = "", ""
+            if t in f.ratio:
+                target, ok = f"≥ {f.ratio[t]:.1f}×", ratio >= f.ratio[t]
+            elif f.latency:
+                target, ok = f"≤ {f.latency * 1e3:.3g} ms" if f.latency >= 1e-4 else f"≤ {f.latency * 1e6:.3g} µs", \
+                    seconds <= f.latency
+            if target:
+                verdict = "PASS" if ok else "MISS"
+                passed &= ok
+            gflops = slot["mograd"][0]["flops"] / seconds * 1e-9
+            share = f"{100 * gflops / peak[t]:5.0f}%" if f.training else ""
+            time = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
+            lines.append(f"{f.label:<38} {t:>3} {fps:>11,.0f} {pytorch[best_t]:>11,.0f} [{best_t}] {ratio:>6.2f} "
+                         f"{time:>12} {target:>9} {verdict:>4} {gflops:>8.1f} {share:>6}")
+    for name, label in (("inpaint", "GAN iteration"), ("regressor", "regressor step")):
+        f = next(f for f in FIGURES if f.name == name)
+        fps = {t: median_of(runs[(name, f.label, t)]["mograd"], "frames_per_s") for t in THREADS}
+        scaling = fps[2] / fps[1]
+        passed &= scaling >= 1.6
+        lines.append(f"mograd 2 threads / 1 thread, {label}: {scaling:.2f}× (target ≥ 1.6×) "
+                     f"{'PASS' if scaling >= 1.6 else 'MISS'}")
+    lines.append(f"GEMM peak, float32 {GEMM_SIDE}³: mograd (Eigen) {peak[1]:.0f} GFLOP/s at 1 thread, "
+                 f"{peak[2]:.0f} at 2; PyTorch (OpenBLAS) {blas[1]:.0f} and {blas[2]:.0f}. "
+                 "% peak: mograd's GFLOP/s over Eigen's peak at the same threads")
+    return lines, passed
+
+
+def sh(*cmd):
+    return subprocess.run(cmd, capture_output=True, text=True).stdout.strip()
+
+
+def machine():
+    lscpu = dict(line.split(":", 1) for line in sh("lscpu").splitlines() if ":" in line)
+    return f"`{lscpu.get('Model name', '?').strip()}` (lscpu model name), {lscpu.get('CPU(s)', '?').strip()} cores"
+
+
+def load():
+    return sh("uptime").split("load average:")[-1].strip()
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--mograd", default="build/train/mograd", help="the mograd program (default build/train/mograd)")
+    p.add_argument("--quick", action="store_true", help="one round, fewer repeats (~3 minutes)")
+    p.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
+    p.add_argument("--no-write", action="store_true", help="print the table only, leave bench/RESULTS.md alone")
+    p.add_argument("--command", default=None, help="the command to record in RESULTS.md (default: this one)")
+    args = p.parse_args()
+    rounds, share = (1, QUICK_REPEATS) if args.quick else (args.rounds, 1.0)
+
+    started, load_before = datetime.datetime.now(datetime.timezone.utc), load()
+    runs = measure(args.mograd, rounds, share)
+    check_parity(runs)
+    lines, passed = table(runs)
+    load_after = load()
+    print("\n".join(lines))
+    print(f"\nload average (1, 5, 15 min) before: {load_before}; after: {load_after}")
+    if args.no_write:
+        return
+    command = args.command or " ".join(["bench/compare_models.py", *sys.argv[1:]])
+    commit = sh("git", "-C", HERE, "log", "-1", "--format=%h %s")
+    minutes = (datetime.datetime.now(datetime.timezone.utc) - started).total_seconds() / 60
+    section = [f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}` (commit {commit[:70]}…)\n" if len(commit) > 78 else
+               f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}` (commit {commit})\n",
+               f"Machine: {machine()}. {rounds} interleaved round{'s' if rounds > 1 else ''}, {minutes:.1f} minutes. "
+               f"Load average (1, 5, 15 min) before: {load_before}; after: {load_after} "
+               "(a load above ~0.3 means other jobs shared the 2 cores: the 2-thread figures suffer most).\n",
+               "```", *lines, "```"]
+    with open(os.path.join(HERE, "RESULTS.md"), "a") as out:
+        out.write("\n".join(section) + "\n")
+    print(f"\nappended to {os.path.join(HERE, 'RESULTS.md')}; every target held: {passed}")
+
+
+if __name__ == "__main__":
+    main()

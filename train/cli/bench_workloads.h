@@ -1,0 +1,49 @@
+#pragma once
+// The workloads `mograd bench` times (bench_command.h), each built once with the thesis's
+// shapes and untrained weights (the time does not depend on their values):
+//   cleaner        ch. 4 training step: forward through the loop, L_MSE + L_der + L_dis,
+//                  backward, clip, Adam (34 channels, `layers` × LSTM 128; batch 32, 64 frames)
+//   regressor      ch. 5 stage 1 step: U-Net 32/64/128 from the lower face's controls to its
+//                  blendshapes, MSE, backward, Adam (batch 128, 64 frames)
+//   autoencoder    ch. 5 stage 2 step: the frozen regressor (BatchNorm statistics updating),
+//                  then the U-Net autoencoder, MSE, backward, Adam (batch 128, 64 frames)
+//   inpaint        ch. 6 training iteration (inpaint_iteration): D step with the WGAN-GP
+//                  double-backward penalty, then G step (BiLSTM `layers` × 128; batch 32,
+//                  200 frames, no guidance, masks drawn as in training)
+//   lstm, conv1d   one LSTM 128 → 128, or Conv1D 128 → 128 k 3, forward + backward
+//                  (batch 32, 64 frames)
+//   stream         the cleaner live at batch 1 (CleanerStream); a repeat streams 1000 frames
+//   edit-infer     `mograd edit`'s networks: the three face groups' regressor + autoencoder
+//                  over one 202-frame take (EditingSystem::animate)
+//   inpaint-infer  `mograd inpaint`'s generator filling frames 50–150 of a 200-frame take
+//                  (inpaint_take)
+//   gemm           one float32 [n × n] · [n × n] product through mograd's matmul (Eigen),
+//                  n = --frames (default 1024): the machine's GEMM peak the others are read against
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tensor/random.h"
+
+namespace mograd {
+
+// The sizes a workload is built with; 0 = its default.
+struct WorkloadSize {
+  std::int64_t batch = 0, frames = 0, layers = 0;
+};
+
+struct Workload {
+  std::function<void()> step;  // one timed repeat
+  std::int64_t batch = 0, frames = 0, layers = 0;  // as built, defaults resolved (layers 0: none)
+  double frames_per_step = 0;  // frames one repeat processes
+  double units_per_step = 1;   // what median_s is per: 1 (a repeat) or, for stream, its frames
+  std::int64_t params = 0;     // parameters of the networks the step runs (trained or frozen)
+  double flops = 0;            // per unit of median_s (bench_flops.h)
+};
+
+const std::vector<std::string>& workload_names();
+// Throws a clear error for a size the workload does not take (--batch on stream, say).
+Workload make_workload(const std::string& name, const WorkloadSize& size, Generator& gen);
+
+}  // namespace mograd
