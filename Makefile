@@ -28,12 +28,13 @@ bench: build
 
 # The three models' training steps and inferences beside their PyTorch twins, at 1 and 2
 # threads, against issue 8's targets and the GEMM peak; appends the table to bench/RESULTS.md.
-# About 10 minutes; `make bench-compare COMPARE_FLAGS=--quick` about 3.
+# 5-10 minutes; `make bench-compare COMPARE_FLAGS=--quick` about 3. It needs the mograd program only.
 COMPARE_FLAGS ?=
-bench-compare: build
+bench-compare: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target mograd
 	@scripts/install-deps bench
 	@bench/compare_models.py --mograd $(BUILD)/train/mograd $(COMPARE_FLAGS) \
-	  --command "make bench-compare$(if $(COMPARE_FLAGS), COMPARE_FLAGS='$(COMPARE_FLAGS)')"
+	  --command "make bench-compare$(if $(filter-out build,$(BUILD)), BUILD=$(BUILD))$(if $(COMPARE_FLAGS), COMPARE_FLAGS='$(COMPARE_FLAGS)')"
 
 clean:
 	@rm -rf $(BUILD)

@@ -25,10 +25,12 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 THREADS = (1, 2)
-GEMM_SIDE = 2048
+GEMM_SIDE = 1024
+RUN_BUDGET_S = 4.0  # a run slower than this (a busy machine) gets fewer repeats in the next rounds
 
 
 class Figure:
@@ -101,15 +103,21 @@ def measure(binary, rounds, repeat_share):
     torch = PyTorch()
     runs = {}
     jobs = [(f, t) for f in FIGURES for t in THREADS]
-    jobs += [(Figure("GEMM", "gemm", 5, {"frames": GEMM_SIDE}), t) for t in THREADS]
+    jobs += [(Figure("GEMM", "gemm", 10, {"frames": GEMM_SIDE}), t) for t in THREADS]
+    repeats = {}  # (label, threads, side) -> repeats of the next run
     for r in range(rounds):
         for i, (f, t) in enumerate(jobs):
-            repeats = max(3, round(f.repeats * repeat_share))
             slot = runs.setdefault((f.name, f.label, t), {"mograd": [], "pytorch": []})
-            sides = [("mograd", lambda: mograd_run(binary, f.name, t, repeats, f.sizes)),
-                     ("pytorch", lambda: torch.run(f.name, t, repeats, f.sizes))]
+            sides = [("mograd", lambda n: mograd_run(binary, f.name, t, n, f.sizes)),
+                     ("pytorch", lambda n: torch.run(f.name, t, n, f.sizes))]
             for side, run in (sides if (r + i) % 2 == 0 else sides[::-1]):
-                slot[side].append(run())
+                key = (f.label, t, side)
+                n = repeats.setdefault(key, max(3, round(f.repeats * repeat_share)))
+                start = time.monotonic()
+                slot[side].append(run(n))
+                wall = time.monotonic() - start
+                if wall > RUN_BUDGET_S:
+                    repeats[key] = max(3, int(n * RUN_BUDGET_S / wall))
             print(f"  round {r + 1}/{rounds}: {f.label:<38} {t} thread{'s' if t > 1 else ' '}  "
                   f"mograd {slot['mograd'][-1]['frames_per_s']:>12,.0f}  pytorch {slot['pytorch'][-1]['frames_per_s']:>12,.0f} "
                   "frames/s", file=sys.stderr, flush=True)
@@ -155,9 +163,9 @@ def table(runs):
                 passed &= ok
             gflops = slot["mograd"][0]["flops"] / seconds * 1e-9
             share = f"{100 * gflops / peak[t]:5.0f}%" if f.training else ""
-            time = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
+            took = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
             lines.append(f"{f.label:<38} {t:>3} {fps:>11,.0f} {pytorch[best_t]:>11,.0f} [{best_t}] {ratio:>6.2f} "
-                         f"{time:>12} {target:>9} {verdict:>4} {gflops:>8.1f} {share:>6}")
+                         f"{took:>12} {target:>9} {verdict:>4} {gflops:>8.1f} {share:>6}")
     for name, label in (("inpaint", "GAN iteration"), ("regressor", "regressor step")):
         f = next(f for f in FIGURES if f.name == name)
         fps = {t: median_of(runs[(name, f.label, t)]["mograd"], "frames_per_s") for t in THREADS}
@@ -206,8 +214,8 @@ def main():
     command = args.command or " ".join(["bench/compare_models.py", *sys.argv[1:]])
     commit = sh("git", "-C", HERE, "log", "-1", "--format=%h %s")
     minutes = (datetime.datetime.now(datetime.timezone.utc) - started).total_seconds() / 60
-    section = [f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}` (commit {commit[:70]}…)\n" if len(commit) > 78 else
-               f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}` (commit {commit})\n",
+    commit = commit if len(commit) <= 80 else commit[:79] + "…"
+    section = [f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}` (commit {commit})\n",
                f"Machine: {machine()}. {rounds} interleaved round{'s' if rounds > 1 else ''}, {minutes:.1f} minutes. "
                f"Load average (1, 5, 15 min) before: {load_before}; after: {load_after} "
                "(a load above ~0.3 means other jobs shared the 2 cores: the 2-thread figures suffer most).\n",

@@ -14,9 +14,11 @@ namespace mograd {
 
 void add_bench_command(CLI::App& app, BenchArgs& a) {
   CLI::App* cmd = app.add_subcommand("bench", "Time one training step of a model (or a layer, an inference, a GEMM)");
-  std::string names;
-  for (const std::string& n : workload_names()) names += (names.empty() ? "" : ", ") + n;
-  cmd->add_option("what", a.what, names)->required()->check(CLI::IsMember(workload_names()));
+  cmd->add_option("what", a.what,
+                  "Training steps: cleaner, regressor, autoencoder, inpaint; layers: lstm, conv1d; inference: stream, "
+                  "edit-infer, inpaint-infer; the GEMM peak: gemm")
+      ->required()
+      ->check(CLI::IsMember(workload_names()));
   cmd->add_option("--batch", a.batch, "Batch size (default 32; regressor and autoencoder 128)")->check(CLI::PositiveNumber);
   cmd->add_option("--frames", a.frames,
                   "Frames per window (default 64; inpaint 200; edit-infer 202, inpaint-infer 200: the take; "
