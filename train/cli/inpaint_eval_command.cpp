@@ -174,9 +174,10 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
                              .field("bilabial_closed_share", s.bilabial_share())
                              .str());
     } else {
-      fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", row.label, format_number(row.thesis_mse, 3),
-                 format_number(s.mse), format_number(s.velocity.mean, 3), format_number(s.velocity.log_error, 3),
-                 format_number(s.acceleration.mean, 3), format_number(s.acceleration.log_error, 3), format_number(s.blinks_per_minute, 1),
+      fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", row.label,
+                 format_number(row.thesis_mse, 3), format_number(s.mse), format_number(s.velocity.mean, 3),
+                 format_number(s.velocity.log_error, 3), format_number(s.acceleration.mean, 3),
+                 format_number(s.acceleration.log_error, 3), format_number(s.blinks_per_minute, 1),
                  format_number(s.lip_closures_per_minute, 1),
                  s.bilabials ? fmt::format("{:.0f}% of {}", 100 * s.bilabial_share(), s.bilabials) : "-");
     }
@@ -201,20 +202,23 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     const double o = (ours.*pick).log_error, l = (lin.*pick).log_error, c = (cub.*pick).log_error;
     claims.push_back({fmt::format("the GAN's fills are closer to real motion's {} than both interpolations", what),
                       o < l && o < c,
-                      fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {} (ratios {} / {} / {})", format_number(o, 3),
-                                  format_number(l, 3), format_number(c, 3), format_number((ours.*pick).mean, 3), format_number((lin.*pick).mean, 3),
+                      fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {} (ratios {} / {} / {})",
+                                  format_number(o, 3), format_number(l, 3), format_number(c, 3),
+                                  format_number((ours.*pick).mean, 3), format_number((lin.*pick).mean, 3),
                                   format_number((cub.*pick).mean, 3))});
   }
   if (config.guide == InpaintGuide::visemes)
     claims.push_back({"bilabial visemes inside the gap close the mouth in >= 80 % of cases",
                       ours.bilabials > 0 && ours.bilabial_share() >= 0.8,
-                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)", format_number(100 * ours.bilabial_share(), 1),
-                                  ours.bilabials, format_number(100 * real.bilabial_share(), 1),
+                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)",
+                                  format_number(100 * ours.bilabial_share(), 1), ours.bilabials,
+                                  format_number(100 * real.bilabial_share(), 1),
                                   format_number(100 * cub.bilabial_share(), 1))});
   if (config.guide == InpaintGuide::noisy && rows.size() > 4)
     claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's (thesis 0.013 vs 0.012)",
                       ours.mse <= 1.25 * rows[4].score.mse,
-                      fmt::format("GAN {} vs cleaner {} inside the gaps", format_number(ours.mse), format_number(rows[4].score.mse))});
+                      fmt::format("GAN {} vs cleaner {} inside the gaps", format_number(ours.mse),
+                                  format_number(rows[4].score.mse))});
   if (controls_claim) claims.push_back(*controls_claim);
   if (a.json) {
     for (const InpaintClaim& c : claims)
@@ -223,7 +227,8 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   } else {
     fmt::print("\nThe thesis's claims on this data ({} guidance{})\n", guide,
                config.guide == InpaintGuide::visemes ? "" : "; the bilabial claim needs a --guide visemes model");
-    for (const InpaintClaim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
+    for (const InpaintClaim& c : claims)
+      fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
   }
   return 0;
 }

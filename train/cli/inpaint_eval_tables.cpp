@@ -1,9 +1,10 @@
 #include "train/cli/inpaint_eval_tables.h"
 
-#include <algorithm>
-#include <cmath>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "tensor/error.h"
@@ -27,7 +28,8 @@ JsonLine effort_json(const std::string& method, const std::string& sequence, con
   JsonLine l;
   l.field("table", "6.3").field("method", method).field("sequence", sequence);
   l.field("frames", static_cast<long long>(fill.frames)).field("channels", static_cast<long long>(fill.channels));
-  l.field("bezier_points", static_cast<long long>(fill.control_points)).field("points_per_channel", fill.points_per_channel());
+  l.field("bezier_points", static_cast<long long>(fill.control_points))
+      .field("points_per_channel", fill.points_per_channel());
   l.field("mean_error", fill.mean_error).field("max_error", fill.max_error).field("tolerance", kBezierTolerance);
   l.field("truth_bezier_points", static_cast<long long>(truth.control_points));
   return l;
@@ -40,12 +42,14 @@ std::unique_ptr<EditingSystem> load_unseen_editing_system(const std::string& pat
   const Checkpoint file = load_checkpoint(path, kRegressorModel);
   // An empty entry: trained with --holdout none.
   const bool none = config_value(file.config, "heldout", path).empty();
-  const std::vector<std::string> heldout = none ? std::vector<std::string>{} : config_list(file.config, "heldout", path);
+  const std::vector<std::string> heldout =
+      none ? std::vector<std::string>{} : config_list(file.config, "heldout", path);
   for (const Sequence& s : takes)
     if (std::find(heldout.begin(), heldout.end(), s.subject) == heldout.end())
-      fail("{}: trained on subject '{}' of {}'s test takes (it held out {}); Table 6.4 needs a model that held out "
-           "the test subjects (mograd train regressor --holdout)",
-           path, s.subject, data_path, heldout.empty() ? "none" : fmt::format("{}", fmt::join(heldout, ", ")));
+      fail(
+          "{}: trained on subject '{}' of {}'s test takes (it held out {}); Table 6.4 needs a model that held out "
+          "the test subjects (mograd train regressor --holdout)",
+          path, s.subject, data_path, heldout.empty() ? "none" : fmt::format("{}", fmt::join(heldout, ", ")));
   std::unique_ptr<EditingSystem> system = EditingSystem::from_checkpoint(file, path);
   if (system->layout().channels != ds.channels)
     fail("{}: the model's channels are not {}'s (same names in the same order)", path, data_path);
@@ -54,9 +58,7 @@ std::unique_ptr<EditingSystem> load_unseen_editing_system(const std::string& pat
 
 }  // namespace
 
-std::string format_number(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-";
-}
+std::string format_number(double v, int digits) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
 
 void print_effort_table(const std::string& method, const std::vector<EffortRow>& rows, bool json) {
   EditingEffort fill, truth;
@@ -95,11 +97,12 @@ void print_effort_table(const std::string& method, const std::vector<EffortRow>&
     return;
   }
   const std::int64_t channels = rows.empty() ? 0 : rows.front().fill.channels;
-  fmt::print("\nTable 6.3  Editing effort: cubic Bezier control points fitting each of the {} channels of the fill\n"
-             "  within {} (every frame), and the generator's CPU time on the whole sequence. Thesis: 19-116 frames,\n"
-             "  15-93 points, average error 0.010-0.012, inference 0.12-0.14 s. 'Manual' is the thesis's 12-30 s\n"
-             "  per keyframe (two animators timed) applied to our counts, not a measurement.\n",
-             channels, kBezierTolerance);
+  fmt::print(
+      "\nTable 6.3  Editing effort: cubic Bezier control points fitting each of the {} channels of the fill\n"
+      "  within {} (every frame), and the generator's CPU time on the whole sequence. Thesis: 19-116 frames,\n"
+      "  15-93 points, average error 0.010-0.012, inference 0.12-0.14 s. 'Manual' is the thesis's 12-30 s\n"
+      "  per keyframe (two animators timed) applied to our counts, not a measurement.\n",
+      channels, kBezierTolerance);
   fmt::print("  {:<24} {:>6} {:>7} {:>8} {:>9} {:>11} {:>15} {:>9}\n", "edit (sequence@frame)", "frames", "points",
              "/channel", "avg error", "real motion", "manual", "inference");
   for (const EffortRow& r : rows)
@@ -156,14 +159,18 @@ InpaintClaim print_controls_table(const ControlsComparison& c, bool json) {
                              .field("takes", static_cast<long long>(c.editing.takes))
                              .field("frames", static_cast<long long>(c.editing.frames))
                              .str());
-    fmt::print("{}\n", JsonLine().field("table", "6.4").field("method", "gan_controls_all_channels")
-                           .field("mse", c.gan_all_channels_mse).field("channels", static_cast<long long>(layout.channels.size()))
+    fmt::print("{}\n", JsonLine()
+                           .field("table", "6.4")
+                           .field("method", "gan_controls_all_channels")
+                           .field("mse", c.gan_all_channels_mse)
+                           .field("channels", static_cast<long long>(layout.channels.size()))
                            .str());
   } else {
-    fmt::print("\nTable 6.4  The whole take erased, rebuilt from the 8 control curves: MSE over the {} channels of\n"
-               "  ch. 5's lower-face and eyelid groups, every frame of {} takes ({} frames). The upper face's\n"
-               "  network reads brow distances the GAN does not get: apart, not in the MSE.\n",
-               c.compared_channels, c.editing.takes, c.editing.frames);
+    fmt::print(
+        "\nTable 6.4  The whole take erased, rebuilt from the 8 control curves: MSE over the {} channels of\n"
+        "  ch. 5's lower-face and eyelid groups, every frame of {} takes ({} frames). The upper face's\n"
+        "  network reads brow distances the GAN does not get: apart, not in the MSE.\n",
+        c.compared_channels, c.editing.takes, c.editing.frames);
     fmt::print("  {:<28} {:>7} {:>9} {:>11} {:>9} {:>11}\n", "method", "thesis", "MSE", "lower face", "eyelids",
                "upper face");
     for (const Line& l : lines)
@@ -183,9 +190,11 @@ InpaintClaim print_controls_table(const ControlsComparison& c, bool json) {
     best_other = std::min(best_other, c.mse(*l.score));
     others += fmt::format("{}{} {}", others.empty() ? "" : ", ", l.method, format_number(c.mse(*l.score)));
   }
-  return {"Table 6.4: the controls-guided GAN rebuilds the animation from the 8 controls with a lower MSE than "
-          "ch. 5 and Holden",
-          gan < best_other, fmt::format("GAN {} vs {} (thesis 0.014 vs holden 0.016, ours 0.018)", format_number(gan), others)};
+  return {
+      "Table 6.4: the controls-guided GAN rebuilds the animation from the 8 controls with a lower MSE than "
+      "ch. 5 and Holden",
+      gan < best_other,
+      fmt::format("GAN {} vs {} (thesis 0.014 vs holden 0.016, ours 0.018)", format_number(gan), others)};
 }
 
 }  // namespace

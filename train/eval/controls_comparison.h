@@ -18,8 +18,8 @@
 namespace mograd {
 
 struct ControlsComparison {
-  EditingReport editing;            // ch. 5's methods on the takes
-  MethodScore gan;                  // the GAN, per group of editing.layout
+  EditingReport editing;              // ch. 5's methods on the takes
+  MethodScore gan;                    // the GAN, per group of editing.layout
   std::vector<std::size_t> compared;  // indices into editing.layout.groups: lower face, eyelids
   double gan_all_channels_mse = 0;
   std::int64_t compared_channels = 0;
