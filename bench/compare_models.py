@@ -15,7 +15,7 @@ and PyTorch's OpenBLAS), and for each training step its achieved GFLOP/s (FLOPs 
 the shapes, train/cli/bench_flops.h) as a share of the peak at that thread count.
 
 Prints the table and appends it to bench/RESULTS.md as a dated section (--no-write: print
-only). About 8–10 minutes; --quick takes one round of fewer repeats (~3 minutes).
+only). About 6-8 minutes on a quiet machine; --quick takes one round of fewer repeats.
     bench/compare_models.py [--mograd build/train/mograd] [--quick] [--rounds R] [--no-write]
 """
 import argparse
@@ -30,12 +30,15 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 THREADS = (1, 2)
 GEMM_SIDE = 1024
-RUN_BUDGET_S = 4.0  # a run slower than this (a busy machine) gets fewer repeats in the next rounds
+# With several rounds, the first runs take 3 repeats, and each later run as many (up to the
+# figure's) as fit in this many seconds at the pace of its last run: ~6-8 minutes in all on a
+# quiet machine, and bounded (at 3 repeats) on a busy one.
+RUN_BUDGET_S = 3.0
 
 
 class Figure:
     """One row pair (1 and 2 threads) of the table: a workload at given sizes, what the issue
-    requires of it, and how many timed repeats a run takes (each run lasts ~1–3 s)."""
+    requires of it, and the most timed repeats a run takes."""
 
     def __init__(self, label, name, repeats, sizes=None, ratio=None, latency=None, training=False):
         self.label, self.name, self.repeats, self.sizes = label, name, repeats, sizes or {}
@@ -112,12 +115,10 @@ def measure(binary, rounds, repeat_share):
                      ("pytorch", lambda n: torch.run(f.name, t, n, f.sizes))]
             for side, run in (sides if (r + i) % 2 == 0 else sides[::-1]):
                 key = (f.label, t, side)
-                n = repeats.setdefault(key, max(3, round(f.repeats * repeat_share)))
+                n = repeats.setdefault(key, max(3, round(f.repeats * repeat_share)) if rounds == 1 else 3)
                 start = time.monotonic()
                 slot[side].append(run(n))
-                wall = time.monotonic() - start
-                if wall > RUN_BUDGET_S:
-                    repeats[key] = max(3, int(n * RUN_BUDGET_S / wall))
+                repeats[key] = min(f.repeats, max(3, int(n * RUN_BUDGET_S / (time.monotonic() - start))))
             print(f"  round {r + 1}/{rounds}: {f.label:<38} {t} thread{'s' if t > 1 else ' '}  "
                   f"mograd {slot['mograd'][-1]['frames_per_s']:>12,.0f}  pytorch {slot['pytorch'][-1]['frames_per_s']:>12,.0f} "
                   "frames/s", file=sys.stderr, flush=True)
