@@ -137,8 +137,9 @@ def check_parity(runs):
 
 def table(runs):
     """The table's lines, and whether every target held."""
-    peak = {t: median_of(runs[("gemm", "GEMM", t)]["mograd"], "gflops_per_s") for t in THREADS}
-    blas = {t: median_of(runs[("gemm", "GEMM", t)]["pytorch"], "frames_per_s") * 2.0 * GEMM_SIDE ** 2 * 1e-9
+    # A peak is a ceiling, which other jobs on the cores can only lower: the best of the rounds.
+    peak = {t: max(r["gflops_per_s"] for r in runs[("gemm", "GEMM", t)]["mograd"]) for t in THREADS}
+    blas = {t: max(r["frames_per_s"] for r in runs[("gemm", "GEMM", t)]["pytorch"]) * 2.0 * GEMM_SIDE ** 2 * 1e-9
             for t in THREADS}
     version = next(iter(runs.values()))["pytorch"][0]["torch"]
     lines = [f"mograd beside PyTorch {version}: frames/s (medians); ratio = mograd / PyTorch's best at or below "
@@ -174,7 +175,7 @@ def table(runs):
         passed &= scaling >= 1.6
         lines.append(f"mograd 2 threads / 1 thread, {label}: {scaling:.2f}× (target ≥ 1.6×) "
                      f"{'PASS' if scaling >= 1.6 else 'MISS'}")
-    lines.append(f"GEMM peak, float32 {GEMM_SIDE}³: mograd (Eigen) {peak[1]:.0f} GFLOP/s at 1 thread, "
+    lines.append(f"GEMM peak (best of the rounds), float32 {GEMM_SIDE}³: mograd (Eigen) {peak[1]:.0f} GFLOP/s at 1 thread, "
                  f"{peak[2]:.0f} at 2; PyTorch (OpenBLAS) {blas[1]:.0f} and {blas[2]:.0f}. "
                  "% peak: mograd's GFLOP/s over Eigen's peak at the same threads")
     return lines, passed
