@@ -6,6 +6,7 @@
 #include "autograd/node.h"
 #include "autograd/ops.h"
 #include "autograd/record.h"
+#include "tensor/ops_elementwise.h"
 
 namespace mograd {
 namespace {
@@ -89,7 +90,23 @@ void topological_order(const std::vector<Var>& roots, std::uint64_t epoch, std::
   }
 }
 
-void accumulate(Var& slot, Var g) { slot = slot.defined() ? add(slot, g) : std::move(g); }
+// Sums g into slot. In place when no graph is involved and nothing else can see the slot's
+// tensor (one Var handle, one owner of its buffer): a recurrent layer's weight gradient
+// collects one term per time step, and a fresh buffer per term cost an allocation and one
+// more pass over memory each time.
+void accumulate(Var& slot, Var g) {
+  if (!slot.defined()) {
+    slot = std::move(g);
+    return;
+  }
+  if (!slot.requires_grad() && !g.requires_grad() && slot.sole_handle() && slot.value().sole_owner() &&
+      slot.value().dtype() == g.value().dtype()) {
+    Tensor sum = slot.value();  // a second handle on the buffer, for the in-place kernel
+    add_(sum, g.value());
+    return;
+  }
+  slot = add(slot, g);
+}
 
 void check_grad_shape(const Node& node, std::size_t i, const Var& g, const Var& input) {
   if (!(g.shape() == input.shape()))

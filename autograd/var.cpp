@@ -3,6 +3,8 @@
 #include <vector>
 
 #include "autograd/node.h"
+#include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
 
 namespace mograd {
 namespace {
@@ -62,6 +64,14 @@ const Var& Var::grad() const { return impl_ ? impl_->grad : undefined_var(); }
 
 void Var::zero_grad() {
   if (impl_) impl_->grad = Var();
+}
+
+void Var::accumulate_grad(const Tensor& g) {
+  if (!is_leaf()) fail("[var] accumulate_grad on a Var that is not a leaf");
+  if (!(g.shape() == value().shape()) || g.dtype() != value().dtype())
+    fail("[var] accumulate_grad: a {} {} gradient for a {} {} leaf", dtype_name(g.dtype()), g.shape().str(),
+         dtype_name(dtype()), shape().str());
+  impl_->grad = impl_->grad.defined() ? Var(add(impl_->grad.value(), g)) : Var(g);
 }
 
 Var make_result(Tensor value, std::shared_ptr<Node> node) {

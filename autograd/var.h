@@ -38,12 +38,18 @@ class Var {
   // Gradient accumulated by backward() (undefined until then, or after zero_grad()).
   const Var& grad() const;
   void zero_grad();
+  // Leaves only: adds g (same shape and dtype as the value) into .grad(), as backward()
+  // would. How gradients computed on another leaf reach this one (a data-parallel
+  // replica's, train/loop/data_parallel.h).
+  void accumulate_grad(const Tensor& g);
 
   // The same value, cut from the graph.
   Var detach() const { return Var(value()); }
 
   VarImpl* impl() const { return impl_.get(); }
   bool same(const Var& other) const { return impl_ == other.impl_; }
+  // No other Var handle shares this one's identity.
+  bool sole_handle() const { return impl_ && impl_.use_count() == 1; }
 
  private:
   friend class Node;

@@ -167,12 +167,22 @@ inline void dot_tile(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const
   Pk acc[R][NC];
   for (int r = 0; r < R; ++r)
     for (int c = 0; c < NC; ++c) acc[r][c] = ei::pset1<Pk>(T(0));
-  for (std::int64_t k = 0; k < K; k += L) {
-    const std::int64_t m = std::min<std::int64_t>(L, K - k);
+  // Whole packets first, the zero-padded tail once after: with the tail's branch inside
+  // the loop the compiler kept the accumulators on the stack (measured: 3× slower).
+  std::int64_t k = 0;
+  for (; k + L <= K; k += L) {
     Pk w[NC];
-    for (int c = 0; c < NC; ++c) w[c] = K_::load(W + c * ldw + k, m);
+    for (int c = 0; c < NC; ++c) w[c] = ei::ploadu<Pk>(W + c * ldw + k);
     for (int r = 0; r < R; ++r) {
-      const Pk a = K_::load(A + r * lda + k, m);
+      const Pk a = ei::ploadu<Pk>(A + r * lda + k);
+      for (int c = 0; c < NC; ++c) acc[r][c] = ei::pmadd(a, w[c], acc[r][c]);
+    }
+  }
+  if (k < K) {
+    Pk w[NC];
+    for (int c = 0; c < NC; ++c) w[c] = K_::load(W + c * ldw + k, K - k);
+    for (int r = 0; r < R; ++r) {
+      const Pk a = K_::load(A + r * lda + k, K - k);
       for (int c = 0; c < NC; ++c) acc[r][c] = ei::pmadd(a, w[c], acc[r][c]);
     }
   }

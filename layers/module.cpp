@@ -120,4 +120,35 @@ void Module::load_state_dict(const StateDict& state) {
   for (auto& [name, t] : mine) t.copy_from(state.at(name));
 }
 
+void Module::alias_state_of(const Module& source) {
+  const auto check = [&](const std::string& name, const Tensor& mine, const Tensor& theirs) {
+    if (!(mine.shape() == theirs.shape()) || mine.dtype() != theirs.dtype())
+      fail("[module] alias_state_of: '{}' is {} {} here and {} {} in the source", name, dtype_name(mine.dtype()),
+           mine.shape().str(), dtype_name(theirs.dtype()), theirs.shape().str());
+  };
+  if (params_.size() != source.params_.size() || buffers_.size() != source.buffers_.size() ||
+      children_.size() != source.children_.size())
+    fail("[module] alias_state_of: {} and {} do not have the same entries", describe(), source.describe());
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    auto& [name, p] = params_[i];
+    const auto& [source_name, q] = source.params_[i];
+    if (name != source_name) fail("[module] alias_state_of: parameter '{}' here, '{}' in the source", name, source_name);
+    check(name, p.value(), q.value());
+    p.impl()->value = q.value();
+  }
+  for (std::size_t i = 0; i < buffers_.size(); ++i) {
+    auto& [name, b] = buffers_[i];
+    const auto& [source_name, q] = source.buffers_[i];
+    if (name != source_name) fail("[module] alias_state_of: buffer '{}' here, '{}' in the source", name, source_name);
+    check(name, b, q);
+    b = q;
+  }
+  for (std::size_t i = 0; i < children_.size(); ++i) {
+    if (children_[i].first != source.children_[i].first)
+      fail("[module] alias_state_of: sub-module '{}' here, '{}' in the source", children_[i].first,
+           source.children_[i].first);
+    children_[i].second->alias_state_of(*source.children_[i].second);
+  }
+}
+
 }  // namespace mograd

@@ -53,6 +53,11 @@ class Module {
   // Copies every entry into this module's tensors. Every name must exist on both sides with
   // the same shape and dtype; the first mismatch is reported, and nothing is copied then.
   void load_state_dict(const StateDict& state);
+  // Makes every parameter value and buffer of this module share the storage of `source`'s
+  // entry of the same name (the two trees must match in names, shapes and dtypes). The
+  // parameters stay leaves of their own, with their own gradients: this module becomes a
+  // replica that sees every update of `source` and records graphs independently of it.
+  void alias_state_of(const Module& source);
 
  protected:
   // The references stay valid for the module's lifetime.

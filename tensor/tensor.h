@@ -67,6 +67,9 @@ class Tensor {
   double at(std::initializer_list<std::int64_t> index) const;  // one element, as double
   std::vector<double> to_vector() const;              // all elements, as double
   bool shares_storage(const Tensor& other) const { return storage_ == other.storage_; }
+  // No other tensor (copy or view) refers to this one's buffer: writing it in place
+  // changes nothing anyone else can read.
+  bool sole_owner() const { return storage_ && storage_.use_count() == 1; }
   std::string str() const;  // "Tensor[2, 3] float32 {...}"
 
  private:

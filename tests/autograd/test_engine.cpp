@@ -33,6 +33,36 @@ TEST(Backward, AccumulatesAcrossCallsUntilZeroGrad) {
   EXPECT_DOUBLE_EQ(x.grad().value().item(), 4.0);
 }
 
+// Gradients are summed in place where no one else can see the buffer; a gradient someone
+// kept a handle on, or a tensor shared by two gradients, must not change under them.
+TEST(Backward, AccumulatingNeverChangesATensorSomeoneElseHolds) {
+  Var x = leaf({1.0, 2.0}, {2});
+  backward(sum(x * 3.0));
+  const Var kept = x.grad();
+  const Tensor kept_value = kept.value();
+  backward(sum(x * 2.0));
+  EXPECT_EQ(kept_value.to_vector(), (std::vector<double>{3.0, 3.0}));
+  EXPECT_EQ(x.grad().value().to_vector(), (std::vector<double>{5.0, 5.0}));
+
+  Var a = leaf({1.0}, {1}), b = leaf({1.0}, {1});
+  Var y = sum(a + b);  // add's backward hands both inputs the same incoming gradient
+  backward(y * 1.0, Var(), {.retain_graph = true});
+  backward(y * 4.0);
+  EXPECT_DOUBLE_EQ(a.grad().value().item(), 5.0);
+  EXPECT_DOUBLE_EQ(b.grad().value().item(), 5.0);
+}
+
+TEST(AccumulateGrad, AddsIntoALeafAndChecksTheShape) {
+  Var x = leaf({1.0, 2.0}, {2});
+  x.accumulate_grad(Tensor::from({0.5, 0.25}, {2}, Dtype::f64));
+  x.accumulate_grad(Tensor::from({0.5, 0.25}, {2}, Dtype::f64));
+  EXPECT_EQ(x.grad().value().to_vector(), (std::vector<double>{1.0, 0.5}));
+  EXPECT_NE(error_of([&] { x.accumulate_grad(Tensor::from({1.0}, {1}, Dtype::f64)); }).find("[var] accumulate_grad"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { (x * 2.0).accumulate_grad(Tensor::from({1.0, 1.0}, {2}, Dtype::f64)); }).find("not a leaf"),
+            std::string::npos);
+}
+
 TEST(Backward, BroadcastGradientsSumBackToTheOperandShape) {
   Var a = leaf({1, 2, 3, 4, 5, 6}, {2, 3});
   Var b = leaf({10, 20, 30}, {3});

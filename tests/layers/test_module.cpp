@@ -78,6 +78,28 @@ TEST(Module, StateDictRoundTripsAndRejectsMismatches) {
   EXPECT_NE(error_of([&] { b.load_state_dict(missing); }).find("second.weight"), std::string::npos);
 }
 
+TEST(Module, AliasedReplicaSharesTheStateButKeepsItsOwnGradients) {
+  Generator g1(1), g2(2);
+  TwoLayer model(g1), replica(g2);
+  replica.alias_state_of(model);
+  EXPECT_TRUE(replica.first->weight().value().shares_storage(model.first->weight().value()));
+  EXPECT_TRUE(replica.counter.shares_storage(model.counter));
+  fill_(model.counter, 3.0);  // an update of the model (an optimizer step) is seen by the replica
+  EXPECT_EQ(replica.counter.item(), 3.0);
+
+  Var x(rand_normal({5, 3}, 0, 1, g1));
+  backward(sum(replica.forward(x)));
+  EXPECT_TRUE(replica.first->weight().grad().defined());
+  EXPECT_FALSE(model.first->weight().grad().defined());
+  backward(sum(model.forward(x)));
+  EXPECT_EQ(model.first->weight().grad().value().to_vector(), replica.first->weight().grad().value().to_vector());
+
+  Linear other(3, 4, g1);
+  EXPECT_NE(error_of([&] { other.alias_state_of(*model.second); }).find("alias_state_of"), std::string::npos);
+  Linear narrow(3, 5, g1);
+  EXPECT_NE(error_of([&] { narrow.alias_state_of(*model.first); }).find("weight"), std::string::npos);
+}
+
 TEST(Linear, InitialisesLikePyTorch) {
   Generator g(3);
   Linear big(400, 300, g);

@@ -15,7 +15,8 @@
 #include "tensor/ops_shape.h"
 #include "train/cli/bench_flops.h"
 #include "train/face/rig.h"
-#include "train/models/cleaner_loss.h"
+#include "train/models/cleaner_step.h"
+#include "train/models/cleaner_training.h"
 #include "train/models/cleaner_stream.h"
 #include "train/models/editing_system.h"
 #include "train/models/inpaint_apply.h"
@@ -54,10 +55,12 @@ Workload cleaner_step(std::int64_t B, std::int64_t T, std::int64_t layers, Gener
   const Tensor dt = Tensor::full({T, B, 1}, 1.0 / 60.0);
   const Tensor a = loss_distances(rig);
   model->train();
-  return {.step = [=] {
-            const CleanerLoss loss = cleaner_loss(model->forward(noisy, dt), clean, noisy, dt, a, 1, {});
+  // What `mograd train cleaner` runs: the batch in the training's default chunks.
+  auto step = std::make_shared<CleanerStep>(*model, CleanerTrainOptions{}.chunks);
+  auto dropout = std::make_shared<Generator>(gen.next_u64());
+  return {.step = [model, opt, step, dropout, clean, noisy, dt, a] {  // the step refers to the model: keep both alive
             opt->zero_grad();
-            backward(loss.total);
+            step->backward(clean, noisy, dt, a, {}, *dropout);
             clip_grad_norm(opt->parameters(), 1.0);
             opt->step();
           },

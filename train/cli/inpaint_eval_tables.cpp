@@ -126,7 +126,7 @@ InpaintClaim print_controls_table(const ControlsComparison& c, bool json) {
   struct Line {
     std::string method, label;
     double thesis;
-    const MethodScore* score;
+    const EditingScore* score;
   };
   std::vector<Line> lines;
   const auto& methods = c.editing.methods;
@@ -140,7 +140,7 @@ InpaintClaim print_controls_table(const ControlsComparison& c, bool json) {
   lines.push_back({"gan_controls", "GAN, controls guidance", 0.014, &c.gan});
 
   const EditingLayout& layout = c.editing.layout;
-  auto group_mse = [&](const MethodScore& s, FaceGroup g) -> double {
+  auto group_mse = [&](const EditingScore& s, FaceGroup g) -> double {
     for (std::size_t i = 0; i < layout.groups.size(); ++i)
       if (layout.groups[i].group == g) return s.mse(i);
     return NAN;

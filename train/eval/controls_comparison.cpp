@@ -8,7 +8,7 @@
 
 namespace mograd {
 
-double ControlsComparison::mse(const MethodScore& score) const {
+double ControlsComparison::mse(const EditingScore& score) const {
   double sse = 0, values = 0;
   for (std::size_t g : compared) sse += score.sse.at(g), values += static_cast<double>(score.values.at(g));
   return values > 0 ? sse / values : NAN;

@@ -19,13 +19,13 @@ namespace mograd {
 
 struct ControlsComparison {
   EditingReport editing;              // ch. 5's methods on the takes
-  MethodScore gan;                    // the GAN, per group of editing.layout
+  EditingScore gan;                    // the GAN, per group of editing.layout
   std::vector<std::size_t> compared;  // indices into editing.layout.groups: lower face, eyelids
   double gan_all_channels_mse = 0;
   std::int64_t compared_channels = 0;
 
   // MSE over the compared groups' channels, all frames, pooled over the takes.
-  double mse(const MethodScore& score) const;
+  double mse(const EditingScore& score) const;
 };
 
 // `generator` (trained with controls guidance) and `systems` (ch. 5 models sharing one

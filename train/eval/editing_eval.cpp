@@ -18,7 +18,7 @@ void add_counts(std::vector<ClosureCounts>& into, const std::vector<ClosureCount
 
 }  // namespace
 
-void add_method_score(MethodScore& into, const MethodScore& from) {
+void add_method_score(EditingScore& into, const EditingScore& from) {
   if (into.sse.empty()) into.sse.assign(from.sse.size(), 0.0), into.values.assign(from.values.size(), 0);
   for (std::size_t g = 0; g < from.sse.size(); ++g) into.sse[g] += from.sse[g], into.values[g] += from.values[g];
   add_counts(into.mouth, from.mouth);
@@ -26,9 +26,9 @@ void add_method_score(MethodScore& into, const MethodScore& from) {
   for (const auto& [name, p] : from.robustness) into.robustness[name].add(p);
 }
 
-MethodScore score_editing_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
+EditingScore score_editing_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
                                const std::vector<double>& thresholds) {
-  MethodScore s;
+  EditingScore s;
   const std::int64_t T = truth.size(0), C = truth.size(1);
   const float* x = truth.data<float>();
   const float* y = predicted.data<float>();
@@ -51,7 +51,7 @@ std::vector<double> closure_thresholds() {
   return t;
 }
 
-double MethodScore::mse(std::size_t group) const {
+double EditingScore::mse(std::size_t group) const {
   return values.at(group) ? sse.at(group) / static_cast<double>(values.at(group)) : NAN;
 }
 
@@ -79,7 +79,7 @@ EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const
       const EditingLayout& layout = system->layout();
       const Tensor controls = layout.measure(take.clean);
       for (EditingMethod m : system->methods()) {
-        MethodScore score = score_editing_take(r.layout, take.clean, system->animate(controls, m), r.thresholds);
+        EditingScore score = score_editing_take(r.layout, take.clean, system->animate(controls, m), r.thresholds);
         // Every method sees the same edited controls: one generator per take and scenario.
         Generator gen(seed + static_cast<std::uint64_t>(r.takes));
         for (const Scenario& sc : robustness_scenarios()) {

@@ -25,7 +25,7 @@ inline constexpr const char* kEyelidClosureDistance = "eyelid_gap_right";
 // kEyelidClosedCm are among them).
 std::vector<double> closure_thresholds();
 
-struct MethodScore {
+struct EditingScore {
   std::vector<double> sse;            // per group of the layout
   std::vector<std::int64_t> values;   // elements per group
   std::vector<ClosureCounts> mouth, eyelid;  // per threshold
@@ -38,15 +38,15 @@ struct EditingReport {
   std::vector<double> thresholds;
   std::vector<std::string> subjects;
   std::int64_t takes = 0, frames = 0;
-  std::map<EditingMethod, MethodScore> methods;
+  std::map<EditingMethod, EditingScore> methods;
   void add(const EditingReport& other);  // pooled over folds (same layout and thresholds)
 };
 
-// One take's share of a MethodScore: the squared error of `predicted` against `truth`
+// One take's share of a EditingScore: the squared error of `predicted` against `truth`
 // ([T, C] float32) per group of `layout`, and the closures at `thresholds`; and the pooling.
-MethodScore score_editing_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
+EditingScore score_editing_take(const EditingLayout& layout, const Tensor& truth, const Tensor& predicted,
                                const std::vector<double>& thresholds);
-void add_method_score(MethodScore& into, const MethodScore& from);
+void add_method_score(EditingScore& into, const EditingScore& from);
 
 // Runs every method of `systems` (ours gives regressor and ours, a Holden model holden) on
 // `takes`. The systems must share the channel layout.

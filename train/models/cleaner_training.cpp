@@ -15,6 +15,7 @@
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
+#include "train/models/cleaner_step.h"
 
 namespace mograd {
 namespace {
@@ -135,8 +136,8 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
   } else {
     model.fit_normalisation(train);
   }
-  model.set_dropout_generator(gen);
   model.train();
+  CleanerStep step(model, options.chunks);
   const double raw_val = validation_mse(nullptr, val_buckets);
   run.progress().line(fmt::format("{} training windows in {} lengths, {} validation windows (raw input's MSE {:.6f})",
                                   std::accumulate(train_buckets.begin(), train_buckets.end(), std::size_t{0},
@@ -169,14 +170,12 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
     double sum_loss = 0, sum_mse = 0, sum_der = 0, sum_dis = 0;
     for (std::size_t i = 0; i < batches.size(); ++i) {
       const TimeMajorBatch b = time_major(*batches[i].first, batches[i].second);
-      const CleanerLoss loss = cleaner_loss(model.forward(b.noisy, b.dt), b.clean, b.noisy, b.dt, distance_a,
-                                            config.order, options.loss);
-      const double total = loss.total.value().item();
+      opt.zero_grad();
+      const CleanerStepLoss loss = step.backward(b.clean, b.noisy, b.dt, distance_a, options.loss, gen);
+      const double total = loss.total;
       if (!std::isfinite(total))
         fail("[train cleaner] epoch {} batch {}: the loss is {} (mse {}, der {}, dis {}); the last good checkpoint is {}",
              run.epoch(), i + 1, total, loss.mse, loss.der, loss.dis, TrainingRun::last_path(options.run.out));
-      opt.zero_grad();
-      backward(loss.total);
       if (options.clip_grad > 0) clip_grad_norm(opt.parameters(), options.clip_grad);
       opt.step();
       sum_loss += total;

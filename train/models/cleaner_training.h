@@ -23,6 +23,9 @@ struct CleanerTrainOptions {
   double window_seconds = 2.0;
   double overlap = 0.5;                 // between consecutive windows of a sequence
   std::int64_t batch = 32;
+  // Each batch is cut into this many chunks trained side by side (train/models/cleaner_step.h):
+  // the results depend on it, not on the thread count.
+  int chunks = 2;
   double lr = 1e-3;
   double clip_grad = 1.0;               // max gradient 2-norm, 0 = none
   std::int64_t max_batches_per_epoch = 0;  // 0 = every window once per epoch

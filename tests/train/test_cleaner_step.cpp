@@ -1,0 +1,95 @@
+// The cleaner's data-parallel training step (train/models/cleaner_step.h): chunking the
+// batch gives the gradient of the whole batch, and the bits do not depend on the threads.
+#include <gtest/gtest.h>
+
+#include "tensor/ops_elementwise.h"
+#include "tensor/parallel.h"
+#include "tests/support/test_support.h"
+#include "train/loop/data_parallel.h"
+#include "train/models/cleaner_step.h"
+
+namespace mograd {
+namespace {
+
+using test::error_of;
+
+CleanerConfig small_config(double dropout) {
+  CleanerConfig c{.channels = {"a", "b", "c"}, .hidden = 8, .dropout = dropout};
+  return c;
+}
+
+// Random weights (the output layer starts at zero, which would hide most of the step).
+void randomize(Cleaner& model, Generator& gen) {
+  for (auto& [name, p] : model.named_parameters()) {
+    Tensor t = p.value();
+    float* v = t.data<float>();
+    for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = static_cast<float>(gen.uniform(-0.3, 0.3));
+  }
+}
+
+struct StepResult {
+  CleanerStepLoss loss;
+  std::vector<std::vector<double>> grads;
+};
+
+// One step of a fixed model on a fixed batch of 7 windows × 6 frames, cut into `chunks`.
+StepResult one_step(int chunks, double dropout) {
+  Generator init(5);
+  Cleaner model(small_config(dropout), init);
+  randomize(model, init);
+  model.train();
+  const Tensor noisy = test::random_tensor({6, 7, 3}, 11, 0.0, 1.0, Dtype::f32);
+  const Tensor clean = test::random_tensor({6, 7, 3}, 12, 0.0, 1.0, Dtype::f32);
+  const Tensor dt = Tensor::full({6, 7, 1}, 1.0 / 30.0);
+  const Tensor distance_a = test::random_tensor({3, 6}, 13, -1.0, 1.0, Dtype::f32);
+  CleanerStep step(model, chunks);
+  Generator gen(9);
+  StepResult r;
+  r.loss = step.backward(clean, noisy, dt, distance_a, {}, gen);
+  for (auto& [name, p] : model.named_parameters()) {
+    EXPECT_TRUE(p.grad().defined()) << name;
+    r.grads.push_back(p.grad().value().to_vector());
+  }
+  return r;
+}
+
+TEST(ChunkRange, CoversTheRowsInNearEqualParts) {
+  EXPECT_EQ(chunk_range(7, 2, 0).begin, 0);
+  EXPECT_EQ(chunk_range(7, 2, 0).end, 3);
+  EXPECT_EQ(chunk_range(7, 2, 1).begin, 3);
+  EXPECT_EQ(chunk_range(7, 2, 1).end, 7);
+  EXPECT_EQ(chunk_range(1, 2, 0).size(), 0);  // fewer rows than chunks: an empty chunk
+  EXPECT_NE(error_of([] { chunk_range(4, 2, 2); }).find("chunk 2 of 2"), std::string::npos);
+}
+
+TEST(CleanerStep, ChunksGiveTheWholeBatchsLossAndGradient) {
+  const StepResult whole = one_step(1, 0.0), halves = one_step(2, 0.0), sevenths = one_step(7, 0.0);
+  for (const StepResult* r : {&halves, &sevenths}) {
+    EXPECT_NEAR(r->loss.total, whole.loss.total, 1e-6 * whole.loss.total);
+    EXPECT_NEAR(r->loss.mse, whole.loss.mse, 1e-6 * whole.loss.mse);
+    EXPECT_NEAR(r->loss.dis, whole.loss.dis, 1e-6 * whole.loss.dis);
+    for (std::size_t i = 0; i < whole.grads.size(); ++i)
+      for (std::size_t j = 0; j < whole.grads[i].size(); ++j)
+        ASSERT_NEAR(r->grads[i][j], whole.grads[i][j], 1e-5 + 1e-4 * std::abs(whole.grads[i][j])) << i << "," << j;
+  }
+}
+
+TEST(CleanerStep, SameBitsAtOneAndTwoThreads) {
+  const int before = num_threads();
+  set_num_threads(1);
+  const StepResult one = one_step(2, 0.3);
+  set_num_threads(2);
+  const StepResult two = one_step(2, 0.3);
+  set_num_threads(before);
+  EXPECT_EQ(one.loss.total, two.loss.total);
+  EXPECT_EQ(one.grads, two.grads);
+}
+
+TEST(CleanerStep, RejectsNoChunks) {
+  Generator gen(1);
+  Cleaner model(small_config(0.0), gen);
+  EXPECT_NE(error_of([&] { CleanerStep(model, 0); }).find("at least 1"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mograd

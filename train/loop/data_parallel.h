@@ -1,0 +1,59 @@
+#pragma once
+// Data-parallel training steps on a CPU's cores.
+//
+// A batch is cut along its batch axis into a fixed number of chunks; chunk c runs its
+// forward and backward pass on replica c of the model — a module of the same architecture
+// whose parameters and buffers alias the model's storage, but which records its own graph
+// and holds its own gradients — and the replicas' gradients are then added into the
+// model's, in chunk order. The optimizer steps the model as usual: the replicas see the
+// update, since they share its storage.
+//
+// Why: at the thesis's shapes (batch 32, 128 hidden) a recurrent step's products are too
+// small to split over two threads — waking the team and meeting at a barrier costs more
+// than half a product saves — while two independent halves of the batch keep each core
+// busy for a whole step with no barrier until the gradients are summed.
+//
+// Determinism: the chunks, and the order their gradients are added in, do not depend on
+// the thread count (each chunk runs on one thread, its kernels single-threaded), so one
+// and two threads give the same bits.
+//
+// Only for models whose forward pass treats the rows of a batch independently (no batch
+// statistics) and does not update buffers while training: the recurrent cleaner, not a
+// BatchNorm U-Net or a spectrally normalised critic.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "layers/module.h"
+
+namespace mograd {
+
+// Rows [begin, end) of chunk c when `rows` are cut into `chunks` near-equal parts.
+struct ChunkRange {
+  std::int64_t begin, end;
+  std::int64_t size() const { return end - begin; }
+};
+ChunkRange chunk_range(std::int64_t rows, int chunks, int c);
+
+class DataParallel {
+ public:
+  // `replicas` (at least one) are modules of `model`'s architecture; their weights are
+  // irrelevant, they are aliased to the model's before every step.
+  DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas);
+
+  int chunks() const { return static_cast<int>(replicas_.size()); }
+  Module& replica(int c) const { return *replicas_.at(static_cast<std::size_t>(c)); }
+
+  // Calls chunk(c) for every chunk c — in parallel over the process's threads when there
+  // are several — each of which records a loss through replica(c) alone and calls
+  // backward() on it; then adds every replica's parameter gradients into the model's
+  // .grad(), chunk 0 first. The caller weighs each chunk's loss by its share of the batch.
+  void run(const std::function<void(int c)>& chunk);
+
+ private:
+  Module& model_;
+  std::vector<std::shared_ptr<Module>> replicas_;
+};
+
+}  // namespace mograd
