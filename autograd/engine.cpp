@@ -6,7 +6,10 @@
 #include "autograd/node.h"
 #include "autograd/ops.h"
 #include "autograd/record.h"
+#include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
+#include "tensor/ops_linalg.h"
+#include "tensor/ops_shape.h"
 
 namespace mograd {
 namespace {
@@ -138,6 +141,52 @@ std::vector<Var> first_order_grads(Node& node, const GradContext& ctx, bool crea
 // The shared core of backward() and grad(). With `targets` empty, gradients of every
 // leaf that requires grad are accumulated into its .grad; otherwise the gradients of the
 // targets are returned.
+}  // namespace
+
+// Per leaf, the factors (left_k, right_k) of its deferred gradient Σ_k left_kᵀ·right_k, in the
+// order the nodes left them; multiplied into the leaves' .grad at the end of the pass.
+class DeferredOuterGrads {
+ public:
+  void add(const Var& leaf, Tensor left, Tensor right) {
+    const Shape& w = leaf.shape();
+    if (left.rank() != 2 || right.rank() != 2 || w.rank() != 2 || left.size(0) != right.size(0) ||
+        left.size(1) != w[0] || right.size(1) != w[1])
+      fail("[backward] internal: deferred factors {} and {} do not make a gradient of shape {}", left.shape().str(),
+           right.shape().str(), w.str());
+    for (Entry& e : entries_)
+      if (e.leaf.same(leaf)) {
+        e.lefts.push_back(std::move(left));
+        e.rights.push_back(std::move(right));
+        return;
+      }
+    entries_.push_back({leaf, {std::move(left)}, {std::move(right)}});
+  }
+
+  // One product per leaf over the rows of all its factors.
+  void materialize() {
+    for (Entry& e : entries_) {
+      const Tensor left = e.lefts.size() == 1 ? e.lefts[0] : concat(e.lefts, 0);
+      const Tensor right = e.rights.size() == 1 ? e.rights[0] : concat(e.rights, 0);
+      accumulate(e.leaf.impl()->grad, Var(matmul(left, right, true, false)));
+    }
+    entries_.clear();
+  }
+
+ private:
+  struct Entry {
+    Var leaf;  // kept alive: the node that named it may be released before the end of the pass
+    std::vector<Tensor> lefts, rights;
+  };
+  std::vector<Entry> entries_;  // a model's few weights: a linear search is enough
+};
+
+void GradContext::defer_outer(std::size_t i, Tensor left, Tensor right) const {
+  if (!can_defer(i)) fail("[backward] internal: input {}'s gradient cannot be deferred here", i);
+  deferred->add(inputs[i], std::move(left), std::move(right));
+}
+
+namespace {
+
 std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root_grads, const std::vector<Var>& targets,
                      bool retain_graph, bool create_graph) {
   const std::uint64_t epoch = next_epoch();
@@ -177,6 +226,9 @@ std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root
   };
   for (std::size_t i = 0; i < roots.size(); ++i) deliver(roots[i].impl(), root_grads[i]);
 
+  // Factored weight gradients (GradContext::defer_outer), where they land in .grad as values.
+  const bool defer = to_leaves && !create_graph;
+  DeferredOuterGrads deferred;
   std::vector<char>& needs = ws.needs;
   for (std::size_t i = order.size(); i-- > 0;) {
     std::shared_ptr<VarImpl> owned = std::move(order[i]);  // freed after its turn
@@ -201,7 +253,7 @@ std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root
       // The node's own output, for backward formulas written with it (sigmoid, exp, ...).
       Var output = share(v);
       std::vector<Var> gs;
-      GradContext ctx{g, output, inputs, needs};
+      GradContext ctx{g, output, inputs, needs, defer ? &deferred : nullptr};
       gs = node.higher_order() ? node.backward(ctx) : first_order_grads(node, ctx, create_graph);
       if (gs.size() != inputs.size())
         fail("[backward] internal: '{}' returned {} gradients for {} inputs", node.name(), gs.size(), inputs.size());
@@ -213,6 +265,7 @@ std::vector<Var> run(const std::vector<Var>& roots, const std::vector<Var>& root
     }
     if (!retain_graph) node.release();
   }
+  deferred.materialize();
   for (const Var& t : targets) t.impl()->target = -1;
   return results;
 }

@@ -14,13 +14,26 @@
 
 namespace mograd {
 
+class DeferredOuterGrads;  // autograd/engine.cpp
+
 // What a backward function receives.
 struct GradContext {
   const Var& grad;                 // dL/d(output), same shape as the output
   const Var& output;               // the node's own output
   const std::vector<Var>& inputs;  // the node's inputs, in order
   const std::vector<char>& needs;  // needs[i]: is input i's gradient wanted
+  // Set by backward() outside create_graph (null otherwise): see defer_outer.
+  DeferredOuterGrads* deferred = nullptr;
   bool needs_grad(std::size_t i) const { return needs[i] != 0; }
+  // Whether input i's gradient may be left as factors: it is wanted, and input i is a leaf
+  // whose .grad this pass accumulates.
+  bool can_defer(std::size_t i) const { return deferred && needs_grad(i) && inputs[i].is_leaf(); }
+  // Input i's gradient is leftᵀ·right (left [K, M], right [K, N], the input [M, N]): the
+  // engine keeps the factors and, after the pass, multiplies those of each leaf in one
+  // product. A weight used at every step of a loop (the cleaner's cells) then costs one
+  // product over all steps' rows rather than, per step, a product over a few rows and a sum
+  // into the gradient. The backward returns an undefined gradient for input i.
+  void defer_outer(std::size_t i, Tensor left, Tensor right) const;
 };
 
 class Node {

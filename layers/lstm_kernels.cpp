@@ -459,7 +459,7 @@ void forward_impl(const Geometry& g, const T* x, std::span<const LstmDirection> 
 template <class T>
 void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const LstmDirection> dirs, bool final_cell,
                    const LstmSaved& saved, T* dx, std::span<LstmDirectionGrads> grads,
-                   std::span<const std::array<bool, 6>> wanted) {
+                   std::span<const std::array<bool, 6>> wanted, Tensor* da_out) {
   const std::int64_t B = g.B, H = g.H, G4 = 4 * H, BT = B * g.T;
   const Dtype dt = saved.gates.dtype();
   const T* gates = saved.gates.data<T>();
@@ -473,6 +473,7 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
   Tensor dh_t = Tensor::empty({B, g.D * H}, dt);
   Tensor db_t = Tensor::zeros({g.D * G4}, dt);
   T *da = da_t.data<T>(), *dc_run = dc_t.data<T>(), *dh_run = dh_t.data<T>(), *db = db_t.data<T>();
+  if (da_out) *da_out = da_t;
   const std::int64_t run_stride = g.D * H;
   // Products with W_hhᵀ and W_ihᵀ: with few rows (the one-step cell), dot_gemm on W in place;
   // with many, transposed copies W_hhᵀ [4H, H], W_ihᵀ [4H, in] made once and the faster
@@ -595,7 +596,7 @@ Tensor lstm_sequence_forward(const Tensor& x, std::span<const LstmDirection> dir
 
 Tensor lstm_sequence_backward(const Tensor& dy, const Tensor& x, std::span<const LstmDirection> dirs, bool final_cell,
                               const LstmSaved& saved, bool want_x, std::span<LstmDirectionGrads> grads,
-                              std::span<const std::array<bool, 6>> wanted) {
+                              std::span<const std::array<bool, 6>> wanted, Tensor* pre_activation_grads) {
   const Geometry g = geometry(x, dirs, final_cell);
   if (!(dy.shape() == Shape{g.B, g.Tout, g.D * g.H}))
     fail("[lstm_fused] expected a gradient of shape [{}, {}, {}], got {}", g.B, g.Tout, g.D * g.H, dy.shape().str());
@@ -604,7 +605,8 @@ Tensor lstm_sequence_backward(const Tensor& dy, const Tensor& x, std::span<const
   Tensor dx = want_x ? Tensor::empty(x.shape(), x.dtype()) : Tensor();
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
-    backward_impl<T>(g, dy.data<T>(), x.data<T>(), dirs, final_cell, saved, want_x ? dx.data<T>() : nullptr, grads, wanted);
+    backward_impl<T>(g, dy.data<T>(), x.data<T>(), dirs, final_cell, saved, want_x ? dx.data<T>() : nullptr, grads, wanted,
+                     pre_activation_grads);
   });
   return dx;
 }
@@ -613,9 +615,12 @@ namespace {
 
 // The first-order backward shared by the sequence and the cell node: inputs are x, then
 // per direction w_ih, w_hh, b_ih, b_hh, h0, c0. `x_shape` is the shape the kernel saw
-// ([B, T, in]); the returned dx takes the node input's own shape.
+// ([B, T, in]); the returned dx takes the node input's own shape. With `defer_weights` (one
+// direction: the one-step cell, whose weights recur at every step of the caller's loop) the
+// weight gradients are left to the engine as factors where it takes them
+// (GradContext::defer_outer): xᵀ·da and h_prevᵀ·da.
 std::vector<Tensor> fused_backward(const GradContext& c, const LstmSaved& saved, const std::vector<bool>& reverse,
-                                   bool final_cell, const Shape& x_shape, const Shape& y_shape) {
+                                   bool final_cell, const Shape& x_shape, const Shape& y_shape, bool defer_weights) {
   const std::size_t D = reverse.size();
   std::vector<LstmDirection> dirs(D);
   std::vector<std::array<bool, 6>> wanted(D);
@@ -625,10 +630,20 @@ std::vector<Tensor> fused_backward(const GradContext& c, const LstmSaved& saved,
                v[5].defined() ? v[5].value() : Tensor(), reverse[d]};
     for (std::size_t j = 0; j < 6; ++j) wanted[d][j] = c.needs_grad(1 + 6 * d + j);
   }
+  const bool defer_ih = defer_weights && D == 1 && c.can_defer(1), defer_hh = defer_weights && D == 1 && c.can_defer(2);
+  if (defer_ih) wanted[0][0] = false;
+  if (defer_hh) wanted[0][1] = false;
   std::vector<LstmDirectionGrads> grads(D);
   const Tensor& x = c.inputs[0].value();
+  Tensor da;
   Tensor dx = lstm_sequence_backward(c.grad.value().reshape(y_shape), x.reshape(x_shape), dirs, final_cell, saved,
-                                     c.needs_grad(0), grads, wanted);
+                                     c.needs_grad(0), grads, wanted, defer_ih || defer_hh ? &da : nullptr);
+  if (defer_ih || defer_hh) {
+    const std::int64_t rows = x_shape[0] * x_shape[1];
+    const Tensor da_rows = da.reshape({rows, da.shape()[2]});
+    if (defer_ih) c.defer_outer(1, x.reshape({rows, x_shape[2]}), da_rows);
+    if (defer_hh) c.defer_outer(2, saved.hprev.reshape({rows, saved.hprev.shape()[2]}), da_rows);
+  }
   std::vector<Tensor> out;
   out.reserve(1 + 6 * D);
   out.push_back(dx.defined() ? dx.reshape(x.shape()) : Tensor());
@@ -656,7 +671,7 @@ Var lstm_fused(const Var& x, std::span<const LstmDirectionVars> dv, bool final_c
   Shape x_shape = x.shape(), y_shape = y.shape();
   return record_first_order("lstm_fused", std::move(y), std::move(inputs),
                             [saved, reverse, final_cell, x_shape, y_shape](const GradContext& c) {
-                              return fused_backward(c, *saved, reverse, final_cell, x_shape, y_shape);
+                              return fused_backward(c, *saved, reverse, final_cell, x_shape, y_shape, false);
                             });
 }
 
@@ -673,7 +688,7 @@ Var lstm_cell_fused(const Var& x, const Var& h, const Var& c, const Var& w_ih, c
   Tensor y = lstm_sequence_forward(x.value().reshape(x_shape), dirs, true, *saved).reshape({B, 2 * H});
   return record_first_order("lstm_cell_fused", std::move(y), {x, w_ih, w_hh, b_ih, b_hh, h, c},
                             [saved, x_shape, y_shape](const GradContext& ctx) {
-                              return fused_backward(ctx, *saved, {false}, true, x_shape, y_shape);
+                              return fused_backward(ctx, *saved, {false}, true, x_shape, y_shape, true);
                             });
 }
 

@@ -68,9 +68,12 @@ Tensor lstm_sequence_forward(const Tensor& x, std::span<const LstmDirection> dir
 struct LstmDirectionGrads {
   Tensor w_ih, w_hh, b_ih, b_hh, h0, c0;
 };
+// When `pre_activation_grads` is not null it receives da [B, T, D·4H], the factor the
+// weight gradients are made of (dW_ih = xᵀ·da, dW_hh = h_prevᵀ·da), for a caller that forms
+// them itself.
 Tensor lstm_sequence_backward(const Tensor& dy, const Tensor& x, std::span<const LstmDirection> dirs, bool final_cell,
                               const LstmSaved& saved, bool want_x, std::span<LstmDirectionGrads> grads,
-                              std::span<const std::array<bool, 6>> wanted);
+                              std::span<const std::array<bool, 6>> wanted, Tensor* pre_activation_grads = nullptr);
 
 // --- the fused ops on Vars (one recorded node each) ---------------------------------------
 

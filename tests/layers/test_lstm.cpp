@@ -165,6 +165,33 @@ TEST(LstmCell, FeedbackLoopFusedMatchesComposite) {
   expect_same(run(LSTMImpl::fused), run(LSTMImpl::composite), 1e-12, names);
 }
 
+// backward() takes the fused cell's weight gradients as factors and multiplies them after
+// the pass (GradContext::defer_outer); they must equal the per-step ones grad() returns,
+// and add to what .grad already holds.
+TEST(LstmCell, DeferredWeightGradientsOfALoopEqualThePerStepOnes) {
+  Generator g(8);
+  LSTMCell cell(4, 4, g, {.dtype = f64});
+  Var x0 = leaf(randn(g, {3, 4}));
+  auto loss = [&] {
+    Var x = x0, total;
+    LSTMState s;
+    for (int step = 0; step < 6; ++step) {
+      s = cell(x, s);
+      x = s.h;
+      total = total.defined() ? total + sum(s.h * s.h) : sum(s.h * s.h);
+    }
+    return total;
+  };
+  const std::vector<Var> params = cell.parameters();
+  const std::vector<Var> expected = grad({loss()}, params);
+  backward(loss());
+  backward(loss());
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    ASSERT_TRUE(params[i].grad().defined()) << i;
+    EXPECT_LE(max_abs_diff(params[i].grad().value(), mul_scalar(expected[i].value(), 2.0)), 1e-12) << i;
+  }
+}
+
 TEST(LstmCell, SecondOrderThroughTheFusedCellNamesTheOp) {
   Generator g(2);
   LSTMCell cell(3, 4, g, {.dtype = f64});
