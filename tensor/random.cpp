@@ -114,7 +114,25 @@ Tensor rand_normal(const Shape& shape, double mean, double stddev, Generator& ge
 
 Tensor rand_bernoulli(const Shape& shape, double p, Generator& gen, Dtype dtype) {
   if (p < 0.0 || p > 1.0) fail("[bernoulli] probability {} is outside [0, 1]", p);
-  return fill_sequential(shape, dtype, [&] { return gen.bernoulli(p) ? 1.0 : 0.0; });
+  // Two draws per 64-bit word, each a 32-bit integer compared with p·2³² (p is off by less
+  // than 2⁻³²): a double uniform() per element made the dropout masks 5 % of the cleaner's
+  // training step.
+  const std::uint64_t threshold = static_cast<std::uint64_t>(std::ldexp(p, 32));
+  const auto keep = [threshold](std::uint64_t draw32) { return draw32 < threshold; };
+  Tensor t = Tensor::empty(shape, dtype);
+  dispatch(dtype, [&](auto tag) {
+    using T = decltype(tag);
+    T* v = t.data<T>();
+    const std::int64_t n = t.numel();
+    std::int64_t i = 0;
+    for (; i + 1 < n; i += 2) {
+      const std::uint64_t w = gen.next_u64();
+      v[i] = keep(w & 0xffffffffULL) ? T(1) : T(0);
+      v[i + 1] = keep(w >> 32) ? T(1) : T(0);
+    }
+    if (i < n) v[i] = keep(gen.next_u64() & 0xffffffffULL) ? T(1) : T(0);
+  });
+  return t;
 }
 
 }  // namespace mograd
