@@ -1,4 +1,6 @@
 // Elementwise ops and their derivatives.
+#include <array>
+
 #include "autograd/ops.h"
 #include "autograd/record.h"
 #include "tensor/ops_elementwise.h"
@@ -113,9 +115,12 @@ Var leaky_relu(const Var& x, double slope) {
 }
 
 Var elu(const Var& x, double alpha) {
-  // For x <= 0, elu'(x) = alpha·exp(x) = output + alpha: written with the output so the
-  // second derivative follows.
+  // For x <= 0, elu'(x) = alpha·exp(x) = output + alpha. A first-order backward is one fused
+  // pass (the composite took six over memory, a fifth of a U-Net step); a recorded one is
+  // written with Var ops on the output, so the second derivative follows.
   return record("elu", elu(x.value(), alpha), {x}, [alpha](const GradContext& c) {
+    const std::array<Var, 2> operands{c.inputs[0], c.grad};
+    if (!should_record(operands)) return grads(Var(elu_backward(c.inputs[0].value(), c.output.value(), c.grad.value(), alpha)));
     return grads(where(gt_scalar(c.inputs[0].value(), 0.0), c.grad, c.grad * (c.output + alpha)));
   });
 }

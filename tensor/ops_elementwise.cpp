@@ -1,6 +1,7 @@
 #include "tensor/ops_elementwise.h"
 
 #include <cmath>
+#include <tuple>
 
 #include "tensor/eigen_map.h"
 #include "tensor/parallel.h"
@@ -117,6 +118,28 @@ template <class F> Tensor map_binary(const Tensor& a, const Tensor& b, const cha
 
 template <class T> using Arr = Eigen::Array<T, Eigen::Dynamic, 1>;
 
+// out[i] = f(x[i], more[i]...) over operands of x's shape, as a plain loop on local
+// pointers. For selects and comparisons: Eigen 3.4 runs select() and the cast of a
+// comparison one value at a time, where GCC vectorises this loop (every operand is read
+// unconditionally, so a select becomes a blend).
+template <class F, class... More> Tensor map_pointwise(F f, const Tensor& x, const More&... more) {
+  Tensor out = Tensor::empty(x.shape(), x.dtype());
+  dispatch(x.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    T* o = out.data<T>();
+    const std::tuple<const T*, decltype(more.template data<T>())...> in{x.data<T>(), more.template data<T>()...};
+    parallel_for_elements(x.numel(), [&](std::int64_t b, std::int64_t e) {
+      std::apply(
+          [&](auto... p) {
+            T* __restrict out_p = o;
+            for (std::int64_t i = b; i < e; ++i) out_p[i] = f(p[i]...);
+          },
+          in);
+    });
+  });
+  return out;
+}
+
 }  // namespace
 
 Tensor neg(const Tensor& x) { return map_unary(x, [](const auto& v) { return -v; }); }
@@ -172,10 +195,7 @@ Tensor mul_scalar(const Tensor& x, double s) {
 }
 
 Tensor gt_scalar(const Tensor& x, double s) {
-  return map_unary(x, [s](const auto& v) {
-    using T = typename std::decay_t<decltype(v)>::Scalar;
-    return (v > T(s)).template cast<T>();
-  });
+  return map_pointwise([s](auto v) { return v > decltype(v)(s) ? decltype(v)(1) : decltype(v)(0); }, x);
 }
 
 Tensor in_range(const Tensor& x, double lo, double hi) {
@@ -224,16 +244,23 @@ Tensor where(const Tensor& cond, const Tensor& a, const Tensor& b) {
   check_same_shape(a, b, "where");
   check_same_dtype(cond, a, "where");
   check_same_dtype(a, b, "where");
-  Tensor out = Tensor::empty(a.shape(), a.dtype());
-  dispatch(a.dtype(), [&](auto tag) {
-    using T = decltype(tag);
-    const T *c = cond.data<T>(), *pa = a.data<T>(), *pb = b.data<T>();
-    T* o = out.data<T>();
-    parallel_for_elements(a.numel(), [&](std::int64_t s, std::int64_t e) {
-      for (std::int64_t i = s; i < e; ++i) o[i] = c[i] != T(0) ? pa[i] : pb[i];
-    });
-  });
-  return out;
+  return map_pointwise([](auto c, auto va, auto vb) { return c != decltype(c)(0) ? va : vb; }, cond, a, b);
+}
+
+Tensor elu_backward(const Tensor& x, const Tensor& y, const Tensor& g, double alpha) {
+  check_same_shape(x, y, "elu_backward");
+  check_same_shape(x, g, "elu_backward");
+  check_same_dtype(x, y, "elu_backward");
+  check_same_dtype(x, g, "elu_backward");
+  return map_pointwise(
+      [a = static_cast<double>(alpha)](auto vx, auto vy, auto vg) {
+        using T = decltype(vx);
+        // Both branches computed: GCC does not if-convert (so vectorise) a branch holding
+        // floating-point arithmetic, which may trap.
+        const T negative = vg * (vy + T(a));
+        return vx > T(0) ? vg : negative;
+      },
+      x, y, g);
 }
 
 Tensor broadcast_to(const Tensor& x, const Shape& shape) {

@@ -41,6 +41,9 @@ Tensor equal(const Tensor& a, const Tensor& b);    // a == b
 
 // cond ? a : b, all three of one shape; cond is nonzero for true.
 Tensor where(const Tensor& cond, const Tensor& a, const Tensor& b);
+// dL/dx of y = elu(x, alpha) given g = dL/dy, in one pass: g where x > 0, else
+// g·(y + alpha) (= g·alpha·eˣ). All three of one shape.
+Tensor elu_backward(const Tensor& x, const Tensor& y, const Tensor& g, double alpha);
 // x broadcast (copied) to `shape`.
 Tensor broadcast_to(const Tensor& x, const Shape& shape);
 

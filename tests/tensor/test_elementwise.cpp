@@ -302,6 +302,36 @@ TEST(Where, LargeTensor) {
   EXPECT_EQ(bad, 0u);
 }
 
+// The fused ELU backward against its definition: g where x > 0, else g·alpha·eˣ; in
+// float64 exactly per branch up to the rounding of y + alpha, and on the parallel path.
+TEST(EluBackward, MatchesTheDerivative) {
+  test::ThreadCount threads(2);
+  const double alpha = 0.7;
+  for (std::int64_t n : {std::int64_t{37}, std::int64_t{(1 << 17) + 5}}) {
+    Tensor x = tensor_in(Domain::signed_reals, {n}, 45), g = test::random_tensor({n}, 46);
+    std::vector<double> vx = x.to_vector(), vg = g.to_vector(), got = elu_backward(x, elu(x, alpha), g, alpha).to_vector();
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < vx.size(); ++i) {
+      const double want = vx[i] > 0 ? vg[i] : vg[i] * alpha * std::exp(vx[i]);
+      bad += !(std::abs(got[i] - want) <= 1e-15 * (1.0 + std::abs(want)));
+    }
+    EXPECT_EQ(bad, 0u) << n;
+  }
+}
+
+TEST(EluBackward, Float32MatchesFloat64) {
+  Tensor x = tensor_in(Domain::signed_reals, {3, 41}, 47), g = test::random_tensor({3, 41}, 48);
+  Tensor x32 = x.to(Dtype::f32), g32 = g.to(Dtype::f32);
+  std::vector<double> want = elu_backward(x, elu(x, 1.0), g, 1.0).to_vector();
+  std::vector<double> got = elu_backward(x32, elu(x32, 1.0), g32, 1.0).to_vector();
+  for (std::size_t i = 0; i < want.size(); ++i) ASSERT_NEAR(got[i], want[i], 1e-6 * (1.0 + std::abs(want[i]))) << i;
+}
+
+TEST(EluBackward, Errors) {
+  Tensor a = Tensor::zeros(Shape{2, 3});
+  EXPECT_TRUE(throws_error([&] { (void)elu_backward(a, a, Tensor::zeros(Shape{3}), 1.0); }, {"[elu_backward]", "[2, 3]", "[3]"}));
+}
+
 TEST(Where, Errors) {
   Tensor c = Tensor::zeros(Shape{2, 3}), a = Tensor::zeros(Shape{2, 3});
   EXPECT_TRUE(throws_error([&] { (void)where(c, a, Tensor::zeros(Shape{3})); }, {"[where]", "[2, 3]", "[3]"}));
