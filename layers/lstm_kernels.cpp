@@ -139,6 +139,11 @@ void step_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W,
                std::int64_t K, std::int64_t N) {
   constexpr int L = ei::packet_traits<T>::size;
   std::int64_t j = 0;
+  // One row (the streamed frame, batch 1) is a pass over W, bound by memory: 16 packets of a
+  // W row per step of k read 1 KB contiguously where 4 read 256 B every 2 KB (measured:
+  // 23.3 -> 22.5 µs a streamed frame of the 3-layer cleaner). Same FMA chain per element.
+  if (M == 1)
+    for (; j + 16 * L <= N; j += 16 * L) step_tile<T, Acc, TransA, 1, 16>(C + j, ldc, A, lda, W + j, ldw, K);
   for (; j + 4 * L <= N; j += 4 * L) step_rows<T, Acc, TransA, 4>(C + j, ldc, A, lda, W + j, ldw, M, K);
   switch ((N - j) / L) {
     case 3: step_rows<T, Acc, TransA, 3>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 3 * L; break;
