@@ -1,5 +1,5 @@
-// BatchNorm1D. Training mode is one recorded node ("batch_norm"): its forward is three
-// passes over x (mean, variance, output) and, when the backward runs without building a
+// BatchNorm1D. Training mode is one recorded node ("batch_norm"): its forward is two
+// passes over x (mean and variance together, then the output) and, when the backward runs without building a
 // graph (create_graph off: every first-order training step), its backward is two more
 // (two per-channel sums, then dx). When the backward itself is recorded (create_graph on,
 // for a gradient of a gradient), the same formulas are written in differentiable Var ops,
@@ -36,18 +36,18 @@ std::vector<int> statistic_axes(int rank) {
 
 std::int64_t values_per_channel(const Shape& s) { return s.numel() / std::max<std::int64_t>(s[s.rank() - 1], 1); }
 
-// For each channel c: Σ_r f(r, c) over the N rows, in double, deterministically.
-// `f(r0, r1, acc)` adds rows [r0, r1) into acc[0..C).
-template <class F> std::vector<double> channel_sums(std::int64_t N, std::int64_t C, F&& f) {
+// `width` per-channel sums over the N rows (for C channels, width is a multiple of C), in
+// double, deterministically: `f(r0, r1, acc)` adds rows [r0, r1) into acc[0..width).
+template <class F> std::vector<double> channel_sums(std::int64_t N, std::int64_t width, F&& f) {
   const std::int64_t blocks = (N + kRowBlock - 1) / kRowBlock;
-  std::vector<double> partial(static_cast<std::size_t>(blocks * C), 0.0);
-  const std::int64_t grain = std::max<std::int64_t>(1, kParallelGrain / std::max<std::int64_t>(kRowBlock * C, 1));
+  std::vector<double> partial(static_cast<std::size_t>(blocks * width), 0.0);
+  const std::int64_t grain = std::max<std::int64_t>(1, kParallelGrain / std::max<std::int64_t>(kRowBlock * width, 1));
   parallel_for(blocks, grain, [&](std::int64_t b0, std::int64_t b1) {
-    for (std::int64_t b = b0; b < b1; ++b) f(b * kRowBlock, std::min(N, (b + 1) * kRowBlock), partial.data() + b * C);
+    for (std::int64_t b = b0; b < b1; ++b) f(b * kRowBlock, std::min(N, (b + 1) * kRowBlock), partial.data() + b * width);
   });
-  std::vector<double> total(static_cast<std::size_t>(C), 0.0);
+  std::vector<double> total(static_cast<std::size_t>(width), 0.0);
   for (std::int64_t b = 0; b < blocks; ++b)
-    for (std::int64_t c = 0; c < C; ++c) total[c] += partial[b * C + c];
+    for (std::int64_t i = 0; i < width; ++i) total[i] += partial[b * width + i];
   return total;
 }
 
@@ -90,24 +90,27 @@ Tensor batch_norm_forward(const Tensor& x, const Tensor& w, const Tensor& b, dou
   dispatch(x.dtype(), [&](auto tag) {
     using T = decltype(tag);
     const T* xs = x.data<T>();
-    std::vector<double> mean = channel_sums(N, C, [&](std::int64_t r0, std::int64_t r1, double* acc) {
-      for (std::int64_t r = r0; r < r1; ++r)
-        for (std::int64_t c = 0; c < C; ++c) acc[c] += static_cast<double>(xs[r * C + c]);
-    });
-    for (double& m : mean) m /= static_cast<double>(N);
-    std::vector<double> var = channel_sums(N, C, [&](std::int64_t r0, std::int64_t r1, double* acc) {
-      const double* mu = mean.data();
+    // Mean and variance in one pass: Σ d and Σ d² of d = x − x[0] per channel. Shifting by
+    // a value of the channel keeps Σd²/N − (Σd/N)² from cancelling when |mean| ≫ std.
+    std::vector<double> sums = channel_sums(N, 2 * C, [&](std::int64_t r0, std::int64_t r1, double* acc) {
       for (std::int64_t r = r0; r < r1; ++r)
         for (std::int64_t c = 0; c < C; ++c) {
-          double d = static_cast<double>(xs[r * C + c]) - mu[c];
-          acc[c] += d * d;
+          const double d = static_cast<double>(xs[r * C + c]) - static_cast<double>(xs[c]);
+          acc[c] += d;
+          acc[C + c] += d * d;
         }
     });
+    std::vector<double> mean(static_cast<std::size_t>(C)), var(static_cast<std::size_t>(C));
+    const double n = static_cast<double>(N);
+    for (std::int64_t c = 0; c < C; ++c) {
+      const double m1 = sums[c] / n;
+      mean[c] = static_cast<double>(xs[c]) + m1;
+      var[c] = std::max(0.0, sums[C + c] / n - m1 * m1);
+    }
     std::vector<T> wv = values_of<T>(w, C, 1.0), bv = values_of<T>(b, C, 0.0), scale(C), shift(C), none;
     T* pm = stats.mean.data<T>();
     T* pv = stats.var.data<T>();
     for (std::int64_t c = 0; c < C; ++c) {
-      var[c] /= static_cast<double>(N);
       pm[c] = static_cast<T>(mean[c]);
       pv[c] = static_cast<T>(var[c]);
       double s = static_cast<double>(wv[c]) / std::sqrt(var[c] + eps);
@@ -132,28 +135,15 @@ BatchNormGrads batch_norm_backward(const Tensor& g, const Tensor& x, const Tenso
     using T = decltype(tag);
     const T *xs = x.data<T>(), *gs = g.data<T>(), *pm = stats.mean.data<T>(), *pv = stats.var.data<T>();
     // S1 = Σ g, S2 = Σ g·(x − μ), in one pass.
-    std::vector<double> s1(static_cast<std::size_t>(C)), s2(static_cast<std::size_t>(C));
-    {
-      const std::int64_t blocks = (N + kRowBlock - 1) / kRowBlock;
-      std::vector<double> partial(static_cast<std::size_t>(blocks * 2 * C), 0.0);
-      const std::int64_t grain = std::max<std::int64_t>(1, kParallelGrain / std::max<std::int64_t>(kRowBlock * C, 1));
-      parallel_for(blocks, grain, [&](std::int64_t b0, std::int64_t b1) {
-        for (std::int64_t b = b0; b < b1; ++b) {
-          double *a1 = partial.data() + b * 2 * C, *a2 = a1 + C;
-          for (std::int64_t r = b * kRowBlock; r < std::min(N, (b + 1) * kRowBlock); ++r)
-            for (std::int64_t c = 0; c < C; ++c) {
-              double gv = static_cast<double>(gs[r * C + c]);
-              a1[c] += gv;
-              a2[c] += gv * (static_cast<double>(xs[r * C + c]) - static_cast<double>(pm[c]));
-            }
-        }
-      });
-      for (std::int64_t b = 0; b < blocks; ++b)
+    const std::vector<double> sums = channel_sums(N, 2 * C, [&](std::int64_t r0, std::int64_t r1, double* acc) {
+      for (std::int64_t r = r0; r < r1; ++r)
         for (std::int64_t c = 0; c < C; ++c) {
-          s1[c] += partial[b * 2 * C + c];
-          s2[c] += partial[b * 2 * C + C + c];
+          const double gv = static_cast<double>(gs[r * C + c]);
+          acc[c] += gv;
+          acc[C + c] += gv * (static_cast<double>(xs[r * C + c]) - static_cast<double>(pm[c]));
         }
-    }
+    });
+    const std::vector<double> s1(sums.begin(), sums.begin() + C), s2(sums.begin() + C, sums.end());
     std::vector<T> wv = values_of<T>(w, C, 1.0);
     std::vector<double> rstd(static_cast<std::size_t>(C));
     for (std::int64_t c = 0; c < C; ++c) rstd[c] = 1.0 / std::sqrt(static_cast<double>(pv[c]) + eps);

@@ -10,6 +10,7 @@
 #include "autograd/engine.h"
 #include "autograd/ops.h"
 #include "layers/batch_norm.h"
+#include "tensor/ops_elementwise.h"
 #include "tensor/parallel.h"
 #include "tensor/random.h"
 #include "tests/support/test_support.h"
@@ -245,6 +246,21 @@ TEST(BatchNorm1D, TheFusedNodeMatchesTheVarOpReference) {
   expect_close(y32.value().to_vector(), fused[0], 1e-5, "y float32");
   backward(y32, Var(r.to(Dtype::f32)));
   expect_close(x32.grad().value().to_vector(), fused[1], 1e-4, "dx float32");
+}
+
+// The mean and variance come from one pass of shifted sums: a channel whose mean is far
+// above its spread must still normalise to the reference (|mean| / std ≈ 2·10⁴ in float64;
+// in float32 ≈ 350, where y = x·scale + shift itself starts to lose digits).
+TEST(BatchNorm1D, OnePassStatisticsHoldForALargeMean) {
+  Tensor noise = random_tensor({B, T, C}, 97, -1.0, 1.0);
+  auto check = [&](double spread, Dtype dtype, double tol) {
+    Tensor x = add_scalar(mul_scalar(noise, spread), 100.0).to(dtype);
+    std::vector<double> want = batch_norm_reference(Var(x.to(f64)), Var(), Var(), 1e-5).value().to_vector();
+    expect_close(batch_norm(Var(x), Tensor(), Tensor(), Var(), Var(), true, 0.1, 1e-5).value().to_vector(), want, tol,
+                 dtype == f64 ? "float64" : "float32");
+  };
+  check(1e-2, f64, 1e-9);
+  check(0.5, Dtype::f32, 1e-4);
 }
 
 TEST(BatchNorm1D, TheFusedNodeGivesTheSameBitsAtAnyThreadCount) {
