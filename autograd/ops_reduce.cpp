@@ -1,5 +1,6 @@
 // Reductions, broadcasting and their adjoints.
 #include <algorithm>
+#include <array>
 #include <numeric>
 
 #include "autograd/ops.h"
@@ -61,6 +62,10 @@ Var max(const Var& x, const std::vector<int>& axes_in, bool keepdim) {
   int axis = axes[0];
   return record("max", max(x.value(), {axis}, keepdim), {x}, [axis](const GradContext& c) {
     const Var& x = c.inputs[0];
+    // One pass when not recorded (the composite made a broadcast copy, a mask and a product);
+    // a recorded backward stays in Var ops, differentiable again.
+    const std::array<Var, 2> operands{x, c.grad};
+    if (!should_record(operands)) return grads(Var(max_backward(x.value(), c.grad.value(), axis)));
     return grads(spread(c.grad, x.shape(), {axis}) * Var(argmax_mask(x.value(), axis)));
   });
 }

@@ -160,6 +160,50 @@ Tensor argmax_mask(const Tensor& x, int axis_in) {
   return mask;
 }
 
+namespace {
+
+// The first maximum of each column of one [n, inner] slab: which[c] = argmax_r x[r, c],
+// written with selects so that the loop vectorises.
+template <class T> void first_maxima(const T* x, std::int64_t n, std::int64_t inner, T* best, std::int64_t* which) {
+  std::copy_n(x, inner, best);
+  std::fill_n(which, inner, std::int64_t{0});
+  for (std::int64_t r = 1; r < n; ++r)
+    for (std::int64_t c = 0; c < inner; ++c) {
+      const T v = x[r * inner + c];
+      const bool higher = v > best[c];
+      best[c] = higher ? v : best[c];
+      which[c] = higher ? r : which[c];
+    }
+}
+
+}  // namespace
+
+Tensor max_backward(const Tensor& x, const Tensor& g, int axis_in) {
+  int axis = x.shape().axis(axis_in, "max_backward");
+  check_same_dtype(x, g, "max_backward");
+  const std::int64_t outer = x.shape().span_numel(0, axis), n = x.shape()[axis], inner = x.shape().span_numel(axis + 1, x.rank());
+  if (n == 0 || g.numel() != outer * inner)
+    fail("[max_backward] gradient {} does not match input {} reduced over axis {}", g.shape().str(), x.shape().str(), axis);
+  Tensor gx = Tensor::empty(x.shape(), x.dtype());
+  dispatch(x.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    const T *px = x.data<T>(), *pg = g.data<T>();
+    T* out = gx.data<T>();
+    parallel_for(outer, std::max<std::int64_t>(1, kParallelGrain / std::max<std::int64_t>(n * inner, 1)), [&](std::int64_t b, std::int64_t e) {
+      std::vector<T> best(static_cast<std::size_t>(inner));
+      std::vector<std::int64_t> which(static_cast<std::size_t>(inner));
+      for (std::int64_t o = b; o < e; ++o) {
+        first_maxima(px + o * n * inner, n, inner, best.data(), which.data());
+        const T* go = pg + o * inner;
+        T* slab = out + o * n * inner;
+        for (std::int64_t r = 0; r < n; ++r)
+          for (std::int64_t c = 0; c < inner; ++c) slab[r * inner + c] = which[c] == r ? go[c] : T(0);
+      }
+    });
+  });
+  return gx;
+}
+
 Tensor sum_to(const Tensor& x, const Shape& shape) {
   if (x.shape() == shape) return x;
   if (!(broadcast_shapes(shape, x.shape(), "sum_to") == x.shape()))

@@ -16,6 +16,9 @@ Tensor mean_all(const Tensor& x);  // rank 0
 
 // 1 at the first maximum along `axis`, 0 elsewhere (shape of x): where max's gradient goes.
 Tensor argmax_mask(const Tensor& x, int axis);
+// max's gradient in one pass, spread(g)·argmax_mask(x): g (x's shape without `axis`, or
+// with it kept as 1) at the first maximum along `axis`, 0 elsewhere; x's shape.
+Tensor max_backward(const Tensor& x, const Tensor& g, int axis);
 
 // Sums x down to `shape`, which x's shape broadcasts from: the adjoint of broadcast_to.
 Tensor sum_to(const Tensor& x, const Shape& shape);

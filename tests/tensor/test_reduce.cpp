@@ -8,6 +8,7 @@
 #include <set>
 #include <string>
 
+#include "tensor/ops_elementwise.h"
 #include "test_util.h"
 
 namespace mograd {
@@ -234,6 +235,31 @@ TEST(ArgmaxMask, TiesGoToTheFirst) {
   EXPECT_EQ(argmax_mask(x, 1).to_vector(), (std::vector<double>{1, 0, 0, 1, 0, 0}));
   Tensor y = Tensor::from({5, 5, 4, 5}, Shape{2, 2});
   EXPECT_EQ(argmax_mask(y, 0).to_vector(), (std::vector<double>{1, 1, 0, 0}));
+}
+
+// The fused gradient of max against its composite, spread(g)·argmax_mask(x), on values
+// with many ties, along every axis, on one thread and on the parallel path of two.
+TEST(MaxBackward, MatchesTheMaskedSpread) {
+  test::ThreadCount threads(2);
+  for (const Dims& dims : {Dims{4, 5, 6}, Dims{64, 2, 300}}) {
+    std::vector<double> v = test::random_tensor(dims, 13).to_vector();
+    for (double& e : v) e = std::floor(e * 2.0);
+    Tensor x = Tensor::from(v, test::shape_of(dims), Dtype::f64);
+    for (int axis = 0; axis < 3; ++axis) {
+      SCOPED_TRACE(axis);
+      Dims kept = dims;
+      kept[static_cast<std::size_t>(axis)] = 1;
+      Tensor g = test::random_tensor(kept, 14);  // keepdim's shape, which broadcasts back to x's
+      Tensor want = mul(broadcast_to(g, x.shape()), argmax_mask(x, axis));
+      EXPECT_EQ(max_backward(x, g, axis).to_vector(), want.to_vector());
+      EXPECT_EQ(max_backward(x, g.reshape(max(x, {axis}).shape()), axis).to_vector(), want.to_vector());
+    }
+  }
+}
+
+TEST(MaxBackward, Errors) {
+  Tensor x = Tensor::zeros(Shape{3, 4});
+  EXPECT_TRUE(throws_error([&] { (void)max_backward(x, Tensor::zeros(Shape{4}), 1); }, {"[max_backward]", "[3, 4]", "[4]"}));
 }
 
 // ---------------------------------------------------------------------------- determinism
