@@ -1,5 +1,6 @@
 #include "tensor/ops_shape.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "tensor/parallel.h"
@@ -12,6 +13,18 @@ struct AxisView {
   std::int64_t outer, n, inner;
   AxisView(const Shape& s, int axis) : outer(s.span_numel(0, axis)), n(s[axis]), inner(s.span_numel(axis + 1, s.rank())) {}
 };
+
+// For o in [0, count): copies `block` elements of `elem` bytes from src + o·src_step to
+// dst + o·dst_step (steps in elements), blocks in parallel when there are enough elements
+// (a U-Net's skip concat and its backward slices copy megabytes, which one thread of two
+// would otherwise do alone).
+void copy_blocks(char* dst, std::int64_t dst_step, const char* src, std::int64_t src_step, std::int64_t count,
+                 std::int64_t block, std::size_t elem) {
+  parallel_for(count, std::max<std::int64_t>(1, kParallelGrain / std::max<std::int64_t>(block, 1)), [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t o = b; o < e; ++o)
+      std::memcpy(dst + o * dst_step * elem, src + o * src_step * elem, static_cast<std::size_t>(block) * elem);
+  });
+}
 
 void check_permutation(const std::vector<int>& perm, int rank) {
   std::vector<bool> seen(static_cast<std::size_t>(rank), false);
@@ -100,9 +113,7 @@ Tensor concat(const std::vector<Tensor>& parts, int axis_in) {
   std::int64_t at = 0;
   for (const Tensor& p : parts) {
     std::int64_t block = p.shape()[axis] * ov.inner;  // elements per outer index
-    const char* src = static_cast<const char*>(p.raw());
-    for (std::int64_t o = 0; o < ov.outer; ++o)
-      std::memcpy(dst + (o * ov.n * ov.inner + at * ov.inner) * elem, src + o * block * elem, static_cast<std::size_t>(block) * elem);
+    copy_blocks(dst + at * ov.inner * elem, ov.n * ov.inner, static_cast<const char*>(p.raw()), block, ov.outer, block, elem);
     at += p.shape()[axis];
   }
   return out;
@@ -118,10 +129,8 @@ Tensor slice(const Tensor& x, int axis_in, std::int64_t start, std::int64_t stop
   AxisView v(x.shape(), axis);
   std::size_t elem = dtype_size(x.dtype());
   std::int64_t block = (stop - start) * v.inner;
-  const char* src = static_cast<const char*>(x.raw());
-  char* dst = static_cast<char*>(out.raw());
-  for (std::int64_t o = 0; o < v.outer; ++o)
-    std::memcpy(dst + o * block * elem, src + (o * v.n + start) * v.inner * elem, static_cast<std::size_t>(block) * elem);
+  copy_blocks(static_cast<char*>(out.raw()), block, static_cast<const char*>(x.raw()) + start * v.inner * elem, v.n * v.inner,
+              v.outer, block, elem);
   return out;
 }
 
