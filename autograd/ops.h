@@ -87,6 +87,9 @@ Var index_add(const Shape& shape, int axis, const std::vector<std::int64_t>& ind
 // (tensor/conv1d.h). Its backward is built from conv1d_input_grad and conv1d_weight_grad,
 // which are differentiable too: the three are each other's adjoints.
 Var conv1d(const Var& x, const Var& weight, const Var& bias, const Conv1dGeometry& geometry = {});
+// elu(conv1d(x, weight, bias), alpha) as one node (alpha > 0): the activation applied in the
+// convolution's epilogue; differentiable to any order like the two ops it fuses.
+Var conv1d_elu(const Var& x, const Var& weight, const Var& bias, const Conv1dGeometry& geometry, double alpha);
 Var conv1d_input_grad(const Var& grad_y, const Var& weight, std::int64_t length, const Conv1dGeometry& geometry);
 Var conv1d_weight_grad(const Var& x, const Var& grad_y, std::int64_t kernel, const Conv1dGeometry& geometry);
 

@@ -17,6 +17,7 @@ class ELU : public UnaryModule {
   explicit ELU(double alpha = 1.0) : alpha_(alpha) {}
   Var forward(const Var& x) override;
   std::string describe() const override;
+  double alpha() const { return alpha_; }
 
  private:
   double alpha_;

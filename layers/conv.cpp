@@ -18,7 +18,7 @@ Conv1D::Conv1D(std::int64_t in, std::int64_t out, std::int64_t kernel, Generator
   if (o.bias) bias_ = &register_parameter("bias", fan_in_uniform({out}, fan_in, gen, o.dtype));
 }
 
-Var Conv1D::apply(const Var& x, const Var& weight, const Var& bias) const {
+void Conv1D::check(const Var& x, const Var& weight, const Var& bias) const {
   if (x.rank() != 3 || x.shape()[2] != in_)
     fail("[Conv1D] expected input [B, T, {}], got {} ({})", in_, x.shape().str(), describe());
   if (!(weight.shape() == Shape{kernel_, in_, out_}))
@@ -27,10 +27,20 @@ Var Conv1D::apply(const Var& x, const Var& weight, const Var& bias) const {
   if (output_length(x.shape()[1]) < 1)
     fail("[Conv1D] input of {} frames is too short for {} (it would give {} output frames)", x.shape()[1], describe(),
          output_length(x.shape()[1]));
+}
+
+Var Conv1D::apply(const Var& x, const Var& weight, const Var& bias) const {
+  check(x, weight, bias);
   return conv1d(x, weight, bias, geometry_);
 }
 
 Var Conv1D::forward(const Var& x) { return apply(x, *weight_, bias_ ? *bias_ : Var()); }
+
+Var Conv1D::forward_elu(const Var& x, double alpha) {
+  const Var bias = bias_ ? *bias_ : Var();
+  check(x, *weight_, bias);
+  return conv1d_elu(x, *weight_, bias, geometry_, alpha);
+}
 
 std::string Conv1D::describe() const {
   std::string extra;

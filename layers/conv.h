@@ -31,6 +31,8 @@ class Conv1D : public UnaryModule {
   // undefined): what SpectralNorm runs with the normalised weight, and what gradient checks
   // differentiate with respect to the parameters.
   Var apply(const Var& x, const Var& weight, const Var& bias) const;
+  // elu(forward(x), alpha) as one fused node (conv1d_elu; alpha > 0).
+  Var forward_elu(const Var& x, double alpha);
 
   std::int64_t in_channels() const { return in_; }
   std::int64_t out_channels() const { return out_; }
@@ -44,6 +46,8 @@ class Conv1D : public UnaryModule {
   const Var* bias() const { return bias_; }
 
  private:
+  void check(const Var& x, const Var& weight, const Var& bias) const;  // shapes, with errors naming the layer
+
   std::int64_t in_, out_, kernel_;
   Conv1dGeometry geometry_;
   Var* weight_;

@@ -57,6 +57,10 @@ std::vector<OpCase> convolutional_op_cases() {
   add_case("conv1d_layer", 2, [](Generator& g) { return Inputs{normal(g, {1, 7, 3}), normal(g, {3, 3, 2}), normal(g, {2})}; },
            [conv](Args a) { return conv->apply(a[0], a[1], a[2]); });
 
+  // Conv1D with its ELU fused in (the U-Net's blocks), to second order: the recorded backward.
+  add_case("conv1d_elu", 2, [](Generator& g) { return Inputs{normal(g, {1, 6, 3}), normal(g, {3, 3, 2}), normal(g, {2})}; },
+           [](Args a) { return conv1d_elu(a[0], a[1], a[2], {.stride = 1, .padding = 1, .dilation = 1}, 0.7); });
+
   // Pooling: tiled windows on an odd length (the last frame is dropped), and overlapping ones.
   add_case("max_pool1d", 2, [](Generator& g) { return Inputs{normal(g, {2, 7, 2})}; },
            [](Args a) { return max_pool1d(a[0], 2, 2); });

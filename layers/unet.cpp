@@ -19,7 +19,12 @@ std::string ConvBlock::describe() const {
                      conv_->kernel_size());
 }
 
-Var ConvBlock::forward(const Var& x) { return act_->forward(conv_->forward(norm_->forward(x))); }
+Var ConvBlock::forward(const Var& x) {
+  // The convolution and the ELU as one node (the activation in the convolution's epilogue)
+  // where the fused node's backward applies: it reads the sign from the output (alpha > 0).
+  Var h = norm_->forward(x);
+  return act_->alpha() > 0 ? conv_->forward_elu(h, act_->alpha()) : act_->forward(conv_->forward(h));
+}
 
 std::shared_ptr<Sequential> UNet1D::make_blocks(std::int64_t in, std::int64_t out, Generator& gen) {
   auto blocks = std::make_shared<Sequential>();

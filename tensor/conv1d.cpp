@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "tensor/eigen_map.h"
+#include "tensor/ops_elementwise.h"
 #include "tensor/parallel.h"
 
 namespace mograd {
@@ -262,12 +263,23 @@ void split_windows(const T* x, const Window& v, std::int64_t t0, std::int64_t t1
   if (hi < t1) at_ends(hi, t1);
 }
 
+// What correlate does to each block of output rows once they are complete: nothing, or an
+// activation applied while the block is still in cache.
+struct NoEpilogue {
+  template <class T> void operator()(T*, std::int64_t) const {}
+};
+struct EluEpilogue {
+  double alpha;
+  template <class T> void operator()(T* rows, std::int64_t n) const { elu_values(rows, rows, n, alpha); }
+};
+
 // y[s, t, :] = bias + Σ_k x_s[window tap k of frame t] · w[k]  for `batch` sequences x_s read
-// through `v`, with w [K·C, cout] and y [batch, out_length, cout]; bias may be null.
-// Both the forward pass and (for stride 1) the input gradient are this.
-template <class T>
+// through `v`, with w [K·C, cout] and y [batch, out_length, cout]; bias may be null; then
+// epilogue(rows, n) on each block's n values. Both the forward pass and (for stride 1) the
+// input gradient are this.
+template <class T, class Epilogue = NoEpilogue>
 void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std::int64_t cout, const T* bias, T* y,
-               std::int64_t out_length) {
+               std::int64_t out_length, Epilogue epilogue = {}) {
   Blocks blocks(batch, out_length);
   run_tasks(blocks.count, batch * out_length * v.width() * cout, [&](std::int64_t b, std::int64_t e) {
     Tensor scratch = Tensor::empty(Shape{kBoundaryRows, v.width()}, dtype_of<T>());
@@ -291,6 +303,7 @@ void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std:
           product(Piece<T>{cols, n, v.width(), v.width(), t, 0});
         }
       });
+      epilogue(ys + blk.begin * cout, (blk.end - blk.begin) * cout);
     }
   });
 }
@@ -368,7 +381,10 @@ std::int64_t conv1d_output_length(std::int64_t length, std::int64_t kernel, cons
   return room < 0 ? 0 : room / g.stride + 1;
 }
 
-Tensor conv1d_forward(const Tensor& x, const Tensor& w, const Tensor& bias, const Conv1dGeometry& g) {
+namespace {
+
+template <class Epilogue>
+Tensor conv1d_forward_then(const Tensor& x, const Tensor& w, const Tensor& bias, const Conv1dGeometry& g, Epilogue epilogue) {
   check_same_dtype(x, w, "conv1d");
   ConvDims d = dims_of(x.shape(), w.shape(), g);
   if (bias.defined() && !(bias.shape() == Shape{d.cout}))
@@ -379,9 +395,19 @@ Tensor conv1d_forward(const Tensor& x, const Tensor& w, const Tensor& bias, cons
     using T = decltype(tag);
     const Window v{d.length, d.cin, d.kernel, g.stride, g.dilation, g.padding};
     correlate(x.data<T>(), d.batch, v, w.data<T>(), d.cout, bias.defined() ? bias.data<T>() : nullptr, y.data<T>(),
-              d.out_length);
+              d.out_length, epilogue);
   });
   return y;
+}
+
+}  // namespace
+
+Tensor conv1d_forward(const Tensor& x, const Tensor& w, const Tensor& bias, const Conv1dGeometry& g) {
+  return conv1d_forward_then(x, w, bias, g, NoEpilogue{});
+}
+
+Tensor conv1d_elu_forward(const Tensor& x, const Tensor& w, const Tensor& bias, const Conv1dGeometry& g, double alpha) {
+  return conv1d_forward_then(x, w, bias, g, EluEpilogue{alpha});
 }
 
 Tensor conv1d_input_grad(const Tensor& gy, const Tensor& w, std::int64_t length, const Conv1dGeometry& g) {

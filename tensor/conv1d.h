@@ -21,6 +21,9 @@ std::int64_t conv1d_output_length(std::int64_t length, std::int64_t kernel, cons
 
 // y = conv1d(x, w) + bias; pass an undefined tensor for no bias.
 Tensor conv1d_forward(const Tensor& x, const Tensor& weight, const Tensor& bias, const Conv1dGeometry& g);
+// elu(conv1d_forward(x, weight, bias), alpha), the activation applied to each block of
+// output frames as soon as it is complete (one pass over y fewer).
+Tensor conv1d_elu_forward(const Tensor& x, const Tensor& weight, const Tensor& bias, const Conv1dGeometry& g, double alpha);
 // dL/dx from dL/dy: [B, Tout, Cout] -> [B, length, Cin]
 Tensor conv1d_input_grad(const Tensor& grad_y, const Tensor& weight, std::int64_t length, const Conv1dGeometry& g);
 // dL/dw from x and dL/dy: -> [K, Cin, Cout]

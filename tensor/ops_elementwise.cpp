@@ -164,11 +164,22 @@ Tensor leaky_relu(const Tensor& x, double slope) {
   });
 }
 
+template <class T> void elu_values(const T* in, T* out, std::int64_t n, double alpha) {
+  ConstSegment<T> v(in, n);
+  Segment<T>(out, n) = v.max(T(0)) + T(alpha) * (v.min(T(0)).exp() - T(1));
+}
+template void elu_values<float>(const float*, float*, std::int64_t, double);
+template void elu_values<double>(const double*, double*, std::int64_t, double);
+
 Tensor elu(const Tensor& x, double alpha) {
-  return map_unary(x, [alpha](const auto& v) {
-    using T = typename std::decay_t<decltype(v)>::Scalar;
-    return v.max(T(0)) + T(alpha) * (v.min(T(0)).exp() - T(1));
+  Tensor out = Tensor::empty(x.shape(), x.dtype());
+  dispatch(x.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    const T* in = x.data<T>();
+    T* o = out.data<T>();
+    parallel_for_elements(x.numel(), [&](std::int64_t b, std::int64_t e) { elu_values(in + b, o + b, e - b, alpha); });
   });
+  return out;
 }
 
 Tensor pow(const Tensor& x, double p) {

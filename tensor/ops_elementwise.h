@@ -19,6 +19,9 @@ Tensor relu(const Tensor& x);
 Tensor square(const Tensor& x);
 Tensor leaky_relu(const Tensor& x, double slope);
 Tensor elu(const Tensor& x, double alpha);
+// out[i] = elu(in[i]) for n values on this thread (in == out is fine): elu's own kernel,
+// for fused kernels that apply it to a block they have just written (float, double).
+template <class T> void elu_values(const T* in, T* out, std::int64_t n, double alpha);
 Tensor pow(const Tensor& x, double p);
 Tensor clamp(const Tensor& x, double lo, double hi);
 Tensor add_scalar(const Tensor& x, double s);

@@ -1,4 +1,5 @@
 #include "tensor/conv1d.h"
+#include "tensor/ops_elementwise.h"
 #include "tensor/random.h"
 
 #include <gtest/gtest.h>
@@ -136,6 +137,20 @@ TEST(Conv1d, LargerBatchIsConsistentAcrossThreadCounts) {
   for (int threads : {1, 2}) {
     test::ThreadCount tc(threads);
     test::expect_close(conv1d_forward(x, w, bias, g).to_vector(), want, 1e-13);
+  }
+}
+
+// The fused activation: elu(conv) with the ELU in the epilogue of each block, against the
+// two ops one after the other, at 1 and 2 threads (float64, so only the order of the ELU's
+// own rounding could differ).
+TEST(Conv1d, EluEpilogueMatchesEluOfTheConvolution) {
+  Tensor x = test::random_tensor({8, 40, 6}, 33), w = test::random_tensor({3, 6, 5}, 34);
+  Tensor bias = test::random_tensor({5}, 35);
+  const Conv1dGeometry g{1, 1, 1};
+  const std::vector<double> want = elu(conv1d_forward(x, w, bias, g), 0.7).to_vector();
+  for (int threads : {1, 2}) {
+    test::ThreadCount tc(threads);
+    test::expect_close(conv1d_elu_forward(x, w, bias, g, 0.7).to_vector(), want, 1e-15);
   }
 }
 
