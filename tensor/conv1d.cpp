@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "tensor/eigen_map.h"
 #include "tensor/ops_elementwise.h"
@@ -273,6 +274,47 @@ struct EluEpilogue {
   template <class T> void operator()(T* rows, std::int64_t n) const { elu_values(rows, rows, n, alpha); }
 };
 
+// Frames at the ends of the sequences for correlate: their windows (with zeros) are gathered
+// from many sequences until kBoundaryRows of them make one GEMM into a scratch copy of their
+// output rows, which then go back into place. A GEMM per frame (one row: its register tile
+// a sixth full, loading a row of w per multiply-add) cost ~5 % of a U-Net step.
+template <class T> class EndWindows {
+ public:
+  EndWindows(std::int64_t width, std::int64_t cout)
+      : width_(width), cout_(cout), buffer_(Tensor::empty(Shape{kBoundaryRows, width + cout}, dtype_of<T>())),
+        out_(static_cast<std::size_t>(kBoundaryRows)) {}
+
+  // Gathers output frame t of sequence x, whose output row `out` holds what the GEMM adds to.
+  template <class Epilogue> void add(const T* x, const Window& v, std::int64_t t, T* out, const T* w, const Epilogue& epilogue) {
+    v.copy(x, t, t + 1, windows() + count_ * width_);
+    std::copy_n(out, cout_, rows() + count_ * cout_);
+    out_[static_cast<std::size_t>(count_)] = out;
+    if (++count_ == kBoundaryRows) flush(w, epilogue);
+  }
+  // rows += windows · w over the gathered frames, then each row to its place, through the epilogue.
+  template <class Epilogue> void flush(const T* w, const Epilogue& epilogue) {
+    if (count_) gemm_add(count_, cout_, width_, StridedA<T>{windows(), width_, 1}, w, cout_, rows(), cout_);
+    for (std::int64_t j = 0; j < count_; ++j) {
+      T* out = out_[static_cast<std::size_t>(j)];
+      std::copy_n(rows() + j * cout_, cout_, out);
+      epilogue(out, cout_);
+    }
+    count_ = 0;
+  }
+
+ private:
+  T* windows() { return buffer_.data<T>(); }
+  T* rows() { return buffer_.data<T>() + kBoundaryRows * width_; }
+  std::int64_t width_, cout_, count_ = 0;
+  Tensor buffer_;
+  std::vector<T*> out_;
+};
+
+// Blocks per task of correlate: enough for their end frames to fill a GEMM, few enough for
+// 8 tasks. From the shapes alone, so that which end frames share a GEMM (and so, for the
+// columns Eigen computes, its blocking) does not depend on the thread count.
+std::int64_t blocks_per_task(std::int64_t blocks) { return std::clamp<std::int64_t>(blocks / 8, 1, kBoundaryRows / 2); }
+
 // y[s, t, :] = bias + Σ_k x_s[window tap k of frame t] · w[k]  for `batch` sequences x_s read
 // through `v`, with w [K·C, cout] and y [batch, out_length, cout]; bias may be null; then
 // epilogue(rows, n) on each block's n values. Both the forward pass and (for stride 1) the
@@ -281,10 +323,10 @@ template <class T, class Epilogue = NoEpilogue>
 void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std::int64_t cout, const T* bias, T* y,
                std::int64_t out_length, Epilogue epilogue = {}) {
   Blocks blocks(batch, out_length);
-  run_tasks(blocks.count, batch * out_length * v.width() * cout, [&](std::int64_t b, std::int64_t e) {
-    Tensor scratch = Tensor::empty(Shape{kBoundaryRows, v.width()}, dtype_of<T>());
-    T* cols = scratch.data<T>();
-    for (std::int64_t i = b; i < e; ++i) {
+  const std::int64_t per_task = blocks_per_task(blocks.count), tasks = (blocks.count + per_task - 1) / per_task;
+  run_tasks(tasks, batch * out_length * v.width() * cout, [&](std::int64_t b, std::int64_t e) {
+    EndWindows<T> ends(v.width(), cout);
+    for (std::int64_t i = b * per_task; i < std::min(blocks.count, e * per_task); ++i) {
       Block blk = blocks[i];
       const T* xs = x + blk.seq * v.length * v.channels;
       T* ys = y + blk.seq * out_length * cout;
@@ -297,14 +339,13 @@ void correlate(const T* x, std::int64_t batch, const Window& v, const T* w, std:
                       cout);
       };
       split_windows(xs, v, blk.begin, blk.end, product, [&](std::int64_t begin, std::int64_t end) {
-        for (std::int64_t t = begin; t < end; t += kBoundaryRows) {  // im2col, a few rows at a time
-          std::int64_t n = std::min(kBoundaryRows, end - t);
-          v.copy(xs, t, t + n, cols);
-          product(Piece<T>{cols, n, v.width(), v.width(), t, 0});
-        }
+        for (std::int64_t t = begin; t < end; ++t) ends.add(xs, v, t, ys + t * cout, w, epilogue);
       });
-      epilogue(ys + blk.begin * cout, (blk.end - blk.begin) * cout);
+      const auto [lo, hi] = v.inside(blk.begin, blk.end);  // the end frames get theirs when flushed
+      epilogue(ys + lo * cout, (hi - lo) * cout);
+      if ((i + 1) % per_task == 0) ends.flush(w, epilogue);  // at a task's end, wherever the team cut
     }
+    ends.flush(w, epilogue);
   });
 }
 

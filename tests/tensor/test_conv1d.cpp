@@ -154,6 +154,22 @@ TEST(Conv1d, EluEpilogueMatchesEluOfTheConvolution) {
   }
 }
 
+// The end frames of many sequences share one GEMM, grouped by the shapes alone: the same
+// bits at 1 and 2 threads, also in the columns past the last whole packet (Eigen's), and
+// for the input gradient, which runs the same kernel.
+TEST(Conv1d, GatheredEndFramesGiveTheSameBitsAtAnyThreadCount) {
+  Tensor x = test::random_tensor({40, 24, 20}, 36).to(Dtype::f32), w = test::random_tensor({3, 20, 19}, 37).to(Dtype::f32);
+  Tensor bias = test::random_tensor({19}, 38).to(Dtype::f32), gy = test::random_tensor({40, 24, 19}, 39).to(Dtype::f32);
+  const Conv1dGeometry g{1, 1, 1};
+  auto run = [&](int threads) {
+    test::ThreadCount tc(threads);
+    std::vector<double> out = conv1d_forward(x, w, bias, g).to_vector(), gx = conv1d_input_grad(gy, w, 24, g).to_vector();
+    out.insert(out.end(), gx.begin(), gx.end());
+    return out;
+  };
+  EXPECT_EQ(run(1), run(2));
+}
+
 TEST(Conv1d, Errors) {
   Tensor x = Tensor::zeros(Shape{B, T, Cin}), w = Tensor::zeros(Shape{K, Cin, Cout});
   const Conv1dGeometry g{};
