@@ -20,7 +20,7 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
 demo: build
-	@$(BUILD)/train/mograd gradcheck
+	@$(BUILD)/train/mograd repro --quick --out demo/
 
 bench: build
 	@scripts/install-deps bench

@@ -17,6 +17,7 @@
 #include "train/cli/edit_command.h"
 #include "train/cli/regressor_eval_command.h"
 #include "train/cli/regressor_train_command.h"
+#include "train/cli/repro_command.h"
 #include "train/cli/synth_command.h"
 
 int main(int argc, char** argv) {
@@ -63,6 +64,8 @@ int main(int argc, char** argv) {
   mograd::add_bench_command(app, bench);
   mograd::CleanArgs clean;
   mograd::add_clean_command(app, clean);
+  mograd::ReproArgs repro;
+  mograd::add_repro_command(app, repro);
 
   try {
     app.parse(argc, argv);
@@ -88,6 +91,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);
+    if (app.got_subcommand("repro")) return mograd::run_repro(repro);
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;

@@ -1,0 +1,39 @@
+# mograd repro end to end on the tests' budget (--budget tiny: the demo corpus, models of a
+# few units trained for one epoch, ~20 s): the report exists, is one self-contained file with
+# every thesis table's caption, claims, figures and training curves, and the terminal ends
+# with the claims summary and the report's path.
+add_test(NAME cli.repro_tiny COMMAND sh -c
+  "set -e; rm -rf ${cli_dir}/repro; M=$<TARGET_FILE:mograd>
+   $M --threads 1 repro --budget tiny --out ${cli_dir}/repro > ${cli_dir}/repro.txt
+   R=${cli_dir}/repro/report.html
+   for caption in 'Table 4.1' 'Table 4.2' 'Table 5.1' 'Table 6.3' 'Table 6.4' 'Noisy guidance compared with the chapter 4 cleaner' 'Training curves'; do
+     grep -q \"<caption>$caption\\|<h2>$caption\" $R || { echo \"missing: $caption\"; exit 1; }
+   done
+   grep -q '<svg' $R
+   grep -q 'class=\"holds\"\\|class=\"fails\"' $R
+   if grep -q '<script\\|<link\\|src=' $R; then echo 'the report fetches or runs something'; exit 1; fi
+   grep -q '^\\[repro 15/15\\]' ${cli_dir}/repro.txt
+   grep -q 'claims hold' ${cli_dir}/repro.txt
+   grep -q \"^Report: ${cli_dir}/repro/report.html\" ${cli_dir}/repro.txt")
+set_tests_properties(cli.repro_tiny PROPERTIES TIMEOUT 120 FIXTURES_SETUP repro_report)
+# The same report as a browser shows it: Debian's chromium renders it headless (no server, no
+# network) and the rendered DOM holds the thesis's tables and the inline figures.
+find_program(CHROMIUM chromium)
+if(CHROMIUM)
+  add_test(NAME cli.repro_report_renders COMMAND sh -c
+    "set -e; timeout 90 ${CHROMIUM} --headless --no-sandbox --disable-gpu --dump-dom file://${cli_dir}/repro/report.html 2> /dev/null > ${cli_dir}/repro_dom.html
+     /usr/bin/python3 -c '
+import re, sys
+dom = open(sys.argv[1]).read()
+captions = re.findall(r\"<caption>(.*?)</caption>\", dom)
+for table in (\"Table 4.1\", \"Table 4.2\", \"Table 5.1\", \"Table 6.3\", \"Table 6.4\", \"Noisy guidance\"):
+    assert any(c.startswith(table) for c in captions), (table, captions)
+assert dom.count(\"<svg\") >= 5, dom.count(\"<svg\")
+assert dom.count(\"<polyline\") >= 5
+' ${cli_dir}/repro_dom.html")
+  set_tests_properties(cli.repro_report_renders PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED repro_report)
+endif()
+# A bad budget is one clear error.
+add_test(NAME cli.repro_unknown_budget COMMAND sh -c
+  "if $<TARGET_FILE:mograd> repro --budget huge --out ${cli_dir}/repro_bad 2> ${cli_dir}/repro_bad.txt; then exit 1; fi
+   grep -q \"unknown budget 'huge': expected quick, full or tiny\" ${cli_dir}/repro_bad.txt")

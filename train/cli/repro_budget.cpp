@@ -1,0 +1,36 @@
+#include "train/cli/repro_budget.h"
+
+#include "tensor/error.h"
+
+namespace mograd {
+
+ReproBudget repro_budget(const std::string& name) {
+  if (name == "quick")
+    // Epoch counts well past the commands' defaults, each capped by a wall-time budget, so
+    // a loaded machine trains fewer epochs but does not take longer (measured: README).
+    return {"quick",
+            "demo",
+            {"--epochs", "100", "--minutes", "1"},
+            {"--epochs", "400", "--minutes", "2.5"},
+            {"--epochs", "400", "--minutes", "1"},
+            {"--epochs", "2000", "--minutes", "2"},
+            {"--drift-minutes", "2"},
+            {}};
+  if (name == "full")
+    // The README's measured thesis runs (chapters 4-6).
+    return {"full", "thesis", {"--epochs", "20", "--patience", "0"}, {"--minutes", "10"}, {"--minutes", "4"},
+            {"--epochs", "200"}, {}, {}};
+  if (name == "tiny")
+    // The smallest models the CLI tests train in seconds.
+    return {"tiny",
+            "demo",
+            {"--epochs", "1", "--hidden", "16", "--layers", "1"},
+            {"--epochs", "1", "--widths", "8,16"},
+            {"--epochs", "1"},
+            {"--frames", "48", "--hidden", "8", "--batch", "8", "--epochs", "1"},
+            {"--no-baselines", "--drift-minutes", "0"},
+            {"--gap", "20"}};
+  fail("[repro] unknown budget '{}': expected quick, full or tiny", name);
+}
+
+}  // namespace mograd

@@ -1,0 +1,20 @@
+#pragma once
+// How much `mograd repro` trains: the corpus preset and the options each step adds to the
+// commands' own defaults. --quick is sized to finish in about 15 minutes on 2 cores at one
+// thread (on the demo corpus, so it shows the pipeline, not the thesis-sized results),
+// --full is the README's thesis-preset budget, and the hidden "tiny" one is for the tests.
+#include <string>
+#include <vector>
+
+namespace mograd {
+
+struct ReproBudget {
+  std::string name, preset;
+  std::vector<std::string> cleaner, regressor, holden, gan;  // train options
+  std::vector<std::string> cleaner_eval, gan_eval;           // eval options
+};
+
+// "quick", "full" or "tiny"; anything else is an error listing those.
+ReproBudget repro_budget(const std::string& name);
+
+}  // namespace mograd

@@ -1,0 +1,210 @@
+#include "train/cli/repro_command.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "tensor/error.h"
+#include "tensor/parallel.h"
+#include "train/cli/cleaner_eval_command.h"
+#include "train/cli/cleaner_train_command.h"
+#include "train/cli/inpaint_eval_command.h"
+#include "train/cli/inpaint_train_command.h"
+#include "train/cli/regressor_eval_command.h"
+#include "train/cli/regressor_train_command.h"
+#include "train/cli/repro_budget.h"
+#include "train/cli/repro_invoke.h"
+#include "train/cli/synth_command.h"
+#include "train/report/report_sections.h"
+#include "train/report/text_file.h"
+
+namespace mograd {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr int kSteps = 15;  // synth, 9 trainings, 5 evaluations
+
+// Runs the steps one by one, one terminal line each, and keeps their times for the report.
+class StepRunner {
+ public:
+  StepRunner(const fs::path& out, report::ReproResults& results) : logs_(out / "logs"), results_(results) {
+    fs::create_directories(logs_);
+  }
+
+  // `prefix` is the parent command ("train", "eval" or ""), `words` the subcommand and its
+  // options; returns what the step printed.
+  template <class Args, class Add, class Run>
+  std::string run(const std::string& name, const std::string& prefix, const std::vector<std::string>& words, Add add,
+                  Run runner) {
+    ++index_;
+    const std::string log = (logs_ / fmt::format("{:02d}_{}.txt", index_, words.front())).string();
+    fs::remove(log);
+    const std::string command =
+        fmt::format("mograd --threads {} {}{}", num_threads(), prefix.empty() ? "" : prefix + " ", joined_words(words));
+    fmt::print("[repro {:2d}/{}] {:<48} ", index_, kSteps, name);
+    std::fflush(stdout);
+    const StepOutput o = invoke_subcommand<Args>(words, log, add, runner);
+    fmt::print("{:7.1f} s   (log: {})\n", o.seconds, log);
+    std::fflush(stdout);
+    results_.steps.push_back({name, command, o.seconds});
+    return o.text;
+  }
+
+ private:
+  fs::path logs_;
+  report::ReproResults& results_;
+  int index_ = 0;
+};
+
+std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// The SVG files an evaluation wrote into `dir`, by name.
+std::vector<report::Figure> svg_files(const fs::path& dir, const std::string& what) {
+  std::vector<report::Figure> figures;
+  if (!fs::is_directory(dir)) return figures;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".svg") figures.push_back({what + ": " + e.path().filename().string(), e.path().string()});
+  std::sort(figures.begin(), figures.end(), [](const auto& a, const auto& b) { return a.svg_path < b.svg_path; });
+  return figures;
+}
+
+// Every training's per-epoch log under the models' folder (chapter 5's stages keep theirs
+// in <model>.runs/).
+std::vector<report::Figure> training_logs(const fs::path& models) {
+  std::vector<report::Figure> logs;
+  for (const auto& e : fs::recursive_directory_iterator(models)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > 8 && name.ends_with(".log.csv"))
+      logs.push_back({fs::relative(e.path(), models).string(), e.path().string()});
+  }
+  std::sort(logs.begin(), logs.end(), [](const auto& a, const auto& b) { return a.svg_path < b.svg_path; });
+  return logs;
+}
+
+auto add_train_cleaner = [](CLI::App& app, CleanerTrainArgs& a) { add_cleaner_train_command(app, a); };
+auto add_train_regressor = [](CLI::App& app, RegressorTrainArgs& a) { add_regressor_train_command(app, a); };
+auto add_train_inpaint = [](CLI::App& app, InpaintTrainArgs& a) { add_inpaint_train_command(app, a); };
+auto add_eval_cleaner = [](CLI::App& app, CleanerEvalArgs& a) { add_cleaner_eval_command(app, a); };
+auto add_eval_regressor = [](CLI::App& app, RegressorEvalArgs& a) { add_regressor_eval_command(app, a); };
+auto add_eval_inpaint = [](CLI::App& app, InpaintEvalArgs& a) { add_inpaint_eval_command(app, a); };
+
+void print_summary(const report::ReproResults& r, const fs::path& report_path) {
+  const std::vector<report::Claim> claims = report::all_claims(r);
+  int holding = 0;
+  fmt::print("\nThe thesis's claims on this run:\n");
+  for (const report::Claim& c : claims) {
+    holding += c.holds;
+    fmt::print("  [{}] {}\n", c.holds ? "holds" : "does not hold", c.what);
+  }
+  double total = 0;
+  for (const report::Step& s : r.steps) total += s.seconds;
+  fmt::print("{} of {} claims hold ({} budget, {:.1f} minutes).\nReport: {}\n", holding, claims.size(), r.budget,
+             total / 60, report_path.string());
+}
+
+}  // namespace
+
+void add_repro_command(CLI::App& app, ReproArgs& a) {
+  CLI::App* cmd = app.add_subcommand("repro", "Reproduce the thesis: synthesise, train the three models, evaluate, "
+                                              "write DIR/report.html");
+  CLI::Option* quick = cmd->add_flag("--quick", a.quick, "The demo corpus and minutes-long trainings (default; ~15 min)");
+  cmd->add_flag("--full", a.full, "The thesis-sized corpus and the README's training budgets (hours)")->excludes(quick);
+  cmd->add_option("--data", a.data, "Use this dataset (.h5) instead of synthesising one")->check(CLI::ExistingFile);
+  cmd->add_option("--out", a.out, "Directory for the corpus, models, logs, figures and report.html (default repro)");
+  cmd->add_option("--budget", a.budget, "quick, full or tiny (the tests' seconds-long budget)")->group("");
+}
+
+int run_repro(const ReproArgs& a) {
+  const ReproBudget budget = repro_budget(!a.budget.empty() ? a.budget : a.full ? "full" : "quick");
+  const fs::path out(a.out), models = out / "models", figures = out / "figures";
+  fs::create_directories(models);
+  fs::create_directories(figures);
+  auto model = [&](const char* name) { return (models / name).string(); };
+
+  report::ReproResults r;
+  r.budget = budget.name;
+  r.machine = report::describe_machine();
+  StepRunner steps(out, r);
+  fmt::print("mograd repro ({} budget) into {}, {} thread(s)\n", budget.name, out.string(), num_threads());
+
+  std::string data = a.data;
+  if (data.empty()) {
+    data = (out / fmt::format("{}.h5", budget.preset)).string();
+    steps.run<SynthArgs>(fmt::format("synthesise the {} corpus", budget.preset), "",
+                         {"synth", "--preset", budget.preset, "--out", data},
+                         [](CLI::App& app, SynthArgs& s) { add_synth_command(app, s); }, run_synth);
+    r.data = fmt::format("synthetic, preset {} (seed 1)", budget.preset);
+  } else {
+    r.data = data;
+  }
+  const std::vector<std::string> on_data{"--data", data};
+
+  steps.run<CleanerTrainArgs>("train the ch. 4 cleaner", "train",
+                              concat(concat({"cleaner", "--out", model("cleaner.h5")}, on_data), budget.cleaner),
+                              add_train_cleaner, run_cleaner_train);
+  // The ablations of Fig. 4.7, on the same budget as the full model.
+  std::vector<std::string> ablations;
+  for (const char* variant : {"no_loop", "no_corrective", "no_loop_no_corrective"}) {
+    const std::string path = model(fmt::format("cleaner_{}.h5", variant).c_str());
+    steps.run<CleanerTrainArgs>(
+        fmt::format("train the cleaner ablation {}", variant), "train",
+        concat(concat({"cleaner", "--variant", variant, "--out", path}, on_data), budget.cleaner), add_train_cleaner,
+        run_cleaner_train);
+    ablations.insert(ablations.end(), {"--ablation", path});
+  }
+  steps.run<RegressorTrainArgs>("train the ch. 5 regressor + autoencoder", "train",
+                                concat(concat({"regressor", "--out", model("editing.h5")}, on_data), budget.regressor),
+                                add_train_regressor, run_regressor_train);
+  steps.run<RegressorTrainArgs>(
+      "train the Holden et al. 2016 baseline", "train",
+      concat(concat({"regressor", "--baseline", "holden", "--out", model("holden.h5")}, on_data), budget.holden),
+      add_train_regressor, run_regressor_train);
+  for (const char* guide : {"visemes", "noisy", "controls"})
+    steps.run<InpaintTrainArgs>(
+        fmt::format("train the ch. 6 GAN, {} guidance", guide), "train",
+        concat(concat({"inpaint", "--guide", guide, "--out", model(fmt::format("gan_{}.h5", guide).c_str())}, on_data),
+               budget.gan),
+        add_train_inpaint, run_inpaint_train);
+
+  const std::string cleaner_plots = (figures / "cleaner").string(), fig5_10 = (figures / "fig5_10.svg").string();
+  auto rows = [&](const std::string& text, const char* step) { return report::parse_json_rows(text, step); };
+  r.cleaner = rows(steps.run<CleanerEvalArgs>("evaluate the cleaners (Tables 4.1, 4.2, Fig. 4.7)", "eval",
+                                              concat(concat({"cleaner", "--model", model("cleaner.h5"), "--plots",
+                                                             cleaner_plots, "--json"},
+                                                            concat(on_data, ablations)),
+                                                     budget.cleaner_eval),
+                                              add_eval_cleaner, run_cleaner_eval),
+                   "eval cleaner");
+  r.regressor = rows(steps.run<RegressorEvalArgs>("evaluate the editing system (Table 5.1)", "eval",
+                                                  concat({"regressor", "--model", model("editing.h5"), "--holden",
+                                                          model("holden.h5"), "--svg", fig5_10, "--json"},
+                                                         on_data),
+                                                  add_eval_regressor, run_regressor_eval),
+                     "eval regressor");
+  auto eval_gan = [&](const char* name, std::vector<std::string> words) {
+    return rows(steps.run<InpaintEvalArgs>(name, "eval", concat(concat(concat(std::move(words), on_data), budget.gan_eval),
+                                                                {"--json"}),
+                                           add_eval_inpaint, run_inpaint_eval),
+                "eval inpaint");
+  };
+  r.gan_visemes = eval_gan("evaluate the visemes GAN (gaps, Table 6.3)", {"inpaint", "--model", model("gan_visemes.h5")});
+  r.gan_noisy = eval_gan("evaluate the noisy GAN beside the cleaner",
+                         {"inpaint", "--model", model("gan_noisy.h5"), "--cleaner", model("cleaner.h5")});
+  r.gan_controls = eval_gan("evaluate the controls GAN (Table 6.4)",
+                            {"inpaint", "--model", model("gan_controls.h5"), "--editing", model("editing.h5"),
+                             "--holden", model("holden.h5")});
+
+  r.figures_ch4 = svg_files(cleaner_plots, "Fig. 4.3-4.5 (cleaner curves)");
+  r.figures_ch5 = svg_files(figures, "Fig. 5.10 (closure TPR / FPR against the threshold)");
+  r.training_logs = training_logs(models);
+  const fs::path report_path = out / "report.html";
+  report::write_text_file(report_path.string(), report::render_report(r));
+  print_summary(r, report_path);
+  return 0;
+}
+
+}  // namespace mograd

@@ -1,0 +1,130 @@
+#include "train/report/report_sections.h"
+
+#include <fmt/format.h>
+
+#include "train/report/chapter5_claims.h"
+#include "train/report/html_report.h"
+#include "train/report/row_tables.h"
+#include "train/report/training_curves.h"
+#include "train/report/text_file.h"
+
+namespace mograd::report {
+namespace {
+
+void add_table(HtmlReport& h, const std::string& caption, const std::vector<JsonRow>& rows,
+               const std::vector<std::string>& leave_out = {}) {
+  if (rows.empty()) {
+    h.paragraph(caption + ": no rows (the evaluation did not produce this table on this run).");
+    return;
+  }
+  h.table(table_from_rows(caption, rows, leave_out));
+}
+
+void add_figures(HtmlReport& h, const std::vector<Figure>& figures) {
+  for (const Figure& f : figures) h.figure(f.caption, read_text_file(f.svg_path));
+}
+
+// Table 6.3's summary rows (one per GAN), without the per-gap rows.
+std::vector<JsonRow> table_6_3_means(const ReproResults& r) {
+  std::vector<JsonRow> rows;
+  for (const auto* eval : {&r.gan_visemes, &r.gan_noisy, &r.gan_controls})
+    for (const JsonRow& row : rows_of(*eval, "6.3", "sequence", "mean")) rows.push_back(row);
+  return rows;
+}
+
+// The three GANs' evaluations make some of the same claims; each says which GAN it is about.
+std::vector<Claim> chapter6_claims(const ReproResults& r) {
+  std::vector<Claim> claims;
+  for (const auto& [rows, guide] : {std::pair{&r.gan_visemes, "visemes"}, std::pair{&r.gan_noisy, "noisy"},
+                                    std::pair{&r.gan_controls, "controls"}})
+    for (const Claim& c : claims_from_rows(*rows, fmt::format("{} guidance: ", guide))) claims.push_back(c);
+  return claims;
+}
+
+void overview(HtmlReport& h, const ReproResults& r) {
+  const Machine& m = r.machine;
+  h.paragraph(fmt::format("Budget: {}. Corpus: {}. Machine: {}, {} cores, {} thread(s) used. Date: {}. mograd commit: {}.",
+                          r.budget, r.data, m.cpu, m.cores, m.threads, m.date_utc, m.commit));
+  h.paragraph("Every number below was measured by this run, except the columns headed 'thesis', which are the "
+              "thesis's own figures as the evaluations print them. Each chapter's claims are marked holds / does "
+              "not hold on this run's data; a small budget trains every model briefly, so claims that need "
+              "well-trained models may not hold at --quick.");
+  Table steps{"The steps and the time each took", {"step", "seconds", "equivalent command"}, {}};
+  double total = 0;
+  for (const Step& s : r.steps) {
+    steps.rows.push_back({s.name, fmt::format("{:.1f}", s.seconds), s.command});
+    total += s.seconds;
+  }
+  steps.rows.push_back({"total", fmt::format("{:.1f}", total), ""});
+  h.table(steps);
+  const std::vector<Claim> claims = all_claims(r);
+  int holding = 0;
+  for (const Claim& c : claims) holding += c.holds;
+  h.paragraph(fmt::format("{} of the {} claims checked hold on this run.", holding, claims.size()));
+}
+
+void chapter4(HtmlReport& h, const ReproResults& r) {
+  h.heading("Chapter 4: the real-time cleaner");
+  add_table(h, "Table 4.1: comparison with exponential and Gaussian smoothing (MSE on the test split)",
+            rows_of(r.cleaner, "4.1"));
+  add_table(h, "Table 4.2: comparison with non-recurrent methods (MSE on the test split)", rows_of(r.cleaner, "4.2"));
+  add_table(h, "Error per frame rate (one model, the same content at 30, 60 and 120 fps)", rows_of(r.cleaner, "fps"));
+  const std::vector<JsonRow> ablations = rows_of(r.cleaner, "4.7");
+  if (!ablations.empty()) add_table(h, "Fig. 4.7 / 4.8: ablations and drift", ablations);
+  h.heading("Claims", 3);
+  h.claims(claims_from_rows(r.cleaner));
+  add_figures(h, r.figures_ch4);
+}
+
+void chapter5(HtmlReport& h, const ReproResults& r) {
+  h.heading("Chapter 5: editing from control curves");
+  add_table(h, "Table 5.1: MSE per face group on the held-out subjects", rows_of(r.regressor, "5.1"));
+  add_table(h, "Robustness (Fig. 5.12-5.13): share of implausible output frames per control edit",
+            rows_of(r.regressor, "robustness"));
+  h.heading("Claims", 3);
+  h.claims(chapter5_claims(r.regressor));
+  add_figures(h, r.figures_ch5);
+}
+
+void chapter6(HtmlReport& h, const ReproResults& r) {
+  h.heading("Chapter 6: inpainting");
+  add_table(h,
+            "Gap filling (visemes guidance): the GAN against linear and cubic interpolation in erased gaps "
+            "(75 frames at --quick and --full)",
+            rows_of(r.gan_visemes, "6.2"));
+  add_table(h, "Noisy guidance compared with the chapter 4 cleaner on the same gaps",
+            rows_of(r.gan_noisy, "6.2"));
+  add_table(h, "Table 6.3: editing effort (cubic Bezier control points within 0.01) and inference time, mean per gap",
+            table_6_3_means(r), {"table", "sequence"});
+  add_table(h, "Table 6.4: the whole take rebuilt from the 8 control curves (GAN, controls guidance, beside chapter 5)",
+            rows_of(r.gan_controls, "6.4"));
+  h.heading("Claims", 3);
+  h.claims(chapter6_claims(r));
+}
+
+void training_curves(HtmlReport& h, const ReproResults& r) {
+  h.heading("Training curves");
+  h.paragraph("Each training's per-epoch log (the *.log.csv beside its checkpoint), every metric against the epoch.");
+  for (const Figure& log : r.training_logs) h.figure(log.caption, training_curve_svg(log.svg_path, log.caption));
+}
+
+}  // namespace
+
+std::vector<Claim> all_claims(const ReproResults& r) {
+  std::vector<Claim> claims = claims_from_rows(r.cleaner);
+  for (const Claim& c : chapter5_claims(r.regressor)) claims.push_back(c);
+  for (const Claim& c : chapter6_claims(r)) claims.push_back(c);
+  return claims;
+}
+
+std::string render_report(const ReproResults& r) {
+  HtmlReport h("mograd repro: Berson 2021's tables, the thesis's figures beside ours");
+  overview(h, r);
+  chapter4(h, r);
+  chapter5(h, r);
+  chapter6(h, r);
+  training_curves(h, r);
+  return h.html();
+}
+
+}  // namespace mograd::report

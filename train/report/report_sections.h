@@ -1,0 +1,38 @@
+#pragma once
+// The report `mograd repro` writes: what ran where and how long each step took, then one
+// section per chapter — the thesis's tables with its figures beside ours, each claim marked,
+// the figures the evaluations drew — and every model's training curve.
+#include <string>
+#include <vector>
+
+#include "train/report/json_rows.h"
+#include "train/report/html_report.h"
+#include "train/report/machine.h"
+
+namespace mograd::report {
+
+struct Step {
+  std::string name, command;  // command: the equivalent `mograd …` line
+  double seconds = 0.0;
+};
+
+struct Figure {
+  std::string caption, svg_path;
+};
+
+struct ReproResults {
+  std::string budget, data;  // the budget (quick, full, tiny) and the corpus it ran on
+  Machine machine;
+  std::vector<Step> steps;
+  // The --json rows of each evaluation.
+  std::vector<JsonRow> cleaner, regressor, gan_visemes, gan_noisy, gan_controls;
+  std::vector<Figure> figures_ch4, figures_ch5;
+  std::vector<Figure> training_logs;  // caption + the *.log.csv path
+};
+
+// Every claim of the run, chapter by chapter (what the terminal summary lists too).
+std::vector<Claim> all_claims(const ReproResults& r);
+
+std::string render_report(const ReproResults& r);
+
+}  // namespace mograd::report
