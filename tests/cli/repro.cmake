@@ -12,7 +12,7 @@ add_test(NAME cli.repro_tiny COMMAND sh -c
    grep -q '<svg' $R
    grep -q 'class=\"holds\"\\|class=\"fails\"' $R
    if grep -q '<script\\|<link\\|src=' $R; then echo 'the report fetches or runs something'; exit 1; fi
-   grep -q '^\\[repro 15/15\\]' ${cli_dir}/repro.txt
+   grep -q '^\\[repro 17/17\\]' ${cli_dir}/repro.txt
    grep -q 'claims hold' ${cli_dir}/repro.txt
    grep -q \"^Report: ${cli_dir}/repro/report.html\" ${cli_dir}/repro.txt")
 set_tests_properties(cli.repro_tiny PROPERTIES TIMEOUT 120 FIXTURES_SETUP repro_report)

@@ -9,6 +9,7 @@
 #include "tensor/parallel.h"
 #include "train/cli/cleaner_eval_command.h"
 #include "train/cli/cleaner_train_command.h"
+#include "train/cli/inpaint_command.h"
 #include "train/cli/inpaint_eval_command.h"
 #include "train/cli/inpaint_train_command.h"
 #include "train/cli/regressor_eval_command.h"
@@ -16,6 +17,7 @@
 #include "train/cli/repro_budget.h"
 #include "train/cli/repro_invoke.h"
 #include "train/cli/synth_command.h"
+#include "train/data/dataset_io.h"
 #include "train/report/report_sections.h"
 #include "train/report/text_file.h"
 
@@ -23,12 +25,16 @@ namespace mograd {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr int kSteps = 15;  // synth, 9 trainings, 5 evaluations
+constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
+
+// Synthesis (unless --data), 9 trainings, 5 evaluations, 2 drawn fills.
+constexpr int kStepsAfterData = 16;
 
 // Runs the steps one by one, one terminal line each, and keeps their times for the report.
 class StepRunner {
  public:
-  StepRunner(const fs::path& out, report::ReproResults& results) : logs_(out / "logs"), results_(results) {
+  StepRunner(const fs::path& out, int steps, report::ReproResults& results)
+      : logs_(out / "logs"), steps_(steps), results_(results) {
     fs::create_directories(logs_);
   }
 
@@ -42,7 +48,7 @@ class StepRunner {
     fs::remove(log);
     const std::string command =
         fmt::format("mograd --threads {} {}{}", num_threads(), prefix.empty() ? "" : prefix + " ", joined_words(words));
-    fmt::print("[repro {:2d}/{}] {:<48} ", index_, kSteps, name);
+    fmt::print("[repro {:2d}/{}] {:<48} ", index_, steps_, name);
     std::fflush(stdout);
     const StepOutput o = invoke_subcommand<Args>(words, log, add, runner);
     fmt::print("{:7.1f} s   (log: {})\n", o.seconds, log);
@@ -51,8 +57,15 @@ class StepRunner {
     return o.text;
   }
 
+  // A step this run cannot take, said on its line.
+  void skip(const std::string& name, const std::string& why) {
+    fmt::print("[repro {:2d}/{}] {:<48} skipped: {}\n", ++index_, steps_, name, why);
+    std::fflush(stdout);
+  }
+
  private:
   fs::path logs_;
+  int steps_;
   report::ReproResults& results_;
   int index_ = 0;
 };
@@ -83,6 +96,14 @@ std::vector<report::Figure> training_logs(const fs::path& models) {
   }
   std::sort(logs.begin(), logs.end(), [](const auto& a, const auto& b) { return a.svg_path < b.svg_path; });
   return logs;
+}
+
+// The first test take of group speech long enough for a 75-frame gap 40 frames in (the gap
+// the evaluations erase), or "" when the data has none.
+std::string take_for_a_fill(const std::string& data) {
+  for (const Sequence& s : read_dataset(data).sequences)
+    if (s.split == "test" && s.group == "speech" && s.frames() >= kFillMaskEnd + 40) return s.id;
+  return {};
 }
 
 auto add_train_cleaner = [](CLI::App& app, CleanerTrainArgs& a) { add_cleaner_train_command(app, a); };
@@ -128,7 +149,7 @@ int run_repro(const ReproArgs& a) {
   report::ReproResults r;
   r.budget = budget.name;
   r.machine = report::describe_machine();
-  StepRunner steps(out, r);
+  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), r);
   fmt::print("mograd repro ({} budget) into {}, {} thread(s)\n", budget.name, out.string(), num_threads());
 
   std::string data = a.data;
@@ -198,8 +219,28 @@ int run_repro(const ReproArgs& a) {
                             {"inpaint", "--model", model("gan_controls.h5"), "--editing", model("editing.h5"),
                              "--holden", model("holden.h5")});
 
+  // A gap filled by two of the GANs, drawn against linear interpolation (mograd inpaint --plot).
+  const std::string take = take_for_a_fill(data);
+  for (const char* guide : {"visemes", "noisy"}) {
+    const std::string name = fmt::format("draw a gap filled by the {} GAN", guide);
+    if (take.empty()) {
+      steps.skip(name, fmt::format("no speech test take of {} frames", kFillMaskEnd + 40));
+      continue;
+    }
+    const std::string stem = (figures / fmt::format("fill_{}", guide)).string();
+    steps.run<InpaintArgs>(name, "",
+                           {"inpaint", "--model", model(fmt::format("gan_{}.h5", guide).c_str()), "--in", data, "--seq",
+                            take, "--mask", fmt::format("{}:{}", kFillMaskBegin, kFillMaskEnd), "--out", model(fmt::format("fill_{}.h5", guide).c_str()),
+                            "--plot", stem + ".svg"},
+                           [](CLI::App& app, InpaintArgs& i) { add_inpaint_command(app, i); }, run_inpaint);
+    r.figures_ch6.push_back({fmt::format("{}: frames {} to {} erased and filled by the {}-guided GAN, beside linear "
+                                         "interpolation (mograd inpaint --plot)",
+                                         take, kFillMaskBegin, kFillMaskEnd, guide),
+                             stem + ".svg"});
+  }
+
   r.figures_ch4 = svg_files(cleaner_plots, "Fig. 4.3-4.5 (cleaner curves)");
-  r.figures_ch5 = svg_files(figures, "Fig. 5.10 (closure TPR / FPR against the threshold)");
+  r.figures_ch5 = {{"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
   r.training_logs = training_logs(models);
   const fs::path report_path = out / "report.html";
   report::write_text_file(report_path.string(), report::render_report(r));

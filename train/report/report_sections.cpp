@@ -100,6 +100,7 @@ void chapter6(HtmlReport& h, const ReproResults& r) {
             rows_of(r.gan_controls, "6.4"));
   h.heading("Claims", 3);
   h.claims(chapter6_claims(r));
+  add_figures(h, r.figures_ch6);
 }
 
 void training_curves(HtmlReport& h, const ReproResults& r) {
