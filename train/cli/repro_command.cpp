@@ -18,6 +18,7 @@
 #include "train/cli/repro_invoke.h"
 #include "train/cli/synth_command.h"
 #include "train/data/dataset_io.h"
+#include "train/io/text_file.h"
 #include "train/report/report_sections.h"
 #include "train/report/text_file.h"
 
@@ -243,7 +244,7 @@ int run_repro(const ReproArgs& a) {
   r.figures_ch5 = {{"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
   r.training_logs = training_logs(models);
   const fs::path report_path = out / "report.html";
-  report::write_text_file(report_path.string(), report::render_report(r));
+  write_text_atomically(report_path.string(), report::render_report(r));
   print_summary(r, report_path);
   return 0;
 }
