@@ -12,6 +12,7 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_shape.h"
 #include "tensor/parallel.h"
+#include "tests/support/module_support.h"
 #include "tests/support/synthetic_corpus.h"
 #include "tests/support/test_support.h"
 #include "train/data/windows.h"
@@ -35,13 +36,7 @@ std::vector<std::string> names(int m) {
 }
 
 // Random weights in [−0.2, 0.2], as a trained model has (the output layer starts at zero).
-void randomize(Cleaner& model, Generator& gen) {
-  for (auto& [name, p] : model.named_parameters()) {
-    Tensor t = p.value();
-    float* v = t.data<float>();
-    for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = static_cast<float>(gen.uniform(-0.2, 0.2));
-  }
-}
+void randomize(Cleaner& model, Generator& gen) { test::randomize_parameters(model, gen, 0.2); }
 
 // A small corpus from the simulator: performance takes at 30 fps, split by subject.
 Dataset tiny_corpus(int train_subjects, double seconds) {

@@ -4,6 +4,7 @@
 
 #include "tensor/ops_elementwise.h"
 #include "tensor/parallel.h"
+#include "tests/support/module_support.h"
 #include "tests/support/test_support.h"
 #include "train/loop/data_parallel.h"
 #include "train/models/cleaner_step.h"
@@ -18,15 +19,6 @@ CleanerConfig small_config(double dropout) {
   return c;
 }
 
-// Random weights (the output layer starts at zero, which would hide most of the step).
-void randomize(Cleaner& model, Generator& gen) {
-  for (auto& [name, p] : model.named_parameters()) {
-    Tensor t = p.value();
-    float* v = t.data<float>();
-    for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = static_cast<float>(gen.uniform(-0.3, 0.3));
-  }
-}
-
 struct StepResult {
   CleanerStepLoss loss;
   std::vector<std::vector<double>> grads;
@@ -36,7 +28,7 @@ struct StepResult {
 StepResult one_step(int chunks, double dropout) {
   Generator init(5);
   Cleaner model(small_config(dropout), init);
-  randomize(model, init);
+  test::randomize_parameters(model, init, 0.3);  // the output layer starts at zero
   model.train();
   const Tensor noisy = test::random_tensor({6, 7, 3}, 11, 0.0, 1.0, Dtype::f32);
   const Tensor clean = test::random_tensor({6, 7, 3}, 12, 0.0, 1.0, Dtype::f32);
