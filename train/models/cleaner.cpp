@@ -10,6 +10,7 @@
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
 #include "train/io/checkpoint_config.h"
+#include "train/io/named_choice.h"
 #include "train/models/derivatives.h"
 
 namespace mograd {
@@ -30,9 +31,7 @@ Tensor frame_of(const Tensor& x, std::int64_t n) {
 const char* cleaner_variant_name(CleanerVariant v) { return kVariantNames[static_cast<int>(v)]; }
 
 CleanerVariant parse_cleaner_variant(const std::string& name) {
-  for (int i = 0; i < 4; ++i)
-    if (name == kVariantNames[i]) return static_cast<CleanerVariant>(i);
-  fail("[cleaner] unknown variant '{}' (expected full, no_loop, no_corrective or no_loop_no_corrective)", name);
+  return choice_from_name<CleanerVariant>(name, kVariantNames, "cleaner", "variant");
 }
 
 std::int64_t CleanerConfig::input_features() const {

@@ -8,6 +8,7 @@
 #include "tensor/error.h"
 #include "train/face/visemes.h"
 #include "train/io/checkpoint_config.h"
+#include "train/io/named_choice.h"
 
 namespace mograd {
 namespace {
@@ -63,9 +64,7 @@ InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>&
 const char* inpaint_guide_name(InpaintGuide g) { return kGuideNames[static_cast<int>(g)]; }
 
 InpaintGuide parse_inpaint_guide(const std::string& name) {
-  for (int i = 0; i < 5; ++i)
-    if (name == kGuideNames[i]) return static_cast<InpaintGuide>(i);
-  fail("[inpaint] unknown guidance '{}' (expected none, keyframes, noisy, visemes or controls)", name);
+  return choice_from_name<InpaintGuide>(name, kGuideNames, "inpaint", "guidance");
 }
 
 std::int64_t InpaintConfig::guide_features() const {
