@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build test demo bench bench-compare clean
+.PHONY: deps configure build test test-sanitize fuzz demo bench bench-compare clean
 
 deps:
 	@scripts/install-deps
@@ -18,6 +18,15 @@ build: configure
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The unit tests under AddressSanitizer + UBSan (CMakePresets.json asan-ubsan, build-asan/),
+# and the libFuzzer targets of tests/fuzz for FUZZ_SECONDS (60) each (clang, build-fuzz/).
+# README "Sanitizers and fuzzing".
+test-sanitize:
+	@JOBS=$(JOBS) scripts/test-sanitize
+
+fuzz:
+	@JOBS=$(JOBS) scripts/fuzz-ci
 
 demo: build
 	@$(BUILD)/train/mograd repro --quick --out demo/
