@@ -430,7 +430,7 @@ TEST(CsvExport, AtomicOverwrite) {
   bad.clean.data<float>()[2] = std::nanf("");
   expect_error([&] { export_csv(path, bad, {"JawOpen"}); }, {"frame 2", "JawOpen"});
   EXPECT_EQ(read_text(path).substr(0, 13), "time,JawOpen\n");
-  expect_error([&] { export_csv((tmp.dir / "no_such_dir" / "x.csv").string(), x, {"JawOpen"}); }, {"cannot create"});
+  expect_error([&] { export_csv((tmp.dir / "no_such_dir" / "x.csv").string(), x, {"JawOpen"}); }, {"no_such_dir", "does not exist"});
 }
 
 TEST(CsvExport, Errors) {

@@ -303,7 +303,7 @@ TEST_F(Plot, UnknownSequenceListsAFewIds) {
 
 TEST_F(Plot, UnwritableOutputIsAnError) {
   const std::string e = error_of([&] { run_plot({file_, "take0", "jawOpen", path("no/such/dir/x.svg")}); });
-  EXPECT_NE(e.find("cannot create"), std::string::npos) << e;
+  EXPECT_NE(e.find("x.svg: the directory"), std::string::npos) << e;
 }
 
 TEST_F(Plot, CommandLineParses) {

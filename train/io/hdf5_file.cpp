@@ -1,8 +1,6 @@
 #include "train/io/hdf5_file.h"
 
-#include <fcntl.h>
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstring>
@@ -10,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "tensor/error.h"
+#include "train/io/atomic_file.h"
 
 namespace mograd::h5 {
 namespace {
@@ -86,6 +85,22 @@ herr_t collect_attr(hid_t, const char* name, const H5A_info_t*, void* out) {
   return 0;
 }
 
+// A header can declare far more than the file holds: HDF5 keeps unwritten chunks implicit,
+// so a few kB can declare gigabytes, and loading them would allocate it all for fill values
+// (or be killed trying). Uncompressed values must be stored in full; compressed ones may be
+// up to 1100 times smaller than they are (deflate's best ratio is about 1032:1).
+void check_stored(const std::string& path, const std::string& dataset, hid_t d, std::uint64_t count) {
+  Handle type(H5Dget_type(d), H5Tclose);
+  const std::uint64_t bytes = count * H5Tget_size(type.get());
+  if (bytes == 0) return;
+  Handle plist(H5Dget_create_plist(d), H5Pclose);
+  const bool filtered = plist.ok() && H5Pget_nfilters(plist.get()) > 0;
+  const std::uint64_t stored = H5Dget_storage_size(d);
+  if (filtered ? stored < bytes / 1100 : stored < bytes)
+    fail("{}: {}: declares {} values ({} bytes) but the file stores {} bytes of them (truncated, or never written)",
+         path, dataset, count, bytes, stored);
+}
+
 }  // namespace
 
 void File::fail_at(const std::string& object, const std::string& what) const {
@@ -102,6 +117,7 @@ File File::create(const std::string& path) {
 File File::open(const std::string& path) {
   quiet_hdf5();
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail("{}: is a directory, expected an HDF5 file", path);
   if (!std::filesystem::is_regular_file(path, ec)) fail("{}: no such file", path);
   if (H5Fis_hdf5(path.c_str()) <= 0) fail("{}: not an HDF5 file (or truncated)", path);
   hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -127,6 +143,7 @@ File::~File() {
 
 void File::close() {
   if (id_ < 0) return;
+  crash_point();
   herr_t flushed = H5Fflush(id_, H5F_SCOPE_LOCAL);
   herr_t closed = H5Fclose(id_);
   id_ = -1;
@@ -160,6 +177,7 @@ void File::create_group(const std::string& group) {
 }
 
 void File::write_tensor(const std::string& dataset, const Tensor& t) {
+  crash_point();
   create_group(parent_of(dataset));
   std::vector<hsize_t> dims(t.shape().begin(), t.shape().end());
   Handle space(t.rank() == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(t.rank(), dims.data(), nullptr), H5Sclose);
@@ -193,6 +211,7 @@ Tensor File::read_tensor(const std::string& dataset) const {
   if (n * dtype_size(dtype) > kMaxDatasetBytes)
     fail_at(dataset, fmt::format("declares {} elements ({:.1f} GiB), more than mograd will load", n,
                                  static_cast<double>(n * dtype_size(dtype)) / (1ULL << 30)));
+  check_stored(path_, dataset, d.get(), n);
   Tensor t = Tensor::empty(Shape(std::span<const std::int64_t>(shape)), dtype);
   hid_t mem = dtype == Dtype::f32 ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE;
   if (n > 0 && H5Dread(d.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.raw()) < 0)
@@ -213,12 +232,14 @@ hsize_t open_1d(hid_t file, const File& f, const std::string& dataset, Handle& d
   hsize_t n = 0;
   H5Sget_simple_extent_dims(space.get(), &n, nullptr);
   if (n > (1ULL << 28)) fail("{}: {}: declares more elements than mograd will load", f.path(), dataset);
+  check_stored(f.path(), dataset, d.get(), n);
   return n;
 }
 
 }  // namespace
 
 void File::write_1d(const std::string& dataset, std::int64_t type, const void* values, std::size_t count) {
+  crash_point();
   create_group(parent_of(dataset));
   hsize_t n = count;
   Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
@@ -263,6 +284,7 @@ std::vector<std::int64_t> File::read_ints(const std::string& dataset) const {
 }
 
 void File::write_strings(const std::string& dataset, const std::vector<std::string>& values) {
+  crash_point();
   create_group(parent_of(dataset));
   hsize_t n = values.size();
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
@@ -335,6 +357,7 @@ namespace {
 template <class Write>
 void write_attribute(hid_t file, const std::string& path, const std::string& object, const std::string& name, hid_t type,
                      Write write) {
+  crash_point();
   Handle obj(H5Oopen(file, object.c_str(), H5P_DEFAULT), H5Oclose);
   if (!obj.ok()) fail("{}: {}: no such object to attach attribute '{}' to", path, object, name);
   if (H5Aexists(obj.get(), name.c_str()) > 0) H5Adelete(obj.get(), name.c_str());
@@ -438,29 +461,17 @@ double File::read_double_attr(const std::string& object, const std::string& name
 }
 
 void write_atomically(const std::string& path, const std::function<void(File&)>& fill) {
-  const std::string tmp = fmt::format("{}.tmp.{}", path, ::getpid());
+  require_directory_of(path);
+  const std::string tmp = temporary_path(path);
   try {
     File f = File::create(tmp);
     fill(f);
     f.close();
-    int fd = ::open(tmp.c_str(), O_RDONLY);
-    if (fd < 0 || ::fsync(fd) != 0) {
-      if (fd >= 0) ::close(fd);
-      fail("{}: could not flush the new file to disk", tmp);
-    }
-    ::close(fd);
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("{}: could not replace it with {}: {}", path, tmp, std::strerror(errno));
   } catch (...) {
     std::remove(tmp.c_str());
     throw;
   }
-  // Make the rename itself durable.
-  std::string dir = std::filesystem::path(path).parent_path().string();
-  int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  commit_temporary(tmp, path);
 }
 
 }  // namespace mograd::h5
