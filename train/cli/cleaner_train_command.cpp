@@ -21,6 +21,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
+  cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
   cmd->add_option("--window", a.options.window_seconds, "Window length in seconds (default 2; the thesis: >= 1.7)")
       ->check(CLI::PositiveNumber);

@@ -4,6 +4,7 @@
 
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
+#include "train/loop/training_run.h"
 
 namespace mograd {
 
@@ -23,6 +24,7 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
+  cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
   cmd->add_option("--frames", a.config.frames, "Window length in frames at 25 fps (default 200)")->check(CLI::Range(16, 100000));
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));

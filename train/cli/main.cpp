@@ -19,6 +19,7 @@
 #include "train/cli/regressor_train_command.h"
 #include "train/cli/repro_command.h"
 #include "train/cli/synth_command.h"
+#include "train/loop/stop_signal.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
@@ -92,6 +93,9 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);
     if (app.got_subcommand("repro")) return mograd::run_repro(repro);
+  } catch (const mograd::Interrupted& e) {
+    fmt::print(stderr, "mograd: {}\n", e.what());
+    return e.exit_code();
   } catch (const std::exception& e) {
     fmt::print(stderr, "mograd: error: {}\n", e.what());
     return 1;

@@ -7,6 +7,7 @@
 
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
+#include "train/loop/training_run.h"
 
 namespace mograd {
 
@@ -24,6 +25,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_option("--patience", o.patience, fmt::format("Stop a stage after this many epochs without a better validation loss (default {}; 0 = never)", o.patience));
   cmd->add_flag("--resume", o.resume, "Continue every stage from its <out>.runs/*.last.h5");
   cmd->add_flag("--quiet", o.quiet, "No progress output");
+  cmd->add_flag("--skip-nonfinite", o.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(CLI::PositiveNumber);
   cmd->add_option("--window", o.window, "Window length in frames (default 64)")->check(CLI::PositiveNumber);
   cmd->add_option("--overlap", o.overlap, "Overlap of consecutive windows (default 0.75)")->check(CLI::Range(0.0, 0.95));

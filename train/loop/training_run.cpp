@@ -9,8 +9,10 @@
 #include <sstream>
 
 #include "tensor/error.h"
+#include "train/io/atomic_file.h"
 #include "train/io/checkpoint_config.h"
 #include "train/io/text_file.h"
+#include "train/loop/nonfinite_guard.h"
 
 namespace mograd {
 namespace {
@@ -51,8 +53,7 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
       start_(std::chrono::steady_clock::now()) {
   if (options_.out.empty()) fail("[train] no output checkpoint given (--out)");
   if (options_.epochs < 1) fail("[train] epochs must be at least 1, got {}", options_.epochs);
-  const std::string dir = std::filesystem::path(options_.out).parent_path().string();
-  if (!dir.empty() && !std::filesystem::is_directory(dir)) fail("{}: the directory {} does not exist", options_.out, dir);
+  require_directory_of(options_.out);
   if (!options_.resume) return;
   const std::string last = last_path(options_.out);
   if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
@@ -84,16 +85,44 @@ bool TrainingRun::next_epoch() {
   ++epoch_;
   epoch_start_ = std::chrono::steady_clock::now();
   epoch_frames_ = 0;
+  skipped_in_epoch_ = 0;
   return true;
 }
 
-void TrainingRun::batch_done(std::int64_t batch, std::int64_t batches, std::int64_t frames, double loss) {
+bool TrainingRun::step_ok(std::int64_t batch, const Metrics& terms, const NamedParameters& params,
+                          const std::string& step) {
+  poison_gradient_for_test(epoch_, batch, params);
+  const std::string bad = nonfinite_in_step(terms, params);
+  if (bad.empty()) {
+    skipped_in_a_row_ = 0;
+    return true;
+  }
+  const std::string where = fmt::format("[train {}] epoch {} batch {}{}", model_, epoch_, batch,
+                                        step.empty() ? "" : " (" + step + ")");
+  const std::string last = last_path(options_.out);
+  const std::string kept = std::filesystem::exists(last) ? fmt::format("the last good checkpoint {} is untouched", last)
+                                                         : std::string("no checkpoint was written yet");
+  if (!options_.skip_nonfinite)
+    fail("{}: not finite: {}; stopped before the optimizer step, {} (--skip-nonfinite skips such batches)", where, bad,
+         kept);
+  if (++skipped_in_a_row_ > kMaxSkippedInARow)
+    fail("{}: not finite: {}; {} batches in a row were, so skipping cannot help; stopped, {}", where, bad,
+         skipped_in_a_row_, kept);
+  ++skipped_in_epoch_;
+  progress_.line(fmt::format("{}: skipped, not finite: {}", where, bad));
+  return false;
+}
+
+bool TrainingRun::batch_done(std::int64_t batch, std::int64_t batches, std::int64_t frames, double loss) {
+  batches_in_epoch_ = batches;
+  last_batch_ = batch;
   epoch_frames_ += frames;
   const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start_).count();
   const double left = batch > 0 ? spent * static_cast<double>(batches - batch) / static_cast<double>(batch) : NAN;
-  progress_.update(fmt::format("epoch {}/{}  batch {}/{}  loss {:.5g}  {} frames/s  epoch ends in ~{}", epoch_,
+  progress_.update(fmt::format("epoch {}/{}  batch {}/{}  loss {:.5g}  {} frames/s  epoch ends in ~{}{}", epoch_,
                                options_.epochs, batch, batches, loss, format_rate(epoch_frames_ / std::max(spent, 1e-9)),
-                               format_duration(left)));
+                               format_duration(left), skipped_in_epoch_ ? fmt::format("  ({} skipped)", skipped_in_epoch_) : ""));
+  return StopSignals::requested() == 0;
 }
 
 bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Checkpoint snapshot) {
@@ -133,7 +162,13 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
   for (const auto& [name, value] : train_metrics) summary += fmt::format("  {} {:.5g}", name, value);
   summary += fmt::format("  {} frames/s  val_loss {:.5g}{}", format_rate(epoch_frames_ / std::max(spent, 1e-9)),
                          val_loss, best ? "  (best, saved)" : "");
+  if (skipped_in_epoch_ > 0) summary += fmt::format("  skipped {} non-finite batches", skipped_in_epoch_);
   progress_.line(summary);
+  if (const int signal = StopSignals::requested())
+    throw Interrupted(signal, fmt::format("interrupted by {} in epoch {} after batch {} of {}: saved {}{}; continue "
+                                          "with the same command and --resume",
+                                          signal_name(signal), epoch_, last_batch_, batches_in_epoch_,
+                                          last_path(options_.out), best ? fmt::format(" and {}", options_.out) : ""));
   return best;
 }
 

@@ -14,6 +14,16 @@
 //
 // A snapshot's config gains run.best_val, run.best_epoch and run.seconds, which is how a
 // resumed run knows where it stood.
+//
+// Two guards (the trainer calls them at its batch boundaries):
+// - step_ok, between backward and the optimizer step: a non-finite loss term or gradient
+//   stops the training with an error naming the epoch, the batch, the terms and the first
+//   parameter whose gradient went bad (train/loop/nonfinite_guard.h), before anything is
+//   written, so the checkpoints on disk stay those of the last good epoch. With
+//   skip_nonfinite the batch is skipped instead (no step), counted in the epoch's summary;
+//   more than kMaxSkippedInARow in a row still stop it.
+// - batch_done returns false once SIGINT or SIGTERM asked to stop (train/loop/stop_signal.h):
+//   the trainer ends the epoch there, and epoch_done saves it and throws Interrupted.
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -21,8 +31,10 @@
 #include <utility>
 #include <vector>
 
+#include "optim/optimizer.h"
 #include "train/io/checkpoint.h"
 #include "train/loop/progress.h"
+#include "train/loop/stop_signal.h"
 
 namespace mograd {
 
@@ -33,7 +45,18 @@ struct TrainingRunOptions {
   std::int64_t patience = 0;       // > 0: stop after this many epochs without a better val_loss
   bool resume = false;             // continue from <out>.last.h5
   bool quiet = false;              // no progress output
+  bool skip_nonfinite = false;     // skip a batch with a non-finite loss or gradient instead of stopping
 };
+
+// Skipped batches in a row that still stop a training: isolated ones are a bad window or a
+// rare overflow, but this many in a row mean every batch fails (the data is broken, or the
+// model diverged before its weights did), and skipping would only spin through the epochs
+// without training while writing checkpoints that look alive.
+inline constexpr std::int64_t kMaxSkippedInARow = 20;
+// The help text of every `mograd train` command's --skip-nonfinite.
+inline constexpr const char* kSkipNonfiniteHelp =
+    "Skip a batch whose loss or gradient is NaN or Inf (no optimizer step; counted in the epoch's summary) instead of "
+    "stopping; 20 in a row still stop";
 
 using Metrics = std::vector<std::pair<std::string, double>>;
 
@@ -49,8 +72,14 @@ class TrainingRun {
   bool next_epoch();
   std::int64_t epoch() const { return epoch_; }  // 1-based, the one running
 
-  // A finished batch: updates the progress line (loss, frames/s, time left in the epoch).
-  void batch_done(std::int64_t batch, std::int64_t batches, std::int64_t frames, double loss);
+  // Between backward and the optimizer step of batch `batch` (1-based; `step` names the step
+  // when a batch has several, e.g. "D step"): true when the step may be taken; false when it
+  // must be skipped (skip_nonfinite); throws otherwise. See the file's comment.
+  bool step_ok(std::int64_t batch, const Metrics& terms, const NamedParameters& params, const std::string& step = "");
+
+  // A finished (or skipped) batch: updates the progress line (loss, frames/s, time left in
+  // the epoch). False when a signal asked to stop: the trainer ends the epoch after it.
+  bool batch_done(std::int64_t batch, std::int64_t batches, std::int64_t frames, double loss);
 
   // A finished epoch: writes the last checkpoint, the best one when val_loss improves on
   // every earlier epoch, and the log row, and prints the summary. True on a new best.
@@ -70,6 +99,8 @@ class TrainingRun {
 
   std::string model_;
   TrainingRunOptions options_;
+  StopSignals stop_signals_;
+  std::int64_t skipped_in_epoch_ = 0, skipped_in_a_row_ = 0, batches_in_epoch_ = 0, last_batch_ = 0;
   Progress progress_;
   std::optional<Checkpoint> resumed_;
   std::int64_t epoch_ = 0;

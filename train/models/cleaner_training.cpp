@@ -167,24 +167,24 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
     if (options.max_batches_per_epoch > 0 && batches.size() > static_cast<std::size_t>(options.max_batches_per_epoch))
       batches.resize(options.max_batches_per_epoch);
 
-    double sum_loss = 0, sum_mse = 0, sum_der = 0, sum_dis = 0;
+    double sum_loss = 0, sum_mse = 0, sum_der = 0, sum_dis = 0, nb = 0;  // over the batches stepped
     for (std::size_t i = 0; i < batches.size(); ++i) {
       const TimeMajorBatch b = time_major(*batches[i].first, batches[i].second);
       opt.zero_grad();
       const CleanerStepLoss loss = step.backward(b.clean, b.noisy, b.dt, distance_a, options.loss, gen);
       const double total = loss.total;
-      if (!std::isfinite(total))
-        fail("[train cleaner] epoch {} batch {}: the loss is {} (mse {}, der {}, dis {}); the last good checkpoint is {}",
-             run.epoch(), i + 1, total, loss.mse, loss.der, loss.dis, TrainingRun::last_path(options.run.out));
-      if (options.clip_grad > 0) clip_grad_norm(opt.parameters(), options.clip_grad);
-      opt.step();
-      sum_loss += total;
-      sum_mse += loss.mse;
-      sum_der += loss.der;
-      sum_dis += loss.dis;
-      run.batch_done(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(batches.size()), b.frames, total);
+      const auto batch = static_cast<std::int64_t>(i + 1);
+      if (run.step_ok(batch, {{"loss", total}, {"mse", loss.mse}, {"der", loss.der}, {"dis", loss.dis}}, opt.parameters())) {
+        if (options.clip_grad > 0) clip_grad_norm(opt.parameters(), options.clip_grad);
+        opt.step();
+        sum_loss += total;
+        sum_mse += loss.mse;
+        sum_der += loss.der;
+        sum_dis += loss.dis;
+        nb += 1;
+      }
+      if (!run.batch_done(batch, static_cast<std::int64_t>(batches.size()), b.frames, total)) break;
     }
-    const double nb = static_cast<double>(batches.size());
     const double val = validation_mse(&model, val_buckets);
     Checkpoint snapshot;
     snapshot.config = saved_config;

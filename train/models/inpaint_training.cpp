@@ -30,6 +30,11 @@ StateDict prefixed(const StateDict& state, const std::string& prefix) {
   return out;
 }
 
+NamedParameters prefixed_parameters(NamedParameters params, const std::string& prefix) {
+  for (auto& [name, p] : params) name = prefix + name;
+  return params;
+}
+
 StateDict unprefixed(const StateDict& state, const std::string& prefix) {
   StateDict out;
   for (const auto& [name, t] : state)
@@ -97,7 +102,7 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
 
 InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
                                          const InpaintInputs& in, const Tensor& truth, const Tensor& distance_a,
-                                         const InpaintLossWeights& w, Generator& gen) {
+                                         const InpaintLossWeights& w, Generator& gen, const GanStepCheck& step_ok) {
   const Critic critic = [&](const Var& y) { return d.forward(y); };
   Var fill;
   {
@@ -108,11 +113,21 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
   l.d = discriminator_loss(critic, fill, truth, in.mask, distance_a, w, gen);
   opt_d.zero_grad();
   backward(l.d.total);
+  if (step_ok && !step_ok(GanStep::discriminator,
+                          {{"L_D", l.d.total.value().item()}, {"real", l.d.real}, {"fake", l.d.fake}, {"gp", l.d.gp}})) {
+    l.skipped = true;
+    return l;
+  }
   opt_d.step();
 
   l.g = generator_loss(critic, fill_of(g, in), truth, in.mask, distance_a, w);
   opt_g.zero_grad();
   backward(l.g.total);
+  if (step_ok && !step_ok(GanStep::generator,
+                          {{"L_G", l.g.total.value().item()}, {"adv", l.g.adversarial}, {"feat", l.g.feat}, {"dis", l.g.dis}})) {
+    l.skipped = true;
+    return l;
+  }
   opt_g.step();
   return l;
 }
@@ -196,6 +211,9 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     gen.set_state(*c->rng);
   }
   Nets nets{g, d, distance_a, control_a, config.guide};
+  // The checkpoint's names, for the non-finite guard's messages.
+  const NamedParameters g_params = prefixed_parameters(g.named_parameters(), "gen."),
+                        d_params = prefixed_parameters(d.named_parameters(), "disc.");
   run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
                                   windows.size(), val_windows.size(), config.frames, inpaint_guide_name(config.guide),
                                   adversarial_form_name(options.loss.form)));
@@ -217,22 +235,29 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     if (options.max_batches_per_epoch > 0 && batches.size() > static_cast<std::size_t>(options.max_batches_per_epoch))
       batches.resize(options.max_batches_per_epoch);
     double sums[7] = {};  // L_G, adversarial, feat, dis, L_D, real + fake, gp
+    double nb = 0;        // batches that trained both networks
     for (std::size_t i = 0; i < batches.size(); ++i) {
       const Batch b = make_batch(train, batches[i], config.frames);
       const Tensor mask = random_frame_mask(b.clean.shape()[0], config.frames, gen);
       const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, control_a, kInpaintFps, gen);
 
-      const auto [lg, ld] = inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, distance_a, options.loss, gen);
-      const double total_g = lg.total.value().item(), total_d = ld.total.value().item();
-      if (!std::isfinite(total_g) || !std::isfinite(total_d))
-        fail("[train inpaint] epoch {} batch {}: L_G {} L_D {} (gp {}); the last good checkpoint is {}", run.epoch(),
-             i + 1, total_g, total_d, ld.gp, TrainingRun::last_path(options.run.out));
-      const double terms[7] = {total_g, lg.adversarial, lg.feat, lg.dis, total_d, ld.real + ld.fake, ld.gp};
-      for (int k = 0; k < 7; ++k) sums[k] += terms[k];
-      run.batch_done(static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(batches.size()),
-                     b.clean.shape()[0] * config.frames, total_g);
+      const auto batch = static_cast<std::int64_t>(i + 1);
+      const GanStepCheck step_ok = [&](GanStep step, const Metrics& terms) {
+        const bool d_step = step == GanStep::discriminator;
+        return run.step_ok(batch, terms, d_step ? d_params : g_params, d_step ? "D step" : "G step");
+      };
+      const auto [lg, ld, skipped] =
+          inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, distance_a, options.loss, gen, step_ok);
+      double total_g = NAN;
+      if (!skipped) {
+        total_g = lg.total.value().item();
+        const double terms[7] = {total_g, lg.adversarial, lg.feat, lg.dis, ld.total.value().item(), ld.real + ld.fake, ld.gp};
+        for (int k = 0; k < 7; ++k) sums[k] += terms[k];
+        nb += 1;
+      }
+      if (!run.batch_done(batch, static_cast<std::int64_t>(batches.size()), b.clean.shape()[0] * config.frames, total_g))
+        break;
     }
-    const double nb = static_cast<double>(batches.size());
     const double val_l1 = validation_l1(nets, val, val_windows, config.frames, options.seed + 1);
     Checkpoint snapshot;
     snapshot.config = saved_config;

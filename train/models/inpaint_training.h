@@ -13,6 +13,7 @@
 // Checkpoint weights are the generator's under "gen." and the discriminator's under "disc.",
 // the two optimizers' states under "gen." and "disc." likewise.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -60,13 +61,18 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& config,
 // penalty; Adam on D), then the G step (L_G against the updated D; Adam on G). `truth` is
 // X_gt [B, T, N], `in` the generator's inputs under in.mask; the penalty's interpolation
 // weights are drawn from `gen`.
+// `step_ok`, when given, is asked between each backward and its optimizer step
+// (TrainingRun::step_ok): false skips the step, and a skipped D step skips the G step too.
 struct InpaintIterationLosses {
   GeneratorLoss g;
   DiscriminatorLoss d;
+  bool skipped = false;  // a step was skipped: the batch trained nothing (or only D)
 };
+enum class GanStep { discriminator, generator };
+using GanStepCheck = std::function<bool(GanStep step, const Metrics& terms)>;
 InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
                                          const InpaintInputs& in, const Tensor& truth, const Tensor& distance_a,
-                                         const InpaintLossWeights& w, Generator& gen);
+                                         const InpaintLossWeights& w, Generator& gen, const GanStepCheck& step_ok = {});
 
 // The two networks of a checkpoint written by train_inpaint, rebuilt from the checkpoint's
 // config alone (InpaintConfig::read_from; the adversarial form and loss weights beside it),

@@ -3,6 +3,7 @@
 #include <numeric>
 
 #include "autograd/engine.h"
+#include "autograd/ops.h"
 #include "optim/adam.h"
 #include "optim/schedule.h"
 #include "tensor/error.h"
@@ -34,6 +35,15 @@ std::vector<std::vector<std::int64_t>> shuffled_batches(std::int64_t n, std::int
 }
 
 }  // namespace
+
+StageLoss loss_of(const std::vector<std::pair<std::string, Var>>& terms) {
+  StageLoss l;
+  for (const auto& [name, v] : terms) {
+    l.total = l.total.defined() ? l.total + v : v;
+    l.terms.emplace_back(name, v.item());
+  }
+  return l;
+}
 
 std::vector<double> mean_over_batches(const GroupWindows& windows, std::int64_t batch,
                                       const std::function<std::vector<double>(const GroupWindows&)>& batch_values) {
@@ -67,14 +77,18 @@ StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_
     stage.train_mode();
     for (std::size_t b = 0; b < batches.size(); ++b) {
       opt.zero_grad();
-      const Var loss = stage.loss(train.select(batches[b]), gen);
-      backward(loss);
-      opt.step();
+      const StageLoss loss = stage.loss(train.select(batches[b]), gen);
+      backward(loss.total);
       const auto n = static_cast<std::int64_t>(batches[b].size());
-      loss_sum += loss.item() * static_cast<double>(n);
-      seen += n;
-      run.batch_done(static_cast<std::int64_t>(b) + 1, static_cast<std::int64_t>(batches.size()), n * frames_per_window,
-                     loss.item());
+      const double value = loss.total.item();
+      if (run.step_ok(static_cast<std::int64_t>(b) + 1, loss.terms, stage.trainable)) {
+        opt.step();
+        loss_sum += value * static_cast<double>(n);
+        seen += n;
+      }
+      if (!run.batch_done(static_cast<std::int64_t>(b) + 1, static_cast<std::int64_t>(batches.size()),
+                          n * frames_per_window, value))
+        break;
     }
     ValidationResult val;
     {

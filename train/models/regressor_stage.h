@@ -18,6 +18,15 @@ struct ValidationResult {
   Metrics parts;      // logged beside it (e.g. the loss's terms)
 };
 
+// A batch's loss: the sum backward runs on, and its terms by name (what the non-finite
+// guard reports when one goes bad).
+struct StageLoss {
+  Var total;
+  Metrics terms;
+};
+// Sums named terms in their order (the first plus the second, ...), keeping their values.
+StageLoss loss_of(const std::vector<std::pair<std::string, Var>>& terms);
+
 struct Stage {
   std::string name;         // "lower_face.regressor": the checkpoint's model name and file stem
   Module* module = nullptr; // what the stage's checkpoints hold (the whole group network)
@@ -25,7 +34,7 @@ struct Stage {
   // Sets the training modes (BatchNorm statistics of frozen parts included).
   std::function<void()> train_mode;
   // The loss of one batch, recorded for backward.
-  std::function<Var(const GroupWindows& batch, Generator& gen)> loss;
+  std::function<StageLoss(const GroupWindows& batch, Generator& gen)> loss;
   // The validation loss (called in no-grad mode, after module->eval()), and what else the
   // stage's log should show of the validation set.
   std::function<ValidationResult()> validate;

@@ -80,6 +80,7 @@ struct Context {
     r.patience = o.patience;
     r.resume = o.resume && std::filesystem::exists(TrainingRun::last_path(r.out));
     r.quiet = o.quiet;
+    r.skip_nonfinite = o.skip_nonfinite;
     return r;
   }
   void fit(const Stage& stage, const GroupWindows& train, double weight) {
@@ -99,7 +100,8 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   reg.trainable = parameters_under(net, "regressor.");
   reg.train_mode = [&] { net.train(); };
   reg.loss = [&](const GroupWindows& b, Generator&) {
-    return mse_loss(net.regressor()(Var(b.controls)), Var(b.targets)) + weight_penalty(reg.trainable, o.beta);
+    return loss_of({{"mse", mse_loss(net.regressor()(Var(b.controls)), Var(b.targets))},
+                    {"penalty", weight_penalty(reg.trainable, o.beta)}});
   };
   reg.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return net.regressor()(Var(b.controls)); }); };
   ctx.fit(reg, train, weight / 2);
@@ -128,7 +130,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   };
   ae.loss = [&](const GroupWindows& b, Generator& gen) {
     const auto [mse, distance] = terms(salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets);
-    return mse + mul(distance, o.alpha);
+    return loss_of({{"mse", mse}, {"alpha_distance", mul(distance, o.alpha)}});
   };
   // Judged on the training objective; the log also shows the MSE on the unedited controls.
   ae.validate = [&] {
@@ -153,7 +155,7 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
   ae.trainable = filter_parameters(net.named_parameters(), [](const std::string& n, const Var&) { return !n.starts_with("regressor."); });
   ae.train_mode = [&] { net.train(); };
   ae.loss = [&](const GroupWindows& b, Generator&) {
-    return mse_loss(reconstruct(b.targets), Var(b.targets)) + weight_penalty(ae.trainable, o.beta);
+    return loss_of({{"mse", mse_loss(reconstruct(b.targets), Var(b.targets))}, {"penalty", weight_penalty(ae.trainable, o.beta)}});
   };
   ae.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return reconstruct(b.targets); }); };
   ctx.fit(ae, train, weight / 2);
@@ -171,7 +173,7 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
       NoGradGuard no_grad;
       code = net.encode(Var(b.targets));
     }
-    return mse_loss(net.regress(Var(b.controls)), code) + weight_penalty(reg.trainable, o.beta);
+    return loss_of({{"mse", mse_loss(net.regress(Var(b.controls)), code)}, {"penalty", weight_penalty(reg.trainable, o.beta)}});
   };
   // Judged where it matters, on the animation the decoder makes of the regressed code.
   reg.validate = [&] {

@@ -56,6 +56,7 @@ struct RegressorTrainOptions {
   std::string out;                     // M.h5
   bool resume = false;
   bool quiet = false;
+  bool skip_nonfinite = false;  // TrainingRunOptions::skip_nonfinite, for every stage
 };
 
 // The sequences of `group` whose subject is (not) among `subjects`.

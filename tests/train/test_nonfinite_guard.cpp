@@ -1,0 +1,100 @@
+// The non-finite guard every training runs between backward and its optimizer step
+// (train/loop/nonfinite_guard.h, TrainingRun::step_ok): it names the loss terms and the
+// first parameter whose gradient went bad, stops before anything is written, and with
+// skip_nonfinite skips the batch until too many in a row fail.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "autograd/engine.h"
+#include "autograd/ops.h"
+#include "layers/linear.h"
+#include "train/loop/nonfinite_guard.h"
+#include "train/loop/training_run.h"
+
+namespace mograd {
+namespace {
+
+class TwoLayers : public UnaryModule {
+ public:
+  explicit TwoLayers(Generator& gen) : a(register_module("a", std::make_shared<Linear>(3, 4, gen))),
+                                       b(register_module("b", std::make_shared<Linear>(4, 1, gen))) {}
+  std::string describe() const override { return "TwoLayers"; }
+  Var forward(const Var& x) override { return b->forward(a->forward(x)); }
+  std::shared_ptr<Linear> a, b;
+};
+
+struct Fixture {
+  Generator gen{3};
+  TwoLayers model{gen};
+  Var x{rand_normal({5, 3}, 0, 1, gen)};
+};
+
+TEST(NonfiniteGuard, FiniteStepPasses) {
+  Fixture f;
+  backward(sum(f.model(f.x)));
+  EXPECT_EQ(nonfinite_in_step({{"mse", 0.5}}, f.model.named_parameters()), "");
+}
+
+// sqrt at 0 has an infinite slope: the loss is 0, the gradients below it are inf · 0 = NaN.
+TEST(NonfiniteGuard, NamesTheParameterWhoseGradientWentBad) {
+  Fixture f;
+  const Var loss = sum(sqrt(f.model.a->forward(f.x) * 0.0));
+  backward(loss);
+  const std::string what = nonfinite_in_step({{"mse", loss.item()}, {"der", 0.25}}, f.model.named_parameters());
+  EXPECT_NE(what.find("the loss terms are mse 0, der 0.25"), std::string::npos) << what;
+  EXPECT_NE(what.find("the gradient of 'a.weight' holds nan at element 0 of 12"), std::string::npos) << what;
+  EXPECT_NE(what.find("(2 of 2 parameters' gradients are not finite)"), std::string::npos) << what;
+}
+
+TEST(NonfiniteGuard, NamesANonFiniteLossTerm) {
+  Fixture f;
+  backward(sum(f.model(f.x)));
+  const std::string what = nonfinite_in_step({{"mse", 0.1}, {"dis", INFINITY}}, f.model.named_parameters());
+  EXPECT_NE(what.find("mse 0.1, dis inf"), std::string::npos) << what;
+  EXPECT_NE(what.find("every gradient is finite (4 parameters)"), std::string::npos) << what;
+}
+
+TrainingRunOptions options_in(const std::string& dir, bool skip) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  TrainingRunOptions o;
+  o.out = dir + "/m.h5";
+  o.quiet = true;
+  o.skip_nonfinite = skip;
+  return o;
+}
+
+TEST(NonfiniteGuard, StopsTheRunNamingTheStep) {
+  Fixture f;
+  TrainingRun run("tiny", options_in(testing::TempDir() + "/nonfinite_stop", false));
+  ASSERT_TRUE(run.next_epoch());
+  backward(sum(sqrt(f.model.a->forward(f.x) * 0.0)));
+  try {
+    run.step_ok(3, {{"loss", 0.0}}, f.model.named_parameters());
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("[train tiny] epoch 1 batch 3: not finite: the loss terms are loss 0; the gradient of 'a.weight'"),
+              std::string::npos) << what;
+    EXPECT_NE(what.find("no checkpoint was written yet"), std::string::npos) << what;
+    EXPECT_NE(what.find("--skip-nonfinite"), std::string::npos) << what;
+  }
+}
+
+TEST(NonfiniteGuard, SkipsUntilTooManyInARow) {
+  Fixture f;
+  TrainingRun run("tiny", options_in(testing::TempDir() + "/nonfinite_skip", true));
+  ASSERT_TRUE(run.next_epoch());
+  backward(sum(f.model(f.x)));
+  const NamedParameters params = f.model.named_parameters();
+  EXPECT_TRUE(run.step_ok(1, {{"loss", 1.0}}, params));
+  for (std::int64_t i = 0; i < kMaxSkippedInARow; ++i) EXPECT_FALSE(run.step_ok(2 + i, {{"loss", NAN}}, params));
+  EXPECT_TRUE(run.step_ok(100, {{"loss", 1.0}}, params));  // a good batch resets the count
+  for (std::int64_t i = 0; i < kMaxSkippedInARow; ++i) EXPECT_FALSE(run.step_ok(101 + i, {{"loss", NAN}}, params));
+  EXPECT_THROW(run.step_ok(200, {{"loss", NAN}}, params), Error);
+}
+
+}  // namespace
+}  // namespace mograd
