@@ -1,5 +1,5 @@
 # Chapter 5 through the program (included by CMakeLists.txt): a tiny editing model trained
-# on the demo corpus, its evaluation (JSON rows of Table 5.1, Fig. 5.10 as SVG), edits by
+# on the demo corpus, its evaluation (JSON rows of Table 5.1 and the claims, Fig. 5.8 and 5.10 as SVG), edits by
 # expression and by controls CSV, and the errors of bad edits (which write nothing).
 set(reg_dir ${CMAKE_CURRENT_BINARY_DIR}/regressor_work)
 file(MAKE_DIRECTORY ${reg_dir})
@@ -12,10 +12,12 @@ set_tests_properties(cli.regressor_train PROPERTIES FIXTURES_SETUP regressor_mod
 
 add_test(NAME cli.regressor_eval_and_edit COMMAND sh -c
   "set -e; cd ${reg_dir}; M=$<TARGET_FILE:mograd>
-   $M eval regressor --data demo.h5 --model m.h5 --json --svg fig.svg > eval.json
+   $M eval regressor --data demo.h5 --model m.h5 --json --svg fig.svg --lip-svg lips.svg > eval.json
    grep -q '\"table\": \"5.1\", \"method\": \"ours\", \"group\": \"lower_face\", \"mse\": [0-9.e-]*, \"thesis_mse\": 0.0082' eval.json
    grep -q '\"table\": \"robustness\", \"method\": \"regressor\", \"scenario\": \"mouth_x2.5\"' eval.json
+   grep -q '\"table\": \"claims\", \"method\": \"the regressor alone has the lowest MSE' eval.json
    grep -q '<polyline' fig.svg
+   test $(grep -c '<polyline' lips.svg) -eq 9 && grep -q 'ground truth' lips.svg && grep -q 'speech_s04_001' lips.svg
    $M export --in demo.h5 --seq speech_s04_001 --out take.csv > /dev/null
    $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --out edited.csv --controls-out c.csv | grep -q 'frames edited'
    head -n 1 c.csv | grep -q '^frame,inner_lip_vertical,'

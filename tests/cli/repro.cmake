@@ -10,6 +10,9 @@ add_test(NAME cli.repro_tiny COMMAND sh -c
      grep -q \"<caption>$caption\\|<h2>$caption\" $R || { echo \"missing: $caption\"; exit 1; }
    done
    grep -q '<svg' $R
+   grep -q 'Fig. 5.8: the inner-lip distance' $R
+   grep -q '<th>thesis: bezier points</th>' $R
+   grep -q '<td>gan_visemes</td><td>[0-9]*</td><td>19</td>' $R
    grep -q 'class=\"holds\"\\|class=\"fails\"' $R
    if grep -q '<script\\|<link\\|src=' $R; then echo 'the report fetches or runs something'; exit 1; fi
    grep -q '^\\[repro 17/17\\]' ${cli_dir}/repro.txt

@@ -7,12 +7,14 @@
 #include <limits>
 
 #include "tensor/ops_elementwise.h"
+#include "train/cli/claims_output.h"
 #include "train/cli/json.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
 #include "train/eval/cleaner_plots.h"
 #include "train/eval/smoothing.h"
 #include "train/face/simulator.h"
+#include "train/io/text_file.h"
 #include "train/loop/progress.h"
 #include "train/models/cleaner_training.h"
 #include "train/models/gbt.h"
@@ -86,31 +88,31 @@ std::string beside(const std::string& model, const std::string& suffix) {
 }
 
 // A baseline loaded from its file beside the model, or trained on the train/val splits and
-// saved there (so a second evaluation does not train it again).
+// saved there (so a second evaluation does not train it again), with its per-epoch log
+// beside it as every training's (<file stem>.log.csv, the columns of train/loop/training_run.h;
+// GBT's "epochs" are its boosting rounds), so `mograd plot --log` and the report draw it.
 template <class Baseline, class Options>
 Baseline trained_baseline(const std::string& path, const char* name, const Dataset& ds, const std::string& group,
                           bool retrain, Options options) {
   if (!retrain && std::filesystem::exists(path)) return Baseline::load(path);
   Progress progress;
   progress.line(fmt::format("training the {} baseline (saved to {})", name, path));
+  std::string log = "epoch,seconds,train_loss,val_loss,best\n";
   Baseline b = Baseline::train(cleaner_sequences(ds, "train", group), cleaner_sequences(ds, "val", group), options,
                                [&](const BaselineProgress& p) {
                                  progress.update(fmt::format("{}: {}/{}  train {:.5g}  val {:.5g}  {}", name, p.step,
                                                              p.steps, p.train_loss, p.val_loss,
                                                              format_duration(p.seconds)));
+                                 log += fmt::format("{},{:.3f},{:.9g},{:.9g},{}\n", p.step, p.seconds, p.train_loss,
+                                                    p.val_loss, p.best ? 1 : 0);
                                });
   b.save(path);
+  write_text_atomically(std::filesystem::path(path).replace_extension(".log.csv").string(), log);
   return b;
 }
 
-struct Claim {
-  std::string what;
-  bool holds;
-  std::string detail;
-};
-
 // The claims Tables 4.1/4.2 and the blink closures support.
-void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vector<Claim>& claims) {
+void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vector<ThesisClaim>& claims) {
   const MethodScore& ours = score_of(scores, "ours");
   const MethodScore& ours_clip = score_of(scores, "ours_clip");
   const MethodScore* best_baseline = nullptr;
@@ -138,7 +140,7 @@ void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vec
 }
 
 // Error per frame rate: one model, the same content at 30, 60 and 120 fps.
-void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool json, std::vector<Claim>& claims) {
+void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool json, std::vector<ThesisClaim>& claims) {
   const std::vector<RateScore> rates = score_frame_rates(model, test, {30.0, 60.0, 120.0});
   if (!json) fmt::print("\nError per frame rate (the highest-rate test sequences resampled; one model)\n  {:>5} {:>9} {:>9} {:>8}\n", "fps", "ours", "raw", "frames");
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
@@ -158,7 +160,7 @@ void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool 
 
 // Drift on a long sequence, and the ablations (Fig. 4.7, 4.8).
 void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScore& ours, const Dataset& ds,
-                      const std::vector<Sequence>& test, Generator& gen, std::vector<Claim>& claims) {
+                      const std::vector<Sequence>& test, Generator& gen, std::vector<ThesisClaim>& claims) {
   const bool synthetic_rig = ds.channels == standard_rig().channel_names();
   std::optional<Sequence> long_seq;
   if (a.drift_minutes > 0 && synthetic_rig) long_seq = drift_sequence(a.drift_minutes);
@@ -204,17 +206,6 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
                                   number(nl), number(nn))});
   }
 
-}
-
-void print_claims(const std::vector<Claim>& claims, bool json) {
-  if (json) {
-    for (const Claim& c : claims)
-      fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
-                             .field("detail", c.detail).str());
-  } else {
-    fmt::print("\nThe thesis's claims on this data\n");
-    for (const Claim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
-  }
 }
 
 }  // namespace
@@ -269,7 +260,7 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   print_method_table("4.1", "Comparison with exponential and Gaussian smoothing (MSE; " + where + ")", scores, a.json);
   print_method_table("4.2", "Comparison with non-recurrent methods (MSE; " + where + ")", scores, a.json);
 
-  std::vector<Claim> claims;
+  std::vector<ThesisClaim> claims;
   table_claims(scores, rig.has_value(), claims);
   frame_rate_section(*model, test, a.json, claims);
   ablation_section(a, *model, score_of(scores, "ours"), ds, test, gen, claims);
@@ -279,7 +270,7 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
       for (const std::string& f : files) fmt::print("wrote {}\n", f);
   }
 
-  print_claims(claims, a.json);
+  print_claims(claims, a.json, "The thesis's claims on this data");
   return 0;
 }
 

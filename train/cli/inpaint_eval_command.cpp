@@ -13,6 +13,7 @@
 #include "tensor/error.h"
 #include "tensor/parallel.h"
 #include "tensor/ops_shape.h"
+#include "train/cli/claims_output.h"
 #include "train/cli/inpaint_eval_tables.h"
 #include "train/cli/json.h"
 #include "train/data/dataset_io.h"
@@ -186,7 +187,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   print_effort_table("gan_" + guide, effort_rows(*nets.gen, config.guide, test, cases, gan, truth, control_a), a.json);
   if (!a.json) fmt::print("  ({} thread(s))\n", num_threads());
 
-  std::optional<InpaintClaim> controls_claim;
+  std::optional<ThesisClaim> controls_claim;
   if (table_6_4) {
     std::vector<std::string> editing;
     for (const std::string& path : {a.editing, a.holden})
@@ -197,7 +198,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   // The claims: closer to real motion than both interpolations in velocity and in
   // acceleration (mean |log ratio| over channels), and bilabials closing the mouth.
   const GapScore &real = rows[0].score, &lin = rows[1].score, &cub = rows[2].score, &ours = rows[3].score;
-  std::vector<InpaintClaim> claims;
+  std::vector<ThesisClaim> claims;
   for (auto [what, pick] : {std::pair{"velocity", &GapScore::velocity}, std::pair{"acceleration", &GapScore::acceleration}}) {
     const double o = (ours.*pick).log_error, l = (lin.*pick).log_error, c = (cub.*pick).log_error;
     claims.push_back({fmt::format("the GAN's fills are closer to real motion's {} than both interpolations", what),
@@ -220,16 +221,9 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
                       fmt::format("GAN {} vs cleaner {} inside the gaps", format_number(ours.mse),
                                   format_number(rows[4].score.mse))});
   if (controls_claim) claims.push_back(*controls_claim);
-  if (a.json) {
-    for (const InpaintClaim& c : claims)
-      fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
-                             .field("detail", c.detail).str());
-  } else {
-    fmt::print("\nThe thesis's claims on this data ({} guidance{})\n", guide,
-               config.guide == InpaintGuide::visemes ? "" : "; the bilabial claim needs a --guide visemes model");
-    for (const InpaintClaim& c : claims)
-      fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
-  }
+  print_claims(claims, a.json,
+               fmt::format("The thesis's claims on this data ({} guidance{})", guide,
+                           config.guide == InpaintGuide::visemes ? "" : "; the bilabial claim needs a --guide visemes model"));
   return 0;
 }
 

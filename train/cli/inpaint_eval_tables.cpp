@@ -19,6 +19,22 @@ namespace {
 // from timing two animators): what it multiplies its Bézier counts by.
 constexpr double kThesisKeySecondsLow = 12, kThesisKeySecondsHigh = 30;
 
+// Table 6.3 of the thesis, its mean edit per guidance: frames, Bézier points, average error
+// and inference seconds. It has rows for occlusion (no guidance), visemes and noisy; other
+// guidance gets no thesis figures.
+struct ThesisEffort {
+  const char* method;
+  double frames, points, error, seconds;
+};
+constexpr ThesisEffort kThesisEffort[] = {
+    {"gan_none", 62, 36, 0.010, 0.14}, {"gan_visemes", 19, 15, 0.012, 0.12}, {"gan_noisy", 116, 93, 0.010, 0.12}};
+
+ThesisEffort thesis_effort(const std::string& method) {
+  for (const ThesisEffort& t : kThesisEffort)
+    if (method == t.method) return t;
+  return {"", NAN, NAN, NAN, NAN};
+}
+
 std::string manual_minutes(std::int64_t points) {
   return fmt::format("{:.0f}-{:.0f} min", points * kThesisKeySecondsLow / 60, points * kThesisKeySecondsHigh / 60);
 }
@@ -78,20 +94,25 @@ void print_effort_table(const std::string& method, const std::vector<EffortRow>&
                              .field("sequence_frames", static_cast<long long>(r.sequence_frames))
                              .field("thesis_seconds", 0.13)
                              .str());
-    // The mean edit.
+    // The mean edit, beside the thesis's (null where it has no row for this guidance).
     const double per_edit = n ? 1.0 / static_cast<double>(n) : NAN;
+    const ThesisEffort thesis = thesis_effort(method);
     fmt::print("{}\n", JsonLine()
                            .field("table", "6.3")
                            .field("method", method)
                            .field("sequence", "mean")
                            .field("edits", static_cast<long long>(n))
                            .field("frames", static_cast<double>(fill.frames) * per_edit)
+                           .field("thesis_frames", thesis.frames)
                            .field("bezier_points", static_cast<double>(fill.control_points) * per_edit)
+                           .field("thesis_bezier_points", thesis.points)
                            .field("points_per_channel", fill.points_per_channel())
                            .field("mean_error", fill.mean_error)
+                           .field("thesis_mean_error", thesis.error)
                            .field("max_error", fill.max_error)
                            .field("truth_bezier_points", static_cast<double>(truth.control_points) * per_edit)
                            .field("seconds", seconds * per_edit)
+                           .field("thesis_seconds", thesis.seconds)
                            .field("max_seconds", slowest)
                            .str());
     return;
@@ -122,7 +143,7 @@ void print_effort_table(const std::string& method, const std::vector<EffortRow>&
 namespace {
 
 // Table 6.4 beside the thesis's figures, and whether the GAN is best.
-InpaintClaim print_controls_table(const ControlsComparison& c, bool json) {
+ThesisClaim print_controls_table(const ControlsComparison& c, bool json) {
   struct Line {
     std::string method, label;
     double thesis;
@@ -199,7 +220,7 @@ InpaintClaim print_controls_table(const ControlsComparison& c, bool json) {
 
 }  // namespace
 
-InpaintClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
+ThesisClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
                             const std::vector<std::string>& editing_paths, const std::vector<Sequence>& test,
                             const Dataset& ds, const std::string& data_path, std::uint64_t seed, bool json) {
   std::vector<std::unique_ptr<EditingSystem>> loaded;

@@ -9,18 +9,13 @@
 #include "tensor/tensor.h"
 #include "train/data/sequence.h"
 #include "train/eval/editing_effort.h"
+#include "train/eval/thesis_claim.h"
 #include "train/models/inpaint_gan.h"
 
 namespace mograd {
 
 // `v` with `digits` decimals, "-" when not finite (a figure the thesis or the data lacks).
 std::string format_number(double v, int digits = 5);
-
-struct InpaintClaim {
-  std::string what;
-  bool holds = false;
-  std::string detail;
-};
 
 // One edit of Table 6.3: the fill of frames [start, start + effort.frames) of a sequence.
 struct EffortRow {
@@ -39,7 +34,7 @@ void print_effort_table(const std::string& method, const std::vector<EffortRow>&
 // dataset `ds` (read from `data_path`), beside the thesis's figures (Holden 0.016, ch. 5 0.018,
 // GAN 0.014); returns whether the GAN is best, as the thesis found. A ch. 5 model that did not
 // hold out every subject of `test`, or has other channels than `ds`, is an error naming it.
-InpaintClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
+ThesisClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
                             const std::vector<std::string>& editing_paths, const std::vector<Sequence>& test,
                             const Dataset& ds, const std::string& data_path, std::uint64_t seed, bool json);
 

@@ -7,6 +7,7 @@
 
 #include "tensor/error.h"
 #include "train/data/dataset_io.h"
+#include "train/report/training_curves.h"
 
 namespace mograd {
 namespace {
@@ -125,16 +126,41 @@ svg::Figure sequence_figure(const Dataset& ds, const std::string& seq_id, const 
   return fig;
 }
 
-void add_plot_command(CLI::App& app, PlotArgs& args) {
-  CLI::App* cmd = app.add_subcommand("plot", "Draw the curves of a sequence over time (clean and noisy tracks) as an SVG");
-  cmd->add_option("file", args.file, "A mograd dataset (.h5)")->required();
-  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->required();
-  cmd->add_option("--channels", args.channels, "Comma-separated channel names, matched case-insensitively (e.g. jawOpen,mouthClose)")
-      ->required();
-  cmd->add_option("--out", args.out, "The SVG file to write")->required();
+std::string default_log_svg(const std::string& log_csv) {
+  const std::string stem = log_csv.ends_with(".csv") ? log_csv.substr(0, log_csv.size() - 4) : log_csv;
+  return stem + ".svg";
 }
 
+void add_plot_command(CLI::App& app, PlotArgs& args) {
+  CLI::App* cmd = app.add_subcommand(
+      "plot", "Draw a sequence's curves over time (clean and noisy tracks), or a training log's metrics, as an SVG");
+  CLI::Option* file = cmd->add_option("file", args.file, "A mograd dataset (.h5)");
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->needs(file);
+  cmd->add_option("--channels", args.channels, "Comma-separated channel names, matched case-insensitively (e.g. jawOpen,mouthClose)")
+      ->needs(file);
+  cmd->add_option("--log", args.log, "A training's per-epoch log (<model>.log.csv) instead: every metric against the epoch")
+      ->excludes(file);
+  cmd->add_option("--out", args.out, "The SVG file to write (with --log, default: beside the log, <model>.log.svg)");
+}
+
+namespace {
+
+int plot_log(const PlotArgs& args) {
+  const std::string out = args.out.empty() ? default_log_svg(args.log) : args.out;
+  const report::TrainingLog log = report::read_training_log(args.log);
+  const svg::Figure fig = report::training_curve_figure(log, std::filesystem::path(args.log).filename().string());
+  svg::write_svg_file(out, svg::render_svg(fig));
+  fmt::print("{}: {} metrics over {} epochs\n", out, fig.panels.size(), log.columns[0].size());
+  return 0;
+}
+
+}  // namespace
+
 int run_plot(const PlotArgs& args) {
+  if (!args.log.empty()) return plot_log(args);
+  if (args.file.empty()) fail("plot: give a dataset (mograd plot F.h5 --seq ID --channels a,b --out F.svg) or --log M.log.csv");
+  if (args.seq.empty() || args.channels.empty() || args.out.empty())
+    fail("plot {}: --seq, --channels and --out are required with a dataset", args.file);
   const Dataset ds = read_dataset(args.file);
   const svg::Figure fig = sequence_figure(ds, args.seq, args.channels, args.file);
   svg::write_svg_file(args.out, svg::render_svg(fig));

@@ -2,6 +2,8 @@
 // `mograd plot F.h5 --seq ID --channels a,b,c --out F.svg`: curves of one sequence over
 // time, one panel per channel with the clean and noisy tracks (and the visemes as a
 // labelled strip when the sequence has them), as a standalone SVG.
+// `mograd plot --log M.log.csv [--out F.svg]`: a training's per-epoch log, every metric
+// against the epoch (train/report/training_curves.h); by default beside the log, as M.log.svg.
 #include <CLI/CLI.hpp>
 #include <string>
 
@@ -12,7 +14,11 @@ namespace mograd {
 
 struct PlotArgs {
   std::string file, seq, channels, out;
+  std::string log;  // a training log instead of a dataset
 };
+
+// Where `plot --log` writes by default: M.log.csv → M.log.svg.
+std::string default_log_svg(const std::string& log_csv);
 
 void add_plot_command(CLI::App& app, PlotArgs& args);
 int run_plot(const PlotArgs& args);

@@ -10,10 +10,12 @@
 #include <optional>
 
 #include "tensor/error.h"
+#include "train/cli/claims_output.h"
 #include "train/cli/json.h"
 #include "train/cli/regressor_train_command.h"
 #include "train/data/dataset_io.h"
 #include "train/data/windows.h"
+#include "train/eval/editing_claims.h"
 #include "train/eval/editing_eval.h"
 #include "train/eval/svg_plot.h"
 
@@ -39,13 +41,6 @@ const char* method_label(EditingMethod m) {
     case EditingMethod::ours: return "our system";
   }
   return "?";
-}
-
-std::size_t threshold_index(const EditingReport& r, double value) {
-  std::size_t best = 0;
-  for (std::size_t i = 0; i < r.thresholds.size(); ++i)
-    if (std::abs(r.thresholds[i] - value) < std::abs(r.thresholds[best] - value)) best = i;
-  return best;
 }
 
 void print_json(const EditingReport& r) {
@@ -87,7 +82,7 @@ void print_tables(const EditingReport& r) {
     }
     fmt::print("\n");
   }
-  const std::size_t lip = threshold_index(r, kLipContactCm), lid = threshold_index(r, kEyelidClosedCm);
+  const std::size_t lip = nearest_threshold(r.thresholds, kLipContactCm), lid = nearest_threshold(r.thresholds, kEyelidClosedCm);
   fmt::print("\nFig. 5.10 at the default thresholds: TPR / FPR of closures\n  {:<20}  {:>22}  {:>22}\n", "method",
              fmt::format("mouth (< {:g} cm)", r.thresholds[lip]), fmt::format("right eyelid (< {:g} cm)", r.thresholds[lid]));
   for (const auto& [m, s] : r.methods)
@@ -182,6 +177,10 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
   cmd->add_option("--work", a.work, "--loso: keep the folds' models in this folder (default: a temporary one)");
   cmd->add_option("--group", a.train.group, "The sequences to test (and, with --loso, train) on (default speech)");
   cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file");
+  cmd->add_option("--lip-svg", a.lip_svg,
+                  fmt::format("Write Fig. 5.8 (the inner-lip distance of the first {} held-out takes over time: the "
+                              "truth and every method) to this SVG file",
+                              kLipCurveTakes));
   cmd->add_option("--seed", a.train.seed, "Seed of the robustness test's noise and of --loso's trainings (default 1)");
   cmd->add_flag("--json", a.json, "One JSON object per row: table 5.1, 5.10 and robustness");
 }
@@ -192,9 +191,14 @@ int run_regressor_eval(RegressorEvalArgs a) {
   const EditingReport report = a.loso ? evaluate_loso(a, ds) : evaluate_models(a, ds);
   if (a.json) print_json(report);
   else print_tables(report);
+  print_claims(editing_claims(report), a.json, "The thesis's claims on this data");
   if (!a.svg.empty()) {
     svg::write_svg_file(a.svg, closure_figure_svg(report));
     if (!a.json) fmt::print("\n{}: Fig. 5.10\n", a.svg);
+  }
+  if (!a.lip_svg.empty()) {
+    svg::write_svg_file(a.lip_svg, lip_curves_figure_svg(report));
+    if (!a.json) fmt::print("{}: Fig. 5.8\n", a.lip_svg);
   }
   return 0;
 }

@@ -1,5 +1,5 @@
 #pragma once
-// `mograd eval regressor`: Table 5.1, Fig. 5.10 and the robustness test
+// `mograd eval regressor`: Table 5.1, Fig. 5.8, Fig. 5.10, the robustness test and the claims
 // (train/eval/editing_eval.h) on held-out subjects, either for given models or
 // leave-one-subject-out, training both systems once per held-out subject (--loso K).
 #include <CLI/CLI.hpp>
@@ -10,7 +10,7 @@
 namespace mograd {
 
 struct RegressorEvalArgs {
-  std::string data, model, holden, subjects, svg, work;
+  std::string data, model, holden, subjects, svg, lip_svg, work;
   int loso = 0;
   double minutes = 0;  // --loso: the time budget of each training (per fold and system)
   bool json = false;

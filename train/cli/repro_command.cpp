@@ -192,7 +192,8 @@ int run_repro(const ReproArgs& a) {
                budget.gan),
         add_train_inpaint, run_inpaint_train);
 
-  const std::string cleaner_plots = (figures / "cleaner").string(), fig5_10 = (figures / "fig5_10.svg").string();
+  const std::string cleaner_plots = (figures / "cleaner").string(), fig5_10 = (figures / "fig5_10.svg").string(),
+                    fig5_8 = (figures / "fig5_8.svg").string();
   auto rows = [&](const std::string& text, const char* step) { return report::parse_json_rows(text, step); };
   r.cleaner = rows(steps.run<CleanerEvalArgs>("evaluate the cleaners (Tables 4.1, 4.2, Fig. 4.7)", "eval",
                                               concat(concat({"cleaner", "--model", model("cleaner.h5"), "--plots",
@@ -203,7 +204,7 @@ int run_repro(const ReproArgs& a) {
                    "eval cleaner");
   r.regressor = rows(steps.run<RegressorEvalArgs>("evaluate the editing system (Table 5.1)", "eval",
                                                   concat({"regressor", "--model", model("editing.h5"), "--holden",
-                                                          model("holden.h5"), "--svg", fig5_10, "--json"},
+                                                          model("holden.h5"), "--svg", fig5_10, "--lip-svg", fig5_8, "--json"},
                                                          on_data),
                                                   add_eval_regressor, run_regressor_eval),
                      "eval regressor");
@@ -241,7 +242,8 @@ int run_repro(const ReproArgs& a) {
   }
 
   r.figures_ch4 = svg_files(cleaner_plots, "Fig. 4.3-4.5 (cleaner curves)");
-  r.figures_ch5 = {{"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
+  r.figures_ch5 = {{"Fig. 5.8: the inner-lip distance of held-out takes from their own controls, beside Holden et al. 2016", fig5_8},
+                   {"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
   r.training_logs = training_logs(models);
   const fs::path report_path = out / "report.html";
   write_text_atomically(report_path.string(), report::render_report(r));

@@ -11,6 +11,15 @@
 namespace mograd {
 namespace {
 
+// One distance column of [T, D] distances, in double for the figure.
+std::vector<double> distance_column(const Tensor& distances, std::int64_t d) {
+  const std::int64_t T = distances.size(0), D = distances.size(1);
+  const float* p = distances.data<float>();
+  std::vector<double> column(static_cast<std::size_t>(T));
+  for (std::int64_t t = 0; t < T; ++t) column[static_cast<std::size_t>(t)] = p[t * D + d];
+  return column;
+}
+
 void add_counts(std::vector<ClosureCounts>& into, const std::vector<ClosureCounts>& from) {
   if (into.empty()) into.resize(from.size());
   for (std::size_t i = 0; i < from.size(); ++i) into[i].add(from[i]);
@@ -51,6 +60,13 @@ std::vector<double> closure_thresholds() {
   return t;
 }
 
+std::size_t nearest_threshold(const std::vector<double>& thresholds, double cm) {
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < thresholds.size(); ++i)
+    if (std::abs(thresholds[i] - cm) < std::abs(thresholds[best] - cm)) best = i;
+  return best;
+}
+
 double EditingScore::mse(std::size_t group) const {
   return values.at(group) ? sse.at(group) / static_cast<double>(values.at(group)) : NAN;
 }
@@ -61,6 +77,8 @@ void EditingReport::add(const EditingReport& o) {
   takes += o.takes;
   frames += o.frames;
   for (const auto& [m, s] : o.methods) add_method_score(methods[m], s);
+  for (const LipCurve& c : o.lip_curves)
+    if (lip_curves.size() < kLipCurveTakes) lip_curves.push_back(c);
 }
 
 EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes, std::uint64_t seed) {
@@ -75,11 +93,20 @@ EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const
     subjects.insert(take.subject);
     ++r.takes;
     r.frames += take.frames();
+    const std::int64_t lips = r.layout.distance_index(kMouthClosureDistance);
+    LipCurve* curve = nullptr;
+    if (r.lip_curves.size() < kLipCurveTakes) {
+      curve = &r.lip_curves.emplace_back();
+      curve->take = take.id;
+      curve->truth = distance_column(r.layout.measure(take.clean), lips);
+    }
     for (EditingSystem* system : systems) {
       const EditingLayout& layout = system->layout();
       const Tensor controls = layout.measure(take.clean);
       for (EditingMethod m : system->methods()) {
-        EditingScore score = score_editing_take(r.layout, take.clean, system->animate(controls, m), r.thresholds);
+        const Tensor animation = system->animate(controls, m);
+        EditingScore score = score_editing_take(r.layout, take.clean, animation, r.thresholds);
+        if (curve) curve->methods[m] = distance_column(r.layout.measure(animation), lips);
         // Every method sees the same edited controls: one generator per take and scenario.
         Generator gen(seed + static_cast<std::uint64_t>(r.takes));
         for (const Scenario& sc : robustness_scenarios()) {
@@ -118,6 +145,25 @@ std::string closure_figure_svg(const EditingReport& report) {
       panel.series.push_back(std::move(s));
     }
   }
+  return svg::render_svg(fig);
+}
+
+std::string lip_curves_figure_svg(const EditingReport& report) {
+  svg::Figure fig;
+  fig.title = fmt::format("Inner-lip distance ({}) from each take's own controls — held out: {}",
+                          kMouthClosureDistance, fmt::join(report.subjects, ", "));
+  for (const LipCurve& c : report.lip_curves) {
+    svg::Panel& panel = fig.panels.emplace_back();
+    panel.title = c.take;
+    panel.y_label = "cm";
+    std::vector<double> frames(c.truth.size());
+    for (std::size_t t = 0; t < frames.size(); ++t) frames[t] = static_cast<double>(t);
+    panel.series.push_back({"ground truth", frames, c.truth, svg::LineStyle::solid, 0, 2.0});
+    int colour = 1;
+    for (const auto& [method, curve] : c.methods)
+      panel.series.push_back({editing_method_name(method), frames, curve, svg::LineStyle::solid, colour++, 1.3});
+  }
+  if (!fig.panels.empty()) fig.panels.back().x_label = "frame";
   return svg::render_svg(fig);
 }
 

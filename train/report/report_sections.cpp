@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include "train/report/chapter5_claims.h"
 #include "train/report/html_report.h"
 #include "train/report/row_tables.h"
 #include "train/report/training_curves.h"
@@ -82,7 +81,7 @@ void chapter5(HtmlReport& h, const ReproResults& r) {
   add_table(h, "Robustness (Fig. 5.12-5.13): share of implausible output frames per control edit",
             rows_of(r.regressor, "robustness"));
   h.heading("Claims", 3);
-  h.claims(chapter5_claims(r.regressor));
+  h.claims(claims_from_rows(r.regressor));
   add_figures(h, r.figures_ch5);
 }
 
@@ -94,7 +93,7 @@ void chapter6(HtmlReport& h, const ReproResults& r) {
             rows_of(r.gan_visemes, "6.2"));
   add_table(h, "Noisy guidance compared with the chapter 4 cleaner on the same gaps",
             rows_of(r.gan_noisy, "6.2"));
-  add_table(h, "Table 6.3: editing effort (cubic Bezier control points within 0.01) and inference time, mean per gap",
+  add_table(h, "Table 6.3: editing effort (cubic Bezier control points within 0.01) and inference time, mean per gap (the thesis's edits were 19-116 frames long, ours are the evaluation's gaps)",
             table_6_3_means(r), {"table", "sequence"});
   add_table(h, "Table 6.4: the whole take rebuilt from the 8 control curves (GAN, controls guidance, beside chapter 5)",
             rows_of(r.gan_controls, "6.4"));
@@ -113,7 +112,7 @@ void training_curves(HtmlReport& h, const ReproResults& r) {
 
 std::vector<Claim> all_claims(const ReproResults& r) {
   std::vector<Claim> claims = claims_from_rows(r.cleaner);
-  for (const Claim& c : chapter5_claims(r.regressor)) claims.push_back(c);
+  for (const Claim& c : claims_from_rows(r.regressor)) claims.push_back(c);
   for (const Claim& c : chapter6_claims(r)) claims.push_back(c);
   return claims;
 }
