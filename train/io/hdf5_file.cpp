@@ -411,6 +411,17 @@ OpenAttr open_attr(hid_t file, const std::string& path, const std::string& objec
     fail("{}: {}: missing attribute '{}'", path, object, name);
   hid_t a = H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
   hid_t t = a >= 0 ? H5Aget_type(a) : -1;
+  // Every attribute mograd reads is one value, and H5Aread writes all of an attribute's
+  // values: an array (h5py writes one for a list) would overflow the one value it is read into.
+  hid_t space = a >= 0 ? H5Aget_space(a) : -1;
+  const hssize_t values = space >= 0 ? H5Sget_simple_extent_npoints(space) : -1;
+  if (space >= 0) H5Sclose(space);
+  if (t < 0 || values != 1) {
+    if (t >= 0) H5Tclose(t);
+    if (a >= 0) H5Aclose(a);
+    fail("{}: {}: attribute '{}' should be a single value, found {}", path, object, name,
+         values < 0 ? std::string("one that cannot be read") : fmt::format("{} values", values));
+  }
   return {Handle(a, H5Aclose), Handle(t, H5Tclose)};
 }
 
