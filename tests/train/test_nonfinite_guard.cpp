@@ -10,24 +10,19 @@
 #include "autograd/engine.h"
 #include "autograd/ops.h"
 #include "layers/linear.h"
+#include "layers/sequential.h"
 #include "train/loop/nonfinite_guard.h"
 #include "train/loop/training_run.h"
 
 namespace mograd {
 namespace {
 
-class TwoLayers : public UnaryModule {
- public:
-  explicit TwoLayers(Generator& gen) : a(register_module("a", std::make_shared<Linear>(3, 4, gen))),
-                                       b(register_module("b", std::make_shared<Linear>(4, 1, gen))) {}
-  std::string describe() const override { return "TwoLayers"; }
-  Var forward(const Var& x) override { return b->forward(a->forward(x)); }
-  std::shared_ptr<Linear> a, b;
-};
-
+// Two linear layers: parameters 0.weight, 0.bias, 1.weight, 1.bias.
 struct Fixture {
   Generator gen{3};
-  TwoLayers model{gen};
+  Sequential model;
+  std::shared_ptr<Linear> first = model.emplace<Linear>(3, 4, gen);
+  std::shared_ptr<Linear> second = model.emplace<Linear>(4, 1, gen);
   Var x{rand_normal({5, 3}, 0, 1, gen)};
 };
 
@@ -40,11 +35,11 @@ TEST(NonfiniteGuard, FiniteStepPasses) {
 // sqrt at 0 has an infinite slope: the loss is 0, the gradients below it are inf · 0 = NaN.
 TEST(NonfiniteGuard, NamesTheParameterWhoseGradientWentBad) {
   Fixture f;
-  const Var loss = sum(sqrt(f.model.a->forward(f.x) * 0.0));
+  const Var loss = sum(sqrt(f.first->forward(f.x) * 0.0));
   backward(loss);
   const std::string what = nonfinite_in_step({{"mse", loss.item()}, {"der", 0.25}}, f.model.named_parameters());
   EXPECT_NE(what.find("the loss terms are mse 0, der 0.25"), std::string::npos) << what;
-  EXPECT_NE(what.find("the gradient of 'a.weight' holds nan at element 0 of 12"), std::string::npos) << what;
+  EXPECT_NE(what.find("the gradient of '0.weight' holds nan at element 0 of 12"), std::string::npos) << what;
   EXPECT_NE(what.find("(2 of 2 parameters' gradients are not finite)"), std::string::npos) << what;
 }
 
@@ -70,13 +65,13 @@ TEST(NonfiniteGuard, StopsTheRunNamingTheStep) {
   Fixture f;
   TrainingRun run("tiny", options_in(testing::TempDir() + "/nonfinite_stop", false));
   ASSERT_TRUE(run.next_epoch());
-  backward(sum(sqrt(f.model.a->forward(f.x) * 0.0)));
+  backward(sum(sqrt(f.first->forward(f.x) * 0.0)));
   try {
     run.step_ok(3, {{"loss", 0.0}}, f.model.named_parameters());
     FAIL() << "expected an error";
   } catch (const Error& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("[train tiny] epoch 1 batch 3: not finite: the loss terms are loss 0; the gradient of 'a.weight'"),
+    EXPECT_NE(what.find("[train tiny] epoch 1 batch 3: not finite: the loss terms are loss 0; the gradient of '0.weight'"),
               std::string::npos) << what;
     EXPECT_NE(what.find("no checkpoint was written yet"), std::string::npos) << what;
     EXPECT_NE(what.find("--skip-nonfinite"), std::string::npos) << what;
