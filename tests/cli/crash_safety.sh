@@ -7,8 +7,9 @@
 #    flush, rename and the directory's flush, and the log's), for k = 1, 1 + STRIDE, ...
 #    until a run gets through. After every kill the last checkpoint must load and resume:
 #    `--resume` for one more epoch exits 0, and no temporary file of c.last.h5 is left.
-# 2. SIGINT, then SIGTERM, in the middle of an epoch: the run saves at the end of its batch
-#    and exits with 130 (143) and one line saying so; `--resume` continues after that epoch.
+# 2. SIGINT or SIGTERM in the middle of an epoch, in the cleaner's, the GAN's and the
+#    regressor's loops: the run saves at the end of its batch and exits with 130 (143) and
+#    one line saying so; `--resume` continues after that epoch.
 #
 # Usage: crash_safety.sh MOGRAD WORKDIR
 set -u -m  # job control: a background job must not start with SIGINT ignored
@@ -42,25 +43,35 @@ done
 [ $kills -ge 10 ] || die "only $kills kills landed inside the writes (expected many)"
 echo "SIGKILL at $kills points of a checkpoint write: every time, the last checkpoint loaded and resumed"
 
-# 2. SIGINT and SIGTERM mid-epoch: save, say so, exit 128 + signal; the save resumes.
-for sig in INT TERM; do
+# 2. SIGINT and SIGTERM mid-epoch, in each training loop: save, say so in one line, exit
+#    128 + signal; the saved checkpoint resumes after the interrupted epoch.
+# interrupt SIG LOG LAST TRAINING-ARGS...: signals once LOG exists (epoch 1 is done).
+interrupt() {
+  local sig=$1 log=$2 last=$3
+  shift 3
   rm -rf sig && mkdir sig && cd sig && ln -s ../demo.h5 . || exit 1
-  "$M" --threads 1 train cleaner --data demo.h5 --out c.h5 --hidden 4 --layers 1 --epochs 1000 --patience 0 \
-      --quiet 2> err.txt &
-  pid=$!
-  for _ in $(seq 600); do [ -e c.log.csv ] && break; sleep 0.05; done   # epoch 1 is done: epoch 2 runs
-  kill -s $sig $pid
+  "$M" --threads 1 train "$@" --epochs 1000 --patience 0 --quiet 2> err.txt &
+  local pid=$!
+  for _ in $(seq 600); do [ -e "$log" ] && break; sleep 0.05; done
+  kill -s "$sig" $pid
   wait $pid
-  rc=$?
-  want=$([ $sig = INT ] && echo 130 || echo 143)
-  [ $rc -eq $want ] || die "SIG$sig: exit $rc, expected $want: $(cat err.txt)"
-  grep -q "^mograd: interrupted by SIG$sig in epoch [0-9]* after batch [0-9]* of [0-9]*: saved c.last.h5" err.txt ||
-    die "SIG$sig: message: $(cat err.txt)"
-  [ "$(wc -l < err.txt)" -eq 1 ] || die "SIG$sig: more than one line on stderr: $(cat err.txt)"
+  local rc=$? want
+  want=$([ "$sig" = INT ] && echo 130 || echo 143)
+  [ $rc -eq "$want" ] || die "$1 SIG$sig: exit $rc, expected $want: $(cat err.txt)"
+  grep -q "^mograd: interrupted by SIG$sig in epoch [0-9]* after batch [0-9]* of [0-9]*: saved $last" err.txt ||
+    die "$1 SIG$sig: message: $(cat err.txt)"
+  [ "$(wc -l < err.txt)" -eq 1 ] || die "$1 SIG$sig: more than one line on stderr: $(cat err.txt)"
+  local epoch
   epoch=$(sed -n 's/.* in epoch \([0-9]*\) .*/\1/p' err.txt)
-  "$M" --threads 1 train cleaner --data demo.h5 --out c.h5 --hidden 4 --layers 1 --epochs $((epoch + 1)) \
-      --patience 0 --resume > out.txt 2>&1 || die "SIG$sig: the saved checkpoint does not resume: $(cat out.txt)"
-  grep -q "resuming c.last.h5 after epoch $epoch " out.txt || die "SIG$sig: resumed from elsewhere: $(cat out.txt)"
+  "$M" --threads 1 train "$@" --epochs $((epoch + 1)) --patience 0 --resume > out.txt 2>&1 ||
+    die "$1 SIG$sig: the saved checkpoint does not resume: $(cat out.txt)"
+  grep -q "resuming $last after epoch $epoch " out.txt || die "$1 SIG$sig: resumed from elsewhere: $(cat out.txt)"
   cd .. || exit 1
-  echo "SIG$sig in epoch $epoch: saved, exit $rc, resumed"
-done
+  echo "train $1, SIG$sig in epoch $epoch: saved, exit $rc, resumed"
+}
+interrupt INT c.log.csv c.last.h5 cleaner --data demo.h5 --out c.h5 --hidden 4 --layers 1
+interrupt TERM c.log.csv c.last.h5 cleaner --data demo.h5 --out c.h5 --hidden 4 --layers 1
+interrupt INT g.log.csv g.last.h5 inpaint --data demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 \
+  --batches-per-epoch 3
+interrupt TERM m.runs/lower_face.regressor.log.csv m.runs/lower_face.regressor.last.h5 regressor --data demo.h5 \
+  --out m.h5 --widths 4,4 --blocks 1
