@@ -14,7 +14,7 @@ namespace mograd {
 
 struct PlotArgs {
   std::string file, seq, channels, out;
-  std::string log;  // a training log instead of a dataset
+  std::string log{};  // a training log instead of a dataset (default: none, so {file, seq, channels, out} still reads)
 };
 
 // Where `plot --log` writes by default: M.log.csv → M.log.svg.
