@@ -324,6 +324,16 @@ bool all_finite(const Tensor& x) {
   });
 }
 
+std::pair<std::int64_t, double> first_non_finite(const Tensor& x) {
+  return dispatch(x.dtype(), [&](auto tag) -> std::pair<std::int64_t, double> {
+    using T = decltype(tag);
+    const T* p = x.data<T>();
+    for (std::int64_t i = 0, n = x.numel(); i < n; ++i)
+      if (!std::isfinite(p[i])) return {i, static_cast<double>(p[i])};
+    return {-1, 0.0};
+  });
+}
+
 double max_abs_diff(const Tensor& a, const Tensor& b) {
   check_same_shape(a, b, "max_abs_diff");
   check_same_dtype(a, b, "max_abs_diff");

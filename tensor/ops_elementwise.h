@@ -2,6 +2,8 @@
 // Elementwise kernels. Binary ops broadcast size-1 (and missing leading) dimensions the
 // numpy way; both operands must have the same dtype. Masks (comparisons, in_range) are
 // 0/1 tensors of the operand's dtype, so they multiply straight into gradients.
+#include <utility>
+
 #include "tensor/tensor.h"
 
 namespace mograd {
@@ -57,6 +59,9 @@ void add_(Tensor& x, const Tensor& y);                   // x += y (y broadcast 
 void axpy_(Tensor& x, double alpha, const Tensor& y);    // x += alpha * y, same shape
 
 bool all_finite(const Tensor& x);
+// The flat index of the first NaN or Inf of x and its value, or {-1, 0} when all are finite
+// (for errors that say where: all_finite is the fast check).
+std::pair<std::int64_t, double> first_non_finite(const Tensor& x);
 // max |a - b| over all elements (same shape)
 double max_abs_diff(const Tensor& a, const Tensor& b);
 

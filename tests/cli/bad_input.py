@@ -112,6 +112,8 @@ with h5py.File("cleaner.h5", "r") as f:
     weight = "weights/" + sorted(f["weights"].keys())[0]
 edited("missing_weight.h5", lambda f: f.__delitem__(weight), source="cleaner.h5")
 edited("wrong_shape_weight.h5", lambda f: replace(f, weight, np.zeros((2, 3), "f4")), source="cleaner.h5")
+edited("nan_weight.h5", lambda f: f[weight].__setitem__(0, np.nan), source="cleaner.h5")
+edited("no_config.h5", lambda f: f["config"].attrs.__delitem__("cleaner.channels"), source="cleaner.h5")
 
 # CSV: the valid Live Link Face export, with one thing wrong.
 lines = open("good.csv").read().splitlines()
@@ -143,6 +145,7 @@ with open("kept.csv", "w") as f:
     f.write("previous output\n")
 shutil.copy("good.h5", "kept.h5")
 shutil.copy("regressor.h5", "wrong.last.h5")
+shutil.copy("nan_weight.h5", "poisoned.last.h5")
 
 # name, command, pattern the error line must match, output path
 CASES = [
@@ -189,6 +192,12 @@ CASES = [
      r"missing_weight\.h5: /weights: holds \d+ entries, the header declares \d+", "o14.h5"),
     ("a weight of the wrong shape", ["clean", "--model", "wrong_shape_weight.h5", "--in", "good.h5", "--out", "o15.h5"],
      r"wrong_shape_weight\.h5: \[load_state_dict\] '.+' is \[2, 3\] float32 in the saved state, the model has \[", "o15.h5"),
+    ("a NaN weight", ["clean", "--model", "nan_weight.h5", "--in", "good.h5", "--out", "o26.h5"],
+     rf"nan_weight\.h5: /{weight}: expected finite values, found nan at element 0", "o26.h5"),
+    ("a NaN weight, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "poisoned.h5", "--resume"],
+     rf"poisoned\.last\.h5: /{weight}: expected finite values", "poisoned.h5"),
+    ("a checkpoint without its config", ["clean", "--model", "no_config.h5", "--in", "good.h5", "--out", "o27.h5"],
+     r"no_config\.h5: config has no 'cleaner\.channels'", "o27.h5"),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),

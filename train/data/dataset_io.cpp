@@ -6,6 +6,7 @@
 #include <set>
 
 #include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
 #include "train/io/hdf5_file.h"
 
 namespace mograd {
@@ -21,17 +22,6 @@ struct Where {
 
 std::string shape_str(const Tensor& t) { return fmt::format("[{}]", fmt::join(t.shape().begin(), t.shape().end(), ", ")); }
 std::string shape_str(const std::vector<std::int64_t>& s) { return fmt::format("[{}]", fmt::join(s, ", ")); }
-
-// Index of the first NaN/Inf (or -1) and its value.
-std::pair<std::int64_t, double> first_non_finite(const Tensor& t) {
-  return dispatch(t.dtype(), [&](auto tag) -> std::pair<std::int64_t, double> {
-    using T = decltype(tag);
-    const T* p = t.data<T>();
-    for (std::int64_t i = 0, n = t.numel(); i < n; ++i)
-      if (!std::isfinite(p[i])) return {i, static_cast<double>(p[i])};
-    return {-1, 0.0};
-  });
-}
 
 void check_finite(const Where& w, const std::string& obj, const Tensor& t) {
   auto [i, value] = first_non_finite(t);

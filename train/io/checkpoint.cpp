@@ -3,6 +3,7 @@
 #include <bit>
 
 #include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
 #include "train/io/hdf5_file.h"
 
 namespace mograd {
@@ -19,10 +20,19 @@ void write_state(h5::File& f, const std::string& group, const StateDict& state) 
   }
 }
 
-StateDict read_state(const h5::File& f, const std::string& group) {
+// `finite`: the weights must be (a NaN there would only show as NaN outputs, or as a NaN
+// loss blamed on the first batch); the optimizer's state may hold an infinite "best so far".
+StateDict read_state(const h5::File& f, const std::string& group, bool finite) {
   StateDict state;
   if (!f.exists(group)) return state;
-  for (const std::string& name : f.list(group)) state[name] = f.read_tensor(group + "/" + name);
+  for (const std::string& name : f.list(group)) {
+    const Tensor t = f.read_tensor(group + "/" + name);
+    if (finite && !all_finite(t)) {
+      const auto [i, value] = first_non_finite(t);
+      fail("{}: {}/{}: expected finite values, found {} at element {} of {}", f.path(), group, name, value, i, t.numel());
+    }
+    state[name] = t;
+  }
   std::int64_t declared = f.read_int_attr("/", group.substr(1) + "_count");
   if (declared != static_cast<std::int64_t>(state.size()))
     fail("{}: {}: holds {} entries, the header declares {} (an incomplete file?)", f.path(), group, state.size(), declared);
@@ -64,8 +74,8 @@ Checkpoint load_checkpoint(const std::string& path, const std::string& expected_
   c.epoch = f.read_int_attr("/", "epoch");
   if (f.exists("/config"))
     for (const std::string& key : f.attr_names("/config")) c.config[key] = f.read_string_attr("/config", key);
-  c.weights = read_state(f, "/weights");
-  c.optimizer = read_state(f, "/optimizer");
+  c.weights = read_state(f, "/weights", true);
+  c.optimizer = read_state(f, "/optimizer", false);
   if (f.exists("/rng")) {
     std::vector<std::uint64_t> w = f.read_u64("/rng");
     if (w.size() != 6) fail("{}: /rng: expected 6 values, found {}", path, w.size());

@@ -11,15 +11,6 @@
 namespace mograd {
 namespace {
 
-// The first non-finite value of a float tensor and its flat index.
-template <class T>
-std::pair<std::int64_t, double> first_nonfinite(const Tensor& t) {
-  const T* p = t.data<T>();
-  for (std::int64_t i = 0; i < t.numel(); ++i)
-    if (!std::isfinite(p[i])) return {i, static_cast<double>(p[i])};
-  return {-1, 0.0};
-}
-
 // NaN without its sign: "-nan" reads like a different value.
 std::string shown(double v) { return std::isnan(v) ? std::string("nan") : fmt::format("{:.5g}", v); }
 
@@ -40,7 +31,7 @@ std::string nonfinite_in_step(const LossTerms& terms, const NamedParameters& par
     const Tensor& g = p.grad().value();
     if (all_finite(g)) continue;
     if (++bad_params > 1) continue;
-    const auto [index, value] = g.dtype() == Dtype::f32 ? first_nonfinite<float>(g) : first_nonfinite<double>(g);
+    const auto [index, value] = first_non_finite(g);
     first_bad = fmt::format("the gradient of '{}' holds {} at element {} of {}", name, shown(value), index, g.numel());
   }
   if (!bad_term && bad_params == 0) return "";
