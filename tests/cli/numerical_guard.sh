@@ -1,7 +1,7 @@
 #!/bin/bash
 # Numerical guards through the program (issue 10, item 5). MOGRAD_POISON_GRAD=E:B
 # (train/loop/nonfinite_guard.h) writes a NaN into a gradient at epoch E, batch B; for each
-# training (cleaner, the regressor's stages, Holden's, the GAN's D step):
+# training (cleaner, the regressor's stages, Holden's, the GAN's D and G steps):
 # - without --skip-nonfinite it stops with exit 1 and one error naming the step, the loss
 #   terms with their values and the parameter, and the last checkpoint on disk is still the
 #   epoch before (its attribute epoch is E - 1);
@@ -17,12 +17,13 @@ epoch_of() { /usr/bin/python3 -c "import h5py, sys; print(h5py.File(sys.argv[1],
 
 "$M" synth --preset demo --out demo.h5 > /dev/null || die "synth"
 
-# check NAME LAST_CHECKPOINT PATTERN COMMAND...: stops at epoch 2 batch 1, keeps epoch 1.
+# check NAME LAST_CHECKPOINT PATTERN COMMAND...: stops at epoch 2 batch 1 (at step $STEP
+# when set), keeps epoch 1.
 check() {
   local name=$1 last=$2 pattern=$3
   shift 3
   rm -rf "$name" && mkdir "$name" && cd "$name" || exit 1
-  MOGRAD_POISON_GRAD=2:1 "$M" --threads 1 "$@" --epochs 2 > out.txt 2> err.txt
+  MOGRAD_POISON_GRAD="2:1${STEP:+:$STEP}" "$M" --threads 1 "$@" --epochs 2 > out.txt 2> err.txt
   rc=$?
   [ $rc -eq 1 ] || die "$name: exit $rc, expected 1: $(cat err.txt)"
   [ "$(wc -l < err.txt)" -eq 1 ] || die "$name: expected one error line: $(cat err.txt)"
@@ -30,7 +31,7 @@ check() {
   grep -q "the last good checkpoint $last is untouched" err.txt || die "$name: $(cat err.txt)"
   [ "$(epoch_of "$last")" = 1 ] || die "$name: $last is not epoch 1's"
 
-  MOGRAD_POISON_GRAD=2:1 "$M" --threads 1 "$@" --epochs 3 --skip-nonfinite > out.txt 2> err.txt ||
+  MOGRAD_POISON_GRAD="2:1${STEP:+:$STEP}" "$M" --threads 1 "$@" --epochs 3 --skip-nonfinite > out.txt 2> err.txt ||
     die "$name --skip-nonfinite: $(cat err.txt)"
   grep -q "epoch 2 batch 1.*: skipped, not finite: " out.txt || die "$name: no skip line: $(cat out.txt)"
   grep -q "^epoch 2/3 .*skipped 1 non-finite batches" out.txt || die "$name: summary: $(cat out.txt)"
@@ -50,4 +51,7 @@ check holden h.runs/lower_face.holden_autoencoder.last.h5 \
   train regressor --baseline holden --data ../demo.h5 --out h.h5 --patience 0
 check inpaint g.last.h5 \
   "^mograd: error: \[train inpaint\] epoch 2 batch 1 \(D step\): not finite: the loss terms are L_D [0-9.e-]+, real [0-9.e-]+, fake [0-9.e-]+, gp [0-9.e-]+; the gradient of 'disc\.[a-z_.0-9]+' holds nan" \
+  train inpaint --data ../demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 --batches-per-epoch 2
+STEP="G step" check inpaint_g g.last.h5 \
+  "^mograd: error: \[train inpaint\] epoch 2 batch 1 \(G step\): not finite: the loss terms are L_G [0-9.e-]+, adv [0-9.e-]+, feat [0-9.e-]+, dis [0-9.e-]+; the gradient of 'gen\.[a-z_.0-9]+' holds nan" \
   train inpaint --data ../demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 --batches-per-epoch 2

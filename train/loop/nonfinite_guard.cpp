@@ -40,14 +40,21 @@ std::string nonfinite_in_step(const LossTerms& terms, const NamedParameters& par
   return out + fmt::format("; {} ({} of {} parameters' gradients are not finite)", first_bad, bad_params, with_grads);
 }
 
-void poison_gradient_for_test(std::int64_t epoch, std::int64_t batch, const NamedParameters& params) {
-  static const std::pair<long long, long long> at = [] {
-    long long e = 0, b = 0;
+void poison_gradient_for_test(std::int64_t epoch, std::int64_t batch, const std::string& step,
+                              const NamedParameters& params) {
+  struct At {
+    long long epoch = 0, batch = 0;
+    std::string step;
+  };
+  static const At at = [] {
+    At a;
+    char name[64] = "";
     const char* v = std::getenv("MOGRAD_POISON_GRAD");
-    if (v && std::sscanf(v, "%lld:%lld", &e, &b) != 2) e = b = 0;
-    return std::pair{e, b};
+    if (v && std::sscanf(v, "%lld:%lld:%63[^\n]", &a.epoch, &a.batch, name) < 2) a.epoch = a.batch = 0;
+    a.step = name;
+    return a;
   }();
-  if (at.first != epoch || at.second != batch) return;
+  if (at.epoch != epoch || at.batch != batch || (!at.step.empty() && at.step != step)) return;
   for (const auto& [name, p] : params) {
     if (!p.grad().defined()) continue;
     Tensor g = p.grad().value();

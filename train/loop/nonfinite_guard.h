@@ -21,8 +21,10 @@ using LossTerms = std::vector<std::pair<std::string, double>>;
 std::string nonfinite_in_step(const LossTerms& terms, const NamedParameters& params);
 
 // Test-only: MOGRAD_POISON_GRAD=E:B writes a NaN into the first gradient of `params` at
-// epoch E, batch B (1-based), so tests see the guard stop (or skip) a real training
-// (tests/cli/numerical_guard.cmake). Unset, nothing happens.
-void poison_gradient_for_test(std::int64_t epoch, std::int64_t batch, const NamedParameters& params);
+// epoch E, batch B (1-based), and E:B:STEP only at the step of that name (e.g. "G step"),
+// so tests see the guard stop (or skip) a real training (tests/cli/numerical_guard.sh).
+// Unset, nothing happens.
+void poison_gradient_for_test(std::int64_t epoch, std::int64_t batch, const std::string& step,
+                              const NamedParameters& params);
 
 }  // namespace mograd

@@ -91,7 +91,7 @@ bool TrainingRun::next_epoch() {
 
 bool TrainingRun::step_ok(std::int64_t batch, const Metrics& terms, const NamedParameters& params,
                           const std::string& step) {
-  poison_gradient_for_test(epoch_, batch, params);
+  poison_gradient_for_test(epoch_, batch, step, params);
   const std::string bad = nonfinite_in_step(terms, params);
   if (bad.empty()) {
     skipped_in_a_row_ = 0;
