@@ -8,6 +8,8 @@
 #include <fuzzer/FuzzedDataProvider.h>
 
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 
@@ -95,6 +97,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!w.ok()) return 0;
     write_file(w);
   }
-  (void)mograd::fuzz::replay_checkpoint(path.str());  // a mograd::Error is fine, anything else a bug
+  // A mograd::Error is fine, anything else a bug. MOGRAD_FUZZ_PRINT=1 prints each input's outcome.
+  const std::string error = mograd::fuzz::replay_checkpoint(path.str());
+  static const bool print = std::getenv("MOGRAD_FUZZ_PRINT") != nullptr;
+  if (print) std::fprintf(stderr, "outcome: %s\n", error.empty() ? "(accepted)" : error.c_str());
   return 0;
 }

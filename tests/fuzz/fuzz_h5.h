@@ -91,7 +91,7 @@ class H5Writer {
   // Attributes. Mostly the value given, as the expected type; otherwise another type, an
   // array of several values, a fixed-length string, or no attribute at all.
   void string_attr(const std::string& obj, const std::string& name, const std::string& value) {
-    switch (mutation(75)) {
+    switch (mutation(90)) {
       case 0: return write_string_attr(obj, name, text(value), /*fixed=*/false, 1);
       case 1: return write_string_attr(obj, name, text(value, 50), /*fixed=*/true, 1);
       case 2: return write_string_attr(obj, name, value, in_.ConsumeBool(), in_.ConsumeIntegralInRange<int>(0, 5));
@@ -101,7 +101,7 @@ class H5Writer {
     }
   }
   void int_attr(const std::string& obj, const std::string& name, std::int64_t value) {
-    switch (mutation(75)) {
+    switch (mutation(90)) {
       case 0: return write_number_attr(obj, name, H5T_NATIVE_INT64, static_cast<double>(value), 1);
       case 1: return write_number_attr(obj, name, pick_int_type(), number(static_cast<double>(value)), 1);
       case 2: return write_number_attr(obj, name, H5T_NATIVE_INT64, number(static_cast<double>(value)),
@@ -112,7 +112,7 @@ class H5Writer {
     }
   }
   void double_attr(const std::string& obj, const std::string& name, double value) {
-    switch (mutation(75)) {
+    switch (mutation(90)) {
       case 0: return write_number_attr(obj, name, H5T_NATIVE_DOUBLE, value, 1);
       case 1: return write_number_attr(obj, name, H5T_NATIVE_DOUBLE, number(value), 1);
       case 2: return write_number_attr(obj, name, H5T_NATIVE_FLOAT, number(value), in_.ConsumeIntegralInRange<int>(0, 5));
@@ -126,16 +126,20 @@ class H5Writer {
   // A declared size past kMaxWritten elements is created without data (HDF5 stores nothing
   // until written: a small file that declares a huge dataset).
   void numbers(const std::string& path, std::vector<hsize_t> shape, hid_t type, double typical = 0.5) {
-    if (chance(15)) type = pick_any_type();
-    if (chance(15)) shape = mutate_shape(shape);
+    if (chance(8)) type = pick_any_type();
+    if (chance(8)) shape = mutate_shape(shape);
     std::uint64_t n = 1;
     for (hsize_t d : shape) n = d == 0 ? 0 : (n > (1ULL << 50) / d ? (1ULL << 50) : n * d);
     std::vector<double> values;
     if (n <= kMaxWritten) {
       values.resize(n);
-      const bool sorted = chance(70);  // time stamps: increasing, unless not
-      for (std::uint64_t i = 0; i < n; ++i)
-        values[i] = sorted ? static_cast<double>(i) * typical + (chance(5) ? number(0) : 0.0) : number(typical);
+      // Mostly finite values near `typical` (so that the reader goes on past them); sometimes
+      // NaN, Inf, huge or tiny ones among them. Time stamps: increasing, unless not.
+      const bool wild = chance(15), sorted = chance(70);
+      for (std::uint64_t i = 0; i < n; ++i) {
+        const double v = wild ? number(typical) : typical + (in_.ConsumeIntegral<std::uint8_t>() - 128.0) / 256.0;
+        values[i] = sorted ? static_cast<double>(i + 1) * typical + (v - typical) * (wild ? 1.0 : 0.01) : v;
+      }
     }
     if (H5Tget_class(type) == H5T_STRING) {
       std::vector<std::string> s;
@@ -217,7 +221,7 @@ class H5Writer {
  private:
   static constexpr std::uint64_t kMaxWritten = 1 << 14;
 
-  // 0 with probability `keep` percent, else 1..5.
+  // 0 with probability `keep` percent, else 1..5 (a mutation of the caller's choosing).
   int mutation(int keep) { return chance(keep) || in_.remaining_bytes() == 0 ? 0 : in_.ConsumeIntegralInRange<int>(1, 5); }
 
   hid_t lcpl() {
