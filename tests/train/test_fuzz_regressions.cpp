@@ -18,6 +18,8 @@
 #include <vector>
 
 #include "tests/fuzz/replay.h"
+#include "train/models/nonrecurrent.h"
+#include <unistd.h>
 
 namespace mograd {
 namespace {
@@ -75,6 +77,22 @@ TEST(FuzzRegressions, Checkpoint) {
 
 TEST(FuzzRegressions, Csv) {
   check("csv", [](const fs::path& p) { return fuzz::replay_csv(read_bytes(p)); });
+}
+
+// The FC baseline's loader had the bug fuzz_checkpoint's huge_hidden_config.h5 shows for the
+// cleaner (found by reading, not fuzzed: fuzz_checkpoint resumes a cleaner): a config of a
+// billion hidden units with no weights behind it asked for 72 GB (std::bad_alloc, not a
+// mograd::Error, or the OOM killer) before the weights were compared.
+TEST(CheckpointLoaders, RefuseAnFcConfigLargerThanItsWeights) {
+  const fs::path p = fs::temp_directory_path() / ("mograd_fc_config_" + std::to_string(::getpid()) + ".h5");
+  Checkpoint c;
+  c.model = "fc_baseline";
+  c.config = {{"fc.channels", "2"}, {"fc.hidden", "1000000000"}, {"fc.hidden_layers", "1"},
+              {"fc.order", std::to_string(kBaselineOrder)}, {"fc.alpha", "0.5"}};
+  save_checkpoint(p.string(), c);
+  const std::string error = fuzz::error_of([&] { (void)FcBaseline::load(p.string()); });
+  fs::remove(p);
+  EXPECT_NE(error.find("config declares an FC baseline of 1 x 1000000000 units"), std::string::npos) << error;
 }
 
 }  // namespace
