@@ -62,6 +62,8 @@ FIGURES = [
     Figure("Conv1D 128→128 k3 fwd+bwd, B32 T64", "conv1d", 60, {"batch": 32, "frames": 64}, ratio={1: 1.0, 2: 1.0},
            training=True),
     Figure("cleaner streaming, 1 frame, B1", "stream", 5, {"layers": 3}, latency=16e-6),
+    # PyTorch streams float32 weights: its twin of this row is the float32 one's.
+    Figure("cleaner streaming, bf16 weights, B1", "stream", 5, {"layers": 3, "bf16": True}, latency=8e-6),
     Figure("regressor+autoencoder, 202 frames", "edit-infer", 100, {"frames": 202}, latency=3e-3),
     Figure("generator, 200 frames", "inpaint-infer", 60, {"frames": 200, "layers": 2}, latency=5e-3),
 ]
@@ -71,7 +73,7 @@ QUICK_REPEATS = 0.4  # --quick: this share of the repeats (at least 3), one roun
 def mograd_run(binary, name, threads, repeats, sizes):
     cmd = [binary, "bench", name, "--threads", str(threads), "--json", "--repeats", str(repeats)]
     for k, v in sizes.items():
-        cmd += [f"--{k}", str(v)]
+        cmd += [f"--{k}"] if v is True else [f"--{k}", str(v)]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -85,6 +87,7 @@ class PyTorch:
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=HERE)
 
     def run(self, name, threads, repeats, sizes):
+        sizes = {k: v for k, v in sizes.items() if k != "bf16"}  # mograd's weight format alone
         self.proc.stdin.write(json.dumps({"name": name, "threads": threads, "repeats": repeats, **sizes}) + "\n")
         self.proc.stdin.flush()
         line = self.proc.stdout.readline()

@@ -697,4 +697,9 @@ Var lstm_cell_fused(const Var& x, const Var& h, const Var& c, const Var& w_ih, c
                             });
 }
 
+void lstm_gate_step(float* a, const float* bias, float* c, float* tanh_c, float* h, std::int64_t H) {
+  // In place is right: each packet of c_{t−1} is read before the same packet of c_t is written.
+  gate_row<float>(a, bias, c, c, tanh_c, h, nullptr, H, 0, H);
+}
+
 }  // namespace mograd

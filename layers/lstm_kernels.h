@@ -93,4 +93,13 @@ Var lstm_fused(const Var& x, std::span<const LstmDirectionVars> dirs, bool final
 Var lstm_cell_fused(const Var& x, const Var& h, const Var& c, const Var& w_ih, const Var& w_hh, const Var& b_ih,
                     const Var& b_hh);
 
+// --- one row, no graph ---------------------------------------------------------------------
+
+// The gate math of one step for one row, on raw buffers (inference engines that make the
+// products themselves, e.g. the streamed cleaner): a [4H] pre-activations without bias,
+// bias [4H] (b_ih + b_hh), c [H] the cell, updated in place; tanh_c [H] receives tanh(c')
+// and h [H] h'. `a` is overwritten with the activated gates. The same packet code as the
+// kernels above.
+void lstm_gate_step(float* a, const float* bias, float* c, float* tanh_c, float* h, std::int64_t H);
+
 }  // namespace mograd

@@ -4,6 +4,7 @@ add_library(mograd_tensor
   ops_linalg.cpp
   ops_reduce.cpp
   ops_shape.cpp
+  packed_gemv.cpp
   parallel.cpp
   random.cpp
   shape.cpp

@@ -4,6 +4,7 @@ add_executable(test_tensor
   test_conv1d.cpp
   test_elementwise.cpp
   test_linalg.cpp
+  test_packed_gemv.cpp
   test_parallel.cpp
   test_random.cpp
   test_reduce.cpp

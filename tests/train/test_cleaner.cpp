@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "autograd/engine.h"
 #include "autograd/ops.h"
 #include "tensor/ops_elementwise.h"
@@ -107,18 +109,29 @@ TEST(Cleaner, OpenLoopVariantIntegratesTheInputDerivative) {
   EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5);
 }
 
+// Cleaner::clean (the streamed inference engine) against Cleaner::forward (the autograd
+// graph training differentiates) for every variant, K = 1 and 2, with a residual layer.
 TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
-  Generator gen(2);
-  Cleaner model(CleanerConfig{.channels = names(3), .hidden = 8}, gen);
-  randomize(model, gen);
-  model.eval();
-  const Tensor x = test::random_tensor({7, 3}, 5, 0.0, 1.0, Dtype::f32);
-  const Tensor dt = Tensor::full({7}, 1.0 / 60, Dtype::f64);
-  const Tensor whole = model.clean(x, dt);
-  NoGradGuard no_grad;
-  const Tensor window = model.forward(x.reshape({7, 1, 3}), dt.to(Dtype::f32).reshape({7, 1, 1})).estimate.value();
-  EXPECT_LT(max_abs_diff(window.reshape({7, 3}), whole), 1e-6);
-  EXPECT_GT(max_abs_diff(whole, x), 1e-3) << "trained-like weights change the input";
+  for (CleanerVariant v : {CleanerVariant::full, CleanerVariant::no_loop, CleanerVariant::no_corrective,
+                           CleanerVariant::no_loop_no_corrective})
+    for (std::int64_t order : {1, 2}) {
+      Generator gen(2);
+      Cleaner model(CleanerConfig{.channels = names(3), .hidden = 8, .order = order, .variant = v}, gen);
+      randomize(model, gen);
+      for (auto& [name, t] : model.named_buffers()) {  // standardisation that is not the identity
+        float* p = t.data<float>();
+        for (std::int64_t i = 0; i < t.numel(); ++i) p[i] = static_cast<float>(gen.uniform(0.5, 1.5));
+      }
+      model.eval();
+      const Tensor x = test::random_tensor({7, 3}, 5, 0.0, 1.0, Dtype::f32);
+      const Tensor dt = Tensor::from({1.0 / 60, 1.0 / 30, 1.0 / 120, 1.0 / 60, 1.0 / 50, 1.0 / 60, 1.0 / 60}, {7});
+      const Tensor whole = model.clean(x, dt);
+      NoGradGuard no_grad;
+      const Tensor window = model.forward(x.reshape({7, 1, 3}), dt.to(Dtype::f32).reshape({7, 1, 1})).estimate.value();
+      const std::string what = fmt::format("{} K={}", cleaner_variant_name(v), order);
+      EXPECT_LT(max_abs_diff(window.reshape({7, 3}), whole), 2e-6 * (1 + max_abs_diff(whole, Tensor::zeros(whole.shape())))) << what;
+      EXPECT_GT(max_abs_diff(whole, x), 1e-3) << what << ": trained-like weights change the input";
+    }
 }
 
 // L = L_MSE + w_der L_der + w_dis L_dis against a hand computation on 3 frames, 1 channel.
@@ -171,6 +184,27 @@ TEST(CleanerStream, StreamingEqualsWholeSequenceAndRejectsBadSteps) {
   EXPECT_NE(error_of([&] { stream.step(std::vector<float>(2, 0.f), 0.1); }).find("2 values"), std::string::npos);
 }
 
+// bf16 weights change the numbers by their rounding only; reset() starts a new take.
+TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
+  Generator gen(5);
+  Cleaner model(CleanerConfig{.channels = names(3), .layers = 3, .hidden = 32}, gen);
+  randomize(model, gen);
+  const Tensor x = test::random_tensor({40, 3}, 8, 0.0, 1.0, Dtype::f32);
+  const Tensor dt = Tensor::from(std::vector<double>(40, 1.0 / 60), {40}, Dtype::f64);
+  const Tensor f32 = model.clean(x, dt), bf16 = model.clean(x, dt, WeightFormat::bf16);
+  const double moved = max_abs_diff(f32, x), rounding = max_abs_diff(bf16, f32);
+  EXPECT_GT(rounding, 0.0) << "bf16 weights are not the float32 ones";
+  EXPECT_LT(rounding, 0.02 * moved) << "the cleaner moved the input by " << moved;
+  CleanerStream stream(model, WeightFormat::bf16);
+  EXPECT_LT(stream.weight_bytes(), CleanerStream(model).weight_bytes() * 0.51);
+  for (std::int64_t n = 0; n < 10; ++n) stream.step({x.data<float>() + n * 3, 3}, 1.0 / 60);
+  stream.reset();
+  for (std::int64_t n = 0; n < 40; ++n) {
+    const auto out = stream.step({x.data<float>() + n * 3, 3}, 1.0 / 60);
+    for (int c = 0; c < 3; ++c) ASSERT_EQ(out[c], bf16.data<float>()[n * 3 + c]) << n;
+  }
+}
+
 // Seconds of training on a tiny corpus beat the raw input and every smoothing baseline on
 // subjects it never saw.
 class CleanerTraining : public test::TempDirTest {};
@@ -204,6 +238,11 @@ TEST_F(CleanerTraining, BeatsRawInputAndSmoothingOnHeldOutSubjects) {
     EXPECT_LT(ours, scores[i].mse) << "ours " << ours << " vs " << scores[i].method->name << " " << scores[i].mse;
   }
   std::printf("  ours     MSE %.6f (best epoch %lld)\n", ours, static_cast<long long>(r.best_epoch));
+  // Streaming bf16 weights keeps the test error within 2 % of float32's (issue 8).
+  const std::vector<CleanerMethod> bf16{{"ours_bf16", "", "", NAN, cleaner_method(*model, false, WeightFormat::bf16)}};
+  const double ours_bf16 = score_methods(test, bf16, nullptr).front().mse;
+  std::printf("  bf16     MSE %.6f\n", ours_bf16);
+  EXPECT_LT(std::fabs(ours_bf16 - ours), 0.02 * ours);
 }
 
 // Two epochs, then two more resumed from the last checkpoint, log the same losses as four

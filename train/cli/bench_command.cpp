@@ -30,6 +30,7 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
       ->check(CLI::Range(1, 1024));
   cmd->add_option("--repeats", a.repeats, "Timed repeats (default 20); the median is reported")->check(CLI::Range(1, 100000));
   cmd->add_option("--warmup", a.warmup, "Untimed repeats first (default 3)")->check(CLI::Range(0, 100000));
+  cmd->add_flag("--bf16", a.bf16, "stream: bf16 weights (mograd clean --bf16)");
   cmd->add_flag("--json", a.json,
                 "One JSON object: name, threads, batch, frames, median_s, frames_per_s, params, flops, gflops_per_s");
 }
@@ -37,7 +38,8 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
 int run_bench(const BenchArgs& a) {
   if (a.threads > 0) set_num_threads(a.threads);
   Generator gen(1);  // also the dropout generator of the models: it outlives the workload
-  Workload w = make_workload(a.what, {.batch = a.batch, .frames = a.frames, .layers = a.layers}, gen);
+  const WeightFormat weights = a.bf16 ? WeightFormat::bf16 : WeightFormat::f32;
+  Workload w = make_workload(a.what, {.batch = a.batch, .frames = a.frames, .layers = a.layers, .weights = weights}, gen);
   for (int i = 0; i < a.warmup; ++i) w.step();
   std::vector<double> seconds;
   for (int i = 0; i < a.repeats; ++i) {
@@ -62,10 +64,12 @@ int run_bench(const BenchArgs& a) {
         .field("flops", w.flops)
         .field("gflops_per_s", gflops);
     if (w.layers > 0) row.field("layers", static_cast<long long>(w.layers));
+    if (a.what == "stream") row.field("weights", weight_format_name(weights));
     fmt::print("{}\n", row.str());
   } else {
     const std::string shape = per_frame ? "one frame at batch 1" : fmt::format("batch {}, {} frames", w.batch, w.frames);
-    const std::string layers = w.layers > 0 ? fmt::format(", {} LSTM layers", w.layers) : "";
+    const std::string layers = (w.layers > 0 ? fmt::format(", {} LSTM layers", w.layers) : "") +
+                               (a.what == "stream" ? fmt::format(", {} weights", weight_format_name(weights)) : "");
     fmt::print("{}: {}{}, {} thread{}: median {:.4g} ms {} ({} frames/s, {:.1f} GFLOP/s) over {} repeats\n", a.what,
                shape, layers, num_threads(), num_threads() == 1 ? "" : "s", per_unit * 1e3,
                per_frame ? "per frame" : "per step", format_rate(fps), gflops, a.repeats);

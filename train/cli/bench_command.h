@@ -18,6 +18,7 @@ struct BenchArgs {
   int threads = 0;                                 // 0: the program's (--threads before `bench`)
   int repeats = 20, warmup = 3;
   bool json = false;
+  bool bf16 = false;  // stream: bf16 weights
 };
 
 void add_bench_command(CLI::App& app, BenchArgs& args);

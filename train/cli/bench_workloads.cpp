@@ -148,19 +148,19 @@ Workload layer_step(std::int64_t B, std::int64_t T, bool lstm, Generator& gen) {
           .flops = kBackwardFactor * forward};
 }
 
-Workload stream_step(std::int64_t layers, Generator& gen) {
+Workload stream_step(std::int64_t layers, WeightFormat weights, Generator& gen) {
   const Rig rig = standard_rig();
   const CleanerConfig config = cleaner_config(rig, layers);
-  auto model = std::make_shared<Cleaner>(config, gen);
-  for (auto& [name, p] : model->named_parameters()) {  // trained-like weights (the output starts at 0)
+  Cleaner model(config, gen);
+  for (auto& [name, p] : model.named_parameters()) {  // trained-like weights (the output starts at 0)
     Tensor t = p.value();
     float* v = t.data<float>();
     for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = static_cast<float>(gen.uniform(-0.05, 0.05));
   }
-  auto stream = std::make_shared<CleanerStream>(*model);
+  auto stream = std::make_shared<CleanerStream>(model, weights);
   auto frame = std::make_shared<std::vector<float>>(rig.num_channels(), 0.3f);
   constexpr int kFrames = 1000;
-  return {.step = [model, stream, frame] {  // the stream refers to the model: keep both alive
+  return {.step = [stream, frame] {  // the stream holds a copy of the weights
             for (int n = 0; n < kFrames; ++n) {
               (*frame)[n % frame->size()] = 0.3f + 0.01f * static_cast<float>(n % 5);
               stream->step(*frame, 1.0 / 60.0);
@@ -168,7 +168,7 @@ Workload stream_step(std::int64_t layers, Generator& gen) {
           },
           .frames_per_step = kFrames,
           .units_per_step = kFrames,
-          .params = model->parameter_count(),
+          .params = model.parameter_count(),
           .flops = cleaner_forward_flops(config, 1, 2)};  // one loop step at batch 1
 }
 
@@ -242,12 +242,13 @@ Workload make_workload(const std::string& name, const WorkloadSize& size, Genera
   };
   const std::int64_t B = resolve(size.batch, d.batch, "--batch"), T = resolve(size.frames, d.frames, "--frames"),
                      L = resolve(size.layers, d.layers, "--layers");
+  if (size.weights != WeightFormat::f32 && name != "stream") fail("[bench] --bf16 applies to stream only");
   if (name == "inpaint" && T < 16) fail("[bench] inpaint needs at least 16 frames (the critic halves them 4 times)");
   Workload w = name == "cleaner"         ? cleaner_step(B, T, L, gen)
                : name == "regressor"     ? unet_step(B, T, false, gen)
                : name == "autoencoder"   ? unet_step(B, T, true, gen)
                : name == "inpaint"       ? inpaint_step(B, T, L, gen)
-               : name == "stream"        ? stream_step(L, gen)
+               : name == "stream"        ? stream_step(L, size.weights, gen)
                : name == "edit-infer"    ? edit_inference(T, gen)
                : name == "inpaint-infer" ? inpaint_inference(T, L, gen)
                : name == "gemm"          ? gemm(T, gen)

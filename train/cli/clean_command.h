@@ -10,6 +10,7 @@ struct CleanArgs {
   std::string model, in, out;
   bool stream = false;
   double fps = 0.0;  // Live Link Face timecode rate; 0: inferred (whole files) or 60 (--stream)
+  bool bf16 = false;  // stream bf16 weights (CleanerStream)
 };
 
 void add_clean_command(CLI::App& app, CleanArgs& args);

@@ -29,9 +29,9 @@ struct ErrorSums {
 
 }  // namespace
 
-std::function<Tensor(const Sequence&)> cleaner_method(Cleaner& model, bool clip) {
-  return [&model, clip](const Sequence& s) {
-    const Tensor out = model.clean(s.noisy, frame_deltas(s));
+std::function<Tensor(const Sequence&)> cleaner_method(Cleaner& model, bool clip, WeightFormat format) {
+  return [&model, clip, format](const Sequence& s) {
+    const Tensor out = model.clean(s.noisy, frame_deltas(s), format);
     return clip ? clamp(out, 0.0, 1.0) : out;
   };
 }

@@ -54,7 +54,7 @@ struct DriftScore {
 };
 DriftScore measure_drift(Cleaner& model, const Sequence& sequence, double window_s = 60.0);
 
-// The cleaner as a method: `clip` clamps its output to [0, 1].
-std::function<Tensor(const Sequence&)> cleaner_method(Cleaner& model, bool clip);
+// The cleaner as a method: `clip` clamps its output to [0, 1]; `format` bf16 streams bf16 weights.
+std::function<Tensor(const Sequence&)> cleaner_method(Cleaner& model, bool clip, WeightFormat format = WeightFormat::f32);
 
 }  // namespace mograd

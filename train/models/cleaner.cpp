@@ -11,6 +11,7 @@
 #include "train/data/windows.h"
 #include "train/io/checkpoint_config.h"
 #include "train/io/named_choice.h"
+#include "train/models/cleaner_stream.h"
 #include "train/models/derivatives.h"
 
 namespace mograd {
@@ -18,15 +19,15 @@ namespace {
 
 constexpr const char* kVariantNames[] = {"full", "no_loop", "no_corrective", "no_loop_no_corrective"};
 
-bool has_loop(CleanerVariant v) { return v == CleanerVariant::full || v == CleanerVariant::no_corrective; }
-bool has_corrective(CleanerVariant v) { return v == CleanerVariant::full || v == CleanerVariant::no_loop; }
-
 // Row n of a time-major [T, B, M] tensor as [B, M] (a view).
 Tensor frame_of(const Tensor& x, std::int64_t n) {
   return x.narrow_rows(n, n + 1).reshape({x.shape()[1], x.shape()[2]});
 }
 
 }  // namespace
+
+bool has_loop(CleanerVariant v) { return v == CleanerVariant::full || v == CleanerVariant::no_corrective; }
+bool has_corrective(CleanerVariant v) { return v == CleanerVariant::full || v == CleanerVariant::no_loop; }
 
 const char* cleaner_variant_name(CleanerVariant v) { return kVariantNames[static_cast<int>(v)]; }
 
@@ -176,21 +177,21 @@ Cleaner::Output Cleaner::forward(const Tensor& noisy, const Tensor& dt) {
   return {concat(estimates, 0), concat(derivs, 0)};
 }
 
-Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt) {
-  NoGradGuard no_grad;
+Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt, WeightFormat format) {
   const std::int64_t M = config_.num_channels();
-  if (noisy.rank() != 2 || noisy.shape()[1] != M)
-    fail("[cleaner] expected a [T, {}] sequence, got {}", M, noisy.shape().str());
+  if (noisy.rank() != 2 || noisy.shape()[1] != M || noisy.dtype() != Dtype::f32)
+    fail("[cleaner] expected a float32 [T, {}] sequence, got {} {}", M, dtype_name(noisy.dtype()), noisy.shape().str());
   const std::int64_t T = noisy.shape()[0];
   if (!(dt.shape() == Shape({T}))) fail("[cleaner] expected one time step per frame, [{}], got {}", T, dt.shape().str());
   Tensor out = Tensor::empty({T, M});
-  if (T == 0) return out;
-  const Tensor dt32 = dt.to(Dtype::f32);
-  CleanerState state = initial_state(Var(noisy.narrow_rows(0, 1)));
-  out.narrow_rows(0, 1).copy_from(noisy.narrow_rows(0, 1));
-  for (std::int64_t n = 0; n + 1 < T; ++n) {
-    step(state, Var(noisy.narrow_rows(n + 1, n + 2)), Var(dt32.narrow_rows(n, n + 1).reshape({1, 1})));
-    out.narrow_rows(n + 1, n + 2).copy_from(state.estimate.value());
+  const Tensor dt64 = dt.to(Dtype::f64);
+  CleanerStream stream(*this, format);
+  const float* x = noisy.data<float>();
+  float* y = out.data<float>();
+  for (std::int64_t n = 0; n < T; ++n) {
+    // Δt[n − 1] is the step from frame n − 1 to frame n (the first frame's is not used).
+    const std::span<const float> cleaned = stream.step({x + n * M, static_cast<std::size_t>(M)}, n > 0 ? dt64.data<double>()[n - 1] : 1.0);
+    std::copy(cleaned.begin(), cleaned.end(), y + n * M);
   }
   return out;
 }

@@ -55,6 +55,7 @@
 #include "layers/linear.h"
 #include "layers/lstm_cell.h"
 #include "layers/module.h"
+#include "tensor/packed_gemv.h"
 #include "tensor/random.h"
 #include "train/data/sequence.h"
 
@@ -62,6 +63,8 @@ namespace mograd {
 
 enum class CleanerVariant { full, no_loop, no_corrective, no_loop_no_corrective };
 const char* cleaner_variant_name(CleanerVariant v);  // "full", "no_loop", ...
+bool has_loop(CleanerVariant v);        // the estimate and its derivatives are inputs
+bool has_corrective(CleanerVariant v);  // x_c replaces u^(0..K) (eq. 4.2)
 CleanerVariant parse_cleaner_variant(const std::string& name);
 
 struct CleanerConfig {
@@ -119,9 +122,17 @@ class Cleaner : public Module {
   };
   Output forward(const Tensor& noisy, const Tensor& dt);
 
-  // A whole sequence [T, M] with its per-frame Δt [T] (float64, frame_deltas) → [T, M],
-  // no gradient, evaluation mode left as it is (call eval() first).
-  Tensor clean(const Tensor& noisy, const Tensor& dt);
+  // A whole sequence [T, M] with its per-frame Δt [T] (float64, frame_deltas) → [T, M]:
+  // inference (no gradient, no dropout) through CleanerStream, frame by frame, so that a
+  // file and a live stream give the same numbers. `format` bf16 streams bf16 weights.
+  Tensor clean(const Tensor& noisy, const Tensor& dt, WeightFormat format = WeightFormat::f32);
+
+  // What an inference engine (CleanerStream) reads of the network.
+  LSTMCell& cell(std::size_t layer) { return *cells_.at(layer); }
+  Linear& output_layer() { return *output_; }
+  const Tensor& feature_mean() const { return *feature_mean_; }
+  const Tensor& feature_inv_std() const { return *feature_inv_std_; }
+  const Tensor& output_scale() const { return *output_scale_; }
 
   void set_dropout_generator(Generator& gen) { dropout_gen_ = &gen; }
   // Fused cells (the default) or composite ones (the reference the benchmarks compare with).
