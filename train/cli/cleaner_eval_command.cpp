@@ -255,6 +255,8 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   }
   methods.push_back({"ours", "Ours", "4.1 4.2", 0.0140, cleaner_method(*model, false)});
   methods.push_back({"ours_clip", "Ours + Clip", "4.2", 0.012, cleaner_method(*model, true)});
+  // mograd's own row: the same model streaming bf16 weights (`mograd clean --bf16`).
+  methods.push_back({"ours_bf16", "Ours, bf16 weights", "4.1", NAN, cleaner_method(*model, false, WeightFormat::bf16)});
   const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);
   const std::string where = fmt::format("{} test sequences, {} frames", test.size(), frames);
   print_method_table("4.1", "Comparison with exponential and Gaussian smoothing (MSE; " + where + ")", scores, a.json);
