@@ -33,6 +33,7 @@ void next_frame(std::vector<float>& frame, int n) { frame[n % frame.size()] = 0.
 
 // Cleaner::step on Vars, state kept between frames.
 struct GraphStream {
+  explicit GraphStream(Model& model) : m(model) {}
   Model& m;
   mograd::CleanerState state;
   mograd::Tensor dt = mograd::Tensor::full({1, 1}, 1.0 / 60.0);
@@ -58,7 +59,7 @@ void run(benchmark::State& state, bool packed, mograd::WeightFormat format) {
   std::vector<float> frame(static_cast<std::size_t>(m.cleaner.config().num_channels()), 0.2f);
   const std::string key = fmt::format("stream/cleaner_34x2x128/{}/threads:{}", weight_format_name(format), threads);
   validate_once(key, [&] {
-    GraphStream graph{m};
+    GraphStream graph(m);
     mograd::CleanerStream stream(m.cleaner, format);
     std::vector<float> f(frame), got, want;
     for (int n = 0; n < 100; ++n) {
@@ -70,7 +71,7 @@ void run(benchmark::State& state, bool packed, mograd::WeightFormat format) {
     }
     expect_close(key, "frame 100", got, want, format == mograd::WeightFormat::f32 ? 1e-5 : 1e-2);
   });
-  GraphStream graph{m};
+  GraphStream graph(m);
   mograd::CleanerStream stream(m.cleaner, format);
   auto step = [&](int n) {
     next_frame(frame, n);
