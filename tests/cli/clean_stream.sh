@@ -1,7 +1,7 @@
 #!/bin/bash
 # `mograd clean --stream` as a live filter, checked from the outside:
 #   - streaming a whole CSV gives the whole-file `mograd clean` output, byte for byte
-#     (Live Link Face and plain), and a dataset cleans too;
+#     (Live Link Face and plain), at 1 and 2 threads a frame, and a dataset cleans too;
 #   - the columns the model does not know come out byte-identical, its channels changed;
 #   - each row is written and flushed as it arrives (read through FIFOs before the last
 #     input row is sent);
@@ -13,9 +13,10 @@ mograd=$1 work=$2 fixtures=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-# A cleaner trained for two batches: enough to change the numbers, in seconds.
+# A cleaner trained for two batches: enough to change the numbers, in seconds (32 units:
+# two slices of 16 for --frame-threads 2).
 "$mograd" synth --preset demo --out demo.h5 > /dev/null
-"$mograd" train cleaner --data demo.h5 --out model.h5 --epochs 1 --batches-per-epoch 2 --layers 1 --hidden 16 --quiet > /dev/null
+"$mograd" train cleaner --data demo.h5 --out model.h5 --epochs 1 --batches-per-epoch 2 --layers 1 --hidden 32 --quiet > /dev/null
 clean() { "$mograd" clean --model model.h5 "$@"; }
 
 # A 60 fps take of the corpus as Live Link Face (head and eye rotations rewritten with
@@ -44,6 +45,11 @@ done
 clean --stream --in take.csv > streamed.csv
 clean --in take.csv --out whole.csv > /dev/null
 cmp whole.csv streamed.csv || fail "--stream --in FILE differs"
+# Frames split over two threads, and bf16 weights: the same bytes, and different ones.
+clean --stream --frame-threads 2 --in take.csv > two_threads.csv
+cmp streamed.csv two_threads.csv || fail "--frame-threads 2 differs from one thread"
+clean --stream --bf16 --in take.csv > bf16.csv
+! cmp -s streamed.csv bf16.csv || fail "--bf16 gave the float32 output"
 
 # Pass-through columns byte for byte; the model's channels (the plain header's) cleaned.
 python3 - plain.csv take.csv streamed.csv <<'EOF'

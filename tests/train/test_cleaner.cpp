@@ -205,6 +205,28 @@ TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
   }
 }
 
+// The units cut into slices run by their own threads (two cores streaming half the weights
+// each) give the same bits as one slice, in both formats.
+TEST(CleanerStream, SlicesOnThreadsGiveTheSameBitsAsOne) {
+  set_num_threads(2);
+  Generator gen(6);
+  Cleaner model(CleanerConfig{.channels = names(3), .layers = 3, .hidden = 64}, gen);
+  randomize(model, gen);
+  const Tensor x = test::random_tensor({30, 3}, 9, 0.0, 1.0, Dtype::f32);
+  for (WeightFormat format : {WeightFormat::f32, WeightFormat::bf16}) {
+    CleanerStream one(model, format, 1), two(model, format, 2), three(model, format, 3);
+    for (std::int64_t n = 0; n < 30; ++n) {
+      const std::span<const float> frame{x.data<float>() + n * 3, 3};
+      const auto a = one.step(frame, 1.0 / 60), b = two.step(frame, 1.0 / 60), c = three.step(frame, 1.0 / 60);
+      for (int ch = 0; ch < 3; ++ch) {
+        ASSERT_EQ(a[ch], b[ch]) << weight_format_name(format) << " frame " << n;
+        ASSERT_EQ(a[ch], c[ch]) << weight_format_name(format) << " frame " << n;
+      }
+    }
+  }
+  set_num_threads(1);
+}
+
 // Seconds of training on a tiny corpus beat the raw input and every smoothing baseline on
 // subjects it never saw.
 class CleanerTraining : public test::TempDirTest {};

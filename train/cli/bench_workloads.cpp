@@ -13,6 +13,7 @@
 #include "tensor/error.h"
 #include "tensor/ops_linalg.h"
 #include "tensor/ops_shape.h"
+#include "tensor/parallel.h"
 #include "train/cli/bench_flops.h"
 #include "train/face/rig.h"
 #include "train/models/cleaner_step.h"
@@ -157,7 +158,8 @@ Workload stream_step(std::int64_t layers, WeightFormat weights, Generator& gen) 
     float* v = t.data<float>();
     for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = static_cast<float>(gen.uniform(-0.05, 0.05));
   }
-  auto stream = std::make_shared<CleanerStream>(model, weights);
+  // Each frame split over the threads: what --threads buys a live stream.
+  auto stream = std::make_shared<CleanerStream>(model, weights, num_threads());
   auto frame = std::make_shared<std::vector<float>>(rig.num_channels(), 0.3f);
   constexpr int kFrames = 1000;
   return {.step = [stream, frame] {  // the stream holds a copy of the weights

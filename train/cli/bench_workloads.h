@@ -12,8 +12,8 @@
 //                  200 frames, no guidance, masks drawn as in training)
 //   lstm, conv1d   one LSTM 128 → 128, or Conv1D 128 → 128 k 3, forward + backward
 //                  (batch 32, 64 frames)
-//   stream         the cleaner live at batch 1 (CleanerStream, float32 or bf16 weights); a
-//                  repeat streams 1000 frames
+//   stream         the cleaner live at batch 1 (CleanerStream, float32 or bf16 weights, each
+//                  frame split over the threads); a repeat streams 1000 frames
 //   edit-infer     `mograd edit`'s networks: the three face groups' regressor + autoencoder
 //                  over one 202-frame take (EditingSystem::animate)
 //   inpaint-infer  `mograd inpaint`'s generator filling frames 50–150 of a 200-frame take

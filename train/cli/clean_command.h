@@ -10,7 +10,8 @@ struct CleanArgs {
   std::string model, in, out;
   bool stream = false;
   double fps = 0.0;  // Live Link Face timecode rate; 0: inferred (whole files) or 60 (--stream)
-  bool bf16 = false;  // stream bf16 weights (CleanerStream)
+  bool bf16 = false;      // stream bf16 weights (CleanerStream)
+  int frame_threads = 1;  // threads each frame is split over (CleanerStream slices)
 };
 
 void add_clean_command(CLI::App& app, CleanArgs& args);

@@ -15,8 +15,8 @@ CsvHeader read_csv_header_for(CsvLineReader& reader, const Cleaner& model) {
   return h;
 }
 
-CsvRowCleaner::CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format)
-    : header_(std::move(header)), clock_(header_, fps), stream_(model, format) {}
+CsvRowCleaner::CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format, int slices)
+    : header_(std::move(header)), clock_(header_, fps), stream_(model, format, slices) {}
 
 std::string CsvRowCleaner::clean(std::string_view text, std::int64_t line) {
   parse_csv_row(header_, text, line, &clock_, row_);

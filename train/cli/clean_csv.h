@@ -22,8 +22,8 @@ CsvHeader read_csv_header_for(CsvLineReader& reader, const Cleaner& model);
 class CsvRowCleaner {
  public:
   // `fps`: the rate of Live Link Face timecodes (unused for plain CSV, whose time column is
-  // in seconds); `format`: the streamed weights' (CleanerStream).
-  CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format = WeightFormat::f32);
+  // in seconds); `format` and `slices`: the streamed weights' and a frame's threads (CleanerStream).
+  CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format = WeightFormat::f32, int slices = 1);
   // Data line `text` (line number `line`) with the model's channels cleaned, no newline.
   // Throws as import_csv does on a malformed row or a time that does not increase.
   std::string clean(std::string_view text, std::int64_t line);

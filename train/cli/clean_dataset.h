@@ -12,8 +12,9 @@ namespace mograd {
 // the cleaner's output, with the dataset's channels the model does not know copied from
 // the input unchanged; channels, rig, ids and attributes stay. The model's channels are
 // matched to the dataset's by name, case-insensitively, in any order; `where` (the file)
-// names the dataset in the error when the dataset lacks some of them. `format`: the
-// streamed weights' (Cleaner::clean).
-void clean_dataset(Cleaner& model, Dataset& ds, const std::string& where, WeightFormat format = WeightFormat::f32);
+// names the dataset in the error when the dataset lacks some of them. `format` and
+// `slices`: the streamed weights' and a frame's threads (Cleaner::clean).
+void clean_dataset(Cleaner& model, Dataset& ds, const std::string& where, WeightFormat format = WeightFormat::f32,
+                   int slices = 1);
 
 }  // namespace mograd

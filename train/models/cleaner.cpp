@@ -177,7 +177,7 @@ Cleaner::Output Cleaner::forward(const Tensor& noisy, const Tensor& dt) {
   return {concat(estimates, 0), concat(derivs, 0)};
 }
 
-Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt, WeightFormat format) {
+Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt, WeightFormat format, int slices) {
   const std::int64_t M = config_.num_channels();
   if (noisy.rank() != 2 || noisy.shape()[1] != M || noisy.dtype() != Dtype::f32)
     fail("[cleaner] expected a float32 [T, {}] sequence, got {} {}", M, dtype_name(noisy.dtype()), noisy.shape().str());
@@ -185,7 +185,7 @@ Tensor Cleaner::clean(const Tensor& noisy, const Tensor& dt, WeightFormat format
   if (!(dt.shape() == Shape({T}))) fail("[cleaner] expected one time step per frame, [{}], got {}", T, dt.shape().str());
   Tensor out = Tensor::empty({T, M});
   const Tensor dt64 = dt.to(Dtype::f64);
-  CleanerStream stream(*this, format);
+  CleanerStream stream(*this, format, slices);
   const float* x = noisy.data<float>();
   float* y = out.data<float>();
   for (std::int64_t n = 0; n < T; ++n) {

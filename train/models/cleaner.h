@@ -124,8 +124,9 @@ class Cleaner : public Module {
 
   // A whole sequence [T, M] with its per-frame Δt [T] (float64, frame_deltas) → [T, M]:
   // inference (no gradient, no dropout) through CleanerStream, frame by frame, so that a
-  // file and a live stream give the same numbers. `format` bf16 streams bf16 weights.
-  Tensor clean(const Tensor& noisy, const Tensor& dt, WeightFormat format = WeightFormat::f32);
+  // file and a live stream give the same numbers. `format` bf16 streams bf16 weights;
+  // `slices` splits each frame over that many threads (same numbers).
+  Tensor clean(const Tensor& noisy, const Tensor& dt, WeightFormat format = WeightFormat::f32, int slices = 1);
 
   // What an inference engine (CleanerStream) reads of the network.
   LSTMCell& cell(std::size_t layer) { return *cells_.at(layer); }

@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 #include "layers/lstm_kernels.h"
 #include "tensor/error.h"
+#include "tensor/ops_elementwise.h"
 #include "tensor/ops_shape.h"
 
 namespace mograd {
@@ -15,24 +18,55 @@ std::vector<float> values_of(const Tensor& t) {
   return {t.data<float>(), t.data<float>() + t.numel()};
 }
 
+// Units [0, H) cut into `n` slices of whole SIMD packets (16 floats) where possible.
+std::vector<std::pair<std::int64_t, std::int64_t>> unit_ranges(std::int64_t H, std::size_t n) {
+  const std::int64_t packets = (H + 15) / 16, per = packets / static_cast<std::int64_t>(n),
+                     extra = packets % static_cast<std::int64_t>(n);
+  std::vector<std::pair<std::int64_t, std::int64_t>> ranges;
+  for (std::int64_t s = 0, u = 0; s < static_cast<std::int64_t>(n); ++s) {
+    const std::int64_t end = std::min(H, u + 16 * (per + (s < extra ? 1 : 0)));
+    ranges.emplace_back(u, end);
+    u = end;
+  }
+  return ranges;
+}
+
+// Columns j of gate g for units [u0, u1) of a [rows, 4H] matrix, gate-major: [i f g o].
+Tensor gate_columns(const Tensor& w, std::int64_t H, std::int64_t u0, std::int64_t u1) {
+  std::vector<Tensor> parts;
+  for (std::int64_t g = 0; g < 4; ++g) parts.push_back(slice(w, w.rank() - 1, g * H + u0, g * H + u1));
+  return concat(parts, w.rank() - 1);
+}
+
 }  // namespace
 
-CleanerStream::CleanerStream(Cleaner& model, WeightFormat format) : config_(model.config()) {
+CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : config_(model.config()) {
   const std::int64_t M = config_.num_channels(), K = config_.order, H = config_.hidden;
+  if (slices < 1) fail("[clean] a frame needs at least one slice, got {}", slices);
+  slices_ = static_cast<std::size_t>(std::min<std::int64_t>(slices, (H + 15) / 16));
   for (std::int64_t l = 0; l < config_.layers; ++l) {
     LSTMCell& cell = model.cell(static_cast<std::size_t>(l));
     const std::int64_t in = cell.input_size();
-    std::vector<float> bias = values_of(cell.b_ih().value());
-    const std::vector<float> b_hh = values_of(cell.b_hh().value());
-    for (std::size_t j = 0; j < bias.size(); ++j) bias[j] += b_hh[j];
-    layers_.push_back({.w = PackedMatrix(concat({cell.w_ih().value(), cell.w_hh().value()}, 0), format),
-                       .bias = std::move(bias),
-                       .xh = std::vector<float>(static_cast<std::size_t>(in + H)),
-                       .a = std::vector<float>(static_cast<std::size_t>(4 * H)),
-                       .h = std::vector<float>(static_cast<std::size_t>(H)),
-                       .c = std::vector<float>(static_cast<std::size_t>(H)),
-                       .tanh_c = std::vector<float>(static_cast<std::size_t>(H)),
-                       .residual = in == H});
+    const Tensor w = concat({cell.w_ih().value(), cell.w_hh().value()}, 0);
+    const Tensor bias = add(cell.b_ih().value(), cell.b_hh().value());
+    Layer layer;
+    layer.in = in;
+    layer.H = H;
+    layer.residual = in == H;
+    for (const auto& [u0, u1] : unit_ranges(H, slices_)) {
+      const std::size_t n = static_cast<std::size_t>(u1 - u0);
+      layer.slices.push_back({.u0 = u0,
+                              .u1 = u1,
+                              .w = PackedMatrix(gate_columns(w, H, u0, u1), format),
+                              .bias = values_of(gate_columns(bias, H, u0, u1)),
+                              .xh = std::vector<float>(static_cast<std::size_t>(in + H)),
+                              .a = std::vector<float>(4 * n),
+                              .tanh_c = std::vector<float>(n)});
+    }
+    for (auto& h : layer.h) h.assign(static_cast<std::size_t>(H), 0.f);
+    layer.c.assign(static_cast<std::size_t>(H), 0.f);
+    layer.out.assign(static_cast<std::size_t>(H), 0.f);
+    layers_.push_back(std::move(layer));
   }
   Linear& out = model.output_layer();
   out_w_ = PackedMatrix(out.weight().value(), format);
@@ -50,7 +84,8 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format) : config_(mode
 
 std::int64_t CleanerStream::weight_bytes() const {
   std::int64_t bytes = out_w_.bytes();
-  for (const Layer& l : layers_) bytes += l.w.bytes();
+  for (const Layer& l : layers_)
+    for (const Slice& s : l.slices) bytes += s.w.bytes();
   return bytes;
 }
 
@@ -62,8 +97,57 @@ void CleanerStream::first_frame(std::span<const float> frame) {
   std::fill(input_levels_.begin(), input_levels_.end(), 0.f);
   std::copy(frame.begin(), frame.end(), input_levels_.begin());
   for (Layer& l : layers_) {
-    std::fill(l.h.begin(), l.h.end(), 0.f);
+    for (auto& h : l.h) std::fill(h.begin(), h.end(), 0.f);
     std::fill(l.c.begin(), l.c.end(), 0.f);
+  }
+}
+
+// u^(0) = x_i[n+1], u^(k) = (u^(k−1)[n+1] − u^(k−1)[n]) / Δt, and the standardised features
+// by variant (cleaner.h's table): the loop's part, then x_c or u — Cleaner::step's order.
+void CleanerStream::features(std::span<const float> frame, float dt) {
+  const std::int64_t M = config_.num_channels(), K = config_.order;
+  float* u = u_.data();
+  std::copy(frame.begin(), frame.end(), u);
+  for (std::int64_t k = 1; k <= K; ++k)
+    for (std::int64_t c = 0; c < M; ++c) u[k * M + c] = (u[(k - 1) * M + c] - input_levels_[(k - 1) * M + c]) / dt;
+  float* f = features_.data();
+  if (has_loop(config_.variant)) {
+    f = std::copy(estimate_.begin(), estimate_.end(), f);
+    f = std::copy(estimate_derivs_.begin(), estimate_derivs_.end(), f);
+  }
+  if (has_corrective(config_.variant)) {
+    for (std::int64_t k = 1; k <= K; ++k) {
+      const float* e = k == 1 ? estimate_.data() : estimate_derivs_.data() + (k - 2) * M;
+      for (std::int64_t c = 0; c < M; ++c) *f++ = (u[(k - 1) * M + c] - e[c]) / dt;
+    }
+  } else {
+    std::copy(u, u + (K + 1) * M, f);
+  }
+  for (std::size_t j = 0; j < features_.size(); ++j) features_[j] = (features_[j] - mean_[j]) * inv_std_[j];
+}
+
+const float* CleanerStream::network_output(int parity) const {
+  const Layer& last = layers_.back();
+  return last.residual ? last.out.data() : last.h[parity].data();
+}
+
+void CleanerStream::run_slice(std::size_t s, int parity) {
+  const float* x = features_.data();
+  for (Layer& l : layers_) {
+    Slice& sl = l.slices[s];
+    const std::int64_t n = sl.u1 - sl.u0;
+    std::copy(x, x + l.in, sl.xh.begin());
+    std::copy(l.h[1 - parity].begin(), l.h[1 - parity].end(), sl.xh.begin() + l.in);
+    sl.w.multiply(sl.xh.data(), sl.a.data());
+    float* h = l.h[parity].data() + sl.u0;
+    lstm_gate_step(sl.a.data(), sl.bias.data(), l.c.data() + sl.u0, sl.tanh_c.data(), h, n);
+    // The layer's output h' + x goes to the next cell; the state keeps h'.
+    if (l.residual)
+      for (std::int64_t j = sl.u0; j < sl.u1; ++j) l.out[j] = l.h[parity][j] + x[j];
+    if (slices_ > 1) {
+#pragma omp barrier
+    }
+    x = l.residual ? l.out.data() : l.h[parity].data();
   }
 }
 
@@ -79,50 +163,21 @@ std::span<const float> CleanerStream::step(std::span<const float> frame, double 
   if (!(std::isfinite(dt_seconds) && dt_seconds > 0))
     fail("[clean] frame {}: the time step is {} s; expected time stamps that increase", frames_, dt_seconds);
   const float dt = static_cast<float>(dt_seconds);
-  // u^(0) = x_i[n+1], u^(k) = (u^(k−1)[n+1] − u^(k−1)[n]) / Δt (Cleaner::step, in the same order).
-  float* u = u_.data();
-  std::copy(frame.begin(), frame.end(), u);
-  for (std::int64_t k = 1; k <= K; ++k)
-    for (std::int64_t c = 0; c < M; ++c) u[k * M + c] = (u[(k - 1) * M + c] - input_levels_[(k - 1) * M + c]) / dt;
-  // The features by variant (cleaner.h's table): the loop's part, then x_c or u.
-  float* f = features_.data();
-  if (has_loop(config_.variant)) {
-    f = std::copy(estimate_.begin(), estimate_.end(), f);
-    f = std::copy(estimate_derivs_.begin(), estimate_derivs_.end(), f);
-  }
-  if (has_corrective(config_.variant)) {
-    for (std::int64_t k = 1; k <= K; ++k) {
-      const float* e = k == 1 ? estimate_.data() : estimate_derivs_.data() + (k - 2) * M;
-      for (std::int64_t c = 0; c < M; ++c) *f++ = (u[(k - 1) * M + c] - e[c]) / dt;
-    }
+  features(frame, dt);
+  const int parity = static_cast<int>(frames_ & 1);
+  if (slices_ == 1) {
+    run_slice(0, parity);
   } else {
-    f = std::copy(u, u + (K + 1) * M, f);
-  }
-  for (std::size_t j = 0; j < features_.size(); ++j) features_[j] = (features_[j] - mean_[j]) * inv_std_[j];
-  // The cells, each on [x | h], with the residual where sizes agree.
-  const float* x = features_.data();
-  std::int64_t x_size = static_cast<std::int64_t>(features_.size());
-  for (Layer& l : layers_) {
-    const std::int64_t H = static_cast<std::int64_t>(l.h.size());
-    std::copy(x, x + x_size, l.xh.begin());
-    std::copy(l.h.begin(), l.h.end(), l.xh.begin() + x_size);
-    l.w.multiply(l.xh.data(), l.a.data());
-    lstm_gate_step(l.a.data(), l.bias.data(), l.c.data(), l.tanh_c.data(), l.h.data(), H);
-    if (l.residual) {
-      // The layer's output h' + x goes to the next cell; the state keeps h'. `a` is free now.
-      for (std::int64_t j = 0; j < H; ++j) l.a[j] = l.h[j] + x[j];
-      x = l.a.data();
-    } else {
-      x = l.h.data();
-    }
-    x_size = H;
+#pragma omp parallel num_threads(static_cast<int>(slices_))
+    run_slice(static_cast<std::size_t>(omp_get_thread_num()), parity);
   }
   // The output's residual (cleaner.h): the input's derivatives, the decaying offset, and
   // the learned correction σ ⊙ (W h + b).
+  const float* u = u_.data();
   float* d = d_.data();
   float* estimate = estimate_.data();
   const float* previous_input = input_levels_.data();
-  out_w_.multiply(x, d);
+  out_w_.multiply(network_output(parity), d);
   const float decay = (1.f - std::exp(dt * static_cast<float>(-1.0 / config_.offset_decay_s))) / dt;
   for (std::int64_t j = 0; j < K * M; ++j) {
     float skip = u[M + j];

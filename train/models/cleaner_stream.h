@@ -13,6 +13,11 @@
 //
 // bf16 weights (WeightFormat::bf16) halve the bytes streamed; the features, the state and
 // every sum stay float32. README gives its speed and its test-set error beside float32's.
+//
+// Slices: each cell's units can be cut into slices, each with its own packed columns (the
+// four gates of its units) and run by its own thread, so that two cores each stream half of
+// the weights from their own cache; the threads meet once per layer. Every output is the
+// same FMA chain however the units are cut, so the numbers do not depend on the slices.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -25,8 +30,10 @@ namespace mograd {
 class CleanerStream {
  public:
   // A snapshot of `model`'s weights and statistics: training the model later does not
-  // change the stream.
-  explicit CleanerStream(Cleaner& model, WeightFormat format = WeightFormat::f32);
+  // change the stream. `slices`: threads a frame is split over (at most one per 16 units).
+  // One by default: two threads are faster on an idle machine, but each frame then waits
+  // for the second core at every layer, which a busy machine makes far slower (README).
+  explicit CleanerStream(Cleaner& model, WeightFormat format = WeightFormat::f32, int slices = 1);
 
   // The cleaned frame for `frame` (the model's channels, in its order). `dt` is the time
   // since the previous frame in seconds (finite, > 0); it is ignored on the first frame,
@@ -40,16 +47,32 @@ class CleanerStream {
   std::int64_t weight_bytes() const;
 
  private:
+  // One slice of a cell: units [u0, u1), their four gates' columns of [W_ih; W_hh].
+  struct Slice {
+    std::int64_t u0, u1;
+    PackedMatrix w;            // [in + H, 4·(u1 − u0)], multiplied by [x | h]
+    std::vector<float> bias;   // b_ih + b_hh of those columns
+    std::vector<float> xh, a, tanh_c;  // per frame scratch
+  };
   struct Layer {
-    PackedMatrix w;              // [in + H, 4H]: W_ih over W_hh, multiplied by [x | h]
-    std::vector<float> bias;     // b_ih + b_hh
-    std::vector<float> xh, a;    // [x | h] and the gates, reused every frame
-    std::vector<float> h, c, tanh_c;
-    bool residual;               // in == H: the cell's input is added to its output
+    std::int64_t in, H;
+    bool residual;             // in == H: the cell's input is added to its output
+    std::vector<Slice> slices;
+    std::vector<float> h[2];   // h of the previous frame and of this one (by frame parity):
+                               // a slice reads all of the old while others write the new
+    std::vector<float> c, out; // the cell (each slice updates its units), h' + x when residual
   };
   void first_frame(std::span<const float> frame);
+  void features(std::span<const float> frame, float dt);
+  // Slice `s` of every cell in turn, on the features; `parity` picks this frame's h.
+  // With several slices, called by one thread each inside a parallel region (one barrier
+  // per layer).
+  void run_slice(std::size_t s, int parity);
+  // The last layer's output after run_slice.
+  const float* network_output(int parity) const;
 
   CleanerConfig config_;
+  std::size_t slices_ = 1;
   std::vector<Layer> layers_;
   PackedMatrix out_w_;
   std::vector<float> out_bias_, out_scale_, mean_, inv_std_;
