@@ -5,8 +5,8 @@
 // fix, and which is known to crash on corrupt files); this way every input reaches mograd's
 // validation, which must never crash whatever a well-formed file declares. There is no
 // raw-bytes HDF5 target: it was not tried here, and what it would fuzz is libhdf5 1.10's
-// parser, whose crashes on corrupt files mograd can neither fix nor catch (truncated and
-// corrupt files are caught earlier, by H5Fis_hdf5 and H5Fopen failing: tests/cli/bad_input.py).
+// parser, whose crashes on corrupt files mograd can neither fix nor catch (truncated files
+// are refused where H5Fis_hdf5 or H5Fopen fails: tests/cli/bad_input.py).
 //
 // Each choice is "what the reader expects" most of the time, and otherwise a wrong dtype,
 // rank or shape, a huge declared size with no data behind it, NaN/Inf/huge values, a string
