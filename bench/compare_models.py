@@ -104,11 +104,11 @@ def median_of(rows, key):
     return statistics.median(r[key] for r in rows)
 
 
-def measure(binary, rounds, repeat_share):
+def measure(binary, figures, rounds, repeat_share):
     """{(name, label, threads): {"mograd": [rows], "pytorch": [rows]}}, and the GEMM peaks."""
     torch = PyTorch()
     runs = {}
-    jobs = [(f, t) for f in FIGURES for t in THREADS]
+    jobs = [(f, t) for f in figures for t in THREADS]
     jobs += [(Figure("GEMM", "gemm", 10, {"frames": GEMM_SIDE}), t) for t in THREADS]
     repeats = {}  # (label, threads, side) -> repeats of the next run
     for r in range(rounds):
@@ -138,7 +138,7 @@ def check_parity(runs):
             sys.exit(f"compare_models: {label}: mograd has {ours} parameters, the PyTorch twin {theirs}: not the same model")
 
 
-def table(runs):
+def table(runs, figures):
     """The table's lines, and whether every target held."""
     # A peak is a ceiling, which other jobs on the cores can only lower: the best of the rounds.
     peak = {t: max(r["gflops_per_s"] for r in runs[("gemm", "GEMM", t)]["mograd"]) for t in THREADS}
@@ -150,7 +150,7 @@ def table(runs):
              f"{'workload':<38} {'thr':>3} {'mograd':>11} {'PyTorch':>15} {'ratio':>6} {'mograd time':>12} "
              f"{'target':>9} {'':>4} {'GFLOP/s':>8} {'% peak':>6}"]
     passed = True
-    for f in FIGURES:
+    for f in figures:
         pytorch = {t: median_of(runs[(f.name, f.label, t)]["pytorch"], "frames_per_s") for t in THREADS}
         for t in THREADS:
             slot = runs[(f.name, f.label, t)]
@@ -172,7 +172,9 @@ def table(runs):
             lines.append(f"{f.label:<38} {t:>3} {fps:>11,.0f} {pytorch[best_t]:>11,.0f} [{best_t}] {ratio:>6.2f} "
                          f"{took:>12} {target:>9} {verdict:>4} {gflops:>8.1f} {share:>6}")
     for name, label in (("inpaint", "GAN iteration"), ("regressor", "regressor step")):
-        f = next(f for f in FIGURES if f.name == name)
+        f = next((f for f in figures if f.name == name), None)
+        if f is None:  # not measured (--only)
+            continue
         fps = {t: median_of(runs[(name, f.label, t)]["mograd"], "frames_per_s") for t in THREADS}
         scaling = fps[2] / fps[1]
         passed &= scaling >= 1.6
@@ -204,13 +206,24 @@ def main():
     p.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
     p.add_argument("--no-write", action="store_true", help="print the table only, leave bench/RESULTS.md alone")
     p.add_argument("--command", default=None, help="the command to record in RESULTS.md (default: this one)")
+    p.add_argument("--only", default=None,
+                   help="comma-separated workloads (cleaner, regressor, ..., stream; `mograd bench` names) to measure "
+                        "alone; the GEMM peak is always measured")
     args = p.parse_args()
+    figures = FIGURES
+    if args.only:
+        wanted = set(args.only.split(","))
+        unknown = wanted - {f.name for f in FIGURES}
+        if unknown:
+            sys.exit(f"compare_models: --only: unknown workload(s) {', '.join(sorted(unknown))}; "
+                     f"expected some of {', '.join(sorted({f.name for f in FIGURES}))}")
+        figures = [f for f in FIGURES if f.name in wanted]
     rounds, share = (1, QUICK_REPEATS) if args.quick else (args.rounds, 1.0)
 
     started, load_before = datetime.datetime.now(datetime.timezone.utc), load()
-    runs = measure(args.mograd, rounds, share)
+    runs = measure(args.mograd, figures, rounds, share)
     check_parity(runs)
-    lines, passed = table(runs)
+    lines, passed = table(runs, figures)
     load_after = load()
     print("\n".join(lines))
     print(f"\nload average (1, 5, 15 min) before: {load_before}; after: {load_after}")
