@@ -9,7 +9,8 @@ add_executable(mograd_bench
   bench_conv1d.cpp
   bench_graph.cpp
   bench_lstm.cpp
-  bench_stream.cpp)
+  bench_stream.cpp
+  bench_packed_gemv.cpp)
 target_link_libraries(mograd_bench PRIVATE mograd_train benchmark::benchmark)
 
 # `mograd edit` on a 202-frame take, the thesis's interactive case (< 15 ms): a benchmark of

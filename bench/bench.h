@@ -26,6 +26,7 @@ void register_conv1d();
 void register_graph();
 void register_lstm();
 void register_stream();
+void register_packed_gemv();
 
 // One implementation of a benchmark case: its variant name and the benchmark function.
 struct Variant {

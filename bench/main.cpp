@@ -230,6 +230,7 @@ int main(int argc, char** argv) {
   bench::register_graph();
   bench::register_lstm();
   bench::register_stream();
+  bench::register_packed_gemv();
 
   // Make the process multi-threaded before anything is timed. The first time a process
   // starts a second thread (here: the first 2-thread benchmark's OpenMP team), glibc and
