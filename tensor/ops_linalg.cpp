@@ -1,5 +1,7 @@
 #include "tensor/ops_linalg.h"
 
+#include <algorithm>
+
 #include "tensor/eigen_map.h"
 #include "tensor/parallel.h"
 
@@ -19,6 +21,44 @@ GemmDims check_dims(const Shape& a, const Shape& b, bool ta, bool tb, const char
   return {am, ak, bn};
 }
 
+// ---- Work decomposition -------------------------------------------------------------------
+//
+// Eigen threads a GEMM of at least 2 × 50000 multiply-adds (its kMinTaskSize) itself, and
+// then blocks the inner dimension k for that thread count (its kc), so a long inner
+// dimension — a weight gradient xᵀ·g summed over B·T rows — is summed in other pieces at 2
+// threads than at 1: other bits (measured: [256, 6400]ᵀ · [6400, 34] differed in 94 % of its
+// elements). So a product that large is cut here instead, into 2 to 8 blocks of output rows
+// (or columns, when it has fewer rows) whose boundaries come from the shapes alone, each a
+// whole single-threaded Eigen GEMM (inside our parallel_for's team, or with one thread,
+// Eigen does not thread); each output element is summed the same way at any thread count.
+// Smaller products are one GEMM, which Eigen does not thread.
+constexpr std::int64_t kGemmSplitWork = 100000;  // Eigen threads at 2 × 50000
+constexpr std::int64_t kGemmBlockWork = 50000;   // a block per this much work, from 2...
+constexpr std::int64_t kGemmMaxBlocks = 8;       // ...to 8 blocks (1, 2, 4 or 8 threads balanced)
+
+// c += a · b, where a and b are (transposed) maps and c a map.
+template <class CMap, class AExpr, class BExpr>
+void product_add(CMap& c, const AExpr& a, const BExpr& b) {
+  const std::int64_t m = c.rows(), n = c.cols(), work = m * n * a.cols();
+  if (work < kGemmSplitWork || std::max(m, n) < 2) {
+    c.noalias() += a * b;
+    return;
+  }
+  const bool by_rows = m >= n;
+  const std::int64_t dim = by_rows ? m : n;
+  const std::int64_t blocks = std::clamp<std::int64_t>(work / kGemmBlockWork, 2, std::min(kGemmMaxBlocks, dim));
+  const std::int64_t align = dim >= 16 * blocks ? 16 : 1;  // whole register tiles where there are enough rows
+  auto bound = [&](std::int64_t i) { return i == blocks ? dim : dim * i / blocks / align * align; };
+  parallel_for(blocks, 2, [&](std::int64_t s, std::int64_t e) {
+    for (std::int64_t i = s; i < e; ++i) {
+      const std::int64_t b0 = bound(i), len = bound(i + 1) - b0;
+      if (len <= 0) continue;
+      if (by_rows) c.middleRows(b0, len).noalias() += a.middleRows(b0, len) * b;
+      else c.middleCols(b0, len).noalias() += a * b.middleCols(b0, len);
+    }
+  });
+}
+
 // c = beta * c + op(a) · op(b) on raw row-major buffers.
 template <class T>
 void gemm(const T* a, const T* b, T* c, GemmDims d, bool ta, bool tb, T beta) {
@@ -28,10 +68,10 @@ void gemm(const T* a, const T* b, T* c, GemmDims d, bool ta, bool tb, T beta) {
   if (beta == T(0)) C.setZero();
   else if (beta != T(1)) C *= beta;
   if (d.k == 0) return;
-  if (!ta && !tb) C.noalias() += A * B;
-  else if (ta && !tb) C.noalias() += A.transpose() * B;
-  else if (!ta && tb) C.noalias() += A * B.transpose();
-  else C.noalias() += A.transpose() * B.transpose();
+  if (!ta && !tb) product_add(C, A, B);
+  else if (ta && !tb) product_add(C, A.transpose(), B);
+  else if (!ta && tb) product_add(C, A, B.transpose());
+  else product_add(C, A.transpose(), B.transpose());
 }
 
 }  // namespace
@@ -71,8 +111,8 @@ Tensor bmm(const Tensor& a, const Tensor& b, bool ta, bool tb) {
     const T *pa = a.data<T>(), *pb = b.data<T>();
     T* po = out.data<T>();
     std::int64_t sa = d.m * d.k, sb = d.k * d.n, so = d.m * d.n;
-    // Many small products: one per thread (each single-threaded inside); few large ones:
-    // one at a time with Eigen's own threading.
+    // Many small products: one per thread; few large ones: one at a time, each cut into
+    // blocks over the threads (gemm). The bits are the same either way.
     bool per_thread = batch >= num_threads() && d.m * d.n * d.k < (1 << 21);
     if (per_thread) {
       parallel_for(batch, 2, [&](std::int64_t s, std::int64_t e) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "test_util.h"
@@ -60,6 +61,26 @@ TEST(Matmul, LargerThanOneGemmBlock) {
   test::ThreadCount threads(2);
   for (bool ta : {false, true})
     for (bool tb : {false, true}) check_matmul({67, 129, 33}, ta, tb, Dtype::f64, 1e-12, 300);
+}
+
+// Products large enough for Eigen to thread (its blocking of k then depends on the thread
+// count): the same bits at 1, 2 and 3 threads, whichever way they are cut. The weight
+// gradient's shape (a long inner dimension) is the one Eigen's threading changed.
+TEST(Matmul, TheSameBitsAtAnyThreadCount) {
+  for (Dims3 d : {Dims3{256, 3200, 34}, Dims3{34, 3200, 256}, Dims3{128, 1024, 128}, Dims3{3200, 256, 34}, Dims3{2, 60000, 3}})
+    for (bool ta : {false, true})
+      for (bool tb : {false, true}) {
+        SCOPED_TRACE(::testing::Message() << d.m << "x" << d.k << "x" << d.n << " ta=" << ta << " tb=" << tb);
+        Tensor a = test::random_tensor(ta ? test::Dims{d.k, d.m} : test::Dims{d.m, d.k}, 500, Dtype::f32);
+        Tensor b = test::random_tensor(tb ? test::Dims{d.n, d.k} : test::Dims{d.k, d.n}, 501, Dtype::f32);
+        std::vector<Tensor> c;
+        for (int threads : {1, 2, 3}) {
+          test::ThreadCount t(threads);
+          c.push_back(matmul(a, b, ta, tb));
+        }
+        for (std::size_t i = 1; i < c.size(); ++i)
+          EXPECT_EQ(0, std::memcmp(c[0].raw(), c[i].raw(), c[0].nbytes())) << "thread count #" << i;
+      }
 }
 
 TEST(Matmul, EmptyInnerDimensionGivesZeros) {
