@@ -1,6 +1,7 @@
 // One row times a weight matrix, y = x·W (batch 1: the streamed cleaner's products), at the
 // cleaner's shapes: [x | h]·[W_ih; W_hh] of the first cell (153 features + 128 units → 4 × 128
-// gates), of the others (256 → 512), and the dense output (128 → 51). The reference is Eigen's
+// gates), of the others (256 → 512), the dense output (128 → 51), and a 32 × 256 product whose
+// 32 KB of weights stay in L1 (the arithmetic's own limit). The reference is Eigen's
 // matrix-vector product on the row-major weights; mograd is PackedMatrix, float32 and bf16.
 // The counter is bytes of weights read per second, what these products are bound by (or
 // not: README and RESULTS.md).
@@ -64,7 +65,7 @@ void run(benchmark::State& state, std::int64_t K, std::int64_t N, bool packed, m
 
 void register_packed_gemv() {
   using mograd::WeightFormat;
-  for (auto [K, N] : std::vector<std::pair<std::int64_t, std::int64_t>>{{281, 512}, {256, 512}, {128, 51}})
+  for (auto [K, N] : std::vector<std::pair<std::int64_t, std::int64_t>>{{281, 512}, {256, 512}, {128, 51}, {32, 256}})
     for (WeightFormat f : {WeightFormat::f32, WeightFormat::bf16}) {
       const std::string name = fmt::format("{}x{}{}", K, N, f == WeightFormat::bf16 ? "_bf16" : "");
       add_twins("packed_gemv", name, {"reference", [=](benchmark::State& s) { run(s, K, N, false, f); }},
