@@ -51,7 +51,6 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : 
     const Tensor bias = add(cell.b_ih().value(), cell.b_hh().value());
     Layer layer;
     layer.in = in;
-    layer.H = H;
     layer.residual = in == H;
     for (const auto& [u0, u1] : unit_ranges(H, slices_)) {
       const std::size_t n = static_cast<std::size_t>(u1 - u0);

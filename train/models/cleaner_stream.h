@@ -55,7 +55,7 @@ class CleanerStream {
     std::vector<float> xh, a, tanh_c;  // per frame scratch
   };
   struct Layer {
-    std::int64_t in, H;
+    std::int64_t in;           // the cell's input size
     bool residual;             // in == H: the cell's input is added to its output
     std::vector<Slice> slices;
     std::vector<float> h[2];   // h of the previous frame and of this one (by frame parity):
