@@ -38,6 +38,11 @@ const std::vector<std::string>& live_link_face_columns() {
 
 namespace {
 
+// What a Live Link Face timecode can hold (format_csv): rates up to 10 kHz and times within
+// ±10^12 s keep its 64-bit milli-frame counts far from overflow.
+constexpr double kMaxTimecodeFps = 1e4;
+constexpr double kMaxTimecodeSeconds = 1e12;
+
 // The smallest common rate at or above `candidate` if within 10% of it, else `candidate`.
 double snap_rate(double candidate) {
   static const double rates[] = {24, 25, 30, 48, 50, 60, 72, 90, 100, 120, 240};
@@ -235,8 +240,18 @@ std::string format_csv(const Sequence& seq, const std::vector<std::string>& chan
       fail("[csv] sequence {}: the Live Link Face layout needs a frame rate: give one (the sequence has none and "
            "a single frame gives no estimate)",
            id);
+    // Timecodes count frames within a second in 1/1000 of a frame, in 64-bit integers: a rate
+    // or a time far beyond any capture's would overflow them (found by fuzz_csv: time stamps
+    // 1.8e-27 s apart made a rate of 5.6e26 fps).
+    if (fps > kMaxTimecodeFps)
+      fail("[csv] sequence {}: a frame rate of {} fps is above the {} fps the Live Link Face layout can write", id,
+           fps, kMaxTimecodeFps);
     per_second = std::llround(fps * 1000);
     if (!std::isfinite(opt.start_seconds)) fail("[csv] export: start_seconds is {}", opt.start_seconds);
+    for (std::int64_t r = 0; r < T; ++r)
+      if (!(std::fabs(opt.start_seconds + time[r]) < kMaxTimecodeSeconds))
+        fail("[csv] sequence {}: frame {} is at {} s, beyond the {:g} s a Live Link Face timecode can write", id, r,
+             opt.start_seconds + time[r], kMaxTimecodeSeconds);
   }
 
   std::string out;
