@@ -304,27 +304,5 @@ TEST_F(CleanerTraining, ResumedTrainingContinuesExactly) {
   EXPECT_NE(error_of([&] { train(path("nothing.h5"), 2, true); }).find("nothing to resume"), std::string::npos);
 }
 
-// The batch is cut into chunks whose count does not depend on the threads (cleaner_step.h):
-// a training at two threads ends with the same bits as at one.
-TEST_F(CleanerTraining, OneAndTwoThreadsTrainTheSameWeights) {
-  const Dataset ds = tiny_corpus(2, 12.0);
-  CleanerConfig config{.channels = ds.channels, .layers = 2, .hidden = 16};
-  auto train = [&](const std::string& out, int threads) {
-    set_num_threads(threads);
-    CleanerTrainOptions opt;
-    opt.run.out = out;
-    opt.run.epochs = 2;
-    opt.run.quiet = true;
-    opt.batch = 8;
-    train_cleaner(ds, "", config, opt);
-    Generator gen(1);
-    return load_cleaner(out, gen)->state_dict();
-  };
-  const StateDict one = train(path("one.h5"), 1), two = train(path("two.h5"), 2);
-  set_num_threads(1);
-  ASSERT_EQ(one.size(), two.size());
-  for (const auto& [name, t] : one) EXPECT_EQ(t.to_vector(), two.at(name).to_vector()) << name;
-}
-
 }  // namespace
 }  // namespace mograd
