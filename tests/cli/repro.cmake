@@ -40,3 +40,20 @@ endif()
 add_test(NAME cli.repro_unknown_budget COMMAND sh -c
   "if $<TARGET_FILE:mograd> repro --budget huge --out ${cli_dir}/repro_bad 2> ${cli_dir}/repro_bad.txt; then exit 1; fi
    grep -q \"unknown budget 'huge': expected quick, full or tiny\" ${cli_dir}/repro_bad.txt")
+# --resume on a second tiny run, as if it had been stopped during the visemes GAN's training
+# (its record has no seconds yet) and before the first GAN evaluation: the finished steps are
+# read back, the training continues from its last checkpoint, the evaluation runs again, and
+# the report is written whole.
+add_test(NAME cli.repro_resume COMMAND sh -c
+  "set -e; D=${cli_dir}/repro_resume; M=$<TARGET_FILE:mograd>; rm -rf $D
+   $M --threads 1 repro --budget tiny --out $D > /dev/null
+   sed -i '/^seconds/d' $D/logs/08_inpaint.step; rm $D/logs/13_inpaint.step $D/report.html
+   $M --threads 1 repro --budget tiny --out $D --resume > $D.txt
+   test $(grep -c 'finished before; not run again$' $D.txt) = 15
+   grep -q '^\\[repro  8/17\\] train the ch. 6 GAN, visemes guidance .*continued from its last checkpoint$' $D.txt
+   grep -q '^\\[repro 13/17\\] evaluate the visemes GAN .*13_inpaint.txt)$' $D.txt
+   grep -q '^seconds: ' $D/logs/08_inpaint.step
+   grep -q 'resuming .*gan_visemes.last.h5 after epoch 1' $D/logs/08_inpaint.txt
+   grep -q '<caption>Table 6.3' $D/report.html
+   grep -q 'claims hold' $D.txt")
+set_tests_properties(cli.repro_resume PROPERTIES TIMEOUT 120)

@@ -7,6 +7,7 @@
 
 #include "tensor/error.h"
 #include "tensor/parallel.h"
+#include "train/loop/training_run.h"
 #include "train/cli/cleaner_eval_command.h"
 #include "train/cli/cleaner_train_command.h"
 #include "train/cli/inpaint_command.h"
@@ -15,7 +16,7 @@
 #include "train/cli/regressor_eval_command.h"
 #include "train/cli/regressor_train_command.h"
 #include "train/cli/repro_budget.h"
-#include "train/cli/repro_invoke.h"
+#include "train/cli/repro_steps.h"
 #include "train/cli/synth_command.h"
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
@@ -30,46 +31,6 @@ constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
 // Synthesis (unless --data), 9 trainings, 5 evaluations, 2 drawn fills.
 constexpr int kStepsAfterData = 16;
-
-// Runs the steps one by one, one terminal line each, and keeps their times for the report.
-class StepRunner {
- public:
-  StepRunner(const fs::path& out, int steps, report::ReproResults& results)
-      : logs_(out / "logs"), steps_(steps), results_(results) {
-    fs::create_directories(logs_);
-  }
-
-  // `prefix` is the parent command ("train", "eval" or ""), `words` the subcommand and its
-  // options; returns what the step printed.
-  template <class Args, class Add, class Run>
-  std::string run(const std::string& name, const std::string& prefix, const std::vector<std::string>& words, Add add,
-                  Run runner) {
-    ++index_;
-    const std::string log = (logs_ / fmt::format("{:02d}_{}.txt", index_, words.front())).string();
-    fs::remove(log);
-    const std::string command =
-        fmt::format("mograd --threads {} {}{}", num_threads(), prefix.empty() ? "" : prefix + " ", joined_words(words));
-    fmt::print("[repro {:2d}/{}] {:<48} ", index_, steps_, name);
-    std::fflush(stdout);
-    const StepOutput o = invoke_subcommand<Args>(words, log, add, runner);
-    fmt::print("{:7.1f} s   (log: {})\n", o.seconds, log);
-    std::fflush(stdout);
-    results_.steps.push_back({name, command, o.seconds});
-    return o.text;
-  }
-
-  // A step this run cannot take, said on its line.
-  void skip(const std::string& name, const std::string& why) {
-    fmt::print("[repro {:2d}/{}] {:<48} skipped: {}\n", ++index_, steps_, name, why);
-    std::fflush(stdout);
-  }
-
- private:
-  fs::path logs_;
-  int steps_;
-  report::ReproResults& results_;
-  int index_ = 0;
-};
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -137,6 +98,9 @@ void add_repro_command(CLI::App& app, ReproArgs& a) {
   cmd->add_flag("--full", a.full, "The thesis-sized corpus and the README's training budgets (hours)")->excludes(quick);
   cmd->add_option("--data", a.data, "Use this dataset (.h5) instead of synthesising one")->check(CLI::ExistingFile);
   cmd->add_option("--out", a.out, "Directory for the corpus, models, logs, figures and report.html (default repro)");
+  cmd->add_flag("--resume", a.resume,
+                "Continue a stopped run in the same --out: finished steps are not run again, a stopped training "
+                "continues from its last checkpoint");
   cmd->add_option("--budget", a.budget, "quick, full or tiny (the tests' seconds-long budget)")->group("");
 }
 
@@ -150,8 +114,9 @@ int run_repro(const ReproArgs& a) {
   report::ReproResults r;
   r.budget = budget.name;
   r.machine = report::describe_machine();
-  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), r);
-  fmt::print("mograd repro ({} budget) into {}, {} thread(s)\n", budget.name, out.string(), num_threads());
+  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), a.resume, r);
+  fmt::print("mograd repro ({} budget) into {}, {} thread(s){}\n", budget.name, out.string(), num_threads(),
+             a.resume ? ", resuming" : "");
 
   std::string data = a.data;
   if (data.empty()) {
@@ -167,7 +132,7 @@ int run_repro(const ReproArgs& a) {
 
   steps.run<CleanerTrainArgs>("train the ch. 4 cleaner", "train",
                               concat(concat({"cleaner", "--out", model("cleaner.h5")}, on_data), budget.cleaner),
-                              add_train_cleaner, run_cleaner_train);
+                              add_train_cleaner, run_cleaner_train, TrainingRun::last_path(model("cleaner.h5")));
   // The ablations of Fig. 4.7, on the same budget as the full model.
   std::vector<std::string> ablations;
   for (const char* variant : {"no_loop", "no_corrective", "no_loop_no_corrective"}) {
@@ -175,22 +140,22 @@ int run_repro(const ReproArgs& a) {
     steps.run<CleanerTrainArgs>(
         fmt::format("train the cleaner ablation {}", variant), "train",
         concat(concat({"cleaner", "--variant", variant, "--out", path}, on_data), budget.cleaner), add_train_cleaner,
-        run_cleaner_train);
+        run_cleaner_train, TrainingRun::last_path(path));
     ablations.insert(ablations.end(), {"--ablation", path});
   }
   steps.run<RegressorTrainArgs>("train the ch. 5 regressor + autoencoder", "train",
                                 concat(concat({"regressor", "--out", model("editing.h5")}, on_data), budget.regressor),
-                                add_train_regressor, run_regressor_train);
+                                add_train_regressor, run_regressor_train, model("editing.runs"));
   steps.run<RegressorTrainArgs>(
       "train the Holden et al. 2016 baseline", "train",
       concat(concat({"regressor", "--baseline", "holden", "--out", model("holden.h5")}, on_data), budget.holden),
-      add_train_regressor, run_regressor_train);
-  for (const char* guide : {"visemes", "noisy", "controls"})
-    steps.run<InpaintTrainArgs>(
-        fmt::format("train the ch. 6 GAN, {} guidance", guide), "train",
-        concat(concat({"inpaint", "--guide", guide, "--out", model(fmt::format("gan_{}.h5", guide).c_str())}, on_data),
-               budget.gan),
-        add_train_inpaint, run_inpaint_train);
+      add_train_regressor, run_regressor_train, model("holden.runs"));
+  for (const char* guide : {"visemes", "noisy", "controls"}) {
+    const std::string path = model(fmt::format("gan_{}.h5", guide).c_str());
+    steps.run<InpaintTrainArgs>(fmt::format("train the ch. 6 GAN, {} guidance", guide), "train",
+                                concat(concat({"inpaint", "--guide", guide, "--out", path}, on_data), budget.gan),
+                                add_train_inpaint, run_inpaint_train, TrainingRun::last_path(path));
+  }
 
   const std::string cleaner_plots = (figures / "cleaner").string(), fig5_10 = (figures / "fig5_10.svg").string(),
                     fig5_8 = (figures / "fig5_8.svg").string();

@@ -9,7 +9,7 @@
 namespace mograd {
 
 struct ReproArgs {
-  bool quick = false, full = false;
+  bool quick = false, full = false, resume = false;
   std::string data, out = "repro", budget;  // budget: the hidden --budget (tests: tiny)
 };
 

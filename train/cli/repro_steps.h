@@ -1,0 +1,88 @@
+#pragma once
+// The steps of `mograd repro`, run one by one with one terminal line each, their times kept
+// for the report, and — with --resume — a run that was stopped (a session's end, a reboot,
+// Ctrl-C) picked up where it stood rather than started again: `--full` takes hours.
+//
+// Each step leaves two files in DIR/logs/, named by its number and subcommand:
+//   NN_word.txt    everything the step printed (the evaluations' --json rows among it)
+//   NN_word.step   its record: the subcommand line it ran and, once it finished, its seconds
+// With resume, a step whose record names the same subcommand line and has its seconds is
+// not run again: its log is read back, which is all the report needs (the trainings' models
+// are written atomically before the record says finished). A training that was stopped
+// part-way continues from its last checkpoint (the command's own --resume); any other
+// unfinished step runs again from the start.
+#include <filesystem>
+#include <fmt/format.h>
+#include <string>
+#include <vector>
+
+#include "tensor/parallel.h"
+#include "train/cli/repro_invoke.h"
+#include "train/report/report_sections.h"
+
+namespace mograd {
+
+// What a step's record says.
+struct StepRecord {
+  std::string subcommand;  // "train cleaner --out …": what must match to reuse the step
+  std::string command;     // the whole `mograd --threads N …` line, for the report
+  bool finished = false;
+  double seconds = 0.0;
+};
+
+// The record at `path`; an empty one when it is missing or unreadable (the step runs again).
+StepRecord read_step_record(const std::string& path);
+void write_step_record(const std::string& path, const StepRecord& record);
+
+class StepRunner {
+ public:
+  StepRunner(const std::filesystem::path& out, int steps, bool resume, report::ReproResults& results);
+
+  // Runs `words` (the subcommand and its options, parsed by `add`, run by `runner`) under the
+  // parent command `prefix` ("train", "eval" or ""), and returns what it printed. For a
+  // training, `checkpoint` is the file whose existence means a stopped run can continue
+  // (M.last.h5, or the regressor's M.runs folder); "" for the other steps.
+  template <class Args, class Add, class Run>
+  std::string run(const std::string& name, const std::string& prefix, std::vector<std::string> words, Add add,
+                  Run runner, const std::string& checkpoint = "");
+
+  // A step this run cannot take, said on its line.
+  void skip(const std::string& name, const std::string& why);
+
+ private:
+  // The decision for the next step, before it runs.
+  enum class Plan { kRun, kContinue, kReuse };
+  struct Next {
+    std::string log, record, subcommand, command;
+    Plan plan = Plan::kRun;
+    double seconds = 0.0;  // kReuse: the recorded time
+  };
+  Next plan_next(const std::string& prefix, const std::vector<std::string>& words, const std::string& checkpoint);
+  void print_start(const std::string& name) const;
+  void finish(const Next& next, const std::string& name, double seconds, const char* how);
+
+  std::filesystem::path logs_;
+  int steps_;
+  bool resume_;
+  report::ReproResults& results_;
+  int index_ = 0;
+};
+
+template <class Args, class Add, class Run>
+std::string StepRunner::run(const std::string& name, const std::string& prefix, std::vector<std::string> words,
+                            Add add, Run runner, const std::string& checkpoint) {
+  const Next next = plan_next(prefix, words, checkpoint);
+  print_start(name);
+  if (next.plan == Plan::kReuse) {
+    finish(next, name, next.seconds, "finished before; not run again");
+    return report::read_text_file(next.log);
+  }
+  if (next.plan == Plan::kContinue) words.push_back("--resume");
+  write_step_record(next.record, {next.subcommand, next.command, false, 0.0});
+  const StepOutput o = invoke_subcommand<Args>(words, next.log, add, runner);
+  write_step_record(next.record, {next.subcommand, next.command, true, o.seconds});
+  finish(next, name, o.seconds, next.plan == Plan::kContinue ? "continued from its last checkpoint" : "");
+  return o.text;
+}
+
+}  // namespace mograd
