@@ -10,6 +10,8 @@ add_test(NAME cli.repro_tiny COMMAND sh -c
      grep -q \"<caption>$caption\\|<h2>$caption\" $R || { echo \"missing: $caption\"; exit 1; }
    done
    grep -q '<svg' $R
+   grep -q '^[*][*]Table 4.1: ' ${cli_dir}/repro/report.md
+   grep -q '^- [*][*]\\(holds\\|does not hold\\)[*][*] ' ${cli_dir}/repro/report.md
    grep -q 'Fig. 5.8: the inner-lip distance' $R
    grep -q '<th>thesis: bezier points</th>' $R
    grep -q '<td>gan_visemes</td><td>[0-9]*</td><td>19</td>' $R

@@ -211,7 +211,9 @@ int run_repro(const ReproArgs& a) {
                    {"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
   r.training_logs = training_logs(models);
   const fs::path report_path = out / "report.html";
-  write_text_atomically(report_path.string(), report::render_report(r));
+  const report::RenderedReport rendered = report::render_report(r);
+  write_text_atomically((out / "report.md").string(), rendered.markdown);
+  write_text_atomically(report_path.string(), rendered.html);
   print_summary(r, report_path);
   return 0;
 }

@@ -1,7 +1,9 @@
 #pragma once
 // A self-contained HTML report: headings, paragraphs, tables, claims and inline SVG figures
 // in one file with its CSS inline — no script, no font, nothing fetched, so it opens from
-// disk in any browser and renders the same headless.
+// disk in any browser and renders the same headless. The same content is kept as Markdown
+// too (report.md: the headings, text, tables and claims, each figure by its caption), which
+// a terminal shows as it is and a README can quote, so no number is copied by hand.
 #include <string>
 #include <vector>
 
@@ -29,9 +31,10 @@ class HtmlReport {
   // inlined under its caption; an XML declaration or doctype before <svg is dropped.
   void figure(const std::string& caption, const std::string& svg_document);
   std::string html() const;
+  std::string markdown() const;
 
  private:
-  std::string title_, body_;
+  std::string title_, body_, markdown_;
 };
 
 std::string escape_html(const std::string& text);

@@ -117,14 +117,14 @@ std::vector<Claim> all_claims(const ReproResults& r) {
   return claims;
 }
 
-std::string render_report(const ReproResults& r) {
+RenderedReport render_report(const ReproResults& r) {
   HtmlReport h("mograd repro: Berson 2021's tables, the thesis's figures beside ours");
   overview(h, r);
   chapter4(h, r);
   chapter5(h, r);
   chapter6(h, r);
   training_curves(h, r);
-  return h.html();
+  return {h.html(), h.markdown()};
 }
 
 }  // namespace mograd::report

@@ -33,6 +33,10 @@ struct ReproResults {
 // Every claim of the run, chapter by chapter (what the terminal summary lists too).
 std::vector<Claim> all_claims(const ReproResults& r);
 
-std::string render_report(const ReproResults& r);
+// report.html and its Markdown twin report.md (html_report.h).
+struct RenderedReport {
+  std::string html, markdown;
+};
+RenderedReport render_report(const ReproResults& r);
 
 }  // namespace mograd::report
