@@ -1,4 +1,5 @@
 add_library(mograd_tensor
+  allocation_limit.cpp
   conv1d.cpp
   ops_elementwise.cpp
   ops_linalg.cpp

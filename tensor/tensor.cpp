@@ -3,6 +3,7 @@
 #include <cstring>
 #include <fmt/format.h>
 
+#include "tensor/allocation_limit.h"
 #include "tensor/storage_pool.h"
 
 namespace mograd {
@@ -20,6 +21,7 @@ Tensor Tensor::empty(const Shape& shape, Dtype dtype) {
   Tensor t;
   t.shape_ = shape;
   t.dtype_ = dtype;
+  AllocationLimit::charge(t.nbytes());
   t.storage_ = std::make_shared<Storage>(t.nbytes());
   return t;
 }

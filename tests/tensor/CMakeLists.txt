@@ -1,6 +1,7 @@
 include(GoogleTest)
 
 add_executable(test_tensor
+  test_allocation_limit.cpp
   test_conv1d.cpp
   test_elementwise.cpp
   test_linalg.cpp

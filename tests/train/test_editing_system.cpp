@@ -76,6 +76,24 @@ TEST_F(EditingFile, AnyTakeLengthAnimatesAndTheFileGivesItBack) {
             std::string::npos);
 }
 
+// A checkpoint's config is only the file's word: U-Nets of 10^6 channels declared beside the
+// rig's two distance tensors (a few kB) are refused before they are built, naming the file
+// and the sizes, instead of asking the system for terabytes.
+TEST(EditingSystem, RefusesAConfigLargerThanItsWeights) {
+  Generator gen(3);
+  EditingConfig config;
+  config.widths = {8, 16};
+  Checkpoint c = EditingSystem(rest_layout(), config, gen).checkpoint();
+  c.config["unet.widths"] = "1000000,1000000";
+  for (auto it = c.weights.begin(); it != c.weights.end();)
+    it = it->first.starts_with("distance_") ? std::next(it) : c.weights.erase(it);
+  const std::string error = test::error_of([&] { (void)EditingSystem::from_checkpoint(c, "big.h5"); });
+  EXPECT_NE(error.find("big.h5: config declares U-Nets of widths 1000000,1000000, 2 blocks a level: building it needs "
+                       "more than 64.0 MiB of tensors"),
+            std::string::npos)
+      << error;
+}
+
 TEST(SaltAndPepper, ReplacesAboutTheShareAskedWithTheExtremes) {
   const EditingLayout l = rest_layout();
   const GroupLayout& g = l.group(FaceGroup::lower_face);

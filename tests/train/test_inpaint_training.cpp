@@ -76,6 +76,13 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   }
   // Weights that do not fit the stored sizes.
   EXPECT_NE(error_with("inpaint.hidden", "8").find("edited.h5"), std::string::npos);
+  // Sizes far past the weights (a 60 000-unit BiLSTM: ~100 GiB) are refused before the
+  // networks are built, not handed to the system's allocator.
+  const std::string huge = error_with("inpaint.hidden", "60000");
+  EXPECT_NE(huge.find("edited.h5: config declares a GAN of 2 x BiLSTM(60000) and a critic of 64, 32, 16, 8 channels: "
+                      "building it needs more than"),
+            std::string::npos)
+      << huge;
 }
 
 }  // namespace

@@ -96,4 +96,10 @@ void load_weights(Module& module, const Checkpoint& c, const std::string& path) 
   }
 }
 
+std::size_t construction_budget(const Checkpoint& checkpoint) {
+  std::size_t values = 0;
+  for (const auto& [name, t] : checkpoint.weights) values += static_cast<std::size_t>(t.numel());
+  return 4 * sizeof(double) * values + (std::size_t{64} << 20);
+}
+
 }  // namespace mograd

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "layers/module.h"
+#include "tensor/allocation_limit.h"
 #include "tensor/random.h"
 
 namespace mograd {
@@ -33,5 +34,20 @@ void save_checkpoint(const std::string& path, const Checkpoint& checkpoint);
 Checkpoint load_checkpoint(const std::string& path, const std::string& expected_model = "");
 // Copies a checkpoint's weights into `module`, naming the file and the first mismatch.
 void load_weights(Module& module, const Checkpoint& checkpoint, const std::string& path);
+
+// How much tensor storage building a model from `checkpoint`'s config may take
+// (tensor/allocation_limit.h): four times what its weights hold as float64, plus 64 MiB for
+// a small model's buffers and temporaries. The config's sizes are only the file's word; a
+// network its weights cannot fill would fail to load anyway, and under this bound it fails
+// before it is built, with an error, rather than asking the system for gigabytes.
+std::size_t construction_budget(const Checkpoint& checkpoint);
+
+// Returns build() — a model made from the checkpoint's config — run under that bound; `what`
+// starts the error ("<file>: config declares a cleaner of 1 x LSTM(60000) over 51 channels").
+template <class Build>
+auto build_under_budget(const Checkpoint& checkpoint, std::string what, Build build) {
+  const AllocationLimit limit(construction_budget(checkpoint), std::move(what));
+  return build();
+}
 
 }  // namespace mograd

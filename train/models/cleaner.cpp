@@ -42,14 +42,6 @@ std::int64_t CleanerConfig::input_features() const {
   return loop + signal;
 }
 
-double CleanerConfig::parameter_count() const {
-  const double H = static_cast<double>(hidden), KM = static_cast<double>(order) * static_cast<double>(num_channels());
-  double n = H * KM + KM;  // the output layer
-  for (std::int64_t l = 0; l < layers; ++l)  // each LSTM cell: w_ih, w_hh, b_ih, b_hh
-    n += 4 * H * (l == 0 ? static_cast<double>(input_features()) : H) + 4 * H * H + 8 * H;
-  return n;
-}
-
 void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
   std::string names;
   for (const std::string& c : channels) names += (names.empty() ? "" : ",") + c;

@@ -78,10 +78,6 @@ struct CleanerConfig {
 
   std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
   std::int64_t input_features() const;  // per step, by variant (table above)
-  // How many values the network's parameters hold (the LSTM cells' and the output layer's,
-  // not the buffers), as a double: a checkpoint's config may declare sizes far past int64's
-  // products. load_cleaner checks a file's weights against it before building the network.
-  double parameter_count() const;
   // Checkpoint config entries (cleaner.*) and back; a missing or bad entry names the key.
   void write_to(std::map<std::string, std::string>& config) const;
   static CleanerConfig read_from(const std::map<std::string, std::string>& config, const std::string& path);

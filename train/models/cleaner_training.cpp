@@ -109,15 +109,9 @@ Tensor loss_distance_coefficients(const Dataset& ds) {
 std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen) {
   const Checkpoint c = load_checkpoint(path, kModel);
   CleanerConfig config = CleanerConfig::read_from(c.config, path);
-  // The config's sizes are only the file's word: a few bytes can declare a network of
-  // gigabytes. Its weights were read already (each one as large as what the file stores), so
-  // a network that needs more values than they hold is refused before it is built.
-  double stored = 0;
-  for (const auto& [name, t] : c.weights) stored += static_cast<double>(t.numel());
-  if (config.parameter_count() > stored)
-    fail("{}: config declares a cleaner of {} x LSTM({}) over {} channels, {:.0f} parameter values, but the file's "
-         "weights hold {:.0f}", path, config.layers, config.hidden, config.num_channels(), config.parameter_count(), stored);
-  auto model = std::make_shared<Cleaner>(std::move(config), gen);
+  const std::string what = fmt::format("{}: config declares a cleaner of {} x LSTM({}) over {} channels", path,
+                                       config.layers, config.hidden, config.num_channels());
+  auto model = build_under_budget(c, what, [&] { return std::make_shared<Cleaner>(std::move(config), gen); });
   load_weights(*model, c, path);
   model->eval();
   return model;

@@ -130,7 +130,16 @@ std::unique_ptr<EditingSystem> EditingSystem::from_checkpoint(const Checkpoint& 
   };
   EditingLayout layout = EditingLayout::from_config(checkpoint.config, tensor("distance_d0"), tensor("distance_a"), path);
   Generator unused;  // the weights come from the file
-  auto system = std::make_unique<EditingSystem>(std::move(layout), parse_editing_config(checkpoint.config, path), unused);
+  EditingConfig config = parse_editing_config(checkpoint.config, path);
+  const std::string what =
+      config.system == EditingArchitecture::ours
+          ? fmt::format("{}: config declares U-Nets of widths {}, {} blocks a level", path, fmt::join(config.widths, ","),
+                        config.blocks_per_level)
+          : fmt::format("{}: config declares Holden networks of {} hidden units, kernel {}", path, config.holden.hidden,
+                        config.holden.kernel);
+  auto system = build_under_budget(checkpoint, what, [&] {
+    return std::make_unique<EditingSystem>(std::move(layout), std::move(config), unused);
+  });
   load_weights(*system, checkpoint, path);
   return system;
 }

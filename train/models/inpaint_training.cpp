@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "autograd/engine.h"
@@ -160,8 +162,14 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
       fail("{}: config '{}' is '{}', expected a weight >= 0", path, key, s);
   }
   try {
-    n.gen = std::make_shared<InpaintGenerator>(n.config, gen);
-    n.disc = std::make_shared<InpaintDiscriminator>(n.config, gen);
+    std::tie(n.gen, n.disc) = build_under_budget(
+        c,
+        fmt::format("config declares a GAN of {} x BiLSTM({}) and a critic of {} channels", n.config.layers,
+                    n.config.hidden, fmt::join(n.config.critic_channels, ", ")),
+        [&] {
+          return std::pair{std::make_shared<InpaintGenerator>(n.config, gen),
+                           std::make_shared<InpaintDiscriminator>(n.config, gen)};
+        });
     n.gen->load_state_dict(unprefixed(c.weights, "gen."));
     n.disc->load_state_dict(unprefixed(c.weights, "disc."));
   } catch (const Error& e) {

@@ -396,19 +396,10 @@ FcBaseline FcBaseline::load(const std::string& path) {
     fail("{}: the model uses derivatives of order {}, this mograd order {}", path, config_value(c, "fc.order", path), K);
   const std::int64_t channels = config_int(c, "fc.channels", path), hidden = config_int(c, "fc.hidden", path),
                      layers = config_int(c, "fc.hidden_layers", path);
-  // The config's sizes are only the file's word (up to 2^63): the network they declare must
-  // fit in the weights the file holds before it is built (FcNet's Linear layers, in double:
-  // the products may pass int64).
-  const double in = static_cast<double>(channels) * kFeaturesPerChannel, out = static_cast<double>(channels) * K,
-               h = static_cast<double>(hidden);
-  const double needed = (in * h + h) + static_cast<double>(layers - 1) * (h * h + h) + (h * out + out);
-  double stored = 0;
-  for (const auto& [name, t] : c.weights) stored += static_cast<double>(t.numel());
-  if (needed > stored)
-    fail("{}: config declares an FC baseline of {} x {} units over {} channels, {:.0f} parameter values, but the "
-         "file's weights hold {:.0f}", path, layers, hidden, channels, needed, stored);
   Generator unused_init;  // the weights come from the file
-  auto net = std::make_unique<FcNet>(channels, hidden, layers, unused_init);
+  auto net = build_under_budget(
+      c, fmt::format("{}: config declares an FC baseline of {} x {} units over {} channels", path, layers, hidden, channels),
+      [&] { return std::make_unique<FcNet>(channels, hidden, layers, unused_init); });
   load_weights(*net, c, path);
   return FcBaseline(std::move(net), config_double(c, "fc.alpha", path));
 }
