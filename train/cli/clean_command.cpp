@@ -16,6 +16,7 @@
 #include "tensor/random.h"
 #include "train/cli/clean_csv.h"
 #include "train/cli/clean_dataset.h"
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
 #include "train/models/cleaner_training.h"
@@ -114,7 +115,8 @@ void add_clean_command(CLI::App& app, CleanArgs& a) {
                   "Face or plain, as mograd import reads); with --stream, a CSV read row by row, '-' (the default) for stdin");
   cmd->add_option("--out", a.out,
                   "What to write (atomically): a dataset (noisy = the input, clean = the cleaned track) for a dataset, "
-                  "the same CSV layout and columns for a CSV; with --stream, stdout");
+                  "the same CSV layout and columns for a CSV; with --stream, stdout")
+      ->check(in_existing_directory());
   cmd->add_flag("--stream", a.stream,
                 "Read CSV rows (header first) and write each cleaned row to stdout as it arrives, flushed; errors stop "
                 "with the line and column, after the rows already written");

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
 
@@ -10,7 +11,9 @@ namespace mograd {
 void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   CLI::App* cmd = train.add_subcommand("cleaner", "The real-time cleaner of chapter 4 (noisy capture -> clean animation)");
   cmd->add_option("--data", a.data, "Dataset (.h5) with noisy tracks and train/val splits")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")->required();
+  cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")
+      ->required()
+      ->check(in_existing_directory());
   cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
   // Defaults: the demo corpus stops early (its validation set is small), in seconds.
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(CLI::PositiveNumber);

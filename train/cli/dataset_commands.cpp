@@ -7,6 +7,7 @@
 
 #include "tensor/error.h"
 #include "train/cli/json.h"
+#include "train/cli/output_path.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/corpus_stats.h"
@@ -81,7 +82,7 @@ void print_stats(const CorpusStats& st, bool json) {
 void add_import_command(CLI::App& app, ImportArgs& args) {
   CLI::App* cmd = app.add_subcommand("import", "Import a Live Link Face / ARKit CSV or a plain CSV (a time column plus channels)");
   cmd->add_option("--csv", args.csv, "The CSV file")->required();
-  cmd->add_option("--out", args.out, "The dataset to write (.h5)")->required();
+  cmd->add_option("--out", args.out, "The dataset to write (.h5)")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "auto (default), llf or plain");
   cmd->add_option("--fps", args.fps, "Frame rate of the take (default: from the timecodes, or estimated)");
   cmd->add_option("--id", args.id, "Sequence id (default: the CSV's file name)");
@@ -95,7 +96,7 @@ void add_export_command(CLI::App& app, ExportArgs& args) {
   CLI::App* cmd = app.add_subcommand("export", "Write one sequence of a dataset as CSV");
   cmd->add_option("--in", args.in, "The dataset (.h5)")->required();
   cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->required();
-  cmd->add_option("--out", args.out, "The CSV file to write")->required();
+  cmd->add_option("--out", args.out, "The CSV file to write")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "plain (default) or llf (Live Link Face)");
   cmd->add_flag("--noisy", args.noisy, "Write the noisy track instead of the clean one");
 }

@@ -7,6 +7,7 @@
 
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
+#include "train/cli/output_path.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
@@ -86,8 +87,8 @@ void add_edit_command(CLI::App& app, EditArgs& a) {
   cmd->add_option("--seq", a.seq, "Sequence id, when the dataset holds several");
   cmd->add_option("--controls", a.controls,
                   "Edits such as 'mouth_corners*1.3@40:120; eyelids=0.05@200:210', or a controls CSV (see --controls-out)");
-  cmd->add_option("--out", a.out, "The edited take: .h5, or .csv")->required();
-  cmd->add_option("--controls-out", a.controls_out, "Also write the (edited) control curves as a controls CSV");
+  cmd->add_option("--out", a.out, "The edited take: .h5, or .csv")->check(in_existing_directory())->required();
+  cmd->add_option("--controls-out", a.controls_out, "Also write the (edited) control curves as a controls CSV")->check(in_existing_directory());
   cmd->add_option("--output", a.output, "ours (default: regressor + autoencoder), regressor (alone), holden (a baseline model)");
   cmd->add_option("--layout", a.layout, "CSV output: plain (default) or llf (Live Link Face)")->check(CLI::IsMember({"plain", "llf"}));
 }

@@ -10,6 +10,7 @@
 #include "tensor/ops_shape.h"
 #include "tensor/random.h"
 #include "train/cli/inpaint_guidance.h"
+#include "train/cli/output_path.h"
 #include "train/data/csv.h"
 #include "train/data/csv_rows.h"
 #include "train/data/dataset_io.h"
@@ -187,11 +188,11 @@ void add_inpaint_command(CLI::App& app, InpaintArgs& a) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--visemes", a.visemes, "frame,viseme CSV, class 0..17 or name (viseme models; default: a dataset's own)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--out", a.out, "The filled take: .csv (the input's layout) or .h5")->required();
+  cmd->add_option("--out", a.out, "The filled take: .csv (the input's layout) or .h5")->check(in_existing_directory())->required();
   cmd->add_option("--samples", a.samples, "Fillings to draw, each from its own noise; N > 1 writes OUT_1 ... OUT_N")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)");
-  cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation");
+  cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation")->check(in_existing_directory());
 }
 
 int run_inpaint(const InpaintArgs& a) {

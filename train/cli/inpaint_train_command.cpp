@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
 #include "train/loop/training_run.h"
@@ -11,7 +12,9 @@ namespace mograd {
 void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   CLI::App* cmd = train.add_subcommand("inpaint", "The generative inpainting GAN of chapter 6 (fills erased frames)");
   cmd->add_option("--data", a.data, "Dataset (.h5) with a rig and train/val splits")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")->required();
+  cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")
+      ->required()
+      ->check(in_existing_directory());
   cmd->add_option("--guide", a.guide, "Guidance: none (default), keyframes, noisy, visemes or controls")
       ->check(CLI::IsMember({"none", "keyframes", "noisy", "visemes", "controls"}));
   cmd->add_option("--loss", a.loss, "Adversarial form of L_D: hinge (default) or wgan")

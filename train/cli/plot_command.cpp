@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "tensor/error.h"
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/report/training_curves.h"
 
@@ -140,7 +141,7 @@ void add_plot_command(CLI::App& app, PlotArgs& args) {
       ->needs(file);
   cmd->add_option("--log", args.log, "A training's per-epoch log (<model>.log.csv) instead: every metric against the epoch")
       ->excludes(file);
-  cmd->add_option("--out", args.out, "The SVG file to write (with --log, default: beside the log, <model>.log.svg)");
+  cmd->add_option("--out", args.out, "The SVG file to write (with --log, default: beside the log, <model>.log.svg)")->check(in_existing_directory());
 }
 
 namespace {

@@ -12,6 +12,7 @@
 #include "tensor/error.h"
 #include "train/cli/claims_output.h"
 #include "train/cli/json.h"
+#include "train/cli/output_path.h"
 #include "train/cli/regressor_train_command.h"
 #include "train/data/dataset_io.h"
 #include "train/data/windows.h"
@@ -176,11 +177,11 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
   cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(CLI::PositiveNumber);
   cmd->add_option("--work", a.work, "--loso: keep the folds' models in this folder (default: a temporary one)");
   cmd->add_option("--group", a.train.group, "The sequences to test (and, with --loso, train) on (default speech)");
-  cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file");
+  cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file")->check(in_existing_directory());
   cmd->add_option("--lip-svg", a.lip_svg,
                   fmt::format("Write Fig. 5.8 (the inner-lip distance of the first {} held-out takes over time: the "
                               "truth and every method) to this SVG file",
-                              kLipCurveTakes));
+                              kLipCurveTakes))->check(in_existing_directory());
   cmd->add_option("--seed", a.train.seed, "Seed of the robustness test's noise and of --loso's trainings (default 1)");
   cmd->add_flag("--json", a.json, "One JSON object per row: table 5.1, 5.10 and robustness");
 }

@@ -5,6 +5,7 @@
 #include <fmt/ranges.h>
 #include <sstream>
 
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
 #include "train/loop/training_run.h"
@@ -15,7 +16,9 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   RegressorTrainOptions& o = a.options;
   CLI::App* cmd = train.add_subcommand("regressor", "The editing system of chapter 5 (control curves -> animation), all three face groups");
   cmd->add_option("--data", a.data, "Dataset (.h5) with a rig")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", o.out, "Model to write (.h5); the stages' checkpoints and logs go to <out>.runs/")->required();
+  cmd->add_option("--out", o.out, "Model to write (.h5); the stages' checkpoints and logs go to <out>.runs/")
+      ->required()
+      ->check(in_existing_directory());
   cmd->add_option("--baseline", a.baseline, "none (default: U-Net regressor + autoencoder) or holden (Holden et al. 2016)")
       ->check(CLI::IsMember({"none", "holden"}));
   cmd->add_option("--group", o.group, "Train on the sequences of this group (default speech)");

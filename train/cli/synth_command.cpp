@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <map>
 
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/face/simulator.h"
 
@@ -12,7 +13,7 @@ namespace mograd {
 
 void add_synth_command(CLI::App& app, SynthArgs& args) {
   CLI::App* cmd = app.add_subcommand("synth", "Simulate a dataset: clean animation, noisy tracker twins, visemes");
-  cmd->add_option("--out", args.out, "The dataset to write (.h5)")->required();
+  cmd->add_option("--out", args.out, "The dataset to write (.h5)")->check(in_existing_directory())->required();
   cmd->add_option("--preset", args.preset, "demo (default, a few minutes) or thesis (performance ~286k frames + speech 14x40)")
       ->check(CLI::IsMember({"demo", "thesis"}));
   cmd->add_option("--seed", args.seed, "Random seed (default 1); the same seed gives the same file");
