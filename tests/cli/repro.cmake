@@ -51,12 +51,14 @@ add_test(NAME cli.repro_resume COMMAND sh -c
    $M --threads 1 repro --budget tiny --out $D > /dev/null
    sed -i '/^seconds/d' $D/logs/08_inpaint.step; rm $D/logs/13_inpaint.step $D/report.html
    $M --threads 1 repro --budget tiny --out $D --resume > $D.txt
-   test $(grep -c 'finished before; not run again$' $D.txt) = 15
-   grep -q '^\\[repro  8/17\\] train the ch. 6 GAN, visemes guidance .*continued from its last checkpoint$' $D.txt
+   test $(grep -c 'finished by an earlier run; not run again$' $D.txt) = 15
+   grep -q '^\\[repro  8/17\\] train the ch. 6 GAN, visemes guidance .*continued from its last checkpoint; the time is this run.s part$' $D.txt
    grep -q '^\\[repro 13/17\\] evaluate the visemes GAN .*13_inpaint.txt)$' $D.txt
    grep -q '^seconds: ' $D/logs/08_inpaint.step
    grep -q 'resuming .*gan_visemes.last.h5 after epoch 1' $D/logs/08_inpaint.txt
    grep -q '<caption>Table 6.3' $D/report.html
+   grep -q 'Resumed (--resume): 16 of the 17 steps ran, in part or whole, before this run' $D/report.md
+   grep -q '^| train the ch. 4 cleaner (finished by an earlier run; not run again) | ' $D/report.md
    grep -q 'claims hold' $D.txt")
 set_tests_properties(cli.repro_resume PROPERTIES TIMEOUT 120)
 # scripts/readme-results quotes a run's report.md between a README's markers: the tables come

@@ -64,12 +64,13 @@ void StepRunner::print_start(const std::string& name) const {
   std::fflush(stdout);
 }
 
-void StepRunner::finish(const Next& next, const std::string& name, double seconds, const char* how) {
+void StepRunner::finish(const Next& next, const std::string& name, double seconds) {
+  const char* how = next.plan == Plan::kReuse      ? "finished by an earlier run; not run again"
+                    : next.plan == Plan::kContinue ? "continued from its last checkpoint; the time is this run's part"
+                                                   : "";
   fmt::print("{:7.1f} s   (log: {}){}{}\n", seconds, next.log, *how ? "; " : "", how);
   std::fflush(stdout);
-  // A continued training's time is this run's part only: its name says so.
-  results_.steps.push_back(
-      {next.plan == Plan::kContinue ? name + " (continued; this part only)" : name, next.command, seconds});
+  results_.steps.push_back({name, next.command, seconds, how});
 }
 
 void StepRunner::skip(const std::string& name, const std::string& why) {

@@ -59,7 +59,7 @@ class StepRunner {
   };
   Next plan_next(const std::string& prefix, const std::vector<std::string>& words, const std::string& checkpoint);
   void print_start(const std::string& name) const;
-  void finish(const Next& next, const std::string& name, double seconds, const char* how);
+  void finish(const Next& next, const std::string& name, double seconds);  // its line and its report row
 
   std::filesystem::path logs_;
   int steps_;
@@ -74,14 +74,14 @@ std::string StepRunner::run(const std::string& name, const std::string& prefix, 
   const Next next = plan_next(prefix, words, checkpoint);
   print_start(name);
   if (next.plan == Plan::kReuse) {
-    finish(next, name, next.seconds, "finished before; not run again");
+    finish(next, name, next.seconds);
     return report::read_text_file(next.log);
   }
   if (next.plan == Plan::kContinue) words.push_back("--resume");
   write_step_record(next.record, {next.subcommand, next.command, false, 0.0});
   const StepOutput o = invoke_subcommand<Args>(words, next.log, add, runner);
   write_step_record(next.record, {next.subcommand, next.command, true, o.seconds});
-  finish(next, name, o.seconds, next.plan == Plan::kContinue ? "continued from its last checkpoint" : "");
+  finish(next, name, o.seconds);
   return o.text;
 }
 

@@ -50,12 +50,19 @@ void overview(HtmlReport& h, const ReproResults& r) {
               "well-trained models may not hold at --quick.");
   Table steps{"The steps and the time each took", {"step", "seconds", "equivalent command"}, {}};
   double total = 0;
+  std::size_t earlier = 0;
   for (const Step& s : r.steps) {
-    steps.rows.push_back({s.name, fmt::format("{:.1f}", s.seconds), s.command});
+    steps.rows.push_back({s.how.empty() ? s.name : fmt::format("{} ({})", s.name, s.how),
+                          fmt::format("{:.1f}", s.seconds), s.command});
     total += s.seconds;
+    earlier += !s.how.empty();
   }
   steps.rows.push_back({"total", fmt::format("{:.1f}", total), ""});
   h.table(steps);
+  if (earlier > 0)
+    h.paragraph(fmt::format("Resumed (--resume): {} of the {} steps ran, in part or whole, before this run, which "
+                            "wrote this report; the date and commit above are this run's.",
+                            earlier, r.steps.size()));
   const std::vector<Claim> claims = all_claims(r);
   int holding = 0;
   for (const Claim& c : claims) holding += c.holds;

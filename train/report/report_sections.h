@@ -14,6 +14,10 @@ namespace mograd::report {
 struct Step {
   std::string name, command;  // command: the equivalent `mograd …` line
   double seconds = 0.0;
+  // How this run took it (mograd repro --resume): "" ran here; otherwise read back from an
+  // earlier run in the same directory, or a training continued from its last checkpoint
+  // (the seconds are then this run's part only).
+  std::string how;
 };
 
 struct Figure {
