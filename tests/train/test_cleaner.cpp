@@ -33,7 +33,7 @@ using test::error_of;
 
 std::vector<std::string> names(int m) {
   std::vector<std::string> n;
-  for (int i = 0; i < m; ++i) n.push_back("c" + std::to_string(i));
+  for (int i = 0; i < m; ++i) n.push_back(fmt::format("c{}", i));  // ("c" + to_string: GCC 12's false -Wrestrict)
   return n;
 }
 
