@@ -44,7 +44,7 @@ void overview(HtmlReport& h, const ReproResults& r) {
   const Machine& m = r.machine;
   h.paragraph(fmt::format("Budget: {}. Corpus: {}. Machine: {}, {} cores, {} thread(s) used. Date: {}. mograd commit: {}.",
                           r.budget, r.data, m.cpu, m.cores, m.threads, m.date_utc, m.commit));
-  h.paragraph("Every number below was measured by this run, except the columns headed 'thesis', which are the "
+  h.paragraph("Every number below was measured by the steps listed here, except the columns headed 'thesis', which are the "
               "thesis's own figures as the evaluations print them. Each chapter's claims are marked holds / does "
               "not hold on this run's data; a small budget trains every model briefly, so claims that need "
               "well-trained models may not hold at --quick.");
