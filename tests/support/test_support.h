@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "tensor/error.h"
 #include "tensor/tensor.h"
 
@@ -34,6 +36,13 @@ inline Tensor random_tensor(const Shape& shape, std::uint64_t seed, double lo = 
   std::vector<double> v(static_cast<std::size_t>(shape.numel()));
   for (double& x : v) x = u(rng);
   return Tensor::from(v, shape, dtype);
+}
+
+// Channel names "c0", "c1", … for models whose channels are only a count here.
+inline std::vector<std::string> channel_names(int n) {
+  std::vector<std::string> names;
+  for (int i = 0; i < n; ++i) names.push_back(fmt::format("c{}", i));  // (not "c" + to_string: GCC 12's false -Wrestrict)
+  return names;
 }
 
 // A fixture with a fresh folder per test (removed afterwards), for tests that write files.

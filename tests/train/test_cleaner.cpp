@@ -31,12 +31,6 @@ namespace {
 
 using test::error_of;
 
-std::vector<std::string> names(int m) {
-  std::vector<std::string> n;
-  for (int i = 0; i < m; ++i) n.push_back(fmt::format("c{}", i));  // ("c" + to_string: GCC 12's false -Wrestrict)
-  return n;
-}
-
 // Random weights in [−0.2, 0.2], as a trained model has (the output layer starts at zero).
 void randomize(Cleaner& model, Generator& gen) { test::randomize_parameters(model, gen, 0.2); }
 
@@ -56,7 +50,7 @@ Dataset tiny_corpus(int train_subjects, double seconds) {
 }
 
 TEST(CleanerConfig, RoundTripsThroughCheckpointConfig) {
-  CleanerConfig c{.channels = names(3), .layers = 3, .hidden = 16, .order = 2, .dropout = 0.25,
+  CleanerConfig c{.channels = test::channel_names(3), .layers = 3, .hidden = 16, .order = 2, .dropout = 0.25,
                   .variant = CleanerVariant::no_loop};
   std::map<std::string, std::string> m;
   c.write_to(m);
@@ -77,7 +71,7 @@ TEST(CleanerConfig, RoundTripsThroughCheckpointConfig) {
 }
 
 TEST(CleanerConfig, InputFeaturesFollowTheVariant) {
-  CleanerConfig c{.channels = names(34), .order = 1};
+  CleanerConfig c{.channels = test::channel_names(34), .order = 1};
   EXPECT_EQ(c.input_features(), 34 * 3);  // x̂, x̂', x_c
   c.variant = CleanerVariant::no_loop;
   EXPECT_EQ(c.input_features(), 34);  // x_c
@@ -91,7 +85,7 @@ TEST(CleanerConfig, InputFeaturesFollowTheVariant) {
 // corrective cleaner starts as the identity, at any frame rate, uneven steps included.
 TEST(Cleaner, UntrainedCorrectiveCleanerReturnsItsInput) {
   Generator gen(1);
-  Cleaner model(CleanerConfig{.channels = names(4), .layers = 2, .hidden = 8}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(4), .layers = 2, .hidden = 8}, gen);
   model.eval();
   const Tensor x = test::random_tensor({9, 4}, 3, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::from({0.01, 0.02, 0.005, 0.03, 0.01, 0.01, 0.04, 0.01, 0.01}, {9}, Dtype::f64);
@@ -102,7 +96,7 @@ TEST(Cleaner, UntrainedCorrectiveCleanerReturnsItsInput) {
 // input increments — but an error it makes is never corrected (no x̂ in its inputs).
 TEST(Cleaner, OpenLoopVariantIntegratesTheInputDerivative) {
   Generator gen(1);
-  Cleaner model(CleanerConfig{.channels = names(2), .hidden = 8, .variant = CleanerVariant::no_loop_no_corrective}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(2), .hidden = 8, .variant = CleanerVariant::no_loop_no_corrective}, gen);
   model.eval();
   const Tensor x = test::random_tensor({6, 2}, 4, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::full({6}, 0.02, Dtype::f64);
@@ -116,7 +110,7 @@ TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
                            CleanerVariant::no_loop_no_corrective})
     for (std::int64_t order : {1, 2}) {
       Generator gen(2);
-      Cleaner model(CleanerConfig{.channels = names(3), .hidden = 8, .order = order, .variant = v}, gen);
+      Cleaner model(CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .order = order, .variant = v}, gen);
       randomize(model, gen);
       for (auto& [name, t] : model.named_buffers()) {  // standardisation that is not the identity
         float* p = t.data<float>();
@@ -154,7 +148,7 @@ TEST(CleanerLoss, MatchesTheThesisFormula) {
 // The loop is differentiable: the gradient reaches every weight through the feedback.
 TEST(Cleaner, GradientReachesEveryParameterThroughTheLoop) {
   Generator gen(3);
-  Cleaner model(CleanerConfig{.channels = names(3), .hidden = 8, .dropout = 0.0}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .dropout = 0.0}, gen);
   randomize(model, gen);
   const Tensor x = test::random_tensor({5, 2, 3}, 6, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::full({5, 2, 1}, 0.02);
@@ -168,7 +162,7 @@ TEST(Cleaner, GradientReachesEveryParameterThroughTheLoop) {
 
 TEST(CleanerStream, StreamingEqualsWholeSequenceAndRejectsBadSteps) {
   Generator gen(4);
-  Cleaner model(CleanerConfig{.channels = names(3), .hidden = 8}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .hidden = 8}, gen);
   randomize(model, gen);
   const Tensor x = test::random_tensor({20, 3}, 7, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::from(std::vector<double>(20, 1.0 / 30), {20}, Dtype::f64);
@@ -187,7 +181,7 @@ TEST(CleanerStream, StreamingEqualsWholeSequenceAndRejectsBadSteps) {
 // bf16 weights change the numbers by their rounding only; reset() starts a new take.
 TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
   Generator gen(5);
-  Cleaner model(CleanerConfig{.channels = names(3), .layers = 3, .hidden = 32}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .layers = 3, .hidden = 32}, gen);
   randomize(model, gen);
   const Tensor x = test::random_tensor({40, 3}, 8, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::from(std::vector<double>(40, 1.0 / 60), {40}, Dtype::f64);
@@ -210,7 +204,7 @@ TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
 TEST(CleanerStream, SlicesOnThreadsGiveTheSameBitsAsOne) {
   set_num_threads(2);
   Generator gen(6);
-  Cleaner model(CleanerConfig{.channels = names(3), .layers = 3, .hidden = 64}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .layers = 3, .hidden = 64}, gen);
   randomize(model, gen);
   const Tensor x = test::random_tensor({30, 3}, 9, 0.0, 1.0, Dtype::f32);
   for (WeightFormat format : {WeightFormat::f32, WeightFormat::bf16}) {

@@ -20,12 +20,6 @@ namespace {
 using test::error_of;
 using test::random_tensor;
 
-std::vector<std::string> names(int n) {
-  std::vector<std::string> out;
-  for (int i = 0; i < n; ++i) out.push_back("c" + std::to_string(i));
-  return out;
-}
-
 TEST(InpaintMasks, SegmentsRangeFromOneFrameToTheWholeWindow) {
   Generator gen(1);
   constexpr std::int64_t B = 400, T = 200;
@@ -87,7 +81,7 @@ TEST(InpaintInputs, GuidanceOnlyWhereTheAnimationIsErased) {
   const Tensor control_a = random_tensor({N, 8}, 6, -1, 1, Dtype::f32);
   for (InpaintGuide g : {InpaintGuide::none, InpaintGuide::keyframes, InpaintGuide::noisy, InpaintGuide::visemes,
                          InpaintGuide::controls}) {
-    InpaintConfig config{.channels = names(N), .guide = g};
+    InpaintConfig config{.channels = test::channel_names(N), .guide = g};
     const InpaintInputs in = make_inpaint_inputs(g, batch, mask, control_a, 25, gen);
     const float *m = mask.data<float>(), *x = in.masked.data<float>();
     for (std::int64_t i = 0; i < B * T; ++i)
@@ -117,7 +111,7 @@ TEST(InpaintInputs, GuidanceOnlyWhereTheAnimationIsErased) {
 }
 
 TEST(InpaintGan, ShapesAndTheirErrors) {
-  InpaintConfig config{.channels = names(34), .guide = InpaintGuide::visemes};
+  InpaintConfig config{.channels = test::channel_names(34), .guide = InpaintGuide::visemes};
   EXPECT_EQ(config.critic_frames(), 13);  // 200 → 100 → 50 → 25 → 13
   EXPECT_EQ(config.generator_inputs(), 34 + 2 + kNumVisemes);
   Generator gen(7);
@@ -205,7 +199,7 @@ TEST(InpaintLoss, TermsAsTheThesisWritesThem) {
 // L_gp itself over every weight of a small float64 discriminator with the model's structure
 // (four spectrally normalised stride-2 convolutions, LeakyReLU, linear score).
 TEST(InpaintLoss, PenaltyGradientThroughTheSpectralNormCriticMatchesFiniteDifferences) {
-  InpaintConfig config{.channels = names(3), .frames = 16, .critic_channels = {4, 3, 3, 2}, .dtype = Dtype::f64};
+  InpaintConfig config{.channels = test::channel_names(3), .frames = 16, .critic_channels = {4, 3, 3, 2}, .dtype = Dtype::f64};
   Generator gen(13);
   InpaintDiscriminator d(config, gen);
   {

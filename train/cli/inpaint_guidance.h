@@ -20,7 +20,9 @@
 namespace mograd {
 
 struct InpaintGuidanceFiles {
-  std::string keyframes, noisy, visemes;
+  // Default member initializers, so `{.visemes = p}` names only the file it gives (GCC warns
+  // of the other members otherwise).
+  std::string keyframes{}, noisy{}, visemes{};
 };
 
 // `take`: time [T], clean [T, N] in `channels` (the model's), and, when it came from a

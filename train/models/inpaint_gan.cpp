@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "autograd/ops.h"
 #include "tensor/error.h"
@@ -21,17 +22,14 @@ constexpr std::int64_t kCriticKernel = 3;
 }  // namespace
 
 void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
-  std::string names, critic;
-  for (const std::string& c : channels) names += (names.empty() ? "" : ",") + c;
-  for (const std::int64_t c : critic_channels) critic += (critic.empty() ? "" : ",") + std::to_string(c);
-  config["inpaint.channels"] = names;
+  config["inpaint.channels"] = fmt::format("{}", fmt::join(channels, ","));
   config["inpaint.guide"] = inpaint_guide_name(guide);
   config["inpaint.frames"] = std::to_string(frames);
   config["inpaint.layers"] = std::to_string(layers);
   config["inpaint.hidden"] = std::to_string(hidden);
   config["inpaint.dropout"] = fmt::format("{}", dropout);
   config["inpaint.distances"] = std::to_string(distances);
-  config["inpaint.critic_channels"] = critic;
+  config["inpaint.critic_channels"] = fmt::format("{}", fmt::join(critic_channels, ","));
   config["inpaint.leaky_slope"] = fmt::format("{}", leaky_slope);
   config["inpaint.distance_scale"] = fmt::format("{}", distance_scale);
 }

@@ -72,13 +72,13 @@ void HtmlReport::table(const Table& t) {
   body_ += "</table>\n";
 
   markdown_ += "**" + markdown_text(t.caption) + "**\n\n|";
-  for (const std::string& h : t.header) markdown_ += " " + markdown_text(h) + " |";
+  for (const std::string& h : t.header) markdown_ += fmt::format(" {} |", markdown_text(h));
   markdown_ += "\n|";
   for (std::size_t i = 0; i < t.header.size(); ++i) markdown_ += i > 0 && numeric_column(t, i) ? " ---: |" : " --- |";
   markdown_ += "\n";
   for (const auto& row : t.rows) {
     markdown_ += "|";
-    for (const std::string& cell : row) markdown_ += " " + markdown_text(cell) + " |";
+    for (const std::string& cell : row) markdown_ += fmt::format(" {} |", markdown_text(cell));
     markdown_ += "\n";
   }
   markdown_ += "\n";
