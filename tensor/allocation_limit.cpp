@@ -1,5 +1,7 @@
 #include "tensor/allocation_limit.h"
 
+#include <cstdint>
+
 #include "tensor/error.h"
 
 namespace mograd {
@@ -26,6 +28,8 @@ AllocationLimit::~AllocationLimit() { t_innermost = outer_; }
 void AllocationLimit::charge(std::size_t bytes) {
   AllocationLimit* limit = t_innermost;
   if (limit == nullptr) return;
+  // Past the bound anyway when adding the object cost would overflow (a declared size near 2^64).
+  bytes = bytes > SIZE_MAX - kPerTensorBytes ? SIZE_MAX : bytes + kPerTensorBytes;
   if (bytes > limit->max_bytes_ - limit->used_)
     fail("{}: building it needs more than {} of tensors (it had {} and asked for {} more)", limit->what_,
          human_bytes(limit->max_bytes_), human_bytes(limit->used_), human_bytes(bytes));

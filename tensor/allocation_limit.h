@@ -10,7 +10,10 @@
 // Only Tensor storage is counted (Tensor::empty and everything built on it), on the thread
 // that created the scope, as it is allocated: frees are not given back (a model's
 // construction makes few temporaries, and the bound is what the whole build may cost).
-// Scopes nest, and the innermost one counts.
+// Each tensor is charged its bytes plus kPerTensorBytes, the objects around it (its storage
+// block and control block, the module and parameter entries that hold it): a config can
+// also declare a trillion layers of one unit, whose tensors are a few bytes each but whose
+// millions of modules are gigabytes and minutes. Scopes nest, and the innermost one counts.
 #include <cstddef>
 #include <string>
 
@@ -24,9 +27,14 @@ class AllocationLimit {
   AllocationLimit(const AllocationLimit&) = delete;
   AllocationLimit& operator=(const AllocationLimit&) = delete;
 
+  // What a tensor costs beside its values, charged with each (an estimate, generous: a
+  // model has hundreds of tensors, a bound of 64 MiB leaves room for 65 536).
+  static constexpr std::size_t kPerTensorBytes = 1024;
+
   std::size_t used_bytes() const { return used_; }
 
-  // Counts an allocation of `bytes` against this thread's innermost scope (none: free);
+  // Counts a tensor of `bytes` (plus kPerTensorBytes) against this thread's innermost scope
+  // (none: free);
   // throws when it would pass the limit. Called by Tensor::empty before it allocates.
   static void charge(std::size_t bytes);
 

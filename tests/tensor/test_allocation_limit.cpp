@@ -10,19 +10,33 @@
 namespace mograd {
 namespace {
 
+constexpr std::size_t kObject = AllocationLimit::kPerTensorBytes;
+
 TEST(AllocationLimit, CountsTensorStorageAndRefusesTheAllocationPastIt) {
-  AllocationLimit limit(1000 * sizeof(float), "a test model");
+  AllocationLimit limit(1000 * sizeof(float) + 2 * kObject, "a test model");  // room for 1000 floats in two tensors
   const Tensor a = Tensor::zeros({600}, Dtype::f32);
-  EXPECT_EQ(limit.used_bytes(), 600 * sizeof(float));
+  EXPECT_EQ(limit.used_bytes(), 600 * sizeof(float) + kObject);
   try {
     (void)Tensor::zeros({500}, Dtype::f32);
     FAIL() << "600 + 500 floats passed a limit of 1000";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "a test model: building it needs more than 3.9 KiB of tensors (it had 2.3 KiB and asked "
-                           "for 2.0 KiB more)");
+    EXPECT_STREQ(e.what(), "a test model: building it needs more than 5.9 KiB of tensors (it had 3.3 KiB and asked "
+                           "for 3.0 KiB more)");
   }
-  EXPECT_EQ(limit.used_bytes(), 600 * sizeof(float));  // the refused one is not counted
-  (void)Tensor::zeros({400}, Dtype::f32);               // exactly up to the limit is allowed
+  EXPECT_EQ(limit.used_bytes(), 600 * sizeof(float) + kObject);  // the refused one is not counted
+  (void)Tensor::zeros({400}, Dtype::f32);                         // exactly up to the limit is allowed
+}
+
+// A tensor of one value still costs its objects: a bound of 64 KiB holds 63 of them, not
+// 16 000 (what a trillion one-unit layers would otherwise build before the bound noticed).
+TEST(AllocationLimit, ChargesEachTensorItsObjectsToo) {
+  AllocationLimit limit(64 * 1024, "tiny tensors");
+  int made = 0;
+  try {
+    for (; made < 100000; ++made) (void)Tensor::zeros({1}, Dtype::f32);
+  } catch (const Error&) {
+  }
+  EXPECT_EQ(made, 64 * 1024 / static_cast<int>(kObject + sizeof(float)));
 }
 
 TEST(AllocationLimit, AHugeRequestIsAnErrorNotAnAllocation) {
@@ -39,16 +53,16 @@ TEST(AllocationLimit, AHugeRequestIsAnErrorNotAnAllocation) {
 }
 
 TEST(AllocationLimit, TheInnermostScopeCountsAndTheLimitEndsWithItsScope) {
-  AllocationLimit outer(100 * sizeof(double), "outer");
+  AllocationLimit outer(100 * sizeof(double) + kObject, "outer");
   {
-    AllocationLimit inner(10 * sizeof(double), "inner");
+    AllocationLimit inner(10 * sizeof(double) + kObject, "inner");
     EXPECT_THROW((void)Tensor::zeros({20}, Dtype::f64), Error);
     (void)Tensor::zeros({10}, Dtype::f64);
-    EXPECT_EQ(inner.used_bytes(), 10 * sizeof(double));
+    EXPECT_EQ(inner.used_bytes(), 10 * sizeof(double) + kObject);
   }
   EXPECT_EQ(outer.used_bytes(), 0u);
   (void)Tensor::zeros({100}, Dtype::f64);
-  EXPECT_EQ(outer.used_bytes(), 100 * sizeof(double));
+  EXPECT_EQ(outer.used_bytes(), 100 * sizeof(double) + kObject);
 }
 
 TEST(AllocationLimit, OtherThreadsAreNotLimited) {

@@ -95,5 +95,23 @@ TEST(CheckpointLoaders, RefuseAnFcConfigLargerThanItsWeights) {
   EXPECT_NE(error.find("config declares an FC baseline of 1 x 1000000000 units"), std::string::npos) << error;
 }
 
+// The other way to declare a huge network: a trillion layers of one unit. Each layer's
+// tensors are a few bytes, so a bound on tensor bytes alone would let the loader build
+// millions of Linear modules (gigabytes of objects, minutes) before refusing; the bound
+// charges every tensor its object's cost too (tensor/allocation_limit.h).
+TEST(CheckpointLoaders, RefuseAnFcConfigOfATrillionTinyLayers) {
+  const fs::path p = fs::temp_directory_path() / ("mograd_fc_layers_" + std::to_string(::getpid()) + ".h5");
+  Checkpoint c;
+  c.model = "fc_baseline";
+  c.config = {{"fc.channels", "1"}, {"fc.hidden", "1"}, {"fc.hidden_layers", "1000000000000"},
+              {"fc.order", std::to_string(kBaselineOrder)}, {"fc.alpha", "0.5"}};
+  save_checkpoint(p.string(), c);
+  const std::string error = fuzz::error_of([&] { (void)FcBaseline::load(p.string()); });
+  fs::remove(p);
+  EXPECT_NE(error.find("config declares an FC baseline of 1000000000000 x 1 units over 1 channels: building it needs"),
+            std::string::npos)
+      << error;
+}
+
 }  // namespace
 }  // namespace mograd
