@@ -7,7 +7,6 @@
 
 #include "tensor/error.h"
 #include "tensor/parallel.h"
-#include "train/loop/training_run.h"
 #include "train/cli/cleaner_eval_command.h"
 #include "train/cli/cleaner_train_command.h"
 #include "train/cli/inpaint_command.h"
@@ -20,6 +19,7 @@
 #include "train/cli/synth_command.h"
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
+#include "train/loop/training_run.h"
 #include "train/report/report_sections.h"
 #include "train/report/text_file.h"
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "autograd/ops.h"
 #include "layers/activations.h"
@@ -43,9 +44,7 @@ std::int64_t CleanerConfig::input_features() const {
 }
 
 void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
-  std::string names;
-  for (const std::string& c : channels) names += (names.empty() ? "" : ",") + c;
-  config["cleaner.channels"] = names;
+  config["cleaner.channels"] = fmt::format("{}", fmt::join(channels, ","));
   config["cleaner.layers"] = std::to_string(layers);
   config["cleaner.hidden"] = std::to_string(hidden);
   config["cleaner.order"] = std::to_string(order);
