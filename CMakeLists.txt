@@ -11,7 +11,12 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
-option(MOGRAD_NATIVE "Compile for the build machine's instruction set (-march=native)" ON)
+# The instruction set the kernels are compiled for (GCC's -march): `native` is the build
+# machine's own (AVX-512 on the CI Xeon); `x86-64-v3` (AVX2 + FMA) runs on most CPUs people
+# train on (AMD Zen 2/3, laptops, cloud vCPUs); `x86-64` is the SSE2 baseline every x86-64
+# CPU has. The presets of CMakePresets.json build each; `mograd info --cpu` prints what a
+# binary was built for and the kernel paths it uses.
+set(MOGRAD_ARCH native CACHE STRING "Target instruction set (-march=...): native, x86-64-v3, x86-64, ...")
 option(MOGRAD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MOGRAD_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(MOGRAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; scripts/fuzz-ci)" OFF)
@@ -32,15 +37,16 @@ add_library(mograd_options INTERFACE)
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512
 # intrinsics when Eigen inlines them (a known GCC bug), which would drown real warnings.
 target_compile_options(mograd_options INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -Wno-uninitialized)
-if(MOGRAD_NATIVE)
-  target_compile_options(mograd_options INTERFACE -march=native)
-  # GCC 12's SLP vectoriser miscompiles some constants when tuning for AVX-512: with
-  # -O2 -march=native, `std::vector<double> v{1, 1, 0, 0}` holds {1, 1, 1, 1}. Eigen's
-  # kernels use explicit SIMD packets, so turning SLP off costs them nothing.
-  # tests/tensor/test_toolchain.cpp is the canary.
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    target_compile_options(mograd_options INTERFACE -fno-tree-slp-vectorize)
-  endif()
+if(MOGRAD_ARCH)
+  target_compile_options(mograd_options INTERFACE -march=${MOGRAD_ARCH})
+endif()
+# GCC 12's SLP vectoriser miscompiles some constants when tuning for AVX-512: with
+# -O2 -march=native, `std::vector<double> v{1, 1, 0, 0}` holds {1, 1, 1, 1}. Eigen's
+# kernels use explicit SIMD packets, so turning SLP off costs them nothing; it is off for
+# every target so that all of them compile the same code. tests/tensor/test_toolchain.cpp
+# is the canary.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(mograd_options INTERFACE -fno-tree-slp-vectorize)
 endif()
 # Headers are included as "tensor/tensor.h", "autograd/var.h", ... from the top.
 target_include_directories(mograd_options INTERFACE ${PROJECT_SOURCE_DIR})

@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build test test-sanitize fuzz demo bench bench-compare clean
+.PHONY: deps configure build test test-isa test-sanitize fuzz demo bench bench-compare clean
 
 deps:
 	@scripts/install-deps
@@ -18,6 +18,15 @@ build: configure
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The whole suite built for another instruction set (a CMakePresets.json preset, in
+# build-$(ARCH)/): x86-64-v3 (AVX2 + FMA, most CPUs people train on) or x86-64 (SSE2).
+# On an AVX-512 machine this is how the AVX2 paths get tested. README "Builds".
+ARCH ?= x86-64-v3
+test-isa: deps
+	@cmake --preset $(ARCH) >/dev/null
+	@cmake --build build-$(ARCH) -j $(JOBS)
+	@cd build-$(ARCH) && ctest --output-on-failure -j $(JOBS)
 
 # The unit tests under AddressSanitizer + UBSan (CMakePresets.json asan-ubsan, build-asan/),
 # and the libFuzzer targets of tests/fuzz for FUZZ_SECONDS (60) each (clang, build-fuzz/).

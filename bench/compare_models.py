@@ -144,6 +144,7 @@ def table(runs, figures):
     peak = {t: max(r["gflops_per_s"] for r in runs[("gemm", "GEMM", t)]["mograd"]) for t in THREADS}
     blas = {t: max(r["frames_per_s"] for r in runs[("gemm", "GEMM", t)]["pytorch"]) * 2.0 * GEMM_SIDE ** 2 * 1e-9
             for t in THREADS}
+    best_gemm = {t: max(peak[t], blas[t]) for t in THREADS}  # the machine's best GEMM, whoever ran it
     version = next(iter(runs.values()))["pytorch"][0]["torch"]
     lines = [f"mograd beside PyTorch {version}: frames/s (medians); ratio = mograd / PyTorch's best at or below "
              "mograd's threads (its thread count in brackets)",
@@ -167,7 +168,7 @@ def table(runs, figures):
                 verdict = "PASS" if ok else "MISS"
                 passed &= ok
             gflops = slot["mograd"][0]["flops"] / seconds * 1e-9
-            share = f"{100 * gflops / peak[t]:5.0f}%" if f.training else ""
+            share = f"{100 * gflops / best_gemm[t]:5.0f}%" if f.training else ""
             took = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
             lines.append(f"{f.label:<38} {t:>3} {fps:>11,.0f} {pytorch[best_t]:>11,.0f} [{best_t}] {ratio:>6.2f} "
                          f"{took:>12} {target:>9} {verdict:>4} {gflops:>8.1f} {share:>6}")
@@ -181,8 +182,12 @@ def table(runs, figures):
         lines.append(f"mograd 2 threads / 1 thread, {label}: {scaling:.2f}× (target ≥ 1.6×) "
                      f"{'PASS' if scaling >= 1.6 else 'MISS'}")
     lines.append(f"GEMM peak (best of the rounds), float32 {GEMM_SIDE}³: mograd (Eigen) {peak[1]:.0f} GFLOP/s at 1 thread, "
-                 f"{peak[2]:.0f} at 2; PyTorch (OpenBLAS) {blas[1]:.0f} and {blas[2]:.0f}. "
-                 "% peak: mograd's GFLOP/s over Eigen's peak at the same threads")
+                 f"{peak[2]:.0f} at 2; PyTorch (its BLAS) {blas[1]:.0f} and {blas[2]:.0f}. "
+                 "% peak: mograd's GFLOP/s over the better of the two at the same threads")
+    for t in THREADS:
+        pools = {json.dumps(r.get("pools", {}), sort_keys=True) for k, slot in runs.items() if k[2] == t
+                 for r in slot["pytorch"]}
+        lines.append(f"PyTorch's thread pools at {t} thread{'s' if t > 1 else ''}: {', '.join(sorted(pools))}")
     return lines, passed
 
 

@@ -7,12 +7,49 @@ float32, after a warm-up, median of repeats. Prints one JSON object per line:
 Run by bench/compare_pytorch.py (which `make bench` calls), or alone:
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 bench/pytorch_layers.py
 """
+import ctypes
 import json
 import statistics
 import sys
 import time
 
 import torch
+
+
+def _loaded_blas():
+    """The BLAS library this process mapped for PyTorch (Debian's torch calls libblas.so.3,
+    an alternative that may be OpenBLAS (pthread, OpenMP or serial build) or BLIS), and
+    ctypes handles to it."""
+    with open("/proc/self/maps") as f:
+        paths = sorted({line.split()[-1] for line in f if "/lib" in line and ("blas" in line or "blis" in line)})
+    return [(p, ctypes.CDLL(p)) for p in paths if p.endswith((".so", ".so.0", ".so.3", ".so.4")) or ".so." in p]
+
+
+def hold_threads(n):
+    """Holds every thread pool PyTorch's kernels may use to n threads: ATen's intra-op pool
+    and OpenMP (torch.set_num_threads), and the BLAS library's own pool
+    (OpenBLAS's pthread build ignores OpenMP's count). Returns what each pool reports
+    afterwards, so the caller can check and print it: {"aten": n, "blas": "openblas-pthread 1"}."""
+    torch.set_num_threads(n)
+    report = {"aten": torch.get_num_threads()}
+    for path, lib in _loaded_blas():
+        name = path.rsplit("/", 2)[-2] if "/openblas-" in path or "/blis-" in path else path.rsplit("/", 1)[-1]
+        if hasattr(lib, "openblas_set_num_threads"):
+            lib.openblas_set_num_threads(n)
+            report["blas"] = f"{name} {lib.openblas_get_num_threads()}"
+        elif hasattr(lib, "bli_thread_set_num_threads"):
+            lib.bli_thread_set_num_threads(ctypes.c_long(n))
+            report["blas"] = f"{name} {lib.bli_thread_get_num_threads()}"
+    return report
+
+
+def held_to(n):
+    """hold_threads(n), refusing to measure when a pool did not take the count."""
+    report = hold_threads(n)
+    counts = [report["aten"]] + ([int(report["blas"].rsplit(" ", 1)[1])] if "blas" in report else [])
+    if any(c != n for c in counts):
+        sys.exit(f"pytorch twin: asked for {n} threads, the pools report {report}")
+    return report
 
 
 def median_seconds(step, repeats=15, min_time=0.05):
@@ -65,12 +102,12 @@ def main():
     wanted = sys.argv[1:] or list(layers)
     torch.manual_seed(0)
     for threads in (1, 2):
-        torch.set_num_threads(threads)
+        pools = held_to(threads)
         for name in wanted:
             step, frames, _ = layers[name]()
             s = median_seconds(step)
             print(json.dumps({"layer": name, "threads": threads, "median_s": s, "frames_per_s": frames / s,
-                              "torch": str(torch.__version__)}), flush=True)
+                              "torch": str(torch.__version__), "pools": pools}), flush=True)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ where the cleaner's feedback loop does not, grads set to None, torch.no_grad() f
 inference). One workload per call, or a stream of them from stdin (--serve, what
 bench/compare_models.py uses, so that `import torch` is paid once). Prints one JSON object
 per workload:
-    {"name", "threads", "median_s", "frames_per_s", "params", "torch"}
+    {"name", "threads", "median_s", "frames_per_s", "params", "torch", "pools"}
+("pools": what ATen's and the BLAS's thread pools report after being held to "threads").
 (for stream, median_s is per frame, as mograd's).
 
 What each twin mirrors, file by file (the mograd side):
@@ -32,7 +33,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from pytorch_layers import conv1d_step_fn, lstm_step_fn, median_seconds
+from pytorch_layers import conv1d_step_fn, held_to, lstm_step_fn, median_seconds
 
 # The standard rig's sizes (train/face/rig.cpp): 34 blendshapes, 18 distances, 6 of them the
 # loss distances; per face group (lower, upper, eyelids) its control distances and channels.
@@ -352,13 +353,13 @@ WORKLOADS["gemm"] = gemm_fn
 
 def measure(request):
     """request: {"name", "threads", "repeats", and the workload's sizes: batch, frames, layers}."""
-    torch.set_num_threads(request["threads"])
+    pools = held_to(request["threads"])
     torch.manual_seed(0)
     sizes = {k: request[k] for k in ("batch", "frames", "layers") if request.get(k)}
     step, frames, units, params = WORKLOADS[request["name"]](**sizes)
     s = median_seconds(step, repeats=request.get("repeats", 15), min_time=0)
     return {"name": request["name"], "threads": request["threads"], "median_s": s / units, "frames_per_s": frames / s,
-            "params": params, "torch": str(torch.__version__)}
+            "params": params, "torch": str(torch.__version__), "pools": pools}
 
 
 def main():

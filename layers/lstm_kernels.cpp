@@ -12,6 +12,8 @@
 #include "tensor/eigen_map.h"
 #include "tensor/error.h"
 #include "tensor/parallel.h"
+#include "tensor/simd.h"
+#include "tensor/tile_gemm.h"
 
 namespace mograd {
 namespace {
@@ -23,11 +25,11 @@ namespace ei = Eigen::internal;
 // scalar tanhf loop (a third of the layer's time). float uses Eigen's fast rational
 // approximations (a few ulp); double, kept for the gradient checks, the libm functions lane
 // by lane. A partial packet (a unit range not a multiple of the width) goes through the same
-// packet code on a zero-padded copy, so an element's value never depends on where a range
-// starts.
+// packet code on a zero-padded copy (simd::load_first), so an element's value never depends
+// on where a range starts.
 template <class T> struct Packets {
-  using P = typename ei::packet_traits<T>::type;
-  static constexpr int L = ei::packet_traits<T>::size;
+  using P = simd::Packet<T>;
+  static constexpr int L = simd::kLanes<T>;
   static P sigmoid(const P& x) {
     if constexpr (std::is_same_v<T, float>) {
       return ei::scalar_logistic_op<float>().packetOp(x);
@@ -48,10 +50,7 @@ template <class T> struct Packets {
     for (int l = 0; l < L; ++l) v[l] = f(v[l]);
     return ei::pload<P>(v);
   }
-  // The first m ≤ L elements at p (zeros after them).
-  static P load(const T* p, std::int64_t m) {
-    if (m == L) return ei::ploadu<P>(p);
-    alignas(64) T v[L] = {};
+};
     std::copy_n(p, m, v);
     return ei::pload<P>(v);
   }
@@ -65,176 +64,13 @@ template <class T> struct Packets {
 
 // --- the products ------------------------------------------------------------------------
 // Every product of the layer (the input projection of all steps, h·W_hh per step, da·W_hhᵀ
-// per step, dx and the weight gradients over all steps) is made by one of three small
-// kernels here rather than Eigen's GEMM:
-//   step_gemm  C = (or +=) A·W, all row-major with their own leading dimensions: tiles of
-//              6 rows × 4 SIMD packets of columns in 24 registers, A broadcast, W read in
-//              place (no packing: per step it is the same matrix, and at B ≈ 32 rows
-//              repacking it every step would cost as much as the product), no zero-fill.
-//   dot_gemm   C = (or +=) A·Wᵀ with W row-major, for the few-row products of the one-step cell.
-//   gemm_at_w  C = Aᵀ·W over B·T rows, for the weight gradients.
-// Each element is computed the same way (an FMA chain, or a SIMD dot product reduced in a
-// fixed order) whichever tile, lane or tail computes it, so the bits do not depend on how M
-// and N are split among threads. Eigen's GEMM makes no such promise (its results change with
-// the block shape and, through its blocking, with the thread count), and its packing and
-// zero-fill cost more than they save at these shapes: these kernels ran the benchmark layer
-// ~10 % faster than Eigen's GEMM did.
+// per step, dx and the weight gradients over all steps) is one of tensor/tile_gemm.h's
+// register-tiled kernels: W read in place (per step it is the same matrix, and at B ≈ 32
+// rows repacking it every step would cost as much as the product), and the same bits
+// however the rows and columns are split among threads.
 
 // Below this many multiply-adds a product stays on one thread.
 constexpr std::int64_t kPieceWork = 1 << 16;
-
-template <class T> inline T scalar_madd(T a, T b, T c) {
-#if defined(__FMA__)
-  return std::fma(a, b, c);
-#else
-  return a * b + c;  // what Eigen's pmadd does without FMA
-#endif
-}
-
-// With TransA, A is read transposed: A(m, k) = A[k·lda + m] (the weight gradients read
-// h_prevᵀ and xᵀ that way, with no transposed copy).
-template <class T, bool Acc, bool TransA, int R, int P>
-inline void step_tile(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K) {
-  using Pk = typename ei::packet_traits<T>::type;
-  constexpr int L = ei::packet_traits<T>::size;
-  Pk acc[R][P];
-  for (int r = 0; r < R; ++r)
-    for (int p = 0; p < P; ++p) acc[r][p] = ei::pset1<Pk>(T(0));
-  for (std::int64_t k = 0; k < K; ++k) {
-    Pk w[P];
-    for (int p = 0; p < P; ++p) w[p] = ei::ploadu<Pk>(W + k * ldw + p * L);
-    for (int r = 0; r < R; ++r) {
-      const Pk a = ei::pset1<Pk>(TransA ? A[k * lda + r] : A[r * lda + k]);
-      for (int p = 0; p < P; ++p) acc[r][p] = ei::pmadd(a, w[p], acc[r][p]);
-    }
-  }
-  for (int r = 0; r < R; ++r)
-    for (int p = 0; p < P; ++p) {
-      T* c = C + r * ldc + p * L;
-      ei::pstoreu(c, Acc ? ei::padd(ei::ploadu<Pk>(c), acc[r][p]) : acc[r][p]);
-    }
-}
-
-template <class T, bool Acc, bool TransA, int P>
-void step_rows(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
-               std::int64_t K) {
-  constexpr int R = 6;  // 6 rows × 4 packets: 24 accumulators of the 32 vector registers
-  auto row = [&](std::int64_t m) { return TransA ? A + m : A + m * lda; };
-  std::int64_t m = 0;
-  for (; m + R <= M; m += R) step_tile<T, Acc, TransA, R, P>(C + m * ldc, ldc, row(m), lda, W, ldw, K);
-  T* c = C + m * ldc;
-  const T* a = row(m);
-  switch (M - m) {
-    case 5: step_tile<T, Acc, TransA, 5, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 4: step_tile<T, Acc, TransA, 4, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 3: step_tile<T, Acc, TransA, 3, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 2: step_tile<T, Acc, TransA, 2, P>(c, ldc, a, lda, W, ldw, K); break;
-    case 1: step_tile<T, Acc, TransA, 1, P>(c, ldc, a, lda, W, ldw, K); break;
-    default: break;
-  }
-}
-
-template <class T, bool Acc, bool TransA = false>
-void step_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
-               std::int64_t K, std::int64_t N) {
-  constexpr int L = ei::packet_traits<T>::size;
-  std::int64_t j = 0;
-  // One row (the streamed frame, batch 1) is a pass over W, bound by memory: 16 packets of a
-  // W row per step of k read 1 KB contiguously where 4 read 256 B every 2 KB (measured:
-  // 23.3 -> 22.5 µs a streamed frame of the 3-layer cleaner). Same FMA chain per element.
-  if (M == 1)
-    for (; j + 16 * L <= N; j += 16 * L) step_tile<T, Acc, TransA, 1, 16>(C + j, ldc, A, lda, W + j, ldw, K);
-  for (; j + 4 * L <= N; j += 4 * L) step_rows<T, Acc, TransA, 4>(C + j, ldc, A, lda, W + j, ldw, M, K);
-  switch ((N - j) / L) {
-    case 3: step_rows<T, Acc, TransA, 3>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 3 * L; break;
-    case 2: step_rows<T, Acc, TransA, 2>(C + j, ldc, A, lda, W + j, ldw, M, K); j += 2 * L; break;
-    case 1: step_rows<T, Acc, TransA, 1>(C + j, ldc, A, lda, W + j, ldw, M, K); j += L; break;
-    default: break;
-  }
-  for (; j < N; ++j)
-    for (std::int64_t m = 0; m < M; ++m) {
-      T acc = T(0);
-      for (std::int64_t k = 0; k < K; ++k)
-        acc = scalar_madd(TransA ? A[k * lda + m] : A[m * lda + k], W[k * ldw + j], acc);
-      C[m * ldc + j] = Acc ? C[m * ldc + j] + acc : acc;
-    }
-}
-
-// C[m, n] = (or +=) Σ_k A[m, k]·W[n, k]: a product with Wᵀ, W row-major [N, K], read in place
-// (backward's da·W_hhᵀ and da·W_ihᵀ, without transposed copies of the weights). Tiles of
-// 4 rows × 4 columns, each element a SIMD dot product over k (zero-padded at the end of a
-// row) reduced across lanes in a fixed order: again the same bits however M and N are split.
-template <class T, bool Acc, int R, int NC>
-inline void dot_tile(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K) {
-  using K_ = Packets<T>;
-  using Pk = typename K_::P;
-  constexpr int L = K_::L;
-  Pk acc[R][NC];
-  for (int r = 0; r < R; ++r)
-    for (int c = 0; c < NC; ++c) acc[r][c] = ei::pset1<Pk>(T(0));
-  // Whole packets first, the zero-padded tail once after: with the tail's branch inside
-  // the loop the compiler kept the accumulators on the stack (measured: 3× slower).
-  std::int64_t k = 0;
-  for (; k + L <= K; k += L) {
-    Pk w[NC];
-    for (int c = 0; c < NC; ++c) w[c] = ei::ploadu<Pk>(W + c * ldw + k);
-    for (int r = 0; r < R; ++r) {
-      const Pk a = ei::ploadu<Pk>(A + r * lda + k);
-      for (int c = 0; c < NC; ++c) acc[r][c] = ei::pmadd(a, w[c], acc[r][c]);
-    }
-  }
-  if (k < K) {
-    Pk w[NC];
-    for (int c = 0; c < NC; ++c) w[c] = K_::load(W + c * ldw + k, K - k);
-    for (int r = 0; r < R; ++r) {
-      const Pk a = K_::load(A + r * lda + k, K - k);
-      for (int c = 0; c < NC; ++c) acc[r][c] = ei::pmadd(a, w[c], acc[r][c]);
-    }
-  }
-  for (int r = 0; r < R; ++r)
-    for (int c = 0; c < NC; ++c) {
-      const T v = ei::predux(acc[r][c]);
-      C[r * ldc + c] = Acc ? C[r * ldc + c] + v : v;
-    }
-}
-
-template <class T, bool Acc, int R>
-void dot_cols(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t K,
-              std::int64_t N) {
-  constexpr int NC = 4;
-  std::int64_t n = 0;
-  for (; n + NC <= N; n += NC) dot_tile<T, Acc, R, NC>(C + n, ldc, A, lda, W + n * ldw, ldw, K);
-  for (; n < N; ++n) dot_tile<T, Acc, R, 1>(C + n, ldc, A, lda, W + n * ldw, ldw, K);
-}
-
-template <class T, bool Acc>
-void dot_gemm(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
-              std::int64_t K, std::int64_t N) {
-  constexpr int R = 4;
-  std::int64_t m = 0;
-  for (; m + R <= M; m += R) dot_cols<T, Acc, R>(C + m * ldc, ldc, A + m * lda, lda, W, ldw, K, N);
-  for (; m < M; ++m) dot_cols<T, Acc, 1>(C + m * ldc, ldc, A + m * lda, lda, W, ldw, K, N);
-}
-
-// C[M, N] = Aᵀ·W for A [K, M] and W [K, N] (row-major, leading dimensions lda, ldw), as the
-// weight gradients need it (K = B·T rows). K is cut into fixed chunks so that a chunk of W
-// stays in L1 while every row tile reads it (a chunk's sum is added to C: the bits depend
-// on the chunk size, a constant, not on the threads); the columns are split over threads.
-template <class T>
-void gemm_at_w(T* C, std::int64_t ldc, const T* A, std::int64_t lda, const T* W, std::int64_t ldw, std::int64_t M,
-               std::int64_t K, std::int64_t N) {
-  constexpr std::int64_t KC = 128, L = ei::packet_traits<T>::size;
-  const std::int64_t packets = (N + L - 1) / L;
-  parallel_for(packets, std::max<std::int64_t>(1, kPieceWork / std::max<std::int64_t>(M * K * L, 1)),
-               [&](std::int64_t p0, std::int64_t p1) {
-                 const std::int64_t c0 = p0 * L, c1 = std::min(N, p1 * L);
-                 for (std::int64_t k0 = 0; k0 < K; k0 += KC) {
-                   const std::int64_t kn = std::min(KC, K - k0);
-                   if (k0 == 0) step_gemm<T, false, true>(C + c0, ldc, A, lda, W + c0, ldw, M, kn, c1 - c0);
-                   else step_gemm<T, true, true>(C + c0, ldc, A + k0 * lda, lda, W + k0 * ldw + c0, ldw, M, kn, c1 - c0);
-                 }
-               });
-}
 
 // --- the gate math ---------------------------------------------------------------------
 // One row of the forward gate pass over units [u0, u1): a holds the pre-activations
@@ -247,22 +83,22 @@ inline void gate_row(T* a, const T* bias, const T* cp, T* c, T* tc, T* h, T* h_n
   using P = typename K::P;
   for (std::int64_t j = u0; j < u1; j += K::L) {
     const std::int64_t m = std::min<std::int64_t>(K::L, u1 - j);
-    const P i = K::sigmoid(ei::padd(K::load(a + j, m), K::load(bias + j, m)));
-    const P f = K::sigmoid(ei::padd(K::load(a + H + j, m), K::load(bias + H + j, m)));
-    const P g = K::tanh(ei::padd(K::load(a + 2 * H + j, m), K::load(bias + 2 * H + j, m)));
-    const P o = K::sigmoid(ei::padd(K::load(a + 3 * H + j, m), K::load(bias + 3 * H + j, m)));
+    const P i = K::sigmoid(ei::padd(simd::load_first(a + j, m), simd::load_first(bias + j, m)));
+    const P f = K::sigmoid(ei::padd(simd::load_first(a + H + j, m), simd::load_first(bias + H + j, m)));
+    const P g = K::tanh(ei::padd(simd::load_first(a + 2 * H + j, m), simd::load_first(bias + 2 * H + j, m)));
+    const P o = K::sigmoid(ei::padd(simd::load_first(a + 3 * H + j, m), simd::load_first(bias + 3 * H + j, m)));
     const P ig = ei::pmul(i, g);
-    const P cn = cp ? ei::padd(ei::pmul(f, K::load(cp + j, m)), ig) : ig;
+    const P cn = cp ? ei::padd(ei::pmul(f, simd::load_first(cp + j, m)), ig) : ig;
     const P tcn = K::tanh(cn);
     const P hn = ei::pmul(o, tcn);
-    K::store(a + j, i, m);
-    K::store(a + H + j, f, m);
-    K::store(a + 2 * H + j, g, m);
-    K::store(a + 3 * H + j, o, m);
-    K::store(c + j, cn, m);
-    K::store(tc + j, tcn, m);
-    K::store(h + j, hn, m);
-    if (h_next) K::store(h_next + j, hn, m);
+    simd::store_first(a + j, i, m);
+    simd::store_first(a + H + j, f, m);
+    simd::store_first(a + 2 * H + j, g, m);
+    simd::store_first(a + 3 * H + j, o, m);
+    simd::store_first(c + j, cn, m);
+    simd::store_first(tc + j, tcn, m);
+    simd::store_first(h + j, hn, m);
+    if (h_next) simd::store_first(h_next + j, hn, m);
   }
 }
 
@@ -278,28 +114,28 @@ inline void backward_row(const T* a, const T* tc, const T* cp, const T* dy_h, co
   const P one = ei::pset1<P>(T(1));
   for (std::int64_t j = u0; j < u1; j += K::L) {
     const std::int64_t m = std::min<std::int64_t>(K::L, u1 - j);
-    const P i = K::load(a + j, m), f = K::load(a + H + j, m), g = K::load(a + 2 * H + j, m), o = K::load(a + 3 * H + j, m);
-    const P t = K::load(tc + j, m);
-    P dh = K::load(dy_h + j, m);
-    if (!last) dh = ei::padd(K::load(dh_rec + j, m), dh);
+    const P i = simd::load_first(a + j, m), f = simd::load_first(a + H + j, m), g = simd::load_first(a + 2 * H + j, m), o = simd::load_first(a + 3 * H + j, m);
+    const P t = simd::load_first(tc + j, m);
+    P dh = simd::load_first(dy_h + j, m);
+    if (!last) dh = ei::padd(simd::load_first(dh_rec + j, m), dh);
     P dcv = ei::pmul(ei::pmul(dh, o), ei::psub(one, ei::pmul(t, t)));
-    if (!last) dcv = ei::padd(K::load(dc + j, m), dcv);
-    else if (dy_c) dcv = ei::padd(K::load(dy_c + j, m), dcv);
+    if (!last) dcv = ei::padd(simd::load_first(dc + j, m), dcv);
+    else if (dy_c) dcv = ei::padd(simd::load_first(dy_c + j, m), dcv);
     const P di = ei::pmul(ei::pmul(ei::pmul(dcv, g), i), ei::psub(one, i));
-    const P df = cp ? ei::pmul(ei::pmul(ei::pmul(dcv, K::load(cp + j, m)), f), ei::psub(one, f)) : ei::pset1<P>(T(0));
+    const P df = cp ? ei::pmul(ei::pmul(ei::pmul(dcv, simd::load_first(cp + j, m)), f), ei::psub(one, f)) : ei::pset1<P>(T(0));
     const P dg = ei::pmul(ei::pmul(dcv, i), ei::psub(one, ei::pmul(g, g)));
     const P dout = ei::pmul(ei::pmul(ei::pmul(dh, t), o), ei::psub(one, o));
-    K::store(dc + j, ei::pmul(dcv, f), m);
+    simd::store_first(dc + j, ei::pmul(dcv, f), m);
     const P grads[4] = {di, df, dg, dout};
     for (int q = 0; q < 4; ++q) {
-      K::store(da + q * H + j, grads[q], m);
-      K::store(db + q * H + j, ei::padd(K::load(db + q * H + j, m), grads[q]), m);
+      simd::store_first(da + q * H + j, grads[q], m);
+      simd::store_first(db + q * H + j, ei::padd(simd::load_first(db + q * H + j, m), grads[q]), m);
     }
   }
 }
 
 // body(r0, r1) over row ranges of [0, rows) split over the threads, for products made with
-// step_gemm (whose bits do not depend on the split); `per_row` is the work of one row.
+// tile_gemm (whose bits do not depend on the split); `per_row` is the work of one row.
 template <class F> void parallel_rows(std::int64_t rows, std::int64_t per_row, F&& body) {
   parallel_for(rows, std::max<std::int64_t>(1, kPieceWork / std::max<std::int64_t>(per_row, 1)), body);
 }
@@ -410,7 +246,7 @@ void forward_impl(const Geometry& g, const T* x, std::span<const LstmDirection> 
   for (std::int64_t d = 0; d < g.D; ++d) {
     const T* w = dirs[d].w_ih.data<T>();
     parallel_rows(BT, g.In * G4, [&](std::int64_t r0, std::int64_t r1) {
-      step_gemm<T, false>(gates + r0 * g.D * G4 + d * G4, g.D * G4, x + r0 * g.In, g.In, w, G4, r1 - r0, g.In, G4);
+      tile_gemm<T>(Into::overwrite, r1 - r0, G4, g.In, StridedA<T>{x + r0 * g.In, g.In, 1}, w, G4, gates + r0 * g.D * G4 + d * G4, g.D * G4);
     });
   }
   // b_ih + b_hh, added in the gate pass; h0 (or zeros) as the first step's h_prev.
@@ -439,10 +275,10 @@ void forward_impl(const Geometry& g, const T* x, std::span<const LstmDirection> 
       const T* w = dir.w_hh.data<T>();
       T* a = gates + g.gate_at(0, t, d);
       if (n == H) {
-        step_gemm<T, true>(a, g.gate_stride(), hp, g.state_stride(), w, G4, B, H, G4);
+        tile_gemm<T>(Into::add, B, G4, H, StridedA<T>{hp, g.state_stride(), 1}, w, G4, a, g.gate_stride());
       } else {
         for (std::int64_t q = 0; q < 4; ++q)
-          step_gemm<T, true>(a + q * H + u0, g.gate_stride(), hp, g.state_stride(), w + q * H + u0, G4, B, H, n);
+          tile_gemm<T>(Into::add, B, n, H, StridedA<T>{hp, g.state_stride(), 1}, w + q * H + u0, G4, a + q * H + u0, g.gate_stride());
       }
     }
     // The gate math, one pass over this lane's units of every row.
@@ -480,9 +316,9 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
   T *da = da_t.data<T>(), *dc_run = dc_t.data<T>(), *dh_run = dh_t.data<T>(), *db = db_t.data<T>();
   if (da_out) *da_out = da_t;
   const std::int64_t run_stride = g.D * H;
-  // Products with W_hhᵀ and W_ihᵀ: with few rows (the one-step cell), dot_gemm on W in place;
-  // with many, transposed copies W_hhᵀ [4H, H], W_ihᵀ [4H, in] made once and the faster
-  // step_gemm (the copies cost about what 64 rows of products save). Chosen by size alone,
+  // Products with W_hhᵀ and W_ihᵀ: with few rows (the one-step cell), tile_gemm_bt on W in
+  // place; with many, transposed copies W_hhᵀ [4H, H], W_ihᵀ [4H, in] made once and the
+  // faster tile_gemm (the copies cost about what 64 rows of products save). Chosen by size alone,
   // never by the thread count.
   const bool use_dot = BT < 64;
   std::vector<Tensor> w_hh_t(static_cast<std::size_t>(g.D));
@@ -503,11 +339,9 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
     // dh from the step after: da_{t_next}·W_hhᵀ for this lane's units.
     if (!last) {
       if (use_dot)
-        dot_gemm<T, false>(dh_run + d * H + u0, run_stride, da + g.gate_at(0, t_next, d), g.gate_stride(),
-                           dir.w_hh.data<T>() + u0 * G4, G4, B, G4, n);
+        tile_gemm_bt<T>(false, B, n, G4, da + g.gate_at(0, t_next, d), g.gate_stride(), dir.w_hh.data<T>() + u0 * G4, G4, dh_run + d * H + u0, run_stride);
       else
-        step_gemm<T, false>(dh_run + d * H + u0, run_stride, da + g.gate_at(0, t_next, d), g.gate_stride(),
-                            w_hh_t[d].data<T>() + u0, H, B, G4, n);
+        tile_gemm<T>(Into::overwrite, B, n, G4, StridedA<T>{da + g.gate_at(0, t_next, d), g.gate_stride(), 1}, w_hh_t[d].data<T>() + u0, H, dh_run + d * H + u0, run_stride);
     }
     for (std::int64_t b = 0; b < B; ++b) {
       const T* cp = s > 0 ? cells + g.state_at(b, t_prev, d) : (dir.c0.defined() ? dir.c0.data<T>() + b * H : nullptr);
@@ -525,11 +359,11 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
     const LstmDirection& dir = dirs[d];
     if (want[0]) {
       out.w_ih = Tensor::empty({g.In, G4}, dt);
-      gemm_at_w<T>(out.w_ih.data<T>(), G4, x, g.In, da + d * G4, g.D * G4, g.In, BT, G4);
+      tile_gemm_at<T>(g.In, G4, BT, x, g.In, da + d * G4, g.D * G4, out.w_ih.data<T>(), G4);
     }
     if (want[1]) {
       out.w_hh = Tensor::empty({H, G4}, dt);
-      gemm_at_w<T>(out.w_hh.data<T>(), G4, hprev + d * H, g.D * H, da + d * G4, g.D * G4, H, BT, G4);
+      tile_gemm_at<T>(H, G4, BT, hprev + d * H, g.D * H, da + d * G4, g.D * G4, out.w_hh.data<T>(), G4);
     }
     if (want[2] || want[3]) {
       Tensor bias_grad = db_t.narrow_rows(d * G4, (d + 1) * G4);
@@ -546,8 +380,8 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
       const std::int64_t t0 = time_of(g, dir.reverse, 0);
       out.h0 = Tensor::empty({B, H}, dt);
       const T* a0 = da + g.gate_at(0, t0, d);
-      if (use_dot) dot_gemm<T, false>(out.h0.data<T>(), H, a0, g.gate_stride(), dir.w_hh.data<T>(), G4, B, G4, H);
-      else step_gemm<T, false>(out.h0.data<T>(), H, a0, g.gate_stride(), w_hh_t[d].data<T>(), H, B, G4, H);
+      if (use_dot) tile_gemm_bt<T>(false, B, H, G4, a0, g.gate_stride(), dir.w_hh.data<T>(), G4, out.h0.data<T>(), H);
+      else tile_gemm<T>(Into::overwrite, B, H, G4, StridedA<T>{a0, g.gate_stride(), 1}, w_hh_t[d].data<T>(), H, out.h0.data<T>(), H);
     }
     if (want[5]) {
       out.c0 = Tensor::empty({B, H}, dt);
@@ -560,8 +394,8 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
     parallel_rows(BT, g.D * G4 * g.In, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t d = 0; d < g.D; ++d) {
         const T* a = da + r0 * g.D * G4 + d * G4;
-        if (d == 0) dot_gemm<T, false>(dx + r0 * g.In, g.In, a, g.D * G4, dirs[d].w_ih.data<T>(), G4, r1 - r0, G4, g.In);
-        else dot_gemm<T, true>(dx + r0 * g.In, g.In, a, g.D * G4, dirs[d].w_ih.data<T>(), G4, r1 - r0, G4, g.In);
+        if (d == 0) tile_gemm_bt<T>(false, r1 - r0, g.In, G4, a, g.D * G4, dirs[d].w_ih.data<T>(), G4, dx + r0 * g.In, g.In);
+        else tile_gemm_bt<T>(true, r1 - r0, g.In, G4, a, g.D * G4, dirs[d].w_ih.data<T>(), G4, dx + r0 * g.In, g.In);
       }
     });
   } else if (dx) {
@@ -574,8 +408,8 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
     parallel_rows(BT, g.D * G4 * g.In, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t d = 0; d < g.D; ++d) {
         const T* a = da + r0 * g.D * G4 + d * G4;
-        if (d == 0) step_gemm<T, false>(dx + r0 * g.In, g.In, a, g.D * G4, w_ih_t[d].data<T>(), g.In, r1 - r0, G4, g.In);
-        else step_gemm<T, true>(dx + r0 * g.In, g.In, a, g.D * G4, w_ih_t[d].data<T>(), g.In, r1 - r0, G4, g.In);
+        if (d == 0) tile_gemm<T>(Into::overwrite, r1 - r0, g.In, G4, StridedA<T>{a, g.D * G4, 1}, w_ih_t[d].data<T>(), g.In, dx + r0 * g.In, g.In);
+        else tile_gemm<T>(Into::add, r1 - r0, g.In, G4, StridedA<T>{a, g.D * G4, 1}, w_ih_t[d].data<T>(), g.In, dx + r0 * g.In, g.In);
       }
     });
   }

@@ -7,6 +7,7 @@
 #include "tensor/eigen_map.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/parallel.h"
+#include "tensor/tile_gemm.h"
 
 namespace mograd {
 namespace {
@@ -76,107 +77,11 @@ template <class Body> void run_tasks(std::int64_t n, std::int64_t work, Body bod
   parallel_for(n, work < kMinParallelWork ? n + 1 : 1, body);
 }
 
-// ---- An unpacked GEMM kernel --------------------------------------------------------------
+// ---- The products ---------------------------------------------------------------------------
 //
-// Eigen's GEMM copies ("packs") both operands into panels before multiplying. For a
-// convolution one operand is the window matrix, K times the size of the input it views,
-// and packing it cost about a fifth of the whole step. This kernel reads A in place, one
-// value at a time as a broadcast, and B and C as rows of packets: C += A · B with
-//   A(r, d) = a[r·row + d·depth]  (a window matrix read in place, or its transpose),
-//   B[d, :], C[r, :]              contiguous rows, ldb and ldc apart.
-// Each C value is one chain of multiply-adds over d in order, starting from C's value, so
-// the result does not depend on how rows, columns or depth are cut.
-
-template <class T> using Packet = typename Eigen::internal::packet_traits<T>::type;
-
-// The tile's loops have fixed trip counts and must be unrolled for its accumulators to live
-// in registers; -O3 does that by itself, -O2 (RelWithDebInfo) only when asked.
-#if defined(__GNUC__) && !defined(__clang__)
-#define CONV1D_UNROLL _Pragma("GCC unroll 32")
-#else
-#define CONV1D_UNROLL
-#endif
-
-// The A operand: A(r, d) = data[r·row + d·depth].
-template <class T> struct StridedA {
-  const T* data;
-  std::int64_t row, depth;
-  StridedA rows_from(std::int64_t r) const { return {data + r * row, row, depth}; }
-};
-
-// A register tile: C[0, R) × [0, NP packets) += A(0..R, 0..depth) · B.
-template <class Pk, int R, int NP, class T>
-void gemm_tile(StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c, std::int64_t ldc) {
-  using namespace Eigen::internal;
-  constexpr int P = unpacket_traits<Pk>::size;
-  Pk acc[R][NP];
-  CONV1D_UNROLL for (int r = 0; r < R; ++r)
-    CONV1D_UNROLL for (int q = 0; q < NP; ++q) acc[r][q] = ploadu<Pk>(c + r * ldc + q * P);
-  for (std::int64_t d = 0; d < depth; ++d) {
-    Pk bq[NP];
-    CONV1D_UNROLL for (int q = 0; q < NP; ++q) bq[q] = ploadu<Pk>(b + d * ldb + q * P);
-    const T* ad = a.data + d * a.depth;
-    CONV1D_UNROLL for (int r = 0; r < R; ++r) {
-      Pk ar = pset1<Pk>(ad[r * a.row]);
-      CONV1D_UNROLL for (int q = 0; q < NP; ++q) acc[r][q] = pmadd(ar, bq[q], acc[r][q]);
-    }
-  }
-  CONV1D_UNROLL for (int r = 0; r < R; ++r)
-    CONV1D_UNROLL for (int q = 0; q < NP; ++q) pstoreu(c + r * ldc + q * P, acc[r][q]);
-}
-
-// Register tiles of kTileRows rows × kTilePackets packets: 24 accumulators of AVX-512's 32
-// vector registers (8 of 16 elsewhere), leaving room for B's packets and the broadcast.
-constexpr bool kManyRegisters = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32;
-constexpr int kTilePackets = kManyRegisters ? 4 : 2;
-constexpr int kTileRows = kManyRegisters ? 6 : 4;
-// The depth is cut into blocks of this many so that the slice of B one column strip reads
-// (128 rows × 4 packets: 32 KB) stays in L1 while the tiles walk down the rows. Cutting the
-// depth does not change the result: each tile resumes the chain from C.
-constexpr std::int64_t kDepthBlock = 128;
-
-// Tiles of exactly R rows, for the m < kTileRows rows left at the bottom of a strip.
-template <class Pk, int NP, int R, class T>
-void gemm_tail_rows(std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c,
-                    std::int64_t ldc) {
-  if constexpr (R > 0) {
-    if (m == R) gemm_tile<Pk, R, NP>(a, depth, b, ldb, c, ldc);
-    else gemm_tail_rows<Pk, NP, R - 1>(m, a, depth, b, ldb, c, ldc);
-  }
-}
-
-// One column strip (NP packets wide) of C, all m rows.
-template <class Pk, int NP, class T>
-void gemm_strip(std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb, T* c, std::int64_t ldc) {
-  std::int64_t r = 0;
-  for (; r + kTileRows <= m; r += kTileRows) gemm_tile<Pk, kTileRows, NP>(a.rows_from(r), depth, b, ldb, c + r * ldc, ldc);
-  gemm_tail_rows<Pk, NP, kTileRows - 1>(m - r, a.rows_from(r), depth, b, ldb, c + r * ldc, ldc);
-}
-
-// A strip of exactly NP packets, for the np < kTilePackets whole packets left at the right.
-template <class T, int NP>
-void gemm_tail_packets(std::int64_t np, std::int64_t m, StridedA<T> a, std::int64_t depth, const T* b, std::int64_t ldb,
-                       T* c, std::int64_t ldc) {
-  if constexpr (NP > 0) {
-    if (np == NP) gemm_strip<Packet<T>, NP>(m, a, depth, b, ldb, c, ldc);
-    else gemm_tail_packets<T, NP - 1>(np, m, a, depth, b, ldb, c, ldc);
-  }
-}
-
-// C [m × n] += A [m × depth] · B [depth × n], n a whole number of packets.
-template <class T>
-void gemm_unpacked(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> a, const T* b, std::int64_t ldb, T* c,
-                   std::int64_t ldc) {
-  constexpr std::int64_t P = Eigen::internal::packet_traits<T>::size, strip = kTilePackets * P;
-  for (std::int64_t d0 = 0; d0 < depth; d0 += kDepthBlock) {
-    const std::int64_t dn = std::min(kDepthBlock, depth - d0);
-    const StridedA<T> ad{a.data + d0 * a.depth, a.row, a.depth};
-    const T* bd = b + d0 * ldb;
-    std::int64_t o = 0;
-    for (; o + strip <= n; o += strip) gemm_strip<Packet<T>, kTilePackets>(m, ad, dn, bd + o, ldb, c + o, ldc);
-    gemm_tail_packets<T, kTilePackets - 1>((n - o) / P, m, ad, dn, bd + o, ldb, c + o, ldc);
-  }
-}
+// A convolution is a product of its window matrix with the weights. The window matrix is
+// read in place (tensor/tile_gemm.h's StridedA: row t starts stride·channels after row
+// t − 1), never copied: packing it, as Eigen's GEMM would, cost about a fifth of the step.
 
 // The same product through Eigen's GEMM, for A with row or depth stride 1.
 template <class T>
@@ -190,7 +95,7 @@ void gemm_eigen(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> 
 }
 
 // C [m × n] += A [m × depth] · B [depth × n] for A a window matrix (depth stride 1) or its
-// transpose (row stride 1). The unpacked kernel takes the whole packets of columns; the
+// transpose (row stride 1). tile_gemm takes the whole packets of columns; the
 // last n mod P columns (all of them when n < P, as for a conv with few channels) go to
 // Eigen, which vectorises them along another dimension where the kernel would be scalar.
 template <class T>
@@ -198,7 +103,7 @@ void gemm_add(std::int64_t m, std::int64_t n, std::int64_t depth, StridedA<T> a,
               std::int64_t ldc) {
   constexpr std::int64_t P = Eigen::internal::packet_traits<T>::size;
   const std::int64_t whole = n / P * P;
-  if (whole > 0) gemm_unpacked(m, whole, depth, a, b, ldb, c, ldc);
+  if (whole > 0) tile_gemm<T>(Into::chain, m, whole, depth, a, b, ldb, c, ldc);
   if (whole < n) gemm_eigen(m, n - whole, depth, a, b + whole, ldb, c + whole, ldc);
 }
 

@@ -6,22 +6,26 @@
 #include <cmath>
 #include <cstring>
 
-#if defined(__AVX512BF16__)
+#if defined(__x86_64__)
 #include <immintrin.h>
 #endif
 
 #include "tensor/error.h"
+#include "tensor/simd.h"
 
 namespace mograd {
 namespace {
 
 namespace ei = Eigen::internal;
-using Packet = ei::packet_traits<float>::type;
-constexpr int kF32Lanes = ei::packet_traits<float>::size;
+using Packet = simd::Packet<float>;
+constexpr int kF32Lanes = simd::kLanes<float>;
 // bf16 panels hold 16 columns a packet whatever the build: the width of AVX512_BF16's
 // float32 accumulators.
 constexpr int kBf16Lanes = 16;
-constexpr int kMaxPackets = 16;  // 16 accumulators of the 32 vector registers
+// A panel's accumulators take half the vector registers (16 of AVX-512's 32, 8 of AVX2's
+// 16), the rest holding the broadcast and the loaded (widened) weights: more would spill.
+constexpr int kMaxF32Packets = simd::kVectorRegisters / 2;
+constexpr int kMaxBf16Packets = simd::kVectorRegisters / 2 / (kBf16Lanes / kF32Lanes);
 
 template <int P>
 void f32_panel(const float* w, const float* x, std::int64_t K, float* out) {
@@ -36,6 +40,7 @@ void f32_panel(const float* w, const float* x, std::int64_t K, float* out) {
 }
 
 #if defined(__AVX512BF16__)
+// AVX512_BF16's dot product of bf16 pairs, accumulated in float32.
 template <int P>
 void bf16_panel(const std::uint16_t* w, const std::uint32_t* x_pairs, std::int64_t Q, float* out) {
   __m512 acc[P];
@@ -49,15 +54,51 @@ void bf16_panel(const std::uint16_t* w, const std::uint32_t* x_pairs, std::int64
   for (int p = 0; p < P; ++p) _mm512_storeu_ps(out + p * kBf16Lanes, acc[p]);
 }
 #else
+// Every other build widens the weights on load: a bf16 value is the high half of a float32,
+// so a 32-bit lane holding the pair (row 2q | row 2q+1 << 16) of one column gives row 2q as
+// a float by a shift left of 16 and row 2q+1 by masking the low half off. Half the bytes
+// are read, and the products and sums are float32 FMAs, one per row in order.
+inline void widen_pairs(const std::uint16_t* pairs, Packet& even, Packet& odd) {
+#if defined(__AVX512F__)
+  const __m512i v = _mm512_loadu_si512(pairs);
+  even = _mm512_castsi512_ps(_mm512_slli_epi32(v, 16));
+  odd = _mm512_castsi512_ps(_mm512_and_si512(v, _mm512_set1_epi32(static_cast<int>(0xffff0000u))));
+#elif defined(__AVX2__)
+  const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pairs));
+  even = _mm256_castsi256_ps(_mm256_slli_epi32(v, 16));
+  odd = _mm256_castsi256_ps(_mm256_and_si256(v, _mm256_set1_epi32(static_cast<int>(0xffff0000u))));
+#elif defined(__SSE2__)
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pairs));
+  even = _mm_castsi128_ps(_mm_slli_epi32(v, 16));
+  odd = _mm_castsi128_ps(_mm_and_si128(v, _mm_set1_epi32(static_cast<int>(0xffff0000u))));
+#else
+  alignas(64) float e[kF32Lanes], o[kF32Lanes];
+  for (int l = 0; l < kF32Lanes; ++l) {
+    e[l] = from_bf16(pairs[2 * l]);
+    o[l] = from_bf16(pairs[2 * l + 1]);
+  }
+  even = ei::pload<Packet>(e);
+  odd = ei::pload<Packet>(o);
+#endif
+}
+
 template <int P>
 void bf16_panel(const std::uint16_t* w, const std::uint32_t* x_pairs, std::int64_t Q, float* out) {
-  float acc[P * kBf16Lanes] = {};
+  constexpr int F = P * kBf16Lanes / kF32Lanes;  // float packets in the panel
+  Packet acc[F];
+  for (int f = 0; f < F; ++f) acc[f] = ei::pset1<Packet>(0.f);
   for (std::int64_t q = 0; q < Q; ++q) {
-    const float x0 = from_bf16(static_cast<std::uint16_t>(x_pairs[q])), x1 = from_bf16(x_pairs[q] >> 16);
+    const Packet x0 = ei::pset1<Packet>(from_bf16(static_cast<std::uint16_t>(x_pairs[q])));
+    const Packet x1 = ei::pset1<Packet>(from_bf16(static_cast<std::uint16_t>(x_pairs[q] >> 16)));
     const std::uint16_t* row = w + q * P * 2 * kBf16Lanes;
-    for (int i = 0; i < P * kBf16Lanes; ++i) acc[i] += x0 * from_bf16(row[2 * i]) + x1 * from_bf16(row[2 * i + 1]);
+    for (int f = 0; f < F; ++f) {
+      Packet even, odd;
+      widen_pairs(row + f * 2 * kF32Lanes, even, odd);
+      acc[f] = ei::pmadd(x0, even, acc[f]);
+      acc[f] = ei::pmadd(x1, odd, acc[f]);
+    }
   }
-  std::copy_n(acc, P * kBf16Lanes, out);
+  for (int f = 0; f < F; ++f) ei::pstoreu(out + f * kF32Lanes, acc[f]);
 }
 #endif
 
@@ -88,6 +129,14 @@ std::int64_t lanes_of(WeightFormat f) { return f == WeightFormat::f32 ? kF32Lane
 
 const char* weight_format_name(WeightFormat f) { return f == WeightFormat::f32 ? "f32" : "bf16"; }
 
+const char* bf16_kernel_path() {
+#if defined(__AVX512BF16__)
+  return "AVX512_BF16 dot products";
+#else
+  return "widened to float32 on load";
+#endif
+}
+
 std::uint16_t to_bf16(float v) {
   const std::uint32_t u = std::bit_cast<std::uint32_t>(v);
   if (std::isnan(v)) return static_cast<std::uint16_t>((u >> 16) | 0x40);  // stays a (quiet) NaN
@@ -105,8 +154,9 @@ PackedMatrix::PackedMatrix(const Tensor& w, WeightFormat format) : format_(forma
   const std::int64_t L = lanes_of(format);
   const std::int64_t Kp = format == WeightFormat::bf16 ? (K_ + 1) / 2 * 2 : K_;  // bf16 rows go in pairs
   std::int64_t total = 0;
+  const std::int64_t max_packets = format == WeightFormat::f32 ? kMaxF32Packets : kMaxBf16Packets;
   for (std::int64_t left = (N_ + L - 1) / L, col0 = 0; left > 0;) {
-    std::int64_t packets = kMaxPackets;
+    std::int64_t packets = max_packets;
     while (packets > left) packets /= 2;
     panels_.push_back({col0, packets, total});
     total += Kp * packets * L;

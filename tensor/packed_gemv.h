@@ -4,7 +4,8 @@
 // weight once and does 2 FLOPs with it, so its time is the time to stream W from cache:
 // the layout is chosen for that stream, not for reuse.
 //
-// Layout: the columns are cut into panels of up to 16 SIMD packets, and each panel is
+// Layout: the columns are cut into panels of up to 16 SIMD packets (8 with AVX2's 16
+// registers: the panel's accumulators take half the register file), and each panel is
 // stored on its own, row after row, so a product walks one contiguous block per panel
 // (W row-major would read 1 KB, skip the rest of the row, and so on). Each output is one
 // FMA chain over k = 0..K−1 in order whatever the panel, so the bits do not depend on N.
@@ -15,8 +16,10 @@
 //         interleaved in pairs (k = 2q, 2q+1 side by side per column) for AVX512_BF16's
 //         dot-product instruction, which multiplies bf16 pairs and accumulates in float32;
 //         x is rounded to bf16 the same way, products and sums stay float32. Without that
-//         instruction (a build for another CPU) a scalar loop computes the same products
-//         (its rounding of each pair's sum may differ in the last bit).
+//         instruction (AVX-512F, AVX2, SSE2 builds) the pairs are widened to float32 on
+//         load (a shift and a mask: bf16 is the high half of a float32) and multiplied with
+//         FMAs, still reading half the bytes; its sums may differ from the dot-product
+//         instruction's in the last bit.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -27,6 +30,8 @@ namespace mograd {
 
 enum class WeightFormat { f32, bf16 };
 const char* weight_format_name(WeightFormat f);  // "f32", "bf16"
+// How this build multiplies bf16 weights: "AVX512_BF16 dot products" or "widened on load".
+const char* bf16_kernel_path();
 
 // float32 → bfloat16 bits, rounded to nearest even (NaN stays NaN); and back, exactly.
 std::uint16_t to_bf16(float v);

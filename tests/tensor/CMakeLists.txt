@@ -13,7 +13,8 @@ add_executable(test_tensor
   test_shape_ops.cpp
   test_storage_pool.cpp
   test_toolchain.cpp
-  test_tensor.cpp)
+  test_tensor.cpp
+  test_tile_gemm.cpp)
 target_link_libraries(test_tensor PRIVATE mograd_tensor GTest::gtest_main)
 gtest_discover_tests(test_tensor)
 

@@ -71,7 +71,12 @@ TEST(PackedGemv, Bf16MatchesTheReferenceOnRoundedOperandsAndHalvesTheBytes) {
     const Problem p = random_problem(K, N, static_cast<std::uint64_t>(K * 7 + N));
     const PackedMatrix m(p.w, WeightFormat::bf16);
     const PackedMatrix f(p.w, WeightFormat::f32);
-    EXPECT_LE(m.bytes(), f.bytes() / 2 + (N + 15) / 16 * 16 * 2);  // at most one padding row more
+    // bf16 streams 2 bytes a weight where float32 streams 4, padded to whole pairs of rows
+    // and 16-column packets (float32 pads to its own, ISA-dependent, packet width).
+    EXPECT_EQ(m.bytes(), (K + 1) / 2 * 2 * ((N + 15) / 16 * 16) * 2) << K << "x" << N;
+    if (K * N >= 100000) {
+      EXPECT_LT(static_cast<double>(m.bytes()) / static_cast<double>(f.bytes()), 0.51) << K << "x" << N;
+    }
     std::vector<float> y(static_cast<std::size_t>(N));
     m.multiply(p.x.data(), y.data());
     const auto [want, scale] = reference(p, bf16_rounded);

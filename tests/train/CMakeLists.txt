@@ -1,7 +1,9 @@
 file(GLOB train_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(test_train ${train_tests})
 target_link_libraries(test_train PRIVATE mograd_train GTest::gtest_main)
-gtest_discover_tests(test_train)
+# The h5py halves run once each, under the h5py_interop.* fixtures below (they need the
+# other half's file); the by-hand Table 4.2 run needs the thesis corpus (see its comment).
+gtest_discover_tests(test_train TEST_FILTER "-H5pyInterop.*:Nonrecurrent.DISABLED_*")
 # Committed test data (PyTorch references, CSV fixtures) is read from the source tree.
 target_compile_definitions(test_train PRIVATE MOGRAD_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 

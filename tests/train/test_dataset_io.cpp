@@ -299,16 +299,17 @@ TEST_F(DatasetIo, DuplicateOrNoChannels) {
   EXPECT_HAS(read_error(path("b.h5"), "/channels"), "expected strings");
 }
 
-// Interop halves, run by ctest with the file named in the environment (skipped otherwise).
+// Interop halves, registered only by ctest's h5py_interop.* fixtures, which name the file in
+// the environment.
 TEST(H5pyInterop, ReadsPythonFile) {
   const char* in = std::getenv("MOGRAD_H5PY_IN");
-  if (!in) GTEST_SKIP() << "MOGRAD_H5PY_IN not set (run through ctest -R h5py)";
+  ASSERT_NE(in, nullptr) << "MOGRAD_H5PY_IN names the file h5py wrote (run through ctest -R h5py)";
   expect_interop(read_dataset(in));
 }
 
 TEST(H5pyInterop, WritesFileForPython) {
   const char* out = std::getenv("MOGRAD_H5PY_OUT");
-  if (!out) GTEST_SKIP() << "MOGRAD_H5PY_OUT not set (run through ctest -R h5py)";
+  ASSERT_NE(out, nullptr) << "MOGRAD_H5PY_OUT names the file for h5py to check (run through ctest -R h5py)";
   write_dataset(out, interop_dataset());
 }
 

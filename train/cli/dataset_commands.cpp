@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "tensor/cpu_features.h"
 #include "tensor/error.h"
 #include "train/cli/json.h"
 #include "train/cli/output_path.h"
@@ -32,14 +33,32 @@ double duration_of(const Sequence& s) {
 }  // namespace
 
 void add_info_command(CLI::App& app, InfoArgs& args) {
-  CLI::App* cmd = app.add_subcommand("info", "What a dataset holds: channels, rig, sequences, frames, splits, subjects");
-  cmd->add_option("file", args.path, "A mograd dataset (.h5)")->required();
+  CLI::App* cmd = app.add_subcommand("info", "What a dataset holds (channels, rig, sequences, frames, splits, subjects), "
+                                             "or with --cpu what this machine and build run");
+  cmd->add_option("file", args.path, "A mograd dataset (.h5)");
+  cmd->add_flag("--cpu", args.cpu, "The CPU, the instruction sets this build uses, and each hot product's kernel path");
   cmd->add_flag("--json", args.json, "One JSON object per sequence, then one for the whole file");
   cmd->add_flag("--stats", args.stats,
                 "Corpus statistics: noisy-vs-clean MSE and what the smoothing baselines leave of it, blinks, channel ranges");
 }
 
 namespace {
+
+void print_cpu(const CpuReport& r, bool json) {
+  if (json) {
+    JsonLine l;
+    l.field("cpu", r.model).field("arch", r.arch);
+    for (const CpuFeature& f : r.features) l.field(f.name, f.present ? (f.compiled ? "used" : "present") : "absent");
+    for (const auto& [product, path] : r.kernels) l.field(product, path);
+    fmt::print("{}\n", l.str());
+    return;
+  }
+  fmt::print("cpu     {}\nbuild   -march={}\n", r.model, r.arch);
+  for (const CpuFeature& f : r.features)
+    fmt::print("  {:<11} {}\n", f.name, f.present ? (f.compiled ? "used by this build" : "present, not used by this build") : "absent");
+  fmt::print("kernels\n");
+  for (const auto& [product, path] : r.kernels) fmt::print("  {:<27} {}\n", product, path);
+}
 
 void print_stats(const CorpusStats& st, bool json) {
   if (json) {
@@ -102,6 +121,11 @@ void add_export_command(CLI::App& app, ExportArgs& args) {
 }
 
 int run_info(const InfoArgs& args) {
+  if (args.cpu) {
+    print_cpu(cpu_report(), args.json);
+    if (args.path.empty()) return 0;
+  }
+  if (args.path.empty()) fail("[info] expected a dataset file (or --cpu)");
   Dataset ds = read_dataset(args.path);
   std::int64_t frames = 0;
   double seconds = 0.0;

@@ -9,6 +9,7 @@ struct InfoArgs {
   std::string path;
   bool json = false;
   bool stats = false;
+  bool cpu = false;
 };
 
 struct ImportArgs {
