@@ -10,8 +10,9 @@ add_executable(mograd_bench
   bench_graph.cpp
   bench_lstm.cpp
   bench_stream.cpp
-  bench_packed_gemv.cpp)
-target_link_libraries(mograd_bench PRIVATE mograd_train benchmark::benchmark)
+  bench_packed_gemv.cpp
+  bench_blas.cpp)
+target_link_libraries(mograd_bench PRIVATE mograd_train benchmark::benchmark ${CMAKE_DL_LIBS})
 
 # `mograd edit` on a 202-frame take, the thesis's interactive case (< 15 ms): a benchmark of
 # its own, with no reference twin for the ratio table above.

@@ -27,6 +27,7 @@ void register_graph();
 void register_lstm();
 void register_stream();
 void register_packed_gemv();
+void register_blas();
 
 // One implementation of a benchmark case: its variant name and the benchmark function.
 struct Variant {

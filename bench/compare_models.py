@@ -151,6 +151,7 @@ def table(runs, figures):
              f"{'workload':<38} {'thr':>3} {'mograd':>11} {'PyTorch':>15} {'ratio':>6} {'mograd time':>12} "
              f"{'target':>9} {'':>4} {'GFLOP/s':>8} {'% peak':>6}"]
     passed = True
+    marks = []  # (label, threads, measured / target, what was measured): the figure's bars
     for f in figures:
         pytorch = {t: median_of(runs[(f.name, f.label, t)]["pytorch"], "frames_per_s") for t in THREADS}
         for t in THREADS:
@@ -167,6 +168,9 @@ def table(runs, figures):
             if target:
                 verdict = "PASS" if ok else "MISS"
                 passed &= ok
+                score = ratio / f.ratio[t] if t in f.ratio else f.latency / seconds
+                marks.append((f.label, t, score, f"{ratio:.2f}× (target {target})" if t in f.ratio
+                              else f"{seconds * 1e6:.1f} µs (target {target})"))
             gflops = slot["mograd"][0]["flops"] / seconds * 1e-9
             share = f"{100 * gflops / best_gemm[t]:5.0f}%" if f.training else ""
             took = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
@@ -188,7 +192,44 @@ def table(runs, figures):
         pools = {json.dumps(r.get("pools", {}), sort_keys=True) for k, slot in runs.items() if k[2] == t
                  for r in slot["pytorch"]}
         lines.append(f"PyTorch's thread pools at {t} thread{'s' if t > 1 else ''}: {', '.join(sorted(pools))}")
-    return lines, passed
+    return lines, passed, marks
+
+
+def ratio_svg(marks, title):
+    """A standalone SVG: one bar per workload and thread count, its length the measured value
+    over its target (a throughput ratio over the ratio asked for, or the latency asked for over
+    the one measured), so that every target sits on one line at 1 and a bar past it passed."""
+    row, left, width = 22, 330, 420
+    top = 40
+    height = top + row * len(marks) + 40
+    top_value = max([1.5] + [m[2] for m in marks])
+    x = lambda v: left + width * min(v, top_value) / top_value
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{left + width + 240}" height="{height}" '
+           'font-family="sans-serif" font-size="12">',
+           f'<text x="10" y="20" font-size="14">{escape(title)}</text>']
+    for i, (label, threads, score, text) in enumerate(marks):
+        y = top + i * row
+        colour = "#2a7f3f" if score >= 1 else "#c0392b"
+        out.append(f'<text x="{left - 8}" y="{y + 14}" text-anchor="end">{escape(label)}, {threads} thr</text>')
+        out.append(f'<rect x="{left}" y="{y + 3}" width="{x(score) - left:.1f}" height="{row - 8}" fill="{colour}"/>')
+        out.append(f'<text x="{x(score) + 6:.1f}" y="{y + 14}">{escape(text)}</text>')
+    out.append(f'<line x1="{x(1):.1f}" y1="{top - 6}" x2="{x(1):.1f}" y2="{top + row * len(marks)}" stroke="black" '
+               'stroke-dasharray="4 3"/>')
+    out.append(f'<text x="{x(1):.1f}" y="{top + row * len(marks) + 16}" text-anchor="middle">target</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+def escape(text):
+    return str(text).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def build_of(binary):
+    """What `mograd info --cpu` says the binary was built for: "-march=x86-64-v3"."""
+    for line in sh(binary, "info", "--cpu").splitlines():
+        if line.startswith("build"):
+            return line.split(None, 1)[1]
+    return "?"
 
 
 def sh(*cmd):
@@ -228,7 +269,7 @@ def main():
     started, load_before = datetime.datetime.now(datetime.timezone.utc), load()
     runs = measure(args.mograd, figures, rounds, share)
     check_parity(runs)
-    lines, passed = table(runs, figures)
+    lines, passed, marks = table(runs, figures)
     load_after = load()
     print("\n".join(lines))
     print(f"\nload average (1, 5, 15 min) before: {load_before}; after: {load_after}")
@@ -241,8 +282,13 @@ def main():
     section = [f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}` (commit {commit})\n",
                f"Machine: {machine()}. {rounds} interleaved round{'s' if rounds > 1 else ''}, {minutes:.1f} minutes. "
                f"Load average (1, 5, 15 min) before: {load_before}; after: {load_after} "
-               "(a load above ~0.3 means other jobs shared the 2 cores: the 2-thread figures suffer most).\n",
+               "(a load above ~0.3 means other jobs shared the 2 cores: the 2-thread figures suffer most). "
+               f"mograd built with {build_of(args.mograd)}.\n",
                "```", *lines, "```"]
+    svg_name = f"ratios-{started:%Y%m%d-%H%M}.svg"
+    with open(os.path.join(HERE, svg_name), "w") as out:
+        out.write(ratio_svg(marks, f"mograd / PyTorch against the targets, {build_of(args.mograd)}, {started:%Y-%m-%d %H:%M} UTC"))
+    section.append(f"\n![each target's measured value over the target]({svg_name})\n")
     with open(os.path.join(HERE, "RESULTS.md"), "a") as out:
         out.write("\n".join(section) + "\n")
     print(f"\nappended to {os.path.join(HERE, 'RESULTS.md')}; every target held: {passed}")

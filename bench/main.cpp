@@ -5,6 +5,7 @@
 //   family   one per benchmark file: gemm, elementwise, conv1d, autograd, lstm
 //   variant  mograd | graph                     what mograd ships
 //            raw_eigen | reference | no_graph   what it is measured against
+//            eigen against openblas-* | blis-*  (blas: the GEMM inside matmul's blocks)
 //   case     the problem size: gemm MxKxN ([M,K]·[K,N]), elementwise <op>_16M,
 //            conv1d b<B>_t<T>_c<Cin>to<Cout>_k<K>, autograd chain<N>x4,
 //            lstm b<B>_t<T>_c<in>_h<H>
@@ -60,9 +61,12 @@ constexpr Family kFamilies[] = {
     {"conv1d", "GFLOP", "GFLOP/s", false},
     {"autograd", "ops", "ns/op", true},
     {"lstm", "frames", "frames/s", false},
+    {"blas", "GFLOP", "GFLOP/s", false},
 };
 constexpr std::pair<const char*, const char*> kTwins[] = {
-    {"mograd", "raw_eigen"}, {"mograd", "reference"}, {"graph", "no_graph"}};
+    {"mograd", "raw_eigen"}, {"mograd", "reference"}, {"graph", "no_graph"},
+    {"eigen", "openblas-serial"}, {"eigen", "openblas-pthread"}, {"eigen", "openblas-openmp"},
+    {"eigen", "blis-openmp"}, {"eigen", "blis-pthread"}, {"eigen", "blis-serial"}};
 
 // One benchmark configuration: its name split per the scheme, and its headline counter:
 // per repetition, and the library's median aggregate when repetitions were asked for (with
@@ -231,6 +235,7 @@ int main(int argc, char** argv) {
   bench::register_lstm();
   bench::register_stream();
   bench::register_packed_gemv();
+  bench::register_blas();
 
   // Make the process multi-threaded before anything is timed. The first time a process
   // starts a second thread (here: the first 2-thread benchmark's OpenMP team), glibc and

@@ -51,16 +51,6 @@ template <class T> struct Packets {
     return ei::pload<P>(v);
   }
 };
-    std::copy_n(p, m, v);
-    return ei::pload<P>(v);
-  }
-  static void store(T* p, const P& x, std::int64_t m) {
-    if (m == L) return ei::pstoreu(p, x);
-    alignas(64) T v[L];
-    ei::pstore(v, x);
-    std::copy_n(v, m, p);
-  }
-};
 
 // --- the products ------------------------------------------------------------------------
 // Every product of the layer (the input projection of all steps, h·W_hh per step, da·W_hhᵀ

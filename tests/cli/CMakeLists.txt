@@ -12,6 +12,16 @@ set_tests_properties(cli.gradcheck_unknown_op PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.bad_thread_count COMMAND ${CMAKE_COMMAND} -E env MOGRAD_THREADS=zero $<TARGET_FILE:mograd> gradcheck add)
 set_tests_properties(cli.bad_thread_count PROPERTIES WILL_FAIL TRUE)
 
+# What this build runs: the -march it was built with (the build's own CMake setting), every
+# feature as used / present / absent, and a path per hot product; a dataset is not needed.
+add_test(NAME cli.info_cpu COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>
+   $M info --cpu | grep -q '^build   -march=${MOGRAD_ARCH}$'
+   $M info --cpu | grep -Eq '^  avx2 +(used by this build|present, not used by this build|absent)$'
+   $M info --cpu | grep -Eq '^  LSTM and conv1d products +register tile of [0-9] rows x [0-9] packets'
+   $M info --cpu | grep -Eq '^  streamed cleaner, --bf16 +(AVX512_BF16 dot products|widened to float32 on load)$'
+   $M info --cpu --json | grep -q '\"arch\": \"${MOGRAD_ARCH}\"'
+   ! $M info 2> /dev/null")
 # A Live Link Face take through import, info and export; a ragged CSV fails and writes nothing.
 set(csv_dir ${PROJECT_SOURCE_DIR}/tests/train/data/csv)
 set(cli_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_work)

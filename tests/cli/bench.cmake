@@ -27,3 +27,17 @@ add_test(NAME cli.bench_batch_on_stream COMMAND mograd bench stream --batch 4 --
 add_test(NAME cli.bench_layers_on_regressor COMMAND mograd bench regressor --layers 3 --repeats 1)
 set_tests_properties(cli.bench_unknown_workload cli.bench_batch_on_stream cli.bench_layers_on_regressor
                      PROPERTIES WILL_FAIL TRUE)
+# A sweep: one row per combination (2 hidden sizes x 2 batches), each carrying its size and
+# the GEMM peak timed in the same run, and the SVG drawn beside it; --hidden on conv1d (a
+# size the layer does not take) is a usage error.
+add_test(NAME cli.bench_sweep COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>; d=$(mktemp -d)
+   $M --threads 1 bench lstm --hidden 8,16 --batch 1,2 --frames 4 --repeats 1 --warmup 0 --json --svg $d/l.svg > $d/rows
+   test $(grep -c '\"peak_gflops_per_s\": [0-9.e+]*' $d/rows) -eq 4
+   grep -q '\"batch\": 2, .*\"hidden\": 16,' $d/rows
+   grep -q '\"batch\": 1, .*\"hidden\": 8,' $d/rows
+   grep -q '<svg' $d/l.svg && grep -q 'GEMM peak' $d/l.svg
+   $M --threads 1 bench conv1d --channels 8 --kernel 3,5 --frames 8 --batch 2 --repeats 1 --warmup 0 | grep -q '% peak'
+   ! $M bench conv1d --hidden 8 --repeats 1 2> $d/err
+   grep -q 'hidden applies to lstm' $d/err
+   rm -r $d")

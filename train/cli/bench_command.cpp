@@ -3,14 +3,134 @@
 #include <algorithm>
 #include <chrono>
 #include <fmt/format.h>
+#include <map>
 #include <vector>
 
 #include "tensor/parallel.h"
 #include "train/cli/bench_workloads.h"
 #include "train/cli/json.h"
+#include "train/cli/output_path.h"
+#include "train/eval/svg_plot.h"
 #include "train/loop/progress.h"
 
 namespace mograd {
+namespace {
+
+// One size option and the values it sweeps.
+struct Axis {
+  const char* option;  // "--hidden"
+  const char* name;    // the JSON field and table column: "hidden"
+  std::vector<std::int64_t> values;
+};
+
+std::vector<Axis> axes_of(const BenchArgs& a) {
+  return {{"--batch", "batch", a.batch},     {"--frames", "frames", a.frames},       {"--layers", "layers", a.layers},
+          {"--hidden", "hidden", a.hidden}, {"--channels", "channels", a.channels}, {"--kernel", "kernel", a.kernel}};
+}
+
+// Every combination of the axes' values (an axis with no values contributes 0: the default).
+std::vector<std::vector<std::int64_t>> combinations(const std::vector<Axis>& axes) {
+  std::vector<std::vector<std::int64_t>> out{{}};
+  for (const Axis& axis : axes) {
+    std::vector<std::vector<std::int64_t>> next;
+    const std::vector<std::int64_t> values = axis.values.empty() ? std::vector<std::int64_t>{0} : axis.values;
+    for (const auto& prefix : out)
+      for (std::int64_t v : values) {
+        next.push_back(prefix);
+        next.back().push_back(v);
+      }
+    out = std::move(next);
+  }
+  return out;
+}
+
+struct Timing {
+  Workload w;
+  double per_unit = 0, fps = 0, gflops = 0;
+};
+
+Timing time_workload(const std::string& what, const WorkloadSize& size, int repeats, int warmup) {
+  Generator gen(1);  // also the dropout generator of the models: it outlives the workload
+  Timing t{make_workload(what, size, gen)};
+  for (int i = 0; i < warmup; ++i) t.w.step();
+  std::vector<double> seconds;
+  for (int i = 0; i < repeats; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    t.w.step();
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
+  const double median = seconds[seconds.size() / 2];
+  t.per_unit = median / t.w.units_per_step;  // stream: per frame
+  t.fps = t.w.frames_per_step / median;
+  t.gflops = t.w.flops / t.per_unit * 1e-9;
+  return t;
+}
+
+std::string json_row(const std::string& what, const Timing& t, WeightFormat weights, double peak) {
+  JsonLine row;
+  row.field("name", what)
+      .field("threads", num_threads())
+      .field("batch", static_cast<long long>(t.w.batch))
+      .field("frames", static_cast<long long>(t.w.frames))
+      .field("median_s", t.per_unit)
+      .field("frames_per_s", t.fps)
+      .field("params", static_cast<long long>(t.w.params))
+      .field("flops", t.w.flops)
+      .field("gflops_per_s", t.gflops);
+  if (t.w.width > 0) row.field(what == "lstm" ? "hidden" : "channels", static_cast<long long>(t.w.width));
+  if (t.w.kernel > 0) row.field("kernel", static_cast<long long>(t.w.kernel));
+  if (peak > 0) row.field("peak_gflops_per_s", peak);
+  if (t.w.layers > 0) row.field("layers", static_cast<long long>(t.w.layers));
+  if (what == "stream") row.field("weights", weight_format_name(weights));
+  return row.str();
+}
+
+// The one-line summary of a single run (no sweep).
+std::string summary(const std::string& what, const Timing& t, WeightFormat weights, int repeats) {
+  const bool per_frame = t.w.units_per_step > 1;
+  const std::string shape = per_frame ? "one frame at batch 1" : fmt::format("batch {}, {} frames", t.w.batch, t.w.frames);
+  std::string extra = t.w.layers > 0 ? fmt::format(", {} LSTM layers", t.w.layers) : "";
+  if (t.w.width > 0) extra += fmt::format(", {} {}", what == "lstm" ? "hidden" : "channels", t.w.width);
+  if (t.w.kernel > 0) extra += fmt::format(", kernel {}", t.w.kernel);
+  if (what == "stream") extra += fmt::format(", {} weights", weight_format_name(weights));
+  return fmt::format("{}: {}{}, {} thread{}: median {:.4g} ms {} ({} frames/s, {:.1f} GFLOP/s) over {} repeats", what,
+                     shape, extra, num_threads(), num_threads() == 1 ? "" : "s", t.per_unit * 1e3,
+                     per_frame ? "per frame" : "per step", format_rate(t.fps), t.gflops, repeats);
+}
+
+// GFLOP/s against the axis swept with the most values, one series per combination of the
+// others, and the GEMM peak as a dashed line.
+void write_sweep_svg(const std::string& path, const std::string& what, const std::vector<Axis>& axes,
+                     const std::vector<std::vector<std::int64_t>>& combos, const std::vector<Timing>& rows, double peak) {
+  std::size_t x_axis = 0;
+  for (std::size_t i = 0; i < axes.size(); ++i)
+    if (axes[i].values.size() > axes[x_axis].values.size()) x_axis = i;
+  std::map<std::string, svg::Series> series;  // by the other axes' values
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    std::string label;
+    for (std::size_t i = 0; i < axes.size(); ++i)
+      if (i != x_axis && axes[i].values.size() > 1) label += fmt::format("{}{} {}", label.empty() ? "" : ", ", axes[i].name, combos[r][i]);
+    svg::Series& s = series[label];
+    s.name = label.empty() ? what : label;
+    s.x.push_back(static_cast<double>(combos[r][x_axis]));
+    s.y.push_back(rows[r].gflops);
+  }
+  svg::Figure fig;
+  fig.title = fmt::format("mograd bench {}: GFLOP/s at {} thread{}", what, num_threads(), num_threads() == 1 ? "" : "s");
+  svg::Panel& panel = fig.panels.emplace_back();
+  panel.x_label = axes[x_axis].name;
+  panel.y_label = "GFLOP/s";
+  panel.y_min = 0;
+  for (auto& [label, s] : series) panel.series.push_back(std::move(s));
+  if (peak > 0 && !panel.series.empty()) {
+    const auto [lo, hi] = std::minmax_element(panel.series.front().x.begin(), panel.series.front().x.end());
+    panel.series.push_back({"GEMM peak (1024³, same run)", {*lo, *hi}, {peak, peak}, svg::LineStyle::dashed});
+  }
+  svg::write_svg_file(path, svg::render_svg(fig));
+}
+
+}  // namespace
 
 void add_bench_command(CLI::App& app, BenchArgs& a) {
   CLI::App* cmd = app.add_subcommand("bench", "Time one training step of a model (or a layer, an inference, a GEMM)");
@@ -19,60 +139,74 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
                   "edit-infer, inpaint-infer; the GEMM peak: gemm")
       ->required()
       ->check(CLI::IsMember(workload_names()));
-  cmd->add_option("--batch", a.batch, "Batch size (default 32; regressor and autoencoder 128)")->check(CLI::PositiveNumber);
-  cmd->add_option("--frames", a.frames,
-                  "Frames per window (default 64; inpaint 200; edit-infer 202, inpaint-infer 200: the take; "
-                  "gemm: the matrices' side, 1024)")
-      ->check(CLI::Range(2, 100000));
-  cmd->add_option("--layers", a.layers, "LSTM layers of cleaner, stream, inpaint, inpaint-infer (default 2)")
-      ->check(CLI::Range(1, 64));
+  const auto sizes = [&](const char* name, std::vector<std::int64_t>& values, const char* help, CLI::Validator check) {
+    cmd->add_option(name, values, std::string(help) + "; a list (1,32) sweeps")->delimiter(',')->check(check);
+  };
+  sizes("--batch", a.batch, "Batch size (default 32; regressor and autoencoder 128)", CLI::PositiveNumber);
+  sizes("--frames", a.frames,
+        "Frames per window (default 64; inpaint 200; edit-infer 202, inpaint-infer 200: the take; gemm: the matrices' "
+        "side, 1024)",
+        CLI::Range(2, 100000));
+  sizes("--layers", a.layers, "LSTM layers of cleaner, stream, inpaint, inpaint-infer (default 2)", CLI::Range(1, 64));
+  sizes("--hidden", a.hidden, "lstm: input and hidden size (default 128)", CLI::Range(1, 8192));
+  sizes("--channels", a.channels, "conv1d: input and output channels (default 128)", CLI::Range(1, 8192));
+  sizes("--kernel", a.kernel, "conv1d: kernel size (default 3)", CLI::Range(1, 64));
   cmd->add_option("--threads", a.threads, "Worker threads (default: as `mograd --threads`, MOGRAD_THREADS, all cores)")
       ->check(CLI::Range(1, 1024));
   cmd->add_option("--repeats", a.repeats, "Timed repeats (default 20); the median is reported")->check(CLI::Range(1, 100000));
   cmd->add_option("--warmup", a.warmup, "Untimed repeats first (default 3)")->check(CLI::Range(0, 100000));
   cmd->add_flag("--bf16", a.bf16, "stream: bf16 weights (mograd clean --bf16)");
+  cmd->add_flag("--peak", a.peak, "Also time the GEMM peak (1024³ through matmul) and give each row as a share of it");
+  cmd->add_option("--svg", a.svg, "Draw GFLOP/s against the size swept most, beside the GEMM peak, into this SVG")
+      ->check(in_existing_directory());
   cmd->add_flag("--json", a.json,
-                "One JSON object: name, threads, batch, frames, median_s, frames_per_s, params, flops, gflops_per_s");
+                "One JSON object per combination: name, threads, batch, frames, median_s, frames_per_s, params, flops, "
+                "gflops_per_s, ...");
 }
 
 int run_bench(const BenchArgs& a) {
   if (a.threads > 0) set_num_threads(a.threads);
-  Generator gen(1);  // also the dropout generator of the models: it outlives the workload
   const WeightFormat weights = a.bf16 ? WeightFormat::bf16 : WeightFormat::f32;
-  Workload w = make_workload(a.what, {.batch = a.batch, .frames = a.frames, .layers = a.layers, .weights = weights}, gen);
-  for (int i = 0; i < a.warmup; ++i) w.step();
-  std::vector<double> seconds;
-  for (int i = 0; i < a.repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    w.step();
-    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  const std::vector<Axis> axes = axes_of(a);
+  const std::vector<std::vector<std::int64_t>> combos = combinations(axes);
+  if (!a.hidden.empty() && a.what != "lstm") fail("[bench] --hidden applies to lstm (conv1d takes --channels)");
+  if (!a.channels.empty() && a.what != "conv1d") fail("[bench] --channels applies to conv1d (lstm takes --hidden)");
+  const bool sweep = combos.size() > 1;
+  double peak = 0;
+  if (sweep || a.peak || !a.svg.empty()) {
+    peak = time_workload("gemm", {}, std::max(3, a.repeats / 4), 1).gflops;
+    if (!a.json) fmt::print("GEMM peak, float32 1024³ through matmul, {} thread{}: {:.1f} GFLOP/s\n", num_threads(),
+                            num_threads() == 1 ? "" : "s", peak);
   }
-  std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
-  const double median = seconds[seconds.size() / 2];
-  const double per_unit = median / w.units_per_step;  // stream: per frame
-  const double fps = w.frames_per_step / median, gflops = w.flops / per_unit * 1e-9;
-  const bool per_frame = w.units_per_step > 1;
-  if (a.json) {
-    JsonLine row;
-    row.field("name", a.what)
-        .field("threads", num_threads())
-        .field("batch", static_cast<long long>(w.batch))
-        .field("frames", static_cast<long long>(w.frames))
-        .field("median_s", per_unit)
-        .field("frames_per_s", fps)
-        .field("params", static_cast<long long>(w.params))
-        .field("flops", w.flops)
-        .field("gflops_per_s", gflops);
-    if (w.layers > 0) row.field("layers", static_cast<long long>(w.layers));
-    if (a.what == "stream") row.field("weights", weight_format_name(weights));
-    fmt::print("{}\n", row.str());
-  } else {
-    const std::string shape = per_frame ? "one frame at batch 1" : fmt::format("batch {}, {} frames", w.batch, w.frames);
-    const std::string layers = (w.layers > 0 ? fmt::format(", {} LSTM layers", w.layers) : "") +
-                               (a.what == "stream" ? fmt::format(", {} weights", weight_format_name(weights)) : "");
-    fmt::print("{}: {}{}, {} thread{}: median {:.4g} ms {} ({} frames/s, {:.1f} GFLOP/s) over {} repeats\n", a.what,
-               shape, layers, num_threads(), num_threads() == 1 ? "" : "s", per_unit * 1e3,
-               per_frame ? "per frame" : "per step", format_rate(fps), gflops, a.repeats);
+  std::vector<Timing> rows;
+  if (sweep && !a.json) {
+    std::string head;
+    for (const Axis& axis : axes)
+      if (axis.values.size() > 1) head += fmt::format("{:>9}", axis.name);
+    fmt::print("{}{:>12} {:>12} {:>9} {:>7}\n", head, "median ms", "frames/s", "GFLOP/s", "% peak");
+  }
+  for (const auto& c : combos) {
+    rows.push_back(time_workload(a.what,
+                                 {.batch = c[0], .frames = c[1], .layers = c[2], .width = std::max(c[3], c[4]),
+                                  .kernel = c[5], .weights = weights},
+                                 a.repeats, a.warmup));
+    const Timing& t = rows.back();
+    if (a.json) {
+      fmt::print("{}\n", json_row(a.what, t, weights, peak));
+    } else if (sweep) {
+      std::string cells;
+      for (std::size_t i = 0; i < axes.size(); ++i)
+        if (axes[i].values.size() > 1) cells += fmt::format("{:>9}", c[i]);
+      fmt::print("{}{:>12.4g} {:>12} {:>9.1f} {:>6.0f}%\n", cells, t.per_unit * 1e3, format_rate(t.fps), t.gflops,
+                 100 * t.gflops / peak);
+    } else {
+      fmt::print("{}{}\n", summary(a.what, t, weights, a.repeats),
+                 peak > 0 ? fmt::format(" = {:.0f}% of the GEMM peak", 100 * t.gflops / peak) : "");
+    }
+  }
+  if (!a.svg.empty()) {
+    write_sweep_svg(a.svg, a.what, axes, combos, rows, peak);
+    if (!a.json) fmt::print("wrote {}\n", a.svg);
   }
   return 0;
 }

@@ -133,12 +133,13 @@ Workload inpaint_step(std::int64_t B, std::int64_t T, std::int64_t layers, Gener
           .flops = inpaint_iteration_flops(config, B)};
 }
 
-Workload layer_step(std::int64_t B, std::int64_t T, bool lstm, Generator& gen) {
+Workload layer_step(std::int64_t B, std::int64_t T, bool lstm, std::int64_t C, std::int64_t K, Generator& gen) {
   std::shared_ptr<UnaryModule> layer;
-  if (lstm) layer = std::make_shared<LSTM>(128, 128, gen);
-  else layer = std::make_shared<Conv1D>(128, 128, 3, gen, Conv1DOptions{.padding = 1});
-  Var x(uniform({B, T, 128}, gen), true);
-  const double forward = lstm ? lstm_flops(static_cast<double>(B * T), 128, 128) : conv1d_flops(B, T, 128, 128, 3);
+  if (lstm) layer = std::make_shared<LSTM>(C, C, gen);
+  else layer = std::make_shared<Conv1D>(C, C, K, gen, Conv1DOptions{.padding = (K - 1) / 2});
+  Var x(uniform({B, T, C}, gen), true);
+  const std::int64_t out_frames = T + 2 * ((K - 1) / 2) - K + 1;
+  const double forward = lstm ? lstm_flops(static_cast<double>(B * T), C, C) : conv1d_flops(B, out_frames, C, C, K);
   return {.step = [=]() mutable {
             x.zero_grad();
             for (Var& p : layer->parameters()) p.zero_grad();
@@ -245,6 +246,12 @@ Workload make_workload(const std::string& name, const WorkloadSize& size, Genera
   const std::int64_t B = resolve(size.batch, d.batch, "--batch"), T = resolve(size.frames, d.frames, "--frames"),
                      L = resolve(size.layers, d.layers, "--layers");
   if (size.weights != WeightFormat::f32 && name != "stream") fail("[bench] --bf16 applies to stream only");
+  const bool layer = name == "lstm" || name == "conv1d";
+  if (size.width > 0 && !layer) fail("[bench] --hidden and --channels apply to lstm and conv1d only");
+  if (size.kernel > 0 && name != "conv1d") fail("[bench] --kernel applies to conv1d only");
+  const std::int64_t width = layer ? (size.width > 0 ? size.width : 128) : 0;
+  const std::int64_t kernel = name == "conv1d" ? (size.kernel > 0 ? size.kernel : 3) : 0;
+  if (name == "conv1d" && T < kernel) fail("[bench] conv1d needs at least --kernel ({}) frames, got {}", kernel, T);
   if (name == "inpaint" && T < 16) fail("[bench] inpaint needs at least 16 frames (the critic halves them 4 times)");
   Workload w = name == "cleaner"         ? cleaner_step(B, T, L, gen)
                : name == "regressor"     ? unet_step(B, T, false, gen)
@@ -254,10 +261,12 @@ Workload make_workload(const std::string& name, const WorkloadSize& size, Genera
                : name == "edit-infer"    ? edit_inference(T, gen)
                : name == "inpaint-infer" ? inpaint_inference(T, L, gen)
                : name == "gemm"          ? gemm(T, gen)
-                                         : layer_step(B, T, name == "lstm", gen);
+                                         : layer_step(B, T, name == "lstm", width, kernel, gen);
   w.batch = B > 0 ? B : 1;
   w.frames = T > 0 ? T : 1;
   w.layers = L;
+  w.width = width;
+  w.kernel = kernel;
   return w;
 }
 
