@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <fmt/format.h>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -76,20 +77,26 @@ void register_blas() {
   // small-batch layer, and the 1024³ peak's block (8 of 128 rows).
   const std::vector<Block> blocks{{256, 128, 34}, {256, 128, 512}, {128, 2048, 128}, {32, 256, 512}, {128, 1024, 1024}};
   const std::vector<Blas> libraries = installed();
-  for (const Block& d : blocks)
-    for (const Blas& lib : libraries) {
-      Variant eigen{"eigen", [d](benchmark::State& s) {
-                      run(s, d, [](Operands& o) { o.c.noalias() = o.a * o.b; });
-                    }};
-      Variant blas{lib.name, [d, f = lib.sgemm](benchmark::State& s) {
-                     run(s, d, [&](Operands& o) {
-                       f(kRowMajor, kNoTrans, kNoTrans, static_cast<int>(o.a.rows()), static_cast<int>(o.b.cols()),
-                         static_cast<int>(o.a.cols()), 1.f, o.a.data(), static_cast<int>(o.a.cols()), o.b.data(),
-                         static_cast<int>(o.b.cols()), 0.f, o.c.data(), static_cast<int>(o.c.cols()));
-                     });
-                   }};
-      add_twins("blas", d.name(), blas, eigen, {1});
-    }
+  // Registered as add_twins would (bench.h), but Eigen once per block against every library.
+  auto add = [](const std::string& variant, const Block& d, std::function<void(benchmark::State&)> fn) {
+    benchmark::RegisterBenchmark(("blas/" + variant + "/" + d.name()).c_str(), fn)
+        ->ArgName("threads")
+        ->Arg(1)
+        ->UseRealTime()
+        ->Unit(benchmark::kMicrosecond);
+  };
+  for (const Block& d : blocks) {
+    if (libraries.empty()) break;
+    add("eigen", d, [d](benchmark::State& s) { run(s, d, [](Operands& o) { o.c.noalias() = o.a * o.b; }); });
+    for (const Blas& lib : libraries)
+      add(lib.name, d, [d, f = lib.sgemm](benchmark::State& s) {
+        run(s, d, [&](Operands& o) {
+          f(kRowMajor, kNoTrans, kNoTrans, static_cast<int>(o.a.rows()), static_cast<int>(o.b.cols()),
+            static_cast<int>(o.a.cols()), 1.f, o.a.data(), static_cast<int>(o.a.cols()), o.b.data(),
+            static_cast<int>(o.b.cols()), 0.f, o.c.data(), static_cast<int>(o.c.cols()));
+        });
+      });
+  }
 }
 
 }  // namespace bench
