@@ -17,11 +17,12 @@ set(MOGRAD_FUZZ_FLAGS "-fsanitize=fuzzer-no-link,address,undefined;-fno-sanitize
     CACHE STRING "Compile options of the code under test and the fuzz targets (a CMake list)")
 set(train ${PROJECT_SOURCE_DIR}/train)
 file(GLOB fuzz_train_sources CONFIGURE_DEPENDS ${train}/io/*.cpp ${train}/data/*.cpp ${train}/loop/*.cpp
-     ${train}/face/*.cpp ${train}/models/cleaner*.cpp ${train}/models/derivatives.cpp)
+     ${train}/face/*.cpp ${train}/models/cleaner*.cpp ${train}/models/derivatives.cpp
+     ${train}/live/livelink_packet.cpp ${train}/live/live_time.cpp)
 add_library(mograd_fuzz_train STATIC ${fuzz_train_sources})
 target_link_libraries(mograd_fuzz_train PUBLIC mograd_optim mograd_layers hdf5::hdf5)
 target_compile_options(mograd_fuzz_train PRIVATE ${MOGRAD_FUZZ_FLAGS})
-foreach(target fuzz_dataset fuzz_checkpoint fuzz_csv)
+foreach(target fuzz_dataset fuzz_checkpoint fuzz_csv fuzz_livelink)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE mograd_fuzz_train)
   target_compile_options(${target} PRIVATE ${MOGRAD_FUZZ_FLAGS})

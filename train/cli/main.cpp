@@ -19,6 +19,7 @@
 #include "train/cli/regressor_train_command.h"
 #include "train/cli/repro_command.h"
 #include "train/cli/synth_command.h"
+#include "train/live/live_command.h"
 #include "train/loop/stop_signal.h"
 
 int main(int argc, char** argv) {
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
   mograd::add_clean_command(app, clean);
   mograd::ReproArgs repro;
   mograd::add_repro_command(app, repro);
+  mograd::LiveArgs live;
+  mograd::add_live_command(app, live);
 
   try {
     app.parse(argc, argv);
@@ -93,6 +96,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);
     if (app.got_subcommand("repro")) return mograd::run_repro(repro);
+    if (app.got_subcommand("live")) return mograd::run_live(live);
   } catch (const mograd::Interrupted& e) {
     fmt::print(stderr, "mograd: {}\n", e.what());
     return e.exit_code();
