@@ -26,7 +26,15 @@ seq=$("$mograd" info --json demo.h5 | python3 -c '
 import json, sys
 print(next(r["sequence"] for r in map(json.loads, sys.stdin) if r.get("fps") == 60 and r.get("frames", 0) >= 240))')
 "$mograd" export --in demo.h5 --seq "$seq" --out full.csv --layout llf --noisy > /dev/null
-head -n 241 full.csv > take.csv
+# Head and eye rotations (which the export leaves 0) made to vary, to see them pass through.
+python3 - full.csv take.csv <<'PY'
+import sys
+rows = [l.rstrip("\n").split(",") for l in open(sys.argv[1])][:241]
+for r, row in enumerate(rows[1:]):
+    for c in range(len(row) - 9, len(row)):
+        row[c] = f"{0.001 * ((r * 7 + c) % 50) - 0.02:.5f}"
+open(sys.argv[2], "w").write("".join(",".join(row) + "\n" for row in rows))
+PY
 "$mograd" clean --model model.h5 --in take.csv --out clean.csv > /dev/null
 
 # Two free loopback ports: the relay's and the sink's.
@@ -85,8 +93,8 @@ grep -q "latency receive to send: p50 [0-9]* us, p99 [0-9]* us" live.out || fail
 grep -q "SIGTERM: stopped, recordings flushed" live.err || fail "no stop message"
 
 raw=$(ls rec/*_actor1_take1_raw.csv) && cleaned=$(ls rec/*_actor1_take1_clean.csv) || fail "recordings: $(ls rec)"
-"$mograd" import --csv "$raw" --out raw.h5 > /dev/null || fail "mograd import cannot read $raw"
-"$mograd" import --csv "$cleaned" --out cleaned.h5 > /dev/null || fail "mograd import cannot read $cleaned"
+"$mograd" import --csv "$raw" --out raw.h5 > /dev/null 2> import.err || fail "mograd import cannot read $raw"
+"$mograd" import --csv "$cleaned" --out cleaned.h5 > /dev/null 2>> import.err || fail "mograd import cannot read $cleaned"
 
 python3 - take.csv clean.csv sunk.jsonl "$raw" "$cleaned" <<'PY'
 import json, struct, sys
@@ -119,5 +127,6 @@ for i, (s, (tc, want), (_, captured)) in enumerate(zip(sunk, clean, take)):
     assert raw_rec[i][0] == tc and clean_rec[i][0] == tc, (raw_rec[i][0], tc)
     assert raw_rec[i][1] == captured and clean_rec[i][1] == want, i
 assert changed > 240, "the cleaner changed almost nothing: is the model applied?"
+assert any(s["values"][52] != 0 for s in sunk), "the head rotations should vary"
 print(f"live e2e: 240 frames forwarded equal mograd clean bit for bit ({changed} values cleaned); recordings match")
 PY
