@@ -15,6 +15,14 @@ inline std::shared_ptr<Cleaner> small_cleaner() {
   c.layers = 1;
   c.hidden = 16;
   auto m = std::make_shared<Cleaner>(c, gen);
+  // An untrained cleaner's correction is zero (its output layer starts at 0): give that
+  // layer weights so the cleaned frames differ from the captured ones.
+  for (auto& [name, p] : m->named_parameters()) {
+    if (name.rfind("out.", 0) != 0) continue;
+    Tensor t = p.value();  // shares the parameter's storage
+    float* v = t.data<float>();
+    for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = 0.2f * static_cast<float>(gen.uniform()) - 0.1f;
+  }
   m->eval();
   return m;
 }

@@ -85,7 +85,7 @@ TEST(LiveRelay, BadTrafficIsCountedByReasonWhileAGoodStreamFlows) {
       case 0: fx.send({good0.begin(), good0.begin() + 50}); break;  // truncated
       case 1: fx.send(wrong_version); break;
       case 2: fx.send(nan_frame); break;
-      case 3: fx.send(std::vector<std::uint8_t>(40, 6)); break;      // truncated inside a name
+      case 3: fx.send({6, 0, 0, 0, 10, 'a', 'b'}); break;          // truncated inside a name
       case 4: fx.send(good0); break;                                 // duplicate after the first
       case 5: fx.relay->handle(std::vector<std::uint8_t>(900, 6), true, steady_ns()); break;  // cut by the socket
     }

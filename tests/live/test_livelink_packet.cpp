@@ -111,7 +111,7 @@ TEST(LiveLinkPacket, RefusesEveryBadDatagramWithItsReason) {
   b = good;
   b[1] = 0x7f;  // a device id of 2 GB
   EXPECT_EQ(problem_of(b), PacketProblem::oversized);
-  b = good;
+  b.assign(good.begin(), good.begin() + 100);
   b[4] = 200;  // a longer id than the datagram holds
   EXPECT_EQ(problem_of(b), PacketProblem::truncated);
 
