@@ -139,11 +139,22 @@ TEST(LiveRelay, ForwardsCleanedFramesAndRecordsBothStreamsAsReadableCsv) {
 
 TEST(LiveRelay, ARestartedSenderStartsANewRecording) {
   Fixture fx("restart");
-  for (int f = 0; f < 100; ++f) fx.send(bytes_of(live_test::frame(f)));
-  for (int f = 0; f < 10; ++f) fx.send(bytes_of(live_test::frame(f)));
+  const std::int64_t t0 = steady_ns();
+  // 100 frames (1.67 s as received), then the sender starts again at frame 0.
+  for (int f = 0; f < 110; ++f) fx.relay->handle(bytes_of(live_test::frame(f % 100)), false, t0 + f * 16'666'667);
   fx.relay->flush_recordings();
   EXPECT_EQ(fx.recordings("_raw.csv").size(), 2u);
   EXPECT_EQ(fx.relay->counters()[LiveEvent::new_take], 2);
+}
+
+TEST(LiveRelay, TimeJumpingBackAndForthStopsTheRecordingNotTheFrames) {
+  Fixture fx("jumps");
+  for (int f = 0; f < 50; ++f) fx.send(bytes_of(live_test::frame(f % 2 == 0 ? 1000 + f : f)));
+  fx.relay->flush_recordings();
+  EXPECT_EQ(fx.recordings("_raw.csv").size(), 1u);  // not one file per jump
+  EXPECT_EQ(fx.relay->counters()[LiveEvent::new_take], 26);  // every step back; the steps forward are gaps
+  EXPECT_EQ(fx.relay->counters()[LiveEvent::after_gap], 24);
+  EXPECT_EQ(fx.relay->counters().frames_out, 50);
 }
 
 TEST(LiveRelay, AFullSubjectTableDropsNewcomersNotTheSubjectsItHas) {

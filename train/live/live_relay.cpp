@@ -56,7 +56,8 @@ std::int64_t steady_ns() {
 struct LiveRelay::Slot {
   LiveSubject subject;
   std::unique_ptr<TakeRecorder> raw, clean;
-  std::int64_t recorded_take = 0;
+  std::int64_t recorded_take = 0, take_started_ns = 0;
+  bool recording_stopped = false;
 };
 
 LiveRelay::LiveRelay(Cleaner* model, LiveRelayOptions options, std::FILE* log)
@@ -113,14 +114,19 @@ LiveRelay::Slot* LiveRelay::find_or_add_subject(const LiveLinkPacket& p, std::in
   return subjects_.back().get();
 }
 
-void LiveRelay::record(Slot& s, const LiveFrameTime& t) {
-  if (options_.record_dir.empty()) return;
+void LiveRelay::record(Slot& s, const LiveFrameTime& t, std::int64_t now_ns) {
+  if (options_.record_dir.empty() || s.recording_stopped) return;
   try {
-    // A new take (time went back) starts new files: a CSV's times must increase.
+    // A new take (time went back) starts new files: a CSV's times must increase. A sender
+    // whose time jumps back again within a second would make a file pair per packet.
     if (s.recorded_take != s.subject.takes()) {
       s.raw.reset();
       s.clean.reset();
+      if (s.recorded_take > 0 && now_ns - s.take_started_ns < kSecond)
+        fail("[live] {}: its frame times jump back more than once a second (a new take each time)",
+             s.subject.subject());
       s.recorded_take = s.subject.takes();
+      s.take_started_ns = now_ns;
       const std::string stem = fmt::format("{}/{}_{}_take{}", options_.record_dir, session_,
                                            file_safe(s.subject.subject()), s.recorded_take);
       s.raw = std::make_unique<TakeRecorder>(stem + "_raw.csv");
@@ -134,6 +140,7 @@ void LiveRelay::record(Slot& s, const LiveFrameTime& t) {
     say(fmt::format("live: recording stopped for {}: {}", s.subject.subject(), e.what()));
     s.raw.reset();
     s.clean.reset();
+    s.recording_stopped = true;
   }
 }
 
@@ -166,7 +173,7 @@ void LiveRelay::handle(std::span<const std::uint8_t> datagram, bool cut, std::in
   const std::int64_t sent_ns = steady_ns();
   latency_.add(sent_ns - received_ns);
   window_latency_.add(sent_ns - received_ns);
-  record(*s, t);
+  record(*s, t, received_ns);
 }
 
 void LiveRelay::status_line(std::int64_t now_ns) {
@@ -213,6 +220,7 @@ void LiveRelay::tick(std::int64_t now_ns) {
         say(fmt::format("live: recording stopped for {}: {}", s->subject.subject(), e.what()));
         s->raw.reset();
         s->clean.reset();
+        s->recording_stopped = true;
         break;
       }
     }

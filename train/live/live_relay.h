@@ -61,7 +61,7 @@ class LiveRelay {
   struct Slot;
   Slot* find_or_add_subject(const LiveLinkPacket& p, std::int64_t now_ns);
   void count(LiveEvent e, const char* what);
-  void record(Slot& s, const LiveFrameTime& t);
+  void record(Slot& s, const LiveFrameTime& t, std::int64_t now_ns);
   void say(const std::string& line);
   void status_line(std::int64_t now_ns);
 
