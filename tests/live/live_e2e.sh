@@ -8,7 +8,9 @@
 #     subject, device id and frame times sent;
 #   - the raw recording holds the take's values and timecodes, the cleaned one holds
 #     `mograd clean`'s, and `mograd import` reads both;
-#   - SIGTERM ends the session with exit 0 and a summary of what went through.
+#   - SIGTERM ends the session with exit 0 and a summary of what went through;
+#   - `kill -9` in the middle of a take leaves recordings of whole rows that import reads,
+#     short of what was sent by at most about a second (rows are written once a second).
 # Usage: live_e2e.sh MOGRAD WORK_DIR
 set -euo pipefail
 mograd=$1 work=$2
@@ -129,4 +131,25 @@ for i, (s, (tc, want), (_, captured)) in enumerate(zip(sunk, clean, take)):
 assert changed > 240, "the cleaner changed almost nothing: is the model applied?"
 assert any(s["values"][52] != 0 for s in sunk), "the head rotations should vary"
 print(f"live e2e: 240 frames forwarded equal mograd clean bit for bit ({changed} values cleaned); recordings match")
+PY
+
+# kill -9 in the middle of a take: the recording holds whole rows, at most ~1 s behind.
+mkdir rec9
+"$mograd" live --listen "127.0.0.1:$relay_port" --record rec9 --status-every 0 > /dev/null 2> live9.err & live_pid=$!
+pids+=($live_pid)
+for _ in $(seq 100); do grep -q "listening on" live9.err 2>/dev/null && break; sleep 0.1; done
+"$mograd" live --replay take.csv --to "127.0.0.1:$relay_port" > /dev/null & replay_pid=$!
+sleep 2.5
+kill -KILL "$live_pid"
+wait "$replay_pid"
+raw9=$(ls rec9/*_take_take1_raw.csv) || fail "no recording after kill -9: $(ls rec9)"
+"$mograd" import --csv "$raw9" --out raw9.h5 > /dev/null 2>> import.err || fail "after kill -9, import cannot read $raw9"
+python3 - "$raw9" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().split("\n")
+assert lines[-1] == "", "the file ends inside a row"
+rows = len(lines) - 2
+# 2.5 s of a 60 fps take were sent: 150 frames, of which at most the last second's are lost.
+assert 60 <= rows <= 150, rows
+print(f"live e2e: kill -9 after 2.5 s left {rows} whole rows")
 PY

@@ -2,6 +2,7 @@
 // through the relay (decode, subject lookup, clean, encode, send on 127.0.0.1, record both
 // streams, the latency histograms) after the first frames of a take allocates nothing.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cstdlib>

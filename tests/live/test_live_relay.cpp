@@ -5,6 +5,8 @@
 // a full subject table drops newcomers; the latency histogram's percentiles.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <thread>
 
