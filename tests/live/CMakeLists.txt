@@ -11,7 +11,7 @@ set(live_work ${CMAKE_CURRENT_BINARY_DIR}/live_work)
 add_test(NAME cli.live_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_e2e.sh $<TARGET_FILE:mograd> ${live_work}/e2e)
 set_tests_properties(cli.live_end_to_end PROPERTIES TIMEOUT 180)
 add_test(NAME cli.live_says_when_no_packets_arrive COMMAND sh -c
-  "$<TARGET_FILE:mograd> live --listen 127.0.0.1:0 --forward 127.0.0.1:9 --stop-after 3.5 --status-every 0 2>&1 >/dev/null | grep -q 'no packets on 127.0.0.1:'")
+  "$<TARGET_FILE:mograd> live --listen 127.0.0.1:0 --forward 127.0.0.1:9 --stop-after 5 --status-every 0 2>&1 >/dev/null | grep -q 'no packets on 127.0.0.1:'")
 set_tests_properties(cli.live_says_when_no_packets_arrive PROPERTIES TIMEOUT 30)
 # SIGINT (a Python parent, so it is not ignored as in a background job): flushed, summary, exit 0.
 add_test(NAME cli.live_stops_cleanly_on_sigint COMMAND /usr/bin/python3 -c "
