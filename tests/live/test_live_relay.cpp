@@ -159,6 +159,19 @@ TEST(LiveRelay, TimeJumpingBackAndForthStopsTheRecordingNotTheFrames) {
   EXPECT_EQ(fx.relay->counters().frames_out, 50);
 }
 
+TEST(LiveRelay, TwoDevicesWithOneSubjectNameRecordApart) {
+  Fixture fx("names");
+  for (int f = 0; f < 5; ++f)
+    for (const char* d : {"phone-a", "phone-b"}) fx.send(bytes_of(live_test::frame(f, "face", d)));
+  fx.relay->flush_recordings();
+  const auto raw = fx.recordings("_raw.csv");
+  ASSERT_EQ(raw.size(), 2u);
+  // The first device's files were made before the name was shared.
+  EXPECT_NE(raw[0].string().find("_face_phone-b_take1_raw"), std::string::npos) << raw[0];
+  EXPECT_NE(raw[1].string().find("_face_take1_raw"), std::string::npos) << raw[1];
+  EXPECT_EQ(fx.relay->counters().frames_out, 10);
+}
+
 TEST(LiveRelay, AFullSubjectTableDropsNewcomersNotTheSubjectsItHas) {
   Fixture fx("full", 2);
   for (int f = 0; f < 5; ++f)

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -24,7 +25,8 @@ std::string file_safe(const std::string& name) {
   std::string out;
   for (char c : name.substr(0, 64))
     out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
-  return out.empty() || out[0] == '.' ? "subject" + out : out;
+  if (out.empty() || out[0] == '.') out.insert(0, "subject");
+  return out;
 }
 
 std::string session_stamp() {
@@ -127,8 +129,13 @@ void LiveRelay::record(Slot& s, const LiveFrameTime& t, std::int64_t now_ns) {
              s.subject.subject());
       s.recorded_take = s.subject.takes();
       s.take_started_ns = now_ns;
-      const std::string stem = fmt::format("{}/{}_{}_take{}", options_.record_dir, session_,
-                                           file_safe(s.subject.subject()), s.recorded_take);
+      // Two devices sending the same subject name get their device ids in their files' names.
+      const bool shared_name = std::count_if(subjects_.begin(), subjects_.end(), [&](const auto& o) {
+                                 return o->subject.subject() == s.subject.subject();
+                               }) > 1;
+      const std::string stem = fmt::format("{}/{}_{}{}{}_take{}", options_.record_dir, session_,
+                                           file_safe(s.subject.subject()), shared_name ? "_" : "",
+                                           shared_name ? file_safe(s.subject.device_id()) : "", s.recorded_take);
       s.raw = std::make_unique<TakeRecorder>(stem + "_raw.csv");
       if (model_) s.clean = std::make_unique<TakeRecorder>(stem + "_clean.csv");
       say(fmt::format("live: recording {} to {}_raw.csv{}", s.subject.subject(), stem, model_ ? " and _clean.csv" : ""));
