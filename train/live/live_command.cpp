@@ -94,8 +94,9 @@ void add_live_command(CLI::App& app, LiveArgs& a) {
       ->check(CLI::PositiveNumber);
   cmd->footer(
       "Examples:\n"
-      "  mograd live --model cleaner.h5 --listen 11111 --forward 127.0.0.1:11112 --record takes/\n"
-      "  mograd live --replay take.csv --to 127.0.0.1:11111\n"
+      "  mograd live --model cleaner.h5 --listen 11112 --forward 127.0.0.1:11111 --record takes/\n"
+      "      (the phone sends to this machine's port 11112; Unreal listens on its own 11111)\n"
+      "  mograd live --replay take.csv --to 127.0.0.1:11112\n"
       "  mograd live --selftest-latency");
 }
 
