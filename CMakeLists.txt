@@ -27,6 +27,12 @@ if(NOT CLI11_FOUND)
   target_include_directories(CLI11::CLI11 INTERFACE ${CLI11_INCLUDE_DIR})
 endif()
 
+# MPI (Debian's OpenMPI) is optional: when found, `mpirun -np N mograd train cleaner ...`
+# spreads a training over processes and machines (train/dist/, docs/distributed.md), and
+# tests/dist/ runs in the test suite; without it mograd is one process, as before.
+set(MPI_CXX_SKIP_MPICXX ON)  # the C API only, not the deprecated C++ bindings
+find_package(MPI COMPONENTS CXX)
+
 # Flags every mograd target shares.
 add_library(mograd_options INTERFACE)
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512

@@ -26,6 +26,10 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
+  cmd->add_option("--chunks", a.options.chunks,
+                  "Cut each batch into this many chunks trained side by side, over threads and MPI ranks (default 2; at "
+                  "least the rank count): the results depend on it, not on the threads or ranks")
+      ->check(CLI::Range(1, 1024));
   cmd->add_option("--window", a.options.window_seconds, "Window length in seconds (default 2; the thesis: >= 1.7)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));

@@ -1,5 +1,6 @@
 // The `mograd` program: one binary, one subcommand per job.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <fmt/format.h>
 
 #include "tensor/error.h"
@@ -19,9 +20,12 @@
 #include "train/cli/regressor_train_command.h"
 #include "train/cli/repro_command.h"
 #include "train/cli/synth_command.h"
+#include "train/dist/rank_session.h"
+#include "train/loop/ranks.h"
 #include "train/loop/stop_signal.h"
 
 int main(int argc, char** argv) {
+  mograd::RankSession ranks(argc, argv);  // joins the MPI job when mpirun started this process
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
   app.require_subcommand(1);
   int threads = 0;
@@ -76,6 +80,13 @@ int main(int argc, char** argv) {
   try {
     if (threads > 0) mograd::set_num_threads(threads);
     mograd::num_threads();  // surfaces a bad MOGRAD_THREADS as a clear error now
+    ranks.require_ranks_agree();
+    if (!train->got_subcommand("cleaner")) {
+      std::string command;  // e.g. "train regressor"
+      for (const CLI::App* c = &app; !c->get_subcommands().empty(); c = c->get_subcommands().front())
+        command += (command.empty() ? "" : " ") + c->get_subcommands().front()->get_name();
+      mograd::require_one_rank(command);
+    }
     if (app.got_subcommand("gradcheck")) return mograd::run_gradcheck(gradcheck);
     if (app.got_subcommand("info")) return mograd::run_info(info);
     if (app.got_subcommand("import")) return mograd::run_import(import_args);
@@ -97,8 +108,13 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "mograd: {}\n", e.what());
     return e.exit_code();
   } catch (const std::exception& e) {
-    fmt::print(stderr, "mograd: error: {}\n", e.what());
-    return 1;
+    if (mograd::ranks().size() == 1) {
+      fmt::print(stderr, "mograd: error: {}\n", e.what());
+      return 1;
+    }
+    fmt::print(stderr, "mograd: error (rank {} of {}): {}\n", mograd::ranks().rank(), mograd::ranks().size(), e.what());
+    std::fflush(stderr);
+    mograd::ranks().abort(1);  // the other ranks would wait for this one until their timeout
   }
   return 0;
 }

@@ -1,47 +1,151 @@
 #include "train/loop/data_parallel.h"
 
+#include <cstring>
+
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/parallel.h"
 
 namespace mograd {
+namespace {
+
+using Parameters = std::vector<std::pair<std::string, Var>>;
+
+// A chunk's gradients (undefined where the parameter took no part) and numbers.
+struct ChunkOutput {
+  std::vector<Tensor> grads;
+  DataParallel::Results results;
+};
+
+void append(std::vector<std::byte>& out, const void* p, std::size_t n) {
+  const auto* b = static_cast<const std::byte*>(p);
+  out.insert(out.end(), b, b + n);
+}
+
+// This rank's chunks as bytes, in order: per parameter a defined flag and the gradient's
+// elements, then the number of results and the results.
+std::vector<std::byte> encode(const std::vector<ChunkOutput>& chunks) {
+  std::vector<std::byte> out;
+  for (const ChunkOutput& c : chunks) {
+    for (const Tensor& g : c.grads) {
+      const unsigned char defined = g.defined();
+      append(out, &defined, 1);
+      if (g.defined()) append(out, g.raw(), g.nbytes());
+    }
+    const std::uint64_t n = c.results.size();
+    append(out, &n, sizeof n);
+    append(out, c.results.data(), n * sizeof(double));
+  }
+  return out;
+}
+
+// Reads what encode wrote for `count` chunks of a model with parameters `params`.
+class Decoder {
+ public:
+  Decoder(const std::vector<std::byte>& bytes, int rank) : bytes_(bytes), rank_(rank) {}
+  ChunkOutput chunk(const Parameters& params) {
+    ChunkOutput c;
+    for (const auto& [name, p] : params) {
+      unsigned char defined = 0;
+      read(&defined, 1, name);
+      Tensor g;
+      if (defined) {
+        g = Tensor::empty(p.value().shape(), p.value().dtype());
+        read(g.raw(), g.nbytes(), name);
+      }
+      c.grads.push_back(std::move(g));
+    }
+    std::uint64_t n = 0;
+    read(&n, sizeof n, "the results");
+    if (n > (bytes_.size() - at_) / sizeof(double)) fail_short("the results");
+    c.results.resize(n);
+    read(c.results.data(), n * sizeof(double), "the results");
+    return c;
+  }
+  void expect_end() const {
+    if (at_ != bytes_.size())
+      fail("[data parallel] rank {} sent {} bytes more than its chunks' gradients: do the ranks train the same model?",
+           rank_, bytes_.size() - at_);
+  }
+
+ private:
+  void read(void* to, std::size_t n, const std::string& what) {
+    if (n > bytes_.size() - at_) fail_short(what);
+    std::memcpy(to, bytes_.data() + at_, n);
+    at_ += n;
+  }
+  [[noreturn]] void fail_short(const std::string& what) const {
+    fail("[data parallel] rank {}'s gradients end before {}: do the ranks train the same model?", rank_, what);
+  }
+  const std::vector<std::byte>& bytes_;
+  int rank_;
+  std::size_t at_ = 0;
+};
+
+}  // namespace
 
 ChunkRange chunk_range(std::int64_t rows, int chunks, int c) {
   if (chunks < 1 || c < 0 || c >= chunks) fail("[data parallel] chunk {} of {} does not exist", c, chunks);
   return {rows * c / chunks, rows * (c + 1) / chunks};
 }
 
-DataParallel::DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas)
-    : model_(model), replicas_(std::move(replicas)) {
+DataParallel::DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks)
+    : model_(model), replicas_(std::move(replicas)), ranks_(ranks) {
   if (replicas_.empty()) fail("[data parallel] needs at least one replica of {}", model.describe());
   for (const auto& r : replicas_)
     if (!r) fail("[data parallel] a replica of {} is null", model.describe());
+  if (chunks() < ranks_.size())
+    fail("[data parallel] {} chunks cannot be spread over {} ranks: give at least as many chunks as ranks (--chunks "
+         "{}); the chunk count, not the rank count, decides the results",
+         chunks(), ranks_.size(), ranks_.size());
+  mine_ = chunk_range(chunks(), ranks_.size(), ranks_.rank());
 }
 
-void DataParallel::run(const std::function<void(int c)>& chunk) {
-  auto params = model_.named_parameters();
-  std::vector<std::vector<std::pair<std::string, Var>>> replica_params;
-  for (const auto& r : replicas_) {
+std::vector<DataParallel::Results> DataParallel::run(const std::function<Results(int c)>& chunk) {
+  Parameters params = model_.named_parameters();
+  for (std::int64_t c = mine_.begin; c < mine_.end; ++c) {
+    Module& r = *replicas_[static_cast<std::size_t>(c)];
     // Aliased anew every step: the model's tensors may have been replaced since the last
     // one (normalisation fitted, a checkpoint loaded into new storage).
-    r->alias_state_of(model_);
-    r->train(model_.is_training());
-    r->zero_grad();
-    replica_params.push_back(r->named_parameters());
-    for (std::size_t i = 0; i < params.size(); ++i) replica_params.back()[i].second.set_requires_grad(params[i].second.requires_grad());
+    r.alias_state_of(model_);
+    r.train(model_.is_training());
+    r.zero_grad();
+    Parameters rp = r.named_parameters();
+    for (std::size_t i = 0; i < params.size(); ++i) rp[i].second.set_requires_grad(params[i].second.requires_grad());
   }
-  parallel_for(chunks(), 1, [&](std::int64_t c0, std::int64_t c1) {
-    for (std::int64_t c = c0; c < c1; ++c) chunk(static_cast<int>(c));
+  std::vector<ChunkOutput> outputs(static_cast<std::size_t>(chunks()));
+  parallel_for(mine_.size(), 1, [&](std::int64_t c0, std::int64_t c1) {
+    for (std::int64_t c = mine_.begin + c0; c < mine_.begin + c1; ++c) outputs[c].results = chunk(static_cast<int>(c));
   });
+  for (std::int64_t c = mine_.begin; c < mine_.end; ++c) {
+    // The parameter took no part in this chunk's loss (or the chunk is empty): undefined.
+    for (const auto& [name, p] : replicas_[static_cast<std::size_t>(c)]->named_parameters())
+      outputs[c].grads.push_back(p.grad().defined() ? p.grad().value() : Tensor());
+  }
+  if (ranks_.size() > 1) {
+    const std::vector<ChunkOutput> local(outputs.begin() + mine_.begin, outputs.begin() + mine_.end);
+    const std::vector<std::byte> sent = encode(local);
+    const auto all = ranks_.all_gather(sent, "the chunks' gradients");
+    for (int r = 0; r < ranks_.size(); ++r) {
+      if (r == ranks_.rank()) continue;
+      Decoder in(all[static_cast<std::size_t>(r)], r);
+      const ChunkRange theirs = chunk_range(chunks(), ranks_.size(), r);
+      for (std::int64_t c = theirs.begin; c < theirs.end; ++c) outputs[c] = in.chunk(params);
+      in.expect_end();
+    }
+  }
   for (std::size_t i = 0; i < params.size(); ++i) {
     Tensor sum;
-    for (const auto& rp : replica_params) {
-      const Var& g = rp[i].second.grad();
-      if (!g.defined()) continue;  // the parameter took no part in this chunk's loss (or the chunk is empty)
-      sum = sum.defined() ? add(sum, g.value()) : g.value().clone();
+    for (const ChunkOutput& o : outputs) {  // chunk order: the same bits at any thread or rank count
+      const Tensor& g = o.grads[i];
+      if (!g.defined()) continue;
+      sum = sum.defined() ? add(sum, g) : g.clone();
     }
     if (sum.defined()) params[i].second.accumulate_grad(sum);
   }
+  std::vector<Results> results;
+  for (ChunkOutput& o : outputs) results.push_back(std::move(o.results));
+  return results;
 }
 
 }  // namespace mograd

@@ -17,6 +17,11 @@
 // the thread count (each chunk runs on one thread, its kernels single-threaded), so one
 // and two threads give the same bits.
 //
+// Over several processes (`mpirun`, train/loop/ranks.h) rank r runs the chunks
+// chunk_range(chunks, ranks, r) alone; every rank then gathers every chunk's gradients
+// and adds them in chunk order, as one process would: the same bits at any rank count
+// that keeps the chunks, and every rank's model stays identical without a broadcast.
+//
 // Only for models whose forward pass treats the rows of a batch independently (no batch
 // statistics) and does not update buffers while training: the recurrent cleaner, not a
 // BatchNorm U-Net or a spectrally normalised critic.
@@ -26,6 +31,7 @@
 #include <vector>
 
 #include "layers/module.h"
+#include "train/loop/ranks.h"
 
 namespace mograd {
 
@@ -38,22 +44,28 @@ ChunkRange chunk_range(std::int64_t rows, int chunks, int c);
 
 class DataParallel {
  public:
-  // `replicas` (at least one) are modules of `model`'s architecture; their weights are
-  // irrelevant, they are aliased to the model's before every step.
-  DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas);
+  // `replicas` (at least one, one per chunk) are modules of `model`'s architecture; their
+  // weights are irrelevant, they are aliased to the model's before every step. There must
+  // be at least as many chunks as `ranks`.
+  DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks = mograd::ranks());
 
   int chunks() const { return static_cast<int>(replicas_.size()); }
   Module& replica(int c) const { return *replicas_.at(static_cast<std::size_t>(c)); }
 
-  // Calls chunk(c) for every chunk c — in parallel over the process's threads when there
-  // are several — each of which records a loss through replica(c) alone and calls
-  // backward() on it; then adds every replica's parameter gradients into the model's
-  // .grad(), chunk 0 first. The caller weighs each chunk's loss by its share of the batch.
-  void run(const std::function<void(int c)>& chunk);
+  // Calls chunk(c) for every chunk c of this rank — in parallel over the process's threads
+  // when there are several — each of which records a loss through replica(c) alone, calls
+  // backward() on it and returns the numbers it wants back (its loss terms, say); then adds
+  // every chunk's parameter gradients, those of other ranks included, into the model's
+  // .grad(), chunk 0 first, and returns every chunk's numbers in chunk order. The caller
+  // weighs each chunk's loss by its share of the batch.
+  using Results = std::vector<double>;
+  std::vector<Results> run(const std::function<Results(int c)>& chunk);
 
  private:
   Module& model_;
   std::vector<std::shared_ptr<Module>> replicas_;
+  Ranks& ranks_;
+  ChunkRange mine_;  // the chunks this rank runs
 };
 
 }  // namespace mograd

@@ -1,6 +1,7 @@
 #include "train/loop/training_run.h"
 
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
@@ -12,7 +13,9 @@
 #include "train/io/atomic_file.h"
 #include "train/io/checkpoint_config.h"
 #include "train/io/text_file.h"
+#include "train/io/file_digest.h"
 #include "train/loop/nonfinite_guard.h"
+#include "train/loop/ranks.h"
 
 namespace mograd {
 namespace {
@@ -57,6 +60,7 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
   if (!options_.resume) return;
   const std::string last = last_path(options_.out);
   if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
+  require_same_on_every_rank(file_digest(last), fmt::format("the checkpoint to resume, {},", last));
   resumed_ = load_checkpoint(last, model_);
   epoch_ = resumed_->epoch;
   // May be "inf": no epoch had a finite validation loss yet.
@@ -74,7 +78,8 @@ double TrainingRun::seconds() const {
 
 bool TrainingRun::next_epoch() {
   if (epoch_ >= options_.epochs) return false;
-  if (options_.max_seconds > 0 && seconds() >= options_.max_seconds) {
+  const bool budget_spent = options_.max_seconds > 0 && seconds() >= options_.max_seconds;
+  if (as_rank_0_says(budget_spent, "the time budget's end")) {
     progress_.line(fmt::format("time budget of {} spent after epoch {}", format_duration(options_.max_seconds), epoch_));
     return false;
   }
@@ -122,7 +127,7 @@ bool TrainingRun::batch_done(std::int64_t batch, std::int64_t batches, std::int6
   progress_.update(fmt::format("epoch {}/{}  batch {}/{}  loss {:.5g}  {} frames/s  epoch ends in ~{}{}", epoch_,
                                options_.epochs, batch, batches, loss, format_rate(epoch_frames_ / std::max(spent, 1e-9)),
                                format_duration(left), skipped_in_epoch_ ? fmt::format("  ({} skipped)", skipped_in_epoch_) : ""));
-  return StopSignals::requested() == 0;
+  return !on_any_rank(StopSignals::requested() != 0, fmt::format("the end of epoch {} batch {}", epoch_, batch));
 }
 
 bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Checkpoint snapshot) {
@@ -139,8 +144,10 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
   snapshot.config["run.seconds"] = fmt::format("{:.3f}", seconds());
   // Best first: were the run killed between the two writes, the resumable state (last)
   // would be older than the best, never claim a best that was not saved.
-  if (best) save_checkpoint(options_.out, snapshot);
-  save_checkpoint(last_path(options_.out), snapshot);
+  if (ranks().is_root()) {
+    if (best) save_checkpoint(options_.out, snapshot);
+    save_checkpoint(last_path(options_.out), snapshot);
+  }
 
   std::vector<std::string> header{"epoch", "seconds"};
   std::string row = fmt::format("{},{:.3f}", epoch_, seconds());
@@ -156,7 +163,7 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
          log_path(options_.out));
   log_header_ = std::move(header);
   log_rows_.push_back(std::move(row));
-  write_log();
+  if (ranks().is_root()) write_log();
 
   std::string summary = fmt::format("epoch {}/{}  {}", epoch_, options_.epochs, format_duration(spent));
   for (const auto& [name, value] : train_metrics) summary += fmt::format("  {} {:.5g}", name, value);
@@ -164,7 +171,10 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
                          val_loss, best ? "  (best, saved)" : "");
   if (skipped_in_epoch_ > 0) summary += fmt::format("  skipped {} non-finite batches", skipped_in_epoch_);
   progress_.line(summary);
-  if (const int signal = StopSignals::requested())
+  int signal = StopSignals::requested();
+  // A rank the signal did not reach stops with those it did, as if it had had SIGTERM.
+  if (on_any_rank(signal != 0, fmt::format("the end of epoch {}", epoch_)) && signal == 0) signal = SIGTERM;
+  if (signal != 0)
     throw Interrupted(signal, fmt::format("interrupted by {} in epoch {} after batch {} of {}: saved {}{}; continue "
                                           "with the same command and --resume",
                                           signal_name(signal), epoch_, last_batch_, batches_in_epoch_,

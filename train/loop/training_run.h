@@ -24,6 +24,11 @@
 //   more than kMaxSkippedInARow in a row still stop it.
 // - batch_done returns false once SIGINT or SIGTERM asked to stop (train/loop/stop_signal.h):
 //   the trainer ends the epoch there, and epoch_done saves it and throws Interrupted.
+//
+// Spread over ranks (train/loop/ranks.h), every rank runs the same loop on the same
+// numbers; rank 0 alone writes the files. The decisions a rank could take alone — a signal
+// that reached one, the time budget read from its clock — are agreed at the same points on
+// every rank, so that no rank leaves the loop while another waits for it.
 #include <chrono>
 #include <cstdint>
 #include <optional>

@@ -26,21 +26,20 @@ std::vector<std::shared_ptr<Module>> as_modules(const std::vector<std::shared_pt
 
 }  // namespace
 
-CleanerStep::CleanerStep(Cleaner& model, int chunks)
+CleanerStep::CleanerStep(Cleaner& model, int chunks, Ranks& ranks)
     : model_(model),
       dropout_(static_cast<std::size_t>(checked_chunks(chunks))),
       replicas_(make_replicas(model, dropout_)),
-      parallel_(model, as_modules(replicas_)) {}
+      parallel_(model, as_modules(replicas_), ranks) {}
 
 CleanerStepLoss CleanerStep::backward(const Tensor& clean, const Tensor& noisy, const Tensor& dt,
                                       const Tensor& distance_a, const CleanerLossWeights& weights, Generator& gen) {
   const std::int64_t rows = noisy.shape()[1];
   const int chunks = parallel_.chunks();
   for (Generator& g : dropout_) g.seed(gen.next_u64());
-  std::vector<CleanerStepLoss> parts(static_cast<std::size_t>(chunks));
-  parallel_.run([&](int c) {
+  const std::vector<DataParallel::Results> parts = parallel_.run([&](int c) -> DataParallel::Results {
     const ChunkRange r = chunk_range(rows, chunks, c);
-    if (r.size() == 0) return;
+    if (r.size() == 0) return {0, 0, 0, 0};
     Cleaner& replica = *replicas_[static_cast<std::size_t>(c)];
     const auto part = [&](const Tensor& t) { return slice(t, 1, r.begin, r.end); };
     const Tensor noisy_c = part(noisy);
@@ -49,15 +48,14 @@ CleanerStepLoss CleanerStep::backward(const Tensor& clean, const Tensor& noisy, 
                                           model_.config().order, weights);
     const double share = static_cast<double>(r.size()) / static_cast<double>(rows);
     mograd::backward(mul(loss.total, share));
-    parts[static_cast<std::size_t>(c)] = {loss.total.value().item() * share, loss.mse * share, loss.der * share,
-                                          loss.dis * share};
+    return {loss.total.value().item() * share, loss.mse * share, loss.der * share, loss.dis * share};
   });
   CleanerStepLoss sum;
-  for (const CleanerStepLoss& p : parts) {  // chunk order: the same sum at any thread count
-    sum.total += p.total;
-    sum.mse += p.mse;
-    sum.der += p.der;
-    sum.dis += p.dis;
+  for (const DataParallel::Results& p : parts) {  // chunk order: the same sum at any thread or rank count
+    sum.total += p.at(0);
+    sum.mse += p.at(1);
+    sum.der += p.at(2);
+    sum.dis += p.at(3);
   }
   return sum;
 }

@@ -20,8 +20,9 @@ struct CleanerStepLoss {
 
 class CleanerStep {
  public:
-  // `chunks` ≥ 1 replicas of `model`; the bits of a step depend on it, not on the threads.
-  CleanerStep(Cleaner& model, int chunks);
+  // `chunks` ≥ 1 replicas of `model`; the bits of a step depend on it, not on the threads
+  // or on the ranks (train/loop/ranks.h) the chunks are spread over.
+  CleanerStep(Cleaner& model, int chunks, Ranks& ranks = mograd::ranks());
 
   // clean and noisy [T, B, M], dt [T, B, 1] (time-major, as Cleaner::forward). Adds the
   // gradients of the batch's loss into the model's .grad(); dropout in chunk c draws from a

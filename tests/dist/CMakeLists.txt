@@ -1,0 +1,24 @@
+# The data-parallel step over ranks, ranks being threads here (every build).
+add_executable(test_dist test_ranks_in_threads.cpp)
+target_link_libraries(test_dist PRIVATE mograd_train GTest::gtest_main)
+gtest_discover_tests(test_dist)
+
+# `mpirun -np N mograd train cleaner` (train/dist/), registered only when CMake found MPI:
+# without it there is no MPI path to test. Every job stays on this machine: TCP over
+# loopback alone (the out-of-band channel included), --oversubscribe for a 2-core machine,
+# --allow-run-as-root for CI.
+if(NOT MPI_CXX_FOUND)
+  return()
+endif()
+set(mpirun ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --bind-to none
+    --mca btl self,tcp --mca btl_tcp_if_include lo --mca oob_tcp_if_include lo)
+set(dist_dir ${CMAKE_CURRENT_BINARY_DIR}/dist_work)
+
+add_test(NAME dist.cleaner_same_bits_as_one_process
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/same_bits.sh $<TARGET_FILE:mograd> ${dist_dir}/same_bits ${mpirun})
+add_test(NAME dist.mismatched_ranks_refused
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh $<TARGET_FILE:mograd> ${dist_dir}/refusals ${mpirun})
+add_test(NAME dist.faults_stop_the_job
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:mograd> ${dist_dir}/faults ${mpirun})
+set_tests_properties(dist.cleaner_same_bits_as_one_process dist.mismatched_ranks_refused dist.faults_stop_the_job
+                     PROPERTIES TIMEOUT 240)

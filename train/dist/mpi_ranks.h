@@ -1,0 +1,36 @@
+#pragma once
+// train/loop/ranks.h's Ranks over MPI_COMM_WORLD.
+//
+// No exchange waits for ever: each is a non-blocking collective polled against a deadline,
+// MOGRAD_MPI_TIMEOUT seconds (default 600) from its start, past which it fails naming the
+// exchange, and main() aborts the job. A rank that dies is mpirun's to notice (it ends the
+// job); the deadline catches the rank that lives but no longer answers (a stuck machine, a
+// network gone) and the rank that left the loop early. The default is long because every
+// rank waits at each exchange for the slowest: a machine half as fast as the others, or
+// rank 0 writing a checkpoint, must not look dead.
+//
+// Fault injection (tests only): MOGRAD_TEST_MPI_STALL=R:K makes rank R stop answering (sleep
+// until killed) at its K-th exchange, so a test can see the others give up.
+#include <mpi.h>
+
+#include "train/loop/ranks.h"
+
+namespace mograd {
+
+class MpiRanks final : public Ranks {
+ public:
+  MpiRanks();  // MPI must be initialised
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string& what) override;
+  [[noreturn]] void abort(int exit_code) override;
+
+ private:
+  void wait(MPI_Request& request, const std::string& what);
+  int rank_ = 0, size_ = 1;
+  double timeout_seconds_;
+  long exchanges_ = 0;
+  long stall_at_ = 0;  // MOGRAD_TEST_MPI_STALL's K for this rank, 0 = never
+};
+
+}  // namespace mograd
