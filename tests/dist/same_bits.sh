@@ -3,6 +3,7 @@
 # process running the same 2 chunks on 2 threads; one resumed at another rank count too.
 #   same_bits.sh MOGRAD WORKDIR MPIRUN...
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 M=$1 W=$2; shift 2
 mpirun=("$@")
 rm -rf "$W" && mkdir -p "$W" && cd "$W"
@@ -11,15 +12,15 @@ train=(train cleaner --data demo.h5 --hidden 16 --layers 1 --batches-per-epoch 4
 
 "$M" --threads 2 "${train[@]}" --chunks 2 --out one.h5 --epochs 3
 "${mpirun[@]}" -np 2 "$M" --threads 1 "${train[@]}" --chunks 2 --out two.h5 --epochs 3
-python3 "$(dirname "$0")/same_training.py" one.h5 two.h5
-python3 "$(dirname "$0")/same_training.py" one.last.h5 two.last.h5
+/usr/bin/python3 "$here/same_training.py" one.h5 two.h5
+/usr/bin/python3 "$here/same_training.py" one.last.h5 two.last.h5
 
 # Two epochs on 2 ranks, the third resumed in one process: the same as three in one.
 "${mpirun[@]}" -np 2 "$M" --threads 1 "${train[@]}" --chunks 2 --out resumed.h5 --epochs 2
 "$M" --threads 1 "${train[@]}" --chunks 2 --out resumed.h5 --epochs 3 --resume
-python3 "$(dirname "$0")/same_training.py" one.last.h5 resumed.last.h5
+/usr/bin/python3 "$here/same_training.py" one.last.h5 resumed.last.h5
 
 # Four chunks over 2 ranks (two each) equal four chunks in one process.
 "$M" --threads 2 "${train[@]}" --chunks 4 --out four_one.h5 --epochs 1
 "${mpirun[@]}" -np 2 "$M" --threads 1 "${train[@]}" --chunks 4 --out four_two.h5 --epochs 1
-python3 "$(dirname "$0")/same_training.py" four_one.h5 four_two.h5
+/usr/bin/python3 "$here/same_training.py" four_one.h5 four_two.h5

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Two trainings gave the same bits: same_training.py A.h5 B.h5 compares the checkpoints'
-weights, optimizer state, generator state, epoch and step exactly, and A.log.csv with
-B.log.csv on every column but the wall time (seconds). Exits 1 naming the first difference."""
+weights, optimizer state, generator state, epoch and step exactly, and their logs
+(M.log.csv for M.h5 and M.last.h5) on every column but the wall time (seconds). Exits 1 naming the first difference."""
 import csv
 import sys
 
@@ -23,6 +23,14 @@ def log_rows(path):
     return rows
 
 
+def log_path(checkpoint):
+    """M.h5 and M.last.h5 -> M.log.csv (train/loop/training_run.h)."""
+    for ext in (".last.h5", ".h5"):
+        if checkpoint.endswith(ext):
+            return checkpoint[: -len(ext)] + ".log.csv"
+    sys.exit(f"{checkpoint}: not a checkpoint's name (M.h5 or M.last.h5)")
+
+
 def main(a, b):
     with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
         da, db = datasets(fa), datasets(fb)
@@ -35,7 +43,7 @@ def main(a, b):
         for key in ("epoch", "step"):
             if fa.attrs[key] != fb.attrs[key]:
                 sys.exit(f"attribute {key} differs: {fa.attrs[key]} against {fb.attrs[key]}")
-    la, lb = (p[: -len(".h5")] + ".log.csv" for p in (a, b))
+    la, lb = (log_path(p) for p in (a, b))
     ra, rb = log_rows(la), log_rows(lb)
     if ra != rb:
         sys.exit(f"{la} and {lb} differ besides the seconds:\n{ra}\n{rb}")

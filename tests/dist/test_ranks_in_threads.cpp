@@ -129,9 +129,9 @@ class RanksInThreads : public ::testing::Test {
 TEST_F(RanksInThreads, EveryRankGetsTheBitsOfOneProcess) {
   for (const auto& [chunks, size] : {std::pair{2, 2}, std::pair{3, 2}, std::pair{7, 3}}) {
     const StepResult alone = one_step(chunks, ranks());  // this process alone
-    ASSERT_EQ(alone.error, "");
+    ASSERT_EQ(alone.error, "(no error)");
     for (const StepResult& r : on_ranks(chunks, size)) {
-      ASSERT_EQ(r.error, "") << chunks << " chunks on " << size << " ranks";
+      ASSERT_EQ(r.error, "(no error)") << chunks << " chunks on " << size << " ranks";
       EXPECT_EQ(r.loss.total, alone.loss.total) << chunks << " chunks on " << size << " ranks";
       EXPECT_EQ(r.loss.mse, alone.loss.mse);
       EXPECT_EQ(r.loss.der, alone.loss.der);
