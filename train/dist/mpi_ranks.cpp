@@ -57,9 +57,9 @@ void MpiRanks::wait(MPI_Request& request, const std::string& what) {
     check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test", what);
     if (done) return;
     if (clock::now() > deadline)
-      fail("[mpi] rank {} of {}: not every rank reached {} within {} s (MOGRAD_MPI_TIMEOUT): a rank is stuck, gone or "
+      fail("[mpi] not every rank reached {} within {} s (MOGRAD_MPI_TIMEOUT): a rank is stuck, gone or "
            "on another path; stopping the job",
-           rank_, size_, what, timeout_seconds_);
+           what, timeout_seconds_);
     // Spin first (a step's exchange usually completes within microseconds of the last
     // rank's arrival), then sleep so that a long wait leaves the core to the others.
     if (polls > 1000) std::this_thread::sleep_for(std::chrono::microseconds(polls > 20000 ? 1000 : 50));

@@ -79,7 +79,7 @@ double TrainingRun::seconds() const {
 bool TrainingRun::next_epoch() {
   if (epoch_ >= options_.epochs) return false;
   const bool budget_spent = options_.max_seconds > 0 && seconds() >= options_.max_seconds;
-  if (as_rank_0_says(budget_spent, "the time budget's end")) {
+  if (as_rank_0_says(budget_spent, fmt::format("the time budget's check before epoch {}", epoch_ + 1))) {
     progress_.line(fmt::format("time budget of {} spent after epoch {}", format_duration(options_.max_seconds), epoch_));
     return false;
   }

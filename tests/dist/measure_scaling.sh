@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The cleaner's training step in one process with 2 threads, on 2 MPI ranks with 1 thread
+# each, and in one process with 1 thread (docs/distributed.md, "Measured on this machine").
+# Not a test: a measurement. A step's time is the difference of two one-epoch trainings of
+# SHORT and LONG batches, divided by LONG - SHORT, so that start-up, loading and validation
+# cancel; ROUNDS alternate the configurations so that they share the machine's load.
+#   measure_scaling.sh MOGRAD DATA.h5 [SHORT LONG ROUNDS]
+set -euo pipefail
+M=$1 data=$2 short=${3:-6} long=${4:-18} rounds=${5:-2}
+mpirun=(mpirun --allow-run-as-root --oversubscribe --bind-to none --mca btl self,tcp --mca btl_tcp_if_include lo
+        --mca oob_tcp_if_include lo)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# seconds CONFIG BATCHES: the log's wall time of a one-epoch training.
+seconds() {
+  local out=$work/$1_$2.h5 cmd=()
+  case $1 in
+    1x2) cmd=("$M" --threads 2) ;;
+    2x1) cmd=("${mpirun[@]}" -np 2 "$M" --threads 1) ;;
+    1x1) cmd=("$M" --threads 1) ;;
+  esac
+  "${cmd[@]}" train cleaner --data "$data" --out "$out" --epochs 1 --batches-per-epoch "$2" --chunks 2 --quiet > /dev/null
+  tail -n 1 "${out%.h5}.log.csv" | cut -d, -f2
+}
+
+echo "config,round,seconds_per_step,load_1min"
+for round in $(seq "$rounds"); do
+  for config in 1x2 2x1 1x1; do
+    a=$(seconds "$config" "$short")
+    b=$(seconds "$config" "$long")
+    awk -v c="$config" -v r="$round" -v a="$a" -v b="$b" -v n=$((long - short)) -v l="$(cut -d" " -f1 /proc/loadavg)" \
+      'BEGIN { printf "%s,%s,%.3f,%s\n", c, r, (b - a) / n, l }'
+  done
+done
