@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);
     if (app.got_subcommand("repro")) return mograd::run_repro(repro);
   } catch (const mograd::Interrupted& e) {
-    fmt::print(stderr, "mograd: {}\n", e.what());
+    if (mograd::ranks().is_root()) fmt::print(stderr, "mograd: {}\n", e.what());  // every rank agreed to stop
     return e.exit_code();
   } catch (const std::exception& e) {
     if (mograd::ranks().size() == 1) {

@@ -12,8 +12,8 @@
 #include "tensor/error.h"
 #include "train/io/atomic_file.h"
 #include "train/io/checkpoint_config.h"
-#include "train/io/text_file.h"
 #include "train/io/file_digest.h"
+#include "train/io/text_file.h"
 #include "train/loop/nonfinite_guard.h"
 #include "train/loop/ranks.h"
 
