@@ -20,5 +20,7 @@ add_test(NAME dist.mismatched_ranks_refused
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh $<TARGET_FILE:mograd> ${dist_dir}/refusals ${mpirun})
 add_test(NAME dist.faults_stop_the_job
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:mograd> ${dist_dir}/faults ${mpirun})
+add_test(NAME dist.repro_shared_by_ranks
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro.sh $<TARGET_FILE:mograd> ${dist_dir}/repro ${mpirun})
 set_tests_properties(dist.cleaner_same_bits_as_one_process dist.mismatched_ranks_refused dist.faults_stop_the_job
-                     PROPERTIES TIMEOUT 240)
+                     dist.repro_shared_by_ranks PROPERTIES TIMEOUT 240)

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include "tensor/error.h"
 #include "tensor/parallel.h"
@@ -19,6 +21,7 @@
 #include "train/cli/synth_command.h"
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
+#include "train/loop/ranks.h"
 #include "train/loop/training_run.h"
 #include "train/report/report_sections.h"
 #include "train/report/text_file.h"
@@ -104,7 +107,11 @@ void add_repro_command(CLI::App& app, ReproArgs& a) {
   cmd->add_option("--budget", a.budget, "quick, full or tiny (the tests' seconds-long budget)")->group("");
 }
 
-int run_repro(const ReproArgs& a) {
+namespace {
+
+// One walk through the steps (train/cli/repro_steps.h's StepPass); the share pass stops after
+// the last step, the others write the report.
+int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id) {
   const ReproBudget budget = repro_budget(!a.budget.empty() ? a.budget : a.full ? "full" : "quick");
   const fs::path out(a.out), models = out / "models", figures = out / "figures";
   fs::create_directories(models);
@@ -114,7 +121,7 @@ int run_repro(const ReproArgs& a) {
   report::ReproResults r;
   r.budget = budget.name;
   r.machine = report::describe_machine();
-  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), a.resume, r);
+  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id);
   fmt::print("mograd repro ({} budget) into {}, {} thread(s){}\n", budget.name, out.string(), num_threads(),
              a.resume ? ", resuming" : "");
 
@@ -206,6 +213,8 @@ int run_repro(const ReproArgs& a) {
                              stem + ".svg"});
   }
 
+  if (pass == StepPass::share) return 0;  // rank 0's gather pass writes the report
+
   r.figures_ch4 = svg_files(cleaner_plots, "Fig. 4.3-4.5 (cleaner curves)");
   r.figures_ch5 = {{"Fig. 5.8: the inner-lip distance of held-out takes from their own controls, beside Holden et al. 2016", fig5_8},
                    {"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
@@ -216,6 +225,20 @@ int run_repro(const ReproArgs& a) {
   write_text_atomically(report_path.string(), rendered.html);
   print_summary(r, report_path);
   return 0;
+}
+
+}  // namespace
+
+int run_repro(const ReproArgs& a) {
+  if (ranks().size() == 1) return repro_pass(a, StepPass::alone, "");
+  // Work-parallel over the job's ranks; the claims of this run are named after rank 0's
+  // process and clock, so that those a stopped run left behind claim nothing.
+  const std::string mine = fmt::format("{}-{}", ::getpid(), std::time(nullptr));
+  const auto all = ranks().all_gather(std::as_bytes(std::span(mine.data(), mine.size())), "the run's name");
+  const std::string run_id(reinterpret_cast<const char*>(all.at(0).data()), all.at(0).size());
+  repro_pass(a, StepPass::share, run_id);
+  ranks().wait_for_every_rank("the end of the steps");
+  return ranks().is_root() ? repro_pass(a, StepPass::gather, run_id) : 0;
 }
 
 }  // namespace mograd

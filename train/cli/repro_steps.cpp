@@ -1,9 +1,14 @@
 #include "train/cli/repro_steps.h"
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
 #include <sstream>
+#include <unistd.h>
 
+#include "tensor/error.h"
 #include "train/io/text_file.h"
 #include "train/report/text_file.h"
 
@@ -32,9 +37,40 @@ void write_step_record(const std::string& path, const StepRecord& record) {
   write_text_atomically(path, text);
 }
 
-StepRunner::StepRunner(const fs::path& out, int steps, bool resume, report::ReproResults& results)
-    : logs_(out / "logs"), steps_(steps), resume_(resume), results_(results) {
+StepRunner::StepRunner(const fs::path& out, int steps, bool resume, report::ReproResults& results, StepPass pass,
+                       std::string run_id)
+    : logs_(out / "logs"), steps_(steps), resume_(resume), results_(results), pass_(pass), run_id_(std::move(run_id)) {
   fs::create_directories(logs_);
+}
+
+std::string StepRunner::claim_path(const std::vector<std::string>& words) const {
+  return (logs_ / fmt::format("{:02d}_{}.{}.claim", index_, words.front(), run_id_)).string();
+}
+
+bool StepRunner::claim(const std::string& prefix, const std::vector<std::string>& words, const Next& next) {
+  const int kind = words.front() == "synth" ? 0 : prefix == "train" ? 1 : 2;
+  if (kind > kind_) {
+    ranks().wait_for_every_rank(kind == 1 ? "the synthesis" : "the trainings");
+    kind_ = kind;
+  }
+  const std::string path = claim_path(words);
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+  if (fd < 0) {
+    if (errno == EEXIST) return false;  // another rank has it
+    fail("[repro] {}: cannot create the claim of step {} ({})", path, index_, std::strerror(errno));
+  }
+  // What the gather pass reports: a step an earlier run had finished says so.
+  const std::string how = next.plan == Plan::kReuse ? "reused" : "ran";
+  const bool written = ::write(fd, how.data(), how.size()) == static_cast<ssize_t>(how.size());
+  ::close(fd);
+  if (!written) fail("[repro] {}: cannot write the claim of step {}", path, index_);
+  return true;
+}
+
+void StepRunner::failed_on_this_rank(const std::string& name, const std::exception& e) const {
+  fail("[repro] step {} ({}) failed on rank {} of {}: {}; the steps that finished are kept, continue with the same "
+       "command and --resume",
+       index_, name, ranks().rank(), ranks().size(), e.what());
 }
 
 StepRunner::Next StepRunner::plan_next(const std::string& prefix, const std::vector<std::string>& words,
@@ -46,15 +82,19 @@ StepRunner::Next StepRunner::plan_next(const std::string& prefix, const std::vec
   next.record = stem.string() + ".step";
   next.subcommand = (prefix.empty() ? "" : prefix + " ") + joined_words(words);
   next.command = fmt::format("mograd --threads {} {}", num_threads(), next.subcommand);
-  const StepRecord before = resume_ ? read_step_record(next.record) : StepRecord{};
-  if (before.subcommand == next.subcommand && before.finished) {
+  const bool gathering = pass_ == StepPass::gather;
+  const StepRecord before = resume_ || gathering ? read_step_record(next.record) : StepRecord{};
+  if (gathering && before.subcommand == next.subcommand && before.finished) {
+    next.plan = report::read_text_file(claim_path(words)) == "reused" ? Plan::kReuse : Plan::kGathered;
+    next.seconds = before.seconds;
+    if (!before.command.empty()) next.command = before.command;
+    fs::remove(claim_path(words));
+  } else if (before.subcommand == next.subcommand && before.finished) {
     next.plan = Plan::kReuse;
     next.seconds = before.seconds;
     if (!before.command.empty()) next.command = before.command;  // as it ran
   } else if (before.subcommand == next.subcommand && !checkpoint.empty() && fs::exists(checkpoint)) {
     next.plan = Plan::kContinue;  // its log keeps the part it ran before
-  } else {
-    fs::remove(next.log);
   }
   return next;
 }

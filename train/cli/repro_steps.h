@@ -19,6 +19,7 @@
 #include "tensor/parallel.h"
 #include "tensor/storage_pool.h"
 #include "train/cli/repro_invoke.h"
+#include "train/loop/ranks.h"
 #include "train/report/report_sections.h"
 
 namespace mograd {
@@ -35,9 +36,19 @@ struct StepRecord {
 StepRecord read_step_record(const std::string& path);
 void write_step_record(const std::string& path, const StepRecord& record);
 
+// How a StepRunner takes the steps. Under `mpirun` with several ranks (docs/distributed.md,
+// "Work-parallel repro") every rank walks the steps in the `share` pass, each step run by the
+// first rank to claim it (an exclusively created DIR/logs/NN_word.<run>.claim, so DIR must
+// be one directory for every rank), a kind of step — the synthesis, the trainings, the rest —
+// starting once every rank is done with the kinds before it; then rank 0 alone walks them
+// again in the `gather` pass, which runs nothing that the share pass finished and makes the
+// report from the steps' logs, as one process's run would have.
+enum class StepPass { alone, share, gather };
+
 class StepRunner {
  public:
-  StepRunner(const std::filesystem::path& out, int steps, bool resume, report::ReproResults& results);
+  StepRunner(const std::filesystem::path& out, int steps, bool resume, report::ReproResults& results,
+             StepPass pass = StepPass::alone, std::string run_id = "");
 
   // Runs `words` (the subcommand and its options, parsed by `add`, run by `runner`) under the
   // parent command `prefix` ("train", "eval" or ""), and returns what it printed. For a
@@ -51,8 +62,8 @@ class StepRunner {
   void skip(const std::string& name, const std::string& why);
 
  private:
-  // The decision for the next step, before it runs.
-  enum class Plan { kRun, kContinue, kReuse };
+  // The decision for the next step, before it runs; kGathered: the share pass ran it.
+  enum class Plan { kRun, kContinue, kReuse, kGathered };
   struct Next {
     std::string log, record, subcommand, command;
     Plan plan = Plan::kRun;
@@ -61,11 +72,18 @@ class StepRunner {
   Next plan_next(const std::string& prefix, const std::vector<std::string>& words, const std::string& checkpoint);
   void print_start(const std::string& name) const;
   void finish(const Next& next, const std::string& name, double seconds);  // its line and its report row
+  // share pass: whether this rank takes the step (after waiting for the earlier kinds).
+  bool claim(const std::string& prefix, const std::vector<std::string>& words, const Next& next);
+  std::string claim_path(const std::vector<std::string>& words) const;
+  [[noreturn]] void failed_on_this_rank(const std::string& name, const std::exception& e) const;
 
   std::filesystem::path logs_;
   int steps_;
   bool resume_;
   report::ReproResults& results_;
+  StepPass pass_;
+  std::string run_id_;
+  int kind_ = 0;  // share pass: the kind of the last step (0 synthesis, 1 training, 2 the rest)
   int index_ = 0;
 };
 
@@ -73,14 +91,24 @@ template <class Args, class Add, class Run>
 std::string StepRunner::run(const std::string& name, const std::string& prefix, std::vector<std::string> words,
                             Add add, Run runner, const std::string& checkpoint) {
   const Next next = plan_next(prefix, words, checkpoint);
+  if (pass_ == StepPass::share && !claim(prefix, words, next)) return {};
   print_start(name);
-  if (next.plan == Plan::kReuse) {
+  if (next.plan == Plan::kReuse || next.plan == Plan::kGathered) {
     finish(next, name, next.seconds);
     return report::read_text_file(next.log);
   }
+  if (next.plan == Plan::kRun) std::filesystem::remove(next.log);  // a fresh start, not after another run's lines
   if (next.plan == Plan::kContinue) words.push_back("--resume");
   write_step_record(next.record, {next.subcommand, next.command, false, 0.0});
-  const StepOutput o = invoke_subcommand<Args>(words, next.log, add, runner);
+  StepOutput o;
+  try {
+    // A rank's step trains as one process would, not with the job's other ranks.
+    const AloneAmongRanks alone;
+    o = invoke_subcommand<Args>(words, next.log, add, runner);
+  } catch (const std::exception& e) {
+    if (pass_ != StepPass::share) throw;
+    failed_on_this_rank(name, e);
+  }
   // The steps share one process, but not their tensors' sizes: each would leave its freed
   // blocks in the caching allocator for nobody (README, "Reproducing the thesis": 2.66 GiB at
   // the end of a --full run without this, against the largest step's own peak).

@@ -48,7 +48,7 @@ MpiRanks::MpiRanks() : timeout_seconds_(timeout_from_environment()) {
   stall_at_ = stall_from_environment(rank_);
 }
 
-void MpiRanks::wait(MPI_Request& request, const std::string& what) {
+void MpiRanks::wait(MPI_Request& request, const std::string& what, bool deadline_applies) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   const auto deadline = start + std::chrono::duration<double>(timeout_seconds_);
@@ -56,7 +56,7 @@ void MpiRanks::wait(MPI_Request& request, const std::string& what) {
     int done = 0;
     check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test", what);
     if (done) return;
-    if (clock::now() > deadline)
+    if (deadline_applies && clock::now() > deadline)
       fail("[mpi] not every rank reached {} within {} s (MOGRAD_MPI_TIMEOUT): a rank is stuck, gone or "
            "on another path; stopping the job",
            what, timeout_seconds_);
@@ -92,6 +92,12 @@ std::vector<std::vector<std::byte>> MpiRanks::all_gather(std::span<const std::by
   for (std::size_t r = 0; r < counts.size(); ++r)
     out.emplace_back(all.begin() + displacements[r], all.begin() + displacements[r] + counts[r]);
   return out;
+}
+
+void MpiRanks::wait_for_every_rank(const std::string& what) {
+  MPI_Request request;
+  check(MPI_Ibarrier(MPI_COMM_WORLD, &request), "MPI_Ibarrier", what);
+  wait(request, what, false);
 }
 
 void MpiRanks::abort(int exit_code) {

@@ -23,10 +23,11 @@ class MpiRanks final : public Ranks {
   int rank() const override { return rank_; }
   int size() const override { return size_; }
   std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string& what) override;
+  void wait_for_every_rank(const std::string& what) override;
   [[noreturn]] void abort(int exit_code) override;
 
  private:
-  void wait(MPI_Request& request, const std::string& what);
+  void wait(MPI_Request& request, const std::string& what, bool deadline = true);
   int rank_ = 0, size_ = 1;
   double timeout_seconds_;
   long exchanges_ = 0;

@@ -12,6 +12,7 @@ class OneProcess final : public Ranks {
   std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string&) override {
     return {std::vector<std::byte>(mine.begin(), mine.end())};
   }
+  void wait_for_every_rank(const std::string&) override {}
   void abort(int) override {}
 };
 
@@ -34,6 +35,10 @@ void set_ranks(std::unique_ptr<Ranks> r) {
   if (!r) fail("[ranks] no ranks given");
   the_ranks() = std::move(r);
 }
+
+AloneAmongRanks::AloneAmongRanks() : job_(std::move(the_ranks())) { the_ranks() = std::make_unique<OneProcess>(); }
+
+AloneAmongRanks::~AloneAmongRanks() { the_ranks() = std::move(job_); }
 
 bool on_any_rank(bool flag, const std::string& what) {
   if (ranks().size() == 1) return flag;

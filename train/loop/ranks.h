@@ -27,6 +27,11 @@ class Ranks {
   // bytes in rank order. `what` names the exchange in the error of one that never completes.
   virtual std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string& what) = 0;
 
+  // Waits until every rank calls it, for as long as that takes: for ranks that finish
+  // independent work of any length (mograd repro's steps), where a deadline would fire on a
+  // long training rather than a stuck rank. A rank that dies still ends the job (mpirun).
+  virtual void wait_for_every_rank(const std::string& what) = 0;
+
   // Ends every rank's process after an error on this one (MPI_Abort), so that none waits for
   // ever on a rank that is gone; nothing with one rank (the caller returns as usual).
   virtual void abort(int exit_code) = 0;
@@ -35,6 +40,19 @@ class Ranks {
 // The process's ranks: one unless set_ranks was given an MPI job's (train/dist/).
 Ranks& ranks();
 void set_ranks(std::unique_ptr<Ranks> r);
+
+// Within its scope ranks() is this process alone: for work a rank does by itself in an MPI
+// job (a step of `mograd repro` on one rank trains as one process would).
+class AloneAmongRanks {
+ public:
+  AloneAmongRanks();
+  ~AloneAmongRanks();
+  AloneAmongRanks(const AloneAmongRanks&) = delete;
+  AloneAmongRanks& operator=(const AloneAmongRanks&) = delete;
+
+ private:
+  std::unique_ptr<Ranks> job_;
+};
 
 // True when `flag` is true on any rank (a stop signal that reached one rank stops them all).
 bool on_any_rank(bool flag, const std::string& what);
