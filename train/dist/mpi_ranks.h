@@ -1,13 +1,14 @@
 #pragma once
 // train/loop/ranks.h's Ranks over MPI_COMM_WORLD.
 //
-// No exchange waits for ever: each is a non-blocking collective polled against a deadline,
-// MOGRAD_MPI_TIMEOUT seconds (default 600) from its start, past which it fails naming the
-// exchange, and main() aborts the job. A rank that dies is mpirun's to notice (it ends the
+// No exchange of a training waits for ever: each all_gather is a non-blocking collective
+// polled against a deadline, MOGRAD_MPI_TIMEOUT seconds (default 600) from its start, past
+// which it fails naming the exchange, and main() aborts the job. A rank that dies is mpirun's to notice (it ends the
 // job); the deadline catches the rank that lives but no longer answers (a stuck machine, a
 // network gone) and the rank that left the loop early. The default is long because every
 // rank waits at each exchange for the slowest: a machine half as fast as the others, or
-// rank 0 writing a checkpoint, must not look dead.
+// rank 0 writing a checkpoint, must not look dead. wait_for_every_rank, which mograd repro
+// calls between kinds of step of any length, has no deadline (ranks.h).
 //
 // Fault injection (tests only): MOGRAD_TEST_MPI_STALL=R:K makes rank R stop answering (sleep
 // until killed) at its K-th exchange, so a test can see the others give up.
