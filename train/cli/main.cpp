@@ -20,6 +20,7 @@
 #include "train/cli/repro_command.h"
 #include "train/cli/synth_command.h"
 #include "train/loop/stop_signal.h"
+#include "train/serve/serve_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
   mograd::add_clean_command(app, clean);
   mograd::ReproArgs repro;
   mograd::add_repro_command(app, repro);
+  mograd::ServeArgs serve;
+  mograd::add_serve_command(app, serve);
 
   try {
     app.parse(argc, argv);
@@ -93,6 +96,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);
     if (app.got_subcommand("repro")) return mograd::run_repro(repro);
+    if (app.got_subcommand("serve")) return mograd::run_serve(serve);
   } catch (const mograd::Interrupted& e) {
     fmt::print(stderr, "mograd: {}\n", e.what());
     return e.exit_code();

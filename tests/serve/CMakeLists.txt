@@ -1,0 +1,26 @@
+# `mograd serve`: its HTTP API in C++ (test_serve), and the page in a real browser
+# (browser_test.py, Debian's headless chromium driven through its DevTools protocol).
+add_executable(test_serve test_serve.cpp test_serve_requests.cpp)
+target_link_libraries(test_serve PRIVATE mograd_serve GTest::gtest_main)
+gtest_discover_tests(test_serve DISCOVERY_TIMEOUT 60)
+
+# The files `mograd serve` starts with in the browser test and the benchmark.
+add_executable(serve_fixture serve_fixture.cpp)
+target_link_libraries(serve_fixture PRIVATE mograd_train)
+
+find_program(CHROMIUM chromium)
+find_package(Python3 COMPONENTS Interpreter)
+if(CHROMIUM AND Python3_FOUND)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import websocket" RESULT_VARIABLE no_websocket OUTPUT_QUIET ERROR_QUIET)
+  if(no_websocket EQUAL 0)
+    add_test(NAME serve.browser
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py --mograd $<TARGET_FILE:mograd>
+                     --fixture $<TARGET_FILE:serve_fixture> --chromium ${CHROMIUM}
+                     --work ${CMAKE_CURRENT_BINARY_DIR}/browser)
+    set_tests_properties(serve.browser PROPERTIES TIMEOUT 120 LABELS browser)
+  else()
+    message(STATUS "serve.browser skipped: python3-websocket is not installed (scripts/install-deps installs it)")
+  endif()
+else()
+  message(STATUS "serve.browser skipped: chromium or python3 not found (scripts/install-deps installs them)")
+endif()

@@ -1,0 +1,262 @@
+#!/usr/bin/env python3
+"""The editor as a person uses it, in Debian's headless chromium driven through its DevTools
+protocol (python3-websocket): open the page, drag a control curve and see the blendshape
+curves rebuilt, select a span with the keyboard's tool key and fill it with the GAN, undo
+with Ctrl+Z, save, and check the saved file against what the page shows; open a second
+take beside the first; take a screenshot.
+
+  browser_test.py --mograd build/train/mograd --fixture build/tests/serve/serve_fixture \
+                  --chromium /usr/bin/chromium --work /tmp/editor [--screenshot docs/editor.png]
+                  [--bench 200]
+
+--bench N also drags a control through N mouse moves and prints the page's measured edit →
+redraw times (docs/editor.md). Everything runs on 127.0.0.1; the browser is started with the
+flags that keep it off the network.
+"""
+import argparse
+import base64
+import csv
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+
+import websocket
+
+
+class Page:
+    """One DevTools session on a page target: commands by id, events kept for inspection."""
+
+    def __init__(self, ws_url):
+        self.ws = websocket.create_connection(ws_url, timeout=30, suppress_origin=True)
+        self.next_id = 0
+        self.exceptions = []
+
+    def send(self, method, **params):
+        self.next_id += 1
+        self.ws.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv())
+            if msg.get("method") == "Runtime.exceptionThrown":
+                self.exceptions.append(msg["params"]["exceptionDetails"])
+            if msg.get("id") == self.next_id:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg.get("result", {})
+
+    def eval(self, expression):
+        r = self.send("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
+        if "exceptionDetails" in r:
+            raise RuntimeError(f"{expression[:80]}: {r['exceptionDetails']}")
+        return r["result"].get("value")
+
+    def wait(self, expression, what, timeout=20):
+        end = time.time() + timeout
+        while time.time() < end:
+            if self.eval(expression):
+                return
+            time.sleep(0.05)
+        status = self.eval("document.getElementById('status').textContent")
+        raise AssertionError(f"timed out waiting for {what} (page status: {status})")
+
+    def mouse(self, kind, x, y, buttons=1):
+        self.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", buttons=buttons, clickCount=1)
+
+    def drag(self, start, end, steps, pause=0.0):
+        self.mouse("mousePressed", *start)
+        for i in range(1, steps + 1):
+            self.mouse("mouseMoved", start[0] + (end[0] - start[0]) * i / steps, start[1] + (end[1] - start[1]) * i / steps)
+            if pause:
+                time.sleep(pause)
+        self.mouse("mouseReleased", *end, buttons=0)
+
+    def key(self, key, code, vk, modifiers=0):
+        for kind in ("keyDown", "keyUp"):
+            self.send("Input.dispatchKeyEvent", type=kind, key=key, code=code, windowsVirtualKeyCode=vk, modifiers=modifiers)
+
+    def click(self, element_id):
+        x, y = self.center(f"document.getElementById('{element_id}')")
+        self.mouse("mousePressed", x, y)
+        self.mouse("mouseReleased", x, y, buttons=0)
+
+    def center(self, element):
+        r = self.eval(f"(() => {{ const r = {element}.getBoundingClientRect(); return [r.left + r.width / 2, r.top + r.height / 2]; }})()")
+        return r[0], r[1]
+
+
+def canvas_point(page, frame, control_row, dy=0):
+    """Page coordinates of `frame` in row `control_row` of the control canvas (its middle + dy)."""
+    return page.eval(f"""(() => {{
+        const E = window.mogradEditor, c = document.getElementById('controls-canvas'), r = c.getBoundingClientRect();
+        const h = c.height / E.session.controls.length;
+        const x = 150 + ({frame} / (E.takes[E.take].frames - 1)) * (c.width - 158);
+        return [r.left + x * r.width / c.width, r.top + ({control_row} + 0.5) * h * r.height / c.height + ({dy})];
+    }})()""")
+
+
+def start_server(args, work):
+    cmd = [args.mograd, "--threads", "1", "serve", "--model", f"{work}/model.h5", "--in", f"{work}/take.h5", "--gan", f"{work}/gan.h5",
+           "--cleaner", f"{work}/cleaner.h5", "--root", work, "--port", "0"]
+    server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    end = time.time() + 60
+    while time.time() < end:
+        line = server.stdout.readline()
+        if not line:
+            raise AssertionError(f"mograd serve exited: {server.stderr.read()}")
+        m = re.search(r"open (http://127\.0\.0\.1:\d+/)", line)
+        if m:
+            return server, m.group(1)
+    raise AssertionError("mograd serve printed no URL")
+
+
+def start_browser(args, url, profile):
+    cmd = [args.chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={profile}", "--remote-debugging-port=0", "--window-size=1500,1150", url]
+    browser = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    port_file = os.path.join(profile, "DevToolsActivePort")
+    end = time.time() + 30
+    while time.time() < end and not os.path.exists(port_file):
+        time.sleep(0.05)
+    time.sleep(0.2)
+    port = int(open(port_file).read().split()[0])
+    for _ in range(100):
+        targets = json.load(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list"))
+        pages = [t for t in targets if t["type"] == "page" and t["url"].startswith(url)]
+        if pages:
+            return browser, pages[0]["webSocketDebuggerUrl"]
+        time.sleep(0.1)
+    raise AssertionError("chromium opened no page")
+
+
+def weights(page):
+    return page.eval("window.mogradEditor.takes[window.mogradEditor.take].current.weights")
+
+
+def total_change(a, b, frames=None):
+    return sum(abs(x - y) for ca, cb in zip(a, b) for t, (x, y) in enumerate(zip(ca, cb)) if frames is None or t in frames)
+
+
+def run(args, work, profile):
+    server, url = start_server(args, work)
+    browser = None
+    try:
+        browser, ws_url = start_browser(args, url, profile)
+        page = Page(ws_url)
+        page.send("Runtime.enable")
+        page.wait("document.getElementById('status').textContent === 'ready'", "the page to load")
+        E = "window.mogradEditor"
+        frames = page.eval(f"{E}.takes[0].frames")
+        assert frames == 202, frames
+        original = weights(page)
+
+        # Drag inner_lip_vertical (row 0) up around frame 100: previews while dragging, one
+        # edit when released, and the blendshape curves follow.
+        page.drag(canvas_point(page, 100, 0), canvas_point(page, 100, 0, dy=-20), steps=8, pause=0.02)
+        page.wait(f"{E}.stats.edits === 1 && !{E}.inflight && !{E}.work", "the drag's edit")
+        assert page.eval(f"{E}.takes[0].undo") == 1
+        edited = weights(page)
+        change = total_change(original, edited)
+        assert change > 0.05, f"the blendshape curves did not change (Σ|Δ| = {change})"
+        lip = page.eval(f"[{E}.takes[0].original.controls.inner_lip_vertical[100], {E}.takes[0].current.controls.inner_lip_vertical[100]]")
+        assert lip[1] > lip[0] + 0.01, lip
+        print(f"drag: inner_lip_vertical at frame 100 {lip[0]:.3f} → {lip[1]:.3f} cm; blendshapes Σ|Δ| = {change:.2f}")
+
+        # S selects the span tool; drag across frames 60..90; fill it, keep the second candidate.
+        page.key("s", "KeyS", 83)
+        assert page.eval("document.querySelector('input[name=tool]:checked').value") == "select"
+        page.drag(canvas_point(page, 60, 3), canvas_point(page, 90, 3), steps=5)
+        span = page.eval(f"{E}.selection")
+        assert span == {"first": 60, "end": 91}, span
+        page.click("fill")
+        page.wait(f"{E}.candidates && {E}.candidates.candidates.length === 3", "three fills")
+        page.eval(f"document.querySelectorAll('#candidates input')[1].click()")
+        page.click("fill-apply")
+        page.wait(f"{E}.takes[0].undo === 2 && !{E}.candidates", "the fill to be kept")
+        filled = weights(page)
+        inside, outside = total_change(edited, filled, range(60, 91)), total_change(edited, filled, set(range(202)) - set(range(60, 91)))
+        assert inside > 0 and outside == 0, (inside, outside)
+        print(f"fill 60:91: Σ|Δ| inside {inside:.2f}, outside {outside}")
+
+        # Ctrl+Z takes the fill back.
+        page.key("z", "KeyZ", 90, modifiers=2)
+        page.wait(f"{E}.takes[0].undo === 1", "undo")
+        assert weights(page) == edited, "undo did not restore the animation before the fill"
+
+        # Save as plain CSV and read it back.
+        page.eval("document.getElementById('save-path').value = 'saved.csv'")
+        page.click("save")
+        page.wait("document.getElementById('status').textContent.startsWith('saved')", "the save")
+        with open(os.path.join(work, "saved.csv")) as f:
+            rows = list(csv.reader(f))
+        channels = page.eval(f"{E}.session.channels")
+        header = rows[0]
+        assert header[0] == "time" and header[1:] == channels, header[:4]
+        worst = max(abs(float(rows[1 + t][1 + c]) - edited[c][t]) for c in range(len(channels)) for t in range(frames))
+        assert worst < 1e-6, worst
+        print(f"saved.csv: {len(rows) - 1} frames × {len(channels)} channels, as shown (max |Δ| {worst:g})")
+
+        # A second take beside the first.
+        page.eval("document.getElementById('open-path').value = 'second.csv'")
+        page.click("open")
+        page.wait(f"{E}.takes.length === 2", "the second take")
+        assert not page.eval("document.getElementById('second-take').hidden")
+
+        # Scrub to the edited frame for the picture.
+        page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")
+        shot = page.send("Page.captureScreenshot", format="png")
+        png = base64.b64decode(shot["data"])
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
+        with open(os.path.join(work, "editor.png"), "wb") as f:
+            f.write(png)
+        if args.screenshot:
+            shutil.copyfile(os.path.join(work, "editor.png"), args.screenshot)
+
+        if args.bench:
+            page.key("d", "KeyD", 68)
+            page.eval(f"{E}.stats.history = []")
+            page.drag(canvas_point(page, 150, 1), canvas_point(page, 150, 1, dy=-25), steps=args.bench, pause=0.01)
+            page.wait(f"!{E}.inflight && !{E}.work", "the benchmark drag")
+            h = page.eval(f"{E}.stats.history")
+            for key in ("round_trip_ms", "server_ms", "model_ms", "redraw_ms", "total_ms"):
+                v = sorted(s[key] for s in h)
+                print(f"bench {key}: median {statistics.median(v):.1f}, p90 {v[int(0.9 * (len(v) - 1))]:.1f}, max {v[-1]:.1f} over {len(v)} edits")
+
+        assert not page.exceptions, page.exceptions
+        print("browser test passed")
+    finally:
+        if browser:
+            browser.terminate()
+            browser.wait(10)
+        server.terminate()
+        server.wait(10)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--mograd", required=True)
+    p.add_argument("--fixture", required=True)
+    p.add_argument("--chromium", default="chromium")
+    p.add_argument("--work", required=True)
+    p.add_argument("--screenshot")
+    p.add_argument("--bench", type=int, default=0)
+    args = p.parse_args()
+    shutil.rmtree(args.work, ignore_errors=True)
+    os.makedirs(args.work)
+    work = os.path.realpath(args.work)
+    subprocess.run([args.fixture, work, "202"], check=True)
+    profile = tempfile.mkdtemp(prefix="mograd_chromium_")
+    try:
+        run(args, work, profile)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,322 @@
+// `mograd serve` through its HTTP API, as the page uses it: the page and the session, an
+// edit that rebuilds the blendshape curves, previews, undo / redo / reset, fills and cleans,
+// saves (plain, Live Link Face with every input column, HDF5), a second take; and what it
+// refuses: foreign Host and Origin headers, files outside its root, malformed and oversized
+// bodies (each a 4xx with a message, the server serving on), and concurrent edits.
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "tests/serve/editor_fixture.h"
+#include "tests/support/test_support.h"
+#include "train/data/csv.h"
+#include "train/io/text_file.h"
+#include "train/serve/editor_server.h"
+
+namespace mograd {
+namespace {
+
+using nlohmann::json;
+
+constexpr std::int64_t kFrames = 64;
+
+class Serve : public test::TempDirTest {
+ protected:
+  void SetUp() override {
+    test::TempDirTest::SetUp();
+    take_ = test::simulated_take(kFrames);
+    test::write_take_dataset(path("take.h5"), take_);
+    test::write_editing_model(path("model.h5"), take_, {8, 16});
+    test::write_gan(path("gan.h5"));
+    test::write_cleaner(path("cleaner.h5"));
+    start({path("model.h5"), {path("gan.h5")}, path("cleaner.h5")}, path("take.h5"));
+  }
+
+  void start(const serve::EditorFiles& files, const std::string& take) {
+    session_ = std::make_unique<serve::EditorSession>(files, std::filesystem::canonical(dir_));
+    session_->open(take, "", /*trusted=*/true);
+    server_ = std::make_unique<serve::EditorServer>(*session_);
+    port_ = server_->bind("127.0.0.1", 0);
+    thread_ = std::thread([this] { server_->run(); });
+    client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    // listen_after_bind may not have started accepting yet; the socket is bound, so the
+    // connection waits in the backlog.
+  }
+
+  void TearDown() override {
+    server_->stop();
+    thread_.join();
+    test::TempDirTest::TearDown();
+  }
+
+  // POST → (status, body as JSON).
+  std::pair<int, json> post(const std::string& endpoint, const std::string& body, httplib::Headers headers = {}) {
+    auto res = client_->Post(endpoint.c_str(), headers, body, "application/json");
+    EXPECT_TRUE(res) << endpoint << ": no answer";
+    if (!res) return {0, {}};
+    json j = json::parse(res->body, nullptr, false);
+    return {res->status, j};
+  }
+  json ok(const std::string& endpoint, const json& body) {
+    auto [status, j] = post(endpoint, body.dump());
+    EXPECT_EQ(status, 200) << endpoint << ": " << j.dump().substr(0, 300);
+    return j;
+  }
+  std::string error(const std::string& endpoint, const std::string& body, int expected_status = 400) {
+    auto [status, j] = post(endpoint, body);
+    EXPECT_EQ(status, expected_status) << endpoint << " " << body.substr(0, 100);
+    return j.is_object() && j.contains("error") ? j["error"].get<std::string>() : "";
+  }
+
+  Sequence take_;
+  std::unique_ptr<serve::EditorSession> session_;
+  std::unique_ptr<serve::EditorServer> server_;
+  std::unique_ptr<httplib::Client> client_;
+  std::thread thread_;
+  int port_ = 0;
+};
+
+// Σ |a − b| over two [C][T] arrays.
+double distance(const json& a, const json& b) {
+  double d = 0;
+  for (std::size_t c = 0; c < a.size(); ++c)
+    for (std::size_t t = 0; t < a[c].size(); ++t) d += std::abs(a[c][t].get<double>() - b[c][t].get<double>());
+  return d;
+}
+
+json raised_curve(const json& take, const std::string& control, double by) {
+  std::vector<double> v = take["current"]["controls"][control].get<std::vector<double>>();
+  for (std::size_t t = 20; t < 40; ++t) v[t] += by;
+  return {{"curves", {{control, v}}}};
+}
+
+TEST_F(Serve, ServesThePageAndTheSession) {
+  auto page = client_->Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("<title>mograd editor</title>"), std::string::npos);
+  EXPECT_NE(page->get_header_value("Content-Security-Policy").find("default-src 'self'"), std::string::npos);
+  auto js = client_->Get("/editor.js");
+  ASSERT_TRUE(js);
+  EXPECT_NE(js->body.find("/api/edit"), std::string::npos);
+  EXPECT_EQ(client_->Get("/nothing")->status, 404);
+
+  const json s = ok("/api/session", json::object());
+  ASSERT_EQ(s["controls"].size(), 12u);  // 6 lower face, 2 eyelids, 4 brows
+  EXPECT_EQ(s["controls"][0]["name"], "inner_lip_vertical");
+  EXPECT_EQ(s["channels"].size(), 34u);
+  EXPECT_EQ(s["face"]["landmarks"].size(), 22u);
+  EXPECT_EQ(s["guides"], json::array({"none"}));
+  EXPECT_TRUE(s["cleaner"].get<bool>());
+  const json t = ok("/api/take", {{"take", 0}});
+  EXPECT_EQ(t["frames"], kFrames);
+  EXPECT_EQ(t["current"]["weights"].size(), 34u);
+  EXPECT_EQ(t["current"]["weights"][0].size(), static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(t["undo"], 0);
+}
+
+TEST_F(Serve, AnEditRebuildsTheCurvesAndUndoRedoWalkTheHistory) {
+  const json before = ok("/api/take", {{"take", 0}});
+  json preview = raised_curve(before, "inner_lip_vertical", 0.8);
+  preview["preview"] = true;
+  const json p = ok("/api/edit", preview);
+  EXPECT_EQ(p["undo"], 0);  // a preview is no undo step
+  EXPECT_GT(distance(p["current"]["weights"], before["current"]["weights"]), 1e-3);
+  EXPECT_EQ(ok("/api/take", {{"take", 0}})["current"]["weights"], before["current"]["weights"]);
+
+  const json e = ok("/api/edit", raised_curve(before, "inner_lip_vertical", 0.8));
+  EXPECT_EQ(e["undo"], 1);
+  EXPECT_EQ(e["current"]["weights"], p["current"]["weights"]);
+  EXPECT_NEAR(e["current"]["controls"]["inner_lip_vertical"][30].get<double>(),
+              before["current"]["controls"]["inner_lip_vertical"][30].get<double>() + 0.8, 1e-5);
+  EXPECT_GE(e["model_ms"].get<double>(), 0.0);
+
+  const json u = ok("/api/undo", {{"take", 0}});
+  EXPECT_TRUE(u["changed"].get<bool>());
+  EXPECT_EQ(u["current"]["weights"], before["current"]["weights"]);
+  EXPECT_EQ(u["redo"], 1);
+  EXPECT_FALSE(ok("/api/undo", {{"take", 0}})["changed"].get<bool>());
+  const json r = ok("/api/redo", {{"take", 0}});
+  EXPECT_EQ(r["current"]["weights"], e["current"]["weights"]);
+  const json reset = ok("/api/reset", {{"take", 0}});
+  EXPECT_EQ(reset["current"]["weights"], before["current"]["weights"]);
+  EXPECT_EQ(reset["undo"], 2);  // reset is an undo step too
+}
+
+TEST_F(Serve, FillsASpanWithCandidatesAndKeepsTheChosenOne) {
+  const json before = ok("/api/take", {{"take", 0}});
+  const json f = ok("/api/fill", {{"first", 10}, {"end", 30}, {"guide", "none"}, {"seed", 4}, {"count", 3}});
+  ASSERT_EQ(f["candidates"].size(), 3u);
+  EXPECT_EQ(f["candidates"][0].size(), 34u);
+  EXPECT_EQ(f["candidates"][0][0].size(), 20u);
+  EXPECT_NE(f["candidates"][0], f["candidates"][1]);  // different noise, different fills
+  const json kept = ok("/api/fill/apply", {{"first", 10}, {"end", 30}, {"guide", "none"}, {"seed", 5}});
+  EXPECT_EQ(kept["undo"], 1);
+  for (std::size_t c = 0; c < 34; ++c) {
+    for (std::int64_t t = 0; t < kFrames; ++t) {
+      const double now = kept["current"]["weights"][c][t], was = before["current"]["weights"][c][t];
+      if (t < 10 || t >= 30) ASSERT_EQ(now, was) << "frame " << t << " outside the span changed";
+      else ASSERT_FLOAT_EQ(now, f["candidates"][1][c][t - 10].get<float>());  // seed 5 = candidate 2
+    }
+  }
+  EXPECT_NE(error("/api/fill", R"({"first": 1, "end": 5, "guide": "visemes"})").find("no inpainting GAN with 'visemes' guidance"),
+            std::string::npos);
+}
+
+TEST_F(Serve, CleansASpanOnly) {
+  const json before = ok("/api/take", {{"take", 0}});
+  const json c = ok("/api/clean", {{"first", 20}, {"end", 40}});
+  EXPECT_EQ(c["undo"], 1);
+  EXPECT_EQ(c["current"]["weights"][0][5], before["current"]["weights"][0][5]);
+  EXPECT_EQ(c["current"]["weights"][0][50], before["current"]["weights"][0][50]);
+}
+
+TEST_F(Serve, SavesEveryFormatAtomicallyUnderItsRoot) {
+  const json e = ok("/api/edit", raised_curve(ok("/api/take", {{"take", 0}}), "eyelid_left", -0.3));
+  EXPECT_NE(ok("/api/save", {{"path", "out.csv"}, {"format", "csv"}})["saved"].get<std::string>().find("out.csv"), std::string::npos);
+  const CsvImportResult back = import_csv(path("out.csv"), session_->layout().channels);
+  ASSERT_EQ(back.sequence.frames(), kFrames);
+  for (std::int64_t t = 0; t < kFrames; ++t)
+    ASSERT_FLOAT_EQ(back.sequence.clean.data<float>()[t * 34 + 3], e["current"]["weights"][3][t].get<float>());
+  ok("/api/save", {{"path", "out.h5"}, {"format", "h5"}});
+  const Dataset ds = read_dataset(path("out.h5"));
+  ASSERT_EQ(ds.sequences.size(), 1u);
+  EXPECT_FLOAT_EQ(ds.sequences[0].clean.data<float>()[10 * 34], e["current"]["weights"][0][10].get<float>());
+  ASSERT_TRUE(ds.rig.has_value());
+  std::filesystem::create_directories(dir_ / "sub");
+  ok("/api/save", {{"path", "sub/out_llf.csv"}, {"format", "llf"}});
+  EXPECT_EQ(read_text_file(path("sub/out_llf.csv")).rfind("Timecode,BlendshapeCount,EyeBlinkLeft", 0), 0u);
+  for (const auto& entry : std::filesystem::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path() << " left behind";
+
+  EXPECT_NE(error("/api/save", R"({"path": "../escape.csv"})").find("climbs out of the served directory"), std::string::npos);
+  EXPECT_NE(error("/api/save", R"({"path": "/tmp/escape.csv"})").find("is an absolute path"), std::string::npos);
+  std::filesystem::create_directory_symlink("/tmp", dir_ / "link");
+  EXPECT_NE(error("/api/save", R"({"path": "link/escape.csv"})").find("leads out of the served directory"), std::string::npos);
+  EXPECT_NE(error("/api/save", R"({"path": "out.txt", "format": "csv"})").find("needs a .csv name"), std::string::npos);
+  EXPECT_NE(error("/api/save", R"({"path": "out.csv", "format": "xls"})").find("'format' must be csv, llf or h5"), std::string::npos);
+  EXPECT_NE(error("/api/save", R"({"path": "missing/out.csv"})").find("missing"), std::string::npos);
+  EXPECT_NE(error("/api/open", R"({"path": "../take.h5"})").find("climbs out"), std::string::npos);
+}
+
+TEST_F(Serve, ALiveLinkFaceTakeKeepsEveryColumnItHad) {
+  // A Live Link Face CSV with head rotations the model does not animate: saved back in
+  // that layout, the rotations are the input's, the blendshapes the edit's.
+  CsvExportOptions opts;
+  opts.layout = CsvLayout::live_link_face;
+  Sequence with_head = take_;
+  const std::vector<std::string> channels = session_->layout().channels;
+  std::vector<std::string> all = channels;
+  all.push_back("HeadYaw");
+  Tensor yaw = Tensor::full({kFrames, 1}, 0.25f);
+  with_head.clean = concat({take_.clean, yaw}, 1);
+  export_csv(path("llf.csv"), with_head, all, opts);
+  const json t = ok("/api/open", {{"path", "llf.csv"}});
+  EXPECT_EQ(t["take"], 1);
+  EXPECT_EQ(t["frames"], kFrames);
+  json edit = raised_curve(t, "inner_lip_vertical", 0.5);
+  edit["take"] = 1;
+  ok("/api/edit", edit);
+  ok("/api/save", {{"take", 1}, {"path", "llf_out.csv"}, {"format", "llf"}});
+  const CsvImportResult back = import_csv(path("llf_out.csv"), {"HeadYaw", "JawOpen"});
+  EXPECT_EQ(back.layout, CsvLayout::live_link_face);
+  EXPECT_FLOAT_EQ(back.sequence.clean.data<float>()[2 * 2], 0.25f);
+  EXPECT_NE(error("/api/take", R"({"take": 2})").find("'take' = 2 must be in [0, 1]"), std::string::npos);
+}
+
+TEST_F(Serve, RefusesRequestsFromOtherHostsAndSites) {
+  const std::string port = std::to_string(port_);
+  auto [s1, j1] = post("/api/session", "{}", {{"Host", "evil.example:" + port}});
+  EXPECT_EQ(s1, 403);
+  EXPECT_NE(j1["error"].get<std::string>().find("answers only to its own address"), std::string::npos);
+  auto [s2, j2] = post("/api/session", "{}", {{"Origin", "http://evil.example"}});
+  EXPECT_EQ(s2, 403);
+  EXPECT_NE(j2["error"].get<std::string>().find("requests from other sites are refused"), std::string::npos);
+  EXPECT_EQ(post("/api/session", "{}", {{"Origin", "http://localhost:" + port}}).first, 200);
+  EXPECT_EQ(post("/api/session", "{}", {{"Host", "localhost:" + port}}).first, 200);
+  // A form post from another page cannot send JSON without the browser asking first.
+  auto form = client_->Post("/api/reset", "take=0", "application/x-www-form-urlencoded");
+  ASSERT_TRUE(form);
+  EXPECT_EQ(form->status, 403);
+  EXPECT_EQ(client_->Get("/", {{"Host", "127.0.0.1.evil.example:" + port}})->status, 403);
+}
+
+TEST_F(Serve, MalformedRequestsGetAClearMessageAndTheServerServesOn) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"{", "not valid JSON"},
+      {"[1, 2]", "must be a JSON object"},
+      {R"({"curves": {}})", "needs 'curves'"},
+      {R"({"curves": {"nose": [1]}})", "'nose' is not a control curve"},
+      {R"({"curves": {"eyelid_left": "high"}})", "must be a non-empty array"},
+      {R"({"curves": {"eyelid_left": [1, "x"]}})", "value 1 must be a number"},
+      {R"({"curves": {"eyelid_left": [1e300]}})", "within ±100 cm"},
+      {R"({"first": 63, "curves": {"eyelid_left": [1, 1]}})", "run past the take's 64 frames"},
+      {R"({"first": -1, "curves": {"eyelid_left": [1]}})", "'first' = -1 must be in [0, 63]"},
+      {R"({"first": 18446744073709551615, "curves": {"eyelid_left": [1]}})", "'first' must be in"},
+      {R"({"take": 1.5, "curves": {"eyelid_left": [1]}})", "'take' must be an integer"},
+      {R"({"preview": 1, "curves": {"eyelid_left": [1]}})", "'preview' must be true or false"},
+  };
+  for (const auto& [body, says] : cases)
+    EXPECT_NE(error("/api/edit", body).find(says), std::string::npos) << body;
+  EXPECT_NE(error("/api/fill", R"({"first": 10, "end": 10})").find("is empty"), std::string::npos);
+  EXPECT_NE(error("/api/fill", R"({"first": 1, "end": 9, "count": 99})").find("'count' = 99 must be in [1, 8]"), std::string::npos);
+  EXPECT_NE(error("/api/fill", R"({"first": 1, "end": 9, "seed": -3})").find("'seed' must be a non-negative integer"), std::string::npos);
+  EXPECT_NE(error("/api/fill", R"({"first": 1, "end": 9, "keyframes": [64]})").find("every keyframe must be a frame in [0, 64)"),
+            std::string::npos);
+  const std::string huge(serve::kMaxRequestBytes + 10, ' ');
+  EXPECT_NE(error("/api/edit", huge, 413).find("too large"), std::string::npos);
+  EXPECT_NE(error("/api/nothing", "{}", 404).find("no such page or endpoint"), std::string::npos);
+  EXPECT_EQ(ok("/api/take", {{"take", 0}})["undo"], 0);  // nothing above changed the take
+}
+
+TEST_F(Serve, ConcurrentEditsAreEachOneUndoStep) {
+  const json before = ok("/api/take", {{"take", 0}});
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int k = 0; k < 4; ++k)
+    threads.emplace_back([&, k] {
+      httplib::Client c("127.0.0.1", port_);
+      for (int i = 0; i < 6; ++i) {
+        const json body = raised_curve(before, k % 2 ? "eyelid_left" : "inner_lip_vertical", 0.01 * (i + 1));
+        auto res = c.Post("/api/edit", body.dump(), "application/json");
+        if (!res || res->status != 200) ++failures;
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(ok("/api/take", {{"take", 0}})["undo"], 24);
+}
+
+TEST(ServeModels, AGanOfOtherChannelsIsRefusedNamingIt) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("mograd_serve_models_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const Sequence take = test::simulated_take(32);
+  test::write_editing_model((dir / "model.h5").string(), take, {8, 16});
+  Generator gen(1);
+  InpaintConfig config;
+  config.channels = {"jawOpen", "notAChannel"};
+  config.frames = 32;
+  config.hidden = 8;
+  config.layers = 1;
+  InpaintGenerator g(config, gen);
+  InpaintDiscriminator d(config, gen);
+  Checkpoint c;
+  c.model = "inpaint";
+  config.write_to(c.config);
+  for (const auto& [k, v] : std::map<std::string, std::string>{{"inpaint.loss", "wgan"}, {"inpaint.alpha_gt", "1"},
+                                                              {"inpaint.alpha_on", "erased"}, {"inpaint.w_adv", "1"},
+                                                              {"inpaint.w_feat", "1"}, {"inpaint.w_dis", "1"},
+                                                              {"inpaint.w_gp", "10"}})
+    c.config[k] = v;
+  c.weights = test::with_prefix(g.state_dict(), "gen.");
+  for (const auto& [k, v] : test::with_prefix(d.state_dict(), "disc.")) c.weights[k] = v;
+  save_checkpoint((dir / "gan.h5").string(), c);
+  const std::string e = test::error_of([&] { serve::EditorSession({(dir / "model.h5").string(), {(dir / "gan.h5").string()}, ""}, dir); });
+  EXPECT_NE(e.find("animates channel 'notAChannel', which the editing model"), std::string::npos) << e;
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace mograd
