@@ -7,12 +7,13 @@
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
+#include <fstream>
 #include <thread>
 
 #include "tests/serve/editor_fixture.h"
 #include "tests/support/test_support.h"
 #include "train/data/csv.h"
-#include "train/io/text_file.h"
+#include "tensor/ops_shape.h"
 #include "train/serve/editor_server.h"
 
 namespace mograd {
@@ -187,7 +188,9 @@ TEST_F(Serve, SavesEveryFormatAtomicallyUnderItsRoot) {
   ASSERT_TRUE(ds.rig.has_value());
   std::filesystem::create_directories(dir_ / "sub");
   ok("/api/save", {{"path", "sub/out_llf.csv"}, {"format", "llf"}});
-  EXPECT_EQ(read_text_file(path("sub/out_llf.csv")).rfind("Timecode,BlendshapeCount,EyeBlinkLeft", 0), 0u);
+  std::string header;
+  std::getline(std::ifstream(path("sub/out_llf.csv")), header);
+  EXPECT_EQ(header.rfind("Timecode,BlendshapeCount,EyeBlinkLeft", 0), 0u) << header;
   for (const auto& entry : std::filesystem::directory_iterator(dir_))
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path() << " left behind";
 
@@ -254,7 +257,7 @@ TEST_F(Serve, MalformedRequestsGetAClearMessageAndTheServerServesOn) {
       {R"({"curves": {"eyelid_left": [1e300]}})", "within ±100 cm"},
       {R"({"first": 63, "curves": {"eyelid_left": [1, 1]}})", "run past the take's 64 frames"},
       {R"({"first": -1, "curves": {"eyelid_left": [1]}})", "'first' = -1 must be in [0, 63]"},
-      {R"({"first": 18446744073709551615, "curves": {"eyelid_left": [1]}})", "'first' must be in"},
+      {R"({"first": 18446744073709551615, "curves": {"eyelid_left": [1]}})", "'first' = 18446744073709551615 must be in [0, 63]"},
       {R"({"take": 1.5, "curves": {"eyelid_left": [1]}})", "'take' must be an integer"},
       {R"({"preview": 1, "curves": {"eyelid_left": [1]}})", "'preview' must be true or false"},
   };

@@ -32,7 +32,7 @@ std::int64_t integer(const json& j, const char* key, std::int64_t lo, std::int64
   if (!it->is_number_integer()) fail("[serve] '{}' must be an integer, got {}", key, it->type_name());
   // Unsigned values above INT64_MAX are out of every range here.
   if (it->is_number_unsigned() && it->get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
-    fail("[serve] '{}' must be in [{}, {}]", key, lo, hi);
+    fail("[serve] '{}' = {} must be in [{}, {}]", key, it->get<std::uint64_t>(), lo, hi);
   const std::int64_t v = it->get<std::int64_t>();
   if (v < lo || v > hi) fail("[serve] '{}' = {} must be in [{}, {}]", key, v, lo, hi);
   return v;

@@ -82,7 +82,7 @@ std::filesystem::path resolve_under(const std::filesystem::path& root, std::stri
   namespace fs = std::filesystem;
   const std::string shown(relative.substr(0, 200));
   if (relative.empty()) fail("[serve] no file name given");
-  if (relative.find('\0') != std::string_view::npos) fail("[serve] file name '{}' contains a NUL byte", shown);
+  if (relative.find('\0') != std::string_view::npos) fail("[serve] a file name contains a NUL byte");
   const fs::path rel(relative);
   if (rel.is_absolute() || rel.has_root_name() || rel.has_root_directory())
     fail("[serve] '{}' is an absolute path; name files relative to the served directory {}", shown, root.string());
