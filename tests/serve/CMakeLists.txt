@@ -8,13 +8,14 @@ gtest_discover_tests(test_serve DISCOVERY_TIMEOUT 60)
 add_executable(serve_fixture serve_fixture.cpp)
 target_link_libraries(serve_fixture PRIVATE mograd_train)
 
+# Debian's python3 (python3-websocket is a Debian package), as the h5py interop tests use.
 find_program(CHROMIUM chromium)
-find_package(Python3 COMPONENTS Interpreter)
-if(CHROMIUM AND Python3_FOUND)
-  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import websocket" RESULT_VARIABLE no_websocket OUTPUT_QUIET ERROR_QUIET)
+set(debian_python /usr/bin/python3)
+if(CHROMIUM AND EXISTS ${debian_python})
+  execute_process(COMMAND ${debian_python} -c "import websocket" RESULT_VARIABLE no_websocket OUTPUT_QUIET ERROR_QUIET)
   if(no_websocket EQUAL 0)
     add_test(NAME serve.browser
-             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py --mograd $<TARGET_FILE:mograd>
+             COMMAND ${debian_python} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py --mograd $<TARGET_FILE:mograd>
                      --fixture $<TARGET_FILE:serve_fixture> --chromium ${CHROMIUM}
                      --work ${CMAKE_CURRENT_BINARY_DIR}/browser)
     set_tests_properties(serve.browser PROPERTIES TIMEOUT 120 LABELS browser)
@@ -22,5 +23,5 @@ if(CHROMIUM AND Python3_FOUND)
     message(STATUS "serve.browser skipped: python3-websocket is not installed (scripts/install-deps installs it)")
   endif()
 else()
-  message(STATUS "serve.browser skipped: chromium or python3 not found (scripts/install-deps installs them)")
+  message(STATUS "serve.browser skipped: chromium or /usr/bin/python3 not found (scripts/install-deps installs them)")
 endif()

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """The editor as a person uses it, in Debian's headless chromium driven through its DevTools
 protocol (python3-websocket): open the page, drag a control curve and see the blendshape
 curves rebuilt, select a span with the keyboard's tool key and fill it with the GAN, undo
@@ -59,10 +59,13 @@ class Page:
     def wait(self, expression, what, timeout=20):
         end = time.time() + timeout
         while time.time() < end:
-            if self.eval(expression):
-                return
+            try:
+                if self.eval(expression):
+                    return
+            except RuntimeError:  # the page is still loading
+                pass
             time.sleep(0.05)
-        status = self.eval("document.getElementById('status').textContent")
+        status = self.eval("(document.getElementById('status') || document.body || {}).textContent")
         raise AssertionError(f"timed out waiting for {what} (page status: {status})")
 
     def mouse(self, kind, x, y, buttons=1):
@@ -118,7 +121,7 @@ def start_server(args, work):
 def start_browser(args, url, profile):
     cmd = [args.chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={profile}", "--remote-debugging-port=0", "--window-size=1500,1150", url]
+           f"--user-data-dir={profile}", "--remote-debugging-port=0", "--window-size=1500,1400", url]
     browser = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     port_file = os.path.join(profile, "DevToolsActivePort")
     end = time.time() + 30

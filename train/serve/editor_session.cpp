@@ -84,8 +84,14 @@ std::int64_t EditorSession::open(const std::string& path, const std::string& seq
   TakeState state{layout().measure(weights), weights};
   std::lock_guard lock(mutex_);
   if (static_cast<std::int64_t>(takes_.size()) >= kMaxTakes) fail("[serve] {} takes are open already; at most {}", takes_.size(), kMaxTakes);
-  // The first take's own rig draws the face (the server reads rig_ only after start-up).
-  if (takes_.empty() && source.rig && source.rig->neutral.defined()) rig_ = Rig::from_data(*source.rig, layout().channels);
+  // The first take's own rig draws the face (the server reads rig_ only after start-up). A
+  // dataset stores no landmark names; one with the built-in rig's landmark count is taken to
+  // have its landmarks (mograd's own datasets do), which the page draws by name.
+  if (takes_.empty() && source.rig && source.rig->neutral.defined()) {
+    const std::vector<std::string> names = standard_rig().landmark_names();
+    const bool standard = source.rig->neutral.shape()[0] == static_cast<std::int64_t>(names.size());
+    rig_ = Rig::from_data(*source.rig, layout().channels, standard ? names : std::vector<std::string>{});
+  }
   takes_.emplace_back(std::move(source), std::move(state));
   return static_cast<std::int64_t>(takes_.size()) - 1;
 }

@@ -168,7 +168,7 @@ function drawFace(canvas, weights, frame, candidate) {
   const ctx = canvas.getContext('2d');
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   const p = facePositions(weights, frame, candidate);
-  const scale = canvas.width / 14, cx = canvas.width / 2, cy = canvas.height * 0.42;
+  const scale = canvas.width / 15, cx = canvas.width / 2, cy = canvas.height * 0.45;
   const X = (q) => cx + q[0] * scale, Y = (q) => cy - q[1] * scale;
   const has = (...names) => names.every((n) => p[n]);
   // A curve from a through m to b (m on the curve: the quadratic's control point is 2m − (a+b)/2).
@@ -178,7 +178,7 @@ function drawFace(canvas, weights, frame, candidate) {
   };
   ctx.lineWidth = 2; ctx.strokeStyle = '#555';
   if (has('chin', 'cheek_left', 'cheek_right')) {
-    const rx = (Math.abs(p.cheek_left[0]) + 1.6) * scale, top = cy - 8.2 * scale, bottom = Y(p.chin) + 0.6 * scale;
+    const rx = (Math.abs(p.cheek_left[0]) + 1.6) * scale, top = cy - 7.0 * scale, bottom = Y(p.chin) + 0.6 * scale;
     ctx.beginPath(); ctx.ellipse(cx, (top + bottom) / 2, rx, (bottom - top) / 2, 0, 0, 2 * Math.PI); ctx.stroke();
   }
   for (const side of ['left', 'right']) {
@@ -476,13 +476,16 @@ function addTakeChoice(index, name) {
       $('scrub').max = frames() - 1;
       const other = S.takes.find((o, i) => o && i !== S.take);
       $('second-name').textContent = other ? other.name : '';
+      describeTake();
       redraw();
     });
-    $('take-name').replaceWith(select);
+    $('take-name').before(select);
     select.appendChild(new Option(S.takes[0].name, 0));
   }
   select.appendChild(new Option(name, index));
 }
+
+function describeTake() { $('take-name').textContent = `${cur().name} · ${frames()} frames · ${S.session.method}`; }
 
 // --- playback ------------------------------------------------------------------------------
 let lastTick = 0;
@@ -524,7 +527,7 @@ async function start() {
     S.session = await api('/api/session');
     S.takes = [await api('/api/take', { take: 0 })];
     for (let t = 1; t < S.session.takes; ++t) S.takes[t] = await api('/api/take', { take: t });
-    $('take-name').textContent = `${cur().name} · ${frames()} frames · ${S.session.method}`;
+    describeTake();
     $('scrub').max = frames() - 1;
     const guide = $('guide');
     for (const g of S.session.guides) guide.appendChild(new Option(g, g));
