@@ -7,10 +7,11 @@ take beside the first; take a screenshot.
 
   browser_test.py --mograd build/train/mograd --fixture build/tests/serve/serve_fixture \
                   --chromium /usr/bin/chromium --work /tmp/editor [--screenshot docs/editor.png]
-                  [--bench 200]
+                  [--bench 200] [--model editing.h5]
 
 --bench N also drags a control through N mouse moves and prints the page's measured edit →
-redraw times (docs/editor.md). Everything runs on 127.0.0.1; the browser is started with the
+redraw times (docs/editor.md). --model replaces the fixture's untrained editing model by a
+trained one (the README's screenshot uses `make demo`'s, or one of `mograd train regressor`). Everything runs on 127.0.0.1; the browser is started with the
 flags that keep it off the network.
 """
 import argparse
@@ -249,11 +250,14 @@ def main():
     p.add_argument("--work", required=True)
     p.add_argument("--screenshot")
     p.add_argument("--bench", type=int, default=0)
+    p.add_argument("--model", help="an editing model to use instead of the fixture's untrained one")
     args = p.parse_args()
     shutil.rmtree(args.work, ignore_errors=True)
     os.makedirs(args.work)
     work = os.path.realpath(args.work)
     subprocess.run([args.fixture, work, "202"], check=True)
+    if args.model:
+        shutil.copyfile(args.model, os.path.join(work, "model.h5"))
     profile = tempfile.mkdtemp(prefix="mograd_chromium_")
     try:
         run(args, work, profile)

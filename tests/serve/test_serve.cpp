@@ -292,6 +292,24 @@ TEST_F(Serve, ConcurrentEditsAreEachOneUndoStep) {
   EXPECT_EQ(ok("/api/take", {{"take", 0}})["undo"], 24);
 }
 
+TEST_F(Serve, ATakeThatDoesNotFitTheModelIsRefusedOrNoted) {
+  Dataset ds;
+  ds.channels = {"jawOpen", "eyeBlinkLeft"};
+  Sequence s = take_;
+  s.clean = index_select(take_.clean, 1, {0, 23});
+  s.noisy = Tensor();
+  ds.sequences.push_back(s);
+  write_dataset(path("two.h5"), ds);
+  EXPECT_NE(error("/api/open", R"({"path": "two.h5"})").find("two.h5: no channel 'mouthClose', which the editing model animates"),
+            std::string::npos);
+  Sequence partial = take_;
+  partial.clean = index_select(take_.clean, 1, {0, 1});
+  export_csv(path("two.csv"), partial, {"jawOpen", "mouthClose"});
+  const json t = ok("/api/open", {{"path", "two.csv"}});
+  EXPECT_EQ(t["missing_channels"].size(), 32u);
+  EXPECT_NE(error("/api/open", R"({"path": "absent.csv"})").find("absent.csv"), std::string::npos);
+}
+
 TEST(ServeModels, AGanOfOtherChannelsIsRefusedNamingIt) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("mograd_serve_models_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

@@ -74,6 +74,7 @@ json take_json(const EditorSession& s, std::int64_t take) {
           {"fps", seq.fps},
           {"has_noisy", seq.noisy.defined()},
           {"has_visemes", !seq.visemes.empty()},
+          {"missing_channels", v.source.missing_channels},
           {"original", state_json(s, v.original)},
           {"current", state_json(s, v.current)},
           {"undo", v.undo},

@@ -67,6 +67,7 @@ TakeSource read_csv_take(const std::string& file, const std::string& shown, cons
   s.sequence = std::move(r.sequence);
   s.csv_layout = r.layout;
   s.start_seconds = r.start_seconds;
+  s.missing_channels = r.missing_channels;
   // The columns the model does not animate are read again, as channels of their own, so
   // that a save gives them back unchanged.
   if (!r.unknown_columns.empty()) {

@@ -29,6 +29,8 @@ struct TakeSource {
   // CSV columns the model does not animate (head and eye rotations, say), and their values.
   std::vector<std::string> extra_columns;
   Tensor extra_values;                // [T, extra_columns.size()] or undefined
+  // Channels of the model a CSV has no column for (read as 0): the page says so.
+  std::vector<std::string> missing_channels;
 };
 
 class EditorTake {

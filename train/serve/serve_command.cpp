@@ -3,6 +3,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <pthread.h>
 #include <thread>
 
@@ -35,7 +36,11 @@ int run_serve(const ServeArgs& a) {
 
   const std::filesystem::path root = std::filesystem::canonical(a.root);
   serve::EditorSession session({a.model, a.gans, a.cleaner}, root);
-  session.open(a.in, a.seq, /*trusted=*/true);
+  const std::int64_t take = session.open(a.in, a.seq, /*trusted=*/true);
+  const std::vector<std::string>& missing = session.view(take).source.missing_channels;
+  if (!missing.empty())
+    fmt::print(stderr, "mograd serve: note: {} has no column for {} of the model's channels ({}); they read as 0\n", a.in,
+               missing.size(), fmt::join(missing, ", "));
   serve::EditorServer server(session);
   const int port = server.bind(a.host, a.port);
   if (a.host != "127.0.0.1" && a.host != "localhost" && a.host != "::1")

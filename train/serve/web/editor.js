@@ -463,7 +463,14 @@ async function openSecond() {
     addTakeChoice(answer.take, answer.name);
     redraw();
     status(`opened ${answer.name} (${answer.frames} frames) as take ${answer.take + 1}`);
+    noteMissing(answer);
   });
+}
+
+// A CSV lacking some of the model's channels is read with them at 0: say which.
+function noteMissing(take) {
+  const m = take.missing_channels || [];
+  if (m.length) status(`note: ${take.name} has no column for ${m.length} channel(s) (${m.slice(0, 4).join(', ')}${m.length > 4 ? ', …' : ''}); they read as 0`, true);
 }
 
 function addTakeChoice(index, name) {
@@ -553,6 +560,7 @@ async function start() {
     $('scrub').oninput = () => setFrame(Number($('scrub').value));
     redraw();
     status('ready');
+    noteMissing(cur());
   });
 }
 
