@@ -223,9 +223,16 @@ def run(args, work, profile):
             shutil.copyfile(os.path.join(work, "editor.png"), args.screenshot)
 
         if args.bench:
+            # One mouse move at a time, each after the page has drawn the previous one's
+            # answer: every sample is one edit's whole latency, not a queue behind other moves.
             page.key("d", "KeyD", 68)
             page.eval(f"{E}.stats.history = []")
-            page.drag(canvas_point(page, 150, 1), canvas_point(page, 150, 1, dy=-25), steps=args.bench, pause=0.01)
+            start, end = canvas_point(page, 150, 1), canvas_point(page, 150, 1, dy=-25)
+            page.mouse("mousePressed", *start)
+            for i in range(1, args.bench + 1):
+                page.mouse("mouseMoved", start[0], start[1] + (end[1] - start[1]) * i / args.bench)
+                page.wait(f"{E}.stats.history.length === {i} && !{E}.inflight", "a preview")
+            page.mouse("mouseReleased", *end, buttons=0)
             page.wait(f"!{E}.inflight && !{E}.work", "the benchmark drag")
             h = page.eval(f"{E}.stats.history")
             for key in ("round_trip_ms", "server_ms", "model_ms", "redraw_ms", "total_ms"):

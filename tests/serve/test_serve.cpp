@@ -159,7 +159,7 @@ TEST_F(Serve, FillsASpanWithCandidatesAndKeepsTheChosenOne) {
     for (std::int64_t t = 0; t < kFrames; ++t) {
       const double now = kept["current"]["weights"][c][t], was = before["current"]["weights"][c][t];
       if (t < 10 || t >= 30) ASSERT_EQ(now, was) << "frame " << t << " outside the span changed";
-      else ASSERT_FLOAT_EQ(now, f["candidates"][1][c][t - 10].get<float>());  // seed 5 = candidate 2
+      else ASSERT_EQ(now, f["candidates"][1][c][t - 10].get<double>());  // seed 5 = candidate 2
     }
   }
   EXPECT_NE(error("/api/fill", R"({"first": 1, "end": 5, "guide": "visemes"})").find("no inpainting GAN with 'visemes' guidance"),
@@ -180,11 +180,11 @@ TEST_F(Serve, SavesEveryFormatAtomicallyUnderItsRoot) {
   const CsvImportResult back = import_csv(path("out.csv"), session_->layout().channels);
   ASSERT_EQ(back.sequence.frames(), kFrames);
   for (std::int64_t t = 0; t < kFrames; ++t)
-    ASSERT_FLOAT_EQ(back.sequence.clean.data<float>()[t * 34 + 3], e["current"]["weights"][3][t].get<float>());
+    ASSERT_NEAR(back.sequence.clean.data<float>()[t * 34 + 3], e["current"]["weights"][3][t].get<double>(), 5e-7);
   ok("/api/save", {{"path", "out.h5"}, {"format", "h5"}});
   const Dataset ds = read_dataset(path("out.h5"));
   ASSERT_EQ(ds.sequences.size(), 1u);
-  EXPECT_FLOAT_EQ(ds.sequences[0].clean.data<float>()[10 * 34], e["current"]["weights"][0][10].get<float>());
+  EXPECT_NEAR(ds.sequences[0].clean.data<float>()[10 * 34], e["current"]["weights"][0][10].get<double>(), 5e-7);
   ASSERT_TRUE(ds.rig.has_value());
   std::filesystem::create_directories(dir_ / "sub");
   ok("/api/save", {{"path", "sub/out_llf.csv"}, {"format", "llf"}});

@@ -1,9 +1,16 @@
 #include "train/serve/editor_json.h"
 
+#include <cmath>
+
 namespace mograd::serve {
 namespace {
 
 using nlohmann::json;
+
+// A curve's values as the page shows them: 6 decimals (a millionth of a weight, 10 nm of a
+// distance). A float written as JSON otherwise takes its double's 17 digits, which makes an
+// edit's answer three times larger and slower to write and parse. Saves are exact.
+double shown(float v) { return std::round(static_cast<double>(v) * 1e6) / 1e6; }
 
 json controls_json(const EditorSession& s, const Tensor& controls) {
   json out = json::object();
@@ -11,8 +18,8 @@ json controls_json(const EditorSession& s, const Tensor& controls) {
   const float* c = controls.data<float>();
   for (const std::string& name : s.control_names()) {
     const std::int64_t d = s.layout().distance_index(name);
-    std::vector<float> v(static_cast<std::size_t>(T));
-    for (std::int64_t t = 0; t < T; ++t) v[t] = c[t * D + d];
+    std::vector<double> v(static_cast<std::size_t>(T));
+    for (std::int64_t t = 0; t < T; ++t) v[t] = shown(c[t * D + d]);
     out[name] = v;
   }
   return out;
@@ -29,8 +36,8 @@ json columns_json(const Tensor& x) {
   const float* p = x.data<float>();
   json out = json::array();
   for (std::int64_t c = 0; c < C; ++c) {
-    std::vector<float> v(static_cast<std::size_t>(T));
-    for (std::int64_t t = 0; t < T; ++t) v[t] = p[t * C + c];
+    std::vector<double> v(static_cast<std::size_t>(T));
+    for (std::int64_t t = 0; t < T; ++t) v[t] = shown(p[t * C + c]);
     out.push_back(std::move(v));
   }
   return out;

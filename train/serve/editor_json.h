@@ -1,7 +1,8 @@
 #pragma once
 // The editor's state as the page reads it (JSON): the session (model, controls, channels,
 // the rig's face for drawing, what the loaded GANs and cleaner offer) and each take's
-// original and current curves, channel-major (one array of T values per curve).
+// original and current curves, channel-major (one array of T values per curve), each value
+// rounded to 6 decimals.
 #include <nlohmann/json.hpp>
 
 #include "train/serve/editor_session.h"
@@ -14,7 +15,7 @@ nlohmann::json take_json(const EditorSession& session, std::int64_t take);
 nlohmann::json current_json(const EditorSession& session, std::int64_t take);
 // A state as current_json shows it ({"controls": ..., "weights": ...}).
 nlohmann::json state_json(const EditorSession& session, const TakeState& state);
-// [T, C] float32 → C arrays of T numbers.
+// [T, C] float32 → C arrays of T numbers (6 decimals).
 nlohmann::json columns_json(const Tensor& x);
 
 }  // namespace mograd::serve

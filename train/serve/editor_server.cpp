@@ -13,9 +13,15 @@ namespace {
 
 using nlohmann::json;
 
+// Debian's cpp-httplib compresses "application/json" answers with Brotli at its highest
+// quality when the browser accepts it, which makes a 100 kB edit answer take most of a
+// second; the same type with its charset spelled out is left as it is (over the loopback
+// compression saves nothing).
+constexpr const char* kJson = "application/json; charset=utf-8";
+
 void reply_error(httplib::Response& res, int status, const std::string& message) {
   res.status = status;
-  res.set_content(json{{"error", message}}.dump(), "application/json");
+  res.set_content(json{{"error", message}}.dump(), kJson);
 }
 
 double ms_since(std::chrono::steady_clock::time_point start) {
@@ -43,6 +49,12 @@ void EditorServer::stop() { http_->stop(); }
 void EditorServer::routes() {
   httplib::Server& h = *http_;
   h.set_payload_max_length(kMaxRequestBytes);
+  // An answer is one write: without this, Nagle's algorithm holds it for the client's
+  // delayed ACK, which adds tens of milliseconds to every edit.
+  h.set_tcp_nodelay(true);
+  // A drag sends an edit per mouse move: keep the page's connection instead of reopening it
+  // every 5 requests (httplib's default).
+  h.set_keep_alive_max_count(1000);
   h.set_read_timeout(10, 0);
   h.set_write_timeout(10, 0);
   // Before any route: the request must be addressed to this server, from its own page.
@@ -89,7 +101,7 @@ void EditorServer::routes() {
       const auto start = std::chrono::steady_clock::now();
       json out = handler(req.body);
       out["server_ms"] = ms_since(start);
-      res.set_content(out.dump(), "application/json");
+      res.set_content(out.dump(), kJson);
     });
   };
   EditorSession& s = session_;

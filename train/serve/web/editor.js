@@ -133,7 +133,11 @@ function drawWeights() {
   ctx.font = '9px system-ui';
   names.forEach((name, c) => {
     const top = c * h;
-    const toY = (v) => top + h - 1 - Math.min(1, Math.max(0, v)) * (h - 2);
+    // Each row scaled to its own curves (at least 0..0.1), so that small weights show.
+    let hi = 0.1;
+    for (const v of [t.original.weights[c], t.current.weights[c]]) for (const x of v) hi = Math.max(hi, x);
+    hi = Math.min(1, hi);
+    const toY = (v) => top + h - 1 - Math.min(1, Math.max(0, v / hi)) * (h - 2);
     ctx.fillStyle = '#444'; ctx.fillText(name, 4, top + h - 3);
     line(ctx, canvas, t.original.weights[c], toY, { color: '#bbb' });
     line(ctx, canvas, t.current.weights[c], toY, { color: '#2e7d32', width: 1.2 });
