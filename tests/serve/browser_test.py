@@ -2,8 +2,8 @@
 """The editor as a person uses it, in Debian's headless chromium driven through its DevTools
 protocol (python3-websocket): open the page, drag a control curve and see the blendshape
 curves rebuilt, select a span with the keyboard's tool key and fill it with the GAN, undo
-with Ctrl+Z, save, and check the saved file against what the page shows; open a second
-take beside the first; take a screenshot.
+with Ctrl+Z, save, and check the saved file against what the page shows; clean the span;
+open a second take beside the first; take a screenshot.
 
   browser_test.py --mograd build/train/mograd --fixture build/tests/serve/serve_fixture \
                   --chromium /usr/bin/chromium --work /tmp/editor [--screenshot docs/editor.png]
@@ -205,6 +205,14 @@ def run(args, work, profile):
         worst = max(abs(float(rows[1 + t][1 + c]) - edited[c][t]) for c in range(len(channels)) for t in range(frames))
         assert worst < 1e-6, worst
         print(f"saved.csv: {len(rows) - 1} frames × {len(channels)} channels, as shown (max |Δ| {worst:g})")
+
+        # The cleaner over the selected span only.
+        page.click("clean-span")
+        page.wait(f"{E}.takes[0].undo === 2", "the clean")
+        cleaned = weights(page)
+        inside, outside = total_change(edited, cleaned, range(60, 91)), total_change(edited, cleaned, set(range(202)) - set(range(60, 91)))
+        assert inside > 0 and outside == 0, (inside, outside)
+        print(f"clean 60:91: Σ|Δ| inside {inside:.2f}, outside {outside}")
 
         # A second take beside the first.
         page.eval("document.getElementById('open-path').value = 'second.csv'")

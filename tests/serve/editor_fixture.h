@@ -2,7 +2,8 @@
 // The files `mograd serve` is started with in the tests, the browser test and the benchmark:
 // a simulated take of the built-in rig, an editing model laid out on it (untrained: the
 // editor's plumbing and its speed do not depend on what the weights learned), an inpainting
-// GAN (no guidance) and a cleaner, both small and untrained.
+// GAN (no guidance) and a cleaner, both small and untrained (the cleaner with a constant
+// correction, so that cleaning changes something).
 #include <string>
 
 #include "tensor/random.h"
@@ -85,6 +86,10 @@ inline void write_cleaner(const std::string& path) {
   c.model = "cleaner";
   config.write_to(c.config);
   c.weights = model.state_dict();
+  // An untrained cleaner returns its input exactly (its output layer starts at zero); a
+  // constant correction makes what it does visible: every channel drifts up by about
+  // τ · 0.5 = 0.1 from the first frame on.
+  c.weights["out.bias"] = Tensor::full({config.num_channels()}, 0.5);
   save_checkpoint(path, c);
 }
 

@@ -172,6 +172,7 @@ TEST_F(Serve, CleansASpanOnly) {
   EXPECT_EQ(c["undo"], 1);
   EXPECT_EQ(c["current"]["weights"][0][5], before["current"]["weights"][0][5]);
   EXPECT_EQ(c["current"]["weights"][0][50], before["current"]["weights"][0][50]);
+  EXPECT_GT(c["current"]["weights"][0][30].get<double>(), before["current"]["weights"][0][30].get<double>() + 0.01);
 }
 
 TEST_F(Serve, SavesEveryFormatAtomicallyUnderItsRoot) {
