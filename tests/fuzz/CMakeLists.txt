@@ -21,14 +21,20 @@ file(GLOB fuzz_train_sources CONFIGURE_DEPENDS ${train}/io/*.cpp ${train}/data/*
 add_library(mograd_fuzz_train STATIC ${fuzz_train_sources})
 target_link_libraries(mograd_fuzz_train PUBLIC mograd_optim mograd_layers hdf5::hdf5)
 target_compile_options(mograd_fuzz_train PRIVATE ${MOGRAD_FUZZ_FLAGS})
-# `mograd serve`'s request parsing (train/serve/editor_requests.cpp, request_guard.cpp).
-find_package(nlohmann_json 3 REQUIRED)
-add_library(mograd_fuzz_serve STATIC ${train}/serve/editor_requests.cpp ${train}/serve/request_guard.cpp)
-target_link_libraries(mograd_fuzz_serve PUBLIC mograd_tensor nlohmann_json::nlohmann_json)
-target_compile_options(mograd_fuzz_serve PRIVATE ${MOGRAD_FUZZ_FLAGS})
-foreach(target fuzz_dataset fuzz_checkpoint fuzz_csv fuzz_serve_request)
+foreach(target fuzz_dataset fuzz_checkpoint fuzz_csv)
   add_executable(${target} ${target}.cpp)
-  target_link_libraries(${target} PRIVATE mograd_fuzz_train mograd_fuzz_serve)
+  target_link_libraries(${target} PRIVATE mograd_fuzz_train)
   target_compile_options(${target} PRIVATE ${MOGRAD_FUZZ_FLAGS})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+
+# `mograd serve`'s request parsing (train/serve/editor_requests.cpp, request_guard.cpp): JSON
+# and paths only, so it needs neither the tensor kernels nor HDF5.
+find_package(nlohmann_json 3 REQUIRED)
+add_library(mograd_fuzz_serve STATIC ${train}/serve/editor_requests.cpp ${train}/serve/request_guard.cpp)
+target_link_libraries(mograd_fuzz_serve PUBLIC mograd_options fmt::fmt nlohmann_json::nlohmann_json)
+target_compile_options(mograd_fuzz_serve PRIVATE ${MOGRAD_FUZZ_FLAGS})
+add_executable(fuzz_serve_request fuzz_serve_request.cpp)
+target_link_libraries(fuzz_serve_request PRIVATE mograd_fuzz_serve)
+target_compile_options(fuzz_serve_request PRIVATE ${MOGRAD_FUZZ_FLAGS})
+target_link_options(fuzz_serve_request PRIVATE -fsanitize=fuzzer,address,undefined)
