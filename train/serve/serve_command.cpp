@@ -34,6 +34,11 @@ int run_serve(const ServeArgs& a) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  // The Host check accepts the address the server listens on; a wildcard has no such name.
+  if (a.host == "0.0.0.0" || a.host == "::" || a.host.empty())
+    fail("[serve] --host must be one address of this machine (its LAN address, say), not '{}': requests are accepted "
+         "only under the address the page is opened at",
+         a.host);
   const std::filesystem::path root = std::filesystem::canonical(a.root);
   serve::EditorSession session({a.model, a.gans, a.cleaner}, root);
   const std::int64_t take = session.open(a.in, a.seq, /*trusted=*/true);
