@@ -4,6 +4,7 @@ list(FILTER train_sources EXCLUDE REGEX "/cli/main\\.cpp$")
 # dist/ is chosen by hand below: the MPI glue, or without MPI the one-process session.
 file(GLOB dist_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dist/*.cpp)
 list(REMOVE_ITEM train_sources ${dist_sources})
+list(FILTER train_sources EXCLUDE REGEX "^${CMAKE_CURRENT_SOURCE_DIR}/serve/")  # mograd_serve, below
 add_library(mograd_train ${train_sources})
 target_link_libraries(mograd_train PUBLIC mograd_optim mograd_layers CLI11::CLI11 hdf5::hdf5)
 if(MPI_CXX_FOUND)
@@ -25,5 +26,6 @@ endif()
 target_include_directories(mograd_train PRIVATE ${XGBOOST_INCLUDE_DIR})
 target_link_libraries(mograd_train PRIVATE ${XGBOOST_LIBRARY})
 
+add_subdirectory(serve)
 add_executable(mograd cli/main.cpp)
-target_link_libraries(mograd PRIVATE mograd_train)
+target_link_libraries(mograd PRIVATE mograd_serve)

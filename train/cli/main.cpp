@@ -24,6 +24,7 @@
 #include "train/live/live_command.h"
 #include "train/loop/ranks.h"
 #include "train/loop/stop_signal.h"
+#include "train/serve/serve_command.h"
 
 int main(int argc, char** argv) {
   mograd::RankSession ranks(argc, argv);  // joins the MPI job when mpirun started this process
@@ -74,6 +75,8 @@ int main(int argc, char** argv) {
   mograd::add_repro_command(app, repro);
   mograd::LiveArgs live;
   mograd::add_live_command(app, live);
+  mograd::ServeArgs serve;
+  mograd::add_serve_command(app, serve);
 
   try {
     app.parse(argc, argv);
@@ -108,6 +111,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("bench")) return mograd::run_bench(bench);
     if (app.got_subcommand("repro")) return mograd::run_repro(repro);
     if (app.got_subcommand("live")) return mograd::run_live(live);
+    if (app.got_subcommand("serve")) return mograd::run_serve(serve);
   } catch (const mograd::Interrupted& e) {
     if (mograd::ranks().is_root()) fmt::print(stderr, "mograd: {}\n", e.what());  // every rank agreed to stop
     return e.exit_code();
