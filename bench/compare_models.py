@@ -78,11 +78,25 @@ def mograd_run(binary, name, threads, repeats, sizes):
     return json.loads(out.strip().splitlines()[-1])
 
 
+# What holds PyTorch to AVX2 + FMA on a CPU that has more (AVX-512): ATen's kernels, oneDNN's
+# (its convolutions and LSTMs) and OpenBLAS's each choose their code by the CPU at run time,
+# and each takes a cap from its environment. A mograd build for x86-64-v3 is compared with a
+# twin held to the same instruction set, as on a machine that has only AVX2.
+AVX2_TWIN = {"ATEN_CPU_CAPABILITY": "avx2", "ONEDNN_MAX_CPU_ISA": "AVX2", "DNNL_MAX_CPU_ISA": "AVX2",
+             "OPENBLAS_CORETYPE": "Haswell"}
+
+
+def twin_caps(binary):
+    """The environment caps for the twin of this mograd build ({} for a native build)."""
+    return AVX2_TWIN if "x86-64-v3" in build_of(binary) else {}
+
+
 class PyTorch:
     """bench/pytorch_models.py --serve: one request a line in, one JSON result a line out."""
 
-    def __init__(self):
+    def __init__(self, caps=None):
         env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
+        env.update(caps or {})
         self.proc = subprocess.Popen(["/usr/bin/python3", os.path.join(HERE, "pytorch_models.py"), "--serve"], env=env,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=HERE)
 
@@ -106,7 +120,7 @@ def median_of(rows, key):
 
 def measure(binary, figures, rounds, repeat_share):
     """{(name, label, threads): {"mograd": [rows], "pytorch": [rows]}}, and the GEMM peaks."""
-    torch = PyTorch()
+    torch = PyTorch(twin_caps(binary))
     runs = {}
     jobs = [(f, t) for f in figures for t in THREADS]
     jobs += [(Figure("GEMM", "gemm", 10, {"frames": GEMM_SIDE}), t) for t in THREADS]
@@ -160,6 +174,7 @@ def table(runs, figures):
             best_t = max((u for u in THREADS if u <= t), key=lambda u: pytorch[u])
             ratio = fps / pytorch[best_t]
             target, verdict = "", ""
+            took = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
             if t in f.ratio:
                 target, ok = f"≥ {f.ratio[t]:.1f}×", ratio >= f.ratio[t]
             elif f.latency:
@@ -170,10 +185,9 @@ def table(runs, figures):
                 passed &= ok
                 score = ratio / f.ratio[t] if t in f.ratio else f.latency / seconds
                 marks.append((f.label, t, score, f"{ratio:.2f}× (target {target})" if t in f.ratio
-                              else f"{seconds * 1e6:.1f} µs (target {target})"))
+                              else f"{took} (target {target})"))
             gflops = slot["mograd"][0]["flops"] / seconds * 1e-9
             share = f"{100 * gflops / best_gemm[t]:5.0f}%" if f.training else ""
-            took = f"{seconds * 1e6:.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:.2f} ms"
             lines.append(f"{f.label:<38} {t:>3} {fps:>11,.0f} {pytorch[best_t]:>11,.0f} [{best_t}] {ratio:>6.2f} "
                          f"{took:>12} {target:>9} {verdict:>4} {gflops:>8.1f} {share:>6}")
     for name, label in (("inpaint", "GAN iteration"), ("regressor", "regressor step")):
@@ -283,7 +297,9 @@ def main():
                f"Machine: {machine()}. {rounds} interleaved round{'s' if rounds > 1 else ''}, {minutes:.1f} minutes. "
                f"Load average (1, 5, 15 min) before: {load_before}; after: {load_after} "
                "(a load above ~0.3 means other jobs shared the 2 cores: the 2-thread figures suffer most). "
-               f"mograd built with {build_of(args.mograd)}.\n",
+               f"mograd built with {build_of(args.mograd)}"
+               + (f"; the PyTorch twin held to AVX2 with {' '.join(f'{k}={v}' for k, v in twin_caps(args.mograd).items())}"
+                  if twin_caps(args.mograd) else "") + ".\n",
                "```", *lines, "```"]
     svg_name = f"ratios-{started:%Y%m%d-%H%M}.svg"
     with open(os.path.join(HERE, svg_name), "w") as out:

@@ -46,7 +46,8 @@ std::vector<std::vector<std::int64_t>> combinations(const std::vector<Axis>& axe
 
 struct Timing {
   Workload w;
-  double per_unit = 0, fps = 0, gflops = 0;
+  double per_unit = 0, fps = 0, gflops = 0;  // at the median repeat
+  double best_gflops = 0;                    // at the fastest: a peak is a ceiling, which load only lowers
 };
 
 Timing time_workload(const std::string& what, const WorkloadSize& size, int repeats, int warmup) {
@@ -59,11 +60,13 @@ Timing time_workload(const std::string& what, const WorkloadSize& size, int repe
     t.w.step();
     seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
+  const double fastest = *std::min_element(seconds.begin(), seconds.end());
   std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
   const double median = seconds[seconds.size() / 2];
   t.per_unit = median / t.w.units_per_step;  // stream: per frame
   t.fps = t.w.frames_per_step / median;
   t.gflops = t.w.flops / t.per_unit * 1e-9;
+  t.best_gflops = t.w.flops / (fastest / t.w.units_per_step) * 1e-9;
   return t;
 }
 
@@ -174,7 +177,7 @@ int run_bench(const BenchArgs& a) {
   const bool sweep = combos.size() > 1;
   double peak = 0;
   if (sweep || a.peak || !a.svg.empty()) {
-    peak = time_workload("gemm", {}, std::max(3, a.repeats / 4), 1).gflops;
+    peak = time_workload("gemm", {}, std::max(3, a.repeats / 4), 1).best_gflops;
     if (!a.json) fmt::print("GEMM peak, float32 1024³ through matmul, {} thread{}: {:.1f} GFLOP/s\n", num_threads(),
                             num_threads() == 1 ? "" : "s", peak);
   }
