@@ -190,7 +190,10 @@ TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
   EXPECT_GT(rounding, 0.0) << "bf16 weights are not the float32 ones";
   EXPECT_LT(rounding, 0.02 * moved) << "the cleaner moved the input by " << moved;
   CleanerStream stream(model, WeightFormat::bf16);
-  EXPECT_LT(stream.weight_bytes(), CleanerStream(model).weight_bytes() * 0.51);
+  // Half the bytes, but for padding: bf16 packs 16 columns a packet on every ISA, so the
+  // output layer's 3 columns take 16 × (H + 1) values where SSE2's float32 takes 4 × H.
+  const double output_padding = 16.0 * (32 + 1) * 2;
+  EXPECT_LT(stream.weight_bytes(), CleanerStream(model).weight_bytes() * 0.51 + output_padding);
   for (std::int64_t n = 0; n < 10; ++n) stream.step({x.data<float>() + n * 3, 3}, 1.0 / 60);
   stream.reset();
   for (std::int64_t n = 0; n < 40; ++n) {
