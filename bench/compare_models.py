@@ -20,6 +20,7 @@ only). About 6-8 minutes on a quiet machine; --quick takes one round of fewer re
 """
 import argparse
 import datetime
+import itertools
 import json
 import os
 import statistics
@@ -259,6 +260,43 @@ def load():
     return sh("uptime").split("load average:")[-1].strip()
 
 
+def sweep(binary, layer, axes, rounds):
+    """`mograd bench LAYER` over every combination of `axes` ({"hidden": [64, 128], "batch":
+    [1, 32]}) beside its PyTorch twin at the same sizes, at 1 and 2 threads, interleaved; and
+    the GEMM peak of each side. Returns the table's lines."""
+    names = list(axes)
+    combos = [dict(zip(names, values)) for values in itertools.product(*(axes[n] for n in names))]
+    torch = PyTorch(twin_caps(binary))
+    rows, peaks = {}, {}
+    for _ in range(rounds):
+        for t in THREADS:
+            peaks.setdefault(("mograd", t), []).append(mograd_run(binary, "gemm", t, 5, {})["gflops_per_s"])
+            g = torch.run("gemm", t, 5, {})
+            peaks.setdefault(("pytorch", t), []).append(g["frames_per_s"] * 2.0 * GEMM_SIDE ** 2 * 1e-9)
+            for c in combos:
+                key = (tuple(c.values()), t)
+                rows.setdefault(key, {"mograd": [], "pytorch": []})
+                rows[key]["mograd"].append(mograd_run(binary, layer, t, 10, c))
+                rows[key]["pytorch"].append(torch.run(layer, t, 10, c))
+    torch.close()
+    lines = [f"mograd bench {layer} beside its PyTorch twin (frames/s, medians of {rounds} round{'s' if rounds > 1 else ''}; "
+             "ratio > 1: mograd is faster)",
+             "".join(f"{n:>9}" for n in names) + f" {'thr':>3} {'mograd':>11} {'PyTorch':>11} {'ratio':>6} {'GFLOP/s':>8} "
+             f"{'% peak':>6}"]
+    for t in THREADS:
+        best = max(max(peaks[("mograd", t)]), max(peaks[("pytorch", t)]))
+        for c in combos:
+            slot = rows[(tuple(c.values()), t)]
+            ours, theirs = median_of(slot["mograd"], "frames_per_s"), median_of(slot["pytorch"], "frames_per_s")
+            gflops = median_of(slot["mograd"], "gflops_per_s")
+            lines.append("".join(f"{v:>9}" for v in c.values()) + f" {t:>3} {ours:>11,.0f} {theirs:>11,.0f} "
+                         f"{ours / theirs:>6.2f} {gflops:>8.1f} {100 * gflops / best:>5.0f}%")
+        lines.append(f"GEMM peak at {t} thread{'s' if t > 1 else ''} (1024³, best of the rounds): mograd "
+                     f"{max(peaks[('mograd', t)]):.0f} GFLOP/s, PyTorch {max(peaks[('pytorch', t)]):.0f}; "
+                     "% peak is against the better")
+    return lines
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--mograd", default="build/train/mograd", help="the mograd program (default build/train/mograd)")
@@ -269,7 +307,24 @@ def main():
     p.add_argument("--only", default=None,
                    help="comma-separated workloads (cleaner, regressor, ..., stream; `mograd bench` names) to measure "
                         "alone; the GEMM peak is always measured")
+    p.add_argument("--sweep", choices=("lstm", "conv1d"), help="a layer's size sweep beside its twin instead of "
+                   "the workload table: --hidden (lstm), --channels and --kernel (conv1d), --batch, --frames")
+    for size in ("hidden", "channels", "kernel", "batch", "frames"):
+        p.add_argument(f"--{size}", help=f"--sweep: comma-separated {size} values")
     args = p.parse_args()
+    if args.sweep:
+        axes = {n: [int(v) for v in getattr(args, n).split(",")] for n in ("hidden", "channels", "kernel", "batch", "frames")
+                if getattr(args, n)}
+        started, load_before = datetime.datetime.now(datetime.timezone.utc), load()
+        lines = sweep(args.mograd, args.sweep, axes, 1 if args.quick else args.rounds)
+        print("\n".join(lines))
+        if not args.no_write:
+            command = args.command or " ".join(["bench/compare_models.py", *sys.argv[1:]])
+            with open(os.path.join(HERE, "RESULTS.md"), "a") as out:
+                out.write("\n".join([f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}`\n",
+                                      f"Machine: {machine()}, mograd built with {build_of(args.mograd)}. Load average before: "
+                                      f"{load_before}; after: {load()}.\n", "```", *lines, "```"]) + "\n")
+        return
     figures = FIGURES
     if args.only:
         wanted = set(args.only.split(","))

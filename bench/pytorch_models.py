@@ -323,8 +323,10 @@ def inpaint_inference_fn(frames=200, layers=2):
 # ---- the layers ---------------------------------------------------------------------------
 
 def layer_fn(step_fn):
-    def make(batch=32, frames=64):
-        step, n, module = step_fn(batch, frames)
+    """A layer workload at `mograd bench`'s sizes: batch, frames, and the layer's own (hidden
+    for the LSTM, channels and kernel for Conv1d, as `mograd bench --hidden/--channels/--kernel`)."""
+    def make(batch=32, frames=64, **shape):
+        step, n, module = step_fn(batch, frames, shape)
         return step, n, 1, param_count(module)
     return make
 
@@ -334,8 +336,8 @@ WORKLOADS = {
     "regressor": lambda batch=128, frames=64: unet_step_fn(batch, frames, False),
     "autoencoder": lambda batch=128, frames=64: unet_step_fn(batch, frames, True),
     "inpaint": inpaint_step_fn,
-    "lstm": layer_fn(lambda b, t: lstm_step_fn(b, t, 128)),
-    "conv1d": layer_fn(lambda b, t: conv1d_step_fn(b, t, 128)),
+    "lstm": layer_fn(lambda b, t, shape: lstm_step_fn(b, t, shape.get("hidden", 128))),
+    "conv1d": layer_fn(lambda b, t, shape: conv1d_step_fn(b, t, shape.get("channels", 128), shape.get("kernel", 3))),
     "stream": stream_step_fn,
     "edit-infer": edit_inference_fn,
     "inpaint-infer": inpaint_inference_fn,
@@ -352,10 +354,11 @@ WORKLOADS["gemm"] = gemm_fn
 
 
 def measure(request):
-    """request: {"name", "threads", "repeats", and the workload's sizes: batch, frames, layers}."""
+    """request: {"name", "threads", "repeats", and the workload's sizes: batch, frames, layers,
+    and for the layers hidden, channels, kernel}."""
     pools = held_to(request["threads"])
     torch.manual_seed(0)
-    sizes = {k: request[k] for k in ("batch", "frames", "layers") if request.get(k)}
+    sizes = {k: request[k] for k in ("batch", "frames", "layers", "hidden", "channels", "kernel") if request.get(k)}
     step, frames, units, params = WORKLOADS[request["name"]](**sizes)
     s = median_seconds(step, repeats=request.get("repeats", 15), min_time=0)
     return {"name": request["name"], "threads": request["threads"], "median_s": s / units, "frames_per_s": frames / s,
