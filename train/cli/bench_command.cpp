@@ -51,7 +51,7 @@ struct Timing {
 };
 
 Timing time_workload(const std::string& what, const WorkloadSize& size, int repeats, int warmup) {
-  Generator gen(1);  // also the dropout generator of the models: it outlives the workload
+  Generator gen(1);  // also the dropout generator of the models: it outlives every step timed here
   Timing t{make_workload(what, size, gen)};
   for (int i = 0; i < warmup; ++i) t.w.step();
   std::vector<double> seconds;
@@ -67,6 +67,7 @@ Timing time_workload(const std::string& what, const WorkloadSize& size, int repe
   t.fps = t.w.frames_per_step / median;
   t.gflops = t.w.flops / t.per_unit * 1e-9;
   t.best_gflops = t.w.flops / (fastest / t.w.units_per_step) * 1e-9;
+  t.w.step = {};  // its closures may hold `gen`: what is returned is the workload's sizes and counts
   return t;
 }
 
