@@ -53,13 +53,9 @@ inline StateDict with_prefix(const StateDict& state, const std::string& prefix) 
   return out;
 }
 
-inline void write_gan(const std::string& path) {
-  Generator gen(5);
-  InpaintConfig config;
-  config.channels = standard_rig().channel_names();
-  config.frames = 32;
-  config.layers = 1;
-  config.hidden = 16;
+// An untrained GAN of `config`, with the loss settings a `mograd train inpaint` run records.
+inline void write_gan(const std::string& path, const InpaintConfig& config, std::uint64_t seed) {
+  Generator gen(seed);
   InpaintGenerator g(config, gen);
   InpaintDiscriminator d(config, gen);
   Checkpoint c;
@@ -73,6 +69,15 @@ inline void write_gan(const std::string& path) {
   c.weights = with_prefix(g.state_dict(), "gen.");
   for (const auto& [k, v] : with_prefix(d.state_dict(), "disc.")) c.weights[k] = v;
   save_checkpoint(path, c);
+}
+
+inline void write_gan(const std::string& path) {
+  InpaintConfig config;
+  config.channels = standard_rig().channel_names();
+  config.frames = 32;
+  config.layers = 1;
+  config.hidden = 16;
+  write_gan(path, config, 5);
 }
 
 inline void write_cleaner(const std::string& path) {

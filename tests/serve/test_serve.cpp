@@ -316,25 +316,12 @@ TEST(ServeModels, AGanOfOtherChannelsIsRefusedNamingIt) {
   std::filesystem::create_directories(dir);
   const Sequence take = test::simulated_take(32);
   test::write_editing_model((dir / "model.h5").string(), take, {8, 16});
-  Generator gen(1);
   InpaintConfig config;
   config.channels = {"jawOpen", "notAChannel"};
   config.frames = 32;
   config.hidden = 8;
   config.layers = 1;
-  InpaintGenerator g(config, gen);
-  InpaintDiscriminator d(config, gen);
-  Checkpoint c;
-  c.model = "inpaint";
-  config.write_to(c.config);
-  for (const auto& [k, v] : std::map<std::string, std::string>{{"inpaint.loss", "wgan"}, {"inpaint.alpha_gt", "1"},
-                                                              {"inpaint.alpha_on", "erased"}, {"inpaint.w_adv", "1"},
-                                                              {"inpaint.w_feat", "1"}, {"inpaint.w_dis", "1"},
-                                                              {"inpaint.w_gp", "10"}})
-    c.config[k] = v;
-  c.weights = test::with_prefix(g.state_dict(), "gen.");
-  for (const auto& [k, v] : test::with_prefix(d.state_dict(), "disc.")) c.weights[k] = v;
-  save_checkpoint((dir / "gan.h5").string(), c);
+  test::write_gan((dir / "gan.h5").string(), config, 1);
   const std::string e = test::error_of([&] { serve::EditorSession({(dir / "model.h5").string(), {(dir / "gan.h5").string()}, ""}, dir); });
   EXPECT_NE(e.find("animates channel 'notAChannel', which the editing model"), std::string::npos) << e;
   std::filesystem::remove_all(dir);
