@@ -9,31 +9,16 @@
 #     after the rows already written; a missing channel is named.
 # Usage: clean_stream.sh MOGRAD WORK_DIR CSV_FIXTURES_DIR
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 mograd=$1 work=$2 fixtures=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-# A cleaner trained for two batches: enough to change the numbers, in seconds (32 units:
-# two slices of 16 for --frame-threads 2).
-"$mograd" synth --preset demo --out demo.h5 > /dev/null
-"$mograd" train cleaner --data demo.h5 --out model.h5 --epochs 1 --batches-per-epoch 2 --layers 1 --hidden 32 --quiet > /dev/null
+source "$here/../support/stream_take.sh"  # make_stream_take
+make_stream_take "$mograd"
 clean() { "$mograd" clean --model model.h5 "$@"; }
-
-# A 60 fps take of the corpus as Live Link Face (head and eye rotations rewritten with
-# trailing zeros, a spelling the CSV writer never produces) and as plain CSV.
-seq=$("$mograd" info --json demo.h5 | python3 -c '
-import json, sys
-print(next(r["sequence"] for r in map(json.loads, sys.stdin) if r.get("fps") == 60 and r.get("frames", 0) >= 240))')
-"$mograd" export --in demo.h5 --seq "$seq" --out full_llf.csv --layout llf --noisy > /dev/null
-"$mograd" export --in demo.h5 --seq "$seq" --out full_plain.csv --noisy > /dev/null
-python3 - full_llf.csv take.csv <<'EOF'
-import sys
-rows = [l.rstrip("\n").split(",") for l in open(sys.argv[1])][:241]
-for r, row in enumerate(rows[1:]):
-    for c in range(len(row) - 9, len(row)):
-        row[c] = f"{0.001 * ((r * 7 + c) % 50) - 0.02:.5f}"
-open(sys.argv[2], "w").write("".join(",".join(row) + "\n" for row in rows))
-EOF
+# The same take as plain CSV.
+"$mograd" export --in demo.h5 --seq "$take_seq" --out full_plain.csv --noisy > /dev/null
 head -n 241 full_plain.csv > plain.csv
 
 # Whole file and stream agree, for both layouts and the fixture (with a dropped frame).

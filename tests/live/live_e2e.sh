@@ -13,6 +13,7 @@
 #     short of what was sent by at most about a second (rows are written once a second).
 # Usage: live_e2e.sh MOGRAD WORK_DIR
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 mograd=$1 work=$2
 rm -rf "$work" && mkdir -p "$work/rec" && cd "$work"
 fail() { echo "FAIL: $*" >&2; cat live.err >&2 2>/dev/null || true; exit 1; }
@@ -20,23 +21,8 @@ pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; }
 trap cleanup EXIT
 
-# A cleaner trained for two batches (enough to change the numbers) and a 4 s take of the
-# corpus at 60 fps as Live Link Face CSV.
-"$mograd" synth --preset demo --out demo.h5 > /dev/null
-"$mograd" train cleaner --data demo.h5 --out model.h5 --epochs 1 --batches-per-epoch 2 --layers 1 --hidden 32 --quiet > /dev/null
-seq=$("$mograd" info --json demo.h5 | python3 -c '
-import json, sys
-print(next(r["sequence"] for r in map(json.loads, sys.stdin) if r.get("fps") == 60 and r.get("frames", 0) >= 240))')
-"$mograd" export --in demo.h5 --seq "$seq" --out full.csv --layout llf --noisy > /dev/null
-# Head and eye rotations (which the export leaves 0) made to vary, to see them pass through.
-python3 - full.csv take.csv <<'PY'
-import sys
-rows = [l.rstrip("\n").split(",") for l in open(sys.argv[1])][:241]
-for r, row in enumerate(rows[1:]):
-    for c in range(len(row) - 9, len(row)):
-        row[c] = f"{0.001 * ((r * 7 + c) % 50) - 0.02:.5f}"
-open(sys.argv[2], "w").write("".join(",".join(row) + "\n" for row in rows))
-PY
+source "$here/../support/stream_take.sh"  # make_stream_take
+make_stream_take "$mograd"
 "$mograd" clean --model model.h5 --in take.csv --out clean.csv > /dev/null
 
 # Two free loopback ports: the relay's and the sink's.
