@@ -70,3 +70,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/repro.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/reliability.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/plot_log.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/scale.cmake)
+
+# mograd eval corpus: a corpus against captures of its own takes (CSV and dataset), table,
+# JSON and figure; captures that match no channel or hold still are refused by name.
+add_test(NAME cli.eval_corpus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eval_corpus.sh $<TARGET_FILE:mograd> ${cli_dir}/eval_corpus)
+set_tests_properties(cli.eval_corpus PROPERTIES TIMEOUT 300)

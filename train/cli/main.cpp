@@ -8,6 +8,7 @@
 #include "train/cli/bench_command.h"
 #include "train/cli/clean_command.h"
 #include "train/cli/cleaner_eval_command.h"
+#include "train/cli/corpus_eval_command.h"
 #include "train/cli/cleaner_train_command.h"
 #include "train/cli/dataset_commands.h"
 #include "train/cli/gradcheck_command.h"
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
   // `train` and `eval` take the model as a subcommand of their own.
   CLI::App* train = app.add_subcommand("train", "Train a model: cleaner (ch. 4), regressor (ch. 5), inpaint (ch. 6)");
   train->require_subcommand(1);
-  CLI::App* eval = app.add_subcommand("eval", "Evaluate a model against the thesis's baselines and tables");
+  CLI::App* eval = app.add_subcommand("eval", "Evaluate a model against the thesis's baselines and tables, or a corpus against real captures");
   eval->require_subcommand(1);
   mograd::CleanerTrainArgs train_cleaner;
   mograd::add_cleaner_train_command(*train, train_cleaner);
@@ -63,6 +64,8 @@ int main(int argc, char** argv) {
   mograd::add_inpaint_train_command(*train, train_inpaint);
   mograd::InpaintEvalArgs eval_inpaint;
   mograd::add_inpaint_eval_command(*eval, eval_inpaint);
+  mograd::CorpusEvalArgs eval_corpus;
+  mograd::add_corpus_eval_command(*eval, eval_corpus);
   mograd::InpaintArgs inpaint;
   mograd::add_inpaint_command(app, inpaint);
   mograd::EditArgs edit;
@@ -105,6 +108,7 @@ int main(int argc, char** argv) {
     if (eval->got_subcommand("regressor")) return mograd::run_regressor_eval(eval_regressor);
     if (train->got_subcommand("inpaint")) return mograd::run_inpaint_train(train_inpaint);
     if (eval->got_subcommand("inpaint")) return mograd::run_inpaint_eval(eval_inpaint);
+    if (eval->got_subcommand("corpus")) return mograd::run_corpus_eval(eval_corpus);
     if (app.got_subcommand("inpaint")) return mograd::run_inpaint(inpaint);
     if (app.got_subcommand("edit")) return mograd::run_edit(edit);
     if (app.got_subcommand("clean")) return mograd::run_clean(clean);

@@ -1,0 +1,156 @@
+#include "train/cli/corpus_eval_command.h"
+
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "tensor/error.h"
+#include "train/cli/json.h"
+#include "train/data/csv.h"
+#include "train/data/dataset_io.h"
+#include "train/eval/realism.h"
+#include "train/eval/realism_figure.h"
+
+namespace mograd {
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool is_hdf5(const std::string& path) {
+  const std::string ext = lower(std::filesystem::path(path).extension().string());
+  return ext == ".h5" || ext == ".hdf5";
+}
+
+// A real capture on the corpus's channels: a CSV take (Live Link Face or plain), or every
+// sequence of a dataset (its clean track: a user's imported takes), channels matched by name
+// case-insensitively; channels the capture lacks are left at 0, and so out of the channels
+// the comparison measures (they do not move).
+MotionSet read_capture(const std::string& path, const std::vector<std::string>& channels, double fps) {
+  if (!is_hdf5(path)) {
+    CsvImportOptions options;
+    options.fps = fps;
+    const CsvImportResult r = import_csv(path, channels, options);
+    return motion_of_take(r.sequence.time, r.sequence.clean, channels);
+  }
+  const Dataset ds = read_dataset(path);
+  std::vector<std::int64_t> column(channels.size(), -1);
+  bool any = false;
+  for (std::size_t c = 0; c < channels.size(); ++c)
+    for (std::size_t k = 0; k < ds.channels.size(); ++k)
+      if (lower(ds.channels[k]) == lower(channels[c])) column[c] = static_cast<std::int64_t>(k), any = true;
+  if (!any) fail("{}: none of its channels is one of the corpus's ({})", path, fmt::join(channels, ", "));
+  MotionSet set;
+  set.channels = channels;
+  const std::int64_t C = static_cast<std::int64_t>(channels.size());
+  for (const Sequence& s : ds.sequences) {
+    const std::int64_t T = s.frames(), K = static_cast<std::int64_t>(ds.channels.size());
+    Tensor values = Tensor::zeros({T, C});
+    const float* src = s.clean.data<float>();
+    float* dst = values.data<float>();
+    for (std::int64_t t = 0; t < T; ++t)
+      for (std::int64_t c = 0; c < C; ++c)
+        if (column[c] >= 0) dst[t * C + c] = src[t * K + column[c]];
+    append_motion(set, motion_of_take(s.time, values, channels));
+  }
+  return set;
+}
+
+bool is_per_channel(const std::string& name) {
+  return name.starts_with("slope_") || (name.starts_with("power_below_2hz_") && name != "power_below_2hz_median");
+}
+
+std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "-"; }
+
+void print_table(const RealismReport& r, const std::string& data, double clean_minutes, double noisy_minutes,
+                 const std::vector<double>& capture_minutes, bool per_channel) {
+  fmt::print("corpus realism: {} (clean {:.1f} min, noisy {:.1f} min at {} Hz) against {} real capture{}\n", data,
+             clean_minutes, noisy_minutes, kRealismHz, r.captures.size(), r.captures.size() == 1 ? "" : "s");
+  for (std::size_t i = 0; i < r.captures.size(); ++i)
+    fmt::print("  real {}: {} ({:.2f} min)\n", i + 1, r.captures[i], capture_minutes[i]);
+  fmt::print("  spectra and correlations over the {} channels the real takes move\n\n", r.spectral_channels.size());
+  std::string head = fmt::format("{:<28}", "statistic");
+  for (std::size_t i = 0; i < r.captures.size(); ++i) head += fmt::format(" {:>9}", fmt::format("real {}", i + 1));
+  fmt::print("{} {:>21} {:>9} {:<7} {:>9} {:<7}\n", head, "real spread", "clean", "", "noisy", "");
+  for (const RealismRow& row : r.rows) {
+    if (!per_channel && is_per_channel(row.name)) continue;
+    std::string line = fmt::format("{:<28}", row.name);
+    for (double v : row.real) line += fmt::format(" {:>9}", number(v));
+    const std::string spread = std::isfinite(row.spread.lo) ? fmt::format("[{}, {}]", number(row.spread.lo), number(row.spread.hi)) : "-";
+    fmt::print("{} {:>21} {:>9} {:<7} {:>9} {:<7}\n", line, spread, number(row.clean), realism_verdict_name(row.clean_verdict),
+               number(row.noisy), realism_verdict_name(row.noisy_verdict));
+  }
+  if (!per_channel) fmt::print("(per-channel spectra: --per-channel, or --json)\n");
+  fmt::print("\ninside the real spread: clean {} of {}, noisy {} of {} statistics\n", r.inside(false), r.measured(false),
+             r.inside(true), r.measured(true));
+}
+
+void print_json(const RealismReport& r) {
+  for (const RealismRow& row : r.rows) {
+    JsonLine l;
+    l.field("table", "realism").field("statistic", row.name);
+    for (std::size_t i = 0; i < row.real.size(); ++i) l.field(fmt::format("real_{}", i + 1), row.real[i]);
+    l.field("spread_lo", row.spread.lo).field("spread_hi", row.spread.hi);
+    l.field("clean", row.clean).field("clean_verdict", realism_verdict_name(row.clean_verdict));
+    l.field("noisy", row.noisy).field("noisy_verdict", realism_verdict_name(row.noisy_verdict));
+    fmt::print("{}\n", l.str());
+  }
+  JsonLine s;
+  s.field("table", "realism_summary").field("captures", fmt::format("{}", fmt::join(r.captures, ";")))
+      .field("clean_inside", static_cast<long long>(r.inside(false))).field("clean_measured", static_cast<long long>(r.measured(false)))
+      .field("noisy_inside", static_cast<long long>(r.inside(true))).field("noisy_measured", static_cast<long long>(r.measured(true)));
+  fmt::print("{}\n", s.str());
+}
+
+}  // namespace
+
+void add_corpus_eval_command(CLI::App& eval, CorpusEvalArgs& a) {
+  CLI::App* cmd = eval.add_subcommand("corpus", "How far a corpus's clean and noisy tracks are from real captures: "
+                                                "blinks, speeds, stillness, spectra, channel coupling");
+  cmd->add_option("--data", a.data, "The corpus (.h5, e.g. from mograd synth)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--real", a.real, "A real capture: Live Link Face or plain CSV, or a dataset (.h5) of takes (repeat for more)")
+      ->required()->check(CLI::ExistingFile);
+  cmd->add_option("--fps", a.fps, "Live Link Face captures: their capture rate (default: told from the timecodes)");
+  cmd->add_option("--svg", a.svg, "Write the distributions and spectra, overlaid, to this SVG file");
+  cmd->add_option("--resamples", a.resamples, "Bootstrap resamples of the real takes for the spread (default 200)")
+      ->check(CLI::Range(20, 100000));
+  cmd->add_option("--seed", a.seed, "Seed of the bootstrap (default 1)");
+  cmd->add_flag("--per-channel", a.per_channel, "Also print each channel's spectral slope and low-band power");
+  cmd->add_flag("--json", a.json, "One JSON object per statistic, then a summary");
+}
+
+int run_corpus_eval(const CorpusEvalArgs& a) {
+  const Dataset corpus = read_dataset(a.data);
+  const MotionSet clean = motion_of_dataset(corpus, false), noisy = motion_of_dataset(corpus, true);
+  if (clean.takes.empty()) fail("{}: no sequence of 3 frames or more to measure", a.data);
+  std::vector<MotionSet> captures;
+  std::vector<std::string> names;
+  std::vector<double> minutes;
+  for (const std::string& path : a.real) {
+    captures.push_back(read_capture(path, corpus.channels, a.fps));
+    if (captures.back().takes.empty()) fail("{}: no take of 3 frames or more at {} Hz", path, kRealismHz);
+    if (moving_channels(captures.back()).empty())
+      fail("{}: none of the corpus's channels moves in it (standard deviation 0.01 or less): nothing to compare with",
+           path);
+    names.push_back(std::filesystem::path(path).filename().string());
+    minutes.push_back(captures.back().minutes());
+  }
+  const RealismReport report = compare_realism(clean, noisy, captures, names, a.resamples, a.seed);
+  if (a.json) print_json(report);
+  else print_table(report, a.data, clean.minutes(), noisy.minutes(), minutes, a.per_channel);
+  if (!a.svg.empty()) {
+    std::vector<NamedMotion> sets{{"clean", &clean}};
+    if (!noisy.takes.empty()) sets.push_back({"noisy", &noisy});
+    for (std::size_t i = 0; i < captures.size(); ++i) sets.push_back({names[i], &captures[i]});
+    svg::write_svg_file(a.svg, svg::render_svg(realism_figure(sets, report.spectral_channels,
+                                                              "corpus " + std::filesystem::path(a.data).filename().string()
+                                                              + " against real captures")));
+    if (!a.json) fmt::print("wrote {}\n", a.svg);
+  }
+  return 0;
+}
+
+}  // namespace mograd
