@@ -43,7 +43,8 @@ add_test(NAME cli.plot_a_take COMMAND sh -c
    grep -q '<polyline' ${cli_dir}/take.svg && grep -q 'jawOpen' ${cli_dir}/take.svg")
 
 # The thesis-sized corpus is fit for purpose: smoothing removes under a quarter of the
-# tracking error, noisy blinks lose depth, and bilabials close in clean (mograd info --stats --json).
+# tracking error, noisy blinks lose depth, and bilabials close in clean (mograd info --stats
+# --json); its test split's Table 4.1 rows (eval cleaner) are the thesis's in size and order.
 add_test(NAME cli.thesis_corpus_is_fit_for_purpose COMMAND sh -c
   "set -e; $<TARGET_FILE:mograd> synth --preset thesis --out ${cli_dir}/thesis.h5 > /dev/null
    $<TARGET_FILE:mograd> info --stats --json ${cli_dir}/thesis.h5 | /usr/bin/python3 -c '
@@ -53,6 +54,17 @@ assert s[\"best_smoothing_mse\"] > 0.75 * s[\"noisy_mse\"], s
 assert s[\"blink_depth_noisy\"] < 0.8 * s[\"blink_depth_clean\"], s
 assert 10 <= s[\"blinks_per_minute\"] <= 25, s
 assert s[\"bilabial_closure_clean\"] > 0.9 and s[\"bilabial_closure_noisy\"] < s[\"bilabial_closure_clean\"], s
+'
+   $<TARGET_FILE:mograd> train cleaner --data ${cli_dir}/thesis.h5 --out ${cli_dir}/thesis_cleaner.h5 --epochs 1 --batches-per-epoch 1 --quiet
+   $<TARGET_FILE:mograd> eval cleaner --model ${cli_dir}/thesis_cleaner.h5 --data ${cli_dir}/thesis.h5 --drift-minutes 0 --no-baselines --json | /usr/bin/python3 -c '
+import json, sys
+t = {r[\"method\"]: r[\"mse\"] for r in map(json.loads, sys.stdin) if r.get(\"table\") == \"4.1\"}
+# The tracker model reproduces Table 4.1 (docs/tracker-models.md): raw 0.0173 within 15 %,
+# the Gaussian smoothings and exp 0.8 gaining 0-5 %, sigma 5 the most.
+assert abs(t[\"raw\"] / 0.0173 - 1) < 0.15, t
+for m in (\"exp_0.8\", \"gauss_1\", \"gauss_5\"):
+    assert 0.95 * t[\"raw\"] < t[m] < t[\"raw\"], (m, t)
+assert t[\"gauss_5\"] < t[\"gauss_1\"] < t[\"exp_0.8\"], t
 '")
 
 # mograd clean --stream as a live filter: equals the whole-file output, passes unknown

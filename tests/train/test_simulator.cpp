@@ -239,6 +239,55 @@ TEST(Simulator, NoisyBlinksAreShallower) {
   EXPECT_LT(noisy_sum / n, 0.8);  // compressed: ~0.5–0.7 at a full closure
 }
 
+// The same clean takes through each tracker model: ARKit keeps the blinks (they cross 0.5
+// with the wrong depth), the thesis's video tracker flattens them and errs far more.
+TEST(Simulator, TrackerModelsDifferWhereTheirTrackersDo) {
+  std::map<std::string, double> crossed, error;
+  int blinks = 0;
+  for (std::uint64_t seed : {41, 42, 43}) {
+    const Sequence s = performance(seed, 60.0, 60.0);
+    for (synth::TrackerModel model : {synth::TrackerModel::thesis, synth::TrackerModel::arkit}) {
+      Generator g(seed + 100);
+      const Tensor noisy = synth::apply_tracker(rig(), s.clean, 60.0, synth::sample_tracker_params(g, model), g);
+      const std::string name = synth::tracker_model_name(model);
+      std::vector<double> clean(s.clean.data<float>(), s.clean.data<float>() + s.clean.numel());
+      error[name] += mse(clean, noisy) / 3;
+      for (const char* ch : {"eyeBlinkLeft", "eyeBlinkRight"}) {
+        const auto c = column(s.clean, ch), y = column(noisy, ch);
+        for (std::int64_t p : blink_peaks(c)) {
+          if (c[p] < 0.9) continue;  // full blinks only
+          double m = 0.0;
+          for (std::int64_t j = p; j < std::min<std::int64_t>(p + 8, static_cast<std::int64_t>(y.size())); ++j) m = std::max(m, y[j]);
+          crossed[name] += m > 0.5;
+          blinks += model == synth::TrackerModel::thesis;
+        }
+      }
+    }
+  }
+  ASSERT_GT(blinks, 20);
+  EXPECT_GT(crossed["arkit"] / blinks, 0.8);
+  EXPECT_LT(crossed["thesis"] / blinks, 0.3);
+  EXPECT_GT(error["thesis"], 3 * error["arkit"]) << error["thesis"] << " vs " << error["arkit"];
+  EXPECT_EQ(synth::parse_tracker_model("arkit"), synth::TrackerModel::arkit);
+  EXPECT_THROW(synth::parse_tracker_model("kinect"), Error);
+}
+
+// A dropped camera frame: the tracker repeats its last output, every channel exactly.
+TEST(Simulator, HeldFramesRepeatTheFrameBefore) {
+  const Sequence s = performance(44, 60.0, 30.0);
+  synth::TrackerParams p;
+  p.hold_rate = 120.0;
+  p.spike_rate = p.occlusion_rate = 0.0;
+  Generator g(5);
+  const Tensor noisy = synth::apply_tracker(rig(), s.clean, 60.0, p, g);
+  const std::int64_t T = noisy.size(0), C = noisy.size(1);
+  const float* y = noisy.data<float>();
+  int repeats = 0;
+  for (std::int64_t i = 1; i < T; ++i) repeats += std::memcmp(y + i * C, y + (i - 1) * C, C * sizeof(float)) == 0;
+  EXPECT_GE(repeats, 40);   // ~60 holds of 1-2 frames in 30 s
+  EXPECT_LE(repeats, 120);  // and the rest of the take moves
+}
+
 TEST(Simulator, SmoothingRemovesLessThanAQuarterOfTheError) {
   for (std::uint64_t seed : {31, 32, 33}) {
     for (const Sequence& s : {performance(seed, 30.0, 60.0), speech(seed, 4)}) {

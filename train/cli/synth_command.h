@@ -8,7 +8,7 @@
 namespace mograd {
 
 struct SynthArgs {
-  std::string out, preset = "demo";
+  std::string out, preset = "demo", tracker = "thesis";
   std::uint64_t seed = 1;
 };
 

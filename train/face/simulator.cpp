@@ -213,17 +213,50 @@ SubjectStyle sample_subject_style(Generator& g) {
   return s;
 }
 
-TrackerParams sample_tracker_params(Generator& g) {
+const char* tracker_model_name(TrackerModel model) { return model == TrackerModel::arkit ? "arkit" : "thesis"; }
+
+TrackerModel parse_tracker_model(std::string_view name) {
+  if (name == "thesis") return TrackerModel::thesis;
+  if (name == "arkit") return TrackerModel::arkit;
+  fail("[synth] unknown tracker '{}' (expected thesis or arkit)", name);
+}
+
+// The ranges of each model; docs/tracker-models.md says how they were calibrated.
+TrackerParams sample_tracker_params(Generator& g, TrackerModel model) {
   TrackerParams p;
-  p.eye_cap = g.uniform(0.5, 0.75);
-  p.face_cap = g.uniform(0.6, 0.95);
-  p.lag_s = g.uniform(0.0, 0.06);
-  p.tau_s = g.uniform(0.02, 0.08);
-  p.crosstalk = g.uniform(0.6, 1.4);
-  p.spike_rate = g.uniform(2.0, 10.0);
-  p.drift_amp = g.uniform(0.015, 0.06);
-  p.occlusion_rate = g.uniform(0.5, 3.0);
-  p.jitter = g.uniform(0.003, 0.012);
+  if (model == TrackerModel::thesis) {
+    p.response_spread = 0.6;
+    p.crosstalk = g.uniform(0.6, 1.4);
+    p.gain_loss = g.uniform(0.4, 0.8);
+    p.eye_cap = g.uniform(0.5, 0.75);
+    p.face_cap = g.uniform(0.6, 0.95);
+    p.lag_s = g.uniform(0.0, 0.03);
+    p.tau_s = g.uniform(0.01, 0.04);
+    p.offset = g.uniform(0.06, 0.13);
+    p.drift_amp = g.uniform(0.015, 0.06);
+    p.spurious_rate = g.uniform(20.0, 60.0);
+    p.occlusion_rate = g.uniform(0.5, 3.0);
+    p.hold_rate = g.uniform(0.0, 6.0);
+    p.spike_rate = g.uniform(2.0, 10.0);
+    p.jitter = g.uniform(0.03, 0.05);
+    p.jitter_tau_s = g.uniform(0.02, 0.05);
+  } else {
+    p.response_spread = 0.2;
+    p.crosstalk = g.uniform(0.4, 1.0);
+    p.gain_loss = g.uniform(0.05, 0.3);
+    p.eye_cap = g.uniform(0.8, 1.5);
+    p.face_cap = g.uniform(0.9, 1.5);
+    p.lag_s = g.uniform(0.0, 0.02);
+    p.tau_s = g.uniform(0.02, 0.05);
+    p.offset = g.uniform(0.01, 0.04);
+    p.drift_amp = g.uniform(0.005, 0.02);
+    p.spurious_rate = g.uniform(2.0, 8.0);
+    p.occlusion_rate = g.uniform(0.2, 1.0);
+    p.hold_rate = g.uniform(1.0, 5.0);
+    p.spike_rate = g.uniform(0.0, 1.0);
+    p.jitter = g.uniform(0.001, 0.003);
+    p.jitter_tau_s = g.uniform(0.03, 0.08);
+  }
   return p;
 }
 
@@ -475,7 +508,7 @@ Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const Sequ
   if (spec.store_visemes) seq.visemes = std::move(vis);
   if (spec.noisy) {
     Generator tg(g.next_u64());
-    const TrackerParams tp = sample_tracker_params(tg);
+    const TrackerParams tp = sample_tracker_params(tg, spec.tracker);
     seq.noisy = apply_tracker(rig, seq.clean, spec.fps, tp, tg);
   }
   return seq;
@@ -513,15 +546,24 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
   leak(c.browInnerUp, c.browOuterR, 0.1, 0.25);
   leak(c.close, c.pressL, 0.05, 0.2);
   leak(c.close, c.pressR, 0.05, 0.2);
-  std::vector<double> cap(C, p.face_cap);
+  std::vector<double> cap(C, p.face_cap), gain(C);
   for (std::int64_t k : {c.blinkL, c.blinkR})
     if (k >= 0) cap[k] = p.eye_cap;
+  // The tracker's response to each shape is the same curve on every take (a solver's bias,
+  // which a cleaner can learn): x → (1 − gain_loss·u) x^γ, log γ ~ N(0, response_spread),
+  // u ~ U(0, 1) fixed per channel; only the size of the gain loss varies from take to take.
+  std::vector<double> response(C);
+  Generator fixed(0x7472616b6572ULL);
+  for (std::int64_t k = 0; k < C; ++k) {
+    response[k] = std::exp(p.response_spread * fixed.normal());
+    gain[k] = 1.0 - p.gain_loss * fixed.uniform();
+  }
   for (std::int64_t i = 0; i < T; ++i) {
     const float* xi = x + i * C;
     double* yi = y.data() + i * C;
-    for (std::int64_t k = 0; k < C; ++k) yi[k] = xi[k];
+    for (std::int64_t k = 0; k < C; ++k) yi[k] = std::pow(static_cast<double>(xi[k]), response[k]);
     for (const Leak& l : leaks) yi[l.to] += l.gain * xi[l.from];
-    for (std::int64_t k = 0; k < C; ++k) yi[k] = cap[k] * std::tanh(std::max(0.0, yi[k]) / cap[k]);
+    for (std::int64_t k = 0; k < C; ++k) yi[k] = cap[k] * std::tanh(std::max(0.0, gain[k] * yi[k]) / cap[k]);
   }
 
   // lag (linear interpolation of a delay) and first-order low-pass
@@ -542,11 +584,25 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
   // slow drift: one sinusoid per channel, random period and phase
   for (std::int64_t k = 0; k < C; ++k) {
     const double amp = g.uniform(0.3, 1.0) * p.drift_amp, period = g.uniform(10.0, 60.0), phase = g.uniform(0.0, 2 * kPi);
-    for (std::int64_t i = 0; i < T; ++i) z[i * C + k] += amp * std::sin(2 * kPi * i * dt / period + phase);
+    const double offset = p.offset * g.normal();  // the take's neutral read as a pose
+    for (std::int64_t i = 0; i < T; ++i) z[i * C + k] += offset + amp * std::sin(2 * kPi * i * dt / period + phase);
+  }
+
+  // spurious activations: a shape the face does not make, raised for a while
+  const double seconds = T * dt;
+  const int spurious = static_cast<int>(std::floor(p.spurious_rate * seconds / 60.0 + g.uniform()));
+  for (int s = 0; s < spurious; ++s) {
+    const double len = g.uniform(0.3, 2.0), amp = g.uniform(0.05, 0.3), start = g.uniform(-len, seconds);
+    const std::int64_t k = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(C)));
+    const std::int64_t a = std::max<std::int64_t>(0, static_cast<std::int64_t>(start * fps));
+    const std::int64_t b = std::min<std::int64_t>(T, static_cast<std::int64_t>((start + len) * fps) + 1);
+    for (std::int64_t i = a; i < b; ++i) {
+      const double u = (i * dt - start) / len;  // 0 .. 1 over the activation
+      if (u > 0 && u < 1) z[i * C + k] += amp * 0.5 * (1 - std::cos(2 * kPi * u));
+    }
   }
 
   // occlusions: whole face, lower face or eyes; frozen or dropped to neutral
-  const double seconds = T * dt;
   const int occlusions = static_cast<int>(std::floor(p.occlusion_rate * seconds / 60.0 + g.uniform()));
   const auto lower = rig.channels_in(FaceGroup::lower_face);
   for (int o = 0; o < occlusions; ++o) {
@@ -566,6 +622,15 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
       for (std::int64_t k : chans) z[i * C + k] = frozen && a > 0 ? z[(a - 1) * C + k] : 0.0;
   }
 
+  // held frames: the tracker misses a camera frame and repeats its last output
+  // (the output of a held frame is the frame before it, jitter included: filled in below)
+  std::vector<bool> held(static_cast<std::size_t>(T), false);
+  const int holds = static_cast<int>(std::floor(p.hold_rate * seconds / 60.0 + g.uniform()));
+  for (int h = 0; h < holds && T > 1; ++h) {
+    const std::int64_t a = 1 + static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(T - 1)));
+    for (std::int64_t i = a; i < std::min(T, a + 1 + static_cast<std::int64_t>(g.below(2))); ++i) held[i] = true;
+  }
+
   // impulsive spikes
   const int spikes = static_cast<int>(std::floor(p.spike_rate * seconds / 60.0 + g.uniform()));
   for (int s = 0; s < spikes; ++s) {
@@ -576,14 +641,23 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
     for (std::int64_t i = a; i < std::min(T, a + len); ++i) z[i * C + k] += amp;
   }
 
+  // jitter: Gaussian, correlated over jitter_tau_s (a tracker's noise is not white at a high
+  // frame rate), its stationary std p.jitter at any rate
+  const double rho = p.jitter_tau_s > 0 ? std::exp(-dt / p.jitter_tau_s) : 0.0, fresh = std::sqrt(1 - rho * rho);
+  std::vector<double> e(C, 0.0);
+  for (std::int64_t k = 0; k < C; ++k) e[k] = p.jitter * g.normal();
   Tensor out = Tensor::empty({T, C});
   float* o = out.data<float>();
-  for (std::size_t i = 0; i < z.size(); ++i) o[i] = static_cast<float>(std::clamp(z[i] + p.jitter * g.normal(), 0.0, 1.0));
+  for (std::int64_t i = 0; i < T; ++i)
+    for (std::int64_t k = 0; k < C; ++k) {
+      if (i > 0) e[k] = rho * e[k] + fresh * p.jitter * g.normal();
+      o[i * C + k] = held[i] ? o[(i - 1) * C + k] : static_cast<float>(std::clamp(z[i * C + k] + e[k], 0.0, 1.0));
+    }
   return out;
 }
 
 Dataset synthesize_preset(const std::string& preset, std::uint64_t seed,
-                          const std::function<void(const std::string&)>& progress) {
+                          const std::function<void(const std::string&)>& progress, TrackerModel tracker) {
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
@@ -630,6 +704,7 @@ Dataset synthesize_preset(const std::string& preset, std::uint64_t seed,
     spec.frames = q + 1 < perf_seqs ? static_cast<std::int64_t>(std::llround(perf_frames * share[q] / total)) : perf_frames - assigned;
     assigned += spec.frames;
     spec.store_visemes = false;
+    spec.tracker = tracker;
     ds.sequences.push_back(simulate_sequence(rig, actor_style[a], spec, master.next_u64()));
     if (preset == "thesis" && (q + 1) % 8 == 0)
       say(fmt::format("performance: {}/{} sequences, {} frames", q + 1, perf_seqs, assigned));
@@ -646,6 +721,7 @@ Dataset synthesize_preset(const std::string& preset, std::uint64_t seed,
       spec.group = "speech";
       spec.fps = 25.0;
       spec.sentences = sentences_per_seq;
+      spec.tracker = tracker;
       ds.sequences.push_back(simulate_sequence(rig, style, spec, master.next_u64()));
     }
     if (preset == "thesis") say(fmt::format("speech: {}/{} subjects", s + 1, speakers));

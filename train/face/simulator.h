@@ -27,12 +27,16 @@
 //               asymmetry 0–0.15 (left × (1 + a), right × (1 − a), random side),
 //               expressiveness 0.3–1.
 //
-// Noisy twin (tracker model, parameters drawn per sequence, see TrackerParams):
-//   cross-talk → amplitude compression (cap·tanh(x / cap)) → lag → first-order low-pass →
-//   slow drift → occlusions (frozen or neutral) → impulsive spikes → jitter → clamp [0, 1].
+// Noisy twin (tracker model, parameters drawn per sequence, see TrackerParams; two models,
+// TrackerModel, documented with their calibration in docs/tracker-models.md):
+//   fixed per-channel response (x^γ) and cross-talk → gain loss → amplitude compression
+//   (cap·tanh(x / cap)) → lag → first-order low-pass → per-take offset and slow drift →
+//   spurious activations → occlusions (frozen or neutral) → held (dropped) frames →
+//   impulsive spikes → correlated jitter → clamp [0, 1].
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tensor/random.h"
@@ -57,19 +61,39 @@ struct SubjectStyle {
 };
 SubjectStyle sample_subject_style(Generator& gen);
 
-// Drawn per sequence; ranges in the comments.
+// One tracker failure per field. Drawn per sequence from the ranges of a TrackerModel
+// (sample_tracker_params); the defaults are the identity but for none of them.
 struct TrackerParams {
-  double eye_cap = 0.6;        // eyelid compression: blink 1 → ~cap·tanh(1/cap), cap 0.5–0.75
-  double face_cap = 0.8;       // other channels, 0.6–0.95
-  double lag_s = 0.03;         // pure delay, 0–0.06 s
-  double tau_s = 0.04;         // low-pass time constant, 0.02–0.08 s
-  double crosstalk = 1.0;      // scale of the cross-talk table, 0.6–1.4
-  double spike_rate = 5.0;     // per minute, 2–10; 1–3 frames, amplitude 0.2–0.6
-  double drift_amp = 0.04;     // 0.015–0.06 per channel, periods 10–60 s
-  double occlusion_rate = 2.0; // per minute, 0.5–3; 0.2–3 s, 50 % frozen / 50 % neutral
-  double jitter = 0.008;       // Gaussian std, 0.003–0.012
+  double response_spread = 0.0;  // std of log γ of the response x → x^γ, fixed per channel for
+                                 // every take (a solver's bias, which a cleaner can learn)
+  double crosstalk = 1.0;        // scale of the cross-talk table (jaw → funnel, blink → squint, …)
+  double gain_loss = 0.0;        // per-channel gain 1 − gain_loss·u, u ~ U(0, 1) fixed per channel
+                                 // for every take: amplitude lost
+  double eye_cap = 0.6;          // eyelid compression: blink 1 → cap·tanh(1/cap) (flattened blinks)
+  double face_cap = 0.8;         // other channels (flattened closures and extremes)
+  double lag_s = 0.03;           // pure delay
+  double tau_s = 0.04;           // first-order low-pass time constant
+  double offset = 0.0;           // std of a per-channel constant: the take's neutral read as a pose
+  double drift_amp = 0.04;       // slow drift per channel, periods 10–60 s
+  double spurious_rate = 0.0;    // per minute: a random shape raised 0.05–0.3 for 0.3–2 s
+  double occlusion_rate = 2.0;   // per minute, 0.2–3 s, 50 % frozen / 50 % neutral
+  double hold_rate = 0.0;        // per minute: 1–2 frames repeat the one before (dropped frames)
+  double spike_rate = 5.0;       // per minute: outliers of 1–3 frames, amplitude 0.2–0.6
+  double jitter = 0.008;         // Gaussian std (stationary, at any frame rate)
+  double jitter_tau_s = 0.0;     // its correlation time (0: white)
 };
-TrackerParams sample_tracker_params(Generator& gen);
+
+// The tracker a noisy twin imitates.
+//   thesis  the thesis's performance corpus: a commercial video tracker whose output is far
+//           from the animator's ground truth (Table 4.1: raw test MSE 0.0173, smoothing gains
+//           0–3.5 %), flattened blinks and closures, jitter and outliers
+//   arkit   an iPhone's ARKit face tracking as Live Link Face streams it: close to the face,
+//           little jitter, blinks that cross 0.5 with the wrong depth, holds when tracking is
+//           lost
+enum class TrackerModel { thesis, arkit };
+const char* tracker_model_name(TrackerModel model);      // "thesis", "arkit"
+TrackerModel parse_tracker_model(std::string_view name);  // throws on an unknown name
+TrackerParams sample_tracker_params(Generator& gen, TrackerModel model = TrackerModel::thesis);
 
 struct SequenceSpec {
   std::string id, subject, split, group = "speech";
@@ -80,6 +104,7 @@ struct SequenceSpec {
   std::int64_t frames = 0;
   bool store_visemes = true;
   bool noisy = true;
+  TrackerModel tracker = TrackerModel::thesis;
 };
 
 // One clean (and noisy) sequence for a subject; the same (style, spec, seed) gives the
@@ -92,6 +117,7 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
 // "demo" (a few minutes) or "thesis" (performance set ≈ 286 000 frames at 30/60/120 fps,
 // 8 actors; speech set 14 subjects × 40 sentences at 25 fps). Split by subject.
 Dataset synthesize_preset(const std::string& preset, std::uint64_t seed,
-                          const std::function<void(const std::string&)>& progress = {});
+                          const std::function<void(const std::string&)>& progress = {},
+                          TrackerModel tracker = TrackerModel::thesis);
 
 }  // namespace mograd::synth
