@@ -87,3 +87,6 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/scale.cmake)
 # JSON and figure; captures that match no channel or hold still are refused by name.
 add_test(NAME cli.eval_corpus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eval_corpus.sh $<TARGET_FILE:mograd> ${cli_dir}/eval_corpus)
 set_tests_properties(cli.eval_corpus PROPERTIES TIMEOUT 300)
+
+# mograd synth --from: a user's take as the clean track, the tracker model's reading as noisy.
+add_test(NAME cli.synth_from_takes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/synth_from.sh $<TARGET_FILE:mograd> ${cli_dir}/synth_from)

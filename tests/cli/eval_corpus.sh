@@ -5,16 +5,10 @@
 # stop with one line naming the file.
 # Usage: eval_corpus.sh MOGRAD WORK_DIR
 set -euo pipefail
-mograd=$1 work=$2
-rm -rf "$work" && mkdir -p "$work" && cd "$work"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$(dirname "$0")/../support/shell_test.sh" "$@"
 
-"$mograd" synth --preset demo --out demo.h5 > /dev/null
-"$mograd" info --json demo.h5 > info.jsonl
-seqs=$(python3 -c '
-import json, sys
-rows = [json.loads(l) for l in open(sys.argv[1])]
-print(" ".join(r["sequence"] for r in rows if "sequence" in r and r.get("frames", 0) >= 600))' info.jsonl)
+demo_corpus "$mograd"
+seqs=$(demo_sequences 0 600)
 set -- $seqs
 [ $# -ge 2 ] || fail "the demo corpus has fewer than two sequences of 600 frames"
 "$mograd" export --in demo.h5 --seq "$1" --out real1.csv --layout llf > /dev/null

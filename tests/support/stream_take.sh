@@ -7,18 +7,14 @@
 #             head and eye rotations (which export leaves 0) made to vary, with trailing
 #             zeros the CSV writer never produces, so that pass-through shows
 # and sets take_seq to the corpus sequence the take comes from.
+source "$(dirname "${BASH_SOURCE[0]}")/demo_corpus.sh"
 make_stream_take() {
   local mograd=$1
-  "$mograd" synth --preset demo --out demo.h5 > /dev/null
+  demo_corpus "$mograd"
   "$mograd" train cleaner --data demo.h5 --out model.h5 --epochs 1 --batches-per-epoch 2 --layers 1 --hidden 32 \
     --quiet > /dev/null
-  # Every line is read before choosing: a reader that stopped at the first match could close
-  # the pipe while `info` still writes, and pipefail would end the test without a word.
-  "$mograd" info --json demo.h5 > demo_info.jsonl
-  take_seq=$(python3 -c '
-import json, sys
-rows = [json.loads(l) for l in open(sys.argv[1])]
-print(next(r["sequence"] for r in rows if r.get("fps") == 60 and r.get("frames", 0) >= 240))' demo_info.jsonl)
+  local seqs=($(demo_sequences 60 240))
+  take_seq=${seqs[0]}
   "$mograd" export --in demo.h5 --seq "$take_seq" --out take_full_llf.csv --layout llf --noisy > /dev/null
   python3 - take_full_llf.csv take.csv <<'PY'
 import sys

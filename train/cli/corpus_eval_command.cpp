@@ -1,61 +1,25 @@
 #include "train/cli/corpus_eval_command.h"
 
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
 
 #include "tensor/error.h"
 #include "train/cli/json.h"
-#include "train/data/csv.h"
 #include "train/data/dataset_io.h"
+#include "train/data/takes.h"
 #include "train/eval/realism.h"
 #include "train/eval/realism_figure.h"
 
 namespace mograd {
 namespace {
 
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-bool is_hdf5(const std::string& path) {
-  const std::string ext = lower(std::filesystem::path(path).extension().string());
-  return ext == ".h5" || ext == ".hdf5";
-}
-
-// A real capture on the corpus's channels: a CSV take (Live Link Face or plain), or every
-// sequence of a dataset (its clean track: a user's imported takes), channels matched by name
-// case-insensitively; channels the capture lacks are left at 0, and so out of the channels
-// the comparison measures (they do not move).
+// A real capture on the corpus's channels (channels it lacks are 0, and so out of the
+// channels the comparison measures: they do not move).
 MotionSet read_capture(const std::string& path, const std::vector<std::string>& channels, double fps) {
-  if (!is_hdf5(path)) {
-    CsvImportOptions options;
-    options.fps = fps;
-    const CsvImportResult r = import_csv(path, channels, options);
-    return motion_of_take(r.sequence.time, r.sequence.clean, channels);
-  }
-  const Dataset ds = read_dataset(path);
-  std::vector<std::int64_t> column(channels.size(), -1);
-  bool any = false;
-  for (std::size_t c = 0; c < channels.size(); ++c)
-    for (std::size_t k = 0; k < ds.channels.size(); ++k)
-      if (lower(ds.channels[k]) == lower(channels[c])) column[c] = static_cast<std::int64_t>(k), any = true;
-  if (!any) fail("{}: none of its channels is one of the corpus's ({})", path, fmt::join(channels, ", "));
   MotionSet set;
   set.channels = channels;
-  const std::int64_t C = static_cast<std::int64_t>(channels.size());
-  for (const Sequence& s : ds.sequences) {
-    const std::int64_t T = s.frames(), K = static_cast<std::int64_t>(ds.channels.size());
-    Tensor values = Tensor::zeros({T, C});
-    const float* src = s.clean.data<float>();
-    float* dst = values.data<float>();
-    for (std::int64_t t = 0; t < T; ++t)
-      for (std::int64_t c = 0; c < C; ++c)
-        if (column[c] >= 0) dst[t * C + c] = src[t * K + column[c]];
-    append_motion(set, motion_of_take(s.time, values, channels));
-  }
+  for (const Sequence& take : read_takes(path, channels, fps)) append_motion(set, motion_of_take(take.time, take.clean, channels));
   return set;
 }
 
