@@ -7,6 +7,8 @@ list(REMOVE_ITEM train_sources ${dist_sources})
 list(FILTER train_sources EXCLUDE REGEX "^${CMAKE_CURRENT_SOURCE_DIR}/serve/")  # mograd_serve, below
 add_library(mograd_train ${train_sources})
 target_link_libraries(mograd_train PUBLIC mograd_optim mograd_layers CLI11::CLI11 hdf5::hdf5)
+find_package(nlohmann_json 3 REQUIRED)  # Debian's nlohmann-json3-dev: the GBT file's checks (models/gbt_file.cpp)
+target_link_libraries(mograd_train PRIVATE nlohmann_json::nlohmann_json)
 if(MPI_CXX_FOUND)
   target_sources(mograd_train PRIVATE dist/launched_by_mpirun.cpp dist/mpi_ranks.cpp dist/rank_session_mpi.cpp)
   target_link_libraries(mograd_train PRIVATE MPI::MPI_CXX)

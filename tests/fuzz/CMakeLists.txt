@@ -39,3 +39,16 @@ add_executable(fuzz_serve_request fuzz_serve_request.cpp)
 target_link_libraries(fuzz_serve_request PRIVATE mograd_fuzz_serve)
 target_compile_options(fuzz_serve_request PRIVATE ${MOGRAD_FUZZ_FLAGS})
 target_link_options(fuzz_serve_request PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The GBT baseline file (train/models/gbt_file.cpp): JSON checks first, then, for what they
+# accept, XGBoost's own loader and a prediction (the crashes and the hang the checks exist for).
+find_path(XGBOOST_INCLUDE_DIR xgboost/c_api.h)
+find_library(XGBOOST_LIBRARY xgboost)
+add_library(mograd_fuzz_gbt STATIC ${train}/models/gbt_file.cpp)
+target_link_libraries(mograd_fuzz_gbt PUBLIC mograd_options fmt::fmt nlohmann_json::nlohmann_json)
+target_compile_options(mograd_fuzz_gbt PRIVATE ${MOGRAD_FUZZ_FLAGS})
+add_executable(fuzz_gbt fuzz_gbt.cpp)
+target_include_directories(fuzz_gbt PRIVATE ${XGBOOST_INCLUDE_DIR})
+target_link_libraries(fuzz_gbt PRIVATE mograd_fuzz_gbt mograd_fuzz_train ${XGBOOST_LIBRARY})
+target_compile_options(fuzz_gbt PRIVATE ${MOGRAD_FUZZ_FLAGS})
+target_link_options(fuzz_gbt PRIVATE -fsanitize=fuzzer,address,undefined)

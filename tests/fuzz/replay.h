@@ -18,6 +18,7 @@
 #include "train/io/checkpoint.h"
 #include "train/models/cleaner.h"
 #include "train/models/cleaner_training.h"
+#include "train/models/gbt_file.h"
 
 namespace mograd::fuzz {
 
@@ -102,6 +103,13 @@ inline std::string replay_csv(std::string_view text) {
   });
   if (imported.empty() && streamed.empty()) return "";
   return "import: " + imported + "; stream: " + streamed;
+}
+
+// The GBT baseline file's checks (train/models/gbt_file.h) on raw text, as `eval cleaner`
+// reads <model>.gbt.json, for GbtBaseline's 13 features (gbt.h's kGbtFeatures). Text the
+// checks accept must be safe for XGBoost to load and predict with: fuzz_gbt.cpp does that.
+inline std::string replay_gbt(std::string_view text) {
+  return error_of([&] { check_gbt_model_json("fuzz.gbt.json", text, 13); });
 }
 
 }  // namespace mograd::fuzz

@@ -1,6 +1,7 @@
 file(GLOB train_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(test_train ${train_tests})
-target_link_libraries(test_train PRIVATE mograd_train GTest::gtest_main)
+find_package(nlohmann_json 3 REQUIRED)  # test_gbt_file.cpp writes XGBoost's JSON models
+target_link_libraries(test_train PRIVATE mograd_train GTest::gtest_main nlohmann_json::nlohmann_json)
 # The h5py halves run once each, under the h5py_interop.* fixtures below (they need the
 # other half's file); the by-hand Table 4.2 run needs the thesis corpus (see its comment).
 gtest_discover_tests(test_train TEST_FILTER "-H5pyInterop.*:Nonrecurrent.DISABLED_*")

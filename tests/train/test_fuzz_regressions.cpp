@@ -79,6 +79,10 @@ TEST(FuzzRegressions, Csv) {
   check("csv", [](const fs::path& p) { return fuzz::replay_csv(read_bytes(p)); });
 }
 
+TEST(FuzzRegressions, Gbt) {
+  check("gbt", [](const fs::path& p) { return fuzz::replay_gbt(read_bytes(p)); });
+}
+
 // The FC baseline's loader had the bug fuzz_checkpoint's huge_hidden_config.h5 shows for the
 // cleaner (found by reading, not fuzzed: fuzz_checkpoint resumes a cleaner): a config of a
 // billion hidden units with no weights behind it asked for 72 GB (std::bad_alloc, not a

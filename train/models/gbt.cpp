@@ -17,6 +17,7 @@
 #include "tensor/parallel.h"
 #include "train/data/windows.h"
 #include "train/io/text_file.h"
+#include "train/models/gbt_file.h"
 
 namespace mograd {
 namespace {
@@ -247,6 +248,7 @@ GbtBaseline GbtBaseline::load(const std::string& path) {
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first == std::string::npos || text[first] != '{')
     fail("{}: not a GBT baseline model (expected XGBoost's JSON model, as GbtBaseline::save writes)", path);
+  check_gbt_model_json(path, text, kGbtFeatures);
   BoosterHandle raw = nullptr;
   check(XGBoosterCreate(nullptr, 0, &raw), "XGBoosterCreate");
   Booster booster(raw);
