@@ -14,3 +14,8 @@ add_test(NAME cli.crash_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/crash_sa
 add_test(NAME cli.numerical_guard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/numerical_guard.sh $<TARGET_FILE:mograd>
          ${reliability_dir}/numerical_guard)
 set_tests_properties(cli.bad_input cli.crash_safety cli.numerical_guard PROPERTIES TIMEOUT 300)
+# output_safety.sh: an output naming an input is refused before any work; symbolic links are
+# followed, FIFOs and devices written in place, /dev/full's error reported (issue 22, item 2).
+add_test(NAME cli.output_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/output_safety.sh $<TARGET_FILE:mograd>
+         ${reliability_dir}/output_safety)
+set_tests_properties(cli.output_safety PROPERTIES TIMEOUT 300)

@@ -135,6 +135,7 @@ void add_clean_command(CLI::App& app, CleanArgs& a) {
       "The model's channels are matched to the input's by name, case-insensitively, in any order; every other column "
       "(time, head and eye rotations, unknown columns) is passed through unchanged.\n"
       "Example: mograd clean --model m.h5 --stream < take.csv > take_clean.csv");
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--model", "--in"});
 }
 
 int run_clean(const CleanArgs& a) {

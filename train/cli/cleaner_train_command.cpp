@@ -13,7 +13,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) with noisy tracks and train/val splits")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")
       ->required()
-      ->check(in_existing_directory());
+      ->check(a_file_to_replace());
   cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
   // Defaults: the demo corpus stops early (its validation set is small), in seconds.
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(CLI::PositiveNumber);
@@ -48,6 +48,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
       ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));
   cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
+  refuse_outputs_over_inputs(cmd, {{"--out", training_side_files}}, {"--data"});
 }
 
 int run_cleaner_train(CleanerTrainArgs a) {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "tensor/error.h"
+#include "train/cli/output_path.h"
 #include "train/cli/json.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
@@ -114,12 +115,13 @@ void add_corpus_eval_command(CLI::App& eval, CorpusEvalArgs& a) {
   cmd->add_option("--real", a.real, "A real capture: Live Link Face or plain CSV, or a dataset (.h5) of takes (repeat for more)")
       ->required()->check(CLI::ExistingFile);
   cmd->add_option("--fps", a.fps, "Live Link Face captures: their capture rate (default: told from the timecodes)");
-  cmd->add_option("--svg", a.svg, "Write the distributions and spectra, overlaid, to this SVG file");
+  cmd->add_option("--svg", a.svg, "Write the distributions and spectra, overlaid, to this SVG file")->check(in_existing_directory());
   cmd->add_option("--resamples", a.resamples, "Bootstrap resamples of the real takes for the spread (default 200)")
       ->check(CLI::Range(20, 100000));
   cmd->add_option("--seed", a.seed, "Seed of the bootstrap (default 1)");
   cmd->add_flag("--per-channel", a.per_channel, "Also print each channel's spectral slope and low-band power");
   cmd->add_flag("--json", a.json, "One JSON object per statistic, then a summary");
+  refuse_outputs_over_inputs(cmd, {{"--svg"}}, {"--data", "--real"});
 }
 
 int run_corpus_eval(const CorpusEvalArgs& a) {

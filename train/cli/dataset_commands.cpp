@@ -109,6 +109,7 @@ void add_import_command(CLI::App& app, ImportArgs& args) {
   cmd->add_option("--split", args.split, "train (default), val or test");
   cmd->add_option("--group", args.group, "Group attribute (free-form)");
   cmd->add_flag("--as-noisy", args.as_noisy, "Store the curves as the noisy track too (tracker output to be cleaned)");
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--csv"});
 }
 
 void add_export_command(CLI::App& app, ExportArgs& args) {
@@ -118,6 +119,7 @@ void add_export_command(CLI::App& app, ExportArgs& args) {
   cmd->add_option("--out", args.out, "The CSV file to write")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "plain (default) or llf (Live Link Face)");
   cmd->add_flag("--noisy", args.noisy, "Write the noisy track instead of the clean one");
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--in"});
 }
 
 int run_info(const InfoArgs& args) {

@@ -91,6 +91,7 @@ void add_edit_command(CLI::App& app, EditArgs& a) {
   cmd->add_option("--controls-out", a.controls_out, "Also write the (edited) control curves as a controls CSV")->check(in_existing_directory());
   cmd->add_option("--output", a.output, "ours (default: regressor + autoencoder), regressor (alone), holden (a baseline model)");
   cmd->add_option("--layout", a.layout, "CSV output: plain (default) or llf (Live Link Face)")->check(CLI::IsMember({"plain", "llf"}));
+  refuse_outputs_over_inputs(cmd, {{"--out"}, {"--controls-out"}}, {"--model", "--in", "--controls"});
 }
 
 int run_edit(const EditArgs& a) {

@@ -193,6 +193,15 @@ void add_inpaint_command(CLI::App& app, InpaintArgs& a) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)");
   cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation")->check(in_existing_directory());
+  refuse_outputs_over_inputs(cmd,
+                             {{"--out",
+                               [&a](const std::string& out) {
+                                 std::vector<std::string> paths;
+                                 for (std::int64_t k = 1; k <= a.samples; ++k) paths.push_back(inpaint_sample_path(out, k, a.samples));
+                                 return paths;
+                               }},
+                              {"--plot"}},
+                             {"--model", "--in", "--keyframes", "--noisy", "--visemes"});
 }
 
 int run_inpaint(const InpaintArgs& a) {

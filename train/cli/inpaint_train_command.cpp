@@ -14,7 +14,7 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) with a rig and train/val splits")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")
       ->required()
-      ->check(in_existing_directory());
+      ->check(a_file_to_replace());
   cmd->add_option("--guide", a.guide, "Guidance: none (default), keyframes, noisy, visemes or controls")
       ->check(CLI::IsMember({"none", "keyframes", "noisy", "visemes", "controls"}));
   cmd->add_option("--loss", a.loss, "Adversarial form of L_D: hinge (default) or wgan")
@@ -43,6 +43,7 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--hidden", a.config.hidden, "BiLSTM hidden units per direction (default 128)")->check(CLI::Range(1, 4096));
   cmd->add_option("--dropout", a.config.dropout, "Dropout between BiLSTM layers (default 0.3)")->check(CLI::Range(0.0, 0.95));
   cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
+  refuse_outputs_over_inputs(cmd, {{"--out", training_side_files}}, {"--data"});
 }
 
 int run_inpaint_train(InpaintTrainArgs a) {

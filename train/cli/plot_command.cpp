@@ -142,6 +142,7 @@ void add_plot_command(CLI::App& app, PlotArgs& args) {
   cmd->add_option("--log", args.log, "A training's per-epoch log (<model>.log.csv) instead: every metric against the epoch")
       ->excludes(file);
   cmd->add_option("--out", args.out, "The SVG file to write (with --log, default: beside the log, <model>.log.svg)")->check(in_existing_directory());
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"file", "--log"});
 }
 
 namespace {

@@ -184,6 +184,7 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
                               kLipCurveTakes))->check(in_existing_directory());
   cmd->add_option("--seed", a.train.seed, "Seed of the robustness test's noise and of --loso's trainings (default 1)");
   cmd->add_flag("--json", a.json, "One JSON object per row: table 5.1, 5.10 and robustness");
+  refuse_outputs_over_inputs(cmd, {{"--svg"}, {"--lip-svg"}}, {"--data", "--model", "--holden"});
 }
 
 int run_regressor_eval(RegressorEvalArgs a) {

@@ -18,7 +18,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) with a rig")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", o.out, "Model to write (.h5); the stages' checkpoints and logs go to <out>.runs/")
       ->required()
-      ->check(in_existing_directory());
+      ->check(a_file_to_replace());
   cmd->add_option("--baseline", a.baseline, "none (default: U-Net regressor + autoencoder) or holden (Holden et al. 2016)")
       ->check(CLI::IsMember({"none", "holden"}));
   cmd->add_option("--group", o.group, "Train on the sequences of this group (default speech)");
@@ -43,6 +43,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(CLI::PositiveNumber);
   cmd->add_option("--blocks", o.architecture.blocks_per_level, "Conv blocks per U-Net level (default 2)")->check(CLI::Range(1, 8));
   cmd->add_option("--seed", o.seed, "Random seed (default 1)");
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--data"});
 }
 
 std::vector<std::string> parse_holdout(const std::string& text, const Dataset& ds, const std::string& group) {

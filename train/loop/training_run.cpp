@@ -57,6 +57,8 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
   if (options_.out.empty()) fail("[train] no output checkpoint given (--out)");
   if (options_.epochs < 1) fail("[train] epochs must be at least 1, got {}", options_.epochs);
   require_directory_of(options_.out);
+  for (const std::string& file : {options_.out, last_path(options_.out), log_path(options_.out)})
+    require_replaceable(file, "a training's checkpoint, <out>.last.h5 and <out>.log.csv are files it resumes from");
   if (!options_.resume) return;
   const std::string last = last_path(options_.out);
   if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
