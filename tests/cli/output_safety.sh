@@ -2,13 +2,14 @@
 # Writing never destroys what it should not (issue 22, item 2), through the program:
 # 1. An output naming one of the command's inputs, by the same path, a symbolic link or a
 #    hard link, is refused before any work, naming both options, and the input is unchanged:
-#    import, export, train cleaner (its --out and its side file <out>.last.h5), inpaint,
-#    clean (a model and a CSV).
+#    import, export, train cleaner (its --out and its side file <out>.last.h5), eval cleaner
+#    (a baseline it would save beside the model), inpaint, clean (a model and a CSV).
 # 2. A symbolic link as output is followed: the file it points to is written, the link kept.
 # 3. A FIFO is written in place (a reader gets the whole file) and stays a FIFO; /dev/null
-#    takes the output and stays a character device; /dev/full makes export, import, clean and
-#    synth fail with "No space left on device" and stays a character device; a training
-#    refuses a device as --out before it starts (no /dev/full.last.h5); a directory is refused.
+#    takes the output and stays a character device; /dev/full makes export, import, clean,
+#    synth and inpaint fail with "No space left on device" and stays a character device; the
+#    three trainings refuse a device as --out before they start (no /dev/full.last.h5); a
+#    directory is refused.
 #
 # Usage: output_safety.sh MOGRAD WORKDIR
 set -euo pipefail
@@ -55,11 +56,15 @@ expect_refused "--out m.h5's side file m.last.h5 $same --data m.last.h5" \
 unchanged m.last.h5
 [ ! -e m.h5 ] || die "train cleaner wrote m.h5 after refusing"
 expect_refused "--out d.h5 $same --in d.h5" "$M" inpaint --model ip.h5 --in d.h5 --seq "$seq" --mask 20:60 --out d.h5
+cp d.h5 c.fc.h5 && cp c.fc.h5 c.fc.h5.orig
+expect_refused "--model c.h5's side file c.fc.h5 $same --data c.fc.h5" "$M" eval cleaner --model c.h5 --data c.fc.h5
+unchanged c.fc.h5
+rm c.fc.h5
 expect_refused "--out c.h5 $same --model c.h5" "$M" clean --model c.h5 --in take.csv --out c.h5
 expect_refused "--out take.csv $same --in take.csv" "$M" clean --model c.h5 --in take.csv --out take.csv
 expect_refused "--out take_hard.csv $same --in take.csv" "$M" clean --model c.h5 --in take.csv --out take_hard.csv
 for f in d.h5 take.csv c.h5 ip.h5; do unchanged "$f"; done
-echo "an output naming an input (path, symbolic link, hard link, side file) is refused in 6 commands; inputs unchanged"
+echo "an output naming an input (path, symbolic link, hard link, side file) is refused in 7 commands; inputs unchanged"
 
 # 2. A symbolic link as output: its target is written, the link stays.
 ln -s cleaned_target.csv cleaned_link.csv
@@ -92,10 +97,13 @@ if [ -w /dev/full ]; then
   expect_refused "No space left on device" "$M" import --csv take.csv --out /dev/full
   expect_refused "No space left on device" "$M" clean --model c.h5 --in take.csv --out /dev/full
   expect_refused "No space left on device" "$M" synth --preset demo --out /dev/full
-  expect_refused "/dev/full: is a device or a FIFO, not a file" "$M" train cleaner --data d.h5 --out /dev/full "${small[@]}"
+  expect_refused "No space left on device" "$M" inpaint --model ip.h5 --in d.h5 --seq "$seq" --mask 20:60 --out /dev/full
+  for training in cleaner inpaint regressor; do
+    expect_refused "/dev/full: is a device or a FIFO, not a file" "$M" train $training --data d.h5 --out /dev/full --epochs 1
+  done
   [ ! -e /dev/full.last.h5 ] && [ ! -e /dev/full.log.csv ] || die "a training wrote side files beside /dev/full"
   is_char_device /dev/full
-  echo "/dev/full: export, import, clean and synth fail with ENOSPC, a training refuses it; still a device"
+  echo "/dev/full: export, import, clean, synth and inpaint fail with ENOSPC, the trainings refuse it; still a device"
 else
   echo "/dev/full is not writable here (not root?): its checks skipped"
 fi

@@ -9,6 +9,7 @@
 #include "tensor/ops_elementwise.h"
 #include "train/cli/claims_output.h"
 #include "train/cli/json.h"
+#include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
 #include "train/eval/cleaner_plots.h"
@@ -82,6 +83,10 @@ Sequence drift_sequence(double minutes) {
   return synth::simulate_sequence(standard_rig(), synth::sample_subject_style(gen), spec, gen.next_u64());
 }
 
+std::string baseline_log(const std::string& baseline) {
+  return std::filesystem::path(baseline).replace_extension(".log.csv").string();
+}
+
 std::string beside(const std::string& model, const std::string& suffix) {
   const std::string stem = model.size() > 3 && model.ends_with(".h5") ? model.substr(0, model.size() - 3) : model;
   return stem + suffix;
@@ -91,6 +96,16 @@ std::string beside(const std::string& model, const std::string& suffix) {
 // saved there (so a second evaluation does not train it again), with its per-epoch log
 // beside it as every training's (<file stem>.log.csv, the columns of train/loop/training_run.h;
 // GBT's "epochs" are its boosting rounds), so `mograd plot --log` and the report draw it.
+// The files a baseline trained beside `model` is saved to: the model and its log.
+std::vector<std::string> baseline_files(const std::string& model) {
+  std::vector<std::string> files;
+  for (const char* suffix : {".fc.h5", ".gbt.json"}) {
+    files.push_back(beside(model, suffix));
+    files.push_back(baseline_log(files.back()));
+  }
+  return files;
+}
+
 template <class Baseline, class Options>
 Baseline trained_baseline(const std::string& path, const char* name, const Dataset& ds, const std::string& group,
                           bool retrain, Options options) {
@@ -107,7 +122,7 @@ Baseline trained_baseline(const std::string& path, const char* name, const Datas
                                                     p.val_loss, p.best ? 1 : 0);
                                });
   b.save(path);
-  write_text_atomically(std::filesystem::path(path).replace_extension(".log.csv").string(), log);
+  write_text_atomically(baseline_log(path), log);
   return b;
 }
 
@@ -224,6 +239,8 @@ void add_cleaner_eval_command(CLI::App& eval, CleanerEvalArgs& a) {
   cmd->add_flag("--retrain-baselines", a.retrain_baselines,
                 "Train FC and GBT again (default: reuse <model>.fc.h5 and <model>.gbt.json when present)");
   cmd->add_flag("--json", a.json, "One JSON object per table row");
+  refuse_outputs_over_inputs(cmd, {{"--model", baseline_files, false}, {"--plots", cleaner_plot_files, false}},
+                             {"--data", "--ablation"});
 }
 
 int run_cleaner_eval(const CleanerEvalArgs& a) {

@@ -71,7 +71,7 @@ void refuse_outputs_over_inputs(CLI::App* cmd, std::vector<OutputOption> outputs
   cmd->final_callback([cmd, outputs = std::move(outputs), inputs = std::move(inputs)] {
     for (const OutputOption& o : outputs)
       for (const std::string& out : given(cmd, o.name)) {
-        check_against_inputs(cmd, fmt::format("{} {}", o.name, out), out, inputs);
+        if (o.written) check_against_inputs(cmd, fmt::format("{} {}", o.name, out), out, inputs);
         if (!o.side) continue;
         for (const std::string& side : o.side(out))
           check_against_inputs(cmd, fmt::format("{} {}'s side file {}", o.name, out, side), side, inputs);

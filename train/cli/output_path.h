@@ -26,6 +26,9 @@ using SideFiles = std::function<std::vector<std::string>(const std::string& outp
 struct OutputOption {
   std::string name;  // "--out"
   SideFiles side = {};
+  // False for an option whose own file is not written, only its side files: `eval cleaner`'s
+  // --model (the baselines trained beside it) and --plots (a directory of figures).
+  bool written = true;
 };
 
 // Once `cmd` is parsed (before it runs), fails naming both options when a file given to an

@@ -88,20 +88,26 @@ std::vector<std::string> write_cleaner_plots(const std::string& dir, const std::
                                       {"ground truth", s.clean, svg::LineStyle::dashed}};
   const std::string where = fmt::format("{} ({} fps), {:.1f}–{:.1f} s", s.id, s.fps, s.time.data<double>()[t0],
                                         s.time.data<double>()[t1 - 1]);
-  std::vector<std::string> files;
-  auto write = [&](const std::string& name, const std::string& title, std::vector<svg::Panel> panels) {
+  const std::vector<std::string> files = cleaner_plot_files(dir);
+  auto write = [&](const std::string& file, const std::string& title, std::vector<svg::Panel> panels) {
     svg::Figure fig;
     fig.title = title + " — " + where;
     fig.panels = std::move(panels);
-    files.push_back((std::filesystem::path(dir) / name).string());
-    svg::write_svg_file(files.back(), svg::render_svg(fig));
+    svg::write_svg_file(file, svg::render_svg(fig));
   };
-  write("fig4_3_blink.svg", "Fig. 4.3: a blink regains its full closure",
+  write(files[0], "Fig. 4.3: a blink regains its full closure",
         {panel(channels[blink], blink, s, t0, t1, cleaned)});
-  write("fig4_4_face.svg", "Fig. 4.4: lips and brows corrected",
+  write(files[1], "Fig. 4.4: lips and brows corrected",
         {panel(channels[lip], lip, s, t0, t1, cleaned), panel(channels[brow], brow, s, t0, t1, cleaned)});
-  write("fig4_5_smoothing.svg", "Fig. 4.5: smoothing against the cleaner",
+  write(files[2], "Fig. 4.5: smoothing against the cleaner",
         {panel(channels[blink], blink, s, t0, t1, smoothing), panel(channels[lip], lip, s, t0, t1, smoothing)});
+  return files;
+}
+
+std::vector<std::string> cleaner_plot_files(const std::string& dir) {
+  std::vector<std::string> files;
+  for (const char* name : {"fig4_3_blink.svg", "fig4_4_face.svg", "fig4_5_smoothing.svg"})
+    files.push_back((std::filesystem::path(dir) / name).string());
   return files;
 }
 

@@ -15,4 +15,7 @@ namespace mograd {
 std::vector<std::string> write_cleaner_plots(const std::string& dir, const std::vector<Sequence>& test, Cleaner& model,
                                              const std::vector<std::string>& channels);
 
+// The paths write_cleaner_plots writes, in that order.
+std::vector<std::string> cleaner_plot_files(const std::string& dir);
+
 }  // namespace mograd
