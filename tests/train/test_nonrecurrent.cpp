@@ -245,7 +245,8 @@ TEST_F(NonrecurrentFiles, BadModelFilesFailNamingTheFile) {
   e = error_of([&] { GbtBaseline::load(missing); });
   EXPECT_NE(e.find(missing + ": cannot open"), std::string::npos) << e;
   e = error_of([&] { GbtBaseline::load(foreign); });
-  EXPECT_NE(e.find(foreign + ": XGBoost cannot read it"), std::string::npos) << e;
+  // JSON, but not XGBoost's model: refused by the file's checks (gbt_file.h), before XGBoost.
+  EXPECT_NE(e.find(foreign + ": expected an object holding 'learner_model_param'"), std::string::npos) << e;
 }
 
 // --- Table 4.2 on the thesis preset (run by hand) -----------------------------------------
