@@ -158,6 +158,15 @@ TEST_F(GbtFile, TreeInfoAndTheTreeIdMustMatchTheTrees) {
   EXPECT_NE(load_error(m).find("tree 0 node 1: split_conditions is \"x\", expected a finite number"), std::string::npos);
 }
 
+TEST_F(GbtFile, AClassifierIsRefused) {
+  json m = valid_model();
+  m["learner"]["learner_model_param"]["num_class"] = "1000000000";
+  EXPECT_NE(load_error(m).find("'num_class' is 1000000000, expected 0 (a regression model)"), std::string::npos);
+  m = valid_model();
+  m["learner"]["objective"]["name"] = "multi:softprob";
+  EXPECT_NE(load_error(m).find("the objective is \"multi:softprob\", expected \"reg:squarederror\""), std::string::npos);
+}
+
 TEST_F(GbtFile, TextThatIsNotJsonNamesTheFile) {
   const std::string e = test::error_of([] { check_gbt_model_json("x.gbt.json", "{\"learner\": [", 13); });
   EXPECT_NE(e.find("x.gbt.json: not a GBT baseline model, not JSON"), std::string::npos) << e;

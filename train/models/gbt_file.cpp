@@ -166,6 +166,10 @@ void check_gbt_model_json(const std::string& path, std::string_view text, std::i
   if (outputs < 1 || static_cast<std::size_t>(outputs) > text.size())
     w.fail_with(fmt::format("'num_target' is {}, expected at least 1", outputs));
   (void)number_param(param, "base_score", w);
+  // Classes would size XGBoost's outputs by a number no tree backs: GbtBaseline regresses.
+  expect_param(integer_param(param, "num_class", w), 0, "num_class", "a regression model", w);
+  if (const json& objective = member(member(learner, "objective", w), "name", w); objective != "reg:squarederror")
+    w.fail_with(fmt::format("the objective is {}, expected \"reg:squarederror\"", objective.dump()));
   const json& booster = member(learner, "gradient_booster", w);
   if (member(booster, "name", w) != "gbtree") w.fail_with(fmt::format("the booster is {}, expected \"gbtree\"", member(booster, "name", w).dump()));
   const json& model = member(booster, "model", w);

@@ -4,8 +4,8 @@
 // count larger than the trees present or a node that is its own child make it read out of
 // bounds or walk a tree forever (issue 22). So the file is read here first, with nlohmann's
 // JSON parser, and everything XGBoost indexes with is checked against what the file holds:
-//   - one gbtree booster, learner_model_param.num_feature = the features GbtBaseline makes,
-//     num_target ≥ 1, a finite base_score;
+//   - one gbtree booster regressing with squared error, learner_model_param.num_feature =
+//     the features GbtBaseline makes, num_target ≥ 1, num_class 0, a finite base_score;
 //   - gbtree_model_param.num_trees = the trees present = tree_info's length, one tree per
 //     output and round (num_parallel_tree 1, no leaf vectors), each tree_info an output;
 //   - per tree: its id is its place, tree_param.num_nodes ≥ 1 and every per-node array that
