@@ -38,4 +38,8 @@ printf 'time,foo\n0,1\n0.1,1\n' > unrelated.csv
 if "$mograd" synth --from unrelated.csv --out x.h5 2> err.txt; then fail "unrelated CSV accepted"; fi
 grep -q "unrelated.csv" err.txt || fail "unrelated CSV: $(cat err.txt)"
 [ ! -e x.h5 ] || fail "a refused synth left x.h5"
+cp a.h5 take_copy.h5
+if "$mograd" synth --from take_copy.h5 --out take_copy.h5 2> err.txt; then fail "--out over --from accepted"; fi
+grep -q "same file as --from" err.txt || fail "--out over --from: $(cat err.txt)"
+cmp a.h5 take_copy.h5 || fail "a refused synth changed its input"
 echo "synth --from: ok"

@@ -150,7 +150,8 @@ TEST(Realism, RealLikeMotionOfOtherSeedsIsInsideTheSpread) {
     const RealismReport r = judge_against_real(real_like(seed, 180));
     EXPECT_GE(r.measured(false), 20);
     EXPECT_GE(r.inside(false), r.measured(false) * 8 / 10) << "seed " << seed;
-    for (const char* s : {"blinks_per_minute_left", "blink_depth_p50", "jaw_speed_p50", "still_share", "spectral_slope_median"})
+    for (const char* s : {"blinks_per_minute_left", "blink_depth_p50", "jaw_speed_p50", "still_share", "spectral_slope_median",
+                          "level_mean_median"})
       EXPECT_EQ(verdict(r, s), RealismVerdict::inside) << s << ", seed " << seed;
   }
 }
@@ -168,6 +169,17 @@ TEST(Realism, TheMeanPoseIsOutside) {
   EXPECT_EQ(verdict(r, "jaw_speed_p90"), RealismVerdict::below);
   EXPECT_EQ(verdict(r, "still_share"), RealismVerdict::above);
   EXPECT_LE(r.inside(false), r.measured(false) / 2);
+}
+
+// The neutral face (every shape at 0 but a trace of motion): held shapes are missing.
+TEST(Realism, TheNeutralFaceHoldsNoShape) {
+  MotionSet neutral = real_like(2, 180);
+  for (auto& ch : neutral.takes[0])
+    for (float& v : ch) v *= 0.05f;
+  const RealismReport r = judge_against_real(neutral);
+  EXPECT_EQ(verdict(r, "level_mean_median"), RealismVerdict::below);
+  EXPECT_EQ(verdict(r, "level_p90_median"), RealismVerdict::below);
+  EXPECT_EQ(verdict(r, "blinks_per_minute_left"), RealismVerdict::below);
 }
 
 TEST(Realism, WhiteNoiseIsOutside) {

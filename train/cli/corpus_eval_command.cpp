@@ -25,7 +25,8 @@ MotionSet read_capture(const std::string& path, const std::vector<std::string>& 
 }
 
 bool is_per_channel(const std::string& name) {
-  return name.starts_with("slope_") || (name.starts_with("power_below_2hz_") && name != "power_below_2hz_median");
+  return name.starts_with("slope_") || name.starts_with("mean_") ||
+         (name.starts_with("power_below_2hz_") && name != "power_below_2hz_median");
 }
 
 std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "-"; }
@@ -83,7 +84,7 @@ void add_corpus_eval_command(CLI::App& eval, CorpusEvalArgs& a) {
   cmd->add_option("--resamples", a.resamples, "Bootstrap resamples of the real takes for the spread (default 200)")
       ->check(CLI::Range(20, 100000));
   cmd->add_option("--seed", a.seed, "Seed of the bootstrap (default 1)");
-  cmd->add_flag("--per-channel", a.per_channel, "Also print each channel's spectral slope and low-band power");
+  cmd->add_flag("--per-channel", a.per_channel, "Also print each channel's spectral slope, low-band power and mean level");
   cmd->add_flag("--json", a.json, "One JSON object per statistic, then a summary");
   refuse_outputs_over_inputs(cmd, {{"--svg"}}, {"--data", "--real"});
 }

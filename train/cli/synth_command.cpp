@@ -57,6 +57,7 @@ void add_synth_command(CLI::App& app, SynthArgs& args) {
                   "The tracker the noisy twins imitate: thesis (default; the thesis's video tracker, Table 4.1) or arkit "
                   "(an iPhone's ARKit, as Live Link Face streams it); docs/tracker-models.md")
       ->check(CLI::IsMember({"thesis", "arkit"}));
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--from"});
 }
 
 int run_synth(const SynthArgs& args) {

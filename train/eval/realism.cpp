@@ -303,19 +303,32 @@ std::vector<RealismValue> realism_statistics(const MotionSet& set, const std::ve
     out.push_back({fmt::format("mouth_speed_p{}", static_cast<int>(q * 100)), quantile(mouth_speed, q)});
   out.push_back({"still_share", lower.empty() || frames == 0 ? kNaN : static_cast<double>(still) / static_cast<double>(frames)});
   // Spectra: per channel, then the medians.
-  std::vector<double> slopes, lows, mids, highs;
+  // Levels: how far each shape is held on (a corpus of speech rarely holds a frown).
+  std::vector<double> slopes, lows, mids, highs, means, p90s;
   std::vector<RealismValue> per_channel;
   for (const std::string& name : spectral_channels.empty() ? set.channels : spectral_channels) {
     const std::int64_t c = index_of(set.channels, name);
     const SpectralSummary s = c >= 0 ? summarise(channel_spectrum(set, c)) : SpectralSummary{};
     slopes.push_back(s.slope), lows.push_back(s.low), mids.push_back(s.mid), highs.push_back(s.high);
+    std::vector<double> level;
+    if (c >= 0)
+      for (const Take& t : set.takes) level.insert(level.end(), t[c].begin(), t[c].end());
+    double mean = kNaN;
+    if (!level.empty()) {
+      mean = 0;
+      for (double v : level) mean += v / static_cast<double>(level.size());
+    }
+    means.push_back(mean), p90s.push_back(quantile(level, 0.9));
     per_channel.push_back({"slope_" + name, s.slope});
     per_channel.push_back({"power_below_2hz_" + name, s.low});
+    per_channel.push_back({"mean_" + name, mean});
   }
   out.push_back({"spectral_slope_median", median(slopes)});
   out.push_back({"power_below_2hz_median", median(lows)});
   out.push_back({"power_2_6hz_median", median(mids)});
   out.push_back({"power_above_6hz_median", median(highs)});
+  out.push_back({"level_mean_median", median(means)});
+  out.push_back({"level_p90_median", median(p90s)});
   out.insert(out.end(), per_channel.begin(), per_channel.end());
   return out;
 }

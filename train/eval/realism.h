@@ -21,6 +21,8 @@
 //              the slope of log power against log frequency over [1, 10] Hz and the share of
 //              power below 2 Hz, 2-6 Hz and above 6 Hz, per channel and as the median over
 //              the channels that move in the real takes
+//   levels     each channel's mean value, and the medians over the channels of the mean
+//              and of the 90th percentile: how far shapes are held on
 //   coupling   the RMS difference between the channel-correlation matrices of the corpus
 //              and of the real takes, over channels both have and the real takes move
 //
