@@ -1,6 +1,7 @@
 #include "autograd/gradcheck.h"
 
 #include <cmath>
+#include <limits>
 #include <fmt/format.h>
 
 #include "autograd/engine.h"
@@ -8,6 +9,8 @@
 
 namespace mograd {
 namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 std::vector<Var> leaves(const std::vector<Tensor>& values) {
   std::vector<Var> vs;
@@ -54,11 +57,15 @@ GradcheckResult gradcheck(const VarFunction& f, const std::vector<Tensor>& input
       for (std::int64_t k = 0; k < ny; ++k) {
         double numerical = (plus[k] - minus[k]) / (2.0 * opt.eps);
         double analytical = rows[k][i].data<double>()[j];
-        double err = std::abs(analytical - numerical);
-        double scale = std::max(std::abs(analytical), std::abs(numerical));
+        // A NaN or an infinity on either side fails, with an infinite error: compared as a
+        // number, NaN would pass every `>` below and vanish from std::max.
+        const bool finite = std::isfinite(analytical) && std::isfinite(numerical);
+        const double err = finite ? std::abs(analytical - numerical) : kInfinity;
+        const double scale = std::max(std::abs(analytical), std::abs(numerical));
         r.max_abs_err = std::max(r.max_abs_err, err);
-        if (scale > opt.atol) r.max_rel_err = std::max(r.max_rel_err, err / scale);
-        bool ok = std::isfinite(analytical) && err <= opt.atol + opt.rtol * std::abs(numerical);
+        if (!finite) r.max_rel_err = kInfinity;
+        else if (scale > opt.atol) r.max_rel_err = std::max(r.max_rel_err, err / scale);
+        const bool ok = finite && err <= opt.atol + opt.rtol * std::abs(numerical);
         if (!ok && err > worst) {
           worst = err;
           r.pass = false;
