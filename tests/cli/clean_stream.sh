@@ -2,7 +2,8 @@
 # `mograd clean --stream` as a live filter, checked from the outside:
 #   - streaming a whole CSV gives the whole-file `mograd clean` output, byte for byte
 #     (Live Link Face and plain), at 1 and 2 threads a frame, and a dataset cleans too;
-#   - the columns the model does not know come out byte-identical, its channels changed;
+#   - the columns the model does not know come out byte-identical, its channels changed,
+#     inside [0, 1] unless --raw;
 #   - each row is written and flushed as it arrives (read through FIFOs before the last
 #     input row is sent);
 #   - bad input stops with one error line naming stdin, the line and the column, non-zero,
@@ -51,6 +52,23 @@ for c, name in enumerate(inp[0]):
     else:
         assert a == b, f"pass-through column {name} changed"
 assert changed >= 10, f"only {changed} channels changed"
+EOF
+
+# Written inside the weights' range [0, 1] by default; --raw keeps the estimate itself,
+# which this barely trained model's leaves below 0 on resting channels.
+clean --in take.csv --out raw.csv --raw > /dev/null
+python3 - plain.csv streamed.csv raw.csv <<'EOF'
+import sys
+channels = {c.lower() for c in open(sys.argv[1]).readline().strip().split(",")[1:]}
+def model_cells(path):
+    rows = [l.rstrip("\n").split(",") for l in open(path)]
+    cols = [c for c, name in enumerate(rows[0]) if name.lower() in channels]
+    return [float(r[c]) for r in rows[1:] for c in cols]
+clipped, raw = model_cells(sys.argv[2]), model_cells(sys.argv[3])
+assert all(0 <= v <= 1 for v in clipped), "a cleaned cell outside [0, 1] by default"
+outside = sum(not 0 <= v <= 1 for v in raw)
+assert outside > 0, "--raw gave no cell outside [0, 1]: the test shows nothing"
+assert all(abs(a - min(max(b, 0), 1)) < 1e-6 for a, b in zip(clipped, raw)), "default is not the clipped raw estimate"
 EOF
 
 # A dataset: same sequences, noisy = the input.

@@ -45,10 +45,10 @@ struct Cleaned {
   std::int64_t rows = 0;
 };
 
-Cleaned clean_text(Cleaner& model, const std::string& csv, double fps) {
+Cleaned clean_text(Cleaner& model, const std::string& csv, double fps, bool raw = false) {
   std::stringbuf buf(csv);
   CsvLineReader reader(&buf, "stdin", 1 << 20);
-  CsvRowCleaner cleaner(model, read_csv_header_for(reader, model), fps);
+  CsvRowCleaner cleaner(model, read_csv_header_for(reader, model), fps, WeightFormat::f32, 1, raw);
   Cleaned out{cleaner.header().text + "\n"};
   out.rows = clean_csv_rows(reader, cleaner, [&](std::string_view row) { out.text += row; });
   return out;
@@ -68,12 +68,18 @@ std::vector<std::string> lines(const std::string& text) {
   return out;
 }
 
-// The cleaned CSV holds Cleaner::clean's output for the imported take, exactly, and the
-// other columns as they were.
+Tensor clipped(Tensor t) {
+  clip_to_weight_range({t.data<float>(), static_cast<std::size_t>(t.numel())});
+  return t;
+}
+
+// The cleaned CSV holds Cleaner::clean's output for the imported take, exactly (clipped to
+// [0, 1] unless raw), and the other columns as they were.
 void expect_whole_take_result(Cleaner& model, const std::string& input, const Cleaned& out,
-                              const CsvImportOptions& opt, const std::vector<std::size_t>& pass_through) {
+                              const CsvImportOptions& opt, const std::vector<std::size_t>& pass_through, bool raw = false) {
   const Sequence noisy = import_csv_text(input, "in.csv", kChannels, opt).sequence;
-  const Tensor expected = model.clean(noisy.clean, frame_deltas(noisy));
+  const Tensor estimate = model.clean(noisy.clean, frame_deltas(noisy));
+  const Tensor expected = raw ? estimate : clipped(estimate.clone());
   const Sequence got = import_csv_text(out.text, "out.csv", kChannels, opt).sequence;
   ASSERT_EQ(got.frames(), noisy.frames());
   EXPECT_EQ(got.clean.to_vector(), expected.to_vector());
@@ -98,6 +104,10 @@ TEST(CleanCsv, PlainRowsEqualCleanerCleanWithIrregularSteps) {
   const Cleaned out = clean_text(model, csv, 60);
   EXPECT_EQ(out.rows, 40);
   expect_whole_take_result(model, csv, out, {}, {0, 2, 5});
+  // This random model's estimate leaves [0, 1]: --raw writes it as it is.
+  const Cleaned raw = clean_text(model, csv, 60, true);
+  EXPECT_NE(raw.text, out.text);
+  expect_whole_take_result(model, csv, raw, {}, {0, 2, 5}, true);
 }
 
 TEST(CleanCsv, LiveLinkFaceRowsEqualCleanerCleanAtTheGivenRate) {
@@ -157,7 +167,7 @@ TEST(CleanDataset, TracksCleanedByChannelNameOtherChannelsKept) {
     Tensor x = Tensor::empty({6, 3});
     for (int t = 0; t < 6; ++t)
       for (int m = 0; m < 3; ++m) x.data<float>()[t * 3 + m] = input.data<float>()[t * 4 + model_columns[m]];
-    const Tensor expected = model.clean(x, frame_deltas(was));
+    const Tensor expected = clipped(model.clean(x, frame_deltas(was)));
     for (int t = 0; t < 6; ++t) {
       EXPECT_EQ(now.clean.data<float>()[t * 4], input.data<float>()[t * 4]);  // browInnerUp, not the model's
       for (int m = 0; m < 3; ++m)

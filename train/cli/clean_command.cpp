@@ -64,7 +64,8 @@ int clean_stream(Cleaner& model, const CleanArgs& a) {
   if (!from_stdin) open_input(file, a.in);
   CsvLineReader reader(from_stdin ? std::cin.rdbuf() : &file, from_stdin ? "stdin" : a.in,
                        CsvImportOptions{}.max_line_bytes);
-  CsvRowCleaner cleaner(model, read_csv_header_for(reader, model), a.fps > 0 ? a.fps : kStreamFps, format_of(a), a.frame_threads);
+  CsvRowCleaner cleaner(model, read_csv_header_for(reader, model), a.fps > 0 ? a.fps : kStreamFps, format_of(a), a.frame_threads,
+                        a.raw);
   write_stdout(cleaner.header().text + "\n");
   clean_csv_rows(reader, cleaner, write_stdout);
   return 0;
@@ -84,7 +85,7 @@ int clean_csv_file(Cleaner& model, const CleanArgs& a) {
     fps = import_csv(a.in, model.config().channels).sequence.fps;
   }
   std::string text = header.text + "\n";
-  CsvRowCleaner cleaner(model, std::move(header), fps, format_of(a), a.frame_threads);
+  CsvRowCleaner cleaner(model, std::move(header), fps, format_of(a), a.frame_threads, a.raw);
   const std::int64_t rows = clean_csv_rows(reader, cleaner, [&](std::string_view row) { text += row; });
   if (rows == 0)
     fail("[clean] {}: has a header (line {}) but no data rows (expected one row per frame)", a.in, cleaner.header().line);
@@ -97,7 +98,7 @@ int clean_dataset_file(Cleaner& model, const CleanArgs& a) {
   if (ends_with_any(a.out, {".csv", ".txt"}))
     fail("[clean] --out {}: the input is a dataset, so the output is one too (.h5; mograd export writes CSV)", a.out);
   Dataset ds = read_dataset(a.in);
-  clean_dataset(model, ds, a.in, format_of(a), a.frame_threads);
+  clean_dataset(model, ds, a.in, format_of(a), a.frame_threads, a.raw);
   write_dataset(a.out, ds);
   std::int64_t frames = 0;
   for (const Sequence& s : ds.sequences) frames += s.frames();
@@ -128,6 +129,9 @@ void add_clean_command(CLI::App& app, CleanArgs& a) {
                   "Threads each frame is split over (default 1; 2 is faster on an idle 2-core machine, much slower "
                   "when another job holds the second core)")
       ->check(CLI::Range(1, 64));
+  cmd->add_flag("--raw", a.raw,
+                "Write the cleaner's estimate as it is (by default it is clipped to the weights' range [0, 1], what an "
+                "animation tool takes)");
   cmd->add_flag("--bf16", a.bf16,
                 "Stream the network's weights as bfloat16: half the bytes a frame reads (faster on CPUs with "
                 "AVX512_BF16); the state and sums stay float32 (README: speed and error beside float32)");

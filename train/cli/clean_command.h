@@ -12,6 +12,7 @@ struct CleanArgs {
   double fps = 0.0;  // Live Link Face timecode rate; 0: inferred (whole files) or 60 (--stream)
   bool bf16 = false;      // stream bf16 weights (CleanerStream)
   int frame_threads = 1;  // threads each frame is split over (CleanerStream slices)
+  bool raw = false;       // write the estimate unclipped (default: clipped to [0, 1])
 };
 
 void add_clean_command(CLI::App& app, CleanArgs& args);

@@ -15,15 +15,18 @@ CsvHeader read_csv_header_for(CsvLineReader& reader, const Cleaner& model) {
   return h;
 }
 
-CsvRowCleaner::CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format, int slices)
-    : header_(std::move(header)), clock_(header_, fps), stream_(model, format, slices) {}
+CsvRowCleaner::CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format, int slices, bool raw)
+    : header_(std::move(header)), clock_(header_, fps), stream_(model, format, slices), raw_(raw) {}
 
 std::string CsvRowCleaner::clean(std::string_view text, std::int64_t line) {
   parse_csv_row(header_, text, line, &clock_, row_);
   // The clock has checked that time increases; the first frame's Δt is not used.
   const double dt = stream_.frames() == 0 ? 0.0 : row_.time.seconds - previous_seconds_;
   previous_seconds_ = row_.time.seconds;
-  return rewrite_csv_row(header_, text, row_, stream_.step(row_.values, dt));
+  const std::span<const float> estimate = stream_.step(row_.values, dt);
+  cleaned_.assign(estimate.begin(), estimate.end());
+  if (!raw_) clip_to_weight_range(cleaned_);
+  return rewrite_csv_row(header_, text, row_, cleaned_);
 }
 
 std::int64_t clean_csv_rows(CsvLineReader& reader, CsvRowCleaner& cleaner,

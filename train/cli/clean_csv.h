@@ -8,6 +8,7 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "train/data/csv_rows.h"
 #include "train/models/cleaner_stream.h"
@@ -22,8 +23,10 @@ CsvHeader read_csv_header_for(CsvLineReader& reader, const Cleaner& model);
 class CsvRowCleaner {
  public:
   // `fps`: the rate of Live Link Face timecodes (unused for plain CSV, whose time column is
-  // in seconds); `format` and `slices`: the streamed weights' and a frame's threads (CleanerStream).
-  CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format = WeightFormat::f32, int slices = 1);
+  // in seconds); `format` and `slices`: the streamed weights' and a frame's threads
+  // (CleanerStream); `raw`: write the estimate as it is, not clipped to [0, 1].
+  CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format = WeightFormat::f32, int slices = 1,
+                bool raw = false);
   // Data line `text` (line number `line`) with the model's channels cleaned, no newline.
   // Throws as import_csv does on a malformed row or a time that does not increase.
   std::string clean(std::string_view text, std::int64_t line);
@@ -34,6 +37,8 @@ class CsvRowCleaner {
   CsvClock clock_;
   CleanerStream stream_;
   CsvRow row_;
+  std::vector<float> cleaned_;
+  bool raw_;
   double previous_seconds_ = 0;
 };
 

@@ -9,7 +9,7 @@
 
 namespace mograd {
 
-void clean_dataset(Cleaner& model, Dataset& ds, const std::string& where, WeightFormat format, int slices) {
+void clean_dataset(Cleaner& model, Dataset& ds, const std::string& where, WeightFormat format, int slices, bool raw) {
   std::map<std::string, std::int64_t> column;
   for (std::size_t c = 0; c < ds.channels.size(); ++c) column[csv_lower(ds.channels[c])] = static_cast<std::int64_t>(c);
   std::vector<std::int64_t> source;  // per model channel, its column in the dataset
@@ -29,7 +29,8 @@ void clean_dataset(Cleaner& model, Dataset& ds, const std::string& where, Weight
   for (Sequence& s : ds.sequences) {
     const Tensor input = s.noisy.defined() ? s.noisy : s.clean;
     const std::int64_t T = input.shape()[0], C = input.shape()[1];
-    const Tensor cleaned = model.clean(index_select(input, 1, source), frame_deltas(s), format, slices);
+    Tensor cleaned = model.clean(index_select(input, 1, source), frame_deltas(s), format, slices);
+    if (!raw) clip_to_weight_range({cleaned.data<float>(), static_cast<std::size_t>(cleaned.numel())});
     Tensor out = input.clone();
     const float* from = cleaned.data<float>();
     float* to = out.data<float>();

@@ -13,8 +13,9 @@ namespace mograd {
 // the input unchanged; channels, rig, ids and attributes stay. The model's channels are
 // matched to the dataset's by name, case-insensitively, in any order; `where` (the file)
 // names the dataset in the error when the dataset lacks some of them. `format` and
-// `slices`: the streamed weights' and a frame's threads (Cleaner::clean).
+// `slices`: the streamed weights' and a frame's threads (Cleaner::clean); `raw`: keep the
+// estimate as it is, not clipped to [0, 1].
 void clean_dataset(Cleaner& model, Dataset& ds, const std::string& where, WeightFormat format = WeightFormat::f32,
-                   int slices = 1);
+                   int slices = 1, bool raw = false);
 
 }  // namespace mograd

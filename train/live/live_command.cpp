@@ -78,6 +78,7 @@ void add_live_command(CLI::App& app, LiveArgs& a) {
   cmd->add_option("--stop-after", a.stop_after, "Stop after this many seconds (default: run until SIGINT or SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--bf16", a.bf16, "Stream the network's weights as bfloat16 (as mograd clean --bf16)");
+  cmd->add_flag("--raw", a.raw, "Send the cleaner's estimate unclipped (as mograd clean --raw; default: clipped to [0, 1])");
   cmd->add_option("--replay", a.replay, "Instead: send this Live Link Face CSV as packets, at its own frame times")
       ->check(CLI::ExistingFile);
   cmd->add_option("--to", a.to, "With --replay: HOST:PORT to send to");
@@ -118,6 +119,7 @@ int run_live(const LiveArgs& a) {
   o.timing = {.max_gap = a.max_gap, .restart_after = a.restart_after};
   o.max_subjects = static_cast<std::size_t>(a.max_subjects);
   o.format = format_of(a);
+  o.raw = a.raw;
   o.status_every = a.status_every;
   StopSignals signals;
   LiveRelay relay(model.get(), o, stderr);

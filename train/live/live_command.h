@@ -12,7 +12,7 @@ struct LiveArgs {
   std::string listen = "11111", forward, record;
   double max_gap = 0.5, restart_after = 1.0, status_every = 1.0, stop_after = 0;
   int max_subjects = 16;
-  bool bf16 = false;
+  bool bf16 = false, raw = false;
   // --replay
   std::string replay, to, subject, device_id;
   double fps = 0, speed = 1;

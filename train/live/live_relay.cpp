@@ -111,7 +111,7 @@ LiveRelay::Slot* LiveRelay::find_or_add_subject(const LiveLinkPacket& p, std::in
     subjects_.erase(oldest);
   }
   subjects_.push_back(std::make_unique<Slot>(
-      Slot{LiveSubject(p.device_id, p.subject, model_, slots_, options_.format, options_.timing), nullptr, nullptr, 0}));
+      Slot{LiveSubject(p.device_id, p.subject, model_, slots_, options_.format, options_.timing, options_.raw), nullptr, nullptr, 0}));
   say(fmt::format("live: new subject {} (device {}) from {}", p.subject, p.device_id, address_text(sender_)));
   return subjects_.back().get();
 }

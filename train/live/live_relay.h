@@ -29,6 +29,7 @@ struct LiveRelayOptions {
   LiveTiming timing;
   std::size_t max_subjects = 16;    // more at once are dropped (after evicting silent ones)
   WeightFormat format = WeightFormat::f32;
+  bool raw = false;                 // forward and record the estimate unclipped (default: [0, 1])
   double status_every = 1.0;        // seconds between status lines; 0: none
   double quiet_after = 3.0;         // seconds without a datagram before saying so
 };

@@ -1,5 +1,6 @@
 #include "train/live/live_subject.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "tensor/error.h"
@@ -32,12 +33,13 @@ std::vector<std::size_t> model_slots(const Cleaner& model) {
 }
 
 LiveSubject::LiveSubject(std::string device_id, std::string subject, Cleaner* model,
-                         std::span<const std::size_t> slots, WeightFormat format, LiveTiming timing)
+                         std::span<const std::size_t> slots, WeightFormat format, LiveTiming timing, bool raw)
     : device_id_(std::move(device_id)),
       subject_(std::move(subject)),
       slots_(slots.begin(), slots.end()),
       frame_(slots.size()),
-      timing_(timing) {
+      timing_(timing),
+      raw_(raw) {
   if (model) stream_ = std::make_unique<CleanerStream>(*model, format);
 }
 
@@ -68,7 +70,7 @@ FrameVerdict LiveSubject::accept(LiveLinkPacket& p, const LiveFrameTime& time) {
   if (verdict != FrameVerdict::cleaned) stream_->reset();
   for (std::size_t i = 0; i < slots_.size(); ++i) frame_[i] = p.values[slots_[i]];
   const std::span<const float> cleaned = stream_->step(frame_, dt);
-  for (std::size_t i = 0; i < slots_.size(); ++i) p.values[slots_[i]] = cleaned[i];
+  for (std::size_t i = 0; i < slots_.size(); ++i) p.values[slots_[i]] = raw_ ? cleaned[i] : std::clamp(cleaned[i], 0.0f, 1.0f);
   return verdict;
 }
 

@@ -34,8 +34,9 @@ std::vector<std::size_t> model_slots(const Cleaner& model);
 class LiveSubject {
  public:
   // `model`: null passes frames through unchanged (a relay or recorder without cleaning).
+  // `raw`: send the estimate unclipped (default: clipped to [0, 1], as mograd clean writes).
   LiveSubject(std::string device_id, std::string subject, Cleaner* model, std::span<const std::size_t> slots,
-              WeightFormat format, LiveTiming timing);
+              WeightFormat format, LiveTiming timing, bool raw = false);
   bool is(const LiveLinkPacket& p) const { return p.device_id == device_id_ && p.subject == subject_; }
   const std::string& subject() const { return subject_; }
   const std::string& device_id() const { return device_id_; }
@@ -51,6 +52,7 @@ class LiveSubject {
   std::vector<std::size_t> slots_;
   std::vector<float> frame_;
   LiveTiming timing_;
+  bool raw_;
   bool started_ = false;
   double previous_ = 0, day_ = 0;
   std::int64_t takes_ = 0;

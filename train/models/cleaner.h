@@ -46,8 +46,10 @@
 // describe), dropout between cells and before the dense output (training only), and a dense
 // layer to the K·M derivatives. Cells, not a whole-sequence LSTM: the loop feeds each step's
 // output into the next step's input.
+#include <algorithm>
 #include <cstdint>
 #include <map>
+#include <span>
 #include <memory>
 #include <string>
 #include <vector>
@@ -147,5 +149,12 @@ class Cleaner : public Module {
   Tensor *feature_mean_, *feature_inv_std_, *output_scale_;
   Generator* dropout_gen_;
 };
+
+// What a cleaner's estimate is written as by `mograd clean` and `mograd live`: clipped to
+// the blendshape weights' range [0, 1], what an animation tool takes (the default), or raw
+// (--raw), the estimate itself, which the evaluation scores too (Table 4.2's "+ Clip" row).
+inline void clip_to_weight_range(std::span<float> values) {
+  for (float& v : values) v = std::clamp(v, 0.0f, 1.0f);
+}
 
 }  // namespace mograd
