@@ -90,3 +90,12 @@ set_tests_properties(cli.eval_corpus PROPERTIES TIMEOUT 300)
 
 # mograd synth --from: a user's take as the clean track, the tracker model's reading as noisy.
 add_test(NAME cli.synth_from_takes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/synth_from.sh $<TARGET_FILE:mograd> ${cli_dir}/synth_from)
+
+# train cleaner says loudly when its best model is worse than the raw input (a learning rate
+# of 1 for one batch), and prints the raw input's validation MSE beside the model's.
+add_test(NAME cli.train_cleaner_reports_worse_than_raw COMMAND sh -c
+  "set -e; cd ${cli_dir} && $<TARGET_FILE:mograd> synth --preset demo --out worse_demo.h5 > /dev/null
+   $<TARGET_FILE:mograd> train cleaner --data worse_demo.h5 --out worse.h5 --epochs 1 --batches-per-epoch 1 --lr 1 > worse.out 2> worse.err
+   grep -q 'WORSE than the raw input' worse.err && grep -q \"(raw input \" worse.out && grep -q \"the raw input's\" worse.out
+   $<TARGET_FILE:mograd> train cleaner --data worse_demo.h5 --out better.h5 --epochs 3 > better.out 2> better.err
+   ! grep -q 'WORSE' better.err")

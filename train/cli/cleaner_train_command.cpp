@@ -58,8 +58,13 @@ int run_cleaner_train(CleanerTrainArgs a) {
   a.options.run.max_seconds = a.minutes * 60.0;
   if (!ds.rig) fmt::print("{}: no rig, so no distance loss (L_dis)\n", a.data);
   const CleanerTrainResult r = train_cleaner(ds, a.group, a.config, a.options);
-  fmt::print("{}: best validation MSE {:.6f} at epoch {} of {}, trained in {}\n", a.options.run.out, r.best_val_mse,
-             r.best_epoch, r.epochs, format_duration(r.seconds));
+  fmt::print("{}: best validation MSE {:.6f} at epoch {} of {} (the raw input's {:.6f}), trained in {}\n", a.options.run.out,
+             r.best_val_mse, r.best_epoch, r.epochs, r.raw_val_mse, format_duration(r.seconds));
+  if (!(r.best_val_mse < r.raw_val_mse))
+    fmt::print(stderr,
+               "warning: {}: the best model is WORSE than the raw input on the validation set ({:.6f} against {:.6f}): "
+               "cleaning with it makes a take worse. Train longer (--epochs, --patience), on more data, or check the data.\n",
+               a.options.run.out, r.best_val_mse, r.raw_val_mse);
   return 0;
 }
 

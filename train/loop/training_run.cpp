@@ -169,8 +169,9 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
 
   std::string summary = fmt::format("epoch {}/{}  {}", epoch_, options_.epochs, format_duration(spent));
   for (const auto& [name, value] : train_metrics) summary += fmt::format("  {} {:.5g}", name, value);
-  summary += fmt::format("  {} frames/s  val_loss {:.5g}{}", format_rate(epoch_frames_ / std::max(spent, 1e-9)),
-                         val_loss, best ? "  (best, saved)" : "");
+  summary += fmt::format("  {} frames/s  val_loss {:.5g}", format_rate(epoch_frames_ / std::max(spent, 1e-9)), val_loss);
+  if (val_reference_) summary += fmt::format(" ({} {:.5g})", val_reference_->first, val_reference_->second);
+  if (best) summary += "  (best, saved)";
   if (skipped_in_epoch_ > 0) summary += fmt::format("  skipped {} non-finite batches", skipped_in_epoch_);
   progress_.line(summary);
   int signal = StopSignals::requested();

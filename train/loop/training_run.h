@@ -89,6 +89,9 @@ class TrainingRun {
   // A finished epoch: writes the last checkpoint, the best one when val_loss improves on
   // every earlier epoch, and the log row, and prints the summary. True on a new best.
   bool epoch_done(const Metrics& train_metrics, double val_loss, Checkpoint snapshot);
+  // A validation loss the model must beat to be worth anything (the cleaner's: its raw
+  // input's MSE), printed beside val_loss in every epoch's summary.
+  void set_val_reference(std::string name, double value) { val_reference_ = {std::move(name), value}; }
 
   double best_val() const { return best_val_; }
   std::int64_t best_epoch() const { return best_epoch_; }
@@ -110,6 +113,7 @@ class TrainingRun {
   std::optional<Checkpoint> resumed_;
   std::int64_t epoch_ = 0;
   double best_val_;
+  std::optional<std::pair<std::string, double>> val_reference_;
   std::int64_t best_epoch_ = 0;
   double seconds_before_ = 0.0;  // from the resumed run
   std::chrono::steady_clock::time_point start_, epoch_start_;

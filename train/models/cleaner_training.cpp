@@ -149,6 +149,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
                                   std::accumulate(val_buckets.begin(), val_buckets.end(), std::size_t{0},
                                                   [](std::size_t n, const Bucket& b) { return n + b.windows.size(); }),
                                   raw_val));
+  run.set_val_reference("raw input", raw_val);
 
   std::map<std::string, std::string> saved_config;
   config.write_to(saved_config);
@@ -198,7 +199,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
     run.epoch_done({{"loss", sum_loss / nb}, {"mse", sum_mse / nb}, {"der", sum_der / nb}, {"dis", sum_dis / nb}}, val,
                    std::move(snapshot));
   }
-  return {run.best_val(), run.best_epoch(), run.epoch(), run.seconds()};
+  return {run.best_val(), raw_val, run.best_epoch(), run.epoch(), run.seconds()};
 }
 
 }  // namespace mograd

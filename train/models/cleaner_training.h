@@ -40,6 +40,7 @@ std::vector<Sequence> cleaner_sequences(const Dataset& ds, const std::string& sp
 
 struct CleanerTrainResult {
   double best_val_mse = 0;
+  double raw_val_mse = 0;  // the validation windows' noisy input against clean: what to beat
   std::int64_t best_epoch = 0, epochs = 0;
   double seconds = 0;
 };
