@@ -141,8 +141,12 @@ void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vec
   claims.push_back({"ours beats every baseline in MSE", ours.mse < best_baseline->mse,
                     fmt::format("ours {} vs best baseline {} {}", number(ours.mse), best_baseline->method->name,
                                 number(best_baseline->mse))});
-  claims.push_back({"ours + clip is not worse than ours", ours_clip.mse <= ours.mse,
-                    fmt::format("{} vs {}", number(ours_clip.mse), number(ours.mse))});
+  // Clipping can only lower the error (the truth is in [0, 1]), so the claim of Table 4.2 is
+  // that the clipped cleaner beats every (clipped) baseline: a smoothed track stays in
+  // [0, 1], and FC and GBT are scored clipped.
+  claims.push_back({"ours + clip beats every baseline in MSE", ours_clip.mse < best_baseline->mse,
+                    fmt::format("ours + clip {} vs best baseline {} {}", number(ours_clip.mse), best_baseline->method->name,
+                                number(best_baseline->mse))});
   if (has_rig)
     // "Regain their depth": more closed frames found than the best smoothing finds, and at
     // least half of them (a TPR of a few per cent above a smoothing's zero is no blink).
@@ -158,18 +162,22 @@ void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vec
 void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool json, std::vector<ThesisClaim>& claims) {
   const std::vector<RateScore> rates = score_frame_rates(model, test, {30.0, 60.0, 120.0});
   if (!json) fmt::print("\nError per frame rate (the highest-rate test sequences resampled; one model)\n  {:>5} {:>9} {:>9} {:>8}\n", "fps", "ours", "raw", "frames");
-  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  // The gain over the raw input at each rate: the cleaner must help at every rate, about
+  // equally (frame-rate independence), which the identity fails and a constant error passes not.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const RateScore& r : rates) {
-    lo = std::min(lo, r.mse);
-    hi = std::max(hi, r.mse);
+    const double gain = 1.0 - r.mse / r.raw_mse;
+    lo = std::min(lo, gain);
+    hi = std::max(hi, gain);
     if (json)
       fmt::print("{}\n", JsonLine().field("table", "fps").field("method", "ours").field("fps", r.fps).field("mse", r.mse)
                              .field("raw_mse", r.raw_mse).field("frames", static_cast<long long>(r.frames)).str());
     else
       fmt::print("  {:>5.0f} {:>9} {:>9} {:>8}\n", r.fps, number(r.mse), number(r.raw_mse), r.frames);
   }
-  claims.push_back({"error per frame rate differs by less than 25 %", hi / lo - 1.0 < 0.25,
-                    fmt::format("spread {:.1f} %", 100.0 * (hi / lo - 1.0))});
+  claims.push_back({"ours beats raw by >= 10 % at each of 30, 60 and 120 fps, the gains within 25 % of each other",
+                    lo >= 0.10 && hi / lo - 1.0 < 0.25,
+                    fmt::format("gains {:.1f} % to {:.1f} %", 100.0 * lo, 100.0 * hi)});
 
 }
 
@@ -205,8 +213,13 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
       fmt::print("  {:<24} {:>9} {:>9} {:>8}\n", r.name, number(r.mse), number(r.mae), number(r.drift.ratio(), 3));
   }
   if (long_seq)
-    claims.push_back({"no drift (ratio <= 1.2)", rows.front().drift.ratio() <= 1.2,
-                      fmt::format("ratio {:.3f} over {:.0f} minutes", rows.front().drift.ratio(), rows.front().drift.minutes)});
+    // Bounded error alone is no merit (the identity does not drift); the last minute must
+    // still be cleaned better than the raw input.
+    claims.push_back({"no drift (last minute within 20 % of the first, and better than raw's)",
+                      rows.front().drift.ratio() <= 1.2 && rows.front().drift.last_mse < rows.front().drift.raw_last_mse,
+                      fmt::format("ratio {:.3f} over {:.0f} minutes; last minute {} vs raw {}", rows.front().drift.ratio(),
+                                  rows.front().drift.minutes, number(rows.front().drift.last_mse),
+                                  number(rows.front().drift.raw_last_mse))});
   auto mse_of = [&](const char* variant) -> double {
     for (const Row& r : rows)
       if (r.name == variant) return r.mse;

@@ -88,10 +88,11 @@ DriftScore measure_drift(Cleaner& model, const Sequence& s, double window_s) {
   const std::int64_t w = std::llround(window_s * s.fps);
   if (T < 2 * w) fail("[drift] sequence {} has {} frames, fewer than two {} s windows", s.id, T, window_s);
   const Tensor out = model.clean(s.noisy, frame_deltas(s));
-  ErrorSums first, last;
+  ErrorSums first, last, raw_last;
   first.add(out.narrow_rows(0, w), s.clean.narrow_rows(0, w));
   last.add(out.narrow_rows(T - w, T), s.clean.narrow_rows(T - w, T));
-  return {static_cast<double>(T) / s.fps / 60.0, first.mse(), last.mse()};
+  raw_last.add(s.noisy.narrow_rows(T - w, T), s.clean.narrow_rows(T - w, T));
+  return {static_cast<double>(T) / s.fps / 60.0, first.mse(), last.mse(), raw_last.mse()};
 }
 
 }  // namespace mograd

@@ -50,6 +50,7 @@ std::vector<RateScore> score_frame_rates(Cleaner& model, const std::vector<Seque
 // Drift: the error of the last `window_s` seconds of a long sequence over that of its first.
 struct DriftScore {
   double minutes = 0, first_mse = 0, last_mse = 0;
+  double raw_last_mse = 0;  // the raw input's over the last window: what the last minute must beat
   double ratio() const { return last_mse / first_mse; }
 };
 DriftScore measure_drift(Cleaner& model, const Sequence& sequence, double window_s = 60.0);
