@@ -1,6 +1,6 @@
 # `mograd serve`: its HTTP API in C++ (test_serve), and the page in a real browser
 # (browser_test.py, Debian's headless chromium driven through its DevTools protocol).
-add_executable(test_serve test_serve.cpp test_serve_requests.cpp)
+add_executable(test_serve test_serve.cpp test_serve_guidance.cpp test_serve_requests.cpp)
 target_link_libraries(test_serve PRIVATE mograd_serve GTest::gtest_main)
 gtest_discover_tests(test_serve DISCOVERY_TIMEOUT 60)
 

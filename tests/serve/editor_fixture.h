@@ -1,8 +1,8 @@
 #pragma once
 // The files `mograd serve` is started with in the tests, the browser test and the benchmark:
 // a simulated take of the built-in rig, an editing model laid out on it (untrained: the
-// editor's plumbing and its speed do not depend on what the weights learned), an inpainting
-// GAN (no guidance) and a cleaner, both small and untrained (the cleaner with a constant
+// editor's plumbing and its speed do not depend on what the weights learned), inpainting
+// GANs (of any guidance) and a cleaner, both small and untrained (the cleaner with a constant
 // correction, so that cleaning changes something).
 #include <string>
 
@@ -71,9 +71,11 @@ inline void write_gan(const std::string& path, const InpaintConfig& config, std:
   save_checkpoint(path, c);
 }
 
-inline void write_gan(const std::string& path) {
+// A small one over the built-in rig's channels, filling with `guide`.
+inline void write_gan(const std::string& path, InpaintGuide guide = InpaintGuide::none) {
   InpaintConfig config;
   config.channels = standard_rig().channel_names();
+  config.guide = guide;
   config.frames = 32;
   config.layers = 1;
   config.hidden = 16;

@@ -3,18 +3,13 @@
 // saves (plain, Live Link Face with every input column, HDF5), a second take; and what it
 // refuses: foreign Host and Origin headers, files outside its root, malformed and oversized
 // bodies (each a 4xx with a message, the server serving on), and concurrent edits.
-#include <gtest/gtest.h>
-
-#include <httplib.h>
-#include <nlohmann/json.hpp>
+#include <atomic>
 #include <fstream>
-#include <thread>
 
-#include "tests/serve/editor_fixture.h"
-#include "tests/support/test_support.h"
-#include "train/data/csv.h"
 #include "tensor/ops_shape.h"
-#include "train/serve/editor_server.h"
+#include "tests/serve/editor_fixture.h"
+#include "tests/serve/serve_test_server.h"
+#include "train/data/csv.h"
 
 namespace mograd {
 namespace {
@@ -23,10 +18,10 @@ using nlohmann::json;
 
 constexpr std::int64_t kFrames = 64;
 
-class Serve : public test::TempDirTest {
+class Serve : public test::ServeServerTest {
  protected:
   void SetUp() override {
-    test::TempDirTest::SetUp();
+    test::ServeServerTest::SetUp();
     take_ = test::simulated_take(kFrames);
     test::write_take_dataset(path("take.h5"), take_);
     test::write_editing_model(path("model.h5"), take_, {8, 16});
@@ -35,57 +30,10 @@ class Serve : public test::TempDirTest {
     start({path("model.h5"), {path("gan.h5")}, path("cleaner.h5")}, path("take.h5"));
   }
 
-  void start(const serve::EditorFiles& files, const std::string& take) {
-    session_ = std::make_unique<serve::EditorSession>(files, std::filesystem::canonical(dir_));
-    session_->open(take, "", /*trusted=*/true);
-    server_ = std::make_unique<serve::EditorServer>(*session_);
-    port_ = server_->bind("127.0.0.1", 0);
-    thread_ = std::thread([this] { server_->run(); });
-    client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
-    // listen_after_bind may not have started accepting yet; the socket is bound, so the
-    // connection waits in the backlog.
-  }
-
-  void TearDown() override {
-    server_->stop();
-    thread_.join();
-    test::TempDirTest::TearDown();
-  }
-
-  // POST → (status, body as JSON).
-  std::pair<int, json> post(const std::string& endpoint, const std::string& body, httplib::Headers headers = {}) {
-    auto res = client_->Post(endpoint.c_str(), headers, body, "application/json");
-    EXPECT_TRUE(res) << endpoint << ": no answer";
-    if (!res) return {0, {}};
-    json j = json::parse(res->body, nullptr, false);
-    return {res->status, j};
-  }
-  json ok(const std::string& endpoint, const json& body) {
-    auto [status, j] = post(endpoint, body.dump());
-    EXPECT_EQ(status, 200) << endpoint << ": " << j.dump().substr(0, 300);
-    return j;
-  }
-  std::string error(const std::string& endpoint, const std::string& body, int expected_status = 400) {
-    auto [status, j] = post(endpoint, body);
-    EXPECT_EQ(status, expected_status) << endpoint << " " << body.substr(0, 100);
-    return j.is_object() && j.contains("error") ? j["error"].get<std::string>() : "";
-  }
-
   Sequence take_;
-  std::unique_ptr<serve::EditorSession> session_;
-  std::unique_ptr<serve::EditorServer> server_;
-  std::unique_ptr<httplib::Client> client_;
-  std::thread thread_;
-  int port_ = 0;
 };
 
-// Σ |a − b| over two [C][T] arrays.
-double distance(const json& a, const json& b) {
-  double d = 0;
-  for (std::size_t c = 0; c < a.size(); ++c)
-    for (std::size_t t = 0; t < a[c].size(); ++t) d += std::abs(a[c][t].get<double>() - b[c][t].get<double>());
-  return d;
-}
+using test::distance;
 
 json raised_curve(const json& take, const std::string& control, double by) {
   std::vector<double> v = take["current"]["controls"][control].get<std::vector<double>>();
@@ -162,8 +110,49 @@ TEST_F(Serve, FillsASpanWithCandidatesAndKeepsTheChosenOne) {
       else ASSERT_EQ(now, f["candidates"][1][c][t - 10].get<double>());  // seed 5 = candidate 2
     }
   }
-  EXPECT_NE(error("/api/fill", R"({"first": 1, "end": 5, "guide": "visemes"})").find("no inpainting GAN with 'visemes' guidance"),
-            std::string::npos);
+  // Only a GAN of no guidance is loaded: every other guidance is refused, naming what is.
+  for (const char* guide : {"keyframes", "noisy", "visemes", "controls"}) {
+    const json body = {{"first", 1}, {"end", 5}, {"guide", guide}, {"keyframes", {2}}};
+    for (const char* endpoint : {"/api/fill", "/api/fill/apply"})
+      EXPECT_NE(error(endpoint, body.dump()).find(fmt::format("no inpainting GAN with '{}' guidance is loaded (loaded: none", guide)),
+                std::string::npos)
+          << endpoint << " " << guide;
+  }
+  EXPECT_EQ(ok("/api/take", {{"take", 0}})["undo"], 1);  // the refused fills changed nothing
+}
+
+TEST_F(Serve, ReloadReadsTheFileAgainAsOneUndoStep) {
+  const json before = ok("/api/take", {{"take", 0}});
+  const json e = ok("/api/edit", raised_curve(before, "inner_lip_vertical", 0.8));
+  // Unchanged on disk: the take as read comes back, and undo brings the edit back.
+  const json r = ok("/api/reload", {{"take", 0}});
+  EXPECT_EQ(r["undo"], 2);
+  EXPECT_EQ(r["current"]["weights"], before["current"]["weights"]);
+  EXPECT_EQ(ok("/api/undo", {{"take", 0}})["current"]["weights"], e["current"]["weights"]);
+  // Changed on disk (another take of the same length): it becomes the original too.
+  const Sequence other = test::simulated_take(kFrames, 99);
+  test::write_take_dataset(path("take.h5"), other);
+  const json changed = ok("/api/reload", {{"take", 0}});
+  EXPECT_EQ(changed["redo"], 0);
+  EXPECT_EQ(changed["original"], changed["current"]);
+  EXPECT_NEAR(changed["current"]["weights"][0][7].get<double>(), other.clean.data<float>()[7 * 34], 1e-6);
+  EXPECT_GT(distance(changed["current"]["weights"], before["current"]["weights"]), 1e-2);
+  EXPECT_EQ(ok("/api/reset", {{"take", 0}})["current"]["weights"], changed["current"]["weights"]);  // Reset: the file as reloaded
+  EXPECT_EQ(ok("/api/undo", {{"take", 0}})["current"]["weights"], changed["current"]["weights"]);
+  EXPECT_EQ(ok("/api/undo", {{"take", 0}})["current"]["weights"], e["current"]["weights"]);  // nothing is lost
+  // A file of another length would not fit the history: refused, the take as it was.
+  test::write_take_dataset(path("take.h5"), test::simulated_take(kFrames + 5, 99));
+  EXPECT_NE(error("/api/reload", R"({"take": 0})").find("now has 69 frames, the take open has 64"), std::string::npos);
+  std::filesystem::remove(path("take.h5"));
+  EXPECT_NE(error("/api/reload", R"({"take": 0})").find("take.h5"), std::string::npos);
+  EXPECT_EQ(ok("/api/take", {{"take", 0}})["current"]["weights"], e["current"]["weights"]);
+  // A take the page opened is read again from under the root.
+  export_csv(path("second.csv"), take_, session_->layout().channels);
+  ok("/api/open", {{"path", "second.csv"}});
+  const json r1 = ok("/api/reload", {{"take", 1}});
+  EXPECT_EQ(r1["name"], "second.csv");
+  EXPECT_EQ(r1["undo"], 1);
+  EXPECT_NE(error("/api/reload", R"({"take": 2})").find("'take' = 2 must be in [0, 1]"), std::string::npos);
 }
 
 TEST_F(Serve, CleansASpanOnly) {

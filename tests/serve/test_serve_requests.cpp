@@ -53,6 +53,12 @@ TEST(ServeRequests, BodiesAreCheckedAgainstTheTake) {
   const FillRequest f = parse_fill_request(R"({"first": 3, "end": 9, "guide": "keyframes", "seed": 18446744073709551615, "keyframes": [4]})", shape);
   EXPECT_EQ(f.seed, 18446744073709551615ull);
   EXPECT_EQ(f.keyframes, std::vector<std::int64_t>{4});
+  // Every keyframe is kept, sorted and once each; one outside the span is refused, not ignored.
+  EXPECT_EQ(parse_fill_request(R"({"first": 3, "end": 9, "keyframes": [8, 4, 8, 3]})", shape).keyframes,
+            (std::vector<std::int64_t>{3, 4, 8}));
+  EXPECT_NE(test::error_of([&] { parse_fill_request(R"({"first": 3, "end": 9, "keyframes": [4, 9]})", shape); })
+                .find("keyframe 9 is outside the span 3:9"),
+            std::string::npos);
   EXPECT_EQ(f.count, 1);
   EXPECT_NE(test::error_of([&] { parse_span_request(R"({"first": 3})", shape); }).find("has no 'end'"), std::string::npos);
   EXPECT_NE(test::error_of([&] { parse_span_request(R"({"first": 3, "end": 101})", shape); }).find("'end' = 101 must be in [1, 100]"),

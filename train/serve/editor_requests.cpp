@@ -1,5 +1,6 @@
 #include "train/serve/editor_requests.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -88,8 +89,15 @@ FillRequest fill_of(const json& j, const TakeShape& shape, std::int64_t max_coun
       if (!k.is_number_integer() || k.get<std::int64_t>() < 0 || k.get<std::int64_t>() >= frames ||
           (k.is_number_unsigned() && k.get<std::uint64_t>() >= static_cast<std::uint64_t>(frames)))
         fail("[serve] every keyframe must be a frame in [0, {})", frames);
-      f.keyframes.push_back(k.get<std::int64_t>());
+      const std::int64_t frame = k.get<std::int64_t>();
+      // Guidance is read only where the take is erased (inpaint_apply.h): a keyframe outside
+      // the span would be ignored without a word.
+      if (frame < f.span.first || frame >= f.span.end)
+        fail("[serve] keyframe {} is outside the span {}:{}; keyframes guide the fill inside it", frame, f.span.first, f.span.end);
+      f.keyframes.push_back(frame);
     }
+    std::sort(f.keyframes.begin(), f.keyframes.end());
+    f.keyframes.erase(std::unique(f.keyframes.begin(), f.keyframes.end()), f.keyframes.end());
   }
   return f;
 }

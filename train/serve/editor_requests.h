@@ -10,10 +10,11 @@
 //           a preview (while the mouse drags) is animated but not kept as an undo step
 //   span    {"take": 0, "first": 40, "end": 120}                       frames [first, end)
 //   fill    span + {"guide": "none", "seed": 7, "count": 3, "keyframes": [40, 80]}
+//           (keyframes: frames inside the span whose current animation the fill keeps)
 //           (the same body applies one fill: its count is ignored)
 //   save    {"take": 0, "path": "out/edited.csv", "format": "csv" | "llf" | "h5"}
 //   open    {"path": "takes/other.h5", "seq": "id"}
-//   take    {"take": 0}                                   undo, redo, reset, state
+//   take    {"take": 0}                                   undo, redo, reset, reload, state
 #include <cstdint>
 #include <map>
 #include <string>
@@ -44,7 +45,7 @@ struct FillRequest {
   std::string guide = "none";
   std::uint64_t seed = 0;
   std::int64_t count = 1;                 // 1 .. kMaxFillCount candidates (apply: 1)
-  std::vector<std::int64_t> keyframes;    // frames of the take, for guide keyframes
+  std::vector<std::int64_t> keyframes;    // frames inside the span, sorted, once each (guide keyframes)
 };
 
 struct SaveRequest {

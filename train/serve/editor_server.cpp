@@ -135,6 +135,12 @@ void EditorServer::routes() {
     s.reset(t);
     return current_json(s, t);
   });
+  // The whole take, as /api/take: the original (what Reset goes back to) is the file as read now.
+  api("/api/reload", [&s](const std::string& body) {
+    const std::int64_t t = parse_take_request(body, s.shape());
+    s.reload(t);
+    return take_json(s, t);
+  });
   api("/api/fill", [&s](const std::string& body) {
     const FillRequest r = parse_fill_request(body, s.shape());
     json candidates = json::array();

@@ -79,9 +79,8 @@ EditorSession::EditorSession(const EditorFiles& files, std::filesystem::path roo
 std::int64_t EditorSession::open(const std::string& path, const std::string& seq, bool trusted) {
   const std::string file = trusted ? path : resolve_under(root_, path).string();
   TakeSource source = read_take_source(file, path, seq, layout().channels);
-  const Tensor weights = source.sequence.clean;
-  if (weights.shape()[0] < 2) fail("[serve] {}: {} frame(s); the editor needs at least 2", path, weights.shape()[0]);
-  TakeState state{layout().measure(weights), weights};
+  source.trusted = trusted;
+  TakeState state = read_state(source);
   std::lock_guard lock(mutex_);
   if (static_cast<std::int64_t>(takes_.size()) >= kMaxTakes) fail("[serve] {} takes are open already; at most {}", takes_.size(), kMaxTakes);
   // The first take's own rig draws the face (the server reads rig_ only after start-up). A
@@ -94,6 +93,12 @@ std::int64_t EditorSession::open(const std::string& path, const std::string& seq
   }
   takes_.emplace_back(std::move(source), std::move(state));
   return static_cast<std::int64_t>(takes_.size()) - 1;
+}
+
+TakeState EditorSession::read_state(const TakeSource& source) const {
+  const Tensor& weights = source.sequence.clean;
+  if (weights.shape()[0] < 2) fail("[serve] {}: {} frame(s); the editor needs at least 2", source.path, weights.shape()[0]);
+  return {layout().measure(weights), weights};
 }
 
 TakeShape EditorSession::shape() const {
@@ -162,6 +167,21 @@ void EditorSession::reset(std::int64_t index) {
   t.commit(t.original());
 }
 
+void EditorSession::reload(std::int64_t index) {
+  std::lock_guard lock(mutex_);
+  EditorTake& t = take(index);
+  const TakeSource& was = t.source();
+  // A file the page opened is resolved under the root again: the path may lead elsewhere now.
+  const std::string file = was.trusted ? was.file : resolve_under(root_, was.path).string();
+  TakeSource source = read_take_source(file, was.path, was.seq, layout().channels);
+  source.trusted = was.trusted;
+  TakeState state = read_state(source);
+  if (state.weights.shape()[0] != t.frames())
+    fail("[serve] {} now has {} frames, the take open has {}: its history would not fit; open the file beside instead",
+         was.path, state.weights.shape()[0], t.frames());
+  t.reload(std::move(source), std::move(state));
+}
+
 const EditorSession::Gan& EditorSession::gan_for(const std::string& guide) const {
   for (const Gan& g : gans_)
     if (guide == inpaint_guide_name(g.nets.config.guide)) return g;
@@ -170,36 +190,49 @@ const EditorSession::Gan& EditorSession::gan_for(const std::string& guide) const
        have.empty() ? std::string("none") : fmt::format("{}", fmt::join(have, ", ")));
 }
 
-Tensor EditorSession::fill(const Gan& gan, const EditorTake& t, const FillRequest& r, std::uint64_t seed) {
+// The guidance C [T, F] of the GAN's kind for the take's current state (undefined for none).
+Tensor EditorSession::guidance(const Gan& gan, const EditorTake& t, const FillRequest& r, const Tensor& animation) const {
   const TakeState& now = t.current();
-  const Tensor animation = index_select(now.weights, 1, gan.columns);
   const std::int64_t T = animation.shape()[0];
-  Tensor guidance;
+  const char* guide = inpaint_guide_name(gan.nets.config.guide);
   switch (gan.nets.config.guide) {
-    case InpaintGuide::none: break;
-    case InpaintGuide::keyframes: {
-      if (r.keyframes.empty()) fail("[serve] {} fills from keyframes: mark at least one keyframe in the span", gan.path);
-      guidance = keyframe_guidance(r.keyframes, index_select(animation, 0, r.keyframes), T);
-      break;
-    }
+    case InpaintGuide::none: return Tensor();
+    case InpaintGuide::keyframes:
+      if (r.keyframes.empty()) fail("[serve] keyframes guidance: set at least one keyframe inside the span {}:{}", r.span.first, r.span.end);
+      return keyframe_guidance(r.keyframes, index_select(animation, 0, r.keyframes), T);
     case InpaintGuide::controls: {
       // The rig's control distances relative to the neutral face (inpaint_inputs.cpp).
       const std::vector<std::int64_t> idx = rig_.distance_indices(kRoleControl);
-      guidance = index_select(now.controls, 1, idx);
-      float* g = guidance.data<float>();
+      Tensor g = index_select(now.controls, 1, idx);
+      float* p = g.data<float>();
       const float* d0 = layout().d0.data<float>();
       const std::int64_t K = static_cast<std::int64_t>(idx.size());
-      for (std::int64_t i = 0; i < T * K; ++i) g[i] -= d0[idx[i % K]];
-      break;
+      for (std::int64_t i = 0; i < T * K; ++i) p[i] -= d0[idx[i % K]];
+      return g;
     }
-    default: {
-      Sequence s = t.source().sequence;
-      s.clean = animation;
-      if (s.noisy.defined()) s.noisy = index_select(s.noisy, 1, gan.columns);
-      guidance = read_inpaint_guidance(gan.nets.config.guide, {}, s, gan.nets.config.channels, gan.path);
-    }
+    case InpaintGuide::noisy:
+    case InpaintGuide::visemes: break;
   }
-  const Tensor filled = inpaint_take(*gan.nets.gen, animation, {{r.span.first, r.span.end}}, guidance, seed);
+  // The take's own track, as `mograd inpaint` reads a dataset's; its message would name the
+  // command line's options, so a take without one is refused here in the page's words.
+  Sequence s = t.source().sequence;
+  const bool noisy = gan.nets.config.guide == InpaintGuide::noisy;
+  if (noisy ? !s.noisy.defined() : s.visemes.empty())
+    fail("[serve] {} guidance reads the take's {}, and {} has none (a mograd dataset's take has them; a CSV has not)", guide,
+         noisy ? "noisy track" : "visemes", t.source().path);
+  s.clean = animation;
+  if (s.noisy.defined()) s.noisy = index_select(s.noisy, 1, gan.columns);
+  return read_inpaint_guidance(gan.nets.config.guide, {}, s, gan.nets.config.channels, gan.path);
+}
+
+Tensor EditorSession::fill(const Gan& gan, const EditorTake& t, const FillRequest& r, std::uint64_t seed) {
+  const Tensor animation = index_select(t.current().weights, 1, gan.columns);
+  Tensor filled = inpaint_take(*gan.nets.gen, animation, {{r.span.first, r.span.end}}, guidance(gan, t, r, animation), seed);
+  // A keyframe is a pose the animator keeps: the GAN, guided by every keyframe, generates the
+  // frames between them, and its own output at a keyframe (which training pulls towards the
+  // keyframe but does not pin) gives way to the keyframe itself.
+  if (gan.nets.config.guide == InpaintGuide::keyframes)
+    for (const std::int64_t k : r.keyframes) filled = with_rows(filled, k, rows_of(animation, k, k + 1), {});
   return rows_of(filled, r.span.first, r.span.end);
 }
 

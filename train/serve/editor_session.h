@@ -74,6 +74,10 @@ class EditorSession {
   bool undo(std::int64_t take);
   bool redo(std::int64_t take);
   void reset(std::int64_t take);  // back to the take as read (one undo step)
+  // Reads the take's file again (changed on disk, say): it becomes the original and, as one
+  // undo step, the current state. A file whose frame count changed is refused (the take's
+  // history would not fit it; open it beside instead).
+  void reload(std::int64_t take);
   // The candidates' animation over the span only: [count] of [end − first, C].
   std::vector<Tensor> fill_candidates(const FillRequest& r);
   void apply_fill(const FillRequest& r);
@@ -91,6 +95,8 @@ class EditorSession {
   const EditorTake& take(std::int64_t index) const;
   Tensor animate(const Tensor& controls);
   Tensor fill(const Gan& gan, const EditorTake& t, const FillRequest& r, std::uint64_t seed);
+  Tensor guidance(const Gan& gan, const EditorTake& t, const FillRequest& r, const Tensor& animation) const;
+  TakeState read_state(const TakeSource& source) const;
   const Gan& gan_for(const std::string& guide) const;
 
   std::filesystem::path root_;

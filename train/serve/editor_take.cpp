@@ -34,6 +34,12 @@ bool EditorTake::redo() {
   return true;
 }
 
+void EditorTake::reload(TakeSource source, TakeState state) {
+  source_ = std::move(source);
+  original_ = state;
+  commit(std::move(state));
+}
+
 namespace {
 
 TakeSource read_dataset_take(const std::string& file, const std::string& shown, const std::string& seq,
@@ -81,8 +87,11 @@ TakeSource read_csv_take(const std::string& file, const std::string& shown, cons
 
 TakeSource read_take_source(const std::string& file, const std::string& shown, const std::string& seq,
                             const std::vector<std::string>& channels) {
-  if (std::filesystem::path(file).extension() == ".csv") return read_csv_take(file, shown, channels);
-  return read_dataset_take(file, shown, seq, channels);
+  TakeSource s = std::filesystem::path(file).extension() == ".csv" ? read_csv_take(file, shown, channels)
+                                                                    : read_dataset_take(file, shown, seq, channels);
+  s.file = file;
+  s.seq = seq;
+  return s;
 }
 
 void write_take(const std::string& file, const std::string& format, const TakeSource& source, const Tensor& weights,

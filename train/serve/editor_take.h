@@ -22,6 +22,8 @@ struct TakeState {
 // Where a take came from, for saving it back.
 struct TakeSource {
   std::string path;                   // as the user named it (relative to the served root)
+  std::string file, seq;              // the file read and the sequence asked for (reload reads them again)
+  bool trusted = false;               // named on the command line, not by the page (may be outside the root)
   Sequence sequence;                  // time, fps, noisy track and visemes (model channels)
   std::optional<RigData> rig;         // a dataset's rig, when its channels are the model's
   CsvLayout csv_layout = CsvLayout::plain;  // the CSV layout read (plain for datasets)
@@ -48,6 +50,10 @@ class EditorTake {
   void commit(TakeState next);
   bool undo();  // false when there is nothing to undo
   bool redo();
+  // The file read again: `source` and `state` become the take as read (the original, which
+  // Reset goes back to) and, as one undo step, the current state, so that undo brings back
+  // the edits a reload replaced. `state` has the take's frame count.
+  void reload(TakeSource source, TakeState state);
 
  private:
   TakeSource source_;
