@@ -2,8 +2,10 @@
 """The editor as a person uses it, in Debian's headless chromium driven through its DevTools
 protocol (python3-websocket): open the page, drag a control curve and see the blendshape
 curves rebuilt, select a span with the keyboard's tool key and fill it with the GAN, undo
-with Ctrl+Z, save, and check the saved file against what the page shows; clean the span;
-open a second take beside the first; take a screenshot.
+with Ctrl+Z; set two keyframes in the span (a double click, and K at the playhead) and fill
+through them; save, and check the saved file against what the page shows; clean the span;
+reload the take from disk and undo that; open a second take beside the first and see its
+curves drawn beside the edited take's; take a screenshot.
 
   browser_test.py --mograd build/train/mograd --fixture build/tests/serve/serve_fixture \
                   --chromium /usr/bin/chromium --work /tmp/editor [--screenshot docs/editor.png]
@@ -69,8 +71,8 @@ class Page:
         status = self.eval("(document.getElementById('status') || document.body || {}).textContent")
         raise AssertionError(f"timed out waiting for {what} (page status: {status})")
 
-    def mouse(self, kind, x, y, buttons=1):
-        self.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", buttons=buttons, clickCount=1)
+    def mouse(self, kind, x, y, buttons=1, clicks=1):
+        self.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", buttons=buttons, clickCount=clicks)
 
     def drag(self, start, end, steps, pause=0.0):
         self.mouse("mousePressed", *start)
@@ -104,9 +106,33 @@ def canvas_point(page, frame, control_row, dy=0):
     }})()""")
 
 
+def weights_canvas_point(page, frame):
+    """Page coordinates of `frame` in the middle of the blendshape canvas."""
+    return page.eval(f"""(() => {{
+        const E = window.mogradEditor, c = document.getElementById('weights-canvas'), r = c.getBoundingClientRect();
+        const x = 150 + ({frame} / (E.takes[E.take].frames - 1)) * (c.width - 158);
+        return [r.left + x * r.width / c.width, r.top + r.height / 2];
+    }})()""")
+
+
+def colour_pixels(page, canvas_id, rgb, tolerance=40):
+    """How many pixels of a canvas are near the colour `rgb` (antialiased lines included)."""
+    return page.eval(f"""(() => {{
+        const c = document.getElementById('{canvas_id}'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        const [r, g, b] = {list(rgb)};
+        let n = 0;
+        for (let i = 0; i < d.length; i += 4)
+            if (d[i + 3] > 0 && Math.abs(d[i] - r) + Math.abs(d[i + 1] - g) + Math.abs(d[i + 2] - b) < {tolerance}) n += 1;
+        return n;
+    }})()""")
+
+
+BESIDE = (0x9C, 0x27, 0xB0)  # the other take's curves (editor.js)
+
+
 def start_server(args, work):
     cmd = [args.mograd, "--threads", "1", "serve", "--model", f"{work}/model.h5", "--in", f"{work}/take.h5", "--gan", f"{work}/gan.h5",
-           "--cleaner", f"{work}/cleaner.h5", "--root", work, "--port", "0"]
+           "--gan", f"{work}/gan_keyframes.h5", "--cleaner", f"{work}/cleaner.h5", "--root", work, "--port", "0"]
     server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     end = time.time() + 60
     while time.time() < end:
@@ -193,6 +219,38 @@ def run(args, work, profile):
         page.wait(f"{E}.takes[0].undo === 1", "undo")
         assert weights(page) == edited, "undo did not restore the animation before the fill"
 
+        # Keyframes guidance: a keyframe outside the span is refused with a message; a double
+        # click on the blendshape curves sets one at frame 66, K at the playhead one at 82;
+        # the fill keeps both poses and changes the span only.
+        page.eval("document.getElementById('guide').value = 'keyframes'")
+        page.eval("(() => { const s = document.getElementById('scrub'); s.value = 20; s.oninput(); })()")
+        page.key("k", "KeyK", 75)
+        page.wait("document.getElementById('status').textContent.includes('outside the span 60:91')", "the keyframe refused")
+        x, y = weights_canvas_point(page, 66)
+        page.mouse("mousePressed", x, y)
+        page.mouse("mouseReleased", x, y, buttons=0)
+        page.mouse("mousePressed", x, y, clicks=2)
+        page.mouse("mouseReleased", x, y, buttons=0, clicks=2)
+        page.wait(f"{E}.frame === 66 && {E}.keys[0].length === 1", "a keyframe by double click")
+        page.eval("(() => { const s = document.getElementById('scrub'); s.value = 82; s.oninput(); })()")
+        page.key("k", "KeyK", 75)
+        assert page.eval(f"{E}.keys[0]") == [66, 82], page.eval(f"{E}.keys[0]")
+        assert page.eval("document.getElementById('keys-text').textContent") == "keys 66, 82"
+        page.click("fill")
+        page.wait(f"{E}.candidates && {E}.candidates.guide === 'keyframes'", "the keyframe fills")
+        assert page.eval(f"{E}.candidates.keyframes") == [66, 82]
+        page.click("fill-apply")
+        page.wait(f"{E}.takes[0].undo === 2 && !{E}.candidates", "the keyframe fill to be kept")
+        keyed = weights(page)
+        outside = total_change(edited, keyed, set(range(202)) - set(range(60, 91)))
+        at_keys = total_change(edited, keyed, {66, 82})
+        between = total_change(edited, keyed, set(range(60, 91)) - {66, 82})
+        assert outside == 0 and at_keys == 0 and between > 0, (outside, at_keys, between)
+        print(f"keyframes fill 60:91 through 66 and 82: Σ|Δ| between {between:.2f}, at the keys {at_keys}, outside {outside}")
+        page.key("z", "KeyZ", 90, modifiers=2)
+        page.wait(f"{E}.takes[0].undo === 1", "undo of the keyframe fill")
+        assert weights(page) == edited
+
         # Save as plain CSV and read it back.
         page.eval("document.getElementById('save-path').value = 'saved.csv'")
         page.click("save")
@@ -214,11 +272,33 @@ def run(args, work, profile):
         assert inside > 0 and outside == 0, (inside, outside)
         print(f"clean 60:91: Σ|Δ| inside {inside:.2f}, outside {outside}")
 
+        # Reload: the file as read, as one undo step that Ctrl+Z takes back.
+        page.click("reload")
+        page.wait(f"{E}.takes[0].undo === 3", "the reload")
+        assert weights(page) == original, "reload did not bring back the take as read"
+        said = page.eval("document.getElementById('status').textContent")
+        assert said.startswith("reloaded ") and "take.h5 from disk (Ctrl+Z brings your edits back)" in said, said
+        page.key("z", "KeyZ", 90, modifiers=2)
+        page.wait(f"{E}.takes[0].undo === 2", "undo of the reload")
+        assert weights(page) == cleaned, "undo after reload did not bring the edits back"
+
         # A second take beside the first.
         page.eval("document.getElementById('open-path').value = 'second.csv'")
         page.click("open")
         page.wait(f"{E}.takes.length === 2", "the second take")
         assert not page.eval("document.getElementById('second-take').hidden")
+        # Its curves are drawn beside the edited take's (purple), and go when unticked.
+        beside = {c: colour_pixels(page, c, BESIDE) for c in ("controls-canvas", "weights-canvas")}
+        assert all(n > 500 for n in beside.values()), beside
+        page.click("overlay-other")
+        assert all(colour_pixels(page, c, BESIDE) == 0 for c in beside), "the other take's curves stayed"
+        page.click("overlay-other")
+        # Switching the take edits the second one, with the first beside it.
+        page.eval("(() => { const s = document.getElementById('take-select'); s.value = '1'; s.dispatchEvent(new Event('change')); })()")
+        assert page.eval(f"{E}.take") == 1 and colour_pixels(page, "controls-canvas", BESIDE) > 500
+        assert page.eval("document.getElementById('overlay-name').textContent").endswith("take.h5")
+        page.eval("(() => { const s = document.getElementById('take-select'); s.value = '0'; s.dispatchEvent(new Event('change')); })()")
+        print(f"second take: its curves beside the first's ({beside['controls-canvas']} + {beside['weights-canvas']} purple pixels)")
 
         # Scrub to the edited frame for the picture.
         page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")

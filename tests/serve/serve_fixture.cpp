@@ -1,7 +1,8 @@
 // Writes the files `mograd serve` is started with in the browser test and the benchmark
 // (docs/editor.md): serve_fixture DIR [FRAMES] → DIR/take.h5, DIR/take.csv (the same take as
 // a Live Link Face CSV), DIR/second.csv (another take), DIR/model.h5 (an editing model of
-// the default, thesis-sized widths), DIR/gan.h5 (no guidance), DIR/cleaner.h5.
+// the default, thesis-sized widths), DIR/gan.h5 (no guidance), DIR/gan_keyframes.h5
+// (keyframes guidance), DIR/cleaner.h5.
 #include <cstdlib>
 #include <fmt/format.h>
 #include <string>
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
     mograd::export_csv(dir + "/second.csv", mograd::test::simulated_take(frames, 12), channels);
     mograd::test::write_editing_model(dir + "/model.h5", take, mograd::EditingConfig{}.widths);
     mograd::test::write_gan(dir + "/gan.h5");
+    mograd::test::write_gan(dir + "/gan_keyframes.h5", mograd::InpaintGuide::keyframes);
     mograd::test::write_cleaner(dir + "/cleaner.h5");
   } catch (const std::exception& e) {
     fmt::print(stderr, "serve_fixture: {}\n", e.what());

@@ -17,6 +17,7 @@ const S = {
   inflight: false, pending: null,
   candidates: null,   // {first, end, seed, candidates: [[C][n]]}
   candidate: 0,
+  keys: {},           // take → its keyframes (frames, sorted), for keyframes guidance
   stats: { edits: 0, previews: 0, last: null, history: [] },
 };
 window.mogradEditor = S;  // for the browser test and the benchmark
@@ -63,11 +64,20 @@ function xToFrame(canvas, x) {
   return Math.min(frames() - 1, Math.max(0, f));
 }
 
+// The other take whose curves are drawn beside the edited one's (read-only), or null.
+function besideTake() {
+  if (!$('overlay-other').checked) return null;
+  return S.takes.find((o, i) => o && i !== S.take) || null;
+}
+const BESIDE = '#9c27b0';  // the other take's curves (purple: no other curve is)
+
 function controlRange(name) {
   if (!S.ranges[name]) {
-    const t = cur();
+    const t = cur(), other = besideTake();
     let lo = Infinity, hi = -Infinity;
-    for (const v of [t.original.controls[name], t.current.controls[name]]) for (const x of v) { lo = Math.min(lo, x); hi = Math.max(hi, x); }
+    const curves = [t.original.controls[name], t.current.controls[name]];
+    if (other) curves.push(other.current.controls[name].slice(0, frames()));
+    for (const v of curves) for (const x of v) { lo = Math.min(lo, x); hi = Math.max(hi, x); }
     const c = S.session.controls.find((c) => c.name === name);
     lo = Math.min(lo, c.min); hi = Math.max(hi, c.max);
     const pad = Math.max(0.1, (hi - lo) * 0.25);
@@ -103,6 +113,12 @@ function drawSpanAndCursor(ctx, canvas) {
     const x0 = frameToX(canvas, S.selection.first), x1 = frameToX(canvas, S.selection.end - 1);
     ctx.fillRect(x0, 0, Math.max(2, x1 - x0), canvas.height);
   }
+  // Keyframes: a diamond at the top and a dotted line down through the curves.
+  for (const f of keys()) {
+    const x = frameToX(canvas, f);
+    ctx.strokeStyle = '#ff8f00'; ctx.setLineDash([2, 3]); ctx.beginPath(); ctx.moveTo(x, 0); ctx.lineTo(x, canvas.height); ctx.stroke(); ctx.setLineDash([]);
+    ctx.fillStyle = '#ff8f00'; ctx.beginPath(); ctx.moveTo(x, 0); ctx.lineTo(x + 5, 6); ctx.lineTo(x, 12); ctx.lineTo(x - 5, 6); ctx.closePath(); ctx.fill();
+  }
   ctx.strokeStyle = '#d33'; ctx.beginPath();
   const x = frameToX(canvas, S.frame); ctx.moveTo(x, 0); ctx.lineTo(x, canvas.height); ctx.stroke();
 }
@@ -111,7 +127,7 @@ function drawControls() {
   const canvas = $('controls-canvas'), ctx = canvas.getContext('2d');
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   drawSpanAndCursor(ctx, canvas);
-  const t = cur();
+  const t = cur(), other = besideTake();
   ctx.font = '11px system-ui';
   for (const row of controlRows(canvas)) {
     const range = controlRange(row.name);
@@ -120,6 +136,7 @@ function drawControls() {
     ctx.strokeStyle = '#eee'; ctx.beginPath(); ctx.moveTo(LEFT, row.top + row.height); ctx.lineTo(canvas.width, row.top + row.height); ctx.stroke();
     const toY = (v) => valueToY(row, v, range);
     line(ctx, canvas, t.original.controls[row.name], toY, { color: '#aaa' });
+    if (other) line(ctx, canvas, other.current.controls[row.name], toY, { color: BESIDE }, 0, Math.min(frames(), other.frames));
     const values = (S.work && S.work[row.name]) || t.current.controls[row.name];
     line(ctx, canvas, values, toY, { color: '#1565c0', width: 1.5 });
   }
@@ -129,17 +146,18 @@ function drawWeights() {
   const canvas = $('weights-canvas'), ctx = canvas.getContext('2d');
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   drawSpanAndCursor(ctx, canvas);
-  const t = cur(), names = S.session.channels, h = canvas.height / names.length;
+  const t = cur(), other = besideTake(), names = S.session.channels, h = canvas.height / names.length;
   ctx.font = '9px system-ui';
   names.forEach((name, c) => {
     const top = c * h;
     // Each row scaled to its own curves (at least 0..0.1), so that small weights show.
     let hi = 0.1;
-    for (const v of [t.original.weights[c], t.current.weights[c]]) for (const x of v) hi = Math.max(hi, x);
+    for (const v of [t.original.weights[c], t.current.weights[c], ...(other ? [other.current.weights[c]] : [])]) for (const x of v) hi = Math.max(hi, x);
     hi = Math.min(1, hi);
     const toY = (v) => top + h - 1 - Math.min(1, Math.max(0, v / hi)) * (h - 2);
     ctx.fillStyle = '#444'; ctx.fillText(name, 4, top + h - 3);
     line(ctx, canvas, t.original.weights[c], toY, { color: '#bbb' });
+    if (other) line(ctx, canvas, other.current.weights[c], toY, { color: BESIDE }, 0, Math.min(frames(), other.frames));
     line(ctx, canvas, t.current.weights[c], toY, { color: '#2e7d32', width: 1.2 });
     if (S.candidates && S.candidates.take === S.take) {
       const { first, end } = S.candidates;
@@ -241,6 +259,7 @@ function redraw() {
   $('undo').disabled = !cur().undo;
   $('redo').disabled = !cur().redo;
   $('span-text').textContent = S.selection ? `${S.selection.first}:${S.selection.end}` : 'none';
+  $('keys-text').textContent = keys().length ? `keys ${keys().join(', ')}` : 'no keys';
 }
 
 // --- editing ----------------------------------------------------------------------------
@@ -361,9 +380,23 @@ function setupControlCanvas() {
     if (!drag) return;
     const d = drag;
     drag = null;
-    if (d.mode === 'select') { if (S.selection.end - S.selection.first < 2) S.selection = null; redraw(); return; }
+    if (d.mode === 'select') {
+      if (S.selection.end - S.selection.first < 2) S.selection = null;
+      setKeys(keys().filter(inSpan));  // keyframes guide the span they are in
+      redraw();
+      return;
+    }
     sendEdit(S.work, true);
   });
+}
+
+// The blendshape curves are not edited by the mouse: a click there puts the playhead on a
+// frame, a double click also sets or removes a keyframe at it.
+function setupWeightsCanvas() {
+  const canvas = $('weights-canvas');
+  const frameAt = (e) => { const r = canvas.getBoundingClientRect(); return xToFrame(canvas, ((e.clientX - r.left) * canvas.width) / r.width); };
+  canvas.addEventListener('click', (e) => setFrame(frameAt(e)));
+  canvas.addEventListener('dblclick', (e) => { setFrame(frameAt(e)); toggleKey(); });
 }
 
 function spanOp(op) {
@@ -398,16 +431,36 @@ async function history(path) {
 }
 
 // --- inpainting and cleaning ------------------------------------------------------------
-function keyframes() {
-  const { first, end } = S.selection;
-  return [S.frame >= first && S.frame < end ? S.frame : Math.floor((first + end) / 2)];
+// Keyframes are frames of the selected span whose current pose a keyframes-guided fill keeps
+// (the GAN generates the frames between them). K sets or removes one at the playhead.
+function keys() { return S.keys[S.take] || []; }
+function setKeys(list) { S.keys[S.take] = [...new Set(list)].sort((a, b) => a - b); }
+function inSpan(f) { return !!S.selection && f >= S.selection.first && f < S.selection.end; }
+
+function toggleKey() {
+  if (!inSpan(S.frame)) {
+    status(S.selection ? `frame ${S.frame} is outside the span ${S.selection.first}:${S.selection.end}: keyframes go inside it`
+                       : 'select a span first (S, then drag across the curves), then set keyframes in it', true);
+    return;
+  }
+  const had = keys().includes(S.frame);
+  setKeys(had ? keys().filter((f) => f !== S.frame) : [...keys(), S.frame]);
+  redraw();
+  status(`${had ? 'removed the keyframe at' : 'keyframe at'} frame ${S.frame} (${keys().length} in the span)`);
 }
+
+function clearKeys() { setKeys([]); redraw(); status('keyframes cleared'); }
 
 async function fill() {
   if (!S.selection) { status('select the span to fill first', true); return; }
+  const guide = $('guide').value;
+  if (guide === 'keyframes' && !keys().length) {
+    status('keyframes guidance: put the playhead on a frame of the span and press K (Key) for each keyframe', true);
+    return;
+  }
   await guarded(`filling ${S.selection.first}:${S.selection.end}…`, async () => {
-    const body = { take: S.take, ...S.selection, guide: $('guide').value, seed: Number($('fill-seed').value),
-                   count: Number($('fill-count').value), keyframes: keyframes() };
+    const body = { take: S.take, ...S.selection, guide, seed: Number($('fill-seed').value),
+                   count: Number($('fill-count').value), keyframes: guide === 'keyframes' ? keys() : [] };
     const answer = await api('/api/fill', body);
     S.candidates = { ...answer, take: S.take, guide: body.guide, keyframes: body.keyframes };
     S.candidate = 0;
@@ -421,7 +474,8 @@ async function fill() {
     });
     $('fill-apply').disabled = false;
     redraw();
-    status(`${answer.candidates.length} fill(s) drawn; pick one and Keep`);
+    const by = guide === 'keyframes' ? ` through keyframes ${body.keyframes.join(', ')}` : guide === 'none' ? '' : ` guided by ${guide}`;
+    status(`${answer.candidates.length} fill(s) drawn${by}; pick one and Keep`);
   });
 }
 
@@ -458,13 +512,28 @@ async function save() {
   });
 }
 
+// The take's file read again (changed on disk, say): it becomes the original, and the
+// current state as one undo step, so that Ctrl+Z brings back the edits it replaced.
+async function reload() {
+  await guarded('reloading…', async () => {
+    const answer = await api('/api/reload', { take: S.take });
+    Object.assign(cur(), answer);
+    S.work = null; S.candidates = null; $('candidates').textContent = ''; $('fill-apply').disabled = true;
+    S.ranges = {};
+    redraw();
+    status(`reloaded ${answer.name} from disk${answer.undo ? ' (Ctrl+Z brings your edits back)' : ''}`);
+  });
+}
+
 async function openSecond() {
   await guarded('opening…', async () => {
     const answer = await api('/api/open', { path: $('open-path').value });
     S.takes[answer.take] = answer;
     $('second-take').hidden = false;
-    $('second-name').textContent = answer.name;
+    $('overlay-label').hidden = false;
+    describeBeside();
     addTakeChoice(answer.take, answer.name);
+    S.ranges = {};
     redraw();
     status(`opened ${answer.name} (${answer.frames} frames) as take ${answer.take + 1}`);
     noteMissing(answer);
@@ -485,8 +554,7 @@ function addTakeChoice(index, name) {
     select.addEventListener('change', () => {
       S.take = Number(select.value); S.selection = null; S.ranges = {}; S.candidates = null; S.frame = Math.min(S.frame, frames() - 1);
       $('scrub').max = frames() - 1;
-      const other = S.takes.find((o, i) => o && i !== S.take);
-      $('second-name').textContent = other ? other.name : '';
+      describeBeside();
       describeTake();
       redraw();
     });
@@ -494,6 +562,12 @@ function addTakeChoice(index, name) {
     select.appendChild(new Option(S.takes[0].name, 0));
   }
   select.appendChild(new Option(name, index));
+}
+
+// The take shown beside the edited one (its face, and its curves in purple): the first other.
+function describeBeside() {
+  const other = S.takes.find((o, i) => o && i !== S.take);
+  $('second-name').textContent = $('overlay-name').textContent = other ? other.name : '';
 }
 
 function describeTake() { $('take-name').textContent = `${cur().name} · ${frames()} frames · ${S.session.method}`; }
@@ -527,6 +601,7 @@ function setupKeys() {
     else if (k === ' ') togglePlay();
     else if (k === 'arrowleft') setFrame(S.frame - 1);
     else if (k === 'arrowright') setFrame(S.frame + 1);
+    else if (!mod && k === 'k') toggleKey();
     else if (!mod && (k === 'd' || k === 'p' || k === 's')) document.querySelector(`input[name=tool][value=${{ d: 'drag', p: 'draw', s: 'select' }[k]}]`).checked = true;
     else return;
     e.preventDefault();
@@ -546,6 +621,7 @@ async function start() {
     $('clean-span').disabled = $('clean-take').disabled = !S.session.cleaner;
     if (!S.session.guides.length) guide.appendChild(new Option('no GAN loaded (--gan)', ''));
     setupControlCanvas();
+    setupWeightsCanvas();
     setupKeys();
     $('undo').onclick = () => history('/api/undo');
     $('redo').onclick = () => history('/api/redo');
@@ -559,6 +635,10 @@ async function start() {
     $('clean-span').onclick = () => clean(false);
     $('clean-take').onclick = () => clean(true);
     $('save').onclick = save;
+    $('reload').onclick = reload;
+    $('key').onclick = toggleKey;
+    $('clear-keys').onclick = clearKeys;
+    $('overlay-other').onchange = () => { S.ranges = {}; redraw(); };
     $('open').onclick = openSecond;
     $('play').onclick = togglePlay;
     $('scrub').oninput = () => setFrame(Number($('scrub').value));
