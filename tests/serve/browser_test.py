@@ -277,7 +277,7 @@ def run(args, work, profile):
         page.wait(f"{E}.takes[0].undo === 3", "the reload")
         assert weights(page) == original, "reload did not bring back the take as read"
         said = page.eval("document.getElementById('status').textContent")
-        assert said.startswith("reloaded ") and "take.h5 from disk (Ctrl+Z brings your edits back)" in said, said
+        assert said.startswith("reloaded ") and "take.h5 from disk (Ctrl+Z undoes the reload)" in said, said
         page.key("z", "KeyZ", 90, modifiers=2)
         page.wait(f"{E}.takes[0].undo === 2", "undo of the reload")
         assert weights(page) == cleaned, "undo after reload did not bring the edits back"
@@ -299,6 +299,12 @@ def run(args, work, profile):
         assert page.eval("document.getElementById('overlay-name').textContent").endswith("take.h5")
         page.eval("(() => { const s = document.getElementById('take-select'); s.value = '0'; s.dispatchEvent(new Event('change')); })()")
         print(f"second take: its curves beside the first's ({beside['controls-canvas']} + {beside['weights-canvas']} purple pixels)")
+        # The page opened again shows the takes the server holds, the second beside the first.
+        page.send("Page.reload")
+        page.wait("document.getElementById('status').textContent === 'ready'", "the page to load again")
+        assert page.eval("document.getElementById('take-select').options.length") == 2
+        assert not page.eval("document.getElementById('second-take').hidden")
+        assert colour_pixels(page, "controls-canvas", BESIDE) > 500
 
         # Scrub to the edited frame for the picture.
         page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")

@@ -218,7 +218,7 @@ Tensor EditorSession::guidance(const Gan& gan, const EditorTake& t, const FillRe
   Sequence s = t.source().sequence;
   const bool noisy = gan.nets.config.guide == InpaintGuide::noisy;
   if (noisy ? !s.noisy.defined() : s.visemes.empty())
-    fail("[serve] {} guidance reads the take's {}, and {} has none (a mograd dataset's take has them; a CSV has not)", guide,
+    fail("[serve] {} guidance reads the take's {}, and {} has none (a mograd dataset can hold them, a CSV cannot)", guide,
          noisy ? "noisy track" : "visemes", t.source().path);
   s.clean = animation;
   if (s.noisy.defined()) s.noisy = index_select(s.noisy, 1, gan.columns);

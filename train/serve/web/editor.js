@@ -433,7 +433,7 @@ async function history(path) {
 // --- inpainting and cleaning ------------------------------------------------------------
 // Keyframes are frames of the selected span whose current pose a keyframes-guided fill keeps
 // (the GAN generates the frames between them). K sets or removes one at the playhead.
-function keys() { return S.keys[S.take] || []; }
+function keys() { return (S.keys[S.take] || []).filter(inSpan); }  // none without a span
 function setKeys(list) { S.keys[S.take] = [...new Set(list)].sort((a, b) => a - b); }
 function inSpan(f) { return !!S.selection && f >= S.selection.first && f < S.selection.end; }
 
@@ -521,7 +521,7 @@ async function reload() {
     S.work = null; S.candidates = null; $('candidates').textContent = ''; $('fill-apply').disabled = true;
     S.ranges = {};
     redraw();
-    status(`reloaded ${answer.name} from disk${answer.undo ? ' (Ctrl+Z brings your edits back)' : ''}`);
+    status(`reloaded ${answer.name} from disk (Ctrl+Z undoes the reload)`);
   });
 }
 
@@ -613,6 +613,10 @@ async function start() {
     S.session = await api('/api/session');
     S.takes = [await api('/api/take', { take: 0 })];
     for (let t = 1; t < S.session.takes; ++t) S.takes[t] = await api('/api/take', { take: t });
+    // The page reopened on a server with takes opened beside: show them as Open beside does.
+    for (let t = 1; t < S.takes.length; ++t) addTakeChoice(t, S.takes[t].name);
+    $('second-take').hidden = $('overlay-label').hidden = S.takes.length < 2;
+    describeBeside();
     describeTake();
     $('scrub').max = frames() - 1;
     const guide = $('guide');
