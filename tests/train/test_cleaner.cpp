@@ -53,8 +53,16 @@ TEST(CleanerConfig, RoundTripsThroughCheckpointConfig) {
   CleanerConfig c{.channels = test::channel_names(3), .layers = 3, .hidden = 16, .order = 2, .dropout = 0.25,
                   .variant = CleanerVariant::no_loop};
   std::map<std::string, std::string> m;
+  c.output = CleanerOutput::derivative;
   c.write_to(m);
   const CleanerConfig r = CleanerConfig::read_from(m, "x.h5");
+  EXPECT_EQ(r.output, CleanerOutput::derivative);
+  // A checkpoint from before the choice existed is the anchored form it was trained as.
+  std::map<std::string, std::string> old = m;
+  old.erase("cleaner.output");
+  EXPECT_EQ(CleanerConfig::read_from(old, "x.h5").output, CleanerOutput::anchored);
+  old["cleaner.output"] = "delta";
+  EXPECT_THROW(CleanerConfig::read_from(old, "x.h5"), Error);
   EXPECT_EQ(r.channels, c.channels);
   EXPECT_EQ(r.layers, 3);
   EXPECT_EQ(r.hidden, 16);
@@ -106,11 +114,13 @@ TEST(Cleaner, OpenLoopVariantIntegratesTheInputDerivative) {
 // Cleaner::clean (the streamed inference engine) against Cleaner::forward (the autograd
 // graph training differentiates) for every variant, K = 1 and 2, with a residual layer.
 TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
+  for (CleanerOutput output : {CleanerOutput::anchored, CleanerOutput::derivative})
   for (CleanerVariant v : {CleanerVariant::full, CleanerVariant::no_loop, CleanerVariant::no_corrective,
                            CleanerVariant::no_loop_no_corrective})
     for (std::int64_t order : {1, 2}) {
       Generator gen(2);
-      Cleaner model(CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .order = order, .variant = v}, gen);
+      Cleaner model(
+          CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .order = order, .variant = v, .output = output}, gen);
       randomize(model, gen);
       for (auto& [name, t] : model.named_buffers()) {  // standardisation that is not the identity
         float* p = t.data<float>();
@@ -122,7 +132,7 @@ TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
       const Tensor whole = model.clean(x, dt);
       NoGradGuard no_grad;
       const Tensor window = model.forward(x.reshape({7, 1, 3}), dt.to(Dtype::f32).reshape({7, 1, 1})).estimate.value();
-      const std::string what = fmt::format("{} K={}", cleaner_variant_name(v), order);
+      const std::string what = fmt::format("{} K={} {}", cleaner_variant_name(v), order, cleaner_output_name(output));
       EXPECT_LT(max_abs_diff(window.reshape({7, 3}), whole), 2e-6 * (1 + max_abs_diff(whole, Tensor::zeros(whole.shape())))) << what;
       EXPECT_GT(max_abs_diff(whole, x), 1e-3) << what << ": trained-like weights change the input";
     }

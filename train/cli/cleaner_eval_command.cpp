@@ -193,13 +193,13 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
     double mse, mae;
     DriftScore drift;
   };
-  std::vector<Row> rows{{cleaner_variant_name(model.config().variant), ours.mse, ours.mae, drift_of(model)}};
+  std::vector<Row> rows{{model.config().form_name(), ours.mse, ours.mae, drift_of(model)}};
   for (const std::string& path : a.ablations) {
     std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
     if (m->config().channels != ds.channels) fail("{}: the model's channels are not {}'s", path, a.data);
     CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
     const MethodScore s = score_methods(test, {method}, nullptr).front();
-    rows.push_back({cleaner_variant_name(m->config().variant), s.mse, s.mae, drift_of(*m)});
+    rows.push_back({m->config().form_name(), s.mse, s.mae, drift_of(*m)});
   }
   if (!a.json)
     fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<24} {:>9} {:>9} {:>8}\n",

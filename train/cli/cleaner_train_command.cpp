@@ -45,6 +45,11 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--offset-decay", a.config.offset_decay_s,
                   "Time constant (s) of the output residual's offset from the input (default 0.2; see cleaner.h)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--output", a.output,
+                  "What the dense layer gives: anchored (default; mograd's: the input's derivative, a decaying offset "
+                  "and a learned correction) or derivative (the thesis's: the derivative estimate itself, integrated "
+                  "and fed back; trained on 2 s windows it drifts on long takes, README chapter 4)")
+      ->check(CLI::IsMember({"derivative", "anchored"}));
   cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
       ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));
   cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
@@ -55,6 +60,7 @@ int run_cleaner_train(CleanerTrainArgs a) {
   const Dataset ds = read_dataset(a.data);
   a.config.channels = ds.channels;
   a.config.variant = parse_cleaner_variant(a.variant);
+  a.config.output = parse_cleaner_output(a.output);
   a.options.run.max_seconds = a.minutes * 60.0;
   if (!ds.rig) fmt::print("{}: no rig, so no distance loss (L_dis)\n", a.data);
   const CleanerTrainResult r = train_cleaner(ds, a.group, a.config, a.options);

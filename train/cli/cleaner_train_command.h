@@ -9,7 +9,7 @@
 namespace mograd {
 
 struct CleanerTrainArgs {
-  std::string data, group = "performance", variant = "full";
+  std::string data, group = "performance", variant = "full", output = "anchored";
   CleanerConfig config;
   CleanerTrainOptions options;
   double minutes = 0;

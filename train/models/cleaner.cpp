@@ -43,6 +43,18 @@ std::int64_t CleanerConfig::input_features() const {
   return loop + signal;
 }
 
+const char* cleaner_output_name(CleanerOutput o) { return o == CleanerOutput::derivative ? "derivative" : "anchored"; }
+
+CleanerOutput parse_cleaner_output(const std::string& name) {
+  if (name == "derivative") return CleanerOutput::derivative;
+  if (name == "anchored") return CleanerOutput::anchored;
+  fail("unknown cleaner output '{}' (expected derivative or anchored)", name);
+}
+
+std::string CleanerConfig::form_name() const {
+  return std::string(cleaner_variant_name(variant)) + (output == CleanerOutput::derivative ? " + derivative output" : "");
+}
+
 void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
   config["cleaner.channels"] = fmt::format("{}", fmt::join(channels, ","));
   config["cleaner.layers"] = std::to_string(layers);
@@ -51,6 +63,7 @@ void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
   config["cleaner.dropout"] = fmt::format("{}", dropout);
   config["cleaner.variant"] = cleaner_variant_name(variant);
   config["cleaner.offset_decay_s"] = fmt::format("{}", offset_decay_s);
+  config["cleaner.output"] = cleaner_output_name(output);
 }
 
 CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
@@ -62,6 +75,9 @@ CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>&
   c.dropout = config_real(config, "cleaner.dropout", path, 0.0, 1.0, "a probability in [0, 1)");
   c.offset_decay_s = config_real(config, "cleaner.offset_decay_s", path, 1e-6, 1e6, "seconds > 0");
   try {
+    // Checkpoints from before the choice existed have the anchored output.
+    const auto out = config.find("cleaner.output");
+    c.output = out == config.end() ? CleanerOutput::anchored : parse_cleaner_output(out->second);
     c.variant = parse_cleaner_variant(config_value(config, "cleaner.variant", path));
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
@@ -92,9 +108,9 @@ void Cleaner::set_cell_impl(LSTMImpl impl) {
 }
 
 std::string Cleaner::describe() const {
-  return fmt::format("Cleaner({} channels, {} x LSTM({}), K {}, dropout {}, {})", config_.num_channels(),
+  return fmt::format("Cleaner({} channels, {} x LSTM({}), K {}, dropout {}, {}, {} output)", config_.num_channels(),
                      config_.layers, config_.hidden, config_.order, config_.dropout,
-                     cleaner_variant_name(config_.variant));
+                     cleaner_variant_name(config_.variant), cleaner_output_name(config_.output));
 }
 
 std::vector<Var> Cleaner::signal(const CleanerState& state, const std::vector<Var>& u, const Var& dt) const {
@@ -142,10 +158,13 @@ Var Cleaner::step(CleanerState& state, const Var& next_input, const Var& dt) {
   }
   // The output's residual (see the header): the input's own derivatives, the offset from
   // the input decaying with time constant τ, and the learned correction.
-  std::vector<Var> skip(u.begin() + 1, u.end());
-  const Var decay = (1.0 - exp(dt * (-1.0 / config_.offset_decay_s))) / dt;
-  skip[0] = skip[0] - decay * (state.estimate - state.input_levels[0]);
-  Var d = concat(skip, 1) + output_->forward(x) * Var(*output_scale_);
+  Var d = output_->forward(x) * Var(*output_scale_);
+  if (config_.output == CleanerOutput::anchored) {
+    std::vector<Var> skip(u.begin() + 1, u.end());
+    const Var decay = (1.0 - exp(dt * (-1.0 / config_.offset_decay_s))) / dt;
+    skip[0] = skip[0] - decay * (state.estimate - state.input_levels[0]);
+    d = concat(skip, 1) + d;
+  }
   state.estimate = state.estimate + dt * slice(d, 1, 0, M);
   for (std::int64_t k = 0; k < K; ++k) state.estimate_derivs[k] = slice(d, 1, k * M, (k + 1) * M);
   state.input_levels.assign(u.begin(), u.begin() + K);

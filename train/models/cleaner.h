@@ -69,6 +69,13 @@ bool has_loop(CleanerVariant v);        // the estimate and its derivatives are 
 bool has_corrective(CleanerVariant v);  // x_c replaces u^(0..K) (eq. 4.2)
 CleanerVariant parse_cleaner_variant(const std::string& name);
 
+// What the dense output is (see the header): the derivative estimate x̂^(k)[n] itself, as the
+// thesis has it, or the anchored residual above (the input's derivatives, a decaying offset
+// and a learned correction: mograd's form, kept to be measured beside the thesis's).
+enum class CleanerOutput { derivative, anchored };
+const char* cleaner_output_name(CleanerOutput o);  // "derivative", "anchored"
+CleanerOutput parse_cleaner_output(const std::string& name);
+
 struct CleanerConfig {
   std::vector<std::string> channels;  // the M blendshapes, in the order of the data
   std::int64_t layers = 2;
@@ -77,12 +84,16 @@ struct CleanerConfig {
   double dropout = 0.3;
   CleanerVariant variant = CleanerVariant::full;
   double offset_decay_s = 0.2;  // τ of the output residual (see above)
+  CleanerOutput output = CleanerOutput::anchored;
 
   std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
   std::int64_t input_features() const;  // per step, by variant (table above)
   // Checkpoint config entries (cleaner.*) and back; a missing or bad entry names the key.
   void write_to(std::map<std::string, std::string>& config) const;
   static CleanerConfig read_from(const std::map<std::string, std::string>& config, const std::string& path);
+  // The variant's name, "+ derivative output" added for the thesis's output form: a row
+  // name in the ablation table.
+  std::string form_name() const;
 };
 
 // The recurrent state between steps, batch B (all [B, M] unless noted).

@@ -177,10 +177,11 @@ std::span<const float> CleanerStream::step(std::span<const float> frame, double 
   float* estimate = estimate_.data();
   const float* previous_input = input_levels_.data();
   out_w_.multiply(network_output(parity), d);
+  const bool anchored = config_.output == CleanerOutput::anchored;
   const float decay = (1.f - std::exp(dt * static_cast<float>(-1.0 / config_.offset_decay_s))) / dt;
   for (std::int64_t j = 0; j < K * M; ++j) {
-    float skip = u[M + j];
-    if (j < M) skip = skip - decay * (estimate[j] - previous_input[j]);
+    float skip = anchored ? u[M + j] : 0.f;
+    if (anchored && j < M) skip = skip - decay * (estimate[j] - previous_input[j]);
     d[j] = skip + (d[j] + out_bias_[j]) * out_scale_[j];
   }
   for (std::int64_t c = 0; c < M; ++c) estimate[c] += dt * d[c];
