@@ -1,6 +1,7 @@
 # mograd inpaint through the program: a tiny model trained for an epoch on the demo corpus
 # fills a gap of a Live Link Face export twice; both outputs keep the layout and the rows
-# before the gap byte for byte, the plot is written, and a bad mask fails with a clear line.
+# before the gap byte for byte, the weights in [0, 1] unless --raw, the plot is written, and a
+# bad mask fails with a clear line.
 add_test(NAME cli.inpaint_command COMMAND sh -c
   "set -e; cd ${cli_dir}; M=$<TARGET_FILE:mograd>
    rm -f inpaint_cmd_take_1.csv inpaint_cmd_take_2.csv inpaint_cmd.svg
@@ -14,6 +15,14 @@ add_test(NAME cli.inpaint_command COMMAND sh -c
    test \"$(wc -l < inpaint_cmd_take_2.csv)\" = \"$(wc -l < inpaint_cmd_in.csv)\"
    ! cmp -s inpaint_cmd_take_1.csv inpaint_cmd_take_2.csv
    grep -q '<polyline' inpaint_cmd.svg && grep -q 'linear' inpaint_cmd.svg && grep -q 'jawOpen' inpaint_cmd.svg
+   $M --threads 1 inpaint --model inpaint_cmd.h5 --in inpaint_cmd_in.csv --mask 20:60 --raw --out inpaint_cmd_raw.csv > /dev/null
+   /usr/bin/python3 -c '
+import sys
+cells = lambda p: [float(x) for r in [l.strip().split(\",\") for l in open(p)][1:] for x in r[2:54]]
+clipped, raw = cells(sys.argv[1]), cells(sys.argv[2])
+assert all(0 <= v <= 1 for v in clipped), \"a filled weight outside [0, 1] by default\"
+assert any(not 0 <= v <= 1 for v in raw), \"--raw gave nothing outside [0, 1]: the check shows nothing\"
+' inpaint_cmd_take_1.csv inpaint_cmd_raw.csv
    if $M inpaint --model inpaint_cmd.h5 --in inpaint_cmd_in.csv --mask 60:20 --out bad.csv 2> inpaint_cmd_err.txt; then exit 1; fi
    grep -q \"error: --mask '60:20': range 1 (60:20) is empty, expected a < b\" inpaint_cmd_err.txt && test ! -e bad.csv")
 set_tests_properties(cli.inpaint_command PROPERTIES TIMEOUT 300)

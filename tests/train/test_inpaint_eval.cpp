@@ -22,18 +22,32 @@ TEST(GapInterpolation, LinearJoinsTheKeptFramesAndLeavesTheRest) {
 }
 
 TEST(GapInterpolation, CubicMatchesHandValuesAndItsBoundarySlopes) {
-  // Kept: x[0] = 0, x[1] = 1 (slope 1 in), x[5] = 1, x[6] = 1 (slope 0 out); h = 4.
-  const Tensor x = track({0, 1, 7, 7, 7, 1, 1});
+  // Kept: x[0] = 0, x[1] = 0.1 (slope 0.1 in), x[5] = 0.1, x[6] = 0.1 (slope 0 out); h = 4.
+  const Tensor x = track({0, 0.1, 0.7, 0.7, 0.7, 0.1, 0.1});
   const Tensor y = cubic_gap_fill(x, {2, 5});
-  // H(s) = h00·1 + h10·(1·4) + h01·1 + h11·0 = 1 + 4(s³ − 2s² + s) at s = 1/4, 1/2, 3/4.
+  // H(s) = h00·0.1 + h10·(0.1·4) + h01·0.1 + h11·0 = 0.1 + 0.4(s³ − 2s² + s) at s = 1/4, 1/2, 3/4.
   for (int k = 1; k <= 3; ++k) {
     const double s = k / 4.0;
-    EXPECT_NEAR(y.at({1 + k, 0}), 1 + 4 * (s * s * s - 2 * s * s + s), 1e-6);
+    EXPECT_NEAR(y.at({1 + k, 0}), 0.1 + 0.4 * (s * s * s - 2 * s * s + s), 1e-6);
   }
   // A line through the kept frames is reproduced: its slopes are the boundary slopes.
-  const Tensor ramp = track({0, 1, 0, 0, 0, 5, 6});
+  const Tensor ramp = track({0, 0.1, 0, 0, 0, 0.5, 0.6});
   const Tensor r = cubic_gap_fill(ramp, {2, 5});
-  for (int t = 2; t < 5; ++t) EXPECT_NEAR(r.at({t, 0}), t, 1e-6);
+  for (int t = 2; t < 5; ++t) EXPECT_NEAR(r.at({t, 0}), 0.1 * t, 1e-6);
+}
+
+TEST(GapInterpolation, CubicSlopesAreFittedOverSeveralFramesAndTheFillClamped) {
+  // A slow rise whose last kept frame jitters down: the one-frame difference would point
+  // the fill downwards; the slope over five frames keeps it rising.
+  const Tensor x = track({0.10, 0.12, 0.14, 0.16, 0.13, 0, 0, 0, 0, 0.30, 0.32, 0.34, 0.36, 0.38});
+  const Tensor y = cubic_gap_fill(x, {5, 9});
+  EXPECT_GT(y.at({5, 0}), x.at({4, 0}));
+  // A fast rise into a long gap overshoots the range unclamped: the fill stays in [0, 1].
+  std::vector<double> fast(40, 0.9);
+  for (int t = 0; t < 6; ++t) fast[t] = 0.5 + 0.08 * t;
+  const Tensor z = cubic_gap_fill(track(fast), {6, 34});
+  for (int t = 6; t < 34; ++t) EXPECT_LE(z.at({t, 0}), 1.0f);
+  EXPECT_EQ(z.at({10, 0}), 1.0f);  // it would be above 1, so it is on the edge
 }
 
 TEST(GapInterpolation, GapsWithoutKeptFramesAreErrors) {

@@ -80,8 +80,9 @@ Take read_take(const InpaintArgs& a, const std::vector<std::string>& channels) {
   return take;
 }
 
-// The take with the model's channels replaced by `filled` [T, N] inside the gaps.
-Sequence filled_take(const Take& take, const Tensor& filled, const std::vector<FrameGap>& gaps) {
+// The take with the model's channels replaced by `filled` [T, N] inside the gaps, clipped
+// to the weights' range [0, 1] unless `raw` (what an animation tool takes, as mograd clean).
+Sequence filled_take(const Take& take, const Tensor& filled, const std::vector<FrameGap>& gaps, bool raw) {
   Sequence s = take.sequence;
   s.clean = s.clean.clone();
   s.noisy = Tensor();  // a tracker's track of the erased frames would not match their new animation
@@ -90,7 +91,10 @@ Sequence filled_take(const Take& take, const Tensor& filled, const std::vector<F
   const float* f = filled.data<float>();
   for (const FrameGap& g : gaps)
     for (std::int64_t t = g.begin; t < g.end; ++t)
-      for (std::int64_t n = 0; n < N; ++n) out[t * C + take.columns[n]] = f[t * N + n];
+      for (std::int64_t n = 0; n < N; ++n) {
+        const float v = f[t * N + n];
+        out[t * C + take.columns[n]] = raw ? v : std::clamp(v, 0.0f, 1.0f);
+      }
   return s;
 }
 
@@ -192,6 +196,7 @@ void add_inpaint_command(CLI::App& app, InpaintArgs& a) {
   cmd->add_option("--samples", a.samples, "Fillings to draw, each from its own noise; N > 1 writes OUT_1 ... OUT_N")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)");
+  cmd->add_flag("--raw", a.raw, "Write the generator's output as it is (by default the filled frames are clipped to [0, 1])");
   cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation")->check(in_existing_directory());
   refuse_outputs_over_inputs(cmd,
                              {{"--out",
@@ -223,7 +228,7 @@ int run_inpaint(const InpaintArgs& a) {
   for (std::int64_t k = 1; k <= a.samples; ++k) {
     samples.push_back(inpaint_take(*nets.gen, take.model_view.clean, gaps, guidance, a.seed + k - 1));
     const std::string path = inpaint_sample_path(a.out, k, a.samples);
-    write_take(path, take, filled_take(take, samples.back(), gaps));
+    write_take(path, take, filled_take(take, samples.back(), gaps, a.raw));
     fmt::print("{}: {} of {} frames filled ({} guidance, seed {})\n", path, erased, T,
                inpaint_guide_name(nets.config.guide), a.seed + k - 1);
   }

@@ -20,6 +20,7 @@ struct InpaintArgs {
   std::string model, in, seq, mask, keyframes, noisy, visemes, out, plot;
   std::int64_t samples = 1;
   std::uint64_t seed = 1;
+  bool raw = false;  // the filled frames unclipped (default: clipped to [0, 1])
 };
 
 void add_inpaint_command(CLI::App& app, InpaintArgs& args);

@@ -1,5 +1,7 @@
 #include "train/eval/gap_interpolation.h"
 
+#include <algorithm>
+
 #include "tensor/error.h"
 
 namespace mograd {
@@ -13,20 +15,36 @@ void check_gap(const Tensor& track, FrameGap gap, std::int64_t before, std::int6
          gap.begin, gap.end, T, before, after);
 }
 
+// The least-squares slope (units per frame) of x[first .. first + n) of channel c.
+double fitted_slope(const float* x, std::int64_t C, std::int64_t c, std::int64_t first, std::int64_t n) {
+  const double mid = 0.5 * static_cast<double>(n - 1);
+  double num = 0, den = 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    num += (static_cast<double>(i) - mid) * x[(first + i) * C + c];
+    den += (static_cast<double>(i) - mid) * (static_cast<double>(i) - mid);
+  }
+  return num / den;
+}
+
 // Fills [a, b) of every channel with curve(p0, p1, m0, m1, s), s ∈ (0, 1) the position
-// between the kept frames a − 1 (s = 0) and b (s = 1), the slopes m in units per frame.
+// between the kept frames a − 1 (s = 0) and b (s = 1), the slopes m in units per frame
+// fitted over up to kCubicSlopeFrames kept frames at each edge.
 template <class Curve>
-Tensor fill(const Tensor& track, FrameGap gap, bool slopes, Curve curve) {
+Tensor fill(const Tensor& track, FrameGap gap, bool slopes, bool clamp, Curve curve) {
   Tensor out = track.clone();
-  const std::int64_t C = track.shape()[1], a = gap.begin, b = gap.end;
+  const std::int64_t T = track.shape()[0], C = track.shape()[1], a = gap.begin, b = gap.end;
+  const std::int64_t before = std::min(kCubicSlopeFrames, a), after = std::min(kCubicSlopeFrames, T - b);
   const float* x = track.data<float>();
   float* y = out.data<float>();
   const double h = static_cast<double>(b - (a - 1));
   for (std::int64_t c = 0; c < C; ++c) {
     const double p0 = x[(a - 1) * C + c], p1 = x[b * C + c];
-    const double m0 = slopes ? p0 - x[(a - 2) * C + c] : 0.0, m1 = slopes ? x[(b + 1) * C + c] - p1 : 0.0;
-    for (std::int64_t t = a; t < b; ++t)
-      y[t * C + c] = static_cast<float>(curve(p0, p1, m0 * h, m1 * h, static_cast<double>(t - (a - 1)) / h));
+    const double m0 = slopes ? fitted_slope(x, C, c, a - before, before) : 0.0;
+    const double m1 = slopes ? fitted_slope(x, C, c, b, after) : 0.0;
+    for (std::int64_t t = a; t < b; ++t) {
+      const double v = curve(p0, p1, m0 * h, m1 * h, static_cast<double>(t - (a - 1)) / h);
+      y[t * C + c] = static_cast<float>(clamp ? std::clamp(v, 0.0, 1.0) : v);
+    }
   }
   return out;
 }
@@ -35,13 +53,13 @@ Tensor fill(const Tensor& track, FrameGap gap, bool slopes, Curve curve) {
 
 Tensor linear_gap_fill(const Tensor& track, FrameGap gap) {
   check_gap(track, gap, 1, 1, "linear");
-  return fill(track, gap, false, [](double p0, double p1, double, double, double s) { return p0 + s * (p1 - p0); });
+  return fill(track, gap, false, false, [](double p0, double p1, double, double, double s) { return p0 + s * (p1 - p0); });
 }
 
 Tensor cubic_gap_fill(const Tensor& track, FrameGap gap) {
   check_gap(track, gap, 2, 2, "cubic");
   // The Hermite basis; the slopes arrive scaled to the segment (m · h), as s runs over it.
-  return fill(track, gap, true, [](double p0, double p1, double m0, double m1, double s) {
+  return fill(track, gap, true, true, [](double p0, double p1, double m0, double m1, double s) {
     const double s2 = s * s, s3 = s2 * s;
     return (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * m1;
   });

@@ -2,9 +2,12 @@
 // The interpolation baselines of chapter 6's gap filling: an erased run of frames [a, b) of
 // a [T, C] track is filled from the frames kept either side, channel by channel.
 //   linear  the straight line from frame a − 1 to frame b;
-//   cubic   the cubic Hermite segment between the same two frames, whose end slopes are
-//           the one-sided differences of the kept frames (x[a−1] − x[a−2] and
-//           x[b+1] − x[b], per frame), so the fill leaves and rejoins the motion smoothly.
+//   cubic   the boundary-constrained cubic: the Hermite segment between the same two
+//           frames whose end slopes are the kept motion's velocity at each edge, fitted by
+//           least squares over up to kCubicSlopeFrames kept frames (a one-frame difference
+//           would carry the tracker's jitter into a slope the whole gap is scaled by), and
+//           clamped to the weights' range [0, 1], so the fill leaves and rejoins the motion
+//           smoothly and stays a pose.
 // Both need the kept frames they read: 1 ≤ a < b < T for linear, 2 ≤ a < b ≤ T − 2 for cubic;
 // other gaps are an error. Frames outside the gap are returned unchanged.
 #include <cstdint>
@@ -12,6 +15,8 @@
 #include "tensor/tensor.h"
 
 namespace mograd {
+
+inline constexpr std::int64_t kCubicSlopeFrames = 5;
 
 struct FrameGap {
   std::int64_t begin = 0, end = 0;  // erased frames [begin, end)
