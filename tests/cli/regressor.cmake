@@ -21,6 +21,17 @@ add_test(NAME cli.regressor_eval_and_edit COMMAND sh -c
    $M export --in demo.h5 --seq speech_s04_001 --out take.csv > /dev/null
    $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --out edited.csv --controls-out c.csv | grep -q 'frames edited'
    head -n 1 c.csv | grep -q '^frame,inner_lip_vertical,'
+   $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --whole-take --raw --out whole.csv > /dev/null
+   /usr/bin/python3 -c '
+import sys
+rows = lambda p: [[float(x) for x in l.strip().split(\",\")[1:]] for l in open(p).readlines()[1:]]
+take, edited, whole = rows(sys.argv[1]), rows(sys.argv[2]), rows(sys.argv[3])
+outside = [t for t in range(len(take)) if t < 10 - 8 or t >= 40 + 8]
+assert all(edited[t] == take[t] for t in outside), \"an edit of frames 10:40 changed frames outside 2:48\"
+assert any(edited[t] != take[t] for t in range(10, 40)), \"the edit changed nothing inside its range\"
+assert all(0 <= v <= 1 for r in edited for v in r), \"an edited weight outside [0, 1]\"
+assert any(whole[t] != take[t] for t in outside), \"--whole-take left the frames outside the edit as they were\"
+' take.csv edited.csv whole.csv
    $M edit --model m.h5 --in demo.h5 --seq speech_s04_001 --controls c.csv --out edited.h5 > /dev/null
    $M info edited.h5 | grep -q 'sequences  1'")
 set_tests_properties(cli.regressor_eval_and_edit PROPERTIES FIXTURES_REQUIRED regressor_model)

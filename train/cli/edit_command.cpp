@@ -1,6 +1,8 @@
 #include "train/cli/edit_command.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -66,17 +68,50 @@ void write_take(const EditArgs& a, Take& take, const std::vector<std::string>& c
   write_dataset(a.out, out);
 }
 
+// Per frame, how much of the model's output an edit's frames take: 1 on a frame whose
+// controls the edit changed, falling linearly to 0 over kEditBlendFrames either side.
+std::vector<double> edit_blend(const Tensor& before, const Tensor& after) {
+  const std::int64_t T = before.shape()[0], D = before.shape()[1];
+  const float* a = before.data<float>();
+  const float* b = after.data<float>();
+  std::vector<double> w(static_cast<std::size_t>(T), 0.0);
+  for (std::int64_t t = 0; t < T; ++t) {
+    bool changed = false;
+    for (std::int64_t d = 0; d < D && !changed; ++d) changed = a[t * D + d] != b[t * D + d];
+    if (!changed) continue;
+    for (std::int64_t k = -kEditBlendFrames; k <= kEditBlendFrames; ++k) {
+      const std::int64_t u = t + k;
+      if (u >= 0 && u < T)
+        w[u] = std::max(w[u], 1.0 - static_cast<double>(std::abs(k)) / static_cast<double>(kEditBlendFrames + 1));
+    }
+  }
+  return w;
+}
+
 }  // namespace
 
 Tensor edit_take(EditingSystem& model, const Tensor& weights, const std::string& controls, EditingMethod method,
-                 Tensor* controls_out) {
-  Tensor distances = model.layout().measure(weights);
+                 Tensor* controls_out, const EditOptions& options) {
+  const Tensor measured = model.layout().measure(weights);
+  Tensor distances = measured.clone();
   if (!controls.empty()) {
     if (is_csv(controls) || std::filesystem::exists(controls)) apply_control_csv(distances, controls, model.layout());
     else apply_control_edits(distances, parse_control_edits(controls, model.layout()));
   }
   if (controls_out) *controls_out = distances;
-  return model.animate(distances, method);
+  Tensor out = model.animate(distances, method);
+  const std::int64_t T = out.shape()[0], C = out.shape()[1];
+  float* y = out.data<float>();
+  if (!options.whole_take) {
+    const std::vector<double> w = edit_blend(measured, distances);
+    const float* x = weights.data<float>();
+    for (std::int64_t t = 0; t < T; ++t)
+      for (std::int64_t c = 0; c < C; ++c)
+        y[t * C + c] = static_cast<float>(w[t] * y[t * C + c] + (1.0 - w[t]) * x[t * C + c]);
+  }
+  if (!options.raw)
+    for (std::int64_t i = 0; i < T * C; ++i) y[i] = std::clamp(y[i], 0.0f, 1.0f);
+  return out;
 }
 
 void add_edit_command(CLI::App& app, EditArgs& a) {
@@ -91,6 +126,10 @@ void add_edit_command(CLI::App& app, EditArgs& a) {
   cmd->add_option("--controls-out", a.controls_out, "Also write the (edited) control curves as a controls CSV")->check(in_existing_directory());
   cmd->add_option("--output", a.output, "ours (default: regressor + autoencoder), regressor (alone), holden (a baseline model)");
   cmd->add_option("--layout", a.layout, "CSV output: plain (default) or llf (Live Link Face)")->check(CLI::IsMember({"plain", "llf"}));
+  cmd->add_flag("--whole-take", a.whole_take,
+                "Rebuild the whole take from its controls (by default only the edited frames change, blended into the "
+                "take over 8 frames either side)");
+  cmd->add_flag("--raw", a.raw, "Write the model's output as it is (by default the weights are clipped to [0, 1])");
   refuse_outputs_over_inputs(cmd, {{"--out"}, {"--controls-out"}}, {"--model", "--in", "--controls"});
 }
 
@@ -104,7 +143,8 @@ int run_edit(const EditArgs& a) {
   Take take = read_take(a, channels);
   const auto start = std::chrono::steady_clock::now();
   Tensor controls;
-  take.sequence.clean = edit_take(*model, take.sequence.clean, a.controls, method, &controls);
+  take.sequence.clean =
+      edit_take(*model, take.sequence.clean, a.controls, method, &controls, {.whole_take = a.whole_take, .raw = a.raw});
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!a.controls_out.empty()) write_text_atomically(a.controls_out, format_control_csv(controls, model->layout()));
   const std::int64_t frames = take.sequence.frames();

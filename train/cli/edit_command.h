@@ -13,7 +13,19 @@ namespace mograd {
 
 struct EditArgs {
   std::string model, in, seq, controls, out, controls_out, output, layout = "plain";
+  bool whole_take = false, raw = false;
 };
+
+// How an edit is written back into the take.
+struct EditOptions {
+  // false (the default): the frames whose controls the edit changed take the model's
+  // output, blended into the input's own frames over kEditBlendFrames either side, and
+  // every other frame is the input's; true: the whole take is rebuilt from its controls.
+  bool whole_take = false;
+  // false: the weights are clipped to their range [0, 1] (what an animation tool takes).
+  bool raw = false;
+};
+inline constexpr std::int64_t kEditBlendFrames = 8;
 
 void add_edit_command(CLI::App& app, EditArgs& args);
 int run_edit(const EditArgs& args);
@@ -22,6 +34,6 @@ int run_edit(const EditArgs& args);
 // the edited animation; `controls_out`, when not null, receives the edited control curves.
 // What `mograd edit` times, and what bench/bench_edit.cpp measures.
 Tensor edit_take(EditingSystem& model, const Tensor& weights, const std::string& controls, EditingMethod method,
-                 Tensor* controls_out = nullptr);
+                 Tensor* controls_out = nullptr, const EditOptions& options = {});
 
 }  // namespace mograd
