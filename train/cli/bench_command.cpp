@@ -12,6 +12,7 @@
 #include "train/cli/output_path.h"
 #include "train/eval/svg_plot.h"
 #include "train/loop/progress.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -146,19 +147,19 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
   const auto sizes = [&](const char* name, std::vector<std::int64_t>& values, const char* help, CLI::Validator check) {
     cmd->add_option(name, values, std::string(help) + "; a list (1,32) sweeps")->delimiter(',')->check(check);
   };
-  sizes("--batch", a.batch, "Batch size (default 32; regressor and autoencoder 128)", CLI::PositiveNumber);
+  sizes("--batch", a.batch, "Batch size (default 32; regressor and autoencoder 128)", positive_number());
   sizes("--frames", a.frames,
         "Frames per window (default 64; inpaint 200; edit-infer 202, inpaint-infer 200: the take; gemm: the matrices' "
         "side, 1024)",
-        CLI::Range(2, 100000));
-  sizes("--layers", a.layers, "LSTM layers of cleaner, stream, inpaint, inpaint-infer (default 2)", CLI::Range(1, 64));
-  sizes("--hidden", a.hidden, "lstm: input and hidden size (default 128)", CLI::Range(1, 8192));
-  sizes("--channels", a.channels, "conv1d: input and output channels (default 128)", CLI::Range(1, 8192));
-  sizes("--kernel", a.kernel, "conv1d: kernel size (default 3)", CLI::Range(1, 64));
+        integer_in(2, 100000));
+  sizes("--layers", a.layers, "LSTM layers of cleaner, stream, inpaint, inpaint-infer (default 2)", integer_in(1, 64));
+  sizes("--hidden", a.hidden, "lstm: input and hidden size (default 128)", integer_in(1, 8192));
+  sizes("--channels", a.channels, "conv1d: input and output channels (default 128)", integer_in(1, 8192));
+  sizes("--kernel", a.kernel, "conv1d: kernel size (default 3)", integer_in(1, 64));
   cmd->add_option("--threads", a.threads, "Worker threads (default: as `mograd --threads`, MOGRAD_THREADS, all cores)")
-      ->check(CLI::Range(1, 1024));
-  cmd->add_option("--repeats", a.repeats, "Timed repeats (default 20); the median is reported")->check(CLI::Range(1, 100000));
-  cmd->add_option("--warmup", a.warmup, "Untimed repeats first (default 3)")->check(CLI::Range(0, 100000));
+      ->check(integer_in(1, 1024));
+  cmd->add_option("--repeats", a.repeats, "Timed repeats (default 20); the median is reported")->check(integer_in(1, 100000));
+  cmd->add_option("--warmup", a.warmup, "Untimed repeats first (default 3)")->check(integer_in(0, 100000));
   cmd->add_flag("--bf16", a.bf16, "stream: bf16 weights (mograd clean --bf16)");
   cmd->add_flag("--peak", a.peak, "Also time the GEMM peak (1024³ through matmul) and give each row as a share of it");
   cmd->add_option("--svg", a.svg, "Draw GFLOP/s against the size swept most, beside the GEMM peak, into this SVG")

@@ -20,6 +20,7 @@
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
 #include "train/models/cleaner_training.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -124,11 +125,11 @@ void add_clean_command(CLI::App& app, CleanArgs& a) {
   cmd->add_option("--fps", a.fps,
                   "Frame rate of Live Link Face timecodes (default: told from the whole file; 60, the iPhone's default, "
                   "with --stream, which cannot look ahead)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--frame-threads", a.frame_threads,
                   "Threads each frame is split over (default 1; 2 is faster on an idle 2-core machine, much slower "
                   "when another job holds the second core)")
-      ->check(CLI::Range(1, 64));
+      ->check(integer_in(1, 64));
   cmd->add_flag("--raw", a.raw,
                 "Write the cleaner's estimate as it is (by default it is clipped to the weights' range [0, 1], what an "
                 "animation tool takes)");

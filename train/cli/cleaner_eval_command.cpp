@@ -20,6 +20,7 @@
 #include "train/models/cleaner_training.h"
 #include "train/models/gbt.h"
 #include "train/models/nonrecurrent.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -246,7 +247,7 @@ void add_cleaner_eval_command(CLI::App& eval, CleanerEvalArgs& a) {
   cmd->add_option("--ablation", a.ablations, "A checkpoint trained with --variant (repeat for each ablation)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--drift-minutes", a.drift_minutes, "Length of the drift sequence in minutes (default 10; at least 2; 0 = skip)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--plots", a.plots, "Write curves like Fig. 4.3-4.5 (SVG) into this directory");
   cmd->add_flag("--no-baselines", a.no_baselines, "Leave out the FC and GBT baselines of Table 4.2");
   cmd->add_flag("--retrain-baselines", a.retrain_baselines,

@@ -5,6 +5,7 @@
 #include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 
@@ -16,35 +17,35 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
       ->check(a_file_to_replace());
   cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
   // Defaults: the demo corpus stops early (its validation set is small), in seconds.
-  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(CLI::PositiveNumber);
+  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_number());
   a.options.run.epochs = 100;
   a.options.run.patience = 10;
-  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(non_negative_number());
   cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (default 10; 0 = never)");
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
-  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
+  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(positive_number());
   cmd->add_option("--chunks", a.options.chunks,
                   "Cut each batch into this many chunks trained side by side, over threads and MPI ranks (default 2; at "
                   "least the rank count): the results depend on it, not on the threads or ranks")
-      ->check(CLI::Range(1, 1024));
+      ->check(integer_in(1, 1024));
   cmd->add_option("--window", a.options.window_seconds, "Window length in seconds (default 2; the thesis: >= 1.7)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));
-  cmd->add_option("--lr", a.options.lr, "Adam learning rate (default 1e-3)")->check(CLI::PositiveNumber);
-  cmd->add_option("--clip-grad", a.options.clip_grad, "Max gradient norm (default 1; 0 = off)")->check(CLI::NonNegativeNumber);
+      ->check(positive_number());
+  cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(number_in(0.0, 0.95));
+  cmd->add_option("--lr", a.options.lr, "Adam learning rate (default 1e-3)")->check(positive_number());
+  cmd->add_option("--clip-grad", a.options.clip_grad, "Max gradient norm (default 1; 0 = off)")->check(non_negative_number());
   cmd->add_option("--w-der", a.options.loss.der, "Weight of L_der (default 0.01)");
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 0.1)");
   cmd->add_option("--alpha-dis", a.options.loss.alpha_dis, "alpha_dis inside L_dis (default 0.8)");
-  cmd->add_option("--layers", a.config.layers, "LSTM layers (default 2)")->check(CLI::Range(1, 16));
-  cmd->add_option("--hidden", a.config.hidden, "LSTM hidden units (default 128)")->check(CLI::Range(1, 4096));
-  cmd->add_option("--order", a.config.order, "K, the derivatives predicted (default 1)")->check(CLI::Range(1, 4));
-  cmd->add_option("--dropout", a.config.dropout, "Dropout (default 0.3)")->check(CLI::Range(0.0, 0.95));
+  cmd->add_option("--layers", a.config.layers, "LSTM layers (default 2)")->check(integer_in(1, 16));
+  cmd->add_option("--hidden", a.config.hidden, "LSTM hidden units (default 128)")->check(integer_in(1, 4096));
+  cmd->add_option("--order", a.config.order, "K, the derivatives predicted (default 1)")->check(integer_in(1, 4));
+  cmd->add_option("--dropout", a.config.dropout, "Dropout (default 0.3)")->check(number_in(0.0, 0.95));
   cmd->add_option("--offset-decay", a.config.offset_decay_s,
                   "Time constant (s) of the output residual's offset from the input (default 0.2; see cleaner.h)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--output", a.output,
                   "What the dense layer gives: anchored (default; mograd's: the input's derivative, a decaying offset "
                   "and a learned correction) or derivative (the thesis's: the derivative estimate itself, integrated "

@@ -11,6 +11,7 @@
 #include "train/data/takes.h"
 #include "train/eval/realism.h"
 #include "train/eval/realism_figure.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -82,7 +83,7 @@ void add_corpus_eval_command(CLI::App& eval, CorpusEvalArgs& a) {
   cmd->add_option("--fps", a.fps, "Live Link Face captures: their capture rate (default: told from the timecodes)");
   cmd->add_option("--svg", a.svg, "Write the distributions and spectra, overlaid, to this SVG file")->check(in_existing_directory());
   cmd->add_option("--resamples", a.resamples, "Bootstrap resamples of the real takes for the spread (default 200)")
-      ->check(CLI::Range(20, 100000));
+      ->check(integer_in(20, 100000));
   cmd->add_option("--seed", a.seed, "Seed of the bootstrap (default 1)");
   cmd->add_flag("--per-channel", a.per_channel, "Also print each channel's spectral slope, low-band power and mean level");
   cmd->add_flag("--json", a.json, "One JSON object per statistic, then a summary");

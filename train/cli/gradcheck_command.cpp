@@ -5,6 +5,7 @@
 #include "layers/op_cases.h"
 #include "tensor/error.h"
 #include "train/cli/json.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 
@@ -12,7 +13,7 @@ void add_gradcheck_command(CLI::App& app, GradcheckArgs& args) {
   CLI::App* cmd = app.add_subcommand("gradcheck", "Check every registered op's gradients against finite differences (float64)");
   cmd->add_option("ops", args.ops, "Ops to check (default: all; see the table printed without arguments)");
   cmd->add_flag("--json", args.json, "One JSON object per row: op, order, max_abs_err, max_rel_err, pass");
-  cmd->add_option("--max-order", args.max_order, "Highest order to check")->check(CLI::Range(1, 2));
+  cmd->add_option("--max-order", args.max_order, "Highest order to check")->check(integer_in(1, 2));
 }
 
 int run_gradcheck(const GradcheckArgs& args) {

@@ -17,6 +17,7 @@
 #include "train/eval/svg_plot.h"
 #include "train/models/inpaint_apply.h"
 #include "train/models/inpaint_training.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -194,7 +195,7 @@ void add_inpaint_command(CLI::App& app, InpaintArgs& a) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", a.out, "The filled take: .csv (the input's layout) or .h5")->check(in_existing_directory())->required();
   cmd->add_option("--samples", a.samples, "Fillings to draw, each from its own noise; N > 1 writes OUT_1 ... OUT_N")
-      ->check(CLI::Range(1, 1000));
+      ->check(integer_in(1, 1000));
   cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)");
   cmd->add_flag("--raw", a.raw, "Write the generator's output as it is (by default the filled frames are clipped to [0, 1])");
   cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation")->check(in_existing_directory());

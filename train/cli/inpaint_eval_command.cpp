@@ -21,6 +21,7 @@
 #include "train/eval/inpaint_eval.h"
 #include "train/models/cleaner_training.h"
 #include "train/models/inpaint_inputs.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -74,7 +75,7 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
   cmd->add_option("--model", a.model, "The inpainting checkpoint (mograd train inpaint)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
   cmd->add_option("--group", a.group, "Score this sequence group (default speech; '' = all)");
-  cmd->add_option("--gap", a.gap, "Frames erased per window, at 25 fps (default 75)")->check(CLI::PositiveNumber);
+  cmd->add_option("--gap", a.gap, "Frames erased per window, at 25 fps (default 75)")->check(positive_number());
   cmd->add_option("--cleaner", a.cleaner, "A ch. 4 cleaner (mograd train cleaner) scored on the same gaps from the noisy track")
       ->check(CLI::ExistingFile);
   cmd->add_option("--editing", a.editing,

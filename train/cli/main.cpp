@@ -26,13 +26,14 @@
 #include "train/loop/ranks.h"
 #include "train/loop/stop_signal.h"
 #include "train/serve/serve_command.h"
+#include "train/cli/number_checks.h"
 
 int main(int argc, char** argv) {
   mograd::RankSession ranks(argc, argv);  // joins the MPI job when mpirun started this process
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
   app.require_subcommand(1);
   int threads = 0;
-  app.add_option("--threads", threads, "Worker threads (default: MOGRAD_THREADS, else all cores)")->check(CLI::Range(1, 1024));
+  app.add_option("--threads", threads, "Worker threads (default: MOGRAD_THREADS, else all cores)")->check(mograd::integer_in(1, 1024));
 
   mograd::GradcheckArgs gradcheck;
   mograd::add_gradcheck_command(app, gradcheck);

@@ -19,6 +19,7 @@
 #include "train/eval/editing_claims.h"
 #include "train/eval/editing_eval.h"
 #include "train/eval/svg_plot.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 namespace {
@@ -172,9 +173,9 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
   cmd->add_option("--holden", a.holden, "A baseline of `mograd train regressor --baseline holden`, for its row")->check(CLI::ExistingFile);
   cmd->add_option("--subjects", a.subjects, "Test on these subjects instead (comma-separated)");
   cmd->add_option("--loso", a.loso, "Leave-one-subject-out: train both systems for K held-out subjects, pool the results")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--minutes", a.minutes, "--loso: time budget of each training (per fold and system)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(CLI::PositiveNumber);
+      ->check(positive_number());
+  cmd->add_option("--minutes", a.minutes, "--loso: time budget of each training (per fold and system)")->check(non_negative_number());
+  cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(positive_number());
   cmd->add_option("--work", a.work, "--loso: keep the folds' models in this folder (default: a temporary one)");
   cmd->add_option("--group", a.train.group, "The sequences to test (and, with --loso, train) on (default speech)");
   cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file")->check(in_existing_directory());

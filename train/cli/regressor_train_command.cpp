@@ -9,6 +9,7 @@
 #include "train/data/dataset_io.h"
 #include "train/loop/progress.h"
 #include "train/loop/training_run.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 
@@ -23,25 +24,25 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
       ->check(CLI::IsMember({"none", "holden"}));
   cmd->add_option("--group", o.group, "Train on the sequences of this group (default speech)");
   cmd->add_option("--holdout", a.holdout, "Subjects left out for testing, comma-separated (default: the test split's; 'none')");
-  cmd->add_option("--epochs", o.epochs, fmt::format("Epochs per stage (default {})", o.epochs))->check(CLI::PositiveNumber);
-  cmd->add_option("--minutes", a.minutes, "Time budget for all stages together (default: no limit)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--epochs", o.epochs, fmt::format("Epochs per stage (default {})", o.epochs))->check(positive_number());
+  cmd->add_option("--minutes", a.minutes, "Time budget for all stages together (default: no limit)")->check(non_negative_number());
   cmd->add_option("--patience", o.patience, fmt::format("Stop a stage after this many epochs without a better validation loss (default {}; 0 = never)", o.patience));
   cmd->add_flag("--resume", o.resume, "Continue every stage from its <out>.runs/*.last.h5");
   cmd->add_flag("--quiet", o.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", o.skip_nonfinite, kSkipNonfiniteHelp);
-  cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(CLI::PositiveNumber);
-  cmd->add_option("--window", o.window, "Window length in frames (default 64)")->check(CLI::PositiveNumber);
-  cmd->add_option("--overlap", o.overlap, "Overlap of consecutive windows (default 0.75)")->check(CLI::Range(0.0, 0.95));
-  cmd->add_option("--lr", o.lr, "Adam learning rate (default 1e-3)")->check(CLI::PositiveNumber);
-  cmd->add_option("--beta", o.beta, fmt::format("Weight of the L2 penalty on the kernels (default {:g})", o.beta))->check(CLI::NonNegativeNumber);
-  cmd->add_option("--alpha", o.alpha, "Weight of L_distance in stage 2 (default 1)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--noise", o.noise, "Share of control values salt-and-peppered in stage 2 (default 0.2)")->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(positive_number());
+  cmd->add_option("--window", o.window, "Window length in frames (default 64)")->check(positive_number());
+  cmd->add_option("--overlap", o.overlap, "Overlap of consecutive windows (default 0.75)")->check(number_in(0.0, 0.95));
+  cmd->add_option("--lr", o.lr, "Adam learning rate (default 1e-3)")->check(positive_number());
+  cmd->add_option("--beta", o.beta, fmt::format("Weight of the L2 penalty on the kernels (default {:g})", o.beta))->check(non_negative_number());
+  cmd->add_option("--alpha", o.alpha, "Weight of L_distance in stage 2 (default 1)")->check(non_negative_number());
+  cmd->add_option("--noise", o.noise, "Share of control values salt-and-peppered in stage 2 (default 0.2)")->check(number_in(0.0, 1.0));
   cmd->add_flag("!--keep-regressor-statistics", o.track_stacked_statistics,
                 "Stage 2: keep the frozen regressor's BatchNorm statistics from stage 1 (default: they follow the noisy inputs, as in the thesis)");
   cmd->add_option("--train-share", o.train_share, "Share of the sequences trained on, the rest validates (default 0.95)")
-      ->check(CLI::Range(0.05, 0.99));
-  cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(CLI::PositiveNumber);
-  cmd->add_option("--blocks", o.architecture.blocks_per_level, "Conv blocks per U-Net level (default 2)")->check(CLI::Range(1, 8));
+      ->check(number_in(0.05, 0.99));
+  cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(positive_number());
+  cmd->add_option("--blocks", o.architecture.blocks_per_level, "Conv blocks per U-Net level (default 2)")->check(integer_in(1, 8));
   cmd->add_option("--seed", o.seed, "Random seed (default 1)");
   refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--data"});
 }

@@ -12,6 +12,7 @@
 #include "train/live/live_replay.h"
 #include "train/loop/stop_signal.h"
 #include "train/models/cleaner_training.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 
@@ -67,16 +68,16 @@ void add_live_command(CLI::App& app, LiveArgs& a) {
                   "every second")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--max-gap", a.max_gap, "Seconds: a longer pause in a subject's frames restarts its cleaner (default 0.5)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--restart-after", a.restart_after,
                   "Seconds: a frame this far before the previous one is a restarted sender (a new take); nearer, a "
                   "late frame (dropped). Default 1")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-subjects", a.max_subjects, "Subjects cleaned at once (default 16)")->check(CLI::Range(1, 256));
+      ->check(positive_number());
+  cmd->add_option("--max-subjects", a.max_subjects, "Subjects cleaned at once (default 16)")->check(integer_in(1, 256));
   cmd->add_option("--status-every", a.status_every, "Seconds between status lines (default 1; 0: none)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--stop-after", a.stop_after, "Stop after this many seconds (default: run until SIGINT or SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_flag("--bf16", a.bf16, "Stream the network's weights as bfloat16 (as mograd clean --bf16)");
   cmd->add_flag("--raw", a.raw, "Send the cleaner's estimate unclipped (as mograd clean --raw; default: clipped to [0, 1])");
   cmd->add_option("--replay", a.replay, "Instead: send this Live Link Face CSV as packets, at its own frame times")
@@ -86,13 +87,13 @@ void add_live_command(CLI::App& app, LiveArgs& a) {
   cmd->add_option("--device-id", a.device_id, "With --replay: the device id (default mograd-replay)");
   cmd->add_option("--fps", a.fps, "With --replay: the timecodes' rate (default: told from the file); with "
                                   "--selftest-latency: the frame rate (default 60)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--speed", a.speed, "With --replay: play this many times faster (default 1)")->check(CLI::PositiveNumber);
+      ->check(positive_number());
+  cmd->add_option("--speed", a.speed, "With --replay: play this many times faster (default 1)")->check(positive_number());
   cmd->add_flag("--selftest-latency", a.selftest,
                 "Instead: measure the relay on 127.0.0.1 (latency, CPU) with --model or an untrained thesis-sized "
                 "cleaner, for --seconds");
   cmd->add_option("--seconds", a.seconds, "With --selftest-latency: how long to stream (default 10)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->footer(
       "Examples:\n"
       "  mograd live --model cleaner.h5 --listen 11112 --forward 127.0.0.1:11111 --record takes/\n"

@@ -9,6 +9,7 @@
 
 #include "tensor/error.h"
 #include "train/serve/editor_server.h"
+#include "train/cli/number_checks.h"
 
 namespace mograd {
 
@@ -22,7 +23,7 @@ void add_serve_command(CLI::App& app, ServeArgs& a) {
   cmd->add_option("--root", a.root, "The only directory the page may open and save files in (default: the current one)")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--host", a.host, "Address to listen on (default 127.0.0.1; another exposes the editor to the network)");
-  cmd->add_option("--port", a.port, "Port (default 8080; 0 picks a free one)")->check(CLI::Range(0, 65535));
+  cmd->add_option("--port", a.port, "Port (default 8080; 0 picks a free one)")->check(integer_in(0, 65535));
 }
 
 int run_serve(const ServeArgs& a) {
