@@ -234,6 +234,16 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
                       fmt::format("full {}, no_corrective {}, no_loop {}, neither {}", number(full), number(nc),
                                   number(nl), number(nn))});
   }
+  // Fig. 4.8 judged by the variants against each other: the open loop (no loop, no
+  // corrective input) integrates blindly and should drift where the full model does not.
+  const Row* open_loop = nullptr;
+  for (const Row& r : rows)
+    if (r.name == "no_loop_no_corrective") open_loop = &r;
+  if (long_seq && open_loop && rows.front().name == "full")
+    claims.push_back({"the loop prevents drift (the open loop's last minute grows >= 20 % more than the full model's)",
+                      open_loop->drift.ratio() > 1.2 * rows.front().drift.ratio(),
+                      fmt::format("drift ratio: open loop {:.3f}, full {:.3f}", open_loop->drift.ratio(),
+                                  rows.front().drift.ratio())});
 
 }
 
