@@ -217,8 +217,10 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
                                   format_number(100 * real.bilabial_share(), 1),
                                   format_number(100 * cub.bilabial_share(), 1))});
   if (config.guide == InpaintGuide::noisy && rows.size() > 4)
-    claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's (thesis 0.013 vs 0.012)",
-                      ours.mse <= 1.25 * rows[4].score.mse,
+    // Two-sided: the thesis's GAN is close to the cleaner, slightly worse; one far better
+    // is as much unlike it as one far worse.
+    claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's, either way (thesis 0.013 vs 0.012)",
+                      ours.mse <= 1.25 * rows[4].score.mse && ours.mse >= 0.75 * rows[4].score.mse,
                       fmt::format("GAN {} vs cleaner {} inside the gaps", format_number(ours.mse),
                                   format_number(rows[4].score.mse))});
   if (controls_claim) claims.push_back(*controls_claim);
