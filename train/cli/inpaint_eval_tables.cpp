@@ -10,6 +10,7 @@
 #include "tensor/error.h"
 #include "train/cli/json.h"
 #include "train/eval/controls_comparison.h"
+#include "train/cli/unseen_model.h"
 #include "train/io/checkpoint_config.h"
 
 namespace mograd {
@@ -56,16 +57,8 @@ JsonLine effort_json(const std::string& method, const std::string& sequence, con
 std::unique_ptr<EditingSystem> load_unseen_editing_system(const std::string& path, const std::vector<Sequence>& takes,
                                                           const Dataset& ds, const std::string& data_path) {
   const Checkpoint file = load_checkpoint(path, kRegressorModel);
-  // An empty entry: trained with --holdout none.
-  const bool none = config_value(file.config, "heldout", path).empty();
-  const std::vector<std::string> heldout =
-      none ? std::vector<std::string>{} : config_list(file.config, "heldout", path);
-  for (const Sequence& s : takes)
-    if (std::find(heldout.begin(), heldout.end(), s.subject) == heldout.end())
-      fail(
-          "{}: trained on subject '{}' of {}'s test takes (it held out {}); Table 6.4 needs a model that held out "
-          "the test subjects (mograd train regressor --holdout)",
-          path, s.subject, data_path, heldout.empty() ? "none" : fmt::format("{}", fmt::join(heldout, ", ")));
+  require_held_out(file, path, takes, data_path,
+                   "Table 6.4 needs a model that held out the test subjects (mograd train regressor --holdout)");
   std::unique_ptr<EditingSystem> system = EditingSystem::from_checkpoint(file, path);
   if (system->layout().channels != ds.channels)
     fail("{}: the model's channels are not {}'s (same names in the same order)", path, data_path);

@@ -14,6 +14,7 @@
 #include "train/cli/json.h"
 #include "train/cli/output_path.h"
 #include "train/cli/regressor_train_command.h"
+#include "train/cli/unseen_model.h"
 #include "train/data/dataset_io.h"
 #include "train/data/windows.h"
 #include "train/eval/editing_claims.h"
@@ -121,12 +122,19 @@ std::vector<std::string> config_list(const Checkpoint& c, const std::string& key
 EditingReport evaluate_models(const RegressorEvalArgs& a, const Dataset& ds) {
   const Checkpoint ours_file = load_checkpoint(a.model, kRegressorModel);
   auto ours = EditingSystem::from_checkpoint(ours_file, a.model);
-  std::unique_ptr<EditingSystem> holden;
-  if (!a.holden.empty()) holden = EditingSystem::load(a.holden);
   std::vector<std::string> subjects = a.subjects.empty() ? config_list(ours_file, "heldout") : parse_holdout(a.subjects, ds, a.train.group);
   if (subjects.empty()) fail("{}: the model held out no subject, so there is nothing unseen to test on; pass --subjects", a.model);
   const std::vector<Sequence> takes = with_subjects(group_sequences(ds, a.train.group), subjects, true);
   if (takes.empty()) fail("{}: no '{}' takes of {}", a.data, a.train.group, fmt::join(subjects, ", "));
+  // Every model scored must not have seen the subjects it is scored on, Holden's included.
+  const std::string purpose = "eval regressor scores models on subjects they held out (mograd train regressor --holdout)";
+  require_held_out(ours_file, a.model, takes, a.data, purpose);
+  std::unique_ptr<EditingSystem> holden;
+  if (!a.holden.empty()) {
+    const Checkpoint holden_file = load_checkpoint(a.holden, kRegressorModel);
+    require_held_out(holden_file, a.holden, takes, a.data, purpose);
+    holden = EditingSystem::from_checkpoint(holden_file, a.holden);
+  }
   std::vector<EditingSystem*> systems{ours.get()};
   if (holden) systems.push_back(holden.get());
   return evaluate_editing(systems, takes, a.train.seed);
