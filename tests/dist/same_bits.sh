@@ -2,12 +2,7 @@
 # A cleaner trained by 2 MPI ranks (one chunk each, one thread each) gives the bits of one
 # process running the same 2 chunks on 2 threads; one resumed at another rank count too.
 #   same_bits.sh MOGRAD WORKDIR MPIRUN...
-set -euo pipefail
-here=$(cd "$(dirname "$0")" && pwd)
-M=$1 W=$2; shift 2
-mpirun=("$@")
-rm -rf "$W" && mkdir -p "$W" && cd "$W"
-"$M" synth --preset demo --out demo.h5 > /dev/null
+source "$(dirname "$0")/demo_workdir.sh" "$@"
 train=(train cleaner --data demo.h5 --hidden 16 --layers 1 --batches-per-epoch 4 --quiet)
 
 "$M" --threads 2 "${train[@]}" --chunks 2 --out one.h5 --epochs 3

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Two trainings gave the same bits: same_training.py A.h5 B.h5 compares the checkpoints'
 weights, optimizer state, generator state, epoch and step exactly, and their logs
-(M.log.csv for M.h5 and M.last.h5) on every column but the wall time (seconds). Exits 1 naming the first difference."""
+(M.log.csv for M.h5 and M.last.h5) on every column but the wall time (seconds). Exits 1 naming the first difference.
+same_training.py --model A.h5 B.h5 compares the datasets alone: for a finished model (mograd
+train regressor's M.h5), which has no log, epoch or step."""
 import csv
 import sys
 
@@ -31,7 +33,7 @@ def log_path(checkpoint):
     sys.exit(f"{checkpoint}: not a checkpoint's name (M.h5 or M.last.h5)")
 
 
-def main(a, b):
+def main(a, b, model_only=False):
     with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
         da, db = datasets(fa), datasets(fb)
         if sorted(da) != sorted(db):
@@ -40,6 +42,9 @@ def main(a, b):
             x, y = np.asarray(da[name]), np.asarray(db[name])
             if x.dtype != y.dtype or x.shape != y.shape or x.tobytes() != y.tobytes():
                 sys.exit(f"/{name} differs between {a} and {b}")
+        if model_only:
+            print(f"{a} and {b}: the same bits ({len(da)} datasets)")
+            return
         for key in ("epoch", "step"):
             if fa.attrs[key] != fb.attrs[key]:
                 sys.exit(f"attribute {key} differs: {fa.attrs[key]} against {fb.attrs[key]}")
@@ -51,6 +56,10 @@ def main(a, b):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: same_training.py A.h5 B.h5")
-    main(sys.argv[1], sys.argv[2])
+    args = sys.argv[1:]
+    model_only = args[:1] == ["--model"]
+    if model_only:
+        args = args[1:]
+    if len(args) != 2:
+        sys.exit("usage: same_training.py [--model] A.h5 B.h5")
+    main(args[0], args[1], model_only)

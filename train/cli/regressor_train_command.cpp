@@ -30,6 +30,11 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_flag("--quiet", o.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", o.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(CLI::PositiveNumber);
+  cmd->add_option("--chunks", o.chunks,
+                  "Train each batch as this many chunks, each with its own BatchNorm statistics (default 1: the whole "
+                  "batch's); they decide the results: `mpirun -np N` needs at least N and gives the bits of one process "
+                  "with the same --chunks")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--window", o.window, "Window length in frames (default 64)")->check(CLI::PositiveNumber);
   cmd->add_option("--overlap", o.overlap, "Overlap of consecutive windows (default 0.75)")->check(CLI::Range(0.0, 0.95));
   cmd->add_option("--lr", o.lr, "Adam learning rate (default 1e-3)")->check(CLI::PositiveNumber);

@@ -10,12 +10,45 @@ namespace mograd {
 namespace {
 
 using Parameters = std::vector<std::pair<std::string, Var>>;
+using Buffers = std::vector<std::pair<std::string, Tensor>>;
 
-// A chunk's gradients (undefined where the parameter took no part) and numbers.
+// A chunk's gradients (undefined where the parameter took no part), its buffers after the
+// forward pass (ReplicaBuffers::per_chunk only) and its numbers.
 struct ChunkOutput {
   std::vector<Tensor> grads;
+  std::vector<Tensor> buffers;
   DataParallel::Results results;
 };
+
+bool same_bytes(const Tensor& a, const Tensor& b) { return std::memcmp(a.raw(), b.raw(), a.nbytes()) == 0; }
+
+// The replica's training modes become the model's, module by module (a frozen part may be
+// in evaluation mode while the rest trains). Top down: train() sets a module's subtree.
+void mirror_modes(const Module& model, Module& replica) {
+  replica.train(model.is_training());
+  const auto from = model.named_children();
+  const auto to = replica.named_children();
+  for (std::size_t i = 0; i < from.size() && i < to.size(); ++i) mirror_modes(*from[i].second, *to[i].second);
+}
+
+// The model's buffer i becomes the mean, summed in chunk order, of the chunks' copies that
+// differ from it (a chunk that ran no forward pass, or one that does not update it, leaves
+// its copy as it was): the same bits on every rank, since every rank has every chunk's.
+void average_buffers(const Buffers& model, const std::vector<ChunkOutput>& chunks) {
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    const Tensor& before = model[i].second;
+    Tensor sum;
+    int changed = 0;
+    for (const ChunkOutput& c : chunks) {
+      const Tensor& b = c.buffers[i];
+      if (same_bytes(b, before)) continue;
+      sum = sum.defined() ? add(sum, b) : b.clone();
+      ++changed;
+    }
+    Tensor target = before;  // a handle on the model's storage, which its modules point at
+    if (changed > 0) target.copy_from(changed == 1 ? sum : mul_scalar(sum, 1.0 / changed));
+  }
+}
 
 void append(std::vector<std::byte>& out, const void* p, std::size_t n) {
   const auto* b = static_cast<const std::byte*>(p);
@@ -32,6 +65,7 @@ std::vector<std::byte> encode(const std::vector<ChunkOutput>& chunks) {
       append(out, &defined, 1);
       if (g.defined()) append(out, g.raw(), g.nbytes());
     }
+    for (const Tensor& b : c.buffers) append(out, b.raw(), b.nbytes());
     const std::uint64_t n = c.results.size();
     append(out, &n, sizeof n);
     append(out, c.results.data(), n * sizeof(double));
@@ -43,7 +77,7 @@ std::vector<std::byte> encode(const std::vector<ChunkOutput>& chunks) {
 class Decoder {
  public:
   Decoder(const std::vector<std::byte>& bytes, int rank) : bytes_(bytes), rank_(rank) {}
-  ChunkOutput chunk(const Parameters& params) {
+  ChunkOutput chunk(const Parameters& params, const Buffers& buffers) {
     ChunkOutput c;
     for (const auto& [name, p] : params) {
       unsigned char defined = 0;
@@ -54,6 +88,11 @@ class Decoder {
         read(g.raw(), g.nbytes(), name);
       }
       c.grads.push_back(std::move(g));
+    }
+    for (const auto& [name, b] : buffers) {
+      Tensor t = Tensor::empty(b.shape(), b.dtype());
+      read(t.raw(), t.nbytes(), name);
+      c.buffers.push_back(std::move(t));
     }
     std::uint64_t n = 0;
     read(&n, sizeof n, "the results");
@@ -89,26 +128,37 @@ ChunkRange chunk_range(std::int64_t rows, int chunks, int c) {
   return {rows * c / chunks, rows * (c + 1) / chunks};
 }
 
-DataParallel::DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks)
-    : model_(model), replicas_(std::move(replicas)), ranks_(ranks) {
+void require_chunks_for_ranks(int chunks, const Ranks& ranks) {
+  if (chunks < ranks.size())
+    fail("[data parallel] {} chunks cannot be spread over {} ranks: give at least as many chunks as ranks (--chunks "
+         "{}); the chunk count, not the rank count, decides the results",
+         chunks, ranks.size(), ranks.size());
+}
+
+DataParallel::DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks,
+                           ReplicaBuffers buffers)
+    : model_(model), replicas_(std::move(replicas)), ranks_(ranks), buffers_(buffers) {
   if (replicas_.empty()) fail("[data parallel] needs at least one replica of {}", model.describe());
   for (const auto& r : replicas_)
     if (!r) fail("[data parallel] a replica of {} is null", model.describe());
-  if (chunks() < ranks_.size())
-    fail("[data parallel] {} chunks cannot be spread over {} ranks: give at least as many chunks as ranks (--chunks "
-         "{}); the chunk count, not the rank count, decides the results",
-         chunks(), ranks_.size(), ranks_.size());
+  require_chunks_for_ranks(chunks(), ranks_);
   mine_ = chunk_range(chunks(), ranks_.size(), ranks_.rank());
 }
 
 std::vector<DataParallel::Results> DataParallel::run(const std::function<Results(int c)>& chunk) {
   Parameters params = model_.named_parameters();
+  const Buffers buffers = buffers_ == ReplicaBuffers::per_chunk ? model_.named_buffers() : Buffers{};
   for (std::int64_t c = mine_.begin; c < mine_.end; ++c) {
     Module& r = *replicas_[static_cast<std::size_t>(c)];
-    // Aliased anew every step: the model's tensors may have been replaced since the last
-    // one (normalisation fitted, a checkpoint loaded into new storage).
-    r.alias_state_of(model_);
-    r.train(model_.is_training());
+    if (buffers_ == ReplicaBuffers::shared) {
+      // Aliased anew every step: the model's tensors may have been replaced since the last
+      // one (normalisation fitted, a checkpoint loaded into new storage).
+      r.alias_state_of(model_);
+    } else {
+      // Copied into the replica's own storage, which the chunk's forward pass may update.
+      r.load_state_dict(model_.state_dict());
+    }
+    mirror_modes(model_, r);
     r.zero_grad();
     Parameters rp = r.named_parameters();
     for (std::size_t i = 0; i < params.size(); ++i) rp[i].second.set_requires_grad(params[i].second.requires_grad());
@@ -121,6 +171,8 @@ std::vector<DataParallel::Results> DataParallel::run(const std::function<Results
     // The parameter took no part in this chunk's loss (or the chunk is empty): undefined.
     for (const auto& [name, p] : replicas_[static_cast<std::size_t>(c)]->named_parameters())
       outputs[c].grads.push_back(p.grad().defined() ? p.grad().value() : Tensor());
+    if (buffers_ == ReplicaBuffers::per_chunk)
+      for (const auto& [name, b] : replicas_[static_cast<std::size_t>(c)]->named_buffers()) outputs[c].buffers.push_back(b);
   }
   if (ranks_.size() > 1) {
     const std::vector<ChunkOutput> local(outputs.begin() + mine_.begin, outputs.begin() + mine_.end);
@@ -130,7 +182,7 @@ std::vector<DataParallel::Results> DataParallel::run(const std::function<Results
       if (r == ranks_.rank()) continue;
       Decoder in(all[static_cast<std::size_t>(r)], r);
       const ChunkRange theirs = chunk_range(chunks(), ranks_.size(), r);
-      for (std::int64_t c = theirs.begin; c < theirs.end; ++c) outputs[c] = in.chunk(params);
+      for (std::int64_t c = theirs.begin; c < theirs.end; ++c) outputs[c] = in.chunk(params, buffers);
       in.expect_end();
     }
   }
@@ -143,6 +195,7 @@ std::vector<DataParallel::Results> DataParallel::run(const std::function<Results
     }
     if (sum.defined()) params[i].second.accumulate_grad(sum);
   }
+  if (buffers_ == ReplicaBuffers::per_chunk) average_buffers(buffers, outputs);
   std::vector<Results> results;
   for (ChunkOutput& o : outputs) results.push_back(std::move(o.results));
   return results;

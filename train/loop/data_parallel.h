@@ -22,9 +22,14 @@
 // and adds them in chunk order, as one process would: the same bits at any rank count
 // that keeps the chunks, and every rank's model stays identical without a broadcast.
 //
-// Only for models whose forward pass treats the rows of a batch independently (no batch
-// statistics) and does not update buffers while training: the recurrent cleaner, not a
-// BatchNorm U-Net or a spectrally normalised critic.
+// Buffers updated in a training forward (BatchNorm's running statistics) need
+// ReplicaBuffers::per_chunk: each replica then holds its own copy of the model's weights and
+// buffers, refreshed before every step, so that each chunk normalises with its own batch
+// statistics (those of its rows, as a BatchNorm batch of that size would) and updates its own
+// copy of the running statistics; after the step each buffer of the model becomes the mean,
+// summed in chunk order, of the chunks' updated copies (of those that changed it). Every rank
+// gathers every chunk's buffers with its gradients, so the replicas stay identical at any
+// rank count. With one chunk this is exactly the whole batch's BatchNorm.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -42,12 +47,21 @@ struct ChunkRange {
 };
 ChunkRange chunk_range(std::int64_t rows, int chunks, int c);
 
+// Fails unless `chunks` can be spread over the ranks (at least one each): for a training to
+// refuse before it writes anything, as DataParallel would at its first batch.
+void require_chunks_for_ranks(int chunks, const Ranks& ranks = mograd::ranks());
+
+// How replicas hold the model's state: sharing its storage (nothing is updated in the
+// forward pass), or a copy per chunk whose updates are averaged back (see above).
+enum class ReplicaBuffers { shared, per_chunk };
+
 class DataParallel {
  public:
   // `replicas` (at least one, one per chunk) are modules of `model`'s architecture; their
   // weights are irrelevant, they are aliased to the model's before every step. There must
   // be at least as many chunks as `ranks`.
-  DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks = mograd::ranks());
+  DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks = mograd::ranks(),
+               ReplicaBuffers buffers = ReplicaBuffers::shared);
 
   int chunks() const { return static_cast<int>(replicas_.size()); }
   Module& replica(int c) const { return *replicas_.at(static_cast<std::size_t>(c)); }
@@ -65,6 +79,7 @@ class DataParallel {
   Module& model_;
   std::vector<std::shared_ptr<Module>> replicas_;
   Ranks& ranks_;
+  ReplicaBuffers buffers_;
   ChunkRange mine_;  // the chunks this rank runs
 };
 

@@ -7,6 +7,7 @@
 #include "optim/adam.h"
 #include "optim/schedule.h"
 #include "tensor/error.h"
+#include "train/loop/data_parallel.h"
 
 namespace mograd {
 namespace {
@@ -32,6 +33,39 @@ std::vector<std::vector<std::int64_t>> shuffled_batches(std::int64_t n, std::int
   std::vector<std::vector<std::int64_t>> out;
   for (std::int64_t s = 0; s < n; s += batch) out.emplace_back(order.begin() + s, order.begin() + std::min(n, s + batch));
   return out;
+}
+
+// A batch's loss, backward run over the stage's chunks: the total and the terms, each
+// chunk's weighed by its share of the rows and summed in chunk order.
+struct BatchLoss {
+  double total = 0.0;
+  Metrics terms;
+};
+
+BatchLoss chunked_backward(const Stage& stage, DataParallel& parallel, const GroupWindows& batch) {
+  const std::int64_t rows = batch.size();
+  const auto parts = parallel.run([&](int c) -> DataParallel::Results {
+    const ChunkRange r = chunk_range(rows, parallel.chunks(), c);
+    if (r.size() == 0) return {};
+    std::vector<std::int64_t> idx(static_cast<std::size_t>(r.size()));
+    std::iota(idx.begin(), idx.end(), r.begin);
+    const StageLoss loss = stage.loss(parallel.replica(c), batch.select(idx));
+    if (loss.terms.size() != stage.terms.size())
+      fail("[editing] {}: the loss has {} terms, the stage names {}", stage.name, loss.terms.size(), stage.terms.size());
+    const double share = static_cast<double>(r.size()) / static_cast<double>(rows);
+    backward(mul(loss.total, share));
+    DataParallel::Results out{loss.total.item() * share};
+    for (const auto& [name, value] : loss.terms) out.push_back(value * share);
+    return out;
+  });
+  BatchLoss sum;
+  for (const std::string& name : stage.terms) sum.terms.emplace_back(name, 0.0);
+  for (const DataParallel::Results& p : parts) {  // chunk order: the same sum at any thread or rank count
+    if (p.empty()) continue;                      // an empty chunk (a batch of fewer rows than chunks)
+    sum.total += p.at(0);
+    for (std::size_t k = 0; k < sum.terms.size(); ++k) sum.terms[k].second += p.at(k + 1);
+  }
+  return sum;
 }
 
 }  // namespace
@@ -65,6 +99,7 @@ StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_
                       const TrainingRunOptions& run_options, Generator& gen) {
   if (train.size() == 0) fail("[editing] {}: no training windows (every sequence is shorter than a window)", stage.name);
   TrainingRun run(stage.name, run_options);
+  DataParallel parallel(*stage.module, stage.replicas, ranks(), ReplicaBuffers::per_chunk);
   Adam opt(stage.trainable, AdamOptions{.lr = lr});
   ReduceLROnPlateau plateau(opt, PlateauOptions{.factor = 0.95, .patience = 5});
   if (run.resumed()) restore(*run.resumed(), TrainingRun::last_path(run_options.out), stage, opt, plateau, gen);
@@ -77,10 +112,10 @@ StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_
     stage.train_mode();
     for (std::size_t b = 0; b < batches.size(); ++b) {
       opt.zero_grad();
-      const StageLoss loss = stage.loss(train.select(batches[b]), gen);
-      backward(loss.total);
+      const GroupWindows rows = train.select(batches[b]);
+      const BatchLoss loss = chunked_backward(stage, parallel, stage.inputs ? stage.inputs(rows, gen) : rows);
       const auto n = static_cast<std::int64_t>(batches[b].size());
-      const double value = loss.total.item();
+      const double value = loss.total;
       if (run.step_ok(static_cast<std::int64_t>(b) + 1, loss.terms, stage.trainable)) {
         opt.step();
         loss_sum += value * static_cast<double>(n);

@@ -4,6 +4,14 @@
 // validation loss, shuffled batches of windows, and the bookkeeping of TrainingRun (budget,
 // progress, best and last checkpoints, CSV log, --resume). At the end the module holds the
 // best validation epoch's weights.
+//
+// Each batch is cut into the stage's chunks (`mograd train regressor --chunks`, default 1),
+// run on replicas of the module by train/loop/data_parallel.h with per-chunk buffers: each
+// chunk's BatchNorm normalises with its own rows' statistics, the running statistics become
+// the mean of the chunks' updates, the gradients are summed in chunk order. The chunk count,
+// not the thread or rank count, decides the bits: `mpirun -np N` with --chunks K (K >= N)
+// equals one process with --chunks K. Random inputs (stage 2's noise) are drawn for the whole
+// batch before it is cut, so that the generator's sequence does not depend on the chunks.
 #include <functional>
 #include <string>
 
@@ -33,8 +41,15 @@ struct Stage {
   NamedParameters trainable;
   // Sets the training modes (BatchNorm statistics of frozen parts included).
   std::function<void()> train_mode;
-  // The loss of one batch, recorded for backward.
-  std::function<StageLoss(const GroupWindows& batch, Generator& gen)> loss;
+  // A batch's inputs as the loss sees them (stage 2 salts the controls); null: the batch.
+  std::function<GroupWindows(const GroupWindows& batch, Generator& gen)> inputs;
+  // The loss of a chunk of the inputs through `net`, a replica of `module` (its parameters,
+  // not module's, are the ones to penalise), recorded for backward; its terms are named
+  // `terms`, in that order.
+  std::function<StageLoss(Module& net, const GroupWindows& chunk)> loss;
+  std::vector<std::string> terms;
+  // One per chunk: modules of `module`'s architecture (their weights are overwritten).
+  std::vector<std::shared_ptr<Module>> replicas;
   // The validation loss (called in no-grad mode, after module->eval()), and what else the
   // stage's log should show of the validation set.
   std::function<ValidationResult()> validate;

@@ -13,6 +13,8 @@
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
+#include "train/loop/data_parallel.h"
+#include "train/loop/ranks.h"
 #include "train/models/regressor.h"
 #include "train/models/regressor_stage.h"
 
@@ -41,6 +43,17 @@ Var distance_loss(const Var& out, const Var& target, const Tensor& map) {
 // A validation loss that is one MSE against the targets, over batches.
 ValidationResult validation_mse(const GroupWindows& val, std::int64_t batch, const std::function<Var(const GroupWindows&)>& predict) {
   return {mean_over_batches(val, batch, [&](const GroupWindows& b) { return std::vector{mse_loss(predict(b), Var(b.targets)).item()}; })[0], {}};
+}
+
+// `chunks` networks of g's architecture, for a stage's chunks (regressor_stage.h).
+template <class Net, class Options>
+std::vector<std::shared_ptr<Module>> replicas_of(const GroupLayout& g, const Options& options, int chunks) {
+  Generator unused(0);  // the replicas' initial weights: overwritten before every step
+  std::vector<std::shared_ptr<Module>> out;
+  for (int c = 0; c < chunks; ++c)
+    out.push_back(std::make_shared<Net>(static_cast<std::int64_t>(g.controls.size()), static_cast<std::int64_t>(g.channels.size()),
+                                        unused, options));
+  return out;
 }
 
 std::string stem_of(const std::string& out) {
@@ -94,15 +107,20 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
                 double weight) {
   const RegressorTrainOptions& o = ctx.o;
   const std::string name = face_group_name(g.group);
+  const auto replicas = replicas_of<GroupEditor>(
+      g, UNetOptions{.widths = o.architecture.widths, .blocks_per_level = o.architecture.blocks_per_level}, o.chunks);
   Stage reg;
   reg.name = name + ".regressor";
   reg.module = &net;
   reg.trainable = parameters_under(net, "regressor.");
   reg.train_mode = [&] { net.train(); };
-  reg.loss = [&](const GroupWindows& b, Generator&) {
-    return loss_of({{"mse", mse_loss(net.regressor()(Var(b.controls)), Var(b.targets))},
-                    {"penalty", weight_penalty(reg.trainable, o.beta)}});
+  reg.loss = [&](Module& m, const GroupWindows& b) {
+    auto& replica = dynamic_cast<GroupEditor&>(m);
+    return loss_of({{"mse", mse_loss(replica.regressor()(Var(b.controls)), Var(b.targets))},
+                    {"penalty", weight_penalty(parameters_under(replica, "regressor."), o.beta)}});
   };
+  reg.terms = {"mse", "penalty"};
+  reg.replicas = replicas;
   reg.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return net.regressor()(Var(b.controls)); }); };
   ctx.fit(reg, train, weight / 2);
 
@@ -112,10 +130,10 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   // The validation noise is drawn once, so that every epoch is judged on the same inputs.
   Generator val_noise(o.seed ^ 0x5a17ULL);
   const GroupWindows noisy_val{salt_and_pepper(val.controls, ctx.layout, g, o.noise, val_noise), val.targets};
-  auto full = [&](const Tensor& controls) { return net.autoencoder()(net.stacked_regressor()(Var(controls))); };
+  auto full = [&](GroupEditor& n, const Tensor& controls) { return n.autoencoder()(n.stacked_regressor()(Var(controls))); };
   // MSE and L_distance of the full system's output.
-  auto terms = [&](const Tensor& controls, const Tensor& targets) {
-    const Var out = full(controls);
+  auto terms = [&](GroupEditor& n, const Tensor& controls, const Tensor& targets) {
+    const Var out = full(n, controls);
     return std::pair{mse_loss(out, Var(targets)), map.defined() ? distance_loss(out, Var(targets), map) : Var(Tensor::scalar(0.0))};
   };
   Stage ae;
@@ -128,17 +146,22 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
     net.train();
     if (!o.track_stacked_statistics) net.stacked_regressor().eval();
   };
-  ae.loss = [&](const GroupWindows& b, Generator& gen) {
-    const auto [mse, distance] = terms(salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets);
+  ae.inputs = [&](const GroupWindows& b, Generator& gen) {
+    return GroupWindows{salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets};
+  };
+  ae.loss = [&](Module& m, const GroupWindows& b) {
+    const auto [mse, distance] = terms(dynamic_cast<GroupEditor&>(m), b.controls, b.targets);
     return loss_of({{"mse", mse}, {"alpha_distance", mul(distance, o.alpha)}});
   };
+  ae.terms = {"mse", "alpha_distance"};
+  ae.replicas = replicas;
   // Judged on the training objective; the log also shows the MSE on the unedited controls.
   ae.validate = [&] {
     const std::vector<double> noisy = mean_over_batches(noisy_val, o.batch, [&](const GroupWindows& b) {
-      const auto [mse, distance] = terms(b.controls, b.targets);
+      const auto [mse, distance] = terms(net, b.controls, b.targets);
       return std::vector{mse.item(), distance.item()};
     });
-    const double clean = validation_mse(val, o.batch, [&](const GroupWindows& b) { return full(b.controls); }).loss;
+    const double clean = validation_mse(val, o.batch, [&](const GroupWindows& b) { return full(net, b.controls); }).loss;
     return ValidationResult{noisy[0] + o.alpha * noisy[1], {{"val_mse", noisy[0]}, {"val_distance", noisy[1]}, {"val_clean_mse", clean}}};
   };
   ctx.fit(ae, train, weight / 2);
@@ -148,16 +171,24 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
                   double weight) {
   const RegressorTrainOptions& o = ctx.o;
   const std::string name = face_group_name(g.group);
-  auto reconstruct = [&](const Tensor& x) { return net.decode(net.encode(Var(x))); };
+  auto reconstruct = [&](HoldenNet& n, const Tensor& x) { return n.decode(n.encode(Var(x))); };
+  auto autoencoder_parameters = [](Module& n) {
+    return filter_parameters(n.named_parameters(), [](const std::string& name, const Var&) { return !name.starts_with("regressor."); });
+  };
+  const auto replicas = replicas_of<HoldenNet>(g, o.architecture.holden, o.chunks);
   Stage ae;
   ae.name = name + ".holden_autoencoder";
   ae.module = &net;
-  ae.trainable = filter_parameters(net.named_parameters(), [](const std::string& n, const Var&) { return !n.starts_with("regressor."); });
+  ae.trainable = autoencoder_parameters(net);
   ae.train_mode = [&] { net.train(); };
-  ae.loss = [&](const GroupWindows& b, Generator&) {
-    return loss_of({{"mse", mse_loss(reconstruct(b.targets), Var(b.targets))}, {"penalty", weight_penalty(ae.trainable, o.beta)}});
+  ae.loss = [&](Module& m, const GroupWindows& b) {
+    auto& replica = dynamic_cast<HoldenNet&>(m);
+    return loss_of({{"mse", mse_loss(reconstruct(replica, b.targets), Var(b.targets))},
+                    {"penalty", weight_penalty(autoencoder_parameters(replica), o.beta)}});
   };
-  ae.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return reconstruct(b.targets); }); };
+  ae.terms = {"mse", "penalty"};
+  ae.replicas = replicas;
+  ae.validate = [&] { return validation_mse(val, o.batch, [&](const GroupWindows& b) { return reconstruct(net, b.targets); }); };
   ctx.fit(ae, train, weight / 2);
 
   net.encoder().requires_grad(false);
@@ -167,14 +198,18 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
   reg.module = &net;
   reg.trainable = parameters_under(net, "regressor.");
   reg.train_mode = [&] { net.train(); };
-  reg.loss = [&](const GroupWindows& b, Generator&) {
+  reg.loss = [&](Module& m, const GroupWindows& b) {
+    auto& replica = dynamic_cast<HoldenNet&>(m);
     Var code;
     {
-      NoGradGuard no_grad;
-      code = net.encode(Var(b.targets));
+      NoGradGuard no_grad;  // per thread: the other chunks keep recording
+      code = replica.encode(Var(b.targets));
     }
-    return loss_of({{"mse", mse_loss(net.regress(Var(b.controls)), code)}, {"penalty", weight_penalty(reg.trainable, o.beta)}});
+    return loss_of({{"mse", mse_loss(replica.regress(Var(b.controls)), code)},
+                    {"penalty", weight_penalty(parameters_under(replica, "regressor."), o.beta)}});
   };
+  reg.terms = {"mse", "penalty"};
+  reg.replicas = replicas;
   // Judged where it matters, on the animation the decoder makes of the regressed code.
   reg.validate = [&] {
     return validation_mse(val, o.batch, [&](const GroupWindows& b) { return net.run(Var(b.controls), EditingMethod::holden); });
@@ -215,6 +250,8 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
   if (o.out.empty()) fail("[train] no output model given (--out)");
   if (!(o.noise >= 0.0 && o.noise <= 1.0)) fail("--noise must be in [0, 1], got {}", o.noise);
   if (o.batch < 1) fail("--batch must be at least 1, got {}", o.batch);
+  if (o.chunks < 1) fail("--chunks must be at least 1, got {}", o.chunks);
+  require_chunks_for_ranks(o.chunks);
   const std::vector<Sequence> all = group_sequences(ds, o.group);
   const std::vector<std::string> known = subjects(all);
   for (const std::string& s : o.heldout)
@@ -257,7 +294,8 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
   c.config["train.track_stacked_statistics"] = std::to_string(static_cast<int>(o.track_stacked_statistics));
   c.config["train.seed"] = std::to_string(o.seed);
   c.config["train.seconds"] = fmt::format("{:.1f}", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  save_checkpoint(o.out, c);
+  c.config["train.chunks"] = std::to_string(o.chunks);
+  if (ranks().is_root()) save_checkpoint(o.out, c);  // the other ranks hold the same model
   return system;
 }
 

@@ -40,6 +40,9 @@ struct RegressorTrainOptions {
   std::int64_t window = 64;
   double overlap = 0.75;
   std::int64_t batch = 128;
+  // Each batch trains as this many chunks (regressor_stage.h): they decide the results, so
+  // that `mpirun -np N` (N <= chunks) gives the bits of one process with the same chunks.
+  int chunks = 1;
   double lr = 1e-3;
   double beta = 1e-5;
   double alpha = 1.0;
