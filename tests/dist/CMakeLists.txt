@@ -24,5 +24,7 @@ add_test(NAME dist.faults_stop_the_job
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:mograd> ${dist_dir}/faults ${mpirun})
 add_test(NAME dist.repro_shared_by_ranks
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro.sh $<TARGET_FILE:mograd> ${dist_dir}/repro ${mpirun})
+add_test(NAME dist.repro_stopped_rank_stops_the_job
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro_stopped_rank.sh $<TARGET_FILE:mograd> ${dist_dir}/repro_stopped ${mpirun})
 set_tests_properties(dist.cleaner_same_bits_as_one_process dist.regressor_same_bits_as_one_process dist.mismatched_ranks_refused dist.faults_stop_the_job
-                     dist.repro_shared_by_ranks PROPERTIES TIMEOUT 240)
+                     dist.repro_shared_by_ranks dist.repro_stopped_rank_stops_the_job PROPERTIES TIMEOUT 240)

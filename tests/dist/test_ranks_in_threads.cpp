@@ -62,7 +62,7 @@ class ThreadRank final : public Ranks {
     if (tamper_) tamper_(all);
     return all;
   }
-  void wait_for_every_rank(const std::string& what) override { all_gather({}, what); }
+  void wait_for_every_rank(const std::string& what, const std::function<void()>&) override { all_gather({}, what); }
   void abort(int) override {}
 
  private:

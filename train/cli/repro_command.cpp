@@ -111,7 +111,7 @@ namespace {
 
 // One walk through the steps (train/cli/repro_steps.h's StepPass); the share pass stops after
 // the last step, the others write the report.
-int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id) {
+int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, RankHeartbeat* heartbeat = nullptr) {
   const ReproBudget budget = repro_budget(!a.budget.empty() ? a.budget : a.full ? "full" : "quick");
   const fs::path out(a.out), models = out / "models", figures = out / "figures";
   fs::create_directories(models);
@@ -121,7 +121,7 @@ int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id) {
   report::ReproResults r;
   r.budget = budget.name;
   r.machine = report::describe_machine();
-  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id);
+  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id, heartbeat);
   fmt::print("mograd repro ({} budget) into {}, {} thread(s){}\n", budget.name, out.string(), num_threads(),
              a.resume ? ", resuming" : "");
 
@@ -236,8 +236,12 @@ int run_repro(const ReproArgs& a) {
   const std::string mine = fmt::format("{}-{}", ::getpid(), std::time(nullptr));
   const auto all = ranks().all_gather(std::as_bytes(std::span(mine.data(), mine.size())), "the run's name");
   const std::string run_id(reinterpret_cast<const char*>(all.at(0).data()), all.at(0).size());
-  repro_pass(a, StepPass::share, run_id);
-  ranks().wait_for_every_rank("the end of the steps");
+  {
+    // The ranks' liveness, beside the steps' logs (DIR is one directory for every rank).
+    RankHeartbeat heartbeat(fs::path(a.out) / "logs", run_id);
+    repro_pass(a, StepPass::share, run_id, &heartbeat);
+    wait_for_every_rank(ranks(), "the end of the steps", &heartbeat);
+  }
   return ranks().is_root() ? repro_pass(a, StepPass::gather, run_id) : 0;
 }
 

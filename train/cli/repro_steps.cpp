@@ -38,8 +38,14 @@ void write_step_record(const std::string& path, const StepRecord& record) {
 }
 
 StepRunner::StepRunner(const fs::path& out, int steps, bool resume, report::ReproResults& results, StepPass pass,
-                       std::string run_id)
-    : logs_(out / "logs"), steps_(steps), resume_(resume), results_(results), pass_(pass), run_id_(std::move(run_id)) {
+                       std::string run_id, RankHeartbeat* heartbeat)
+    : logs_(out / "logs"),
+      steps_(steps),
+      resume_(resume),
+      results_(results),
+      pass_(pass),
+      run_id_(std::move(run_id)),
+      heartbeat_(heartbeat) {
   fs::create_directories(logs_);
 }
 
@@ -50,7 +56,8 @@ std::string StepRunner::claim_path(const std::vector<std::string>& words) const 
 bool StepRunner::claim(const std::string& prefix, const std::vector<std::string>& words, const Next& next) {
   const int kind = words.front() == "synth" ? 0 : prefix == "train" ? 1 : 2;
   if (kind > kind_) {
-    ranks().wait_for_every_rank(kind == 1 ? "the synthesis" : "the trainings");
+    const std::string what = kind == 1 ? "the synthesis" : "the trainings";
+    wait_for_every_rank(ranks(), what, heartbeat_);
     kind_ = kind;
   }
   const std::string path = claim_path(words);

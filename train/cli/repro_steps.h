@@ -19,6 +19,7 @@
 #include "tensor/parallel.h"
 #include "tensor/storage_pool.h"
 #include "train/cli/repro_invoke.h"
+#include "train/loop/rank_heartbeat.h"
 #include "train/loop/ranks.h"
 #include "train/report/report_sections.h"
 
@@ -47,8 +48,10 @@ enum class StepPass { alone, share, gather };
 
 class StepRunner {
  public:
+  // `heartbeat` (share pass): told each step this rank takes, and checked while this rank
+  // waits for the others, so that a rank that stopped answering stops the job.
   StepRunner(const std::filesystem::path& out, int steps, bool resume, report::ReproResults& results,
-             StepPass pass = StepPass::alone, std::string run_id = "");
+             StepPass pass = StepPass::alone, std::string run_id = "", RankHeartbeat* heartbeat = nullptr);
 
   // Runs `words` (the subcommand and its options, parsed by `add`, run by `runner`) under the
   // parent command `prefix` ("train", "eval" or ""), and returns what it printed. For a
@@ -83,6 +86,7 @@ class StepRunner {
   report::ReproResults& results_;
   StepPass pass_;
   std::string run_id_;
+  RankHeartbeat* heartbeat_;
   int kind_ = 0;  // share pass: the kind of the last step (0 synthesis, 1 training, 2 the rest)
   int index_ = 0;
 };
@@ -92,6 +96,7 @@ std::string StepRunner::run(const std::string& name, const std::string& prefix, 
                             Add add, Run runner, const std::string& checkpoint) {
   const Next next = plan_next(prefix, words, checkpoint);
   if (pass_ == StepPass::share && !claim(prefix, words, next)) return {};
+  if (heartbeat_) heartbeat_->doing(fmt::format("on step {} ({})", index_, name));
   print_start(name);
   if (next.plan == Plan::kReuse || next.plan == Plan::kGathered) {
     finish(next, name, next.seconds);

@@ -48,14 +48,20 @@ MpiRanks::MpiRanks() : timeout_seconds_(timeout_from_environment()) {
   stall_at_ = stall_from_environment(rank_);
 }
 
-void MpiRanks::wait(MPI_Request& request, const std::string& what, bool deadline_applies) {
+void MpiRanks::wait(MPI_Request& request, const std::string& what, bool deadline_applies,
+                    const std::function<void()>& while_waiting) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   const auto deadline = start + std::chrono::duration<double>(timeout_seconds_);
+  auto next_check = start + std::chrono::seconds(1);
   for (int polls = 0;; ++polls) {
     int done = 0;
     check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test", what);
     if (done) return;
+    if (while_waiting && clock::now() > next_check) {
+      while_waiting();
+      next_check = clock::now() + std::chrono::seconds(1);
+    }
     if (deadline_applies && clock::now() > deadline)
       fail("[mpi] not every rank reached {} within {} s (MOGRAD_MPI_TIMEOUT): a rank is stuck, gone or "
            "on another path; stopping the job",
@@ -94,10 +100,10 @@ std::vector<std::vector<std::byte>> MpiRanks::all_gather(std::span<const std::by
   return out;
 }
 
-void MpiRanks::wait_for_every_rank(const std::string& what) {
+void MpiRanks::wait_for_every_rank(const std::string& what, const std::function<void()>& while_waiting) {
   MPI_Request request;
   check(MPI_Ibarrier(MPI_COMM_WORLD, &request), "MPI_Ibarrier", what);
-  wait(request, what, false);
+  wait(request, what, false, while_waiting);
 }
 
 void MpiRanks::abort(int exit_code) {

@@ -8,7 +8,8 @@
 // network gone) and the rank that left the loop early. The default is long because every
 // rank waits at each exchange for the slowest: a machine half as fast as the others, or
 // rank 0 writing a checkpoint, must not look dead. wait_for_every_rank, which mograd repro
-// calls between kinds of step of any length, has no deadline (ranks.h).
+// calls between kinds of step of any length, has no deadline of its own (ranks.h): its
+// caller's check, run while it waits, is what gives up on a rank that stopped.
 //
 // Fault injection (tests only): MOGRAD_TEST_MPI_STALL=R:K makes rank R stop answering (sleep
 // until killed) at its K-th exchange, so a test can see the others give up.
@@ -24,11 +25,14 @@ class MpiRanks final : public Ranks {
   int rank() const override { return rank_; }
   int size() const override { return size_; }
   std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string& what) override;
-  void wait_for_every_rank(const std::string& what) override;
+  void wait_for_every_rank(const std::string& what, const std::function<void()>& while_waiting) override;
+  double timeout_seconds() const override { return timeout_seconds_; }
   [[noreturn]] void abort(int exit_code) override;
 
  private:
-  void wait(MPI_Request& request, const std::string& what, bool deadline = true);
+  // With a deadline (timeout_seconds_), or none and `while_waiting` called about once a second.
+  void wait(MPI_Request& request, const std::string& what, bool deadline = true,
+            const std::function<void()>& while_waiting = {});
   int rank_ = 0, size_ = 1;
   double timeout_seconds_;
   long exchanges_ = 0;

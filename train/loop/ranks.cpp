@@ -12,7 +12,7 @@ class OneProcess final : public Ranks {
   std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string&) override {
     return {std::vector<std::byte>(mine.begin(), mine.end())};
   }
-  void wait_for_every_rank(const std::string&) override {}
+  void wait_for_every_rank(const std::string&, const std::function<void()>&) override {}
   void abort(int) override {}
 };
 

@@ -9,6 +9,7 @@
 // chunk's gradient and summing them in chunk order on every rank gives the bits of one
 // process running the same chunks (train/loop/data_parallel.h).
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -29,8 +30,14 @@ class Ranks {
 
   // Waits until every rank calls it, for as long as that takes: for ranks that finish
   // independent work of any length (mograd repro's steps), where a deadline would fire on a
-  // long training rather than a stuck rank. A rank that dies still ends the job (mpirun).
-  virtual void wait_for_every_rank(const std::string& what) = 0;
+  // long training rather than a stuck rank. A rank that dies still ends the job (mpirun);
+  // `while_waiting`, called about once a second while the others are awaited, may fail to
+  // end the wait (mograd repro checks the others' heartbeats: train/loop/rank_heartbeat.h).
+  virtual void wait_for_every_rank(const std::string& what, const std::function<void()>& while_waiting = {}) = 0;
+
+  // How long a rank may go without answering before the others give up on it
+  // (MOGRAD_MPI_TIMEOUT under MPI, train/dist/mpi_ranks.h).
+  virtual double timeout_seconds() const { return 600.0; }
 
   // Ends every rank's process after an error on this one (MPI_Abort), so that none waits for
   // ever on a rank that is gone; nothing with one rank (the caller returns as usual).
