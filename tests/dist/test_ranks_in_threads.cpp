@@ -12,8 +12,13 @@
 #include <thread>
 
 #include "tensor/parallel.h"
-#include "tests/support/module_support.h"
+#include "tests/support/fixed_cleaner_step.h"
 #include "tests/support/test_support.h"
+#include "autograd/engine.h"
+#include "autograd/ops.h"
+#include "layers/batch_norm.h"
+#include "tensor/error.h"
+#include "tensor/ops_shape.h"
 #include "train/loop/data_parallel.h"
 #include "train/loop/ranks.h"
 #include "train/models/cleaner_step.h"
@@ -77,41 +82,65 @@ struct StepResult {
   std::string error;
 };
 
-// One step of a fixed cleaner on a fixed batch of 7 windows, cut into `chunks`, as `ranks` sees it.
+// The floats' bits.
+std::vector<std::uint32_t> bits_of(const Tensor& t) {
+  std::vector<std::uint32_t> bits(static_cast<std::size_t>(t.numel()));
+  std::memcpy(bits.data(), t.data<float>(), t.nbytes());
+  return bits;
+}
+
+// The fixed cleaner step (tests/support/fixed_cleaner_step.h), cut into `chunks`, as `ranks` sees it.
 StepResult one_step(int chunks, Ranks& ranks) {
   StepResult r;
   r.error = error_of([&] {
-    Generator init(5);
-    Cleaner model(CleanerConfig{.channels = {"a", "b", "c"}, .hidden = 8, .dropout = 0.3}, init);
-    test::randomize_parameters(model, init, 0.3);  // the output layer starts at zero
-    model.train();
-    const Tensor noisy = test::random_tensor({6, 7, 3}, 11, 0.0, 1.0, Dtype::f32);
-    const Tensor clean = test::random_tensor({6, 7, 3}, 12, 0.0, 1.0, Dtype::f32);
-    const Tensor dt = Tensor::full({6, 7, 1}, 1.0 / 30.0);
-    const Tensor distance_a = test::random_tensor({3, 6}, 13, -1.0, 1.0, Dtype::f32);
-    CleanerStep step(model, chunks, ranks);
-    Generator gen(9);
-    r.loss = step.backward(clean, noisy, dt, distance_a, {}, gen);
-    for (auto& [name, p] : model.named_parameters()) {
-      const Tensor g = p.grad().value();
-      std::vector<std::uint32_t> bits(static_cast<std::size_t>(g.numel()));
-      std::memcpy(bits.data(), g.data<float>(), g.nbytes());
-      r.grads.push_back(std::move(bits));
+    const test::FixedCleanerStep step = test::fixed_cleaner_step(chunks, 0.3, ranks);
+    r.loss = step.loss;
+    for (const Tensor& g : step.grads) {
+      if (!g.defined()) fail("a parameter of the cleaner took no part in the step");
+      r.grads.push_back(bits_of(g));
     }
   });
   return r;
 }
 
-// The step on `size` thread-ranks; results in rank order.
+// One step of a BatchNorm (ReplicaBuffers::per_chunk) on a fixed batch [7, 5, 3] cut into
+// `chunks`, as `ranks` sees it: its gradients' and its running statistics' bits after it.
+StepResult batch_norm_step(int chunks, Ranks& ranks) {
+  StepResult r;
+  r.error = error_of([&] {
+    BatchNorm1D model(3);
+    std::vector<std::shared_ptr<Module>> replicas;
+    for (int c = 0; c < chunks; ++c) replicas.push_back(std::make_shared<BatchNorm1D>(3));
+    model.train();
+    DataParallel parallel(model, replicas, ranks, ReplicaBuffers::per_chunk);
+    const Tensor x = test::random_tensor({7, 5, 3}, 21, -1.0, 2.0, Dtype::f32);
+    const Tensor weights = test::random_tensor({7, 5, 3}, 22, -1.0, 1.0, Dtype::f32);
+    parallel.run([&](int c) -> DataParallel::Results {
+      const ChunkRange rows = chunk_range(7, chunks, c);
+      const auto part = [&](const Tensor& t) { return Var(slice(t, 0, rows.begin, rows.end)); };
+      const Var y = dynamic_cast<BatchNorm1D&>(parallel.replica(c)).forward(part(x));
+      backward(mul(sum(mul(y, part(weights))), static_cast<double>(rows.size()) / 7.0));
+      return {};
+    });
+    for (auto& [name, p] : model.named_parameters()) r.grads.push_back(bits_of(p.grad().value()));
+    for (auto& [name, b] : model.named_buffers())
+      if (b.dtype() == Dtype::f32) r.grads.push_back(bits_of(b));
+    r.loss.total = model.num_batches_tracked();
+  });
+  return r;
+}
+
+// `step` on `size` thread-ranks; results in rank order.
 std::vector<StepResult> on_ranks(int chunks, int size,
-                                 const std::function<void(std::vector<std::vector<std::byte>>&)>& tamper_rank_0 = {}) {
+                                 const std::function<void(std::vector<std::vector<std::byte>>&)>& tamper_rank_0 = {},
+                                 StepResult (*step)(int, Ranks&) = one_step) {
   Meeting meeting(size);
   std::vector<StepResult> out(static_cast<std::size_t>(size));
   std::vector<std::thread> threads;
   for (int r = 0; r < size; ++r)
     threads.emplace_back([&, r] {
       ThreadRank rank(meeting, r, size, r == 0 ? tamper_rank_0 : nullptr);
-      out[static_cast<std::size_t>(r)] = one_step(chunks, rank);
+      out[static_cast<std::size_t>(r)] = step(chunks, rank);
     });
   for (std::thread& t : threads) t.join();
   return out;
@@ -140,6 +169,33 @@ TEST_F(RanksInThreads, EveryRankGetsTheBitsOfOneProcess) {
       EXPECT_EQ(r.grads, alone.grads) << chunks << " chunks on " << size << " ranks";  // bit for bit
     }
   }
+}
+
+// Each chunk normalises with its own rows' statistics and updates its own copy of the running
+// statistics; their mean, in chunk order, is the model's on every rank, as in one process.
+TEST_F(RanksInThreads, PerChunkBatchNormStatisticsAreTheSameOnEveryRank) {
+  for (const auto& [chunks, size] : {std::pair{2, 2}, std::pair{3, 2}, std::pair{4, 3}}) {
+    const StepResult alone = batch_norm_step(chunks, ranks());
+    ASSERT_EQ(alone.error, "(no error)");
+    EXPECT_EQ(alone.loss.total, 1.0);  // every chunk counted the batch once; their mean is one batch
+    for (const StepResult& r : on_ranks(chunks, size, {}, batch_norm_step)) {
+      ASSERT_EQ(r.error, "(no error)") << chunks << " chunks on " << size << " ranks";
+      EXPECT_EQ(r.grads, alone.grads) << chunks << " chunks on " << size << " ranks";  // gradients and statistics
+      EXPECT_EQ(r.loss.total, alone.loss.total);
+    }
+  }
+}
+
+// One chunk is the whole batch's BatchNorm: the running statistics of a plain forward pass.
+TEST_F(RanksInThreads, OneChunkIsTheWholeBatchsBatchNorm) {
+  const StepResult chunked = batch_norm_step(1, ranks());
+  ASSERT_EQ(chunked.error, "(no error)");
+  BatchNorm1D plain(3);
+  plain.train();
+  plain.forward(Var(test::random_tensor({7, 5, 3}, 21, -1.0, 2.0, Dtype::f32)));
+  const std::size_t params = plain.named_parameters().size();
+  EXPECT_EQ(chunked.grads.at(params), bits_of(plain.running_mean()));
+  EXPECT_EQ(chunked.grads.at(params + 1), bits_of(plain.running_var()));
 }
 
 TEST_F(RanksInThreads, RefusesFewerChunksThanRanks) {

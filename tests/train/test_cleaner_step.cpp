@@ -4,6 +4,7 @@
 
 #include "tensor/ops_elementwise.h"
 #include "tensor/parallel.h"
+#include "tests/support/fixed_cleaner_step.h"
 #include "tests/support/module_support.h"
 #include "tests/support/test_support.h"
 #include "train/loop/data_parallel.h"
@@ -24,23 +25,13 @@ struct StepResult {
   std::vector<std::vector<double>> grads;
 };
 
-// One step of a fixed model on a fixed batch of 7 windows × 6 frames, cut into `chunks`.
+// The fixed step (tests/support/fixed_cleaner_step.h) in this process, cut into `chunks`.
 StepResult one_step(int chunks, double dropout) {
-  Generator init(5);
-  Cleaner model(small_config(dropout), init);
-  test::randomize_parameters(model, init, 0.3);  // the output layer starts at zero
-  model.train();
-  const Tensor noisy = test::random_tensor({6, 7, 3}, 11, 0.0, 1.0, Dtype::f32);
-  const Tensor clean = test::random_tensor({6, 7, 3}, 12, 0.0, 1.0, Dtype::f32);
-  const Tensor dt = Tensor::full({6, 7, 1}, 1.0 / 30.0);
-  const Tensor distance_a = test::random_tensor({3, 6}, 13, -1.0, 1.0, Dtype::f32);
-  CleanerStep step(model, chunks);
-  Generator gen(9);
-  StepResult r;
-  r.loss = step.backward(clean, noisy, dt, distance_a, {}, gen);
-  for (auto& [name, p] : model.named_parameters()) {
-    EXPECT_TRUE(p.grad().defined()) << name;
-    r.grads.push_back(p.grad().value().to_vector());
+  const test::FixedCleanerStep step = test::fixed_cleaner_step(chunks, dropout);
+  StepResult r{step.loss, {}};
+  for (const Tensor& g : step.grads) {
+    EXPECT_TRUE(g.defined());
+    r.grads.push_back(g.defined() ? g.to_vector() : std::vector<double>{});
   }
   return r;
 }
