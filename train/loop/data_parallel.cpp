@@ -1,5 +1,6 @@
 #include "train/loop/data_parallel.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "tensor/error.h"
@@ -34,19 +35,25 @@ void mirror_modes(const Module& model, Module& replica) {
 // The model's buffer i becomes the mean, summed in chunk order, of the chunks' copies that
 // differ from it (a chunk that ran no forward pass, or one that does not update it, leaves
 // its copy as it was): the same bits on every rank, since every rank has every chunk's.
+// Copies that all agree are taken as they are, not averaged (a sum of three equal floats
+// times 1/3 need not give the float back): a count of batches, or a state that depends on
+// the weights alone, stays exact.
 void average_buffers(const Buffers& model, const std::vector<ChunkOutput>& chunks) {
   for (std::size_t i = 0; i < model.size(); ++i) {
     const Tensor& before = model[i].second;
-    Tensor sum;
-    int changed = 0;
-    for (const ChunkOutput& c : chunks) {
-      const Tensor& b = c.buffers[i];
-      if (same_bytes(b, before)) continue;
-      sum = sum.defined() ? add(sum, b) : b.clone();
-      ++changed;
-    }
+    std::vector<const Tensor*> changed;
+    for (const ChunkOutput& c : chunks)
+      if (!same_bytes(c.buffers[i], before)) changed.push_back(&c.buffers[i]);
+    if (changed.empty()) continue;
+    const bool agree = std::all_of(changed.begin(), changed.end(), [&](const Tensor* b) { return same_bytes(*b, *changed[0]); });
     Tensor target = before;  // a handle on the model's storage, which its modules point at
-    if (changed > 0) target.copy_from(changed == 1 ? sum : mul_scalar(sum, 1.0 / changed));
+    if (agree) {
+      target.copy_from(*changed[0]);
+      continue;
+    }
+    Tensor sum = changed[0]->clone();
+    for (std::size_t c = 1; c < changed.size(); ++c) sum = add(sum, *changed[c]);
+    target.copy_from(mul_scalar(sum, 1.0 / static_cast<double>(changed.size())));
   }
 }
 
