@@ -58,8 +58,9 @@ enum class ReplicaBuffers { shared, per_chunk };
 class DataParallel {
  public:
   // `replicas` (at least one, one per chunk) are modules of `model`'s architecture; their
-  // weights are irrelevant, they are aliased to the model's before every step. There must
-  // be at least as many chunks as `ranks`.
+  // weights are irrelevant: before every step they are aliased to the model's (shared) or
+  // overwritten with a copy of them (per_chunk: the replicas must then have storage of their
+  // own, as newly built modules do). There must be at least as many chunks as `ranks`.
   DataParallel(Module& model, std::vector<std::shared_ptr<Module>> replicas, Ranks& ranks = mograd::ranks(),
                ReplicaBuffers buffers = ReplicaBuffers::shared);
 
