@@ -3,9 +3,9 @@ add_executable(test_dist test_ranks_in_threads.cpp)
 target_link_libraries(test_dist PRIVATE mograd_train GTest::gtest_main)
 gtest_discover_tests(test_dist)
 
-# `mpirun -np N mograd train cleaner|regressor` and `mograd repro` (train/dist/), registered
-# only when CMake found MPI: without it there is no MPI path to test. Every job stays on this machine: TCP over
-# loopback alone (the out-of-band channel included), --oversubscribe for a 2-core machine,
+# `mpirun -np N mograd train cleaner|regressor|inpaint` and `mograd repro` (train/dist/),
+# registered only when CMake found MPI: without it there is no MPI path to test. Every job
+# stays on this machine: TCP over loopback alone (the out-of-band channel included), --oversubscribe for a 2-core machine,
 # --allow-run-as-root for CI.
 if(NOT MPI_CXX_FOUND)
   return()
@@ -18,6 +18,8 @@ add_test(NAME dist.cleaner_same_bits_as_one_process
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/same_bits.sh $<TARGET_FILE:mograd> ${dist_dir}/same_bits ${mpirun})
 add_test(NAME dist.regressor_same_bits_as_one_process
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regressor_same_bits.sh $<TARGET_FILE:mograd> ${dist_dir}/regressor_same_bits ${mpirun})
+add_test(NAME dist.inpaint_same_bits_as_one_process
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inpaint_same_bits.sh $<TARGET_FILE:mograd> ${dist_dir}/inpaint_same_bits ${mpirun})
 add_test(NAME dist.mismatched_ranks_refused
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh $<TARGET_FILE:mograd> ${dist_dir}/refusals ${mpirun})
 add_test(NAME dist.faults_stop_the_job
@@ -26,5 +28,6 @@ add_test(NAME dist.repro_shared_by_ranks
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro.sh $<TARGET_FILE:mograd> ${dist_dir}/repro ${mpirun})
 add_test(NAME dist.repro_stopped_rank_stops_the_job
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro_stopped_rank.sh $<TARGET_FILE:mograd> ${dist_dir}/repro_stopped ${mpirun})
-set_tests_properties(dist.cleaner_same_bits_as_one_process dist.regressor_same_bits_as_one_process dist.mismatched_ranks_refused dist.faults_stop_the_job
+set_tests_properties(dist.cleaner_same_bits_as_one_process dist.regressor_same_bits_as_one_process
+                     dist.inpaint_same_bits_as_one_process dist.mismatched_ranks_refused dist.faults_stop_the_job
                      dist.repro_shared_by_ranks dist.repro_stopped_rank_stops_the_job PROPERTIES TIMEOUT 240)

@@ -29,6 +29,8 @@ refused "2 chunks cannot be spread over 3 ranks" \
   "${mpirun[@]}" -np 3 "$M" "${train[@]}" --data a/demo.h5 --out x.h5 --chunks 2
 refused "2 chunks cannot be spread over 3 ranks" \
   "${mpirun[@]}" -np 3 "$M" train regressor --data a/demo.h5 --out r.h5 --epochs 1 --chunks 2 --quiet
-refused "mograd train inpaint. runs in one process" \
-  "${mpirun[@]}" -np 2 "$M" train inpaint --data a/demo.h5 --out g.h5 --epochs 1
-test ! -e x.h5 && test ! -e a/x.h5 && test ! -e r.h5 && test ! -e g.h5 || { echo "a refused job wrote a checkpoint"; exit 1; }
+refused "0 chunks cannot be spread over 2 ranks" \
+  "${mpirun[@]}" -np 2 "$M" train inpaint --data a/demo.h5 --out g.h5 --epochs 1 --quiet
+refused "mograd synth. runs in one process" \
+  "${mpirun[@]}" -np 2 "$M" synth --preset demo --out s.h5
+test ! -e x.h5 && test ! -e a/x.h5 && test ! -e r.h5 && test ! -e g.h5 && test ! -e s.h5 || { echo "a refused job wrote a checkpoint"; exit 1; }

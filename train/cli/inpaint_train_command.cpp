@@ -29,6 +29,11 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(CLI::PositiveNumber);
+  cmd->add_option("--chunks", a.options.chunks,
+                  "Train each batch as this many chunks, each with its own random draws (default: whole batches); they "
+                  "decide the results: `mpirun -np N` needs at least N and gives the bits of one process with the same "
+                  "--chunks")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--frames", a.config.frames, "Window length in frames at 25 fps (default 200)")->check(CLI::Range(16, 100000));
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(CLI::Range(0.0, 0.95));
   cmd->add_option("--lr", a.options.lr, "Adam learning rate of both networks (default 1e-3)")->check(CLI::PositiveNumber);

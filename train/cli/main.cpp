@@ -90,7 +90,8 @@ int main(int argc, char** argv) {
     if (threads > 0) mograd::set_num_threads(threads);
     mograd::num_threads();  // surfaces a bad MOGRAD_THREADS as a clear error now
     ranks.require_ranks_agree();
-    if (!train->got_subcommand("cleaner") && !train->got_subcommand("regressor") && !app.got_subcommand("repro")) {
+    if (!train->got_subcommand("cleaner") && !train->got_subcommand("regressor") && !train->got_subcommand("inpaint") &&
+        !app.got_subcommand("repro")) {
       std::string command;  // e.g. "train regressor"
       for (const CLI::App* c = &app; !c->get_subcommands().empty(); c = c->get_subcommands().front())
         command += (command.empty() ? "" : " ") + c->get_subcommands().front()->get_name();

@@ -19,7 +19,9 @@
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
+#include "train/loop/data_parallel.h"
 #include "train/models/inpaint_inputs.h"
+#include "train/models/inpaint_training_chunks.h"
 
 namespace mograd {
 namespace {
@@ -77,10 +79,6 @@ struct Nets {
   InpaintGuide guide;
 };
 
-Var fill_of(InpaintGenerator& g, const InpaintInputs& in) {
-  return g.forward(Var(in.masked), Var(in.mask), Var(in.noise), in.constraint.defined() ? Var(in.constraint) : Var());
-}
-
 // Mean |G − X_gt| over the erased frames of every validation window, masks from `seed`.
 double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows, std::int64_t frames,
                      std::uint64_t seed) {
@@ -93,7 +91,7 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
     const Tensor mask = random_frame_mask(b.clean.shape()[0], frames, gen);
     const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.control_a, kInpaintFps, gen);
     const double erased = sum_all(mask).item();
-    sum += masked_l1_loss(fill_of(n.gen, in), Var(b.clean), mask).value().item() * erased;
+    sum += masked_l1_loss(inpaint_fill(n.gen, in), Var(b.clean), mask).value().item() * erased;
     count += erased;
   }
   n.gen.train();
@@ -109,7 +107,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
   Var fill;
   {
     NoGradGuard no_grad;  // the D step does not train G
-    fill = fill_of(g, in);
+    fill = inpaint_fill(g, in);
   }
   InpaintIterationLosses l;
   l.d = discriminator_loss(critic, fill, truth, in.mask, distance_a, w, gen);
@@ -122,7 +120,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
   }
   opt_d.step();
 
-  l.g = generator_loss(critic, fill_of(g, in), truth, in.mask, distance_a, w);
+  l.g = generator_loss(critic, inpaint_fill(g, in), truth, in.mask, distance_a, w);
   opt_g.zero_grad();
   backward(l.g.total);
   if (step_ok && !step_ok(GanStep::generator,
@@ -191,6 +189,8 @@ std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& sp
 InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, const InpaintTrainOptions& options) {
   InpaintConfig config = given;
   if (config.channels != ds.channels) fail("[train inpaint] the model's channels are not the dataset's");
+  if (options.chunks < 0) fail("[train inpaint] --chunks must be at least 1, got {}", options.chunks);
+  if (options.chunks > 0 || ranks().size() > 1) require_chunks_for_ranks(options.chunks);
   const std::vector<Sequence> train = inpaint_sequences(ds, "train", options.group),
                               val = inpaint_sequences(ds, "val", options.group);
   const std::vector<Window> val_windows = make_windows(val, config.frames, 0.0);
@@ -219,6 +219,9 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     gen.set_state(*c->rng);
   }
   Nets nets{g, d, distance_a, control_a, config.guide};
+  // --chunks: the batch in chunks, over this process's threads or the job's ranks.
+  std::unique_ptr<InpaintChunkedIteration> chunked;
+  if (options.chunks > 0) chunked = std::make_unique<InpaintChunkedIteration>(g, d, config, options.chunks);
   // The checkpoint's names, for the non-finite guard's messages.
   const NamedParameters g_params = prefixed_parameters(g.named_parameters(), "gen."),
                         d_params = prefixed_parameters(d.named_parameters(), "disc.");
@@ -236,6 +239,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
                                                   {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
                                                   {"inpaint.w_gp", fmt::format("{}", options.loss.gp)}};
   config.write_to(saved_config);
+  if (options.chunks > 0) saved_config["inpaint.chunks"] = std::to_string(options.chunks);
 
   while (run.next_epoch()) {
     shuffle_windows(windows, gen);
@@ -255,7 +259,8 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
         return run.step_ok(batch, terms, d_step ? d_params : g_params, d_step ? "D step" : "G step");
       };
       const auto [lg, ld, skipped] =
-          inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, distance_a, options.loss, gen, step_ok);
+          chunked ? chunked->run(opt_g, opt_d, in, b.clean, distance_a, options.loss, gen, step_ok)
+                  : inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, distance_a, options.loss, gen, step_ok);
       double total_g = NAN;
       if (!skipped) {
         total_g = lg.total.value().item();

@@ -35,6 +35,9 @@ struct InpaintTrainOptions {
   std::int64_t batch = 32;
   double lr = 1e-3;
   std::int64_t max_batches_per_epoch = 0;  // 0 = every window once per epoch
+  // 0: each batch whole (inpaint_iteration); K: in K chunks (inpaint_training_chunks.h), the
+  // same bits on N <= K MPI ranks as in one process with K.
+  int chunks = 0;
   InpaintLossWeights loss;
   // Replace config.distance_scale by rms(weights) / rms(distances) over the training
   // sequences (inpaint_gan.h); false keeps the config's (1 = the thesis's raw centimetres).
