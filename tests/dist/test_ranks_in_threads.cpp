@@ -218,7 +218,7 @@ TEST(Ranks, OneProcessAgreesWithItself) {
   EXPECT_TRUE(on_any_rank(true, "test"));
   EXPECT_FALSE(as_rank_0_says(false, "test"));
   require_same_on_every_rank("anything", "test");
-  require_one_rank("train inpaint");
+  require_one_rank("synth");
 }
 
 }  // namespace

@@ -68,7 +68,8 @@ void require_same_on_every_rank(const std::string& value, const std::string& wha
 void require_one_rank(const std::string& command) {
   if (ranks().size() > 1)
     fail("[mpi] `mograd {}` runs in one process, not spread over {} ranks: run it without mpirun (or with -np 1); "
-         "`mograd train cleaner` and `mograd train regressor` are what run data-parallel over ranks (docs/distributed.md)",
+         "the trainings (`mograd train cleaner|regressor|inpaint`) and `mograd repro` are what run over ranks "
+         "(docs/distributed.md)",
          command, ranks().size());
 }
 
