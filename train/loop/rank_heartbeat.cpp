@@ -4,12 +4,13 @@
 #include <csignal>
 #include <cstdlib>
 #include <fmt/format.h>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
 #include "tensor/error.h"
 #include "train/io/text_file.h"
 #include "train/loop/ranks.h"
-#include "train/report/text_file.h"
 
 namespace mograd {
 namespace {
@@ -17,6 +18,14 @@ namespace {
 bool told_to_stop(int rank) {
   const char* env = std::getenv("MOGRAD_TEST_RANK_STOP");
   return env && *env && std::atoi(env) == rank;
+}
+
+// A heartbeat file's text; "" when it is missing (not written yet) or cannot be read.
+std::string read_heartbeat(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  if (in) text << in.rdbuf();
+  return text.str();
 }
 
 // What a heartbeat's text "COUNT\nWHAT\n" says the rank does.
@@ -85,12 +94,7 @@ void RankHeartbeat::beat() {
 void RankHeartbeat::check_others() {
   const auto now = std::chrono::steady_clock::now();
   for (auto& [rank, seen] : seen_) {
-    std::string text;
-    try {
-      text = report::read_text_file(path_of(rank));
-    } catch (const std::exception&) {
-      // Not written yet, or being replaced: as if unchanged.
-    }
+    const std::string text = read_heartbeat(path_of(rank));  // "" (not written yet): as if unchanged
     if (!text.empty() && text != seen.text) {
       seen = {text, now};
       continue;
