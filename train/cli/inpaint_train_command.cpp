@@ -30,6 +30,11 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(positive_number());
+  cmd->add_option("--chunks", a.options.chunks,
+                  "Train each batch as this many chunks, each with its own random draws (default: whole batches); they "
+                  "decide the results: `mpirun -np N` needs at least N and gives the bits of one process with the same "
+                  "--chunks")
+      ->check(positive_number());
   cmd->add_option("--frames", a.config.frames, "Window length in frames at 25 fps (default 200)")->check(integer_in(16, 100000));
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(number_in(0.0, 0.95));
   cmd->add_option("--lr", a.options.lr, "Adam learning rate of both networks (default 1e-3)")->check(positive_number());

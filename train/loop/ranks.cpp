@@ -12,7 +12,7 @@ class OneProcess final : public Ranks {
   std::vector<std::vector<std::byte>> all_gather(std::span<const std::byte> mine, const std::string&) override {
     return {std::vector<std::byte>(mine.begin(), mine.end())};
   }
-  void wait_for_every_rank(const std::string&) override {}
+  void wait_for_every_rank(const std::string&, const std::function<void()>&) override {}
   void abort(int) override {}
 };
 
@@ -68,7 +68,8 @@ void require_same_on_every_rank(const std::string& value, const std::string& wha
 void require_one_rank(const std::string& command) {
   if (ranks().size() > 1)
     fail("[mpi] `mograd {}` runs in one process, not spread over {} ranks: run it without mpirun (or with -np 1); "
-         "`mograd train cleaner` is what runs data-parallel over ranks (docs/distributed.md)",
+         "the trainings (`mograd train cleaner|regressor|inpaint`) and `mograd repro` are what run over ranks "
+         "(docs/distributed.md)",
          command, ranks().size());
 }
 
