@@ -68,10 +68,7 @@ svg::Figure realism_figure(const std::vector<NamedMotion>& sets, const std::vect
     const int colour = static_cast<int>(i);
     svg::Series s = cdf(sets[i].name, speeds_of(set, "jawOpen"));
     s.colour = colour;
-    if (!s.x.empty()) {
-      std::vector<double> sorted = s.x;
-      fastest = std::max(fastest, sorted[sorted.size() * 99 / 100]);
-    }
+    if (!s.x.empty()) fastest = std::max(fastest, s.x[s.x.size() * 99 / 100]);  // the CDF's x is sorted
     speed.series.push_back(std::move(s));
     std::vector<double> peaks;
     for (const Blink& b : blinks_of(set)) peaks.push_back(b.depth);
