@@ -215,9 +215,10 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
   }
   if (long_seq)
     // Bounded error alone is no merit (the identity does not drift); the last minute must
-    // still be cleaned better than the raw input.
-    claims.push_back({"no drift (last minute within 20 % of the first, and better than raw's)",
-                      rows.front().drift.ratio() <= 1.2 && rows.front().drift.last_mse < rows.front().drift.raw_last_mse,
+    // still be cleaned better than the raw input, by a margin a rounding cannot give.
+    claims.push_back({"no drift (last minute within 20 % of the first, and >= 5 % better than raw's)",
+                      rows.front().drift.ratio() <= 1.2 &&
+                          rows.front().drift.last_mse < 0.95 * rows.front().drift.raw_last_mse,
                       fmt::format("ratio {:.3f} over {:.0f} minutes; last minute {} vs raw {}", rows.front().drift.ratio(),
                                   rows.front().drift.minutes, number(rows.front().drift.last_mse),
                                   number(rows.front().drift.raw_last_mse))});
@@ -229,8 +230,9 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
   if (rows.size() == 4) {
     const double full = mse_of("full"), nl = mse_of("no_loop"), nc = mse_of("no_corrective"),
                  nn = mse_of("no_loop_no_corrective");
+    // "Matters most" by a margin: variants equal up to rounding rank no way.
     claims.push_back({"ablations rank as Fig. 4.7 (full best, the loop matters most)",
-                      full <= std::min({nl, nc, nn}) * 1.02 && nl > nc,
+                      full <= std::min({nl, nc, nn}) * 1.02 && nl > 1.02 * nc,
                       fmt::format("full {}, no_corrective {}, no_loop {}, neither {}", number(full), number(nc),
                                   number(nl), number(nn))});
   }

@@ -117,6 +117,7 @@ class Decoder {
  private:
   void read(void* to, std::size_t n, const std::string& what) {
     if (n > bytes_.size() - at_) fail_short(what);
+    if (n == 0) return;  // `to` may be null then (an empty vector's data()), which memcpy may not take
     std::memcpy(to, bytes_.data() + at_, n);
     at_ += n;
   }
