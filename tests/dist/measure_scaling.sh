@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
-# The cleaner's training step in one process with 2 threads, on 2 MPI ranks with 1 thread
-# each, and in one process with 1 thread (docs/distributed.md, "Measured on this machine").
+# A training step in one process with 2 threads, on 2 MPI ranks with 1 thread each, and in
+# one process with 1 thread (docs/distributed.md, "Measured on this machine"): the cleaner's
+# (MODEL=cleaner, the default) or the GAN's (MODEL=inpaint: 200-frame windows of the
+# performance takes, whose speech sentences are shorter than a window).
 # Not a test: a measurement. A step's time is the difference of two one-epoch trainings of
 # SHORT and LONG batches, divided by LONG - SHORT, so that start-up, loading and validation
 # cancel; ROUNDS alternate the configurations so that they share the machine's load.
-#   measure_scaling.sh MOGRAD DATA.h5 [SHORT LONG ROUNDS]
+#   [MODEL=inpaint] measure_scaling.sh MOGRAD DATA.h5 [SHORT LONG ROUNDS]
 set -euo pipefail
 M=$1 data=$2 short=${3:-6} long=${4:-18} rounds=${5:-2}
+model=${MODEL:-cleaner}
+case $model in
+  cleaner) train=(train cleaner) ;;
+  inpaint) train=(train inpaint --group performance --frames 200) ;;
+  *) echo "MODEL must be cleaner or inpaint, got '$model'" >&2; exit 2 ;;
+esac
 mpirun=(mpirun --allow-run-as-root --oversubscribe --bind-to none --mca btl self,tcp --mca btl_tcp_if_include lo
         --mca oob_tcp_if_include lo)
 work=$(mktemp -d)
@@ -20,7 +28,7 @@ seconds() {
     2x1) cmd=("${mpirun[@]}" -np 2 "$M" --threads 1) ;;
     1x1) cmd=("$M" --threads 1) ;;
   esac
-  "${cmd[@]}" train cleaner --data "$data" --out "$out" --epochs 1 --batches-per-epoch "$2" --chunks 2 --quiet > /dev/null
+  "${cmd[@]}" "${train[@]}" --data "$data" --out "$out" --epochs 1 --batches-per-epoch "$2" --chunks 2 --quiet > /dev/null
   tail -n 1 "${out%.h5}.log.csv" | cut -d, -f2
 }
 
