@@ -10,7 +10,7 @@ itself wrote (h5py for HDF5, plain text for CSV). For each row of CASES the prog
   what was expected),
 - leave no output: the output path does not exist afterwards, or an existing one is
   byte for byte what it was, and no temporary file is left beside it.
-README.md's "What mograd rejects" lists the same rows with the messages as printed.
+docs/reliability.md's "What mograd rejects" lists the same rows with the messages as printed.
 """
 import os
 import re

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Runs a command and fails when its peak RSS reaches a limit (issue 10, item 7; README, "Scale").
+"""Runs a command and fails when its peak RSS reaches a limit (issue 10, item 7; docs/reliability.md, "Scale").
 
 Usage: peak_rss.py LIMIT_MIB COMMAND [ARG...]
 

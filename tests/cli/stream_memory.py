@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """`mograd clean --stream` runs in constant memory: the peak RSS of streaming a long take is
-that of streaming a short one (issue 10, item 7; README, "Scale").
+that of streaming a short one (issue 10, item 7; docs/reliability.md, "Scale").
 
 Usage: stream_memory.py MOGRAD WORK_DIR [--short-minutes M] [--long-minutes M] [--fps F]
                         [--layers L] [--hidden H] [--model M.h5] [--slack-mib S]

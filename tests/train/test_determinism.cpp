@@ -3,7 +3,7 @@
 // every model mograd trains: the ch. 4 cleaner, ch. 5's regressor + autoencoder stages and the
 // Holden baseline's, ch. 6's GAN. And not only at the same thread count: 1 and 2 threads
 // give the same bits too, because no kernel's result depends on how its work is split (see
-// tensor/parallel.h's rule; README, "Determinism").
+// tensor/parallel.h's rule; docs/reliability.md, "Determinism").
 //
 // Tiny models and one or two epochs: what is checked is the bits, not the learning. Every
 // checkpoint a training writes (best and last, each stage's) is compared; the config only
