@@ -46,22 +46,15 @@ svg::Figure realism_figure(const std::vector<NamedMotion>& sets, const std::vect
   svg::Figure fig;
   fig.title = title;
   fig.panels.reserve(4);  // the references below stay valid
-  svg::Panel& speed = fig.panels.emplace_back();
-  speed.title = "jawOpen speed";
-  speed.x_label = "speed (weight per second)";
-  speed.y_label = "share of frames";
-  svg::Panel& depth = fig.panels.emplace_back();
-  depth.title = "blink depth (peak of eyeBlink above 0.5)";
-  depth.x_label = "peak";
-  depth.y_label = "share of blinks";
-  svg::Panel& jaw = fig.panels.emplace_back();
-  jaw.title = "jawOpen power spectrum (normalised)";
-  jaw.x_label = "log10 Hz";
-  jaw.y_label = "log10 power";
-  svg::Panel& all = fig.panels.emplace_back();
-  all.title = "median normalised spectrum over the channels the real takes move";
-  all.x_label = "log10 Hz";
-  all.y_label = "log10 power";
+  auto panel = [&](const char* name, const char* x, const char* y) -> svg::Panel& {
+    svg::Panel& p = fig.panels.emplace_back();
+    p.title = name, p.x_label = x, p.y_label = y;
+    return p;
+  };
+  svg::Panel& speed = panel("jawOpen speed", "speed (weight per second)", "share of frames");
+  svg::Panel& depth = panel("blink depth (peak of eyeBlink above 0.5)", "peak", "share of blinks");
+  svg::Panel& jaw = panel("jawOpen power spectrum (normalised)", "log10 Hz", "log10 power");
+  svg::Panel& all = panel("median normalised spectrum over the channels the real takes move", "log10 Hz", "log10 power");
   double fastest = 0;
   for (std::size_t i = 0; i < sets.size(); ++i) {
     const MotionSet& set = *sets[i].set;
