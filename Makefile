@@ -21,7 +21,7 @@ test: build
 
 # The whole suite built for another instruction set (a CMakePresets.json preset, in
 # build-$(ARCH)/): x86-64-v3 (AVX2 + FMA, most CPUs people train on) or x86-64 (SSE2).
-# On an AVX-512 machine this is how the AVX2 paths get tested. README "Builds".
+# On an AVX-512 machine this is how the AVX2 paths get tested. docs/building.md, "Builds".
 ARCH ?= x86-64-v3
 test-isa: deps
 	@cmake --preset $(ARCH) >/dev/null
@@ -30,7 +30,7 @@ test-isa: deps
 
 # The unit tests under AddressSanitizer + UBSan (CMakePresets.json asan-ubsan, build-asan/),
 # and the libFuzzer targets of tests/fuzz for FUZZ_SECONDS (60) each (clang, build-fuzz/).
-# README "Sanitizers and fuzzing".
+# docs/building.md, "Sanitizers and fuzzing".
 test-sanitize:
 	@JOBS=$(JOBS) scripts/test-sanitize
 

@@ -1,4 +1,4 @@
-// examples/train_tiny_model.cpp: define a model, train it, save it (README, "The library").
+// examples/train_tiny_model.cpp: define a model, train it, save it (docs/library.md).
 #include <cmath>
 #include <fmt/format.h>
 #include <vector>

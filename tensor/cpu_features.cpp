@@ -84,7 +84,7 @@ __attribute__((target("arch=x86-64"), constructor(101))) void refuse_a_cpu_witho
     if (!isa.compiled || isa.present()) continue;
     const char* parts[] = {"mograd: this binary was built for -march=", MOGRAD_ARCH, " and needs ", isa.name,
                            ", which this CPU lacks: rebuild it on this machine (make), or build the x86-64-v3 or "
-                           "x86-64 preset (README, \"Builds\")\n"};
+                           "x86-64 preset (docs/building.md, \"Builds\")\n"};
     for (const char* p : parts) {
       if (write(STDERR_FILENO, p, std::strlen(p)) < 0) break;
     }

@@ -1,6 +1,6 @@
 # Issue 10's reliability items through the program (included by CMakeLists.txt), each a
 # script that says what it checks at its top:
-#   bad_input.py        every malformed input of README's "What mograd rejects": one clear
+#   bad_input.py        every malformed input of docs/reliability.md's "What mograd rejects": one clear
 #                       error, a non-zero exit, no crash, no hang, no output file
 #   crash_safety.sh     SIGKILL inside checkpoint writes at many points, then --resume;
 #                       SIGINT / SIGTERM save and exit 130 / 143, then --resume

@@ -61,16 +61,16 @@ add_test(NAME cli.repro_resume COMMAND sh -c
    grep -q '^| train the ch. 4 cleaner (finished by an earlier run; not run again) | ' $D/report.md
    grep -q 'claims hold' $D.txt")
 set_tests_properties(cli.repro_resume PROPERTIES TIMEOUT 120)
-# scripts/readme-results quotes a run's report.md between a README's markers: the tables come
+# scripts/readme-results quotes a run's report.md between a page's markers: the tables come
 # through, the run's absolute directory is written as --as, and the text outside is kept.
 add_test(NAME cli.readme_results_quotes_the_report COMMAND sh -c
   "set -e; R=${cli_dir}/readme_results.md
    printf 'before\\n<!-- repro-results:begin -->\\nold\\n<!-- repro-results:end -->\\nafter\\n' > $R
-   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/readme-results ${cli_dir}/repro --readme $R --as full/ > /dev/null
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/readme-results ${cli_dir}/repro --into $R --as full/ > /dev/null
    head -1 $R | grep -qx before; tail -1 $R | grep -qx after
    if grep -qx old $R; then echo 'the old block stayed'; exit 1; fi
    grep -q '^[*][*]Table 5.1: ' $R
-   grep -q '^#### Chapter 4: the real-time cleaner' $R
+   grep -q '^### Chapter 4: the real-time cleaner' $R
    grep -q 'train cleaner --out full/models/cleaner.h5' $R
    if grep -q '${cli_dir}' $R; then echo 'an absolute path stayed'; exit 1; fi")
 set_tests_properties(cli.readme_results_quotes_the_report PROPERTIES TIMEOUT 30 FIXTURES_REQUIRED repro_report)

@@ -1,10 +1,10 @@
-# Scale (issue 10, item 7; README, "Scale"), measured from the outside by the kernel's peak
+# Scale (issue 10, item 7; docs/reliability.md, "Scale"), measured from the outside by the kernel's peak
 # RSS of each mograd run (wait4's ru_maxrss: what /usr/bin/time -v reports).
 
 # The streamed cleaner runs in constant memory: 1 and 10 minutes at 120 fps (7 200 and
 # 72 000 frames) through `mograd clean --stream` with a thesis-sized network (2 x 128), fed
 # from a pipe; the peaks may differ by at most 2 MiB (tests/cli/stream_memory.py says why).
-# ~5 s on an idle 2-core machine; the README's hour (432 000 frames) is the same script with
+# ~5 s on an idle 2-core machine; docs/reliability.md's hour (432 000 frames) is the same script with
 # --long-minutes 60.
 add_test(NAME cli.clean_stream_constant_memory COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/stream_memory.py
          $<TARGET_FILE:mograd> ${cli_dir}/stream_memory --short-minutes 1 --long-minutes 10)
@@ -15,7 +15,7 @@ set_tests_properties(cli.clean_stream_constant_memory PROPERTIES TIMEOUT 120)
 # all of it (the whole corpus loaded and cut into windows, as every training does first)
 # for 2 batches and the whole validation: 0.42 GiB, 9-26 s on the shared 2 cores. Its full
 # first epoch peaked at 0.55 GiB, the GAN's at 0.46, the regressor's and Holden's at 0.31 and
-# 0.29 (README, "Scale"), so the others are left out: the regressor has no
+# 0.29 (docs/reliability.md, "Scale"), so the others are left out: the regressor has no
 # --batches-per-epoch and an epoch of its 6 stages takes 5 minutes; the GAN would add ~8 s
 # to check a smaller peak.
 set(peak_rss ${CMAKE_CURRENT_SOURCE_DIR}/peak_rss.py)

@@ -1,4 +1,4 @@
-# libFuzzer targets (scripts/fuzz-ci builds and runs them; README "Sanitizers and fuzzing").
+# libFuzzer targets (scripts/fuzz-ci builds and runs them; docs/building.md, "Sanitizers and fuzzing").
 # Built only with -DMOGRAD_FUZZ=ON and clang.
 #
 # What is under test is train/'s readers and their validation: those sources (the I/O, the

@@ -135,7 +135,7 @@ void add_clean_command(CLI::App& app, CleanArgs& a) {
                 "animation tool takes)");
   cmd->add_flag("--bf16", a.bf16,
                 "Stream the network's weights as bfloat16: half the bytes a frame reads (faster on CPUs with "
-                "AVX512_BF16); the state and sums stay float32 (README: speed and error beside float32)");
+                "AVX512_BF16); the state and sums stay float32 (docs/benchmarking.md: speed and error beside float32)");
   cmd->footer(
       "The model's channels are matched to the input's by name, case-insensitively, in any order; every other column "
       "(time, head and eye rotations, unknown columns) is passed through unchanged.\n"

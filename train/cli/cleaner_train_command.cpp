@@ -49,7 +49,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--output", a.output,
                   "What the dense layer gives: anchored (default; mograd's: the input's derivative, a decaying offset "
                   "and a learned correction) or derivative (the thesis's: the derivative estimate itself, integrated "
-                  "and fed back; trained on 2 s windows it drifts on long takes, README chapter 4)")
+                  "and fed back; trained on 2 s windows it drifts on long takes, docs/cleaner.md)")
       ->check(CLI::IsMember({"derivative", "anchored"}));
   cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
       ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));

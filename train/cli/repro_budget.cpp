@@ -7,7 +7,7 @@ namespace mograd {
 ReproBudget repro_budget(const std::string& name) {
   if (name == "quick")
     // Epoch counts well past the commands' defaults, each capped by a wall-time budget, so
-    // a loaded machine trains fewer epochs but does not take longer (measured: README).
+    // a loaded machine trains fewer epochs but does not take longer (docs/reproducing.md).
     return {"quick",
             "demo",
             {"--epochs", "100", "--minutes", "1"},
@@ -17,7 +17,7 @@ ReproBudget repro_budget(const std::string& name) {
             {"--drift-minutes", "2"},
             {}};
   if (name == "full")
-    // The README's measured thesis runs (chapters 4-6).
+    // The thesis runs of the chapter pages (docs/cleaner.md, editing.md, inpainting.md).
     return {"full", "thesis", {"--epochs", "20", "--patience", "0"}, {"--minutes", "10"}, {"--minutes", "4"},
             {"--epochs", "200"}, {}, {}};
   if (name == "tiny")

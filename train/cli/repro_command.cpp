@@ -98,7 +98,7 @@ void add_repro_command(CLI::App& app, ReproArgs& a) {
   CLI::App* cmd = app.add_subcommand("repro", "Reproduce the thesis: synthesise, train the three models, evaluate, "
                                               "write DIR/report.html");
   CLI::Option* quick = cmd->add_flag("--quick", a.quick, "The demo corpus and minutes-long trainings (default; ~15 min)");
-  cmd->add_flag("--full", a.full, "The thesis-sized corpus and the README's training budgets (hours)")->excludes(quick);
+  cmd->add_flag("--full", a.full, "The thesis-sized corpus and its training budgets (hours; docs/reproducing.md)")->excludes(quick);
   cmd->add_option("--data", a.data, "Use this dataset (.h5) instead of synthesising one")->check(CLI::ExistingFile);
   cmd->add_option("--out", a.out, "Directory for the corpus, models, logs, figures and report.html (default repro)");
   cmd->add_flag("--resume", a.resume,

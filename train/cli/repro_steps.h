@@ -115,7 +115,7 @@ std::string StepRunner::run(const std::string& name, const std::string& prefix, 
     failed_on_this_rank(name, e);
   }
   // The steps share one process, but not their tensors' sizes: each would leave its freed
-  // blocks in the caching allocator for nobody (README, "Reproducing the thesis": 2.66 GiB at
+  // blocks in the caching allocator for nobody (docs/results.md: 2.66 GiB at
   // the end of a --full run without this, against the largest step's own peak).
   storage_pool::empty_cache();
   write_step_record(next.record, {next.subcommand, next.command, true, o.seconds});

@@ -12,7 +12,7 @@
 // one matrix, read as one contiguous stream) and a frame allocates nothing.
 //
 // bf16 weights (WeightFormat::bf16) halve the bytes streamed; the features, the state and
-// every sum stay float32. README gives its speed and its test-set error beside float32's.
+// every sum stay float32. docs/benchmarking.md says how its speed and its test-set error beside float32's are measured.
 //
 // Slices: each cell's units can be cut into slices, each with its own packed columns (the
 // four gates of its units) and run by its own thread, so that two cores each stream half of
@@ -32,7 +32,7 @@ class CleanerStream {
   // A snapshot of `model`'s weights and statistics: training the model later does not
   // change the stream. `slices`: threads a frame is split over (at most one per 16 units).
   // One by default: two threads are faster on an idle machine, but each frame then waits
-  // for the second core at every layer, which a busy machine makes far slower (README).
+  // for the second core at every layer, which a busy machine makes far slower (docs/benchmarking.md).
   explicit CleanerStream(Cleaner& model, WeightFormat format = WeightFormat::f32, int slices = 1);
 
   // The cleaned frame for `frame` (the model's channels, in its order). `dt` is the time
