@@ -104,7 +104,7 @@ add_test(NAME cli.train_cleaner_reports_worse_than_raw COMMAND sh -c
 add_test(NAME cli.numeric_options_say_what_they_expect COMMAND sh -c
   "cd ${cli_dir}; M=$<TARGET_FILE:mograd>
    expect() { if \"$@\" > /dev/null 2> num_err.txt; then echo \"accepted: $*\"; exit 1; fi; }
-   expect $M --threads abc info --cpu; grep -qx -- \"--threads: expected an integer in \\[1, 1024\\], got 'abc'\" num_err.txt || exit 1
+   expect $M --threads abc info --cpu; grep -qx -- \"mograd: error: info: --threads: expected an integer in \\[1, 1024\\], got 'abc'\" num_err.txt || exit 1
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --window nan; grep -q -- \"--window: expected a number > 0, got 'nan'\" num_err.txt || exit 1
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --clip-grad inf; grep -q -- \"--clip-grad: expected a number >= 0, got 'inf'\" num_err.txt || exit 1
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --dropout 1.5; grep -q -- \"--dropout: expected a number in \\[0, 0.95\\], got '1.5'\" num_err.txt || exit 1

@@ -1,6 +1,9 @@
 // The `mograd` program: one binary, one subcommand per job.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <functional>
+#include <memory>
+#include <vector>
 #include <fmt/format.h>
 
 #include "tensor/error.h"
@@ -27,97 +30,87 @@
 #include "train/loop/stop_signal.h"
 #include "train/serve/serve_command.h"
 #include "train/cli/number_checks.h"
+#include "train/cli/usage_errors.h"
+
+namespace {
+
+// One row per subcommand: where it hangs in the parser and what runs it.
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+  bool spreads_over_ranks;  // trains data-parallel or hands out steps under mpirun
+};
+
+// Declares a subcommand under `parent` with its own arguments, and keeps the row that runs it.
+template <class Args, class Run>
+void add(std::vector<Command>& table, CLI::App& parent, void (*declare)(CLI::App&, Args&), Run run,
+         bool spreads_over_ranks = false) {
+  auto args = std::make_shared<Args>();
+  declare(parent, *args);
+  CLI::App* app = parent.get_subcommands([](CLI::App*) { return true; }).back();
+  table.push_back({app, [args, run] { return run(*args); }, spreads_over_ranks});
+}
+
+std::string path_of(const CLI::App* app) {  // e.g. "train regressor"
+  std::string path;
+  for (; app && app->get_parent(); app = app->get_parent()) path = app->get_name() + (path.empty() ? "" : " " + path);
+  return path;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   mograd::RankSession ranks(argc, argv);  // joins the MPI job when mpirun started this process
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
   app.require_subcommand(1);
+  app.fallthrough();  // inherited by every subcommand: --threads may follow it
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: MOGRAD_THREADS, else all cores)")->check(mograd::integer_in(1, 1024));
 
-  mograd::GradcheckArgs gradcheck;
-  mograd::add_gradcheck_command(app, gradcheck);
-  mograd::InfoArgs info;
-  mograd::add_info_command(app, info);
-  mograd::ImportArgs import_args;
-  mograd::add_import_command(app, import_args);
-  mograd::ExportArgs export_args;
-  mograd::add_export_command(app, export_args);
-  mograd::PlotArgs plot;
-  mograd::add_plot_command(app, plot);
-  mograd::SynthArgs synth;
-  mograd::add_synth_command(app, synth);
-
+  std::vector<Command> commands;
+  add(commands, app, mograd::add_gradcheck_command, mograd::run_gradcheck);
+  add(commands, app, mograd::add_info_command, mograd::run_info);
+  add(commands, app, mograd::add_import_command, mograd::run_import);
+  add(commands, app, mograd::add_export_command, mograd::run_export);
+  add(commands, app, mograd::add_plot_command, mograd::run_plot);
+  add(commands, app, mograd::add_synth_command, mograd::run_synth);
   // `train` and `eval` take the model as a subcommand of their own.
   CLI::App* train = app.add_subcommand("train", "Train a model: cleaner (ch. 4), regressor (ch. 5), inpaint (ch. 6)");
   train->require_subcommand(1);
+  add(commands, *train, mograd::add_cleaner_train_command, mograd::run_cleaner_train, true);
+  add(commands, *train, mograd::add_regressor_train_command, mograd::run_regressor_train, true);
+  add(commands, *train, mograd::add_inpaint_train_command, mograd::run_inpaint_train, true);
   CLI::App* eval = app.add_subcommand("eval", "Evaluate a model against the thesis's baselines and tables, or a corpus against real captures");
   eval->require_subcommand(1);
-  mograd::CleanerTrainArgs train_cleaner;
-  mograd::add_cleaner_train_command(*train, train_cleaner);
-  mograd::CleanerEvalArgs eval_cleaner;
-  mograd::add_cleaner_eval_command(*eval, eval_cleaner);
-  mograd::RegressorTrainArgs train_regressor;
-  mograd::add_regressor_train_command(*train, train_regressor);
-  mograd::RegressorEvalArgs eval_regressor;
-  mograd::add_regressor_eval_command(*eval, eval_regressor);
-  mograd::InpaintTrainArgs train_inpaint;
-  mograd::add_inpaint_train_command(*train, train_inpaint);
-  mograd::InpaintEvalArgs eval_inpaint;
-  mograd::add_inpaint_eval_command(*eval, eval_inpaint);
-  mograd::CorpusEvalArgs eval_corpus;
-  mograd::add_corpus_eval_command(*eval, eval_corpus);
-  mograd::InpaintArgs inpaint;
-  mograd::add_inpaint_command(app, inpaint);
-  mograd::EditArgs edit;
-  mograd::add_edit_command(app, edit);
-  mograd::BenchArgs bench;
-  mograd::add_bench_command(app, bench);
-  mograd::CleanArgs clean;
-  mograd::add_clean_command(app, clean);
-  mograd::ReproArgs repro;
-  mograd::add_repro_command(app, repro);
-  mograd::LiveArgs live;
-  mograd::add_live_command(app, live);
-  mograd::ServeArgs serve;
-  mograd::add_serve_command(app, serve);
+  add(commands, *eval, mograd::add_cleaner_eval_command, mograd::run_cleaner_eval);
+  add(commands, *eval, mograd::add_regressor_eval_command, mograd::run_regressor_eval);
+  add(commands, *eval, mograd::add_inpaint_eval_command, mograd::run_inpaint_eval);
+  add(commands, *eval, mograd::add_corpus_eval_command, mograd::run_corpus_eval);
+  add(commands, app, mograd::add_inpaint_command, mograd::run_inpaint);
+  add(commands, app, mograd::add_edit_command, mograd::run_edit);
+  add(commands, app, mograd::add_bench_command, mograd::run_bench);
+  add(commands, app, mograd::add_clean_command, mograd::run_clean);
+  add(commands, app, mograd::add_repro_command, mograd::run_repro, true);
+  add(commands, app, mograd::add_live_command, mograd::run_live);
+  add(commands, app, mograd::add_serve_command, mograd::run_serve);
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const std::string message = mograd::usage_error_message(app, e, std::vector<std::string>(argv + 1, argv + argc));
+    if (message.empty()) return app.exit(e);  // --help
+    if (mograd::ranks().is_root()) fmt::print(stderr, "mograd: error: {}\n", message);
+    return mograd::kUsageError;
   }
   try {
     if (threads > 0) mograd::set_num_threads(threads);
     mograd::num_threads();  // surfaces a bad MOGRAD_THREADS as a clear error now
     ranks.require_ranks_agree();
-    if (!train->got_subcommand("cleaner") && !train->got_subcommand("regressor") && !train->got_subcommand("inpaint") &&
-        !app.got_subcommand("repro")) {
-      std::string command;  // e.g. "train regressor"
-      for (const CLI::App* c = &app; !c->get_subcommands().empty(); c = c->get_subcommands().front())
-        command += (command.empty() ? "" : " ") + c->get_subcommands().front()->get_name();
-      mograd::require_one_rank(command);
+    for (const Command& c : commands) {
+      if (!c.app->parsed()) continue;
+      if (!c.spreads_over_ranks) mograd::require_one_rank(path_of(c.app));
+      return c.run();
     }
-    if (app.got_subcommand("gradcheck")) return mograd::run_gradcheck(gradcheck);
-    if (app.got_subcommand("info")) return mograd::run_info(info);
-    if (app.got_subcommand("import")) return mograd::run_import(import_args);
-    if (app.got_subcommand("export")) return mograd::run_export(export_args);
-    if (app.got_subcommand("plot")) return mograd::run_plot(plot);
-    if (app.got_subcommand("synth")) return mograd::run_synth(synth);
-    if (train->got_subcommand("cleaner")) return mograd::run_cleaner_train(train_cleaner);
-    if (eval->got_subcommand("cleaner")) return mograd::run_cleaner_eval(eval_cleaner);
-    if (train->got_subcommand("regressor")) return mograd::run_regressor_train(train_regressor);
-    if (eval->got_subcommand("regressor")) return mograd::run_regressor_eval(eval_regressor);
-    if (train->got_subcommand("inpaint")) return mograd::run_inpaint_train(train_inpaint);
-    if (eval->got_subcommand("inpaint")) return mograd::run_inpaint_eval(eval_inpaint);
-    if (eval->got_subcommand("corpus")) return mograd::run_corpus_eval(eval_corpus);
-    if (app.got_subcommand("inpaint")) return mograd::run_inpaint(inpaint);
-    if (app.got_subcommand("edit")) return mograd::run_edit(edit);
-    if (app.got_subcommand("clean")) return mograd::run_clean(clean);
-    if (app.got_subcommand("bench")) return mograd::run_bench(bench);
-    if (app.got_subcommand("repro")) return mograd::run_repro(repro);
-    if (app.got_subcommand("live")) return mograd::run_live(live);
-    if (app.got_subcommand("serve")) return mograd::run_serve(serve);
   } catch (const mograd::Interrupted& e) {
     if (mograd::ranks().is_root()) fmt::print(stderr, "mograd: {}\n", e.what());  // every rank agreed to stop
     return e.exit_code();
