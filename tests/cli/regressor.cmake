@@ -44,3 +44,29 @@ add_test(NAME cli.edit_rejects_bad_controls COMMAND sh -c
    if $M edit --model m.h5 --in demo.h5 --seq speech_s04_001 --controls bad_controls.csv --out bad_out.csv 2> err2.txt; then exit 1; fi
    grep -q \"bad_controls.csv:2: column 2 ('eyelid_left') is 'abc', expected a number\" err2.txt && test ! -e bad_out.csv")
 set_tests_properties(cli.edit_rejects_bad_controls PROPERTIES FIXTURES_REQUIRED regressor_model)
+
+# `edit` writes a CSV in its input's layout: a Live Link Face take stays one (no --layout),
+# with the columns the rig does not animate (head and eye rotations, other blendshapes) kept.
+add_test(NAME cli.edit_keeps_the_input_layout COMMAND sh -c
+  "set -e; cd ${reg_dir}; M=$<TARGET_FILE:mograd>
+   $M export --in demo.h5 --seq speech_s04_001 --layout llf --out llf_take.csv > /dev/null
+   /usr/bin/python3 -c '
+import sys
+lines = open(sys.argv[1]).read().splitlines()
+head = lines[0].split(\",\")
+yaw = head.index(\"HeadYaw\")
+out = [lines[0]] + [\",\".join(c if i != yaw else str(0.01 * (t + 1)) for i, c in enumerate(l.split(\",\"))) for t, l in enumerate(lines[1:])]
+open(sys.argv[1], \"w\").write(\"\\n\".join(out) + \"\\n\")
+' llf_take.csv
+   $M edit --model m.h5 --in llf_take.csv --controls 'mouth_corners*1.3@10:40' --out llf_edited.csv > /dev/null
+   /usr/bin/python3 -c '
+import sys
+take, edited = (open(p).read().splitlines() for p in sys.argv[1:3])
+head = edited[0].split(\",\")
+assert head == take[0].split(\",\"), \"the header changed: \" + edited[0][:80]
+assert head[0] == \"Timecode\", \"not a Live Link Face CSV\"
+yaw = head.index(\"HeadYaw\")
+got = [float(l.split(\",\")[yaw]) for l in edited[1:]]
+assert all(abs(g - 0.01 * (t + 1)) < 1e-6 for t, g in enumerate(got)), \"HeadYaw was not kept\"
+' llf_take.csv llf_edited.csv")
+set_tests_properties(cli.edit_keeps_the_input_layout PROPERTIES FIXTURES_REQUIRED regressor_model)

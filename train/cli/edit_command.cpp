@@ -10,6 +10,7 @@
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
 #include "train/cli/output_path.h"
+#include "train/cli/take_io.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
@@ -17,56 +18,6 @@
 
 namespace mograd {
 namespace {
-
-bool is_csv(const std::string& path) { return std::filesystem::path(path).extension() == ".csv"; }
-
-// The take and the dataset around it (channels, rig) when it came from one.
-struct Take {
-  Sequence sequence;
-  Dataset source;
-};
-
-Take read_take(const EditArgs& a, const std::vector<std::string>& channels) {
-  Take take;
-  if (is_csv(a.in)) {
-    take.sequence = import_csv(a.in, channels).sequence;
-    take.source.channels = channels;
-    return take;
-  }
-  take.source = read_dataset(a.in);
-  std::vector<Sequence>& seqs = take.source.sequences;
-  if (seqs.empty()) fail("{}: no sequence to edit", a.in);
-  if (a.seq.empty() && seqs.size() > 1)
-    fail("{}: {} sequences; choose one with --seq (mograd info lists them)", a.in, seqs.size());
-  const auto it = a.seq.empty() ? seqs.begin() : std::find_if(seqs.begin(), seqs.end(), [&](const Sequence& s) { return s.id == a.seq; });
-  if (it == seqs.end()) fail("{}: no sequence '{}' (mograd info lists them)", a.in, a.seq);
-  take.sequence = *it;
-  // The model's channels, in its order: a dataset with more channels or another order is fine.
-  std::vector<std::int64_t> columns;
-  for (const std::string& c : channels) {
-    const auto at = std::find(take.source.channels.begin(), take.source.channels.end(), c);
-    if (at == take.source.channels.end()) fail("{}: no channel '{}', which the model animates", a.in, c);
-    columns.push_back(at - take.source.channels.begin());
-  }
-  take.sequence.clean = index_select(take.sequence.clean, 1, columns);
-  return take;
-}
-
-void write_take(const EditArgs& a, Take& take, const std::vector<std::string>& channels) {
-  take.sequence.noisy = Tensor();  // the edit replaces the animation; a tracker track would not match it
-  if (is_csv(a.out)) {
-    CsvExportOptions opts;
-    if (a.layout == "llf") opts.layout = CsvLayout::live_link_face;
-    else if (a.layout != "plain") fail("--layout must be plain or llf, got '{}'", a.layout);
-    export_csv(a.out, take.sequence, channels, opts);
-    return;
-  }
-  Dataset out;
-  out.channels = channels;
-  if (take.source.rig && take.source.channels == channels) out.rig = take.source.rig;
-  out.sequences.push_back(std::move(take.sequence));
-  write_dataset(a.out, out);
-}
 
 // Per frame, how much of the model's output an edit's frames take: 1 on a frame whose
 // controls the edit changed, falling linearly to 0 over kEditBlendFrames either side.
@@ -95,7 +46,7 @@ Tensor edit_take(EditingSystem& model, const Tensor& weights, const std::string&
   const Tensor measured = model.layout().measure(weights);
   Tensor distances = measured.clone();
   if (!controls.empty()) {
-    if (is_csv(controls) || std::filesystem::exists(controls)) apply_control_csv(distances, controls, model.layout());
+    if (is_csv_path(controls) || std::filesystem::exists(controls)) apply_control_csv(distances, controls, model.layout());
     else apply_control_edits(distances, parse_control_edits(controls, model.layout()));
   }
   if (controls_out) *controls_out = distances;
@@ -125,7 +76,8 @@ void add_edit_command(CLI::App& app, EditArgs& a) {
   cmd->add_option("--out", a.out, "The edited take: .h5, or .csv")->check(in_existing_directory())->required();
   cmd->add_option("--controls-out", a.controls_out, "Also write the (edited) control curves as a controls CSV")->check(in_existing_directory());
   cmd->add_option("--output", a.output, "ours (default: regressor + autoencoder), regressor (alone), holden (a baseline model)");
-  cmd->add_option("--layout", a.layout, "CSV output: plain (default) or llf (Live Link Face)")->check(CLI::IsMember({"plain", "llf"}));
+  cmd->add_option("--layout", a.layout, "CSV output: plain or llf (Live Link Face); default: a CSV input's own, else plain")
+      ->check(CLI::IsMember({"plain", "llf"}));
   cmd->add_flag("--whole-take", a.whole_take,
                 "Rebuild the whole take from its controls (by default only the edited frames change, blended into the "
                 "take over 8 frames either side)");
@@ -140,15 +92,17 @@ int run_edit(const EditArgs& a) {
   if (std::find(model->methods().begin(), model->methods().end(), method) == model->methods().end())
     fail("{}: this model has no '{}' output", a.model, editing_method_name(method));
   const std::vector<std::string>& channels = model->layout().channels;
-  Take take = read_take(a, channels);
+  const Take take = read_take(a.in, a.seq, channels, "edit");
   const auto start = std::chrono::steady_clock::now();
   Tensor controls;
-  take.sequence.clean =
-      edit_take(*model, take.sequence.clean, a.controls, method, &controls, {.whole_take = a.whole_take, .raw = a.raw});
+  const Tensor edited =
+      edit_take(*model, take.model_view.clean, a.controls, method, &controls, {.whole_take = a.whole_take, .raw = a.raw});
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!a.controls_out.empty()) write_text_atomically(a.controls_out, format_control_csv(controls, model->layout()));
   const std::int64_t frames = take.sequence.frames();
-  write_take(a, take, channels);
+  std::optional<CsvLayout> layout;
+  if (!a.layout.empty()) layout = a.layout == "llf" ? CsvLayout::live_link_face : CsvLayout::plain;
+  write_take(a.out, take, with_model_channels(take, edited), layout);
   fmt::print("{}: {} frames edited with {} ({}) in {:.1f} ms\n", a.out, frames, a.model, editing_method_name(method), ms);
   return 0;
 }

@@ -12,7 +12,7 @@
 namespace mograd {
 
 struct EditArgs {
-  std::string model, in, seq, controls, out, controls_out, output, layout = "plain";
+  std::string model, in, seq, controls, out, controls_out, output, layout;  // layout "": the input's
   bool whole_take = false, raw = false;
 };
 

@@ -11,6 +11,7 @@
 #include "tensor/random.h"
 #include "train/cli/inpaint_guidance.h"
 #include "train/cli/output_path.h"
+#include "train/cli/take_io.h"
 #include "train/data/csv.h"
 #include "train/data/csv_rows.h"
 #include "train/data/dataset_io.h"
@@ -25,94 +26,18 @@ namespace {
 // The plotted channels, where the model animates them: the jaw, the lips, an eyelid.
 constexpr const char* kPlotChannels[] = {"jawOpen", "mouthClose", "eyeBlinkLeft"};
 
-bool is_csv(const std::string& path) { return csv_lower(std::filesystem::path(path).extension().string()) == ".csv"; }
-
-// The take as read (every channel of its source) and the model's view of it.
-struct Take {
-  Sequence sequence;                  // all of the source's channels
-  std::vector<std::string> channels;  // the source's channel names
-  std::optional<RigData> rig;         // a dataset's rig, kept in a dataset output
-  CsvLayout layout = CsvLayout::plain;
-  std::vector<std::int64_t> columns;  // per model channel, its column in sequence.clean
-  Sequence model_view;                // time, clean (and noisy, visemes) in the model's channels
-};
-
-std::int64_t column_of(const std::vector<std::string>& names, const std::string& channel) {
-  for (std::size_t i = 0; i < names.size(); ++i)
-    if (csv_lower(names[i]) == csv_lower(channel)) return static_cast<std::int64_t>(i);
-  return -1;
-}
-
-Take read_take(const InpaintArgs& a, const std::vector<std::string>& channels) {
-  Take take;
-  if (is_csv(a.in)) {
-    if (!a.seq.empty()) fail("--seq {}: {} is a CSV, one take; --seq picks a sequence of a dataset", a.seq, a.in);
-    // Timecodes unshifted, so the output's are the input's and keyframe files line up.
-    CsvImportOptions opts;
-    opts.zero_time = false;
-    CsvImportResult r = import_csv(a.in, channels, opts);
-    if (!r.missing_channels.empty())
-      fail("{}: no column for {}, which the model animates", a.in, csv_join(r.missing_channels));
-    take.sequence = std::move(r.sequence);
-    take.channels = channels;
-    take.layout = r.layout;
-  } else {
-    Dataset ds = read_dataset(a.in);
-    std::vector<Sequence>& seqs = ds.sequences;
-    if (seqs.empty()) fail("{}: no sequence to inpaint", a.in);
-    const auto it = a.seq.empty() ? seqs.begin()
-                                  : std::find_if(seqs.begin(), seqs.end(), [&](const Sequence& s) { return s.id == a.seq; });
-    if (it == seqs.end()) fail("{}: no sequence '{}' (mograd info lists them)", a.in, a.seq);
-    take.sequence = std::move(*it);
-    take.channels = std::move(ds.channels);
-    take.rig = std::move(ds.rig);
-  }
-  for (const std::string& c : channels) {
-    const std::int64_t col = column_of(take.channels, c);
-    if (col < 0) fail("{}: no channel '{}', which the model animates", a.in, c);
-    take.columns.push_back(col);
-  }
-  Sequence& v = take.model_view;
-  v.time = take.sequence.time;
-  v.fps = take.sequence.fps;
-  v.clean = index_select(take.sequence.clean, 1, take.columns);
-  if (take.sequence.noisy.defined()) v.noisy = index_select(take.sequence.noisy, 1, take.columns);
-  v.visemes = take.sequence.visemes;
-  return take;
-}
-
 // The take with the model's channels replaced by `filled` [T, N] inside the gaps, clipped
 // to the weights' range [0, 1] unless `raw` (what an animation tool takes, as mograd clean).
 Sequence filled_take(const Take& take, const Tensor& filled, const std::vector<FrameGap>& gaps, bool raw) {
-  Sequence s = take.sequence;
-  s.clean = s.clean.clone();
-  s.noisy = Tensor();  // a tracker's track of the erased frames would not match their new animation
-  const std::int64_t C = s.clean.shape()[1], N = filled.shape()[1];
-  float* out = s.clean.data<float>();
+  Tensor values = take.model_view.clean.clone();
+  const std::int64_t N = values.shape()[1];
+  float* out = values.data<float>();
   const float* f = filled.data<float>();
   for (const FrameGap& g : gaps)
-    for (std::int64_t t = g.begin; t < g.end; ++t)
-      for (std::int64_t n = 0; n < N; ++n) {
-        const float v = f[t * N + n];
-        out[t * C + take.columns[n]] = raw ? v : std::clamp(v, 0.0f, 1.0f);
-      }
-  return s;
+    for (std::int64_t i = g.begin * N; i < g.end * N; ++i) out[i] = raw ? f[i] : std::clamp(f[i], 0.0f, 1.0f);
+  return with_model_channels(take, values);
 }
 
-void write_take(const std::string& path, const Take& take, Sequence sequence) {
-  if (is_csv(path)) {
-    CsvExportOptions opts;
-    opts.layout = take.layout;
-    opts.fps = sequence.fps;
-    export_csv(path, sequence, take.channels, opts);
-    return;
-  }
-  Dataset out;
-  out.channels = take.channels;
-  out.rig = take.rig;
-  out.sequences.push_back(std::move(sequence));
-  write_dataset(path, out);
-}
 
 // Channel n of x [T, N] over frames [lo, hi].
 std::vector<double> column(const Tensor& x, std::int64_t n, std::int64_t lo, std::int64_t hi) {
@@ -154,7 +79,7 @@ void plot_fillings(const std::string& path, const InpaintArgs& a, const Take& ta
   fig.title = fmt::format("{}: mask {} filled by {}", a.in, a.mask, a.model);
   std::vector<std::int64_t> shown;
   for (const char* name : kPlotChannels)
-    if (const std::int64_t n = column_of(channels, name); n >= 0) shown.push_back(n);
+    if (const std::int64_t n = channel_column(channels, name); n >= 0) shown.push_back(n);
   for (std::int64_t n = 0; shown.empty() && n < std::min<std::int64_t>(3, static_cast<std::int64_t>(channels.size())); ++n)
     shown.push_back(n);
   for (const std::int64_t n : shown) {
@@ -214,7 +139,7 @@ int run_inpaint(const InpaintArgs& a) {
   Generator gen;
   const InpaintNetworks nets = load_inpaint_networks(a.model, gen);
   const std::vector<std::string>& channels = nets.config.channels;
-  const Take take = read_take(a, channels);
+  const Take take = read_take(a.in, a.seq, channels, "inpaint");
   const std::int64_t T = take.model_view.frames();
   const std::vector<FrameGap> gaps = parse_frame_ranges(a.mask, T);
   const Tensor guidance = read_inpaint_guidance(nets.config.guide, {a.keyframes, a.noisy, a.visemes}, take.model_view,
