@@ -110,3 +110,18 @@ add_test(NAME cli.numeric_options_say_what_they_expect COMMAND sh -c
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --dropout 1.5; grep -q -- \"--dropout: expected a number in \\[0, 0.95\\], got '1.5'\" num_err.txt || exit 1
    expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --minutes -1; grep -q -- \"--minutes: expected a number >= 0, got '-1'\" num_err.txt || exit 1
    ! grep -q 1797693 num_err.txt")
+
+# One grammar for inputs: every command reads its take with --in, a CSV as well as a dataset,
+# and --seq may be left out when there is one sequence to pick (a CSV, a one-take dataset).
+add_test(NAME cli.inputs_are_in_and_csv_everywhere COMMAND sh -c
+  "set -e; cd ${cli_dir}; M=$<TARGET_FILE:mograd>
+   $M synth --preset demo --out in_demo.h5 > /dev/null
+   $M export --in in_demo.h5 --seq speech_s04_001 --layout llf --out in_take.csv > /dev/null
+   $M info --in in_take.csv | grep -q 'sequences  1'
+   $M plot --in in_take.csv --channels jawOpen,eyeBlinkLeft --out in_take.svg | grep -q '2 panels'
+   $M import --in in_take.csv --out in_take.h5 2> /dev/null | grep -q \"sequence 'in_take'\"
+   $M export --in in_take.h5 --out in_back.csv > /dev/null
+   $M export --in in_take.csv --layout plain --out in_plain.csv > /dev/null
+   head -n 1 in_plain.csv | grep -q '^time,'
+   if $M export --in in_demo.h5 --out in_none.csv 2> in_err.txt; then exit 1; fi
+   grep -q 'sequences; choose one with --seq: perf_' in_err.txt")

@@ -45,7 +45,7 @@ ln take.csv take_hard.csv
 
 # 1. An output that is an input.
 same="is the same file as"
-expect_refused "--out take.csv $same --csv take.csv" "$M" import --csv take.csv --out take.csv
+expect_refused "--out take.csv $same --in take.csv" "$M" import --in take.csv --out take.csv
 expect_refused "--out d.h5 $same --in d.h5" "$M" export --in d.h5 --seq "$seq" --out d.h5
 expect_refused "--out d.h5 $same --in d_link.h5" "$M" export --in d_link.h5 --seq "$seq" --out d.h5
 expect_refused "--out d.h5 $same --data d.h5" "$M" train cleaner --data d.h5 --out d.h5 "${small[@]}"

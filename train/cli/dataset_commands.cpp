@@ -9,6 +9,7 @@
 #include "tensor/error.h"
 #include "train/cli/json.h"
 #include "train/cli/output_path.h"
+#include "train/cli/take_io.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/corpus_stats.h"
@@ -35,7 +36,7 @@ double duration_of(const Sequence& s) {
 void add_info_command(CLI::App& app, InfoArgs& args) {
   CLI::App* cmd = app.add_subcommand("info", "What a dataset holds (channels, rig, sequences, frames, splits, subjects), "
                                              "or with --cpu what this machine and build run");
-  cmd->add_option("file", args.path, "A mograd dataset (.h5)");
+  cmd->add_option("file,--in", args.path, "A mograd dataset (.h5), or a CSV take");
   cmd->add_flag("--cpu", args.cpu, "The CPU, the instruction sets this build uses, and each hot product's kernel path");
   cmd->add_flag("--json", args.json, "One JSON object per sequence, then one for the whole file");
   cmd->add_flag("--stats", args.stats,
@@ -100,7 +101,7 @@ void print_stats(const CorpusStats& st, bool json) {
 
 void add_import_command(CLI::App& app, ImportArgs& args) {
   CLI::App* cmd = app.add_subcommand("import", "Import a Live Link Face / ARKit CSV or a plain CSV (a time column plus channels)");
-  cmd->add_option("--csv", args.csv, "The CSV file")->required();
+  cmd->add_option("--in,--csv", args.csv, "The CSV file (Live Link Face or plain)")->required();
   cmd->add_option("--out", args.out, "The dataset to write (.h5)")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "auto (default), llf or plain");
   cmd->add_option("--fps", args.fps, "Frame rate of the take (default: from the timecodes, or estimated)");
@@ -109,13 +110,13 @@ void add_import_command(CLI::App& app, ImportArgs& args) {
   cmd->add_option("--split", args.split, "train (default), val or test");
   cmd->add_option("--group", args.group, "Group attribute (free-form)");
   cmd->add_flag("--as-noisy", args.as_noisy, "Store the curves as the noisy track too (tracker output to be cleaned)");
-  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--csv"});
+  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--in"});
 }
 
 void add_export_command(CLI::App& app, ExportArgs& args) {
   CLI::App* cmd = app.add_subcommand("export", "Write one sequence of a dataset as CSV");
-  cmd->add_option("--in", args.in, "The dataset (.h5)")->required();
-  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->required();
+  cmd->add_option("--in", args.in, "A dataset (.h5), or a CSV to write in another layout")->required();
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info), when the dataset holds several");
   cmd->add_option("--out", args.out, "The CSV file to write")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "plain (default) or llf (Live Link Face)");
   cmd->add_flag("--noisy", args.noisy, "Write the noisy track instead of the clean one");
@@ -128,7 +129,7 @@ int run_info(const InfoArgs& args) {
     if (args.path.empty()) return 0;
   }
   if (args.path.empty()) fail("[info] expected a dataset file (or --cpu)");
-  Dataset ds = read_dataset(args.path);
+  Dataset ds = read_dataset_or_csv(args.path);
   std::int64_t frames = 0;
   double seconds = 0.0;
   std::map<std::string, int> splits;
@@ -178,11 +179,11 @@ int run_info(const InfoArgs& args) {
 }
 
 int run_import(const ImportArgs& args) {
-  Rig rig = standard_rig();
   CsvImportOptions opts;
   opts.layout = parse_layout(args.layout);
   opts.fps = args.fps;
-  CsvImportResult r = import_csv(args.csv, rig.channel_names(), opts);
+  CsvImportResult r;
+  Dataset ds = csv_as_dataset(args.csv, opts, &r);
   if (!r.unknown_columns.empty())
     fmt::print(stderr, "mograd: note: {} columns are not rig channels and were skipped: {}\n", r.unknown_columns.size(),
                fmt::join(r.unknown_columns, ", "));
@@ -192,27 +193,20 @@ int run_import(const ImportArgs& args) {
   if (r.fps_source == "default")
     fmt::print(stderr, "mograd: note: the take never crosses a second, so its frame rate was assumed to be {:g}; pass --fps\n",
                r.sequence.fps);
-  Sequence s = std::move(r.sequence);
-  s.id = args.id.empty() ? std::filesystem::path(args.csv).stem().string() : args.id;
+  Sequence& s = ds.sequences[0];
+  if (!args.id.empty()) s.id = args.id;
   s.subject = args.subject;
   s.split = args.split;
   s.group = args.group;
   if (args.as_noisy) s.noisy = s.clean.clone();
-  Dataset ds;
-  ds.channels = rig.channel_names();
-  ds.rig = rig.to_data();
-  ds.sequences.push_back(std::move(s));
   write_dataset(args.out, ds);
   fmt::print("{}: sequence '{}', {} frames at {:g} fps\n", args.out, ds.sequences[0].id, ds.sequences[0].frames(), ds.sequences[0].fps);
   return 0;
 }
 
 int run_export(const ExportArgs& args) {
-  Dataset ds = read_dataset(args.in);
-  const Sequence* seq = nullptr;
-  for (const Sequence& s : ds.sequences)
-    if (s.id == args.seq) seq = &s;
-  if (!seq) fail("{}: no sequence '{}' (mograd info lists them)", args.in, args.seq);
+  const Dataset ds = read_dataset_or_csv(args.in);
+  const Sequence* seq = &pick_sequence(ds, args.seq, args.in);
   CsvExportOptions opts;
   opts.layout = parse_layout(args.layout);
   if (opts.layout == CsvLayout::automatic) fail("--layout must be plain or llf for export");

@@ -7,6 +7,7 @@
 
 #include "tensor/error.h"
 #include "train/cli/output_path.h"
+#include "train/cli/take_io.h"
 #include "train/data/dataset_io.h"
 #include "train/report/training_curves.h"
 
@@ -50,16 +51,6 @@ std::vector<std::size_t> parse_channels(const std::string& list, const std::vect
   return out;
 }
 
-const Sequence& find_sequence(const Dataset& ds, const std::string& id, const std::string& where) {
-  for (const Sequence& s : ds.sequences)
-    if (s.id == id) return s;
-  if (ds.sequences.empty()) fail("{}: no sequence '{}': the file has no sequences", where, id);
-  constexpr std::size_t kShown = 8;
-  std::vector<std::string> ids;
-  for (std::size_t i = 0; i < std::min(kShown, ds.sequences.size()); ++i) ids.push_back(ds.sequences[i].id);
-  const std::string more = ds.sequences.size() > kShown ? fmt::format(", ... ({} in all; mograd info lists them)", ds.sequences.size()) : "";
-  fail("{}: no sequence '{}'; sequences: {}{}", where, id, fmt::join(ids, ", "), more);
-}
 
 std::vector<double> column(const Tensor& t, std::int64_t frames, std::size_t channels, std::size_t c) {
   std::vector<double> v(static_cast<std::size_t>(frames));
@@ -91,7 +82,7 @@ std::vector<svg::Band> viseme_bands(const Sequence& s, const std::vector<double>
 
 svg::Figure sequence_figure(const Dataset& ds, const std::string& seq_id, const std::string& channels,
                             const std::string& where) {
-  const Sequence& s = find_sequence(ds, seq_id, where);
+  const Sequence& s = pick_sequence(ds, seq_id, where);
   const std::vector<std::size_t> picked = parse_channels(channels, ds.channels, where);
   const std::int64_t frames = s.frames();
   const std::size_t nc = ds.channels.size();
@@ -135,8 +126,8 @@ std::string default_log_svg(const std::string& log_csv) {
 void add_plot_command(CLI::App& app, PlotArgs& args) {
   CLI::App* cmd = app.add_subcommand(
       "plot", "Draw a sequence's curves over time (clean and noisy tracks), or a training log's metrics, as an SVG");
-  CLI::Option* file = cmd->add_option("file", args.file, "A mograd dataset (.h5)");
-  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info)")->needs(file);
+  CLI::Option* file = cmd->add_option("file,--in", args.file, "A mograd dataset (.h5), or a CSV take");
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info), when the dataset holds several")->needs(file);
   cmd->add_option("--channels", args.channels, "Comma-separated channel names, matched case-insensitively (e.g. jawOpen,mouthClose)")
       ->needs(file);
   cmd->add_option("--log", args.log, "A training's per-epoch log (<model>.log.csv) instead: every metric against the epoch")
@@ -160,16 +151,12 @@ int plot_log(const PlotArgs& args) {
 
 int run_plot(const PlotArgs& args) {
   if (!args.log.empty()) return plot_log(args);
-  if (args.file.empty()) fail("plot: give a dataset (mograd plot F.h5 --seq ID --channels a,b --out F.svg) or --log M.log.csv");
-  if (args.seq.empty() || args.channels.empty() || args.out.empty())
-    fail("plot {}: --seq, --channels and --out are required with a dataset", args.file);
-  const Dataset ds = read_dataset(args.file);
+  if (args.file.empty()) fail("plot: give a take (mograd plot --in F.h5 --channels a,b --out F.svg) or --log M.log.csv");
+  if (args.channels.empty() || args.out.empty()) fail("plot {}: --channels and --out are required with a take", args.file);
+  const Dataset ds = read_dataset_or_csv(args.file);
   const svg::Figure fig = sequence_figure(ds, args.seq, args.channels, args.file);
   svg::write_svg_file(args.out, svg::render_svg(fig));
-  const Sequence* s = nullptr;
-  for (const Sequence& q : ds.sequences)
-    if (q.id == args.seq) s = &q;
-  fmt::print("{}: {} panels, {} frames\n", args.out, fig.panels.size(), s ? s->frames() : 0);
+  fmt::print("{}: {} panels, {} frames\n", args.out, fig.panels.size(), pick_sequence(ds, args.seq, args.file).frames());
   return 0;
 }
 

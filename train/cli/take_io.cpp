@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
 #include "train/data/csv_rows.h"
 #include "train/data/dataset_io.h"
+#include "train/face/rig.h"
 
 namespace mograd {
 namespace {
@@ -28,13 +31,8 @@ void read_csv_take(Take& take, const std::string& path, const std::vector<std::s
 
 void read_dataset_take(Take& take, const std::string& path, const std::string& seq, const char* what) {
   Dataset ds = read_dataset(path);
-  std::vector<Sequence>& seqs = ds.sequences;
-  if (seqs.empty()) fail("{}: no sequence to {}", path, what);
-  if (seq.empty() && seqs.size() > 1)
-    fail("{}: {} sequences; choose one with --seq (mograd info lists them)", path, seqs.size());
-  const auto it = seq.empty() ? seqs.begin() : std::find_if(seqs.begin(), seqs.end(), [&](const Sequence& s) { return s.id == seq; });
-  if (it == seqs.end()) fail("{}: no sequence '{}' (mograd info lists them)", path, seq);
-  take.sequence = std::move(*it);
+  if (ds.sequences.empty()) fail("{}: no sequence to {}", path, what);
+  take.sequence = pick_sequence(ds, seq, path);
   take.channels = std::move(ds.channels);
   take.rig = std::move(ds.rig);
 }
@@ -50,6 +48,35 @@ std::int64_t channel_column(const std::vector<std::string>& names, const std::st
 bool is_csv_path(const std::string& path) {
   return csv_lower(std::filesystem::path(path).extension().string()) == ".csv";
 }
+
+const Sequence& pick_sequence(const Dataset& ds, const std::string& id, const std::string& where) {
+  if (id.empty() && ds.sequences.size() == 1) return ds.sequences[0];
+  for (const Sequence& s : ds.sequences)
+    if (!id.empty() && s.id == id) return s;
+  if (ds.sequences.empty()) fail("{}: the file has no sequences", where);
+  constexpr std::size_t kShown = 8;
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < std::min(kShown, ds.sequences.size()); ++i) ids.push_back(ds.sequences[i].id);
+  const std::string more =
+      ds.sequences.size() > kShown ? fmt::format(", ... ({} in all; mograd info lists them)", ds.sequences.size()) : "";
+  if (id.empty())
+    fail("{}: {} sequences; choose one with --seq: {}{}", where, ds.sequences.size(), fmt::join(ids, ", "), more);
+  fail("{}: no sequence '{}'; sequences: {}{}", where, id, fmt::join(ids, ", "), more);
+}
+
+Dataset csv_as_dataset(const std::string& path, const CsvImportOptions& options, CsvImportResult* details) {
+  const Rig rig = standard_rig();
+  CsvImportResult r = import_csv(path, rig.channel_names(), options);
+  Dataset ds;
+  ds.channels = rig.channel_names();
+  ds.rig = rig.to_data();
+  ds.sequences.push_back(std::move(r.sequence));
+  ds.sequences.back().id = std::filesystem::path(path).stem().string();
+  if (details) *details = std::move(r);
+  return ds;
+}
+
+Dataset read_dataset_or_csv(const std::string& path) { return is_csv_path(path) ? csv_as_dataset(path) : read_dataset(path); }
 
 Take read_take(const std::string& path, const std::string& seq, const std::vector<std::string>& model_channels,
                const char* what) {

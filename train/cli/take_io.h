@@ -24,6 +24,18 @@ struct Take {
 
 bool is_csv_path(const std::string& path);
 
+// Sequence `id` of `ds` (read from `where`), or with `id` empty its only sequence; the error
+// lists the ids when there is no such sequence, or several to choose from.
+const Sequence& pick_sequence(const Dataset& ds, const std::string& id, const std::string& where);
+
+// A CSV take (Live Link Face or plain) as a one-sequence dataset of the built-in rig, as
+// `mograd import` makes it: the rig's channels (0 where the file has no column), the id the
+// file's stem. `details` receives what the import found (skipped columns, the rate's source).
+Dataset csv_as_dataset(const std::string& path, const CsvImportOptions& options = {}, CsvImportResult* details = nullptr);
+
+// What any command that reads a take or a corpus accepts: a dataset, or a CSV as csv_as_dataset reads it.
+Dataset read_dataset_or_csv(const std::string& path);
+
 // The index of `channel` in `names`, matched case-insensitively, or -1.
 std::int64_t channel_column(const std::vector<std::string>& names, const std::string& channel);
 
