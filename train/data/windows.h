@@ -4,8 +4,10 @@
 //
 // A window is `length` consecutive frames of one sequence; consecutive windows of a
 // sequence start `hop = round(length * (1 − overlap))` frames apart (ch. 5: 64 frames,
-// overlap 0.75, hop 16). Only whole windows are made: a sequence shorter than `length`
-// gives none, and a tail shorter than a hop past the last window is not covered.
+// overlap 0.75, hop 16). make_windows makes only whole windows: a sequence shorter than
+// `length` gives none, and a tail shorter than a hop past the last window is not covered.
+// make_padded_windows adds one window at frame 0 for each shorter sequence, which make_batch
+// pads (the models that train on fixed-length windows use it, so short takes are not lost).
 #include <cstdint>
 #include <span>
 #include <string>
@@ -28,6 +30,13 @@ std::int64_t window_hop(std::int64_t length, double overlap);
 // All windows of `length` frames over `sequences`, sequence by sequence, in frame order.
 std::vector<Window> make_windows(const std::vector<Sequence>& sequences, std::int64_t length, double overlap);
 
+// make_windows's windows, plus {i, 0} for every sequence i of 1 … length − 1 frames, in
+// sequence order. Without short sequences the windows are make_windows's, in its order.
+std::vector<Window> make_padded_windows(const std::vector<Sequence>& sequences, std::int64_t length, double overlap);
+
+// The window's real frames: `length`, or fewer when it runs past its sequence's end.
+std::int64_t real_frames(const std::vector<Sequence>& sequences, const Window& window, std::int64_t length);
+
 // Fisher–Yates with `gen`: the same seed gives the same order everywhere.
 void shuffle_windows(std::vector<Window>& windows, Generator& gen);
 
@@ -37,11 +46,16 @@ Tensor frame_deltas(const Sequence& sequence);
 
 // One batch of windows as [B, T, …] float32 tensors (B = windows.size(), T = length).
 // A track is undefined when any sequence of the batch lacks it.
+// A window at frame 0 of a sequence shorter than `length` is padded: its frames past the
+// end repeat the last real frame (every track, Δt and viseme alike), as EditingSystem::animate
+// pads a take to its networks' length multiple, and `valid` marks the real frames. The
+// padding is only a well-defined filler: the models exclude it from their losses (`valid`).
 struct Batch {
   Tensor clean;    // [B, T, C]
   Tensor noisy;    // [B, T, C]
   Tensor dt;       // [B, T, 1] seconds between a frame and the next
   Tensor visemes;  // [B, T] class index per frame (as float32)
+  Tensor valid;    // [B, T, 1] 1 on real frames, 0 on padding; undefined when no window is padded
   std::vector<Window> windows;
 };
 

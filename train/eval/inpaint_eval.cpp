@@ -34,15 +34,18 @@ std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int
          frames);
   Generator gen(seed);
   std::vector<GapCase> cases;
-  for (const Window& w : make_windows(sequences, frames, 0.0)) {
-    const std::int64_t begin = 2 + static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(starts)));
+  for (const Window& w : make_padded_windows(sequences, frames, 0.0)) {
+    const std::int64_t fitting = real_frames(sequences, w, frames) - gap_frames - 3;
+    if (fitting < 1) continue;
+    const std::int64_t begin = 2 + static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(fitting)));
     cases.push_back({w, {begin, begin + gap_frames}});
   }
   return cases;
 }
 
 Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, std::int64_t frames) {
-  return sequences[c.window.sequence].clean.narrow_rows(c.window.start, c.window.start + frames).clone();
+  const std::int64_t C = sequences[c.window.sequence].clean.shape()[1];
+  return make_batch(sequences, std::span(&c.window, 1), frames).clean.reshape({frames, C});
 }
 
 void MotionEnergy::add(const Tensor& track, FrameGap gap) {

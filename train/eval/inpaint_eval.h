@@ -33,10 +33,13 @@ struct GapCase {
 // Consecutive non-overlapping windows of `frames` over `sequences`, each with one gap of
 // `gap_frames` at a start drawn uniformly (Generator(seed)) among those that leave the two
 // kept frames either side that cubic interpolation reads. Too short a window is an error.
+// A take shorter than `frames` is one padded window (make_padded_windows) whose gap lies
+// inside its real frames; one too short to hold the gap and its kept frames gives no case.
+// Every score reads the gap alone, so padding never counts.
 std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int64_t frames, std::int64_t gap_frames,
                                 std::uint64_t seed);
 
-// The window's clean track, [frames, C] float32.
+// The window's clean track, [frames, C] float32 (padded as make_batch pads).
 Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, std::int64_t frames);
 
 // Per-channel sums of squared velocity and acceleration strictly inside gaps.

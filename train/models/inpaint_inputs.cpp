@@ -6,24 +6,49 @@
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_linalg.h"
+#include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
 #include "train/face/visemes.h"
 
 namespace mograd {
 
-Tensor random_frame_mask(std::int64_t batch, std::int64_t frames, Generator& gen) {
+namespace {
+
+// random_frame_mask's segments for samples of `real[b]` frames each, in windows of `frames`.
+Tensor mask_within(const std::vector<std::int64_t>& real, std::int64_t frames, Generator& gen) {
+  const auto batch = static_cast<std::int64_t>(real.size());
   Tensor mask = Tensor::zeros({batch, frames, 1});
   float* m = mask.data<float>();
   for (std::int64_t b = 0; b < batch; ++b) {
+    const std::int64_t n = real[static_cast<std::size_t>(b)];
     const std::uint64_t segments = 1 + gen.below(3);
     for (std::uint64_t s = 0; s < segments; ++s) {
       const double u = gen.uniform();
-      const std::int64_t length = std::min<std::int64_t>(frames, 1 + static_cast<std::int64_t>(u * u * frames));
-      const std::int64_t start = static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(frames - length + 1)));
+      const std::int64_t length = std::min<std::int64_t>(n, 1 + static_cast<std::int64_t>(u * u * n));
+      const std::int64_t start = static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(n - length + 1)));
       std::fill(m + b * frames + start, m + b * frames + start + length, 1.0f);
     }
   }
   return mask;
+}
+
+}  // namespace
+
+Tensor random_frame_mask(std::int64_t batch, std::int64_t frames, Generator& gen) {
+  return mask_within(std::vector<std::int64_t>(static_cast<std::size_t>(batch), frames), frames, gen);
+}
+
+std::vector<std::int64_t> real_lengths(const Batch& batch) {
+  const std::int64_t B = batch.clean.shape()[0], T = batch.clean.shape()[1];
+  std::vector<std::int64_t> out(static_cast<std::size_t>(B), T);
+  if (!batch.valid.defined()) return out;
+  const float* v = batch.valid.data<float>();
+  for (std::int64_t b = 0; b < B; ++b) out[static_cast<std::size_t>(b)] = static_cast<std::int64_t>(std::count(v + b * T, v + (b + 1) * T, 1.0f));
+  return out;
+}
+
+Tensor random_frame_mask(const Batch& batch, Generator& gen) {
+  return mask_within(real_lengths(batch), batch.clean.shape()[1], gen);
 }
 
 Tensor random_keyframes(const Tensor& mask, double fps, Generator& gen, double max_spacing_s) {
@@ -75,6 +100,7 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
     fail("[inpaint] expected a mask [{}, {}, 1], got {}", B, T, mask.shape().str());
   InpaintInputs in;
   in.mask = mask;
+  in.valid = batch.valid;
   in.masked = mul(clean, add_scalar(neg(mask), 1.0));
   in.noise = rand_normal({B, T, 1}, 0.0, 1.0, gen);
   const char* name = inpaint_guide_name(guide);
@@ -100,6 +126,12 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
       in.constraint = mul(controls, mask);
       break;
     }
+  }
+  if (in.valid.defined()) {  // the neutral face on padding (see InpaintInputs); M is 0 there already
+    if (!(sum_all(mul(mask, add_scalar(neg(in.valid), 1.0))).item() == 0.0))
+      fail("[inpaint] the mask erases padded frames: gaps must lie inside the real frames");
+    in.masked = mul(in.masked, in.valid);
+    in.noise = mul(in.noise, in.valid);
   }
   return in;
 }

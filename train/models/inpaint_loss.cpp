@@ -6,6 +6,7 @@
 #include "layers/losses.h"
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
+#include "tensor/ops_reduce.h"
 #include "train/models/inpaint_gan.h"
 
 namespace mograd {
@@ -18,23 +19,37 @@ AdversarialForm parse_adversarial_form(const std::string& name) {
   fail("[inpaint] unknown adversarial form '{}' (expected hinge or wgan)", name);
 }
 
-Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask) {
-  const Tensor kept = mul(truth, add_scalar(neg(mask), 1.0));
+namespace {
+
+// The truth with its padding at the neutral face.
+Tensor real_part(const Tensor& truth, const Tensor& valid) { return valid.defined() ? mul(truth, valid) : truth; }
+
+// The mean of per-element `x` [B, T, K] over the real frames (all when `valid` is undefined).
+Var mean_over_real(const Var& x, const Tensor& valid) {
+  if (!valid.defined()) return mean(x);
+  const double count = sum_all(valid).item() * static_cast<double>(x.size(2));
+  return sum(x * expand(Var(valid), x.shape())) / count;
+}
+
+}  // namespace
+
+Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask, const Tensor& valid) {
+  const Tensor kept = mul(real_part(truth, valid), add_scalar(neg(mask), 1.0));
   return Var(kept) + fill * expand(Var(mask), fill.shape());
 }
 
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                             const Tensor& distance_a, const InpaintLossWeights& w) {
+                             const Tensor& distance_a, const InpaintLossWeights& w, const Tensor& valid) {
   if (!(fill.shape() == truth.shape()))
     fail("[inpaint loss] fill {} and truth {} differ in shape", fill.shape().str(), truth.shape().str());
   GeneratorLoss l;
-  const Var adversarial = mean(1.0 - critic(critic_input(recompose(fill, truth, mask), distance_a)));
+  const Var adversarial = mean(1.0 - critic(critic_input(recompose(fill, truth, mask, valid), distance_a)));
   // α_gt where the animation was erased (1 where kept), or the thesis's other way round.
   const Tensor weight = w.alpha_on_kept ? add_scalar(mul_scalar(mask, 1.0 - w.alpha_gt), w.alpha_gt)
                                         : add_scalar(mul_scalar(mask, w.alpha_gt - 1.0), 1.0);
-  const Var feat = weighted_l1_loss(fill, Var(truth), weight);
+  const Var feat = mean_over_real(expand(Var(weight), fill.shape()) * abs(fill - Var(truth)), valid);
   const Var a(distance_a);
-  const Var dis = mean(square(matmul(fill - Var(truth), a)));
+  const Var dis = mean_over_real(square(matmul(fill - Var(truth), a)), valid);
   l.total = adversarial * w.adversarial + feat * w.feat + dis * w.dis;
   l.adversarial = adversarial.value().item();
   l.feat = feat.value().item();
@@ -43,9 +58,10 @@ GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor
 }
 
 DiscriminatorLoss discriminator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen) {
-  const Var y_gt = critic_input(Var(truth), distance_a);
-  const Var y_rec = critic_input(recompose(fill.detach(), truth, mask), distance_a);
+                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen,
+                                     const Tensor& valid) {
+  const Var y_gt = critic_input(Var(real_part(truth, valid)), distance_a);
+  const Var y_rec = critic_input(recompose(fill.detach(), truth, mask, valid), distance_a);
   Var real = 1.0 - critic(y_gt), fake = 1.0 + critic(y_rec);
   if (w.form == AdversarialForm::hinge) {
     real = relu(real);

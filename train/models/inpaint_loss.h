@@ -18,6 +18,11 @@
 // the form of the inpainting papers the thesis follows (Yu et al. 2019, Jo & Park 2019),
 // whose "1 −" and "1 +" only make sense with the clip. L_G's adversarial term is the same in
 // both: those papers' generators minimise −E[D], which 1 − D(·) is up to a constant.
+// Padded frames (`valid` 0: windows of takes shorter than the GAN's window, inpaint_inputs.h)
+// are the neutral face in both Y_gt and Y_rec, whatever the truth and the fill hold there,
+// so the critic sees the same padding in real and fake; L_feat and L_dis are means over the
+// real frames only, and L_gp's ⊙ M already leaves padding out (M is 0 there). `valid`
+// undefined: every frame is real, and the numbers are those of the formulas above.
 // In L_D, G's fill is detached (the D step does not train G) and the penalty differentiates
 // through D twice (layers/losses.h gradient_penalty), so it reaches D's weights.
 #include <functional>
@@ -52,8 +57,9 @@ struct InpaintLossWeights {
 
 using Critic = std::function<Var(const Var&)>;  // Y [B, T, N + 6] -> [B, 1]
 
-// X_rec: the ground truth where M = 0, the fill where M = 1 (mask [B, T, 1]).
-Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask);
+// X_rec: the ground truth where M = 0, the fill where M = 1 (mask [B, T, 1]), 0 where
+// `valid` (undefined: all real) is 0.
+Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask, const Tensor& valid = Tensor());
 
 struct GeneratorLoss {
   Var total;
@@ -61,7 +67,7 @@ struct GeneratorLoss {
 };
 // fill = G(X_i) [B, T, N], truth X_gt, mask [B, T, 1], distance_a [N, 6].
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                             const Tensor& distance_a, const InpaintLossWeights& w);
+                             const Tensor& distance_a, const InpaintLossWeights& w, const Tensor& valid = Tensor());
 
 struct DiscriminatorLoss {
   Var total;
@@ -69,6 +75,7 @@ struct DiscriminatorLoss {
 };
 // `fill` is detached here; t for U is drawn from `gen`.
 DiscriminatorLoss discriminator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen);
+                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen,
+                                     const Tensor& valid = Tensor());
 
 }  // namespace mograd

@@ -88,7 +88,7 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
   double sum = 0, count = 0;
   for (std::span<const Window> w : batch_ranges(windows, 32)) {
     const Batch b = make_batch(val, w, frames);
-    const Tensor mask = random_frame_mask(b.clean.shape()[0], frames, gen);
+    const Tensor mask = random_frame_mask(b, gen);
     const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.control_a, kInpaintFps, gen);
     const double erased = sum_all(mask).item();
     sum += masked_l1_loss(inpaint_fill(n.gen, in), Var(b.clean), mask).value().item() * erased;
@@ -110,7 +110,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
     fill = inpaint_fill(g, in);
   }
   InpaintIterationLosses l;
-  l.d = discriminator_loss(critic, fill, truth, in.mask, distance_a, w, gen);
+  l.d = discriminator_loss(critic, fill, truth, in.mask, distance_a, w, gen, in.valid);
   opt_d.zero_grad();
   backward(l.d.total);
   if (step_ok && !step_ok(GanStep::discriminator,
@@ -120,7 +120,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
   }
   opt_d.step();
 
-  l.g = generator_loss(critic, inpaint_fill(g, in), truth, in.mask, distance_a, w);
+  l.g = generator_loss(critic, inpaint_fill(g, in), truth, in.mask, distance_a, w, in.valid);
   opt_g.zero_grad();
   backward(l.g.total);
   if (step_ok && !step_ok(GanStep::generator,
@@ -193,10 +193,11 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   if (options.chunks > 0 || ranks().size() > 1) require_chunks_for_ranks(options.chunks);
   const std::vector<Sequence> train = inpaint_sequences(ds, "train", options.group),
                               val = inpaint_sequences(ds, "val", options.group);
-  const std::vector<Window> val_windows = make_windows(val, config.frames, 0.0);
-  std::vector<Window> windows = make_windows(train, config.frames, options.overlap);
+  // Takes shorter than a window are padded (make_padded_windows; inpaint_inputs.h says why).
+  const std::vector<Window> val_windows = make_padded_windows(val, config.frames, 0.0);
+  std::vector<Window> windows = make_padded_windows(train, config.frames, options.overlap);
   if (windows.empty() || val_windows.empty())
-    fail("[train inpaint] no {}-frame windows in the {} split{}", config.frames, windows.empty() ? "train" : "val",
+    fail("[train inpaint] no sequences in the {} split{}", windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
   const Tensor distance_a = role_coefficients(ds, kRoleLoss, config.distances, "the loss distances");
   if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, distance_a);
@@ -250,7 +251,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     double nb = 0;        // batches that trained both networks
     for (std::size_t i = 0; i < batches.size(); ++i) {
       const Batch b = make_batch(train, batches[i], config.frames);
-      const Tensor mask = random_frame_mask(b.clean.shape()[0], config.frames, gen);
+      const Tensor mask = random_frame_mask(b, gen);
       const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, control_a, kInpaintFps, gen);
 
       const auto batch = static_cast<std::int64_t>(i + 1);

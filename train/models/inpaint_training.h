@@ -2,7 +2,9 @@
 // Training the chapter 6 inpainting GAN (`mograd train inpaint`).
 //
 // Data: the sequences of one group (default "speech", the B3D(AC)²-like set with visemes
-// and noisy twins), resampled to 25 fps, cut into windows of config.frames (200) frames.
+// and noisy twins), resampled to 25 fps, cut into windows of config.frames (200) frames;
+// a take shorter than that is one window, padded and left out of every loss (inpaint_inputs.h),
+// and its random gaps lie inside its real frames.
 // Each batch draws fresh masks (and keyframes), then
 //   D step: L_D on the detached fill (hinge or WGAN, + w_gp L_gp), Adam on D;
 //   G step: L_G with the updated D, Adam on G;

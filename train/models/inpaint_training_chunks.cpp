@@ -65,7 +65,8 @@ std::vector<double> chunked_backward(DataParallel& parallel, const std::vector<s
     if (r.size() == 0) return {};
     InpaintPair& p = *replicas[static_cast<std::size_t>(c)];
     const Critic critic = [&p](const Var& y) { return p.disc().forward(y); };
-    const InpaintInputs chunk{rows_of(in.masked, r), rows_of(in.mask, r), rows_of(in.noise, r), rows_of(in.constraint, r)};
+    const InpaintInputs chunk{rows_of(in.masked, r), rows_of(in.mask, r), rows_of(in.noise, r), rows_of(in.constraint, r),
+                              rows_of(in.valid, r)};
     const ChunkLoss l = loss_of(p, critic, chunk, rows_of(truth, r), draws[static_cast<std::size_t>(c)]);
     const double share = static_cast<double>(r.size()) / static_cast<double>(rows);
     backward(mul(l.total, share));
@@ -110,7 +111,8 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
           NoGradGuard no_grad;  // per thread: the D step does not train G
           fill = inpaint_fill(p.gen(), chunk);
         }
-        const DiscriminatorLoss dl = discriminator_loss(critic, fill, chunk_truth, chunk.mask, distance_a, w, draws);
+        const DiscriminatorLoss dl =
+            discriminator_loss(critic, fill, chunk_truth, chunk.mask, distance_a, w, draws, chunk.valid);
         return ChunkLoss{dl.total, {dl.real, dl.fake, dl.gp}};
       });
   l.d = {scalar_var(d[0]), d[1], d[2], d[3]};
@@ -121,7 +123,8 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
   const std::vector<double> g = chunked_backward(
       parallel_, replicas_, draws_, in, truth,
       [&](InpaintPair& p, const Critic& critic, const InpaintInputs& chunk, const Tensor& chunk_truth, Generator&) {
-        const GeneratorLoss gl = generator_loss(critic, inpaint_fill(p.gen(), chunk), chunk_truth, chunk.mask, distance_a, w);
+        const GeneratorLoss gl =
+            generator_loss(critic, inpaint_fill(p.gen(), chunk), chunk_truth, chunk.mask, distance_a, w, chunk.valid);
         return ChunkLoss{gl.total, {gl.adversarial, gl.feat, gl.dis}};
       });
   l.g = {scalar_var(g[0]), g[1], g[2], g[3]};
