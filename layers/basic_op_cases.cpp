@@ -36,6 +36,7 @@ std::vector<OpCase> basic_layer_op_cases() {
                  return weighted_l1_loss(a[0], a[1], w);
                }});
   t.push_back({"masked_l1_loss", 2, apart, [](Args a) { return masked_l1_loss(a[0], a[1], frame_mask()); }});
+  t.push_back({"masked_mse_loss", 2, apart, [](Args a) { return masked_mse_loss(a[0], a[1], frame_mask()); }});
   // The penalty of a critic tanh(U·w)·v summed over frames: its gradient with respect to the
   // critic's weights is a second-order gradient of the critic.
   t.push_back({"gradient_penalty", 1, [](Generator& g) { return Inputs{normal(g, {2, 3, 2}), normal(g, {2, 4}), normal(g, {4, 1})}; },

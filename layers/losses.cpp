@@ -15,10 +15,18 @@ Var weighted_l1_loss(const Var& prediction, const Var& target, const Tensor& wei
   return mean(expand(w, prediction.shape()) * abs(prediction - target));
 }
 
-Var masked_l1_loss(const Var& prediction, const Var& target, const Tensor& mask) {
-  double count = sum_all(mask).item() * static_cast<double>(prediction.numel()) / static_cast<double>(mask.numel());
-  Var masked = expand(Var(mask), prediction.shape()) * abs(prediction - target);
+Var masked_mean(const Var& errors, const Tensor& mask) {
+  double count = sum_all(mask).item() * static_cast<double>(errors.numel()) / static_cast<double>(mask.numel());
+  Var masked = expand(Var(mask), errors.shape()) * errors;
   return count > 0 ? sum(masked) / count : sum(masked) * 0.0;
+}
+
+Var masked_l1_loss(const Var& prediction, const Var& target, const Tensor& mask) {
+  return masked_mean(abs(prediction - target), mask);
+}
+
+Var masked_mse_loss(const Var& prediction, const Var& target, const Tensor& mask) {
+  return masked_mean(square(prediction - target), mask);
 }
 
 Var interpolate_samples(const Var& real, const Var& fake, Generator& gen) {

@@ -1,6 +1,8 @@
 // Windows, batches, seeded shuffling, splits and resampling of sequences.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "tests/support/test_support.h"
 #include "train/data/windows.h"
 
@@ -40,6 +42,33 @@ TEST(Windows, HopAndCount) {
   EXPECT_EQ(w[0], (Window{0, 0}));
   EXPECT_EQ(w[8], (Window{0, 128}));
   EXPECT_EQ(w[9], (Window{2, 0}));
+}
+
+TEST(Windows, AShortSequenceIsOnePaddedWindowAndLongOnesAreAsBefore) {
+  std::vector<Sequence> seqs = {ramp("a", 200, 2), ramp("b", 63, 2), ramp("c", 64, 2), ramp("d", 0, 2)};
+  std::vector<Window> w = make_padded_windows(seqs, 64, 0.75);
+  std::vector<Window> whole = make_windows(seqs, 64, 0.75);
+  ASSERT_EQ(w.size(), whole.size() + 1);
+  EXPECT_TRUE(std::equal(whole.begin(), whole.end(), w.begin()));  // the same windows, first
+  EXPECT_EQ(w.back(), (Window{1, 0}));
+  EXPECT_EQ(real_frames(seqs, w.back(), 64), 63);
+
+  // Padded: the last real frame repeats in every track; `valid` marks the real frames.
+  const Batch b = make_batch(seqs, std::vector<Window>{{0, 10}, {1, 0}}, 64);
+  ASSERT_TRUE(b.valid.defined());
+  EXPECT_EQ(b.valid.shape(), (Shape{2, 64, 1}));
+  EXPECT_FLOAT_EQ(b.valid.at({0, 63, 0}), 1);
+  EXPECT_FLOAT_EQ(b.valid.at({1, 62, 0}), 1);
+  EXPECT_FLOAT_EQ(b.valid.at({1, 63, 0}), 0);
+  EXPECT_FLOAT_EQ(b.clean.at({1, 63, 1}), 162);
+  EXPECT_FLOAT_EQ(b.noisy.at({1, 63, 1}), 162.5);
+  EXPECT_FLOAT_EQ(b.visemes.at({1, 63}), 62 % 7);
+  EXPECT_NEAR(b.dt.at({1, 63, 0}), 1.0 / 30, 1e-6);
+  // No padded window: no mask, the unpadded path of every loss.
+  EXPECT_FALSE(make_batch(seqs, whole, 64).valid.defined());
+  // Only a short sequence's window at frame 0 may run past the end.
+  EXPECT_NE(error_of([&] { make_batch(seqs, std::vector<Window>{{1, 1}}, 64); }).find("outside"), std::string::npos);
+  EXPECT_NE(error_of([&] { make_batch(seqs, std::vector<Window>{{0, 150}}, 64); }).find("outside"), std::string::npos);
 }
 
 TEST(Windows, BatchContents) {

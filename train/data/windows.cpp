@@ -46,6 +46,20 @@ std::int64_t real_frames(const std::vector<Sequence>& sequences, const Window& w
   return std::min(length, sequences.at(window.sequence).frames() - window.start);
 }
 
+std::int64_t padded_frame(const Window& window, std::int64_t k, std::int64_t real) {
+  return window.start + std::min(k, real - 1);
+}
+
+Tensor real_frame_mask(const std::vector<Sequence>& sequences, std::span<const Window> windows, std::int64_t length) {
+  const bool padded = std::any_of(windows.begin(), windows.end(),
+                                  [&](const Window& w) { return real_frames(sequences, w, length) < length; });
+  if (!padded) return {};
+  Tensor valid = Tensor::zeros(Shape{static_cast<std::int64_t>(windows.size()), length, 1});
+  for (std::size_t i = 0; i < windows.size(); ++i)
+    std::fill_n(valid.data<float>() + static_cast<std::int64_t>(i) * length, real_frames(sequences, windows[i], length), 1.0f);
+  return valid;
+}
+
 void shuffle_windows(std::vector<Window>& windows, Generator& gen) {
   for (std::size_t i = windows.size(); i > 1; --i) std::swap(windows[i - 1], windows[gen.below(i)]);
 }
@@ -70,14 +84,13 @@ Batch make_batch(const std::vector<Sequence>& sequences, std::span<const Window>
   if (length <= 0) fail("[make_batch] window length must be positive, got {}", length);
   const auto b = static_cast<std::int64_t>(windows.size());
   std::int64_t c = -1;
-  bool noisy = true, visemes = true, padded = false;
+  bool noisy = true, visemes = true;
   for (const Window& w : windows) {
     if (w.sequence >= sequences.size()) fail("[make_batch] window names sequence {} of {}", w.sequence, sequences.size());
     const Sequence& s = sequences[w.sequence];
     // Only a short sequence's one window may run past the end (make_padded_windows).
     if (w.start < 0 || s.frames() < 1 || (w.start + length > s.frames() && (w.start > 0 || s.frames() >= length)))
       fail("[make_batch] window [{}, {}) is outside sequence '{}' ({} frames)", w.start, w.start + length, s.id, s.frames());
-    padded = padded || s.frames() < length;
     const std::int64_t sc = s.clean.shape()[1];
     if (c >= 0 && sc != c) fail("[make_batch] sequence '{}' has {} channels, the batch {}", s.id, sc, c);
     c = sc;
@@ -90,20 +103,18 @@ Batch make_batch(const std::vector<Sequence>& sequences, std::span<const Window>
   out.dt = Tensor::empty(Shape{b, length, 1});
   if (noisy) out.noisy = Tensor::empty(Shape{b, length, c});
   if (visemes) out.visemes = Tensor::empty(Shape{b, length});
-  if (padded) out.valid = Tensor::zeros(Shape{b, length, 1});
+  out.valid = real_frame_mask(sequences, windows, length);
   for (std::int64_t i = 0; i < b; ++i) {
     const Window& w = windows[static_cast<std::size_t>(i)];
     const Sequence& s = sequences[w.sequence];
     const std::int64_t real = real_frames(sequences, w, length);
-    // Frame k of the window, the last real one past the end.
-    auto frame = [&](std::int64_t k) { return w.start + std::min(k, real - 1); };
+    auto frame = [&](std::int64_t k) { return padded_frame(w, k, real); };
     auto copy_rows = [&](const Tensor& src, Tensor& dst) {
       Tensor rows = src.dtype() == Dtype::f32 ? src : src.to(Dtype::f32);
       float* to = dst.data<float>() + i * length * c;
       std::memcpy(to, rows.data<float>() + w.start * c, static_cast<std::size_t>(real * c) * sizeof(float));
       for (std::int64_t k = real; k < length; ++k) std::memcpy(to + k * c, to + (real - 1) * c, static_cast<std::size_t>(c) * sizeof(float));
     };
-    if (padded) std::fill_n(out.valid.data<float>() + i * length, real, 1.0f);
     copy_rows(s.clean, out.clean);
     if (noisy) copy_rows(s.noisy, out.noisy);
     // Δt over the window only (frame_deltas of the whole sequence per window would cost O(T)).

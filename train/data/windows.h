@@ -37,6 +37,14 @@ std::vector<Window> make_padded_windows(const std::vector<Sequence>& sequences, 
 // The window's real frames: `length`, or fewer when it runs past its sequence's end.
 std::int64_t real_frames(const std::vector<Sequence>& sequences, const Window& window, std::int64_t length);
 
+// The sequence frame that frame k of a window shows: start + k, or the last real frame
+// (`real` = real_frames) past the sequence's end.
+std::int64_t padded_frame(const Window& window, std::int64_t k, std::int64_t real);
+
+// [B, T, 1] 1 on the windows' real frames and 0 on their padding (T = length); undefined
+// when no window is padded, so that unpadded data takes the losses' unmasked path.
+Tensor real_frame_mask(const std::vector<Sequence>& sequences, std::span<const Window> windows, std::int64_t length);
+
 // Fisher–Yates with `gen`: the same seed gives the same order everywhere.
 void shuffle_windows(std::vector<Window>& windows, Generator& gen);
 

@@ -6,7 +6,6 @@
 #include "layers/losses.h"
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
-#include "tensor/ops_reduce.h"
 #include "train/models/inpaint_gan.h"
 
 namespace mograd {
@@ -25,11 +24,7 @@ namespace {
 Tensor real_part(const Tensor& truth, const Tensor& valid) { return valid.defined() ? mul(truth, valid) : truth; }
 
 // The mean of per-element `x` [B, T, K] over the real frames (all when `valid` is undefined).
-Var mean_over_real(const Var& x, const Tensor& valid) {
-  if (!valid.defined()) return mean(x);
-  const double count = sum_all(valid).item() * static_cast<double>(x.size(2));
-  return sum(x * expand(Var(valid), x.shape())) / count;
-}
+Var mean_over_real(const Var& x, const Tensor& valid) { return valid.defined() ? masked_mean(x, valid) : mean(x); }
 
 }  // namespace
 

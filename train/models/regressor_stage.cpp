@@ -82,7 +82,7 @@ StageLoss loss_of(const std::vector<std::pair<std::string, Var>>& terms) {
 std::vector<double> mean_over_batches(const GroupWindows& windows, std::int64_t batch,
                                       const std::function<std::vector<double>(const GroupWindows&)>& batch_values) {
   const std::int64_t n = windows.size();
-  if (n == 0) fail("[editing] no validation windows (the validation sequences are all shorter than a window)");
+  if (n == 0) fail("[editing] no validation windows (no validation sequence has a frame)");
   std::vector<double> total;
   for (std::int64_t s = 0; s < n; s += batch) {
     std::vector<std::int64_t> idx(static_cast<std::size_t>(std::min(n, s + batch) - s));
@@ -97,7 +97,7 @@ std::vector<double> mean_over_batches(const GroupWindows& windows, std::int64_t 
 
 StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_t batch, double lr,
                       const TrainingRunOptions& run_options, Generator& gen) {
-  if (train.size() == 0) fail("[editing] {}: no training windows (every sequence is shorter than a window)", stage.name);
+  if (train.size() == 0) fail("[editing] {}: no training windows (no training sequence has a frame)", stage.name);
   TrainingRun run(stage.name, run_options);
   DataParallel parallel(*stage.module, stage.replicas, ranks(), ReplicaBuffers::per_chunk);
   Adam opt(stage.trainable, AdamOptions{.lr = lr});

@@ -33,16 +33,17 @@ Tensor closeness_map(const EditingLayout& layout, const GroupLayout& g) {
   return index_select(index_select(layout.a, 0, g.channels), 1, g.closeness);
 }
 
-// The MSE of the distances between x_out and x_gt: the distances are linear in the weights,
-// so their difference is (x_out − x_gt) · a, whatever the other groups' channels are.
-Var distance_loss(const Var& out, const Var& target, const Tensor& map) {
-  const Var diff = reshape(out - target, {-1, out.size(2)});
-  return mean(square(matmul(diff, Var(map))));
+// The MSE of the distances between x_out and x_gt over the real frames: the distances are
+// linear in the weights, so their difference is (x_out − x_gt) · a, whatever the other
+// groups' channels are.
+Var distance_loss(const Var& out, const Var& target, const Tensor& map, const Tensor& valid) {
+  const Var squared = square(matmul(reshape(out - target, {-1, out.size(2)}), Var(map)));  // [B·T, M]
+  return valid.defined() ? masked_mean(squared, valid.reshape({-1, 1})) : mean(squared);
 }
 
 // A validation loss that is one MSE against the targets, over batches.
 ValidationResult validation_mse(const GroupWindows& val, std::int64_t batch, const std::function<Var(const GroupWindows&)>& predict) {
-  return {mean_over_batches(val, batch, [&](const GroupWindows& b) { return std::vector{mse_loss(predict(b), Var(b.targets)).item()}; })[0], {}};
+  return {mean_over_batches(val, batch, [&](const GroupWindows& b) { return std::vector{window_mse(predict(b), Var(b.targets), b.valid).item()}; })[0], {}};
 }
 
 // `chunks` networks of g's architecture, for a stage's chunks (regressor_stage.h).
@@ -116,7 +117,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   reg.train_mode = [&] { net.train(); };
   reg.loss = [&](Module& m, const GroupWindows& b) {
     auto& replica = dynamic_cast<GroupEditor&>(m);
-    return loss_of({{"mse", mse_loss(replica.regressor()(Var(b.controls)), Var(b.targets))},
+    return loss_of({{"mse", window_mse(replica.regressor()(Var(b.controls)), Var(b.targets), b.valid)},
                     {"penalty", weight_penalty(parameters_under(replica, "regressor."), o.beta)}});
   };
   reg.terms = {"mse", "penalty"};
@@ -129,12 +130,13 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   const Tensor map = closeness_map(ctx.layout, g);
   // The validation noise is drawn once, so that every epoch is judged on the same inputs.
   Generator val_noise(o.seed ^ 0x5a17ULL);
-  const GroupWindows noisy_val{salt_and_pepper(val.controls, ctx.layout, g, o.noise, val_noise), val.targets};
+  const GroupWindows noisy_val{salt_and_pepper(val.controls, ctx.layout, g, o.noise, val_noise), val.targets, val.valid};
   auto full = [&](GroupEditor& n, const Tensor& controls) { return n.autoencoder()(n.stacked_regressor()(Var(controls))); };
-  // MSE and L_distance of the full system's output.
-  auto terms = [&](GroupEditor& n, const Tensor& controls, const Tensor& targets) {
-    const Var out = full(n, controls);
-    return std::pair{mse_loss(out, Var(targets)), map.defined() ? distance_loss(out, Var(targets), map) : Var(Tensor::scalar(0.0))};
+  // MSE and L_distance of the full system's output, over the real frames.
+  auto terms = [&](GroupEditor& n, const GroupWindows& b) {
+    const Var out = full(n, b.controls);
+    return std::pair{window_mse(out, Var(b.targets), b.valid),
+                     map.defined() ? distance_loss(out, Var(b.targets), map, b.valid) : Var(Tensor::scalar(0.0))};
   };
   Stage ae;
   ae.name = name + ".autoencoder";
@@ -147,10 +149,10 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
     if (!o.track_stacked_statistics) net.stacked_regressor().eval();
   };
   ae.inputs = [&](const GroupWindows& b, Generator& gen) {
-    return GroupWindows{salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets};
+    return GroupWindows{salt_and_pepper(b.controls, ctx.layout, g, o.noise, gen), b.targets, b.valid};
   };
   ae.loss = [&](Module& m, const GroupWindows& b) {
-    const auto [mse, distance] = terms(dynamic_cast<GroupEditor&>(m), b.controls, b.targets);
+    const auto [mse, distance] = terms(dynamic_cast<GroupEditor&>(m), b);
     return loss_of({{"mse", mse}, {"alpha_distance", mul(distance, o.alpha)}});
   };
   ae.terms = {"mse", "alpha_distance"};
@@ -158,7 +160,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   // Judged on the training objective; the log also shows the MSE on the unedited controls.
   ae.validate = [&] {
     const std::vector<double> noisy = mean_over_batches(noisy_val, o.batch, [&](const GroupWindows& b) {
-      const auto [mse, distance] = terms(net, b.controls, b.targets);
+      const auto [mse, distance] = terms(net, b);
       return std::vector{mse.item(), distance.item()};
     });
     const double clean = validation_mse(val, o.batch, [&](const GroupWindows& b) { return full(net, b.controls); }).loss;
@@ -183,7 +185,7 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
   ae.train_mode = [&] { net.train(); };
   ae.loss = [&](Module& m, const GroupWindows& b) {
     auto& replica = dynamic_cast<HoldenNet&>(m);
-    return loss_of({{"mse", mse_loss(reconstruct(replica, b.targets), Var(b.targets))},
+    return loss_of({{"mse", window_mse(reconstruct(replica, b.targets), Var(b.targets), b.valid)},
                     {"penalty", weight_penalty(autoencoder_parameters(replica), o.beta)}});
   };
   ae.terms = {"mse", "penalty"};
@@ -205,7 +207,7 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
       NoGradGuard no_grad;  // per thread: the other chunks keep recording
       code = replica.encode(Var(b.targets));
     }
-    return loss_of({{"mse", mse_loss(replica.regress(Var(b.controls)), code)},
+    return loss_of({{"mse", window_mse(replica.regress(Var(b.controls)), code, b.valid)},
                     {"penalty", weight_penalty(parameters_under(replica, "regressor."), o.beta)}});
   };
   reg.terms = {"mse", "penalty"};

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "layers/losses.h"
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
@@ -11,16 +12,17 @@
 namespace mograd {
 
 GroupWindows GroupWindows::select(const std::vector<std::int64_t>& indices) const {
-  return {index_select(controls, 0, indices), index_select(targets, 0, indices)};
+  return {index_select(controls, 0, indices), index_select(targets, 0, indices),
+          valid.defined() ? index_select(valid, 0, indices) : Tensor()};
 }
 
 GroupWindows cut_group_windows(const EditingLayout& layout, const GroupLayout& group, const std::vector<Sequence>& sequences,
                                std::int64_t length, double overlap) {
-  const std::vector<Window> windows = make_windows(sequences, length, overlap);
+  const std::vector<Window> windows = make_padded_windows(sequences, length, overlap);
   const auto N = static_cast<std::int64_t>(windows.size());
   const auto P = static_cast<std::int64_t>(group.controls.size()), K = static_cast<std::int64_t>(group.channels.size());
   const auto C = static_cast<std::int64_t>(layout.channels.size());
-  GroupWindows out{Tensor::empty({N, length, P}), Tensor::empty({N, length, K})};
+  GroupWindows out{Tensor::empty({N, length, P}), Tensor::empty({N, length, K}), real_frame_mask(sequences, windows, length)};
   float* cp = out.controls.data<float>();
   float* tp = out.targets.data<float>();
   std::size_t measured = sequences.size();  // the sequence whose controls `controls` holds
@@ -28,13 +30,23 @@ GroupWindows cut_group_windows(const EditingLayout& layout, const GroupLayout& g
   for (const Window& w : windows) {
     const Sequence& s = sequences[w.sequence];
     if (w.sequence != measured) controls = layout.group_controls(layout.measure(s.clean), group), measured = w.sequence;
-    std::copy_n(controls.data<float>() + w.start * P, length * P, cp);
-    cp += length * P;
+    const std::int64_t real = real_frames(sequences, w, length);
     const float* wp = s.clean.data<float>();
-    for (std::int64_t t = w.start; t < w.start + length; ++t)
+    for (std::int64_t k = 0; k < length; ++k) {
+      const std::int64_t t = padded_frame(w, k, real);
+      cp = std::copy_n(controls.data<float>() + t * P, P, cp);
       for (std::int64_t j = 0; j < K; ++j) *tp++ = wp[t * C + group.channels[j]];
+    }
   }
   return out;
+}
+
+Var window_mse(const Var& prediction, const Var& target, const Tensor& valid) {
+  if (!valid.defined()) return mse_loss(prediction, target);
+  const std::int64_t T = valid.size(1), rate = T / prediction.size(1);
+  std::vector<std::int64_t> frames;
+  for (std::int64_t t = 0; t < T; t += rate) frames.push_back(t);
+  return masked_mse_loss(prediction, target, rate == 1 ? valid : index_select(valid, 1, frames));
 }
 
 Tensor salt_and_pepper(const Tensor& controls, const EditingLayout& layout, const GroupLayout& group, double p, Generator& gen) {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "autograd/var.h"
 #include "tensor/random.h"
 #include "train/models/editing_layout.h"
 
@@ -13,15 +14,27 @@ namespace mograd {
 struct GroupWindows {
   Tensor controls;  // [N, L, N_cp] float32, mean subtracted
   Tensor targets;   // [N, L, N_out] float32
+  Tensor valid;     // [N, L, 1] 1 on real frames, 0 on padding; undefined when no window is padded
   std::int64_t size() const { return controls.defined() ? controls.size(0) : 0; }
   // The windows at `indices` (a batch), copied.
   GroupWindows select(const std::vector<std::int64_t>& indices) const;
 };
 
 // Windows of `length` frames, consecutive ones overlapping by `overlap` (train/data/windows.h).
-// Sequences shorter than a window give none.
+// A sequence shorter than a window is one window padded as make_batch pads (its last frame
+// repeated, controls and targets alike), which is how EditingSystem::animate runs a take on
+// networks of a length multiple: the padding is what the convolutions see past a short
+// take's end in use too. Adapting the window instead would put windows of other lengths in
+// a batch, or batches of single short windows whose BatchNorm statistics are a few frames'.
+// The padding is left out of every loss (window_mse); BatchNorm's statistics do see it, a
+// few repeated frames among a batch's thousands.
 GroupWindows cut_group_windows(const EditingLayout& layout, const GroupLayout& group, const std::vector<Sequence>& sequences,
                                std::int64_t length, double overlap);
+
+// The MSE over the real frames of `valid` (undefined: all of them, mse_loss), for outputs at
+// the windows' frame rate or at a coarser one (Holden's code, T / 2 frames: a code frame is
+// real when the first frame it pools is).
+Var window_mse(const Var& prediction, const Var& target, const Tensor& valid);
 
 // Each control value is, with probability p, replaced by its control's train-set minimum
 // (pepper) or maximum (salt), half and half: ch. 5.2.4's "around 20 % of the control
