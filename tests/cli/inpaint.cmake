@@ -4,5 +4,15 @@ add_test(NAME cli.inpaint_train COMMAND sh -c
   "set -e; $<TARGET_FILE:mograd> synth --preset demo --out ${cli_dir}/inpaint_demo.h5 > /dev/null
    $<TARGET_FILE:mograd> --threads 1 train inpaint --data ${cli_dir}/inpaint_demo.h5 --out ${cli_dir}/inpaint.h5 --guide visemes --frames 48 --hidden 16 --batch 8 --epochs 2 > ${cli_dir}/inpaint.txt
    grep -q 'loss_g .* loss_d .* gp ' ${cli_dir}/inpaint.txt && test -e ${cli_dir}/inpaint.last.h5")
+# Short takes are used, not refused: on seed 41 every validation sentence is shorter than the
+# GAN's 200-frame window (124-185 frames), so it trains, validates and is scored on padded
+# windows; three of the five test sentences are short too, and each is scored.
+add_test(NAME cli.inpaint_trains_on_short_takes COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>; cd ${cli_dir}
+   $M synth --preset demo --seed 41 --out short_takes.h5 > /dev/null
+   $M --threads 1 train inpaint --data short_takes.h5 --guide none --epochs 2 --out short_takes_gan.h5 > short_takes.txt
+   grep -q '11 training windows, 5 validation windows of 200 frames' short_takes.txt
+   $M eval inpaint --model short_takes_gan.h5 --data short_takes.h5 > short_takes_eval.txt
+   grep -q '(5 windows of 200 frames, 5 test sequences' short_takes_eval.txt")
 add_test(NAME cli.inpaint_unknown_guide COMMAND mograd train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out x.h5 --guide audio)
 set_tests_properties(cli.inpaint_unknown_guide PROPERTIES WILL_FAIL TRUE)

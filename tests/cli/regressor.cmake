@@ -21,6 +21,8 @@ add_test(NAME cli.regressor_eval_and_edit COMMAND sh -c
    $M export --in demo.h5 --seq speech_s04_001 --out take.csv > /dev/null
    $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --out edited.csv --controls-out c.csv | grep -q 'frames edited'
    head -n 1 c.csv | grep -q '^frame,inner_lip_vertical,'
+   head -n 6 take.csv > short.csv  # a take of 5 frames, far shorter than the 64-frame training window
+   $M edit --model m.h5 --in short.csv --controls 'mouth_corners*1.3@1:4' --out short_edited.csv | grep -q '5 frames edited'
    $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --whole-take --raw --out whole.csv > /dev/null
    /usr/bin/python3 -c '
 import sys
