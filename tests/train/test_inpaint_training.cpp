@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "tests/support/brief_gan_training.h"
 #include "tests/support/test_support.h"
 #include "train/face/simulator.h"
 #include "train/io/checkpoint.h"
@@ -25,11 +26,7 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   InpaintTrainOptions options;
   options.batch = 8;
   options.run.out = path("gan.h5");
-  options.run.epochs = 2;
-  options.run.quiet = true;
-  const InpaintTrainResult r = train_inpaint(ds, config, options);
-  EXPECT_EQ(r.epochs, 2);
-  EXPECT_TRUE(std::isfinite(r.best_val_l1));
+  test::train_gan_briefly(ds, config, options, options.run.out);
   std::ifstream log(TrainingRun::log_path(options.run.out));
   std::string header;
   std::getline(log, header);

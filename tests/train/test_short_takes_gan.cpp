@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "autograd/engine.h"
+#include "tests/support/brief_gan_training.h"
 #include "tests/support/synthetic_corpus.h"
 #include "tests/support/test_support.h"
 #include "tensor/ops_elementwise.h"
@@ -48,12 +49,7 @@ TEST_F(ShortTakesGan, TrainsValidatesAndEvaluatesOnTakesShorterThanItsWindow) {
   InpaintTrainOptions options;
   options.group = "performance";
   options.batch = 4;
-  options.run.out = path("gan.h5");
-  options.run.epochs = 2;
-  options.run.quiet = true;
-  const InpaintTrainResult r = train_inpaint(ds, config, options);
-  EXPECT_EQ(r.epochs, 2);
-  EXPECT_TRUE(std::isfinite(r.best_val_l1));
+  test::train_gan_briefly(ds, config, options, path("gan.h5"));
 
   // Eval: one case per take, its gap inside the real frames; the score reads the gap alone,
   // so a fill whose padding is garbage scores as the same fill with the truth's padding.
@@ -62,7 +58,7 @@ TEST_F(ShortTakesGan, TrainsValidatesAndEvaluatesOnTakesShorterThanItsWindow) {
   ASSERT_EQ(cases.size(), test.size());
   for (const GapCase& c : cases) EXPECT_LE(c.gap.end + 2, real_frames(test, c.window, kWindow));
   Generator gen(7);
-  const InpaintNetworks nets = load_inpaint_networks(options.run.out, gen);
+  const InpaintNetworks nets = load_inpaint_networks(path("gan.h5"), gen);
   std::vector<Tensor> fills = generator_gap_fills(*nets.gen, InpaintGuide::none, test, cases, kWindow, Tensor(), gen);
   const GapScore clean_padding = score_gap_fills(test, cases, fills, kWindow, nullptr, kInpaintFps);
   for (std::size_t i = 0; i < cases.size(); ++i) {

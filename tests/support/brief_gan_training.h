@@ -1,0 +1,24 @@
+#pragma once
+// A two-epoch `train_inpaint` run for the tests that need a trained GAN file in seconds:
+// `options` as given (batch, group, …) with the output, the epochs and quiet set here; the
+// run must go through both epochs and validate to a finite L1.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "train/models/inpaint_training.h"
+
+namespace mograd::test {
+
+inline void train_gan_briefly(const Dataset& ds, const InpaintConfig& config, InpaintTrainOptions options,
+                              const std::string& out) {
+  options.run.out = out;
+  options.run.epochs = 2;
+  options.run.quiet = true;
+  const InpaintTrainResult r = train_inpaint(ds, config, options);
+  EXPECT_EQ(r.epochs, 2);
+  EXPECT_TRUE(std::isfinite(r.best_val_l1));
+}
+
+}  // namespace mograd::test
