@@ -102,7 +102,9 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   const std::vector<Sequence> test = inpaint_sequences(ds, "test", a.group);
   const std::int64_t frames = config.frames;
   const std::vector<GapCase> cases = place_gaps(test, frames, a.gap, a.seed);
-  if (cases.empty()) fail("{}: no test sequence of group '{}' is {} frames long at 25 fps", a.data, a.group, frames);
+  if (cases.empty())
+    fail("{}: no test sequence of group '{}' holds a {}-frame gap and two kept frames either side at 25 fps", a.data,
+         a.group, a.gap);
   std::optional<Rig> rig;
   if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
   Tensor control_a;
@@ -142,7 +144,8 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     std::vector<Tensor> fills;
     for (std::size_t i = 0; i < cases.size(); ++i) {
       const GapCase& c = cases[i];
-      const Tensor source = cleaned[c.window.sequence].narrow_rows(c.window.start, c.window.start + frames);
+      const Tensor source =  // the window's real frames (a short take's window is padded): the gap lies inside them
+          cleaned[c.window.sequence].narrow_rows(c.window.start, c.window.start + real_frames(test, c.window, frames));
       const std::int64_t C = source.shape()[1];
       Tensor fill = truth[i].clone();
       std::copy(source.data<float>() + c.gap.begin * C, source.data<float>() + c.gap.end * C,
