@@ -2,7 +2,8 @@
 # A training step in one process with 2 threads, on 2 MPI ranks with 1 thread each, and in
 # one process with 1 thread (docs/distributed.md, "Measured on this machine"): the cleaner's
 # (MODEL=cleaner, the default) or the GAN's (MODEL=inpaint: 200-frame windows of the
-# performance takes, whose speech sentences are shorter than a window).
+# performance takes; the speech sentences, most shorter than a window, give few windows, most
+# of them padded).
 # Not a test: a measurement. A step's time is the difference of two one-epoch trainings of
 # SHORT and LONG batches, divided by LONG - SHORT, so that start-up, loading and validation
 # cancel; ROUNDS alternate the configurations so that they share the machine's load.

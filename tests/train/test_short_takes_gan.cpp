@@ -82,7 +82,9 @@ TEST_F(ShortTakesGan, GapsLieInsideTheRealFrames) {
   for (int draw = 0; draw < 200; ++draw) {
     const Tensor mask = random_frame_mask(b, gen);
     for (std::int64_t i = 0; i < mask.numel(); ++i)
-      if (b.valid.data<float>()[i] == 0.0f) ASSERT_EQ(mask.data<float>()[i], 0.0f) << "draw " << draw << ", element " << i;
+      if (b.valid.data<float>()[i] == 0.0f) {
+        ASSERT_EQ(mask.data<float>()[i], 0.0f) << "draw " << draw << ", element " << i;
+      }
   }
   // A mask that erases padding is refused rather than trained on.
   const Tensor all = Tensor::ones(b.valid.shape());

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
@@ -32,19 +33,21 @@ Tensor mask_within(const std::vector<std::int64_t>& real, std::int64_t frames, G
   return mask;
 }
 
-}  // namespace
-
-Tensor random_frame_mask(std::int64_t batch, std::int64_t frames, Generator& gen) {
-  return mask_within(std::vector<std::int64_t>(static_cast<std::size_t>(batch), frames), frames, gen);
-}
-
+// Each sample's real frames (Batch::valid), T for all when no window is padded.
 std::vector<std::int64_t> real_lengths(const Batch& batch) {
   const std::int64_t B = batch.clean.shape()[0], T = batch.clean.shape()[1];
   std::vector<std::int64_t> out(static_cast<std::size_t>(B), T);
   if (!batch.valid.defined()) return out;
   const float* v = batch.valid.data<float>();
-  for (std::int64_t b = 0; b < B; ++b) out[static_cast<std::size_t>(b)] = static_cast<std::int64_t>(std::count(v + b * T, v + (b + 1) * T, 1.0f));
+  for (std::int64_t b = 0; b < B; ++b)
+    out[static_cast<std::size_t>(b)] = static_cast<std::int64_t>(std::count(v + b * T, v + (b + 1) * T, 1.0f));
   return out;
+}
+
+}  // namespace
+
+Tensor random_frame_mask(std::int64_t batch, std::int64_t frames, Generator& gen) {
+  return mask_within(std::vector<std::int64_t>(static_cast<std::size_t>(batch), frames), frames, gen);
 }
 
 Tensor random_frame_mask(const Batch& batch, Generator& gen) {

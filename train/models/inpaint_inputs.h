@@ -3,7 +3,6 @@
 // random masks of training, the keyframes inside them, and the guidance of each kind
 // (train/models/inpaint_gan.h lists the kinds and their features).
 #include <cstdint>
-#include <vector>
 
 #include "tensor/random.h"
 #include "train/data/windows.h"
@@ -20,9 +19,6 @@ Tensor random_frame_mask(std::int64_t batch, std::int64_t frames, Generator& gen
 // The same for a batch of windows, each sample's segments inside its real frames (a padded
 // window's gap never covers padding); the draws are the above's when no window is padded.
 Tensor random_frame_mask(const Batch& batch, Generator& gen);
-
-// Each sample's real frames (Batch::valid), T for all when no window is padded.
-std::vector<std::int64_t> real_lengths(const Batch& batch);
 
 // Keyframes inside the erased frames, [B, T, 1]: walking through each erased run, the next
 // keyframe comes 1 + ⌊u · max_spacing_s · fps⌋ frames after the last (the thesis's spacing
