@@ -35,6 +35,31 @@ std::vector<Window> make_windows(const std::vector<Sequence>& sequences, std::in
   return out;
 }
 
+std::vector<Window> make_padded_windows(const std::vector<Sequence>& sequences, std::int64_t length, double overlap) {
+  std::vector<Window> out = make_windows(sequences, length, overlap);
+  for (std::size_t i = 0; i < sequences.size(); ++i)
+    if (sequences[i].frames() > 0 && sequences[i].frames() < length) out.push_back({i, 0});
+  return out;
+}
+
+std::int64_t real_frames(const std::vector<Sequence>& sequences, const Window& window, std::int64_t length) {
+  return std::min(length, sequences.at(window.sequence).frames() - window.start);
+}
+
+std::int64_t padded_frame(const Window& window, std::int64_t k, std::int64_t real) {
+  return window.start + std::min(k, real - 1);
+}
+
+Tensor real_frame_mask(const std::vector<Sequence>& sequences, std::span<const Window> windows, std::int64_t length) {
+  const bool padded = std::any_of(windows.begin(), windows.end(),
+                                  [&](const Window& w) { return real_frames(sequences, w, length) < length; });
+  if (!padded) return {};
+  Tensor valid = Tensor::zeros(Shape{static_cast<std::int64_t>(windows.size()), length, 1});
+  for (std::size_t i = 0; i < windows.size(); ++i)
+    std::fill_n(valid.data<float>() + static_cast<std::int64_t>(i) * length, real_frames(sequences, windows[i], length), 1.0f);
+  return valid;
+}
+
 void shuffle_windows(std::vector<Window>& windows, Generator& gen) {
   for (std::size_t i = windows.size(); i > 1; --i) std::swap(windows[i - 1], windows[gen.below(i)]);
 }
@@ -63,7 +88,8 @@ Batch make_batch(const std::vector<Sequence>& sequences, std::span<const Window>
   for (const Window& w : windows) {
     if (w.sequence >= sequences.size()) fail("[make_batch] window names sequence {} of {}", w.sequence, sequences.size());
     const Sequence& s = sequences[w.sequence];
-    if (w.start < 0 || w.start + length > s.frames())
+    // Only a short sequence's one window may run past the end (make_padded_windows).
+    if (w.start < 0 || s.frames() < 1 || (w.start + length > s.frames() && (w.start > 0 || s.frames() >= length)))
       fail("[make_batch] window [{}, {}) is outside sequence '{}' ({} frames)", w.start, w.start + length, s.id, s.frames());
     const std::int64_t sc = s.clean.shape()[1];
     if (c >= 0 && sc != c) fail("[make_batch] sequence '{}' has {} channels, the batch {}", s.id, sc, c);
@@ -77,13 +103,17 @@ Batch make_batch(const std::vector<Sequence>& sequences, std::span<const Window>
   out.dt = Tensor::empty(Shape{b, length, 1});
   if (noisy) out.noisy = Tensor::empty(Shape{b, length, c});
   if (visemes) out.visemes = Tensor::empty(Shape{b, length});
-  const std::size_t block = static_cast<std::size_t>(length * c);
+  out.valid = real_frame_mask(sequences, windows, length);
   for (std::int64_t i = 0; i < b; ++i) {
     const Window& w = windows[static_cast<std::size_t>(i)];
     const Sequence& s = sequences[w.sequence];
+    const std::int64_t real = real_frames(sequences, w, length);
+    auto frame = [&](std::int64_t k) { return padded_frame(w, k, real); };
     auto copy_rows = [&](const Tensor& src, Tensor& dst) {
       Tensor rows = src.dtype() == Dtype::f32 ? src : src.to(Dtype::f32);
-      std::memcpy(dst.data<float>() + i * length * c, rows.data<float>() + w.start * c, block * sizeof(float));
+      float* to = dst.data<float>() + i * length * c;
+      std::memcpy(to, rows.data<float>() + w.start * c, static_cast<std::size_t>(real * c) * sizeof(float));
+      for (std::int64_t k = real; k < length; ++k) std::memcpy(to + k * c, to + (real - 1) * c, static_cast<std::size_t>(c) * sizeof(float));
     };
     copy_rows(s.clean, out.clean);
     if (noisy) copy_rows(s.noisy, out.noisy);
@@ -96,8 +126,8 @@ Batch make_batch(const std::vector<Sequence>& sequences, std::span<const Window>
       return times.data<double>()[m + 1] - times.data<double>()[m];
     };
     for (std::int64_t k = 0; k < length; ++k) {
-      out.dt.data<float>()[i * length + k] = static_cast<float>(delta(w.start + k));
-      if (visemes) out.visemes.data<float>()[i * length + k] = s.visemes[static_cast<std::size_t>(w.start + k)];
+      out.dt.data<float>()[i * length + k] = static_cast<float>(delta(frame(k)));
+      if (visemes) out.visemes.data<float>()[i * length + k] = s.visemes[static_cast<std::size_t>(frame(k))];
     }
   }
   return out;
