@@ -74,6 +74,19 @@ void Var::accumulate_grad(const Tensor& g) {
   impl_->grad = impl_->grad.defined() ? Var(add(impl_->grad.value(), g)) : Var(g);
 }
 
+void Var::scale_grad(double factor) {
+  if (!is_leaf()) fail("[var] scale_grad on a Var that is not a leaf");
+  if (impl_->grad.defined()) impl_->grad = Var(mul_scalar(impl_->grad.value(), factor));
+}
+
+void Var::share_value(const Tensor& t) {
+  if (!is_leaf()) fail("[var] share_value on a Var that is not a leaf");
+  if (!(t.shape() == value().shape()) || t.dtype() != value().dtype())
+    fail("[var] share_value: a {} {} value for a {} {} leaf", dtype_name(t.dtype()), t.shape().str(), dtype_name(dtype()),
+         shape().str());
+  impl_->value = t;
+}
+
 Var make_result(Tensor value, std::shared_ptr<Node> node) {
   Var v(std::move(value), true);
   v.impl_->grad_fn = std::move(node);

@@ -42,6 +42,12 @@ class Var {
   // would. How gradients computed on another leaf reach this one (a data-parallel
   // replica's, train/loop/data_parallel.h).
   void accumulate_grad(const Tensor& g);
+  // Leaves only: .grad() replaced by itself times `factor` (gradient clipping).
+  void scale_grad(double factor);
+  // Leaves only: the value becomes `t` (same shape and dtype), its storage shared, so that
+  // an update of either is seen by both: a data-parallel replica's parameters alias the
+  // model's this way (Module::alias_state_of).
+  void share_value(const Tensor& t);
 
   // The same value, cut from the graph.
   Var detach() const { return Var(value()); }

@@ -134,7 +134,7 @@ void Module::alias_state_of(const Module& source) {
     const auto& [source_name, q] = source.params_[i];
     if (name != source_name) fail("[module] alias_state_of: parameter '{}' here, '{}' in the source", name, source_name);
     check(name, p.value(), q.value());
-    p.impl()->value = q.value();
+    p.share_value(q.value());
   }
   for (std::size_t i = 0; i < buffers_.size(); ++i) {
     auto& [name, b] = buffers_[i];

@@ -94,7 +94,7 @@ double clip_grad_norm(const std::vector<Var>& parameters, double max_norm, bool 
     fail("[clip_grad_norm] the total gradient norm is {}: some gradient is not finite", total);
   const double coef = max_norm / (total + 1e-6);
   if (coef < 1.0 || std::isnan(coef))
-    for (const Var& p : ps) p.impl()->grad = Var(mul_scalar(p.grad().value(), coef));
+    for (Var p : ps) p.scale_grad(coef);
   return total;
 }
 

@@ -20,10 +20,16 @@ inline Var param(std::initializer_list<double> values, const Shape& shape, Dtype
 }
 
 // Sets p's accumulated gradient by hand (what backward() would leave there).
-inline void set_grad(const Var& p, std::initializer_list<double> values) {
-  p.impl()->grad = Var(Tensor::from(values, p.shape(), p.dtype()));
+inline void set_grad(Var p, const Tensor& g) {
+  p.zero_grad();
+  p.accumulate_grad(g);
 }
-inline void set_grad(const Var& p, const Tensor& g) { p.impl()->grad = Var(g); }
+inline void set_grad(const Var& p, std::initializer_list<double> values) {
+  set_grad(p, Tensor::from(values, p.shape(), p.dtype()));
+}
+// A gradient no public call can leave (accumulate_grad and the engine check shapes): what
+// an optimizer must still refuse rather than read out of bounds.
+inline void force_malformed_grad(const Var& p, const Tensor& g) { p.impl()->grad = Var(g); }
 
 // Same shape, dtype and bytes.
 inline bool bit_equal(const Tensor& a, const Tensor& b) {

@@ -108,7 +108,7 @@ TEST(Adam, RejectsInvalidHyperparameters) {
 TEST(Adam, RejectsAGradientOfTheWrongShapeBeforeTouchingAnything) {
   Var a = param({1.0, 2.0}, {2}), b = param({3.0}, {1});
   set_grad(a, {1.0, 1.0});
-  set_grad(b, Tensor::from({1.0, 1.0}, {2}, Dtype::f64));
+  test::force_malformed_grad(b, Tensor::from({1.0, 1.0}, {2}, Dtype::f64));
   Adam adam({{"a", a}, {"b", b}});
   test::expect_error([&] { adam.step(); }, {"'b'", "[2]", "[1]"});
   EXPECT_EQ(a.value().to_vector(), (std::vector<double>{1.0, 2.0}));
