@@ -38,36 +38,47 @@ endif()
 set(MPI_CXX_SKIP_MPICXX ON)  # the C API only, not the deprecated C++ bindings
 find_package(MPI COMPONENTS CXX)
 
-# Flags every mograd target shares.
+# Flags and include root every mograd target shares. The installed package exports it too
+# (mograd::options, cmake/package.cmake), so it separates what a program compiling mograd's
+# headers needs from what only mograd's own build wants.
+include(GNUInstallDirs)
 add_library(mograd_options INTERFACE)
+target_compile_features(mograd_options INTERFACE cxx_std_20)  # the headers are C++20
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512
 # intrinsics when Eigen inlines them (a known GCC bug), which would drown real warnings.
-target_compile_options(mograd_options INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -Wno-uninitialized)
+# mograd's warnings are for mograd's build, not for the programs of those who install it.
+target_compile_options(mograd_options INTERFACE
+  "$<BUILD_INTERFACE:-Wall;-Wextra;-Wpedantic;-Wno-maybe-uninitialized;-Wno-uninitialized>")
+# The -march reaches programs built against an installed mograd as well: its headers hold
+# inline SIMD code (tensor/simd.h's packets, whose width fixes the layout of packed weights and
+# the register tiles), which must be compiled for the instruction set the library was.
 if(MOGRAD_ARCH)
   target_compile_options(mograd_options INTERFACE -march=${MOGRAD_ARCH})
 endif()
 # GCC 12's SLP vectoriser miscompiles some constants when tuning for AVX-512: with
 # -O2 -march=native, `std::vector<double> v{1, 1, 0, 0}` holds {1, 1, 1, 1}. Eigen's
 # kernels use explicit SIMD packets, so turning SLP off costs them nothing; it is off for
-# every target so that all of them compile the same code. tests/tensor/test_toolchain.cpp
+# every target so that all of them compile the same code, and for a program compiling the
+# headers with GCC too (the compiler that program uses decides). tests/tensor/test_toolchain.cpp
 # is the canary.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(mograd_options INTERFACE -fno-tree-slp-vectorize)
-endif()
-# Headers are included as "tensor/tensor.h", "autograd/var.h", ... from the top.
-target_include_directories(mograd_options INTERFACE ${PROJECT_SOURCE_DIR})
+target_compile_options(mograd_options INTERFACE $<$<CXX_COMPILER_ID:GNU>:-fno-tree-slp-vectorize>)
+# Headers are included as "tensor/tensor.h", "autograd/var.h", ... from the top, in the
+# source tree as in an installed include/.
+target_include_directories(mograd_options INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 
 add_subdirectory(tensor)
 add_subdirectory(autograd)
 add_subdirectory(layers)
 add_subdirectory(optim)
 add_subdirectory(train)
+include(cmake/package.cmake)  # mograd::mograd, and what `cmake --install` puts in a prefix
 
 if(MOGRAD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-add_subdirectory(examples)  # the README's C++ example (and, with the tests, its test)
+add_subdirectory(examples)  # the README's C++ example, a project of its own (tests/examples/)
 if(MOGRAD_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

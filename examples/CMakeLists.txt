@@ -1,18 +1,14 @@
-# The README's C++ example, built and run as a test so that it cannot rot, and the README's
-# copy of it checked against this file.
-add_executable(train_tiny_model train_tiny_model.cpp)
-target_link_libraries(train_tiny_model PRIVATE mograd_train)
+# The README's C++ example (README.md, "The library"): a project of its own, which builds
+# against an installed mograd,
+#   cmake -S examples -B build-examples -DCMAKE_PREFIX_PATH=<mograd's prefix>
+# and, added by mograd's own CMakeLists.txt, against the tree's libraries. tests/examples/
+# runs it both ways.
+cmake_minimum_required(VERSION 3.25)
+project(mograd_examples LANGUAGES CXX)
 
-if(MOGRAD_BUILD_TESTS)
-  add_test(NAME examples.train_tiny_model COMMAND sh -c
-    "set -e; rm -f tiny.h5; $<TARGET_FILE:train_tiny_model> tiny.h5; test -s tiny.h5")
-  set_tests_properties(examples.train_tiny_model PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  # The README shows this file whole, in the ```cpp block that starts with its name.
-  add_test(NAME examples.readme_shows_train_tiny_model COMMAND /usr/bin/python3 -c "
-import sys
-readme, source = (open(p).read() for p in sys.argv[1:3])
-start = readme.index('```cpp\\n// examples/train_tiny_model.cpp') + len('```cpp\\n')
-block = readme[start:readme.index('```', start)]
-sys.exit(0 if block == source else 'README.md: the train_tiny_model.cpp block differs from examples/train_tiny_model.cpp')
-" ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_CURRENT_SOURCE_DIR}/train_tiny_model.cpp)
+if(NOT TARGET mograd::mograd)  # inside mograd's tree the target is there already
+  find_package(mograd 0.1 REQUIRED)
 endif()
+
+add_executable(train_tiny_model train_tiny_model.cpp)
+target_link_libraries(train_tiny_model PRIVATE mograd::mograd)

@@ -6,12 +6,23 @@ file(GLOB dist_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dist/*.cpp)
 list(REMOVE_ITEM train_sources ${dist_sources})
 list(FILTER train_sources EXCLUDE REGEX "^${CMAKE_CURRENT_SOURCE_DIR}/serve/")  # mograd_serve, below
 add_library(mograd_train ${train_sources})
-target_link_libraries(mograd_train PUBLIC mograd_optim mograd_layers CLI11::CLI11 hdf5::hdf5)
+# CLI11 is the program's (the train/cli/ commands, whose headers are not installed) and
+# header-only: an installed mograd_train does not need it.
+target_link_libraries(mograd_train PUBLIC mograd_optim mograd_layers $<BUILD_INTERFACE:CLI11::CLI11>)
+
+# Libraries that only mograd_train's .cpp files use. A program linking the installed (static)
+# library needs their files but none of their headers, so the package names the files found
+# here instead of having its users' CMake find each package again (FindHDF5 would want a C
+# compiler, which a C++ project need not enable).
+function(mograd_train_uses_privately target)  # ARGN: the library files
+  target_link_libraries(mograd_train PRIVATE $<BUILD_INTERFACE:${target}> INTERFACE "$<INSTALL_INTERFACE:${ARGN}>")
+endfunction()
+mograd_train_uses_privately(hdf5::hdf5 ${HDF5_C_LIBRARIES})  # io/hdf5_file.cpp
 find_package(nlohmann_json 3 REQUIRED)  # Debian's nlohmann-json3-dev: the GBT file's checks (models/gbt_file.cpp)
-target_link_libraries(mograd_train PRIVATE nlohmann_json::nlohmann_json)
+mograd_train_uses_privately(nlohmann_json::nlohmann_json)  # header-only: no files
 if(MPI_CXX_FOUND)
   target_sources(mograd_train PRIVATE dist/launched_by_mpirun.cpp dist/mpi_ranks.cpp dist/rank_session_mpi.cpp)
-  target_link_libraries(mograd_train PRIVATE MPI::MPI_CXX)
+  mograd_train_uses_privately(MPI::MPI_CXX ${MPI_CXX_LIBRARIES})
 else()
   target_sources(mograd_train PRIVATE dist/launched_by_mpirun.cpp dist/rank_session_single.cpp)
 endif()
