@@ -8,11 +8,19 @@ add_test(NAME examples.train_tiny_model COMMAND sh -c
 set_tests_properties(examples.train_tiny_model PROPERTIES WORKING_DIRECTORY ${work_dir})
 
 # `cmake --install` into a fresh prefix, then examples/ configured by a fresh CMake that knows
-# only that prefix, built, and run (installed_package.cmake says what it checks).
+# only that prefix, built, and run (installed_package.cmake says what it checks). The example
+# is compiled and linked as this build's own programs are (a sanitizer build's libraries need
+# the sanitizer's runtime, for one): these settings preload that CMake's cache.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" type)
+set(settings "")
+foreach(name CMAKE_BUILD_TYPE CMAKE_CXX_COMPILER CMAKE_CXX_COMPILER_LAUNCHER CMAKE_CXX_FLAGS
+             CMAKE_CXX_FLAGS_${type} CMAKE_EXE_LINKER_FLAGS CMAKE_EXE_LINKER_FLAGS_${type})
+  string(APPEND settings "set(${name} \"${${name}}\" CACHE STRING \"\")\n")
+endforeach()
+file(WRITE ${work_dir}/build_settings.cmake "${settings}")
 add_test(NAME examples.installed_package COMMAND ${CMAKE_COMMAND}
   -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK=${work_dir}/installed
-  -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
-  -DARCH=${MOGRAD_ARCH}
+  -DGENERATOR=${CMAKE_GENERATOR} -DSETTINGS=${work_dir}/build_settings.cmake -DARCH=${MOGRAD_ARCH}
   -P ${CMAKE_CURRENT_SOURCE_DIR}/installed_package.cmake)
 set_tests_properties(examples.installed_package PROPERTIES TIMEOUT 300)
 

@@ -1,4 +1,4 @@
-# cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK=... -DGENERATOR=... -DCXX=... [-DLAUNCHER=...]
+# cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK=... -DGENERATOR=... -DSETTINGS=<cache script>
 #       -DARCH=... -P installed_package.cmake
 #
 # A user's view of the package: mograd's build installed into an empty prefix, and the README's
@@ -51,12 +51,8 @@ if(arch EQUAL -1)
   message(FATAL_ERROR "the installed mograd does not say it was built with -march=${ARCH}:\n${out}")
 endif()
 
-if(LAUNCHER)
-  set(launcher -DCMAKE_CXX_COMPILER_LAUNCHER=${LAUNCHER})
-endif()
 run("configuring examples/ against the prefix" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples -B ${WORK}/build
-    -G ${GENERATOR} -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=${CXX} ${launcher}
-    -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_EXPORT_COMPILE_COMMANDS=ON)
+    -G ${GENERATOR} -C ${SETTINGS} -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_EXPORT_COMPILE_COMMANDS=ON)
 file(STRINGS ${WORK}/build/CMakeCache.txt found REGEX "^mograd_DIR:")
 if(NOT found STREQUAL "mograd_DIR:PATH=${prefix}/lib/cmake/mograd")
   message(FATAL_ERROR "examples/ found another mograd: ${found}")
