@@ -15,6 +15,9 @@ struct OpCase {
   int max_order;  // 1: gradient only; 2: gradient of the gradient too
   std::function<std::vector<Tensor>(Generator&)> inputs;
   VarFunction fn;
+  // Why a case whose graph is differentiable to any order is checked at order 1 only (a case
+  // through a first-order-only node needs no reason: the engine refuses order 2 there).
+  std::string first_order_because = {};
 };
 
 const std::vector<OpCase>& op_table();

@@ -43,7 +43,9 @@ std::vector<OpCase> basic_layer_op_cases() {
                [](Args a) {
                  auto critic = [&](const Var& u) { return sum(matmul(tanh(matmul(u, a[1])), a[2]), {1, 2}); };
                  return gradient_penalty(critic, a[0], frame_mask());
-               }});
+               },
+               "its function is itself a gradient (dD/dU), so order 1 checks the critic's second-order gradient as "
+               "the GAN takes it; order 2 would be a third derivative, which no training takes"});
   return t;
 }
 

@@ -120,7 +120,7 @@ std::vector<OpCase> convolutional_op_cases() {
   // gradient wrt its input, which reaches every block (tests/layers/test_unet.cpp checks the
   // parameters' gradients too).
   auto unet = std::make_shared<UNet1D>(2, 2, init, UNetOptions{.widths = {2, 3}, .blocks_per_level = 1, .dtype = f64});
-  add_case("unet1d", 1, [](Generator& g) { return Inputs{normal(g, {1, 8, 2})}; }, [unet](Args a) {
+  add_case("unet1d", 2, [](Generator& g) { return Inputs{normal(g, {1, 8, 2})}; }, [unet](Args a) {
     unet->train();
     return unet->forward(a[0]);
   });

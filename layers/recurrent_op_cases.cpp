@@ -84,7 +84,7 @@ std::vector<OpCase> recurrent_op_cases() {
   t.push_back({"lstm", 2, lstm_in, [](Args a) { return run_stack(a, 2, false, 1, LSTMImpl::composite); }});
   t.push_back({"lstm_fused", 1, lstm_in, [](Args a) { return run_stack(a, 2, false, 1, LSTMImpl::fused); }});
   auto bilstm_in = [](Generator& g) { return stack_inputs(g, 2, 2, 2); };
-  t.push_back({"bilstm", 1, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, LSTMImpl::composite); }});
+  t.push_back({"bilstm", 2, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, LSTMImpl::composite); }});
   t.push_back({"bilstm_fused", 1, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, LSTMImpl::fused); }});
   return t;
 }
