@@ -4,21 +4,18 @@
 #include "tensor/ops_elementwise.h"
 
 namespace mograd {
-namespace {
 
-constexpr Dtype f64 = Dtype::f64;
-
-Tensor normal(Generator& g, const Shape& s) { return rand_normal(s, 0.0, 1.0, g, f64); }
-Tensor positive(Generator& g, const Shape& s) { return rand_uniform(s, 0.5, 2.0, g, f64); }
-// |x| in [0.2, 1.2] with a random sign: clear of the kink at 0.
-Tensor off_zero(Generator& g, const Shape& s) {
+Tensor op_case::normal(Generator& g, const Shape& s, double stddev) { return rand_normal(s, 0.0, stddev, g, f64); }
+Tensor op_case::positive(Generator& g, const Shape& s) { return rand_uniform(s, 0.5, 2.0, g, f64); }
+Tensor op_case::off_zero(Generator& g, const Shape& s) {
   Tensor magnitude = rand_uniform(s, 0.2, 1.2, g, f64);
   Tensor sign = add_scalar(mul_scalar(rand_bernoulli(s, 0.5, g, f64), 2.0), -1.0);
   return mul(magnitude, sign);
 }
 
-using Inputs = std::vector<Tensor>;
-using Args = const std::vector<Var>&;
+namespace {
+
+using namespace op_case;
 
 std::vector<OpCase> build() {
   std::vector<OpCase> t;

@@ -20,6 +20,16 @@ struct OpCase {
   std::string first_order_because = {};
 };
 
+// What the cases are written with: float64 samples, and the shapes of their functions.
+namespace op_case {
+using Inputs = std::vector<Tensor>;
+using Args = const std::vector<Var>&;
+inline constexpr Dtype f64 = Dtype::f64;
+Tensor normal(Generator& g, const Shape& s, double stddev = 1.0);
+Tensor positive(Generator& g, const Shape& s);  // in [0.5, 2]
+Tensor off_zero(Generator& g, const Shape& s);  // |x| in [0.2, 1.2], either sign: clear of a kink at 0
+}  // namespace op_case
+
 const std::vector<OpCase>& op_table();
 const OpCase* find_op(const std::vector<OpCase>& table, const std::string& name);
 

@@ -8,11 +8,7 @@
 namespace mograd {
 namespace {
 
-constexpr Dtype f64 = Dtype::f64;
-using Inputs = std::vector<Tensor>;
-using Args = const std::vector<Var>&;
-
-Tensor normal(Generator& g, const Shape& s) { return rand_normal(s, 0.0, 1.0, g, f64); }
+using namespace op_case;
 
 // A frame mask [B, T, 1]: which frames of each sample count.
 Tensor frame_mask() { return Tensor::from({1, 0, 1, 1, 1, 0}, {2, 3, 1}, f64); }

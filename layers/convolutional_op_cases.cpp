@@ -24,11 +24,7 @@
 namespace mograd {
 namespace {
 
-constexpr Dtype f64 = Dtype::f64;
-using Inputs = std::vector<Tensor>;
-using Args = const std::vector<Var>&;
-
-Tensor normal(Generator& g, const Shape& s, double stddev = 1.0) { return rand_normal(s, 0.0, stddev, g, f64); }
+using namespace op_case;
 
 // Puts a spectral-norm module in eval mode with u, v converged for `weight`.
 void warm_up(SpectralNorm& sn, const Tensor& weight) {

@@ -18,16 +18,13 @@
 namespace mograd {
 namespace {
 
-constexpr Dtype f64 = Dtype::f64;
+using namespace op_case;
 constexpr std::int64_t B = 2, T = 5, In = 3, H = 4;
 
-using Inputs = std::vector<Tensor>;
-using Args = const std::vector<Var>&;
 
 // Weights of moderate size keep the gates away from saturation, where every derivative
 // is tiny and the check says little.
 Tensor weight(Generator& g, const Shape& s) { return rand_uniform(s, -0.8, 0.8, g, f64); }
-Tensor normal(Generator& g, const Shape& s) { return rand_normal(s, 0.0, 1.0, g, f64); }
 
 void add_weights(Inputs& in, Generator& g, std::int64_t layer_in) {
   in.push_back(weight(g, {layer_in, 4 * H}));
