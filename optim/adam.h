@@ -43,6 +43,7 @@ class Adam : public Optimizer {
   Adam(const char* kind, NamedParameters params, double lr, double beta1, double beta2, double eps,
        double weight_decay, bool decoupled);
   void update(Tensor& param, const Tensor& grad, std::span<Tensor> buffers, std::int64_t step) override;
+  bool buffer_is_non_negative(std::size_t b) const override { return b == 1; }  // exp_avg_sq
 
  private:
   double beta1_, beta2_, eps_, weight_decay_;

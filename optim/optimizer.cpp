@@ -4,6 +4,7 @@
 #include <set>
 
 #include "autograd/node.h"
+#include "tensor/ops_elementwise.h"
 
 namespace mograd {
 
@@ -79,13 +80,22 @@ StateDict Optimizer::state_dict() const {
 
 void Optimizer::load_state_dict(const StateDict& state) {
   check_state_dict(kind_.c_str(), state_dict(), state);
-  // Read and validate every scalar before changing anything.
+  // Read and validate every entry before changing anything.
   const double lr = read_state_scalar(state, kind_ + ".lr");
   if (!std::isfinite(lr) || lr < 0) fail("[{}] load_state_dict: '{}.lr' holds {}, not a finite lr >= 0", kind_, kind_, lr);
   const std::int64_t steps = read_state_count(state, kind_ + ".steps", kind_.c_str());
   std::vector<std::int64_t> param_steps(params_.size());
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    const std::string name = kind_ + ".step." + params_[i].first;
+    param_steps[i] = read_state_count(state, name, kind_.c_str());
+    if (param_steps[i] > steps)
+      fail("[{}] load_state_dict: '{}' holds {}, more than '{}.steps' ({}): a parameter is updated at most "
+           "once a step",
+           kind_, name, param_steps[i], kind_, steps);
+  }
   for (std::size_t i = 0; i < params_.size(); ++i)
-    param_steps[i] = read_state_count(state, kind_ + ".step." + params_[i].first, kind_.c_str());
+    for (std::size_t b = 0; b < buffer_names_.size(); ++b)
+      check_buffer(kind_ + "." + buffer_names_[b] + "." + params_[i].first, state, buffer_is_non_negative(b));
 
   lr_ = lr;
   steps_ = steps;
@@ -95,6 +105,22 @@ void Optimizer::load_state_dict(const StateDict& state) {
       const Tensor& saved = state.at(kind_ + "." + buffer_names_[b] + "." + params_[i].first);
       if (saved.raw() != buffers_[i][b].raw()) buffers_[i][b].copy_from(saved);  // loading its own state_dict()
     }
+}
+
+void Optimizer::check_buffer(const std::string& name, const StateDict& state, bool non_negative) const {
+  const Tensor& t = state.at(name);
+  const auto [i, value] = first_non_finite(t);
+  if (i >= 0)
+    fail("[{}] load_state_dict: '{}' holds {} at element {} of {}, expected finite values", kind_, name, value, i,
+         t.numel());
+  if (non_negative) {
+    const Tensor f64 = t.to(Dtype::f64);
+    const double* v = f64.data<double>();
+    for (std::int64_t k = 0; k < f64.numel(); ++k)
+      if (v[k] < 0)
+        fail("[{}] load_state_dict: '{}' holds {} at element {} of {}, expected values >= 0 (a mean of squares)",
+             kind_, name, v[k], k, t.numel());
+  }
 }
 
 // --- state-dict helpers ----------------------------------------------------------------

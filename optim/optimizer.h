@@ -57,8 +57,12 @@ class Optimizer {
   // dict shares the parameters'): clone them to keep a snapshot while training goes on.
   StateDict state_dict() const;
   // Copies a state_dict() back in. Every entry must be present with the same shape and
-  // dtype and nothing else may be there; the first mismatch is reported by name in a
-  // mograd::Error and nothing is changed then.
+  // dtype and nothing else may be there; the buffers must hold finite values (and those a
+  // subclass says are non-negative, no negative one), and no parameter may count more
+  // updates than the optimizer made steps. The first mismatch is reported by name in a
+  // mograd::Error and nothing is changed then: a saved state is only a file's word, and a
+  // NaN moment would turn the first step's weights into NaN with finite gradients, past
+  // every gradient check.
   void load_state_dict(const StateDict& state);
 
  protected:
@@ -70,8 +74,14 @@ class Optimizer {
   // its shape and dtype, `buffers` are its state tensors and `step` counts its updates
   // including this one (1 on the first).
   virtual void update(Tensor& param, const Tensor& grad, std::span<Tensor> buffers, std::int64_t step) = 0;
+  // Whether buffer `b` (an index into buffer_names) can only hold values >= 0, as a running
+  // mean of squares: a negative one loaded from a file is refused (its square root is NaN).
+  virtual bool buffer_is_non_negative(std::size_t /*b*/) const { return false; }
 
  private:
+  // Fails naming the entry of `state` unless its values are finite (and >= 0 when asked).
+  void check_buffer(const std::string& name, const StateDict& state, bool non_negative) const;
+
   std::string kind_;
   NamedParameters params_;
   std::vector<std::string> buffer_names_;

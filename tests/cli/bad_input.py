@@ -114,6 +114,44 @@ edited("missing_weight.h5", lambda f: f.__delitem__(weight), source="cleaner.h5"
 edited("wrong_shape_weight.h5", lambda f: replace(f, weight, np.zeros((2, 3), "f4")), source="cleaner.h5")
 edited("nan_weight.h5", lambda f: f[weight].__setitem__(0, np.nan), source="cleaner.h5")
 edited("no_config.h5", lambda f: f["config"].attrs.__delitem__("cleaner.channels"), source="cleaner.h5")
+edited("dup_channel.h5", lambda f: f["config"].attrs.__setitem__(
+    "cleaner.channels", ",".join([channels[0], channels[0]] + channels[2:])), source="cleaner.h5")
+
+# Resumes: a cleaner's last checkpoint with one thing wrong (the output named is that file,
+# which must be left as it was).
+with h5py.File("cleaner.last.h5", "r") as f:
+    sq = sorted(k for k in f["optimizer"] if k.startswith("adam.exp_avg_sq."))[0]
+    param_step = sorted(k for k in f["optimizer"] if k.startswith("adam.step."))[0]
+
+
+def last_checkpoint(name, edit):
+    shutil.copy("cleaner.log.csv", name + ".log.csv")
+    return edited(name + ".last.h5", edit, source="cleaner.last.h5")
+
+
+last_checkpoint("nan_adam", lambda f: f["optimizer/" + sq].__setitem__(0, np.nan))
+last_checkpoint("negative_adam", lambda f: f["optimizer/" + sq].__setitem__(0, -1.0))
+last_checkpoint("steps_adam", lambda f: replace(f, "optimizer/" + param_step, np.float64(1e6)))
+last_checkpoint("negative_epoch", lambda f: f.attrs.__setitem__("epoch", -5))
+last_checkpoint("bad_best", lambda f: f["config"].attrs.__setitem__("run.best_val", "abc"))
+last_checkpoint("dup_resume", lambda f: f["config"].attrs.__setitem__(
+    "cleaner.channels", ",".join([channels[0], channels[0]] + channels[2:])))
+# The dataset's channels in another order (names and columns swapped alike): the same data,
+# which a resumed model would read relabelled.
+last_checkpoint("reordered_run", lambda f: None)
+
+
+def swap_first_two(f):
+    replace(f, "/channels", np.array([channels[1], channels[0]] + channels[2:], dtype=h5py.string_dtype()))
+    for s in f["sequences"]:
+        for track in ("clean", "noisy"):
+            if track in f["sequences"][s]:
+                x = f["sequences"][s][track][()]
+                x[:, [0, 1]] = x[:, [1, 0]]
+                f["sequences"][s][track][...] = x
+
+
+edited("reordered.h5", swap_first_two)
 
 # CSV: the valid Live Link Face export, with one thing wrong.
 lines = open("good.csv").read().splitlines()
@@ -147,6 +185,8 @@ shutil.copy("good.h5", "kept.h5")
 shutil.copy("regressor.h5", "wrong.last.h5")
 shutil.copy("nan_weight.h5", "poisoned.last.h5")
 
+# The architecture cleaner.h5 was trained with, which its resumes must repeat.
+SMALL = ["--hidden", "4", "--layers", "1"]
 # name, command, pattern the error line must match, output path
 CASES = [
     ("missing file", ["info", "nothing.h5"], r"nothing\.h5: no such file", None),
@@ -198,6 +238,32 @@ CASES = [
      rf"poisoned\.last\.h5: /{weight}: expected finite values", "poisoned.h5"),
     ("a checkpoint without its config", ["clean", "--model", "no_config.h5", "--in", "good.h5", "--out", "o27.h5"],
      r"no_config\.h5: config has no 'cleaner\.channels'", "o27.h5"),
+    ("a channel listed twice in a model", ["clean", "--model", "dup_channel.h5", "--in", "good.csv", "--out", "o28.csv"],
+     rf"dup_channel\.h5: config 'cleaner\.channels' lists '{channels[0]}' twice \(items 1 and 2 of {C}\)", "o28.csv"),
+    ("a channel listed twice, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "dup_resume.h5", "--resume", *SMALL],
+     rf"dup_resume\.last\.h5: config 'cleaner\.channels' lists '{channels[0]}' twice", "dup_resume.last.h5"),
+    ("NaN in Adam's state, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "nan_adam.h5", "--resume", *SMALL],
+     rf"nan_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{sq}' holds nan at element 0 of \d+, "
+     r"expected finite values", "nan_adam.last.h5"),
+    ("a negative mean of squares, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "negative_adam.h5",
+     "--resume", *SMALL], rf"negative_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{sq}' holds -1 at element 0 .*"
+     r"expected values >= 0", "negative_adam.last.h5"),
+    ("more parameter updates than steps, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "steps_adam.h5",
+     "--resume", *SMALL], rf"steps_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{param_step}' holds 1000000, more "
+     r"than 'adam\.steps' \(\d+\)", "steps_adam.last.h5"),
+    ("a negative epoch, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "negative_epoch.h5", "--resume", *SMALL],
+     r"negative_epoch\.last\.h5: the root attribute 'epoch' holds -5, expected a count >= 0", "negative_epoch.last.h5"),
+    ("a best loss that is not a number, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "bad_best.h5",
+     "--resume", *SMALL], r"bad_best\.last\.h5: config 'run\.best_val'", "bad_best.last.h5"),
+    ("channels in another order, resumed", ["train", "cleaner", "--data", "reordered.h5", "--out", "reordered_run.h5",
+     "--resume", *SMALL],
+     rf"reordered_run\.last\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the "
+     rf"same order\): channel 1 is '{channels[0]}' in reordered_run\.last\.h5, '{channels[1]}' in reordered\.h5",
+     "reordered_run.last.h5"),
+    ("channels in another order, evaluated", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "reordered.h5",
+     "--no-baselines", "--drift-minutes", "0"],
+     rf"cleaner\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the same order\): "
+     rf"channel 1 is '{channels[0]}' in cleaner\.h5, '{channels[1]}' in reordered\.h5", None),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),

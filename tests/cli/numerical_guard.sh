@@ -28,7 +28,7 @@ check() {
   [ $rc -eq 1 ] || die "$name: exit $rc, expected 1: $(cat err.txt)"
   [ "$(wc -l < err.txt)" -eq 1 ] || die "$name: expected one error line: $(cat err.txt)"
   grep -Eq "$pattern" err.txt || die "$name: the error does not match '$pattern': $(cat err.txt)"
-  grep -q "the last good checkpoint $last is untouched" err.txt || die "$name: $(cat err.txt)"
+  grep -q "the last good checkpoint $last (epoch 1) is untouched" err.txt || die "$name: $(cat err.txt)"
   [ "$(epoch_of "$last")" = 1 ] || die "$name: $last is not epoch 1's"
 
   MOGRAD_POISON_GRAD="2:1${STEP:+:$STEP}" "$M" --threads 1 "$@" --epochs 3 --skip-nonfinite > out.txt 2> err.txt ||

@@ -1,6 +1,7 @@
 // What step() leaves alone, checkpoints of optimizer state, and determinism.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <memory>
 
@@ -227,6 +228,28 @@ TEST(Optimizer, LoadStateDictNamesTheFirstMismatchAndChangesNothing) {
   StateDict bad_lr = good;
   bad_lr["adam.lr"] = state_scalar(-1.0);
   test::expect_error([&] { adam.load_state_dict(bad_lr); }, {"'adam.lr'"});
+
+  // A moment that is not finite, a negative mean of squares, more updates than steps: each
+  // would poison the first step's weights while every gradient is finite.
+  StateDict nan_moment = clone_state(good);
+  nan_moment["adam.exp_avg.fc.w"].data<float>()[4] = NAN;
+  test::expect_error([&] { adam.load_state_dict(nan_moment); },
+                     {"'adam.exp_avg.fc.w'", "holds nan at element 4 of 15", "finite"});
+  StateDict negative_square = clone_state(good);
+  negative_square["adam.exp_avg_sq.fc.b"].data<float>()[1] = -2.0f;
+  test::expect_error([&] { adam.load_state_dict(negative_square); },
+                     {"'adam.exp_avg_sq.fc.b'", "holds -2 at element 1 of 3", ">= 0"});
+  StateDict too_many = good;
+  too_many["adam.step.fc.b"] = state_scalar(7.0);
+  test::expect_error([&] { adam.load_state_dict(too_many); }, {"'adam.step.fc.b' holds 7", "'adam.steps' (1)"});
+  // SGD's momentum may be negative, not NaN.
+  SGD with_momentum(p.named(), {.momentum = 0.9});
+  StateDict negative_momentum = clone_state(with_momentum.state_dict());
+  negative_momentum["sgd.momentum_buffer.fc.b"].data<float>()[0] = -1.0f;
+  with_momentum.load_state_dict(negative_momentum);
+  negative_momentum["sgd.momentum_buffer.fc.b"].data<float>()[0] = INFINITY;
+  test::expect_error([&] { with_momentum.load_state_dict(negative_momentum); },
+                     {"'sgd.momentum_buffer.fc.b'", "holds inf"});
 
   // Another optimizer's state: the first of Adam's own names it lacks is reported.
   SGD sgd(p.named(), {.momentum = 0.9});

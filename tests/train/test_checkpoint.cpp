@@ -1,6 +1,7 @@
 // HDF5 files and checkpoints: round trips, atomic writes, clear errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -132,6 +133,28 @@ TEST_F(Checkpoints, RejectAnotherModelAShapeMismatchAndNonCheckpoints) {
   EXPECT_NE(msg.find("[5]"), std::string::npos) << msg;
   h5::write_atomically(path("plain.h5"), [](h5::File& f) { f.write_attr("/", "format", std::string("something.else")); });
   EXPECT_NE(error_of([&] { load_checkpoint(path("plain.h5")); }).find("not a mograd checkpoint"), std::string::npos);
+}
+
+// A NaN weight is refused at writing (the reader would refuse the file), and nothing is
+// written; negative counters are refused at reading, naming the attribute.
+TEST_F(Checkpoints, NonFiniteWeightsAreNotWrittenNegativeCountersNotRead) {
+  Generator g(1);
+  Linear m(3, 4, g);
+  Checkpoint c = sample_checkpoint(m);
+  c.weights.at("weight") = c.weights.at("weight").clone();  // not the module's own storage
+  c.weights.at("weight").data<float>()[5] = NAN;
+  std::string msg = error_of([&] { save_checkpoint(path("nan.h5"), c); });
+  EXPECT_NE(msg.find(path("nan.h5") + ": not written: /weights/weight holds nan at element 5 of 12"), std::string::npos)
+      << msg;
+  EXPECT_FALSE(fs::exists(path("nan.h5")));
+  for (const std::string counter : {"epoch", "step"}) {
+    Checkpoint negative = sample_checkpoint(m);
+    (counter == "epoch" ? negative.epoch : negative.step) = -5;
+    save_checkpoint(path("m.h5"), negative);
+    msg = error_of([&] { load_checkpoint(path("m.h5")); });
+    EXPECT_NE(msg.find(fmt::format("{}: the root attribute '{}' holds -5, expected a count >= 0", path("m.h5"), counter)),
+              std::string::npos) << msg;
+  }
 }
 
 TEST_F(Checkpoints, TruncatedFilesFailCleanly) {

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "autograd/engine.h"
 #include "autograd/ops.h"
@@ -61,9 +62,13 @@ TrainingRunOptions options_in(const std::string& dir, bool skip) {
   return o;
 }
 
+// A <out>.last.h5 an earlier run left is not this run's "last good checkpoint": before its
+// first epoch is saved, the error says this run wrote none.
 TEST(NonfiniteGuard, StopsTheRunNamingTheStep) {
   Fixture f;
-  TrainingRun run("tiny", options_in(testing::TempDir() + "/nonfinite_stop", false));
+  const TrainingRunOptions options = options_in(testing::TempDir() + "/nonfinite_stop", false);
+  std::ofstream(TrainingRun::last_path(options.out)) << "left by an earlier run";
+  TrainingRun run("tiny", options);
   ASSERT_TRUE(run.next_epoch());
   backward(sum(sqrt(f.first->forward(f.x) * 0.0)));
   try {
@@ -73,7 +78,8 @@ TEST(NonfiniteGuard, StopsTheRunNamingTheStep) {
     const std::string what = e.what();
     EXPECT_NE(what.find("[train tiny] epoch 1 batch 3: not finite: the loss terms are loss 0; the gradient of '0.weight'"),
               std::string::npos) << what;
-    EXPECT_NE(what.find("no checkpoint was written yet"), std::string::npos) << what;
+    EXPECT_NE(what.find("this run has written no checkpoint yet"), std::string::npos) << what;
+    EXPECT_EQ(what.find("untouched"), std::string::npos) << what;
     EXPECT_NE(what.find("--skip-nonfinite"), std::string::npos) << what;
   }
 }

@@ -10,6 +10,7 @@
 #include "train/cli/claims_output.h"
 #include "train/cli/json.h"
 #include "train/cli/output_path.h"
+#include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
 #include "train/eval/cleaner_plots.h"
@@ -197,7 +198,7 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
   std::vector<Row> rows{{model.config().form_name(), ours.mse, ours.mae, drift_of(model)}};
   for (const std::string& path : a.ablations) {
     std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
-    if (m->config().channels != ds.channels) fail("{}: the model's channels are not {}'s", path, a.data);
+    require_same_channels(m->config().channels, path, ds.channels, a.data);
     CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
     const MethodScore s = score_methods(test, {method}, nullptr).front();
     rows.push_back({m->config().form_name(), s.mse, s.mae, drift_of(*m)});
@@ -276,9 +277,7 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   const Dataset ds = read_dataset(a.data);
   Generator gen(1);
   std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);
-  if (model->config().channels != ds.channels)
-    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
-         model->config().num_channels(), a.data, ds.channels.size());
+  require_same_channels(model->config().channels, a.model, ds.channels, a.data);
   const std::vector<Sequence> test = cleaner_sequences(ds, "test", a.group);
   if (test.empty()) fail("{}: no test sequences with a noisy track", a.data);
   std::optional<Rig> rig;

@@ -63,6 +63,7 @@ int run_cleaner_train(CleanerTrainArgs a) {
   a.config.variant = parse_cleaner_variant(a.variant);
   a.config.output = parse_cleaner_output(a.output);
   a.options.run.max_seconds = a.minutes * 60.0;
+  a.options.run.data = a.data;
   if (!ds.rig) fmt::print("{}: no rig, so no distance loss (L_dis)\n", a.data);
   const CleanerTrainResult r = train_cleaner(ds, a.group, a.config, a.options);
   fmt::print("{}: best validation MSE {:.6f} at epoch {} of {} (the raw input's {:.6f}), trained in {}\n", a.options.run.out,

@@ -16,6 +16,7 @@
 #include "train/cli/claims_output.h"
 #include "train/cli/inpaint_eval_tables.h"
 #include "train/cli/json.h"
+#include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
 #include "train/eval/inpaint_eval.h"
@@ -96,9 +97,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   if (table_6_4 && config.guide != InpaintGuide::controls)
     fail("{}: Table 6.4 (--editing, --holden) needs a GAN trained with --guide controls, this one has {} guidance",
          a.model, inpaint_guide_name(config.guide));
-  if (config.channels != ds.channels)
-    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
-         config.num_channels(), a.data, ds.channels.size());
+  require_same_channels(config.channels, a.model, ds.channels, a.data);
   const std::vector<Sequence> test = inpaint_sequences(ds, "test", a.group);
   const std::int64_t frames = config.frames;
   const std::vector<GapCase> cases = place_gaps(test, frames, a.gap, a.seed);
@@ -133,7 +132,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   if (!a.cleaner.empty()) {
     // The cleaner sees the whole noisy sequence; its output replaces the truth in each gap.
     std::shared_ptr<Cleaner> cleaner = load_cleaner(a.cleaner, gen);
-    if (cleaner->config().channels != ds.channels) fail("{}: the cleaner's channels are not {}'s", a.cleaner, a.data);
+    require_same_channels(cleaner->config().channels, a.cleaner, ds.channels, a.data, "the cleaner");
     std::vector<Tensor> cleaned;
     for (const Sequence& s : test) {
       if (!s.noisy.defined()) fail("{}: test sequence '{}' has no noisy track for the cleaner", a.data, s.id);

@@ -9,6 +9,7 @@
 
 #include "tensor/error.h"
 #include "train/cli/json.h"
+#include "train/data/channel_match.h"
 #include "train/eval/controls_comparison.h"
 #include "train/cli/unseen_model.h"
 #include "train/io/checkpoint_config.h"
@@ -60,8 +61,7 @@ std::unique_ptr<EditingSystem> load_unseen_editing_system(const std::string& pat
   require_held_out(file, path, takes, data_path,
                    "Table 6.4 needs a model that held out the test subjects (mograd train regressor --holdout)");
   std::unique_ptr<EditingSystem> system = EditingSystem::from_checkpoint(file, path);
-  if (system->layout().channels != ds.channels)
-    fail("{}: the model's channels are not {}'s (same names in the same order)", path, data_path);
+  require_same_channels(system->layout().channels, path, ds.channels, data_path);
   return system;
 }
 

@@ -58,6 +58,7 @@ int run_inpaint_train(InpaintTrainArgs a) {
   a.config.guide = parse_inpaint_guide(a.guide);
   a.options.loss.form = parse_adversarial_form(a.loss);
   a.options.run.max_seconds = a.minutes * 60.0;
+  a.options.run.data = a.data;
   const InpaintTrainResult r = train_inpaint(ds, a.config, a.options);
   fmt::print("{}: best validation L1 over erased frames {:.6f} at epoch {} of {}, trained in {}\n", a.options.run.out,
              r.best_val_l1, r.best_epoch, r.epochs, format_duration(r.seconds));

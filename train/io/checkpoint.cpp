@@ -42,6 +42,10 @@ StateDict read_state(const h5::File& f, const std::string& group, bool finite) {
 }  // namespace
 
 void save_checkpoint(const std::string& path, const Checkpoint& c) {
+  for (const auto& [name, t] : c.weights)
+    if (const auto [i, value] = first_non_finite(t); i >= 0)
+      fail("{}: not written: /weights/{} holds {} at element {} of {} (a model must be finite to be loaded again)",
+           path, name, value, i, t.numel());
   h5::write_atomically(path, [&](h5::File& f) {
     f.write_attr("/", "format", std::string(kFormat));
     f.write_attr("/", "version", kVersion);
@@ -72,6 +76,8 @@ Checkpoint load_checkpoint(const std::string& path, const std::string& expected_
     fail("{}: this checkpoint is a '{}' model, expected a '{}' model", path, c.model, expected_model);
   c.step = f.read_int_attr("/", "step");
   c.epoch = f.read_int_attr("/", "epoch");
+  for (const auto& [name, value] : {std::pair{"step", c.step}, std::pair{"epoch", c.epoch}})
+    if (value < 0) fail("{}: the root attribute '{}' holds {}, expected a count >= 0", path, name, value);
   if (f.exists("/config"))
     for (const std::string& key : f.attr_names("/config")) c.config[key] = f.read_string_attr("/config", key);
   c.weights = read_state(f, "/weights", true);
@@ -93,6 +99,14 @@ void load_weights(Module& module, const Checkpoint& c, const std::string& path) 
     module.load_state_dict(c.weights);
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
+  }
+}
+
+void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path) {
+  try {
+    opt.load_state_dict(state);
+  } catch (const Error& e) {
+    fail("{}: /optimizer: {}", path, e.what());
   }
 }
 

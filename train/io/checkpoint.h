@@ -14,6 +14,7 @@
 #include <string>
 
 #include "layers/module.h"
+#include "optim/optimizer.h"
 #include "tensor/allocation_limit.h"
 #include "tensor/random.h"
 
@@ -29,11 +30,17 @@ struct Checkpoint {
   std::optional<GeneratorState> rng;
 };
 
+// Refuses (writing nothing) weights that are not finite: load_checkpoint would refuse the
+// file, and a model saved so is lost all the same.
 void save_checkpoint(const std::string& path, const Checkpoint& checkpoint);
-// Reads and validates a checkpoint; `expected_model`, when given, must match its model.
+// Reads and validates a checkpoint (finite weights, step and epoch >= 0); `expected_model`,
+// when given, must match its model.
 Checkpoint load_checkpoint(const std::string& path, const std::string& expected_model = "");
 // Copies a checkpoint's weights into `module`, naming the file and the first mismatch.
 void load_weights(Module& module, const Checkpoint& checkpoint, const std::string& path);
+// Copies optimizer state (a checkpoint's, or the part of it one optimizer owns) into `opt`,
+// naming the file and the first entry that does not fit (Optimizer::load_state_dict).
+void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path);
 
 // How much tensor storage building a model from `checkpoint`'s config may take
 // (tensor/allocation_limit.h): four times what its weights hold as float64, plus 64 MiB for

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 
 #include "tensor/error.h"
 
@@ -48,6 +49,22 @@ std::vector<std::string> config_list(const ConfigMap& config, const std::string&
     start = comma + 1;
   }
   return out;
+}
+
+void require_distinct_names(const std::vector<std::string>& names, const std::string& key, const std::string& where) {
+  std::map<std::string, std::size_t> first;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const auto [it, fresh] = first.emplace(names[i], i);
+    if (!fresh)
+      fail("{}: config '{}' lists '{}' twice (items {} and {} of {}); each may appear once", where, key, names[i],
+           it->second + 1, i + 1, names.size());
+  }
+}
+
+std::vector<std::string> config_names(const ConfigMap& config, const std::string& key, const std::string& path) {
+  std::vector<std::string> names = config_list(config, key, path);
+  require_distinct_names(names, key, path);
+  return names;
 }
 
 }  // namespace mograd

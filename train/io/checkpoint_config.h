@@ -22,5 +22,11 @@ double config_real(const ConfigMap& config, const std::string& key, const std::s
                    const char* expected);
 // "a,b,c" → {a, b, c}; an empty item is an error naming the key.
 std::vector<std::string> config_list(const ConfigMap& config, const std::string& key, const std::string& path);
+// config_list for a list of names each meant once (a model's channels): a name listed twice
+// is an error naming the key, the name and both places. Loaded as it stands, such a model
+// would read one channel twice and leave another alone.
+std::vector<std::string> config_names(const ConfigMap& config, const std::string& key, const std::string& path);
+// The same check on a list already split; `where` starts the error (the file).
+void require_distinct_names(const std::vector<std::string>& names, const std::string& key, const std::string& where);
 
 }  // namespace mograd

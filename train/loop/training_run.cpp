@@ -64,10 +64,14 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
   if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
   require_same_on_every_rank(file_digest(last), fmt::format("the checkpoint to resume, {},", last));
   resumed_ = load_checkpoint(last, model_);
-  epoch_ = resumed_->epoch;
-  // May be "inf": no epoch had a finite validation loss yet.
-  best_val_ = std::strtod(config_value(resumed_->config, "run.best_val", last).c_str(), nullptr);
+  epoch_ = epoch_on_disk_ = resumed_->epoch;
   best_epoch_ = static_cast<std::int64_t>(config_int(resumed_->config, "run.best_epoch", last, 0, resumed_->epoch));
+  // "inf" while no epoch had a finite validation loss (best_epoch 0); a number once one had.
+  const std::string& best_val = config_value(resumed_->config, "run.best_val", last);
+  best_val_ = best_epoch_ == 0 && best_val == "inf"
+                  ? HUGE_VAL
+                  : config_real(resumed_->config, "run.best_val", last, -HUGE_VAL, HUGE_VAL,
+                                "a finite validation loss (inf only before any epoch had one)");
   seconds_before_ = config_real(resumed_->config, "run.seconds", last, 0.0, HUGE_VAL, "seconds >= 0");
   read_log(log_path(options_.out), epoch_, log_header_, log_rows_);
   progress_.line(fmt::format("resuming {} after epoch {} (best val_loss {:.6g} at epoch {})", last, epoch_, best_val_,
@@ -106,9 +110,10 @@ bool TrainingRun::step_ok(std::int64_t batch, const Metrics& terms, const NamedP
   }
   const std::string where = fmt::format("[train {}] epoch {} batch {}{}", model_, epoch_, batch,
                                         step.empty() ? "" : " (" + step + ")");
-  const std::string last = last_path(options_.out);
-  const std::string kept = std::filesystem::exists(last) ? fmt::format("the last good checkpoint {} is untouched", last)
-                                                         : std::string("no checkpoint was written yet");
+  const std::string kept =
+      epoch_on_disk_ > 0 ? fmt::format("the last good checkpoint {} (epoch {}) is untouched", last_path(options_.out),
+                                       epoch_on_disk_)
+                         : std::string("this run has written no checkpoint yet");
   if (!options_.skip_nonfinite)
     fail("{}: not finite: {}; stopped before the optimizer step, {} (--skip-nonfinite skips such batches)", where, bad,
          kept);
@@ -150,6 +155,7 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
     if (best) save_checkpoint(options_.out, snapshot);
     save_checkpoint(last_path(options_.out), snapshot);
   }
+  epoch_on_disk_ = epoch_;
 
   std::vector<std::string> header{"epoch", "seconds"};
   std::string row = fmt::format("{},{:.3f}", epoch_, seconds());

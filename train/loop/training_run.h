@@ -19,7 +19,9 @@
 // - step_ok, between backward and the optimizer step: a non-finite loss term or gradient
 //   stops the training with an error naming the epoch, the batch, the terms and the first
 //   parameter whose gradient went bad (train/loop/nonfinite_guard.h), before anything is
-//   written, so the checkpoints on disk stay those of the last good epoch. With
+//   written, so the checkpoints on disk stay those of the last good epoch; the error says
+//   which epoch <out>.last.h5 holds, or that this run wrote none yet (a file left by an
+//   earlier run is not called good). With
 //   skip_nonfinite the batch is skipped instead (no step), counted in the epoch's summary;
 //   more than kMaxSkippedInARow in a row still stop it.
 // - batch_done returns false once SIGINT or SIGTERM asked to stop (train/loop/stop_signal.h):
@@ -49,6 +51,7 @@ struct TrainingRunOptions {
   double max_seconds = 0.0;        // > 0: no epoch starts once this much wall time is spent
   std::int64_t patience = 0;       // > 0: stop after this many epochs without a better val_loss
   bool resume = false;             // continue from <out>.last.h5
+  std::string data;                // the dataset's path, for the errors of a resume that does not fit it
   bool quiet = false;              // no progress output
   bool skip_nonfinite = false;     // skip a batch with a non-finite loss or gradient instead of stopping
 };
@@ -116,6 +119,7 @@ class TrainingRun {
   std::optional<std::pair<std::string, double>> val_reference_;
   std::int64_t best_epoch_ = 0;
   double seconds_before_ = 0.0;  // from the resumed run
+  std::int64_t epoch_on_disk_ = 0;  // the epoch <out>.last.h5 holds, resumed or written by this run; 0: none
   std::chrono::steady_clock::time_point start_, epoch_start_;
   std::int64_t epoch_frames_ = 0;
   std::vector<std::string> log_header_;

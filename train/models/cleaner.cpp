@@ -68,7 +68,7 @@ void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
 
 CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
   CleanerConfig c;
-  c.channels = config_list(config, "cleaner.channels", path);
+  c.channels = config_names(config, "cleaner.channels", path);
   c.layers = config_int(config, "cleaner.layers", path, 1, 64);
   c.hidden = config_int(config, "cleaner.hidden", path, 1, 1 << 16);
   c.order = config_int(config, "cleaner.order", path, 1, 8);

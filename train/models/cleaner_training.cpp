@@ -13,6 +13,7 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
+#include "train/data/channel_match.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
 #include "train/models/cleaner_step.h"
@@ -79,9 +80,13 @@ double validation_mse(Cleaner* model, const std::vector<Bucket>& buckets) {
   return n > 0 ? se / n : NAN;
 }
 
-void restore(const Checkpoint& c, Cleaner& model, Optimizer& opt, Generator& gen, const std::string& path) {
+// Everything the resumed checkpoint holds is checked before the first step: its channels
+// against the dataset's (as eval pairs them), its weights and optimizer state.
+void restore(const Checkpoint& c, Cleaner& model, Optimizer& opt, Generator& gen, const std::string& path,
+             const Dataset& ds, const std::string& data_path) {
+  require_same_channels(CleanerConfig::read_from(c.config, path).channels, path, ds.channels, data_path);
   load_weights(model, c, path);
-  opt.load_state_dict(c.optimizer);
+  load_optimizer_state(opt, c.optimizer, path);
   if (!c.rng) fail("{}: no generator state to resume from", path);
   gen.set_state(*c.rng);
 }
@@ -135,7 +140,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
   Adam opt(model.named_parameters(), AdamOptions{.lr = options.lr});
   TrainingRun run(kModel, options.run);
   if (run.resumed()) {
-    restore(*run.resumed(), model, opt, gen, TrainingRun::last_path(options.run.out));
+    restore(*run.resumed(), model, opt, gen, TrainingRun::last_path(options.run.out), ds, options.run.data);
   } else {
     model.fit_normalisation(train);
   }

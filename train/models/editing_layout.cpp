@@ -10,6 +10,7 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_linalg.h"
 #include "tensor/ops_shape.h"
+#include "train/io/checkpoint_config.h"
 
 namespace mograd {
 namespace {
@@ -115,6 +116,7 @@ EditingLayout EditingLayout::from_config(const std::map<std::string, std::string
                                          const std::string& where) {
   EditingLayout l;
   l.channels = split_list(config_entry(config, "layout.channels", where));
+  require_distinct_names(l.channels, "layout.channels", where);
   l.distances = split_list(config_entry(config, "layout.distances", where));
   const auto C = static_cast<std::int64_t>(l.channels.size()), D = static_cast<std::int64_t>(l.distances.size());
   if (!(d0.shape() == Shape{D}) || !(a.shape() == Shape{C, D}))

@@ -36,7 +36,7 @@ void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
 
 InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
   InpaintConfig c;
-  c.channels = config_list(config, "inpaint.channels", path);
+  c.channels = config_names(config, "inpaint.channels", path);
   try {
     c.guide = parse_inpaint_guide(config_value(config, "inpaint.guide", path));
   } catch (const Error& e) {

@@ -17,6 +17,7 @@
 #include "tensor/ops_linalg.h"
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
+#include "train/data/channel_match.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
 #include "train/loop/data_parallel.h"
@@ -44,6 +45,16 @@ StateDict unprefixed(const StateDict& state, const std::string& prefix) {
   for (const auto& [name, t] : state)
     if (name.rfind(prefix, 0) == 0) out[name.substr(prefix.size())] = t;
   return out;
+}
+
+// A checkpoint's "gen." and "disc." weights into the two networks, errors naming the file.
+void load_gan_weights(InpaintGenerator& g, InpaintDiscriminator& d, const Checkpoint& c, const std::string& path) {
+  try {
+    g.load_state_dict(unprefixed(c.weights, "gen."));
+    d.load_state_dict(unprefixed(c.weights, "disc."));
+  } catch (const Error& e) {
+    fail("{}: {}", path, e.what());
+  }
 }
 
 // The rig's coefficients of one role as [N, D] (relative to the neutral face).
@@ -168,11 +179,10 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
           return std::pair{std::make_shared<InpaintGenerator>(n.config, gen),
                            std::make_shared<InpaintDiscriminator>(n.config, gen)};
         });
-    n.gen->load_state_dict(unprefixed(c.weights, "gen."));
-    n.disc->load_state_dict(unprefixed(c.weights, "disc."));
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
   }
+  load_gan_weights(*n.gen, *n.disc, c, path);
   n.gen->eval();
   n.disc->eval();
   return n;
@@ -211,11 +221,13 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   Adam opt_d(d.named_parameters(), AdamOptions{.lr = options.lr});
   TrainingRun run(kModel, options.run);
   if (const auto& c = run.resumed()) {
-    g.load_state_dict(unprefixed(c->weights, "gen."));
-    d.load_state_dict(unprefixed(c->weights, "disc."));
-    opt_g.load_state_dict(unprefixed(c->optimizer, "gen."));
-    opt_d.load_state_dict(unprefixed(c->optimizer, "disc."));
-    if (!c->rng) fail("{}: no generator state to resume from", TrainingRun::last_path(options.run.out));
+    // Checked before the first step: the channels as eval pairs them, weights, both optimizers.
+    const std::string last = TrainingRun::last_path(options.run.out);
+    require_same_channels(InpaintConfig::read_from(c->config, last).channels, last, ds.channels, options.run.data);
+    load_gan_weights(g, d, *c, last);
+    load_optimizer_state(opt_g, unprefixed(c->optimizer, "gen."), last);
+    load_optimizer_state(opt_d, unprefixed(c->optimizer, "disc."), last);
+    if (!c->rng) fail("{}: no generator state to resume from", last);
     gen.set_state(*c->rng);
   }
   Nets nets{g, d, distance_a, control_a, config.guide};

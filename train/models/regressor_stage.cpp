@@ -20,8 +20,12 @@ void restore(const Checkpoint& c, const std::string& path, const Stage& stage, O
   load_weights(*stage.module, c, path);
   StateDict adam, schedule;
   for (const auto& [name, t] : c.optimizer) (name.starts_with(kPlateauPrefix) ? schedule : adam)[name] = t;
-  opt.load_state_dict(adam);
-  plateau.load_state_dict(schedule);
+  load_optimizer_state(opt, adam, path);
+  try {
+    plateau.load_state_dict(schedule);
+  } catch (const Error& e) {
+    fail("{}: /optimizer: {}", path, e.what());
+  }
   if (!c.rng) fail("{}: no generator state to resume the shuffling from", path);
   gen.set_state(*c.rng);
 }
