@@ -133,6 +133,7 @@ last_checkpoint("nan_adam", lambda f: f["optimizer/" + sq].__setitem__(0, np.nan
 last_checkpoint("negative_adam", lambda f: f["optimizer/" + sq].__setitem__(0, -1.0))
 last_checkpoint("steps_adam", lambda f: replace(f, "optimizer/" + param_step, np.float64(1e6)))
 last_checkpoint("negative_epoch", lambda f: f.attrs.__setitem__("epoch", -5))
+last_checkpoint("zero_rng", lambda f: replace(f, "/rng", np.zeros(6, np.uint64)))
 last_checkpoint("bad_best", lambda f: f["config"].attrs.__setitem__("run.best_val", "abc"))
 last_checkpoint("dup_resume", lambda f: f["config"].attrs.__setitem__(
     "cleaner.channels", ",".join([channels[0], channels[0]] + channels[2:])))
@@ -253,6 +254,8 @@ CASES = [
      r"than 'adam\.steps' \(\d+\)", "steps_adam.last.h5"),
     ("a negative epoch, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "negative_epoch.h5", "--resume", *SMALL],
      r"negative_epoch\.last\.h5: the root attribute 'epoch' holds -5, expected a count >= 0", "negative_epoch.last.h5"),
+    ("a generator state no generator has, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "zero_rng.h5",
+     "--resume", *SMALL], r"zero_rng\.last\.h5: /rng: the generator's four words are all 0", "zero_rng.last.h5"),
     ("a best loss that is not a number, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "bad_best.h5",
      "--resume", *SMALL], r"bad_best\.last\.h5: config 'run\.best_val'", "bad_best.last.h5"),
     ("channels in another order, resumed", ["train", "cleaner", "--data", "reordered.h5", "--out", "reordered_run.h5",

@@ -1,6 +1,7 @@
 #include "train/io/checkpoint.h"
 
 #include <bit>
+#include <cmath>
 
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
@@ -89,6 +90,12 @@ Checkpoint load_checkpoint(const std::string& path, const std::string& expected_
     for (int i = 0; i < 4; ++i) s.words[i] = w[i];
     s.spare_normal = std::bit_cast<double>(w[4]);
     s.has_spare = w[5] != 0;
+    // xoshiro256's one state it never leaves (every draw 0), a flag that is not one, and a
+    // kept normal draw that is not a number would each resume a generator no run had.
+    if (!(w[0] | w[1] | w[2] | w[3])) fail("{}: /rng: the generator's four words are all 0, expected any other state", path);
+    if (w[5] > 1) fail("{}: /rng: value 5 (has a spare normal) is {}, expected 0 or 1", path, w[5]);
+    if (s.has_spare && !std::isfinite(s.spare_normal))
+      fail("{}: /rng: the spare normal draw (value 4) is {}, expected a finite number", path, s.spare_normal);
     c.rng = s;
   }
   return c;
