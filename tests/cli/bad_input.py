@@ -179,6 +179,15 @@ with open("no_jaw.csv", "w") as f:
 with open("binary.csv", "wb") as f:
     f.write(b"Timecode,JawOpen\n\x00\x01\x02")
 
+# Finite time stamps so far apart (1e300 s) that the cleaner's estimate overflows: nothing
+# that is not finite may reach the output, a plain CSV or a dataset.
+with open("huge_time.csv", "w") as f:
+    f.write("time," + ",".join(header[2:]) + "\n")
+    for i, l in enumerate(lines[1:50]):
+        f.write(f"{(i + 1) * 1e300:.17g}," + ",".join(l.split(",")[2:]) + "\n")
+edited("huge_time.h5", lambda f: [replace(f[f"/sequences/{s}"], "time", (np.arange(f[f"/sequences/{s}/clean"].shape[0]) + 1)
+                                          * 1e300) for s in f["sequences"]])
+
 # An existing output that a failing command must leave as it was.
 with open("kept.csv", "w") as f:
     f.write("previous output\n")
@@ -267,6 +276,12 @@ CASES = [
      "--no-baselines", "--drift-minutes", "0"],
      rf"cleaner\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the same order\): "
      rf"channel 1 is '{channels[0]}' in cleaner\.h5, '{channels[1]}' in reordered\.h5", None),
+    ("time stamps 1e300 s apart, cleaned to CSV", ["clean", "--model", "cleaner.h5", "--in", "huge_time.csv", "--out",
+     "o29.csv"], rf"\[clean\] huge_time\.csv:3: the cleaned values are not finite: inf at frame 1, channel 0 "
+     rf"\({channels[0]}\)", "o29.csv"),
+    ("time stamps 1e300 s apart, cleaned to a dataset", ["clean", "--model", "cleaner.h5", "--in", "huge_time.h5", "--out",
+     "o30.h5"], r"o30\.h5 \(being written\): /sequences/\w+/clean: expected finite values, found -?nan at frame \d+, "
+     r"channel \d+ \(\w+\)", "o30.h5"),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),

@@ -28,7 +28,8 @@ class CsvRowCleaner {
   CsvRowCleaner(Cleaner& model, CsvHeader header, double fps, WeightFormat format = WeightFormat::f32, int slices = 1,
                 bool raw = false);
   // Data line `text` (line number `line`) with the model's channels cleaned, no newline.
-  // Throws as import_csv does on a malformed row or a time that does not increase.
+  // Throws as import_csv does on a malformed row or a time that does not increase, and
+  // naming the frame and channel when the model's estimate is not finite.
   std::string clean(std::string_view text, std::int64_t line);
   const CsvHeader& header() const { return header_; }
 
@@ -36,6 +37,7 @@ class CsvRowCleaner {
   CsvHeader header_;
   CsvClock clock_;
   CleanerStream stream_;
+  std::vector<std::string> channels_;  // the model's, for errors
   CsvRow row_;
   std::vector<float> cleaned_;
   bool raw_;

@@ -16,6 +16,7 @@
 
 #include "tensor/error.h"
 #include "train/data/csv_rows.h"
+#include "train/data/finite_frames.h"
 #include "train/io/text_file.h"
 
 namespace mograd {
@@ -197,14 +198,12 @@ std::string format_csv(const Sequence& seq, const std::vector<std::string>& chan
   const std::vector<double> time = seq.time.to_vector();
   const Tensor values_t = data_t.dtype() == Dtype::f32 ? data_t : data_t.to(Dtype::f32);
   const float* values = values_t.data<float>();
-  for (std::int64_t r = 0; r < T; ++r) {
-    if (!std::isfinite(time[r])) fail("[csv] sequence {}: time of frame {} is {}", id, r, time[r]);
-    if (r > 0 && time[r] <= time[r - 1])
+  for (const auto& [what, t] : {std::pair{"time", &seq.time}, std::pair{which, &values_t}})
+    if (const std::string bad = first_non_finite_frame(*t, channels); !bad.empty())
+      fail("[csv] sequence {}: {}: expected finite values, found {} (nothing written)", id, what, bad);
+  for (std::int64_t r = 1; r < T; ++r)
+    if (time[r] <= time[r - 1])
       fail("[csv] sequence {}: time is not strictly increasing at frame {} ({} after {})", id, r, time[r], time[r - 1]);
-    for (std::int64_t c = 0; c < C; ++c)
-      if (!std::isfinite(values[r * C + c]))
-        fail("[csv] sequence {}: {} frame {} channel {} is {}", id, which, r, channels[c], values[r * C + c]);
-  }
 
   const bool llf = opt.layout == CsvLayout::live_link_face;
   const std::vector<std::string>& columns =

@@ -7,6 +7,7 @@
 
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
+#include "train/data/finite_frames.h"
 #include "train/io/hdf5_file.h"
 
 namespace mograd {
@@ -25,11 +26,13 @@ std::string shape_str(const std::vector<std::int64_t>& s) { return fmt::format("
 
 void check_finite(const Where& w, const std::string& obj, const Tensor& t) {
   auto [i, value] = first_non_finite(t);
-  if (i < 0) return;
-  std::int64_t cols = t.rank() == 2 ? t.shape()[1] : 1;
-  std::string at = t.rank() == 2 ? fmt::format("frame {}, channel {}", i / cols, i % cols)
-                   : fmt::format("{} {}", t.rank() == 1 ? "frame" : "element", i);
-  w.bad(obj, fmt::format("expected finite values, found {} at {}", value, at));
+  if (i >= 0) w.bad(obj, fmt::format("expected finite values, found {} at element {}", value, i));
+}
+
+// A sequence's tracks and time stamps, the place said as every animation file says it.
+void check_finite_frames(const Where& w, const std::string& obj, const Tensor& t, const std::vector<std::string>& channels) {
+  const std::string bad = first_non_finite_frame(t, channels);
+  if (!bad.empty()) w.bad(obj, "expected finite values, found " + bad);
 }
 
 bool valid_split(const std::string& s) { return s.empty() || s == "train" || s == "val" || s == "test"; }
@@ -61,7 +64,8 @@ void check_rig(const Where& w, const RigData& rig, std::int64_t channels) {
   }
 }
 
-void check_sequence(const Where& w, const Sequence& s, std::int64_t channels) {
+void check_sequence(const Where& w, const Sequence& s, const std::vector<std::string>& names) {
+  const auto channels = static_cast<std::int64_t>(names.size());
   const std::string obj = "/sequences/" + s.id;
   if (s.id.empty() || s.id.find('/') != std::string::npos)
     w.bad(obj, "expected a non-empty sequence id without '/'");
@@ -73,18 +77,18 @@ void check_sequence(const Where& w, const Sequence& s, std::int64_t channels) {
     w.bad(obj + "/clean", fmt::format("expected {} channels (the length of /channels), found {} {}", channels,
                                       s.clean.shape()[1], shape_str(s.clean)));
   if (t == 0) w.bad(obj + "/clean", "expected at least one frame, found none");
-  check_finite(w, obj + "/clean", s.clean);
+  check_finite_frames(w, obj + "/clean", s.clean, names);
   if (s.noisy.defined()) {
     if (s.noisy.rank() != 2 || s.noisy.shape()[0] != t || s.noisy.shape()[1] != channels)
       w.bad(obj + "/noisy",
             fmt::format("expected the shape of clean {}, found {}", shape_str(s.clean), shape_str(s.noisy)));
-    check_finite(w, obj + "/noisy", s.noisy);
+    check_finite_frames(w, obj + "/noisy", s.noisy, names);
   }
   if (s.time.defined()) {
     if (s.time.rank() != 1 || s.time.shape()[0] != t)
       w.bad(obj + "/time", fmt::format("expected shape [{}] (one time stamp per frame of clean), found {}", t,
                                        shape_str(s.time)));
-    check_finite(w, obj + "/time", s.time);
+    check_finite_frames(w, obj + "/time", s.time, names);
     std::vector<double> ts = s.time.to_vector();
     for (std::int64_t i = 1; i < t; ++i)
       if (!(ts[i] > ts[i - 1]))
@@ -112,11 +116,10 @@ void check_header(const Where& w, const Dataset& d) {
 
 void check_dataset(const Where& w, const Dataset& d) {
   check_header(w, d);
-  const auto channels = static_cast<std::int64_t>(d.channels.size());
   std::set<std::string> ids;
   for (const Sequence& s : d.sequences) {
     if (!ids.insert(s.id).second) w.bad("/sequences/" + s.id, "sequence id appears twice");
-    check_sequence(w, s, channels);
+    check_sequence(w, s, d.channels);
   }
 }
 
@@ -214,7 +217,7 @@ Dataset read_dataset(const std::string& path) {
       if (s.visemes.empty() && t > 0)
         w.bad(obj + "/visemes", fmt::format("expected {} values (one per frame of clean), found 0", t));
     }
-    check_sequence(w, s, channels);
+    check_sequence(w, s, d.channels);
     // Without attribute fps, the nominal rate is the mean one of the time stamps.
     if (!f.has_attr(obj, "fps") && t > 1) {
       const double* ts = s.time.data<double>();

@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include "tensor/error.h"
+#include "train/data/finite_frames.h"
+
 namespace mograd::serve {
 namespace {
 
@@ -12,7 +15,14 @@ using nlohmann::json;
 // edit's answer three times larger and slower to write and parse. Saves are exact.
 double shown(float v) { return std::round(static_cast<double>(v) * 1e6) / 1e6; }
 
+// A [T, C] block of frames the page is sent; nlohmann would write a NaN as null.
+void require_finite(const Tensor& x, const std::vector<std::string>& channels, const char* what) {
+  if (const std::string bad = first_non_finite_frame(x, channels); !bad.empty())
+    fail("[serve] {}: expected finite values, found {} (not sent)", what, bad);
+}
+
 json controls_json(const EditorSession& s, const Tensor& controls) {
+  require_finite(controls, s.layout().distances, "the control curves");
   json out = json::object();
   const std::int64_t T = controls.shape()[0], D = controls.shape()[1];
   const float* c = controls.data<float>();
@@ -28,10 +38,11 @@ json controls_json(const EditorSession& s, const Tensor& controls) {
 }  // namespace
 
 json state_json(const EditorSession& s, const TakeState& state) {
-  return {{"controls", controls_json(s, state.controls)}, {"weights", columns_json(state.weights)}};
+  return {{"controls", controls_json(s, state.controls)}, {"weights", columns_json(state.weights, s.layout().channels)}};
 }
 
-json columns_json(const Tensor& x) {
+json columns_json(const Tensor& x, const std::vector<std::string>& channels) {
+  require_finite(x, channels, "the weights");
   const std::int64_t T = x.shape()[0], C = x.shape()[1];
   const float* p = x.data<float>();
   json out = json::array();

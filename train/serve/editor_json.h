@@ -16,6 +16,8 @@ nlohmann::json current_json(const EditorSession& session, std::int64_t take);
 // A state as current_json shows it ({"controls": ..., "weights": ...}).
 nlohmann::json state_json(const EditorSession& session, const TakeState& state);
 // [T, C] float32 → C arrays of T numbers (6 decimals).
-nlohmann::json columns_json(const Tensor& x);
+// Refuses (a mograd::Error naming the frame and channel) a value that is not finite:
+// nlohmann writes it as null, which the page would draw as 0.
+nlohmann::json columns_json(const Tensor& x, const std::vector<std::string>& channels);
 
 }  // namespace mograd::serve

@@ -144,7 +144,7 @@ void EditorServer::routes() {
   api("/api/fill", [&s](const std::string& body) {
     const FillRequest r = parse_fill_request(body, s.shape());
     json candidates = json::array();
-    for (const Tensor& c : s.fill_candidates(r)) candidates.push_back(columns_json(c));
+    for (const Tensor& c : s.fill_candidates(r)) candidates.push_back(columns_json(c, s.layout().channels));
     return json{{"first", r.span.first}, {"end", r.span.end}, {"seed", r.seed}, {"candidates", candidates}};
   });
   api("/api/fill/apply", [&s](const std::string& body) {
