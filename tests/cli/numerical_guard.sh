@@ -55,3 +55,12 @@ check inpaint g.last.h5 \
 STEP="G step" check inpaint_g g.last.h5 \
   "^mograd: error: \[train inpaint\] epoch 2 batch 1 \(G step\): not finite: the loss terms are L_G [0-9.e-]+, adv [0-9.e-]+, feat [0-9.e-]+, dis [0-9.e-]+; the gradient of 'gen\.[a-z_.0-9]+' holds nan" \
   train inpaint --data ../demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 --batches-per-epoch 2
+
+# An epoch whose only batch is skipped has no mean loss: its log cells are empty, never "nan".
+rm -rf skipped_all && mkdir skipped_all && cd skipped_all || exit 1
+MOGRAD_POISON_GRAD=2:1 "$M" --threads 1 train cleaner --data ../demo.h5 --out c.h5 --hidden 4 --layers 1 \
+  --batches-per-epoch 1 --patience 0 --epochs 2 --skip-nonfinite > out.txt 2> err.txt || die "skipped_all: $(cat err.txt)"
+grep -qi "nan\|inf" c.log.csv && die "skipped_all: the log holds a non-finite cell: $(cat c.log.csv)"
+grep -Eq '^2,[0-9.]+,,,,,' c.log.csv || die "skipped_all: epoch 2's metrics are not empty: $(cat c.log.csv)"
+cd .. || exit 1
+echo "skipped_all: an epoch without a stepped batch logs empty cells"

@@ -29,6 +29,9 @@ add_test(NAME cli.plot_rejects_bad_logs COMMAND sh -c
    printf 'time,loss\\n1,2\\n' > header.log.csv; fails header.log.csv \"header.log.csv:1: expected a header 'epoch,seconds,...'\"
    printf 'epoch,seconds,loss\\n1,0.5,0.1\\n2,1.0\\n' > short.log.csv; fails short.log.csv 'short.log.csv:3: 2 cells, expected 3'
    printf 'epoch,seconds,loss\\n1,0.5,0.1x\\n' > cell.log.csv; fails cell.log.csv \"cell.log.csv:2: column 3 (loss): '0.1x' is not a number\"
+   printf 'epoch,seconds,loss\\n1,,0.1\\n' > seconds.log.csv
+   fails seconds.log.csv \"seconds.log.csv:2: column 2 (seconds): '' is not a number\"
+   printf 'epoch,seconds,loss\\n1,0.5,\\n2,1.0,0.1\\n' > gap.log.csv; $M plot --log gap.log.csv --out gap.svg > /dev/null || exit 1
    printf 'epoch,seconds,loss\\n' > rows.log.csv; fails rows.log.csv 'rows.log.csv: a header but no epoch rows'
    if $M plot demo.h5 --seq x 2> err.txt; then exit 1; fi; grep -q -- '--channels and --out are required' err.txt")
 set_tests_properties(cli.plot_rejects_bad_logs PROPERTIES DEPENDS cli.plot_training_log)

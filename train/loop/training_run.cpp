@@ -43,6 +43,10 @@ void read_log(const std::string& path, std::int64_t epoch, std::vector<std::stri
   }
 }
 
+// A metric's cell in the log: empty when it has no value (an epoch whose every batch was
+// skipped has no mean loss; a diverged model's validation loss), never "nan" or "inf".
+std::string log_cell(double value) { return std::isfinite(value) ? fmt::format("{:.9g}", value) : std::string(); }
+
 }  // namespace
 
 std::string TrainingRun::last_path(const std::string& out) { return stem_of(out) + ".last.h5"; }
@@ -161,11 +165,11 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
   std::string row = fmt::format("{},{:.3f}", epoch_, seconds());
   for (const auto& [name, value] : train_metrics) {
     header.push_back(name);
-    row += fmt::format(",{:.9g}", value);
+    row += "," + log_cell(value);
   }
   header.push_back("val_loss");
   header.push_back("best");
-  row += fmt::format(",{:.9g},{}", val_loss, best ? 1 : 0);
+  row += fmt::format(",{},{}", log_cell(val_loss), best ? 1 : 0);
   if (!log_header_.empty() && log_header_ != header)
     fail("{}: the log's columns changed between epochs (a resumed run must train the same model)",
          log_path(options_.out));

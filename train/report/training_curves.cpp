@@ -1,5 +1,6 @@
 #include "train/report/training_curves.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <fmt/format.h>
 #include <fstream>
@@ -40,9 +41,12 @@ TrainingLog read_training_log(const std::string& path) {
       fail("{}:{}: {} cells, expected {} as in the header ({})", path, n, cells.size(), log.header.size(),
            fmt::join(log.header, ","));
     for (std::size_t c = 0; c < cells.size(); ++c) {
+      // An empty metric cell is a metric without a value (TrainingRun writes no "nan"): a gap
+      // in its curve. The epoch and the seconds always have one.
+      const bool no_value = cells[c].empty() && c >= 2;
       char* end = nullptr;
-      const double v = std::strtod(cells[c].c_str(), &end);
-      if (cells[c].empty() || *end != '\0')
+      const double v = no_value ? NAN : std::strtod(cells[c].c_str(), &end);
+      if (!no_value && (cells[c].empty() || *end != '\0'))
         fail("{}:{}: column {} ({}): '{}' is not a number", path, n, c + 1, log.header[c], cells[c].substr(0, 40));
       log.columns[c].push_back(v);
     }
