@@ -29,8 +29,9 @@ os.makedirs(work)
 os.chdir(work)
 
 
-def run(*args):
-    return subprocess.run([mograd, "--threads", "1", *args], capture_output=True, text=True, timeout=TIMEOUT)
+def run(*args, env=None):
+    return subprocess.run([mograd, "--threads", "1", *args], capture_output=True, text=True, timeout=TIMEOUT,
+                          env=dict(os.environ, **(env or {})))
 
 
 def must(*args):
@@ -197,7 +198,7 @@ shutil.copy("nan_weight.h5", "poisoned.last.h5")
 
 # The architecture cleaner.h5 was trained with, which its resumes must repeat.
 SMALL = ["--hidden", "4", "--layers", "1"]
-# name, command, pattern the error line must match, output path
+# name, command, pattern the error line must match, output path[, environment]
 CASES = [
     ("missing file", ["info", "nothing.h5"], r"nothing\.h5: no such file", None),
     ("missing model", ["clean", "--model", "nothing.h5", "--in", "good.h5", "--out", "o1.h5"], r"nothing\.h5", "o1.h5"),
@@ -282,6 +283,24 @@ CASES = [
     ("time stamps 1e300 s apart, cleaned to a dataset", ["clean", "--model", "cleaner.h5", "--in", "huge_time.h5", "--out",
      "o30.h5"], r"o30\.h5 \(being written\): /sequences/\w+/clean: expected finite values, found -?nan at frame \d+, "
      r"channel \d+ \(\w+\)", "o30.h5"),
+    # Sizes bounded by the memory available (MOGRAD_MAX_MEMORY lowers it, so that the rows
+    # hold on any machine), before any work.
+    ("a drift test longer than memory allows", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "good.h5",
+     "--no-baselines", "--drift-minutes", "1e12"],
+     r"--drift-minutes must be <= \d+ on this machine \(1000000000000 would need [0-9.e+]+ GiB for the drift sequence", None),
+    ("a drift test longer than MOGRAD_MAX_MEMORY", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "good.h5",
+     "--no-baselines", "--drift-minutes", "10"],
+     r"--drift-minutes must be <= 4 on this machine \(10 would need 0\.0365 GiB .*; 0\.0156 GiB are available "
+     r"\(MOGRAD_MAX_MEMORY\)\)", None, {"MOGRAD_MAX_MEMORY": "16M"}),
+    ("a network larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o31.h5", "--hidden",
+     "4096", "--layers", "4"], r"\[train cleaner\] 4 x LSTM\(4096\) over \d+ inputs would need 12 GiB, .*give a "
+     r"smaller --hidden or --layers", "o31.h5", {"MOGRAD_MAX_MEMORY": "1G"}),
+    ("batches larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o32.h5", "--window", "10",
+     "--batch", "32"], r"--batch must be <= \d+ on this machine \(\d+ would need [0-9.]+ GiB for batches of \d+-frame "
+     r"windows \(--window 10 s\)", "o32.h5", {"MOGRAD_MAX_MEMORY": "16M"}),
+    ("a memory cap that is not a size", ["train", "cleaner", "--data", "good.h5", "--out", "o33.h5"],
+     r"MOGRAD_MAX_MEMORY: expected a number of bytes > 0, optionally followed by K, M or G, got 'lots'", "o33.h5",
+     {"MOGRAD_MAX_MEMORY": "lots"}),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),
@@ -324,10 +343,10 @@ def snapshot(path):
 
 
 failures = []
-for name, args, pattern, out in CASES:
+for name, args, pattern, out, *env in CASES:
     before = snapshot(out)
     try:
-        r = run(*args)
+        r = run(*args, env=env[0] if env else None)
     except subprocess.TimeoutExpired:
         failures.append(f"{name}: no answer within {TIMEOUT} s (a hang)")
         continue

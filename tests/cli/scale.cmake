@@ -26,3 +26,15 @@ add_test(NAME cli.thesis_training_under_4GiB COMMAND sh -c
    /usr/bin/python3 ${peak_rss} 4096 $<TARGET_FILE:mograd> --threads 2 train cleaner --data thesis.h5 --out c.h5 --epochs 1 --batches-per-epoch 2 --quiet
    cd .. && rm -rf ${scale_dir}")
 set_tests_properties(cli.thesis_training_under_4GiB PROPERTIES TIMEOUT 300)
+
+# A training's memory follows the window, not the sequence: one 10^6-frame take (272 MB of
+# tracks) trained for a batch peaked at 2.6 GB when the cleaner's input statistics took every
+# frame at once (issue 22); in chunks, 0.40 GiB. The limit leaves room for the data twice.
+set(long_take_dir ${cli_dir}/long_take)
+add_test(NAME cli.long_take_training_follows_the_window COMMAND sh -c
+  "set -e; rm -rf ${long_take_dir} && mkdir -p ${long_take_dir} && cd ${long_take_dir}
+   $<TARGET_FILE:mograd> synth --preset demo --out demo.h5 > /dev/null
+   /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/long_take.py demo.h5 long.h5 1000000
+   /usr/bin/python3 ${peak_rss} 800 $<TARGET_FILE:mograd> --threads 2 train cleaner --data long.h5 --out c.h5 --epochs 1 --batches-per-epoch 1 --quiet
+   cd .. && rm -rf ${long_take_dir}")
+set_tests_properties(cli.long_take_training_follows_the_window PROPERTIES TIMEOUT 300)

@@ -17,6 +17,7 @@
 #include "train/eval/smoothing.h"
 #include "train/face/simulator.h"
 #include "train/io/text_file.h"
+#include "train/loop/memory_budget.h"
 #include "train/loop/progress.h"
 #include "train/models/cleaner_training.h"
 #include "train/models/gbt.h"
@@ -71,6 +72,8 @@ const MethodScore& score_of(const std::vector<MethodScore>& scores, const std::s
   fail("[eval cleaner] no method '{}'", name);
 }
 
+constexpr double kDriftFps = 60.0;
+
 // A long sequence of the synthetic corpus's kind (a new subject, the same tracker model).
 Sequence drift_sequence(double minutes) {
   Generator gen(20210611);
@@ -78,7 +81,7 @@ Sequence drift_sequence(double minutes) {
   spec.id = "drift";
   spec.subject = "drift_subject";
   spec.group = "performance";
-  spec.fps = 60.0;
+  spec.fps = kDriftFps;
   spec.sentences = 0;
   spec.frames = std::llround(minutes * 60.0 * spec.fps);
   spec.store_visemes = false;
@@ -274,6 +277,12 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   if (a.drift_minutes > 0 && a.drift_minutes < 2)
     fail("--drift-minutes must be 0 (no drift test) or at least 2 (its first and last minutes are compared), got {}",
          a.drift_minutes);
+  // Measured: 28 bytes a frame and channel (the sequence's tracks, the cleaned copy and the
+  // model's per-frame inputs), rounded up.
+  constexpr double kDriftBytesPerFrameChannel = 32;
+  require_memory_for("--drift-minutes", a.drift_minutes,
+                     60.0 * kDriftFps * static_cast<double>(standard_rig().num_channels()) * kDriftBytesPerFrameChannel,
+                     "the drift sequence and its cleaning");
   const Dataset ds = read_dataset(a.data);
   Generator gen(1);
   std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);

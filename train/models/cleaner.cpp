@@ -214,33 +214,43 @@ void Cleaner::fit_normalisation(const std::vector<Sequence>& sequences) {
   // features() standardises with the current statistics: measure the raw features.
   fill_(*feature_mean_, 0.0);
   fill_(*feature_inv_std_, 1.0);
+  // A chunk of rows at a time, with K + 1 frames of context either side: the memory follows
+  // the chunk, not the sequence (a 10^6-frame take needed 2.6 GB at once). Each row's
+  // features depend only on its neighbours within that context, and the rows are summed in
+  // the same order, so the statistics are those of the whole sequence at once.
+  constexpr std::int64_t kChunkRows = std::int64_t{1} << 14;
   for (const Sequence& s : sequences) {
     const std::int64_t T = s.frames();
     if (T < K + 2 || !s.noisy.defined()) continue;
     if (s.clean.shape()[1] != M) fail("[cleaner] sequence {} has {} channels, the model {}", s.id, s.clean.shape()[1], M);
-    const Tensor dt = frame_deltas(s).to(Dtype::f32).reshape({T, 1});
-    // Every frame at once, time as the batch: the clean track stands in for the estimate.
-    std::vector<Tensor> clean_d{s.clean}, noisy_u{s.noisy};
-    for (std::int64_t k = 1; k <= K; ++k) {
-      clean_d.push_back(pad(forward_difference(clean_d.back(), dt), 0, 0, 1));  // x^(k)[n], 0 past the end
-      noisy_u.push_back(backward_difference(noisy_u.back(), dt));
-    }
-    CleanerState st;
-    st.estimate = Var(slice(s.clean, 0, 0, T - 1));
-    for (std::int64_t k = 1; k <= K; ++k) st.estimate_derivs.push_back(Var(pad(slice(clean_d[k], 0, 0, T - 2), 0, 1, 0)));
-    std::vector<Var> u;
-    for (std::int64_t k = 0; k <= K; ++k) u.push_back(Var(slice(noisy_u[k], 0, 1, T)));
-    const Tensor raw = features(st, signal(st, u, Var(slice(dt, 0, 0, T - 1)))).value();
-    const float* f = raw.data<float>();
-    for (std::int64_t r = 0; r < T - 1; ++r)
-      for (std::int64_t j = 0; j < F; ++j) {
-        f_sum[j] += f[r * F + j];
-        f_sq[j] += static_cast<double>(f[r * F + j]) * f[r * F + j];
+    const Tensor dt_all = frame_deltas(s).to(Dtype::f32).reshape({T, 1});
+    for (std::int64_t a = 0; a < T - 1; a += kChunkRows) {
+      const std::int64_t b = std::min(T - 1, a + kChunkRows);
+      const std::int64_t a0 = std::max<std::int64_t>(0, a - (K + 1)), b0 = std::min(T, b + K + 1), n = b0 - a0;
+      const Tensor clean = slice(s.clean, 0, a0, b0), dt = slice(dt_all, 0, a0, b0);
+      // Every frame of the chunk at once, time as the batch: the clean track stands in for the estimate.
+      std::vector<Tensor> clean_d{clean}, noisy_u{slice(s.noisy, 0, a0, b0)};
+      for (std::int64_t k = 1; k <= K; ++k) {
+        clean_d.push_back(pad(forward_difference(clean_d.back(), dt), 0, 0, 1));  // x^(k)[n], 0 past the end
+        noisy_u.push_back(backward_difference(noisy_u.back(), dt));
       }
-    for (std::int64_t k = 1; k <= K; ++k) {
-      const float* d = clean_d[k].data<float>();
-      for (std::int64_t r = 0; r < T - k; ++r)
-        for (std::int64_t c = 0; c < M; ++c) d_sq[(k - 1) * M + c] += static_cast<double>(d[r * M + c]) * d[r * M + c];
+      CleanerState st;
+      st.estimate = Var(slice(clean, 0, 0, n - 1));
+      for (std::int64_t k = 1; k <= K; ++k) st.estimate_derivs.push_back(Var(pad(slice(clean_d[k], 0, 0, n - 2), 0, 1, 0)));
+      std::vector<Var> u;
+      for (std::int64_t k = 0; k <= K; ++k) u.push_back(Var(slice(noisy_u[k], 0, 1, n)));
+      const Tensor raw = features(st, signal(st, u, Var(slice(dt, 0, 0, n - 1)))).value();
+      const float* f = raw.data<float>();
+      for (std::int64_t r = a - a0; r < b - a0; ++r)
+        for (std::int64_t j = 0; j < F; ++j) {
+          f_sum[j] += f[r * F + j];
+          f_sq[j] += static_cast<double>(f[r * F + j]) * f[r * F + j];
+        }
+      for (std::int64_t k = 1; k <= K; ++k) {
+        const float* d = clean_d[k].data<float>();
+        for (std::int64_t r = a - a0; r < std::min(b, T - k) - a0; ++r)
+          for (std::int64_t c = 0; c < M; ++c) d_sq[(k - 1) * M + c] += static_cast<double>(d[r * M + c]) * d[r * M + c];
+      }
     }
     rows += static_cast<double>(T - 1);
   }
