@@ -290,14 +290,21 @@ CASES = [
      r"--drift-minutes must be <= \d+ on this machine \(1000000000000 would need [0-9.e+]+ GiB for the drift sequence", None),
     ("a drift test longer than MOGRAD_MAX_MEMORY", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "good.h5",
      "--no-baselines", "--drift-minutes", "10"],
-     r"--drift-minutes must be <= 4 on this machine \(10 would need 0\.0365 GiB .*; 0\.0156 GiB are available "
+     r"--drift-minutes must be <= 4 on this machine \(10 would need 37\.4 MiB .*; 16 MiB are available "
      r"\(MOGRAD_MAX_MEMORY\)\)", None, {"MOGRAD_MAX_MEMORY": "16M"}),
     ("a network larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o31.h5", "--hidden",
      "4096", "--layers", "4"], r"\[train cleaner\] 4 x LSTM\(4096\) over \d+ inputs would need 12 GiB, .*give a "
      r"smaller --hidden or --layers", "o31.h5", {"MOGRAD_MAX_MEMORY": "1G"}),
     ("batches larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o32.h5", "--window", "10",
-     "--batch", "32"], r"--batch must be <= \d+ on this machine \(\d+ would need [0-9.]+ GiB for batches of \d+-frame "
+     "--batch", "32"], r"--batch must be <= \d+ on this machine \(\d+ would need [0-9.]+ MiB for batches of \d+-frame "
      r"windows \(--window 10 s\)", "o32.h5", {"MOGRAD_MAX_MEMORY": "16M"}),
+    ("GAN batches larger than memory allows", ["train", "inpaint", "--data", "good.h5", "--group", "", "--out", "o34.h5",
+     "--frames", "200", "--batch", "16"], r"--batch must be <= \d+ on this machine \(16 would need [0-9.]+ MiB for "
+     r"batches of 200-frame windows \(--frames 200\) through 2 x BiLSTM\(128\)", "o34.h5", {"MOGRAD_MAX_MEMORY": "64M"}),
+    ("overlapping windows larger than memory allows", ["train", "regressor", "--data", "good.h5", "--out", "o35.h5",
+     "--overlap", "0.95", "--widths", "4,4,4", "--blocks", "1"], r"\[train regressor\] \d+ windows of 64 frames "
+     r"\(--window 64, --overlap 0\.95\) .* would need [0-9.]+ MiB, .*give a smaller --overlap", "o35.h5",
+     {"MOGRAD_MAX_MEMORY": "1M"}),
     ("a memory cap that is not a size", ["train", "cleaner", "--data", "good.h5", "--out", "o33.h5"],
      r"MOGRAD_MAX_MEMORY: expected a number of bytes > 0, optionally followed by K, M or G, got 'lots'", "o33.h5",
      {"MOGRAD_MAX_MEMORY": "lots"}),

@@ -15,7 +15,11 @@ namespace {
 
 constexpr std::uint64_t kFallbackBytes = std::uint64_t{8} << 30;
 
-std::string gib(double bytes) { return fmt::format("{:.3g} GiB", bytes / static_cast<double>(1ull << 30)); }
+// "12 GiB", "36.5 MiB".
+std::string gib(double bytes) {
+  const double g = bytes / static_cast<double>(1ull << 30);
+  return g >= 1 ? fmt::format("{:.3g} GiB", g) : fmt::format("{:.3g} MiB", g * 1024);
+}
 
 // MOGRAD_MAX_MEMORY=<bytes>[K|M|G] caps the bound below what the machine has: a share of a
 // shared machine, and the tests' way to check a bound without needing its size.
@@ -66,15 +70,27 @@ void require_memory_for(const std::string& option, double value, double bytes_pe
   const double available = static_cast<double>(available_memory_bytes());
   const double needed = value * bytes_per_unit;
   if (needed + reserved <= available) return;
-  fail("{} must be <= {:.0f} on this machine ({} would need {} for {}{}; {})", option,
-       std::max(0.0, std::floor((available - reserved) / bytes_per_unit)), value, gib(needed), for_what,
-       reserved > 0 ? fmt::format(", beside {} for the model", gib(reserved)) : "", available_text(available));
+  const double largest = std::floor((available - reserved) / bytes_per_unit);
+  const std::string beside = reserved > 0 ? fmt::format(", beside {} for the model", gib(reserved)) : "";
+  if (largest < 1)
+    fail("{} {} cannot fit on this machine: even 1 would need {} for {}{}; {}", option, value, gib(bytes_per_unit),
+         for_what, beside, available_text(available));
+  fail("{} must be <= {:.0f} on this machine ({} would need {} for {}{}; {})", option, largest, value, gib(needed),
+       for_what, beside, available_text(available));
 }
 
 void require_memory(double bytes, const std::string& what, const std::string& advice) {
   const double available = static_cast<double>(available_memory_bytes());
   if (bytes > available)
     fail("{} would need {}, and on this machine {}; {}", what, gib(bytes), available_text(available), advice);
+}
+
+void require_training_fits(const TrainingPlan& plan) {
+  const double model_bytes = 4.0 * plan.parameters * (4.0 + std::max(plan.chunks, 1));
+  require_memory(model_bytes, fmt::format("{} {}", plan.who, plan.network), "give a smaller --hidden or --layers");
+  require_memory_for("--batch", static_cast<double>(plan.windows), static_cast<double>(plan.frames) * plan.bytes_per_frame,
+                     fmt::format("batches of {}-frame windows ({}) through {}", plan.frames, plan.window, plan.network),
+                     model_bytes);
 }
 
 }  // namespace mograd

@@ -30,4 +30,22 @@ void require_memory_for(const std::string& option, double value, double bytes_pe
 // machine; <advice>".
 void require_memory(double bytes, const std::string& what, const std::string& advice);
 
+// What a training allocates, as its trainer estimates it: its weights trained with Adam
+// (each with a gradient, two moments, and a gradient per chunk), and batches of `windows`
+// windows of `frames` frames, each frame keeping `bytes_per_frame` of activations for the
+// backward pass.
+struct TrainingPlan {
+  std::string who;             // "[train cleaner]"
+  std::string network;         // "2 x LSTM(128) over 102 inputs"
+  double parameters = 0;
+  int chunks = 1;
+  std::int64_t windows = 0;    // the largest batch's (--batch, or fewer when the data has fewer)
+  std::int64_t frames = 0;     // its windows' length
+  std::string window;          // how that length was asked for: "--window 2 s", "--frames 200"
+  double bytes_per_frame = 0;
+};
+// Fails naming --hidden and --layers when the network alone cannot fit, else --batch with the
+// largest that fits beside it.
+void require_training_fits(const TrainingPlan& plan);
+
 }  // namespace mograd

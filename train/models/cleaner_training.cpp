@@ -47,31 +47,25 @@ std::vector<Bucket> make_buckets(const std::vector<Sequence>& sequences, double 
   return out;
 }
 
-// The memory a training plans for, bounded before the model is built: its weights with
-// their gradients, Adam's two moments and each chunk's gradients (--layers x --hidden); and
-// the activations a batch keeps for its backward pass (--batch x --window x the network).
-// Measured for the activations: 2.7 kB a frame of a window at 2 x LSTM(64) over 34
-// channels, 6.6 kB at LSTM(256); this estimate is about three times that.
+// The memory the training plans for, bounded before the model is built
+// (train/loop/memory_budget.h). Measured for the activations: 2.7 kB a frame of a window at
+// 2 x LSTM(64) over 34 channels, 6.6 kB at LSTM(256); this estimate is about three times that.
 void require_training_memory(const std::vector<Bucket>& buckets, const CleanerConfig& config,
                              const CleanerTrainOptions& options) {
+  TrainingPlan plan{.who = "[train cleaner]",
+                    .network = fmt::format("{} x LSTM({}) over {} inputs", config.layers, config.hidden,
+                                           config.input_features()),
+                    .chunks = options.chunks,
+                    .window = fmt::format("--window {} s", options.window_seconds)};
   const auto H = static_cast<double>(config.hidden), L = static_cast<double>(config.layers);
-  const double parameters = 4 * H * (static_cast<double>(config.input_features()) + 2 * H + 2) +
-                            (L - 1) * 4 * H * (2 * H + 2) + H * static_cast<double>(config.num_channels() * config.order);
-  const double model_bytes = 4.0 * parameters * (4.0 + options.chunks);
-  require_memory(model_bytes, fmt::format("[train cleaner] {} x LSTM({}) over {} inputs", config.layers, config.hidden,
-                                          config.input_features()),
-                 "give a smaller --hidden or --layers");
-  std::int64_t length = 0, windows = 0;  // of the bucket whose batch is the largest
+  plan.parameters = 4 * H * (static_cast<double>(config.input_features()) + 2 * H + 2) + (L - 1) * 4 * H * (2 * H + 2) +
+                    H * static_cast<double>(config.num_channels() * config.order);
   for (const Bucket& b : buckets) {
     const std::int64_t n = std::min<std::int64_t>(options.batch, static_cast<std::int64_t>(b.windows.size()));
-    if (n * b.length > windows * length) length = b.length, windows = n;
+    if (n * b.length > plan.windows * plan.frames) plan.windows = n, plan.frames = b.length;
   }
-  const double bytes_per_frame = 4.0 * (8.0 * static_cast<double>(config.layers * config.hidden) +
-                                        32.0 * static_cast<double>(config.num_channels()));
-  require_memory_for("--batch", static_cast<double>(windows), static_cast<double>(length) * bytes_per_frame,
-                     fmt::format("batches of {}-frame windows (--window {} s) through {} x LSTM({})", length,
-                                 options.window_seconds, config.layers, config.hidden),
-                     model_bytes);
+  plan.bytes_per_frame = 4.0 * (8.0 * L * H + 32.0 * static_cast<double>(config.num_channels()));
+  require_training_fits(plan);
 }
 
 struct TimeMajorBatch {

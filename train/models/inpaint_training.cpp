@@ -21,6 +21,7 @@
 #include "train/data/windows.h"
 #include "train/face/rig.h"
 #include "train/loop/data_parallel.h"
+#include "train/loop/memory_budget.h"
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_training_chunks.h"
 
@@ -55,6 +56,25 @@ void load_gan_weights(InpaintGenerator& g, InpaintDiscriminator& d, const Checkp
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
   }
+}
+
+// The memory the training plans for, bounded before the networks are built
+// (train/loop/memory_budget.h). Measured for the activations, the critic's and the gradient
+// penalty's included: 14 kB a frame of a window at 2 x BiLSTM(32) over 34 channels, 59 kB at
+// BiLSTM(256); this estimate is about three times that. The critic's weights are left out
+// of the parameters (a few convolutions), its activations are in the measure.
+void require_training_memory(const InpaintConfig& config, const InpaintTrainOptions& options, std::int64_t windows) {
+  const auto H = static_cast<double>(config.hidden), L = static_cast<double>(config.layers);
+  TrainingPlan plan{.who = "[train inpaint]",
+                    .network = fmt::format("{} x BiLSTM({}) over {} channels", config.layers, config.hidden,
+                                           config.num_channels()),
+                    .chunks = options.chunks,
+                    .windows = std::min<std::int64_t>(options.batch, windows),
+                    .frames = config.frames,
+                    .window = fmt::format("--frames {}", config.frames)};
+  plan.parameters = 8 * H * (static_cast<double>(config.generator_inputs()) + H) + (L - 1) * 8 * H * 3 * H;
+  plan.bytes_per_frame = 4.0 * (80.0 * L * H + 4096.0);
+  require_training_fits(plan);
 }
 
 // The rig's coefficients of one role as [N, D] (relative to the neutral face).
@@ -208,6 +228,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   if (windows.empty() || val_windows.empty())
     fail("[train inpaint] no {}-frame windows in the {} split{}", config.frames, windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
+  require_training_memory(config, options, static_cast<std::int64_t>(windows.size()));
   const Tensor distance_a = role_coefficients(ds, kRoleLoss, config.distances, "the loss distances");
   if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, distance_a);
   const Tensor control_a = config.guide == InpaintGuide::controls

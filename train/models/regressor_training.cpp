@@ -265,7 +265,6 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
   auto system = std::make_unique<EditingSystem>(layout, o.architecture, init);
 
   const std::string runs_dir = stem_of(o.out) + ".runs";
-  std::filesystem::create_directories(runs_dir);
   double channels = 0;
   for (const GroupLayout& g : system->layout().groups) channels += static_cast<double>(g.channels.size());
   Context ctx{o, system->layout(), runs_dir, Budget(o.budget_seconds, channels), gen, {}};
@@ -277,6 +276,8 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
       fmt::print("{}: {} channels from {} controls; {} train / {} validation windows of {} frames\n", face_group_name(g.group),
                  g.channels.size(), g.controls.size(), train.size(), val.size(), o.window);
     const double weight = static_cast<double>(g.channels.size());
+    // Made once the first group's windows are cut, so that a training refused there leaves no directory.
+    std::filesystem::create_directories(runs_dir);
     GroupNet& net = system->net(g.group);
     if (o.architecture.system == EditingArchitecture::ours) train_ours(ctx, dynamic_cast<GroupEditor&>(net), g, train, val, weight);
     else train_holden(ctx, dynamic_cast<HoldenNet&>(net), g, train, val, weight);

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 #include <numeric>
 
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
+#include "train/loop/memory_budget.h"
 
 namespace mograd {
 
@@ -20,6 +22,13 @@ GroupWindows cut_group_windows(const EditingLayout& layout, const GroupLayout& g
   const auto N = static_cast<std::int64_t>(windows.size());
   const auto P = static_cast<std::int64_t>(group.controls.size()), K = static_cast<std::int64_t>(group.channels.size());
   const auto C = static_cast<std::int64_t>(layout.channels.size());
+  // Every window is held at once, so overlapping windows repeat each frame (20 times at
+  // --overlap 0.95): bounded before the allocation (train/loop/memory_budget.h).
+  require_memory(4.0 * static_cast<double>(N) * static_cast<double>(length) * static_cast<double>(P + K),
+                 fmt::format("[train regressor] {} windows of {} frames (--window {}, --overlap {}) of {} controls and {} "
+                             "channels",
+                             N, length, length, overlap, P, K),
+                 "give a smaller --overlap, or train on less data");
   GroupWindows out{Tensor::empty({N, length, P}), Tensor::empty({N, length, K})};
   float* cp = out.controls.data<float>();
   float* tp = out.targets.data<float>();
