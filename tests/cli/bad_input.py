@@ -47,6 +47,10 @@ must("train", "cleaner", "--data", "good.h5", "--out", "cleaner.h5", "--epochs",
      "--batches-per-epoch", "1", "--quiet")
 must("train", "regressor", "--data", "good.h5", "--out", "regressor.h5", "--epochs", "1", "--widths", "4,4,4",
      "--blocks", "1", "--quiet")
+# A GAN, for its resumes.
+GAN = ["--group", "", "--frames", "48", "--hidden", "4", "--layers", "1", "--batch", "8"]
+must("train", "inpaint", "--data", "good.h5", "--out", "gan.h5", "--epochs", "1", "--batches-per-epoch", "1", "--quiet",
+     *GAN)
 with h5py.File("good.h5", "r") as f:
     seq = next(s for s in f["sequences"] if "noisy" in f["sequences"][s])
     channels = [c.decode() if isinstance(c, bytes) else c for c in f["channels"][()]]
@@ -125,9 +129,9 @@ with h5py.File("cleaner.last.h5", "r") as f:
     param_step = sorted(k for k in f["optimizer"] if k.startswith("adam.step."))[0]
 
 
-def last_checkpoint(name, edit):
-    shutil.copy("cleaner.log.csv", name + ".log.csv")
-    return edited(name + ".last.h5", edit, source="cleaner.last.h5")
+def last_checkpoint(name, edit, model="cleaner"):
+    shutil.copy(model + ".log.csv", name + ".log.csv")
+    return edited(name + ".last.h5", edit, source=model + ".last.h5")
 
 
 last_checkpoint("nan_adam", lambda f: f["optimizer/" + sq].__setitem__(0, np.nan))
@@ -141,6 +145,11 @@ last_checkpoint("dup_resume", lambda f: f["config"].attrs.__setitem__(
 # The dataset's channels in another order (names and columns swapped alike): the same data,
 # which a resumed model would read relabelled.
 last_checkpoint("reordered_run", lambda f: None)
+last_checkpoint("reordered_gan", lambda f: None, "gan")
+shutil.copytree("regressor.runs", "regressor_reordered.runs")
+with h5py.File("gan.last.h5", "r") as f:
+    gan_sq = sorted(k for k in f["optimizer"] if k.startswith("gen.adam.exp_avg_sq."))[0]
+last_checkpoint("nan_gan", lambda f: f["optimizer/" + gan_sq].__setitem__(0, np.nan), "gan")
 
 
 def swap_first_two(f):
@@ -273,6 +282,17 @@ CASES = [
      rf"reordered_run\.last\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the "
      rf"same order\): channel 1 is '{channels[0]}' in reordered_run\.last\.h5, '{channels[1]}' in reordered\.h5",
      "reordered_run.last.h5"),
+    ("channels in another order, a GAN resumed", ["train", "inpaint", "--data", "reordered.h5", "--out",
+     "reordered_gan.h5", "--resume", *GAN],
+     rf"reordered_gan\.last\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the "
+     rf"same order\): channel 1 is '{channels[0]}'", "reordered_gan.last.h5"),
+    ("channels in another order, a regressor resumed", ["train", "regressor", "--data", "reordered.h5", "--out",
+     "regressor_reordered.h5", "--resume", "--epochs", "1", "--widths", "4,4,4", "--blocks", "1"],
+     rf"regressor_reordered\.runs/[a-z_]+\.regressor\.last\.h5: the model's {C} channels are not reordered\.h5's {C} "
+     rf"channels \(same names in the same order\): channel 1 is '{channels[0]}'", "regressor_reordered.h5"),
+    ("NaN in the GAN's Adam state, resumed", ["train", "inpaint", "--data", "good.h5", "--out", "nan_gan.h5", "--resume",
+     *GAN], rf"nan_gan\.last\.h5: /optimizer \(the entries 'gen\.\*'\): \[adam\] load_state_dict: "
+     rf"'{gan_sq[len('gen.'):]}' holds nan at element 0", "nan_gan.last.h5"),
     ("channels in another order, evaluated", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "reordered.h5",
      "--no-baselines", "--drift-minutes", "0"],
      rf"cleaner\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the same order\): "

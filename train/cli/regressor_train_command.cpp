@@ -65,6 +65,7 @@ std::vector<std::string> parse_holdout(const std::string& text, const Dataset& d
 int run_regressor_train(RegressorTrainArgs a) {
   const Dataset ds = read_dataset(a.data);
   RegressorTrainOptions& o = a.options;
+  o.data = a.data;
   o.architecture.system = a.baseline == "holden" ? EditingArchitecture::holden : EditingArchitecture::ours;
   o.budget_seconds = a.minutes * 60.0;
   o.heldout = parse_holdout(a.holdout, ds, o.group);

@@ -109,11 +109,11 @@ void load_weights(Module& module, const Checkpoint& c, const std::string& path) 
   }
 }
 
-void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path) {
+void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path, const std::string& prefix) {
   try {
     opt.load_state_dict(state);
   } catch (const Error& e) {
-    fail("{}: /optimizer: {}", path, e.what());
+    fail("{}: /optimizer{}: {}", path, prefix.empty() ? "" : fmt::format(" (the entries '{}*')", prefix), e.what());
   }
 }
 

@@ -38,9 +38,11 @@ void save_checkpoint(const std::string& path, const Checkpoint& checkpoint);
 Checkpoint load_checkpoint(const std::string& path, const std::string& expected_model = "");
 // Copies a checkpoint's weights into `module`, naming the file and the first mismatch.
 void load_weights(Module& module, const Checkpoint& checkpoint, const std::string& path);
-// Copies optimizer state (a checkpoint's, or the part of it one optimizer owns) into `opt`,
-// naming the file and the first entry that does not fit (Optimizer::load_state_dict).
-void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path);
+// Copies optimizer state (a checkpoint's, or the part of it one optimizer owns: its entries
+// under `prefix`, which the error adds back to the names) into `opt`, naming the file and the
+// first entry that does not fit (Optimizer::load_state_dict).
+void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path,
+                          const std::string& prefix = "");
 
 // How much tensor storage building a model from `checkpoint`'s config may take
 // (tensor/allocation_limit.h): four times what its weights hold as float64, plus 64 MiB for

@@ -5,11 +5,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <limits>
 #include <sstream>
 
 #include "tensor/error.h"
+#include "train/data/channel_match.h"
 #include "train/io/atomic_file.h"
 #include "train/io/checkpoint_config.h"
 #include "train/io/file_digest.h"
@@ -77,6 +79,8 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
                   : config_real(resumed_->config, "run.best_val", last, -HUGE_VAL, HUGE_VAL,
                                 "a finite validation loss (inf only before any epoch had one)");
   seconds_before_ = config_real(resumed_->config, "run.seconds", last, 0.0, HUGE_VAL, "seconds >= 0");
+  if (!options_.channels.empty() && resumed_->config.count("run.channels"))
+    require_same_channels(config_names(resumed_->config, "run.channels", last), last, options_.channels, options_.data);
   read_log(log_path(options_.out), epoch_, log_header_, log_rows_);
   progress_.line(fmt::format("resuming {} after epoch {} (best val_loss {:.6g} at epoch {})", last, epoch_, best_val_,
                              best_epoch_));
@@ -153,6 +157,7 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
   snapshot.config["run.best_val"] = fmt::format("{:.17g}", best_val_);
   snapshot.config["run.best_epoch"] = std::to_string(best_epoch_);
   snapshot.config["run.seconds"] = fmt::format("{:.3f}", seconds());
+  if (!options_.channels.empty()) snapshot.config["run.channels"] = fmt::format("{}", fmt::join(options_.channels, ","));
   // Best first: were the run killed between the two writes, the resumable state (last)
   // would be older than the best, never claim a best that was not saved.
   if (ranks().is_root()) {

@@ -52,6 +52,11 @@ struct TrainingRunOptions {
   std::int64_t patience = 0;       // > 0: stop after this many epochs without a better val_loss
   bool resume = false;             // continue from <out>.last.h5
   std::string data;                // the dataset's path, for the errors of a resume that does not fit it
+  // The dataset's channels, for a model whose checkpoint does not name them (the regressor's
+  // stages): saved as run.channels, and a resume whose run.channels differ (names or order)
+  // is refused as eval refuses such a pairing. A checkpoint from before they were saved is
+  // resumed unchecked.
+  std::vector<std::string> channels;
   bool quiet = false;              // no progress output
   bool skip_nonfinite = false;     // skip a batch with a non-finite loss or gradient instead of stopping
 };

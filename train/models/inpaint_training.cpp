@@ -246,8 +246,8 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     const std::string last = TrainingRun::last_path(options.run.out);
     require_same_channels(InpaintConfig::read_from(c->config, last).channels, last, ds.channels, options.run.data);
     load_gan_weights(g, d, *c, last);
-    load_optimizer_state(opt_g, unprefixed(c->optimizer, "gen."), last);
-    load_optimizer_state(opt_d, unprefixed(c->optimizer, "disc."), last);
+    load_optimizer_state(opt_g, unprefixed(c->optimizer, "gen."), last, "gen.");
+    load_optimizer_state(opt_d, unprefixed(c->optimizer, "disc."), last, "disc.");
     if (!c->rng) fail("{}: no generator state to resume from", last);
     gen.set_state(*c->rng);
   }

@@ -94,6 +94,8 @@ struct Context {
     r.resume = o.resume && std::filesystem::exists(TrainingRun::last_path(r.out));
     r.quiet = o.quiet;
     r.skip_nonfinite = o.skip_nonfinite;
+    r.data = o.data;
+    r.channels = layout.channels;  // a stage's weights do not say which channels they were trained on
     return r;
   }
   void fit(const Stage& stage, const GroupWindows& train, double weight) {

@@ -37,6 +37,7 @@ struct RegressorTrainOptions {
   EditingConfig architecture;
   std::string group = "speech";        // the sequences trained on (their `group` attribute)
   std::vector<std::string> heldout;    // subjects left out for testing; empty: none
+  std::string data;                    // the dataset's path, for the errors of a resume that does not fit it
   std::int64_t window = 64;
   double overlap = 0.75;
   std::int64_t batch = 128;
