@@ -57,7 +57,12 @@ TEST_F(ControlEdits, ErrorsNameTheEditAndTheColumn) {
   const std::string loss = error_of([&] { parse_control_edits("lip_gap_mid*2", layout); });
   EXPECT_TRUE(contains(loss, "expected a control")) << loss;  // a loss distance is no input of the model
   const std::string number = error_of([&] { parse_control_edits("eyelids*x", layout); });
-  EXPECT_TRUE(contains(number, "at column 9: expected a number, found 'x'")) << number;
+  EXPECT_TRUE(contains(number, "at column 9: expected a finite number, found 'x'")) << number;
+  // NaN and infinities are the option's fault, said so, not the take's once edited.
+  for (const char* bad : {"eyelids*nan@40:120", "eyelids+inf"}) {
+    const std::string nonfinite = error_of([&] { parse_control_edits(bad, layout); });
+    EXPECT_TRUE(contains(nonfinite, "expected a finite number")) << nonfinite;
+  }
   const std::string op = error_of([&] { parse_control_edits("eyelids 2", layout); });
   EXPECT_TRUE(contains(op, "expected '*', '+', '-' or '='")) << op;
   const std::string range = error_of([&] { parse_control_edits("eyelids*2@40-50", layout); });

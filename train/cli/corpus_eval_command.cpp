@@ -80,7 +80,8 @@ void add_corpus_eval_command(CLI::App& eval, CorpusEvalArgs& a) {
   cmd->add_option("--data", a.data, "The corpus (.h5, e.g. from mograd synth)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--real", a.real, "A real capture: Live Link Face or plain CSV, or a dataset (.h5) of takes (repeat for more)")
       ->required()->check(CLI::ExistingFile);
-  cmd->add_option("--fps", a.fps, "Live Link Face captures: their capture rate (default: told from the timecodes)");
+  cmd->add_option("--fps", a.fps, "Live Link Face captures: their capture rate (default: told from the timecodes)")
+      ->check(positive_number());
   cmd->add_option("--svg", a.svg, "Write the distributions and spectra, overlaid, to this SVG file")->check(in_existing_directory());
   cmd->add_option("--resamples", a.resamples, "Bootstrap resamples of the real takes for the spread (default 200)")
       ->check(integer_in(20, 100000));

@@ -8,6 +8,7 @@
 #include "tensor/cpu_features.h"
 #include "tensor/error.h"
 #include "train/cli/json.h"
+#include "train/cli/number_checks.h"
 #include "train/cli/output_path.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
@@ -103,7 +104,8 @@ void add_import_command(CLI::App& app, ImportArgs& args) {
   cmd->add_option("--csv", args.csv, "The CSV file")->required();
   cmd->add_option("--out", args.out, "The dataset to write (.h5)")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "auto (default), llf or plain");
-  cmd->add_option("--fps", args.fps, "Frame rate of the take (default: from the timecodes, or estimated)");
+  cmd->add_option("--fps", args.fps, "Frame rate of the take (default: from the timecodes, or estimated)")
+      ->check(positive_number());
   cmd->add_option("--id", args.id, "Sequence id (default: the CSV's file name)");
   cmd->add_option("--subject", args.subject, "Subject attribute");
   cmd->add_option("--split", args.split, "train (default), val or test");

@@ -66,7 +66,8 @@ struct Cursor {
     if constexpr (std::is_floating_point_v<T>) {
       // from_chars does not take a leading '+'; a value is never signed here anyway
       const auto [ptr, ec] = std::from_chars(first, text.data() + end, out, std::chars_format::general);
-      if (ec != std::errc()) return false;
+      // from_chars reads "nan" and "inf": an edit by them would only poison the take.
+      if (ec != std::errc() || !std::isfinite(out)) return false;
       pos = static_cast<std::size_t>(ptr - text.data());
     } else {
       const auto [ptr, ec] = std::from_chars(first, text.data() + end, out);
@@ -102,7 +103,7 @@ ControlEdit parse_one(std::string_view text, std::size_t start, std::size_t end,
   cur.skip_space();
   if (cur.pos >= end || std::string_view("*+-=").find(text[cur.pos]) == std::string_view::npos) cur.error("'*', '+', '-' or '='");
   e.op = text[cur.pos++];
-  if (!cur.number(e.value)) cur.error("a number");
+  if (!cur.number(e.value)) cur.error("a finite number");
   if (cur.take('@')) {
     if (!cur.number(e.first)) e.first = 0;
     if (!cur.take(':')) cur.error("':' between the first frame and the end of the range");
