@@ -333,6 +333,11 @@ CASES = [
     ("an edit by NaN", ["edit", "--model", "regressor.h5", "--in", "good.csv", "--controls", "mouth_corners*nan@40:120",
                         "--out", "o37.csv"], r"edit 'mouth_corners\*nan@40:120' at column 15: expected a finite number",
      "o37.csv"),
+    ("a window of under 2 frames", ["train", "cleaner", "--data", "good.h5", "--out", "o38.h5", "--window", "0.01"],
+     r"\[train cleaner\] sequence \w+ at \d+ fps: a 0\.01 s window \(--window\) holds 0\.\d+ frames, expected at "
+     r"least 2", "o38.h5"),
+    ("a window of 1e300 s", ["train", "cleaner", "--data", "good.h5", "--out", "o39.h5", "--window", "1e300"],
+     r"\[train cleaner\] every sequence is shorter than a 1e\+300 s window", "o39.h5"),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),

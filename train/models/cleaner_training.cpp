@@ -34,7 +34,15 @@ struct Bucket {
 std::vector<Bucket> make_buckets(const std::vector<Sequence>& sequences, double seconds, double overlap) {
   std::map<std::int64_t, Bucket> by_length;
   for (const Sequence& s : sequences) {
-    const std::int64_t length = std::max<std::int64_t>(2, std::llround(seconds * s.fps));
+    // In doubles first: --window 1e300 (or an fps of 1e19) would overflow llround, and a
+    // window of under 2 frames (an fps of 1e-3) has no derivative to learn; both once gave
+    // 2-frame windows silently.
+    const double frames = seconds * s.fps;
+    if (frames > static_cast<double>(s.frames())) continue;  // longer than the sequence: no window
+    const std::int64_t length = std::llround(frames);
+    if (length < 2)
+      fail("[train cleaner] sequence {} at {} fps: a {} s window (--window) holds {:.3g} frames, expected at least 2",
+           s.id, s.fps, seconds, frames);
     Bucket& b = by_length[length];
     b.length = length;
     b.sequences.push_back(s);
