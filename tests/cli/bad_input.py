@@ -338,6 +338,8 @@ CASES = [
      r"least 2", "o38.h5"),
     ("a window of 1e300 s", ["train", "cleaner", "--data", "good.h5", "--out", "o39.h5", "--window", "1e300"],
      r"\[train cleaner\] every sequence is shorter than a 1e\+300 s window", "o39.h5"),
+    ("a time budget of 0 minutes (once: no limit)", ["train", "cleaner", "--data", "good.h5", "--out", "o40.h5",
+     "--minutes", "0"], r"--minutes: expected a number > 0, got '0'", "o40.h5"),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),

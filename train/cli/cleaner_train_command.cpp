@@ -20,7 +20,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_number());
   a.options.run.epochs = 100;
   a.options.run.patience = 10;
-  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(non_negative_number());
+  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (> 0; default: no limit)")->check(positive_number());
   cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (default 10; 0 = never)");
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");

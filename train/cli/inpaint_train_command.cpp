@@ -23,7 +23,7 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--group", a.options.group, "Train on this sequence group (default speech; '' = all)");
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_number());
   a.options.run.epochs = 100;
-  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (default: no limit)")->check(non_negative_number());
+  cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (> 0; default: no limit)")->check(positive_number());
   cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation L1 (0 = never, the default)");
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");

@@ -25,7 +25,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_option("--group", o.group, "Train on the sequences of this group (default speech)");
   cmd->add_option("--holdout", a.holdout, "Subjects left out for testing, comma-separated (default: the test split's; 'none')");
   cmd->add_option("--epochs", o.epochs, fmt::format("Epochs per stage (default {})", o.epochs))->check(positive_number());
-  cmd->add_option("--minutes", a.minutes, "Time budget for all stages together (default: no limit)")->check(non_negative_number());
+  cmd->add_option("--minutes", a.minutes, "Time budget for all stages together (> 0; default: no limit)")->check(positive_number());
   cmd->add_option("--patience", o.patience, fmt::format("Stop a stage after this many epochs without a better validation loss (default {}; 0 = never)", o.patience));
   cmd->add_flag("--resume", o.resume, "Continue every stage from its <out>.runs/*.last.h5");
   cmd->add_flag("--quiet", o.quiet, "No progress output");
