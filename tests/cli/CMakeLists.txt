@@ -108,5 +108,5 @@ add_test(NAME cli.numeric_options_say_what_they_expect COMMAND sh -c
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --window nan; grep -q -- \"--window: expected a number > 0, got 'nan'\" num_err.txt || exit 1
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --clip-grad inf; grep -q -- \"--clip-grad: expected a number >= 0, got 'inf'\" num_err.txt || exit 1
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --dropout 1.5; grep -q -- \"--dropout: expected a number in \\[0, 0.95\\], got '1.5'\" num_err.txt || exit 1
-   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --minutes -1; grep -q -- \"--minutes: expected a number >= 0, got '-1'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --minutes -1; grep -q -- \"--minutes: expected a number > 0, got '-1'\" num_err.txt || exit 1
    ! grep -q 1797693 num_err.txt")
