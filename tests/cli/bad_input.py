@@ -137,6 +137,7 @@ def last_checkpoint(name, edit, model="cleaner"):
 last_checkpoint("nan_adam", lambda f: f["optimizer/" + sq].__setitem__(0, np.nan))
 last_checkpoint("negative_adam", lambda f: f["optimizer/" + sq].__setitem__(0, -1.0))
 last_checkpoint("steps_adam", lambda f: replace(f, "optimizer/" + param_step, np.float64(1e6)))
+last_checkpoint("step_mismatch", lambda f: f.attrs.__setitem__("step", 7))
 last_checkpoint("negative_epoch", lambda f: f.attrs.__setitem__("epoch", -5))
 last_checkpoint("zero_rng", lambda f: replace(f, "/rng", np.zeros(6, np.uint64)))
 last_checkpoint("bad_best", lambda f: f["config"].attrs.__setitem__("run.best_val", "abc"))
@@ -271,6 +272,9 @@ CASES = [
     ("more parameter updates than steps, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "steps_adam.h5",
      "--resume", *SMALL], rf"steps_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{param_step}' holds 1000000, more "
      r"than 'adam\.steps' \(\d+\)", "steps_adam.last.h5"),
+    ("a step count the optimizer's disagrees with, resumed", ["train", "cleaner", "--data", "good.h5", "--out",
+     "step_mismatch.h5", "--resume", *SMALL], r"step_mismatch\.last\.h5: the root attribute 'step' holds 7, but "
+     r"/optimizer/adam\.steps holds 1: expected the same count", "step_mismatch.last.h5"),
     ("a negative epoch, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "negative_epoch.h5", "--resume", *SMALL],
      r"negative_epoch\.last\.h5: the root attribute 'epoch' holds -5, expected a count >= 0", "negative_epoch.last.h5"),
     ("a generator state no generator has, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "zero_rng.h5",

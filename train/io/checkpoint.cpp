@@ -117,6 +117,12 @@ void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::str
   }
 }
 
+void require_step_of(const Checkpoint& c, const Optimizer& opt, const std::string& path) {
+  if (c.step != opt.steps())
+    fail("{}: the root attribute 'step' holds {}, but /optimizer/{}.steps holds {}: expected the same count", path, c.step,
+         opt.kind(), opt.steps());
+}
+
 std::size_t construction_budget(const Checkpoint& checkpoint) {
   std::size_t values = 0;
   for (const auto& [name, t] : checkpoint.weights) values += static_cast<std::size_t>(t.numel());

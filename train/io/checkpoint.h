@@ -43,6 +43,10 @@ void load_weights(Module& module, const Checkpoint& checkpoint, const std::strin
 // first entry that does not fit (Optimizer::load_state_dict).
 void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path,
                           const std::string& prefix = "");
+// A resumed checkpoint's root 'step' is the steps of the optimizer it was saved with (the
+// generator's, for the GAN): two counters of one thing that disagree mean the file was edited
+// or mixed from two runs.
+void require_step_of(const Checkpoint& checkpoint, const Optimizer& opt, const std::string& path);
 
 // How much tensor storage building a model from `checkpoint`'s config may take
 // (tensor/allocation_limit.h): four times what its weights hold as float64, plus 64 MiB for

@@ -117,6 +117,7 @@ void restore(const Checkpoint& c, Cleaner& model, Optimizer& opt, Generator& gen
   require_same_channels(CleanerConfig::read_from(c.config, path).channels, path, ds.channels, data_path);
   load_weights(model, c, path);
   load_optimizer_state(opt, c.optimizer, path);
+  require_step_of(c, opt, path);
   if (!c.rng) fail("{}: no generator state to resume from", path);
   gen.set_state(*c.rng);
 }

@@ -248,6 +248,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     load_gan_weights(g, d, *c, last);
     load_optimizer_state(opt_g, unprefixed(c->optimizer, "gen."), last, "gen.");
     load_optimizer_state(opt_d, unprefixed(c->optimizer, "disc."), last, "disc.");
+    require_step_of(*c, opt_g, last);
     if (!c->rng) fail("{}: no generator state to resume from", last);
     gen.set_state(*c->rng);
   }

@@ -21,6 +21,7 @@ void restore(const Checkpoint& c, const std::string& path, const Stage& stage, O
   StateDict adam, schedule;
   for (const auto& [name, t] : c.optimizer) (name.starts_with(kPlateauPrefix) ? schedule : adam)[name] = t;
   load_optimizer_state(opt, adam, path);
+  require_step_of(c, opt, path);
   try {
     plateau.load_state_dict(schedule);
   } catch (const Error& e) {
