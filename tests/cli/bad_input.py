@@ -29,8 +29,9 @@ os.makedirs(work)
 os.chdir(work)
 
 
-def run(*args):
-    return subprocess.run([mograd, "--threads", "1", *args], capture_output=True, text=True, timeout=TIMEOUT)
+def run(*args, env=None):
+    return subprocess.run([mograd, "--threads", "1", *args], capture_output=True, text=True, timeout=TIMEOUT,
+                          env=dict(os.environ, **(env or {})))
 
 
 def must(*args):
@@ -46,6 +47,10 @@ must("train", "cleaner", "--data", "good.h5", "--out", "cleaner.h5", "--epochs",
      "--batches-per-epoch", "1", "--quiet")
 must("train", "regressor", "--data", "good.h5", "--out", "regressor.h5", "--epochs", "1", "--widths", "4,4,4",
      "--blocks", "1", "--quiet")
+# A GAN, for its resumes.
+GAN = ["--group", "", "--frames", "48", "--hidden", "4", "--layers", "1", "--batch", "8"]
+must("train", "inpaint", "--data", "good.h5", "--out", "gan.h5", "--epochs", "1", "--batches-per-epoch", "1", "--quiet",
+     *GAN)
 with h5py.File("good.h5", "r") as f:
     seq = next(s for s in f["sequences"] if "noisy" in f["sequences"][s])
     channels = [c.decode() if isinstance(c, bytes) else c for c in f["channels"][()]]
@@ -114,6 +119,51 @@ edited("missing_weight.h5", lambda f: f.__delitem__(weight), source="cleaner.h5"
 edited("wrong_shape_weight.h5", lambda f: replace(f, weight, np.zeros((2, 3), "f4")), source="cleaner.h5")
 edited("nan_weight.h5", lambda f: f[weight].__setitem__(0, np.nan), source="cleaner.h5")
 edited("no_config.h5", lambda f: f["config"].attrs.__delitem__("cleaner.channels"), source="cleaner.h5")
+edited("dup_channel.h5", lambda f: f["config"].attrs.__setitem__(
+    "cleaner.channels", ",".join([channels[0], channels[0]] + channels[2:])), source="cleaner.h5")
+
+# Resumes: a cleaner's last checkpoint with one thing wrong (the output named is that file,
+# which must be left as it was).
+with h5py.File("cleaner.last.h5", "r") as f:
+    sq = sorted(k for k in f["optimizer"] if k.startswith("adam.exp_avg_sq."))[0]
+    param_step = sorted(k for k in f["optimizer"] if k.startswith("adam.step."))[0]
+
+
+def last_checkpoint(name, edit, model="cleaner"):
+    shutil.copy(model + ".log.csv", name + ".log.csv")
+    return edited(name + ".last.h5", edit, source=model + ".last.h5")
+
+
+last_checkpoint("nan_adam", lambda f: f["optimizer/" + sq].__setitem__(0, np.nan))
+last_checkpoint("negative_adam", lambda f: f["optimizer/" + sq].__setitem__(0, -1.0))
+last_checkpoint("steps_adam", lambda f: replace(f, "optimizer/" + param_step, np.float64(1e6)))
+last_checkpoint("step_mismatch", lambda f: f.attrs.__setitem__("step", 7))
+last_checkpoint("negative_epoch", lambda f: f.attrs.__setitem__("epoch", -5))
+last_checkpoint("zero_rng", lambda f: replace(f, "/rng", np.zeros(6, np.uint64)))
+last_checkpoint("bad_best", lambda f: f["config"].attrs.__setitem__("run.best_val", "abc"))
+last_checkpoint("dup_resume", lambda f: f["config"].attrs.__setitem__(
+    "cleaner.channels", ",".join([channels[0], channels[0]] + channels[2:])))
+# The dataset's channels in another order (names and columns swapped alike): the same data,
+# which a resumed model would read relabelled.
+last_checkpoint("reordered_run", lambda f: None)
+last_checkpoint("reordered_gan", lambda f: None, "gan")
+shutil.copytree("regressor.runs", "regressor_reordered.runs")
+with h5py.File("gan.last.h5", "r") as f:
+    gan_sq = sorted(k for k in f["optimizer"] if k.startswith("gen.adam.exp_avg_sq."))[0]
+last_checkpoint("nan_gan", lambda f: f["optimizer/" + gan_sq].__setitem__(0, np.nan), "gan")
+
+
+def swap_first_two(f):
+    replace(f, "/channels", np.array([channels[1], channels[0]] + channels[2:], dtype=h5py.string_dtype()))
+    for s in f["sequences"]:
+        for track in ("clean", "noisy"):
+            if track in f["sequences"][s]:
+                x = f["sequences"][s][track][()]
+                x[:, [0, 1]] = x[:, [1, 0]]
+                f["sequences"][s][track][...] = x
+
+
+edited("reordered.h5", swap_first_two)
 
 # CSV: the valid Live Link Face export, with one thing wrong.
 lines = open("good.csv").read().splitlines()
@@ -140,6 +190,15 @@ with open("no_jaw.csv", "w") as f:
 with open("binary.csv", "wb") as f:
     f.write(b"Timecode,JawOpen\n\x00\x01\x02")
 
+# Finite time stamps so far apart (1e300 s) that the cleaner's estimate overflows: nothing
+# that is not finite may reach the output, a plain CSV or a dataset.
+with open("huge_time.csv", "w") as f:
+    f.write("time," + ",".join(header[2:]) + "\n")
+    for i, l in enumerate(lines[1:50]):
+        f.write(f"{(i + 1) * 1e300:.17g}," + ",".join(l.split(",")[2:]) + "\n")
+edited("huge_time.h5", lambda f: [replace(f[f"/sequences/{s}"], "time", (np.arange(f[f"/sequences/{s}/clean"].shape[0]) + 1)
+                                          * 1e300) for s in f["sequences"]])
+
 # An existing output that a failing command must leave as it was.
 with open("kept.csv", "w") as f:
     f.write("previous output\n")
@@ -147,7 +206,9 @@ shutil.copy("good.h5", "kept.h5")
 shutil.copy("regressor.h5", "wrong.last.h5")
 shutil.copy("nan_weight.h5", "poisoned.last.h5")
 
-# name, command, pattern the error line must match, output path
+# The architecture cleaner.h5 was trained with, which its resumes must repeat.
+SMALL = ["--hidden", "4", "--layers", "1"]
+# name, command, pattern the error line must match, output path[, environment]
 CASES = [
     ("missing file", ["info", "nothing.h5"], r"nothing\.h5: no such file", None),
     ("missing model", ["clean", "--model", "nothing.h5", "--in", "good.h5", "--out", "o1.h5"], r"nothing\.h5", "o1.h5"),
@@ -198,6 +259,91 @@ CASES = [
      rf"poisoned\.last\.h5: /{weight}: expected finite values", "poisoned.h5"),
     ("a checkpoint without its config", ["clean", "--model", "no_config.h5", "--in", "good.h5", "--out", "o27.h5"],
      r"no_config\.h5: config has no 'cleaner\.channels'", "o27.h5"),
+    ("a channel listed twice in a model", ["clean", "--model", "dup_channel.h5", "--in", "good.csv", "--out", "o28.csv"],
+     rf"dup_channel\.h5: config 'cleaner\.channels' lists '{channels[0]}' twice \(items 1 and 2 of {C}\)", "o28.csv"),
+    ("a channel listed twice, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "dup_resume.h5", "--resume", *SMALL],
+     rf"dup_resume\.last\.h5: config 'cleaner\.channels' lists '{channels[0]}' twice", "dup_resume.last.h5"),
+    ("NaN in Adam's state, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "nan_adam.h5", "--resume", *SMALL],
+     rf"nan_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{sq}' holds nan at element 0 of \d+, "
+     r"expected finite values", "nan_adam.last.h5"),
+    ("a negative mean of squares, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "negative_adam.h5",
+     "--resume", *SMALL], rf"negative_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{sq}' holds -1 at element 0 .*"
+     r"expected values >= 0", "negative_adam.last.h5"),
+    ("more parameter updates than steps, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "steps_adam.h5",
+     "--resume", *SMALL], rf"steps_adam\.last\.h5: /optimizer: \[adam\] load_state_dict: '{param_step}' holds 1000000, more "
+     r"than 'adam\.steps' \(\d+\)", "steps_adam.last.h5"),
+    ("a step count the optimizer's disagrees with, resumed", ["train", "cleaner", "--data", "good.h5", "--out",
+     "step_mismatch.h5", "--resume", *SMALL], r"step_mismatch\.last\.h5: the root attribute 'step' holds 7, but "
+     r"/optimizer/adam\.steps holds 1: expected the same count", "step_mismatch.last.h5"),
+    ("a negative epoch, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "negative_epoch.h5", "--resume", *SMALL],
+     r"negative_epoch\.last\.h5: the root attribute 'epoch' holds -5, expected a count >= 0", "negative_epoch.last.h5"),
+    ("a generator state no generator has, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "zero_rng.h5",
+     "--resume", *SMALL], r"zero_rng\.last\.h5: /rng: the generator's four words are all 0", "zero_rng.last.h5"),
+    ("a best loss that is not a number, resumed", ["train", "cleaner", "--data", "good.h5", "--out", "bad_best.h5",
+     "--resume", *SMALL], r"bad_best\.last\.h5: config 'run\.best_val'", "bad_best.last.h5"),
+    ("channels in another order, resumed", ["train", "cleaner", "--data", "reordered.h5", "--out", "reordered_run.h5",
+     "--resume", *SMALL],
+     rf"reordered_run\.last\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the "
+     rf"same order\): channel 1 is '{channels[0]}' in reordered_run\.last\.h5, '{channels[1]}' in reordered\.h5",
+     "reordered_run.last.h5"),
+    ("channels in another order, a GAN resumed", ["train", "inpaint", "--data", "reordered.h5", "--out",
+     "reordered_gan.h5", "--resume", *GAN],
+     rf"reordered_gan\.last\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the "
+     rf"same order\): channel 1 is '{channels[0]}'", "reordered_gan.last.h5"),
+    ("channels in another order, a regressor resumed", ["train", "regressor", "--data", "reordered.h5", "--out",
+     "regressor_reordered.h5", "--resume", "--epochs", "1", "--widths", "4,4,4", "--blocks", "1"],
+     rf"regressor_reordered\.runs/[a-z_]+\.regressor\.last\.h5: the model's {C} channels are not reordered\.h5's {C} "
+     rf"channels \(same names in the same order\): channel 1 is '{channels[0]}'", "regressor_reordered.h5"),
+    ("NaN in the GAN's Adam state, resumed", ["train", "inpaint", "--data", "good.h5", "--out", "nan_gan.h5", "--resume",
+     *GAN], rf"nan_gan\.last\.h5: /optimizer \(the entries 'gen\.\*'\): \[adam\] load_state_dict: "
+     rf"'{gan_sq[len('gen.'):]}' holds nan at element 0", "nan_gan.last.h5"),
+    ("channels in another order, evaluated", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "reordered.h5",
+     "--no-baselines", "--drift-minutes", "0"],
+     rf"cleaner\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the same order\): "
+     rf"channel 1 is '{channels[0]}' in cleaner\.h5, '{channels[1]}' in reordered\.h5", None),
+    ("time stamps 1e300 s apart, cleaned to CSV", ["clean", "--model", "cleaner.h5", "--in", "huge_time.csv", "--out",
+     "o29.csv"], rf"\[clean\] huge_time\.csv:3: the cleaned values are not finite: inf at frame 1, channel 0 "
+     rf"\({channels[0]}\)", "o29.csv"),
+    ("time stamps 1e300 s apart, cleaned to a dataset", ["clean", "--model", "cleaner.h5", "--in", "huge_time.h5", "--out",
+     "o30.h5"], r"o30\.h5 \(being written\): /sequences/\w+/clean: expected finite values, found -?nan at frame \d+, "
+     r"channel \d+ \(\w+\)", "o30.h5"),
+    # Sizes bounded by the memory available (MOGRAD_MAX_MEMORY lowers it, so that the rows
+    # hold on any machine), before any work.
+    ("a drift test longer than memory allows", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "good.h5",
+     "--no-baselines", "--drift-minutes", "1e12"],
+     r"--drift-minutes must be <= \d+ on this machine \(1000000000000 would need [0-9.e+]+ GiB for the drift sequence", None),
+    ("a drift test longer than MOGRAD_MAX_MEMORY", ["eval", "cleaner", "--model", "cleaner.h5", "--data", "good.h5",
+     "--no-baselines", "--drift-minutes", "10"],
+     r"--drift-minutes must be <= 4 on this machine \(10 would need 37\.4 MiB .*; 16 MiB are available "
+     r"\(MOGRAD_MAX_MEMORY\)\)", None, {"MOGRAD_MAX_MEMORY": "16M"}),
+    ("a network larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o31.h5", "--hidden",
+     "4096", "--layers", "4"], r"\[train cleaner\] 4 x LSTM\(4096\) over \d+ inputs would need 12 GiB, .*give a "
+     r"smaller --hidden or --layers", "o31.h5", {"MOGRAD_MAX_MEMORY": "1G"}),
+    ("batches larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o32.h5", "--window", "10",
+     "--batch", "32"], r"--batch must be <= \d+ on this machine \(\d+ would need [0-9.]+ MiB for batches of \d+-frame "
+     r"windows \(--window 10 s\)", "o32.h5", {"MOGRAD_MAX_MEMORY": "16M"}),
+    ("GAN batches larger than memory allows", ["train", "inpaint", "--data", "good.h5", "--group", "", "--out", "o34.h5",
+     "--frames", "200", "--batch", "16"], r"--batch must be <= \d+ on this machine \(16 would need [0-9.]+ MiB for "
+     r"batches of 200-frame windows \(--frames 200\) through 2 x BiLSTM\(128\)", "o34.h5", {"MOGRAD_MAX_MEMORY": "64M"}),
+    ("overlapping windows larger than memory allows", ["train", "regressor", "--data", "good.h5", "--out", "o35.h5",
+     "--overlap", "0.95", "--widths", "4,4,4", "--blocks", "1"], r"\[train regressor\] \d+ windows of 64 frames "
+     r"\(--window 64, --overlap 0\.95\) .* would need [0-9.]+ MiB, .*give a smaller --overlap", "o35.h5",
+     {"MOGRAD_MAX_MEMORY": "1M"}),
+    ("a memory cap that is not a size", ["train", "cleaner", "--data", "good.h5", "--out", "o33.h5"],
+     r"MOGRAD_MAX_MEMORY: expected a number of bytes > 0, optionally followed by K, M or G, got 'lots'", "o33.h5",
+     {"MOGRAD_MAX_MEMORY": "lots"}),
+    ("a negative frame rate to import at", ["import", "--csv", "good.csv", "--out", "o36.h5", "--fps", "-30"],
+     r"--fps: expected a number > 0, got '-30'", "o36.h5"),
+    ("an edit by NaN", ["edit", "--model", "regressor.h5", "--in", "good.csv", "--controls", "mouth_corners*nan@40:120",
+                        "--out", "o37.csv"], r"edit 'mouth_corners\*nan@40:120' at column 15: expected a finite number",
+     "o37.csv"),
+    ("a window of under 2 frames", ["train", "cleaner", "--data", "good.h5", "--out", "o38.h5", "--window", "0.01"],
+     r"\[train cleaner\] sequence \w+ at \d+ fps: a 0\.01 s window \(--window\) holds 0\.\d+ frames, expected at "
+     r"least 2", "o38.h5"),
+    ("a window of 1e300 s", ["train", "cleaner", "--data", "good.h5", "--out", "o39.h5", "--window", "1e300"],
+     r"\[train cleaner\] every sequence is shorter than a 1e\+300 s window", "o39.h5"),
+    ("a time budget of 0 minutes (once: no limit)", ["train", "cleaner", "--data", "good.h5", "--out", "o40.h5",
+     "--minutes", "0"], r"--minutes: expected a number > 0, got '0'", "o40.h5"),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),
     ("ragged CSV, cleaning", ["clean", "--model", "cleaner.h5", "--in", "ragged.csv", "--out", "o17.csv"],
      r"ragged\.csv:4: expected 63 cells", "o17.csv"),
@@ -240,10 +386,10 @@ def snapshot(path):
 
 
 failures = []
-for name, args, pattern, out in CASES:
+for name, args, pattern, out, *env in CASES:
     before = snapshot(out)
     try:
-        r = run(*args)
+        r = run(*args, env=env[0] if env else None)
     except subprocess.TimeoutExpired:
         failures.append(f"{name}: no answer within {TIMEOUT} s (a hang)")
         continue

@@ -28,7 +28,7 @@ check() {
   [ $rc -eq 1 ] || die "$name: exit $rc, expected 1: $(cat err.txt)"
   [ "$(wc -l < err.txt)" -eq 1 ] || die "$name: expected one error line: $(cat err.txt)"
   grep -Eq "$pattern" err.txt || die "$name: the error does not match '$pattern': $(cat err.txt)"
-  grep -q "the last good checkpoint $last is untouched" err.txt || die "$name: $(cat err.txt)"
+  grep -q "the last good checkpoint $last (epoch 1) is untouched" err.txt || die "$name: $(cat err.txt)"
   [ "$(epoch_of "$last")" = 1 ] || die "$name: $last is not epoch 1's"
 
   MOGRAD_POISON_GRAD="2:1${STEP:+:$STEP}" "$M" --threads 1 "$@" --epochs 3 --skip-nonfinite > out.txt 2> err.txt ||
@@ -55,3 +55,12 @@ check inpaint g.last.h5 \
 STEP="G step" check inpaint_g g.last.h5 \
   "^mograd: error: \[train inpaint\] epoch 2 batch 1 \(G step\): not finite: the loss terms are L_G [0-9.e-]+, adv [0-9.e-]+, feat [0-9.e-]+, dis [0-9.e-]+; the gradient of 'gen\.[a-z_.0-9]+' holds nan" \
   train inpaint --data ../demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 --batches-per-epoch 2
+
+# An epoch whose only batch is skipped has no mean loss: its log cells are empty, never "nan".
+rm -rf skipped_all && mkdir skipped_all && cd skipped_all || exit 1
+MOGRAD_POISON_GRAD=2:1 "$M" --threads 1 train cleaner --data ../demo.h5 --out c.h5 --hidden 4 --layers 1 \
+  --batches-per-epoch 1 --patience 0 --epochs 2 --skip-nonfinite > out.txt 2> err.txt || die "skipped_all: $(cat err.txt)"
+grep -qi "nan\|inf" c.log.csv && die "skipped_all: the log holds a non-finite cell: $(cat c.log.csv)"
+grep -Eq '^2,[0-9.]+,,,,,' c.log.csv || die "skipped_all: epoch 2's metrics are not empty: $(cat c.log.csv)"
+cd .. || exit 1
+echo "skipped_all: an epoch without a stepped batch logs empty cells"

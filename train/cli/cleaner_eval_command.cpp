@@ -10,12 +10,14 @@
 #include "train/cli/claims_output.h"
 #include "train/cli/json.h"
 #include "train/cli/output_path.h"
+#include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
 #include "train/eval/cleaner_plots.h"
 #include "train/eval/smoothing.h"
 #include "train/face/simulator.h"
 #include "train/io/text_file.h"
+#include "train/loop/memory_budget.h"
 #include "train/loop/progress.h"
 #include "train/models/cleaner_training.h"
 #include "train/models/gbt.h"
@@ -70,6 +72,8 @@ const MethodScore& score_of(const std::vector<MethodScore>& scores, const std::s
   fail("[eval cleaner] no method '{}'", name);
 }
 
+constexpr double kDriftFps = 60.0;
+
 // A long sequence of the synthetic corpus's kind (a new subject, the same tracker model).
 Sequence drift_sequence(double minutes) {
   Generator gen(20210611);
@@ -77,7 +81,7 @@ Sequence drift_sequence(double minutes) {
   spec.id = "drift";
   spec.subject = "drift_subject";
   spec.group = "performance";
-  spec.fps = 60.0;
+  spec.fps = kDriftFps;
   spec.sentences = 0;
   spec.frames = std::llround(minutes * 60.0 * spec.fps);
   spec.store_visemes = false;
@@ -197,7 +201,7 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
   std::vector<Row> rows{{model.config().form_name(), ours.mse, ours.mae, drift_of(model)}};
   for (const std::string& path : a.ablations) {
     std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
-    if (m->config().channels != ds.channels) fail("{}: the model's channels are not {}'s", path, a.data);
+    require_same_channels(m->config().channels, path, ds.channels, a.data);
     CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
     const MethodScore s = score_methods(test, {method}, nullptr).front();
     rows.push_back({m->config().form_name(), s.mse, s.mae, drift_of(*m)});
@@ -273,12 +277,16 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   if (a.drift_minutes > 0 && a.drift_minutes < 2)
     fail("--drift-minutes must be 0 (no drift test) or at least 2 (its first and last minutes are compared), got {}",
          a.drift_minutes);
+  // Measured: 28 bytes a frame and channel (the sequence's tracks, the cleaned copy and the
+  // model's per-frame inputs), rounded up.
+  constexpr double kDriftBytesPerFrameChannel = 32;
+  require_memory_for("--drift-minutes", a.drift_minutes,
+                     60.0 * kDriftFps * static_cast<double>(standard_rig().num_channels()) * kDriftBytesPerFrameChannel,
+                     "the drift sequence and its cleaning");
   const Dataset ds = read_dataset(a.data);
   Generator gen(1);
   std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);
-  if (model->config().channels != ds.channels)
-    fail("{}: the model's {} channels are not {}'s {} channels (same names in the same order)", a.model,
-         model->config().num_channels(), a.data, ds.channels.size());
+  require_same_channels(model->config().channels, a.model, ds.channels, a.data);
   const std::vector<Sequence> test = cleaner_sequences(ds, "test", a.group);
   if (test.empty()) fail("{}: no test sequences with a noisy track", a.data);
   std::optional<Rig> rig;

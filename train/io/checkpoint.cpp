@@ -1,6 +1,7 @@
 #include "train/io/checkpoint.h"
 
 #include <bit>
+#include <cmath>
 
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
@@ -42,6 +43,10 @@ StateDict read_state(const h5::File& f, const std::string& group, bool finite) {
 }  // namespace
 
 void save_checkpoint(const std::string& path, const Checkpoint& c) {
+  for (const auto& [name, t] : c.weights)
+    if (const auto [i, value] = first_non_finite(t); i >= 0)
+      fail("{}: not written: /weights/{} holds {} at element {} of {} (a model must be finite to be loaded again)",
+           path, name, value, i, t.numel());
   h5::write_atomically(path, [&](h5::File& f) {
     f.write_attr("/", "format", std::string(kFormat));
     f.write_attr("/", "version", kVersion);
@@ -72,6 +77,8 @@ Checkpoint load_checkpoint(const std::string& path, const std::string& expected_
     fail("{}: this checkpoint is a '{}' model, expected a '{}' model", path, c.model, expected_model);
   c.step = f.read_int_attr("/", "step");
   c.epoch = f.read_int_attr("/", "epoch");
+  for (const auto& [name, value] : {std::pair{"step", c.step}, std::pair{"epoch", c.epoch}})
+    if (value < 0) fail("{}: the root attribute '{}' holds {}, expected a count >= 0", path, name, value);
   if (f.exists("/config"))
     for (const std::string& key : f.attr_names("/config")) c.config[key] = f.read_string_attr("/config", key);
   c.weights = read_state(f, "/weights", true);
@@ -83,6 +90,12 @@ Checkpoint load_checkpoint(const std::string& path, const std::string& expected_
     for (int i = 0; i < 4; ++i) s.words[i] = w[i];
     s.spare_normal = std::bit_cast<double>(w[4]);
     s.has_spare = w[5] != 0;
+    // xoshiro256's one state it never leaves (every draw 0), a flag that is not one, and a
+    // kept normal draw that is not a number would each resume a generator no run had.
+    if (!(w[0] | w[1] | w[2] | w[3])) fail("{}: /rng: the generator's four words are all 0, expected any other state", path);
+    if (w[5] > 1) fail("{}: /rng: value 5 (has a spare normal) is {}, expected 0 or 1", path, w[5]);
+    if (s.has_spare && !std::isfinite(s.spare_normal))
+      fail("{}: /rng: the spare normal draw (value 4) is {}, expected a finite number", path, s.spare_normal);
     c.rng = s;
   }
   return c;
@@ -94,6 +107,20 @@ void load_weights(Module& module, const Checkpoint& c, const std::string& path) 
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
   }
+}
+
+void load_optimizer_state(Optimizer& opt, const StateDict& state, const std::string& path, const std::string& prefix) {
+  try {
+    opt.load_state_dict(state);
+  } catch (const Error& e) {
+    fail("{}: /optimizer{}: {}", path, prefix.empty() ? "" : fmt::format(" (the entries '{}*')", prefix), e.what());
+  }
+}
+
+void require_step_of(const Checkpoint& c, const Optimizer& opt, const std::string& path) {
+  if (c.step != opt.steps())
+    fail("{}: the root attribute 'step' holds {}, but /optimizer/{}.steps holds {}: expected the same count", path, c.step,
+         opt.kind(), opt.steps());
 }
 
 std::size_t construction_budget(const Checkpoint& checkpoint) {

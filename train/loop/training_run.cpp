@@ -5,11 +5,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <limits>
 #include <sstream>
 
 #include "tensor/error.h"
+#include "train/data/channel_match.h"
 #include "train/io/atomic_file.h"
 #include "train/io/checkpoint_config.h"
 #include "train/io/file_digest.h"
@@ -43,6 +45,10 @@ void read_log(const std::string& path, std::int64_t epoch, std::vector<std::stri
   }
 }
 
+// A metric's cell in the log: empty when it has no value (an epoch whose every batch was
+// skipped has no mean loss; a diverged model's validation loss), never "nan" or "inf".
+std::string log_cell(double value) { return std::isfinite(value) ? fmt::format("{:.9g}", value) : std::string(); }
+
 }  // namespace
 
 std::string TrainingRun::last_path(const std::string& out) { return stem_of(out) + ".last.h5"; }
@@ -64,11 +70,17 @@ TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
   if (!std::filesystem::exists(last)) fail("{}: nothing to resume (no such file; train without --resume first)", last);
   require_same_on_every_rank(file_digest(last), fmt::format("the checkpoint to resume, {},", last));
   resumed_ = load_checkpoint(last, model_);
-  epoch_ = resumed_->epoch;
-  // May be "inf": no epoch had a finite validation loss yet.
-  best_val_ = std::strtod(config_value(resumed_->config, "run.best_val", last).c_str(), nullptr);
+  epoch_ = epoch_on_disk_ = resumed_->epoch;
   best_epoch_ = static_cast<std::int64_t>(config_int(resumed_->config, "run.best_epoch", last, 0, resumed_->epoch));
+  // "inf" while no epoch had a finite validation loss (best_epoch 0); a number once one had.
+  const std::string& best_val = config_value(resumed_->config, "run.best_val", last);
+  best_val_ = best_epoch_ == 0 && best_val == "inf"
+                  ? HUGE_VAL
+                  : config_real(resumed_->config, "run.best_val", last, -HUGE_VAL, HUGE_VAL,
+                                "a finite validation loss (inf only before any epoch had one)");
   seconds_before_ = config_real(resumed_->config, "run.seconds", last, 0.0, HUGE_VAL, "seconds >= 0");
+  if (!options_.channels.empty() && resumed_->config.count("run.channels"))
+    require_same_channels(config_names(resumed_->config, "run.channels", last), last, options_.channels, options_.data);
   read_log(log_path(options_.out), epoch_, log_header_, log_rows_);
   progress_.line(fmt::format("resuming {} after epoch {} (best val_loss {:.6g} at epoch {})", last, epoch_, best_val_,
                              best_epoch_));
@@ -106,9 +118,10 @@ bool TrainingRun::step_ok(std::int64_t batch, const Metrics& terms, const NamedP
   }
   const std::string where = fmt::format("[train {}] epoch {} batch {}{}", model_, epoch_, batch,
                                         step.empty() ? "" : " (" + step + ")");
-  const std::string last = last_path(options_.out);
-  const std::string kept = std::filesystem::exists(last) ? fmt::format("the last good checkpoint {} is untouched", last)
-                                                         : std::string("no checkpoint was written yet");
+  const std::string kept =
+      epoch_on_disk_ > 0 ? fmt::format("the last good checkpoint {} (epoch {}) is untouched", last_path(options_.out),
+                                       epoch_on_disk_)
+                         : std::string("this run has written no checkpoint yet");
   if (!options_.skip_nonfinite)
     fail("{}: not finite: {}; stopped before the optimizer step, {} (--skip-nonfinite skips such batches)", where, bad,
          kept);
@@ -144,22 +157,24 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
   snapshot.config["run.best_val"] = fmt::format("{:.17g}", best_val_);
   snapshot.config["run.best_epoch"] = std::to_string(best_epoch_);
   snapshot.config["run.seconds"] = fmt::format("{:.3f}", seconds());
+  if (!options_.channels.empty()) snapshot.config["run.channels"] = fmt::format("{}", fmt::join(options_.channels, ","));
   // Best first: were the run killed between the two writes, the resumable state (last)
   // would be older than the best, never claim a best that was not saved.
   if (ranks().is_root()) {
     if (best) save_checkpoint(options_.out, snapshot);
     save_checkpoint(last_path(options_.out), snapshot);
   }
+  epoch_on_disk_ = epoch_;
 
   std::vector<std::string> header{"epoch", "seconds"};
   std::string row = fmt::format("{},{:.3f}", epoch_, seconds());
   for (const auto& [name, value] : train_metrics) {
     header.push_back(name);
-    row += fmt::format(",{:.9g}", value);
+    row += "," + log_cell(value);
   }
   header.push_back("val_loss");
   header.push_back("best");
-  row += fmt::format(",{:.9g},{}", val_loss, best ? 1 : 0);
+  row += fmt::format(",{},{}", log_cell(val_loss), best ? 1 : 0);
   if (!log_header_.empty() && log_header_ != header)
     fail("{}: the log's columns changed between epochs (a resumed run must train the same model)",
          log_path(options_.out));

@@ -13,8 +13,10 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
+#include "train/data/channel_match.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
+#include "train/loop/memory_budget.h"
 #include "train/models/cleaner_step.h"
 
 namespace mograd {
@@ -32,7 +34,15 @@ struct Bucket {
 std::vector<Bucket> make_buckets(const std::vector<Sequence>& sequences, double seconds, double overlap) {
   std::map<std::int64_t, Bucket> by_length;
   for (const Sequence& s : sequences) {
-    const std::int64_t length = std::max<std::int64_t>(2, std::llround(seconds * s.fps));
+    // In doubles first: --window 1e300 (or an fps of 1e19) would overflow llround, and a
+    // window of under 2 frames (an fps of 1e-3) has no derivative to learn; both once gave
+    // 2-frame windows silently.
+    const double frames = seconds * s.fps;
+    if (frames > static_cast<double>(s.frames())) continue;  // longer than the sequence: no window
+    const std::int64_t length = std::llround(frames);
+    if (length < 2)
+      fail("[train cleaner] sequence {} at {} fps: a {} s window (--window) holds {:.3g} frames, expected at least 2",
+           s.id, s.fps, seconds, frames);
     Bucket& b = by_length[length];
     b.length = length;
     b.sequences.push_back(s);
@@ -43,6 +53,27 @@ std::vector<Bucket> make_buckets(const std::vector<Sequence>& sequences, double 
     if (!b.windows.empty()) out.push_back(std::move(b));
   }
   return out;
+}
+
+// The memory the training plans for, bounded before the model is built
+// (train/loop/memory_budget.h). Measured for the activations: 2.7 kB a frame of a window at
+// 2 x LSTM(64) over 34 channels, 6.6 kB at LSTM(256); this estimate is about three times that.
+void require_training_memory(const std::vector<Bucket>& buckets, const CleanerConfig& config,
+                             const CleanerTrainOptions& options) {
+  TrainingPlan plan{.who = "[train cleaner]",
+                    .network = fmt::format("{} x LSTM({}) over {} inputs", config.layers, config.hidden,
+                                           config.input_features()),
+                    .chunks = options.chunks,
+                    .window = fmt::format("--window {} s", options.window_seconds)};
+  const auto H = static_cast<double>(config.hidden), L = static_cast<double>(config.layers);
+  plan.parameters = 4 * H * (static_cast<double>(config.input_features()) + 2 * H + 2) + (L - 1) * 4 * H * (2 * H + 2) +
+                    H * static_cast<double>(config.num_channels() * config.order);
+  for (const Bucket& b : buckets) {
+    const std::int64_t n = std::min<std::int64_t>(options.batch, static_cast<std::int64_t>(b.windows.size()));
+    if (n * b.length > plan.windows * plan.frames) plan.windows = n, plan.frames = b.length;
+  }
+  plan.bytes_per_frame = 4.0 * (8.0 * L * H + 32.0 * static_cast<double>(config.num_channels()));
+  require_training_fits(plan);
 }
 
 struct TimeMajorBatch {
@@ -79,9 +110,14 @@ double validation_mse(Cleaner* model, const std::vector<Bucket>& buckets) {
   return n > 0 ? se / n : NAN;
 }
 
-void restore(const Checkpoint& c, Cleaner& model, Optimizer& opt, Generator& gen, const std::string& path) {
+// Everything the resumed checkpoint holds is checked before the first step: its channels
+// against the dataset's (as eval pairs them), its weights and optimizer state.
+void restore(const Checkpoint& c, Cleaner& model, Optimizer& opt, Generator& gen, const std::string& path,
+             const Dataset& ds, const std::string& data_path) {
+  require_same_channels(CleanerConfig::read_from(c.config, path).channels, path, ds.channels, data_path);
   load_weights(model, c, path);
-  opt.load_state_dict(c.optimizer);
+  load_optimizer_state(opt, c.optimizer, path);
+  require_step_of(c, opt, path);
   if (!c.rng) fail("{}: no generator state to resume from", path);
   gen.set_state(*c.rng);
 }
@@ -128,6 +164,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
   const std::vector<Bucket> val_buckets = make_buckets(val, options.window_seconds, 0.0);
   if (train_buckets.empty() || val_buckets.empty())
     fail("[train cleaner] every sequence is shorter than a {} s window", options.window_seconds);
+  require_training_memory(train_buckets, config, options);
   const Tensor distance_a = loss_distance_coefficients(ds);
 
   Generator gen(options.seed);
@@ -135,7 +172,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
   Adam opt(model.named_parameters(), AdamOptions{.lr = options.lr});
   TrainingRun run(kModel, options.run);
   if (run.resumed()) {
-    restore(*run.resumed(), model, opt, gen, TrainingRun::last_path(options.run.out));
+    restore(*run.resumed(), model, opt, gen, TrainingRun::last_path(options.run.out), ds, options.run.data);
   } else {
     model.fit_normalisation(train);
   }

@@ -17,9 +17,11 @@
 #include "tensor/ops_linalg.h"
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
+#include "train/data/channel_match.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
 #include "train/loop/data_parallel.h"
+#include "train/loop/memory_budget.h"
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_training_chunks.h"
 
@@ -44,6 +46,35 @@ StateDict unprefixed(const StateDict& state, const std::string& prefix) {
   for (const auto& [name, t] : state)
     if (name.rfind(prefix, 0) == 0) out[name.substr(prefix.size())] = t;
   return out;
+}
+
+// A checkpoint's "gen." and "disc." weights into the two networks, errors naming the file.
+void load_gan_weights(InpaintGenerator& g, InpaintDiscriminator& d, const Checkpoint& c, const std::string& path) {
+  try {
+    g.load_state_dict(unprefixed(c.weights, "gen."));
+    d.load_state_dict(unprefixed(c.weights, "disc."));
+  } catch (const Error& e) {
+    fail("{}: {}", path, e.what());
+  }
+}
+
+// The memory the training plans for, bounded before the networks are built
+// (train/loop/memory_budget.h). Measured for the activations, the critic's and the gradient
+// penalty's included: 14 kB a frame of a window at 2 x BiLSTM(32) over 34 channels, 59 kB at
+// BiLSTM(256); this estimate is about three times that. The critic's weights are left out
+// of the parameters (a few convolutions), its activations are in the measure.
+void require_training_memory(const InpaintConfig& config, const InpaintTrainOptions& options, std::int64_t windows) {
+  const auto H = static_cast<double>(config.hidden), L = static_cast<double>(config.layers);
+  TrainingPlan plan{.who = "[train inpaint]",
+                    .network = fmt::format("{} x BiLSTM({}) over {} channels", config.layers, config.hidden,
+                                           config.num_channels()),
+                    .chunks = options.chunks,
+                    .windows = std::min<std::int64_t>(options.batch, windows),
+                    .frames = config.frames,
+                    .window = fmt::format("--frames {}", config.frames)};
+  plan.parameters = 8 * H * (static_cast<double>(config.generator_inputs()) + H) + (L - 1) * 8 * H * 3 * H;
+  plan.bytes_per_frame = 4.0 * (80.0 * L * H + 4096.0);
+  require_training_fits(plan);
 }
 
 // The rig's coefficients of one role as [N, D] (relative to the neutral face).
@@ -168,11 +199,10 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
           return std::pair{std::make_shared<InpaintGenerator>(n.config, gen),
                            std::make_shared<InpaintDiscriminator>(n.config, gen)};
         });
-    n.gen->load_state_dict(unprefixed(c.weights, "gen."));
-    n.disc->load_state_dict(unprefixed(c.weights, "disc."));
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
   }
+  load_gan_weights(*n.gen, *n.disc, c, path);
   n.gen->eval();
   n.disc->eval();
   return n;
@@ -199,6 +229,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   if (windows.empty() || val_windows.empty())
     fail("[train inpaint] no sequences in the {} split{}", windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
+  require_training_memory(config, options, static_cast<std::int64_t>(windows.size()));
   const Tensor distance_a = role_coefficients(ds, kRoleLoss, config.distances, "the loss distances");
   if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, distance_a);
   const Tensor control_a = config.guide == InpaintGuide::controls
@@ -212,11 +243,14 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   Adam opt_d(d.named_parameters(), AdamOptions{.lr = options.lr});
   TrainingRun run(kModel, options.run);
   if (const auto& c = run.resumed()) {
-    g.load_state_dict(unprefixed(c->weights, "gen."));
-    d.load_state_dict(unprefixed(c->weights, "disc."));
-    opt_g.load_state_dict(unprefixed(c->optimizer, "gen."));
-    opt_d.load_state_dict(unprefixed(c->optimizer, "disc."));
-    if (!c->rng) fail("{}: no generator state to resume from", TrainingRun::last_path(options.run.out));
+    // Checked before the first step: the channels as eval pairs them, weights, both optimizers.
+    const std::string last = TrainingRun::last_path(options.run.out);
+    require_same_channels(InpaintConfig::read_from(c->config, last).channels, last, ds.channels, options.run.data);
+    load_gan_weights(g, d, *c, last);
+    load_optimizer_state(opt_g, unprefixed(c->optimizer, "gen."), last, "gen.");
+    load_optimizer_state(opt_d, unprefixed(c->optimizer, "disc."), last, "disc.");
+    require_step_of(*c, opt_g, last);
+    if (!c->rng) fail("{}: no generator state to resume from", last);
     gen.set_state(*c->rng);
   }
   Nets nets{g, d, distance_a, control_a, config.guide};
