@@ -31,7 +31,11 @@ std::int64_t config_int(const ConfigMap& config, const std::string& key, const s
 
 double config_real(const ConfigMap& config, const std::string& key, const std::string& path, double lo, double hi,
                    const char* expected) {
-  const std::string& s = config_value(config, key, path);
+  return parse_config_real(config_value(config, key, path), key, path, lo, hi, expected);
+}
+
+double parse_config_real(const std::string& s, const std::string& key, const std::string& path, double lo, double hi,
+                         const char* expected) {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (s.empty() || *end != '\0' || !std::isfinite(v) || v < lo || v >= hi)

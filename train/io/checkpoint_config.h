@@ -18,6 +18,9 @@ std::int64_t parse_config_int(const std::string& text, const std::string& key, c
 std::int64_t config_int(const ConfigMap& config, const std::string& key, const std::string& path, std::int64_t lo,
                         std::int64_t hi);
 // A finite number in [lo, hi); `expected` says what in the error ("a probability in [0, 1)").
+// parse_config_real reads the entry's text, or a cell of a list entry.
+double parse_config_real(const std::string& text, const std::string& key, const std::string& path, double lo, double hi,
+                         const char* expected);
 double config_real(const ConfigMap& config, const std::string& key, const std::string& path, double lo, double hi,
                    const char* expected);
 // "a,b,c" → {a, b, c}; an empty item is an error naming the key.

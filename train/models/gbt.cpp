@@ -16,6 +16,7 @@
 #include "tensor/ops_shape.h"
 #include "tensor/parallel.h"
 #include "train/data/windows.h"
+#include "train/io/checkpoint_config.h"
 #include "train/io/text_file.h"
 #include "train/models/gbt_file.h"
 
@@ -262,17 +263,13 @@ GbtBaseline GbtBaseline::load(const std::string& path) {
     if (!found) fail("{}: an XGBoost model without mograd's attribute '{}' (not written by GbtBaseline::save)", path, key);
     return std::string(value);
   };
-  auto number = [&](const char* key) {
-    const std::string v = attr(key);
-    char* end = nullptr;
-    const double x = std::strtod(v.c_str(), &end);
-    if (v.empty() || *end != '\0' || !std::isfinite(x)) fail("{}: attribute '{}' = '{}' is not a number", path, key, v);
-    return x;
-  };
+  const double inf = std::numeric_limits<double>::infinity();
+  auto number = [&](const char* key) { return parse_config_real(attr(key), key, path, -inf, inf, "a number"); };
   auto numbers = [&](const char* key, std::int64_t count) {
     std::vector<double> values;
     std::stringstream list(attr(key));
-    for (std::string item; std::getline(list, item, ',');) values.push_back(std::strtod(item.c_str(), nullptr));
+    for (std::string item; std::getline(list, item, ',');)
+      values.push_back(parse_config_real(item, key, path, -inf, inf, "a list of numbers"));
     if (static_cast<std::int64_t>(values.size()) != count)
       fail("{}: attribute '{}' holds {} values, expected {}", path, key, values.size(), count);
     return Tensor::from(values, Shape{count});

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <map>
@@ -20,6 +21,7 @@
 #include "train/data/channel_match.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
+#include "train/io/checkpoint_config.h"
 #include "train/loop/data_parallel.h"
 #include "train/loop/memory_budget.h"
 #include "train/models/inpaint_inputs.h"
@@ -167,11 +169,7 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   const Checkpoint c = load_checkpoint(path, kModel);
   InpaintNetworks n;
   n.config = InpaintConfig::read_from(c.config, path);
-  const auto value = [&](const char* key) {
-    const auto it = c.config.find(key);
-    if (it == c.config.end()) fail("{}: config has no '{}': not an inpainting checkpoint", path, key);
-    return it->second;
-  };
+  const auto value = [&](const char* key) { return config_value(c.config, key, path); };
   try {
     n.loss.form = parse_adversarial_form(value("inpaint.loss"));
   } catch (const Error& e) {
@@ -184,11 +182,7 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   for (auto [key, w] : {std::pair{"inpaint.alpha_gt", &n.loss.alpha_gt}, std::pair{"inpaint.w_adv", &n.loss.adversarial},
                         std::pair{"inpaint.w_feat", &n.loss.feat},
                         std::pair{"inpaint.w_dis", &n.loss.dis}, std::pair{"inpaint.w_gp", &n.loss.gp}}) {
-    const std::string s = value(key);
-    char* end = nullptr;
-    *w = std::strtod(s.c_str(), &end);
-    if (s.empty() || *end != '\0' || !std::isfinite(*w) || *w < 0)
-      fail("{}: config '{}' is '{}', expected a weight >= 0", path, key, s);
+    *w = config_real(c.config, key, path, 0.0, std::numeric_limits<double>::infinity(), "a weight >= 0");
   }
   try {
     std::tie(n.gen, n.disc) = build_under_budget(

@@ -18,6 +18,7 @@
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
 #include "train/io/checkpoint.h"
+#include "train/io/checkpoint_config.h"
 #include "train/models/derivatives.h"
 
 namespace mograd {
@@ -61,28 +62,6 @@ Tensor first_order_columns(const Tensor& derivatives) {
   for (std::int64_t n = 0; n < T; ++n)
     for (std::int64_t c = 0; c < C; ++c) dst[n * C + c] = src[(n * C + c) * K];
   return out;
-}
-
-std::string config_value(const Checkpoint& c, const std::string& key, const std::string& path) {
-  auto it = c.config.find(key);
-  if (it == c.config.end()) fail("{}: the checkpoint's config has no '{}'", path, key);
-  return it->second;
-}
-
-std::int64_t config_int(const Checkpoint& c, const std::string& key, const std::string& path) {
-  const std::string v = config_value(c, key, path);
-  char* end = nullptr;
-  const long long n = std::strtoll(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || n < 1) fail("{}: config '{}' = '{}' is not a positive integer", path, key, v);
-  return n;
-}
-
-double config_double(const Checkpoint& c, const std::string& key, const std::string& path) {
-  const std::string v = config_value(c, key, path);
-  char* end = nullptr;
-  const double x = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end != '\0' || !std::isfinite(x)) fail("{}: config '{}' = '{}' is not a number", path, key, v);
-  return x;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
@@ -392,16 +371,19 @@ void FcBaseline::save(const std::string& path) const {
 
 FcBaseline FcBaseline::load(const std::string& path) {
   const Checkpoint c = load_checkpoint(path, kFcModel);
-  if (config_int(c, "fc.order", path) != K)
-    fail("{}: the model uses derivatives of order {}, this mograd order {}", path, config_value(c, "fc.order", path), K);
-  const std::int64_t channels = config_int(c, "fc.channels", path), hidden = config_int(c, "fc.hidden", path),
-                     layers = config_int(c, "fc.hidden_layers", path);
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  if (config_int(c.config, "fc.order", path, 1, kMax) != K)
+    fail("{}: the model uses derivatives of order {}, this mograd order {}", path, config_value(c.config, "fc.order", path), K);
+  const std::int64_t channels = config_int(c.config, "fc.channels", path, 1, kMax),
+                     hidden = config_int(c.config, "fc.hidden", path, 1, kMax),
+                     layers = config_int(c.config, "fc.hidden_layers", path, 1, kMax);
   Generator unused_init;  // the weights come from the file
   auto net = build_under_budget(
       c, fmt::format("{}: config declares an FC baseline of {} x {} units over {} channels", path, layers, hidden, channels),
       [&] { return std::make_unique<FcNet>(channels, hidden, layers, unused_init); });
   load_weights(*net, c, path);
-  return FcBaseline(std::move(net), config_double(c, "fc.alpha", path));
+  const double inf = std::numeric_limits<double>::infinity();
+  return FcBaseline(std::move(net), config_real(c.config, "fc.alpha", path, -inf, inf, "a number"));
 }
 
 }  // namespace mograd
