@@ -15,6 +15,7 @@
 #include "train/data/csv.h"
 #include "train/data/csv_rows.h"
 #include "train/data/dataset_io.h"
+#include "train/eval/gap_interpolation.h"
 #include "train/eval/svg_plot.h"
 #include "train/models/inpaint_apply.h"
 #include "train/models/inpaint_training.h"

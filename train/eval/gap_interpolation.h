@@ -13,15 +13,11 @@
 #include <cstdint>
 
 #include "tensor/tensor.h"
+#include "train/data/frame_gap.h"
 
 namespace mograd {
 
 inline constexpr std::int64_t kCubicSlopeFrames = 5;
-
-struct FrameGap {
-  std::int64_t begin = 0, end = 0;  // erased frames [begin, end)
-  std::int64_t frames() const { return end - begin; }
-};
 
 Tensor linear_gap_fill(const Tensor& track, FrameGap gap);  // [T, C] float32 -> [T, C]
 Tensor cubic_gap_fill(const Tensor& track, FrameGap gap);

@@ -1,14 +1,13 @@
 #pragma once
 // Applying a trained chapter 6 generator to one whole take (`mograd inpaint`): the frames
-// to fill, the guidance inside them, the fill, and the linear interpolation it is shown
-// against. The generator is a BiLSTM and a per-frame dense layer, so it runs on a take of
+// to fill, the guidance inside them and the fill. The generator is a BiLSTM and a per-frame dense layer, so it runs on a take of
 // any length, not only the training window (the discriminator, sized by the window, is not
 // used here).
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "train/eval/gap_interpolation.h"
+#include "train/data/frame_gap.h"
 #include "train/models/inpaint_gan.h"
 
 namespace mograd {
