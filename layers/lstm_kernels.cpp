@@ -131,9 +131,9 @@ template <class F> void parallel_rows(std::int64_t rows, std::int64_t per_row, F
 }
 
 // Below this many multiply-adds per step (B·H·4H per direction) the time loop stays on
-// one thread: a barrier per step costs more than the split saves. At 1 << 16 a streamed
-// frame (batch 1, H 128: exactly 1 << 16) went parallel and took 18.6 µs on 2 threads
-// against 10.7 µs on one (`mograd bench stream`); batches of 4 and more still split.
+// one thread: a barrier per step costs more than the split saves. A streamed frame (batch
+// 1, H 128: exactly 1 << 16) must stay below it, batches of 4 and more above it;
+// `mograd bench stream --threads 2` against `--threads 1` shows the difference.
 constexpr std::int64_t kParallelStepWork = 1 << 18;
 
 struct Geometry {

@@ -26,7 +26,7 @@ GemmDims check_dims(const Shape& a, const Shape& b, bool ta, bool tb, const char
 // Eigen threads a GEMM of at least 2 × 50000 multiply-adds (its kMinTaskSize) itself, and
 // then blocks the inner dimension k for that thread count (its kc), so a long inner
 // dimension — a weight gradient xᵀ·g summed over B·T rows — is summed in other pieces at 2
-// threads than at 1: other bits (measured: [256, 6400]ᵀ · [6400, 34] differed in 94 % of its
+// threads than at 1: other bits ([256, 6400]ᵀ · [6400, 34] differed in 94 % of its
 // elements). So a product that large is cut here instead, into 2 to 8 blocks of output rows
 // (or columns, when it has fewer rows) whose boundaries come from the shapes alone, each a
 // whole single-threaded Eigen GEMM (inside our parallel_for's team, or with one thread,

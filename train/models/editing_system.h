@@ -32,7 +32,7 @@ enum class EditingArchitecture { ours, holden };
 struct EditingConfig {
   EditingArchitecture system = EditingArchitecture::ours;
   // Fig. 5.6 gives no widths; three levels of 32/64/128 keep a 202-frame edit of all
-  // three groups well under the thesis's 15 ms on 2 cores.
+  // three groups under the thesis's 15 ms on 2 cores (`mograd bench edit-infer`).
   std::vector<std::int64_t> widths = {32, 64, 128};
   int blocks_per_level = 2;
   HoldenOptions holden;
