@@ -24,3 +24,14 @@ add_test(NAME cli.inpaint_eval_short_takes_beside_cleaner COMMAND sh -c
    grep -q 'Ch. 4 cleaner + Clip' short_takes_cleaner.txt && grep -q '(5 windows of 200 frames' short_takes_cleaner.txt")
 add_test(NAME cli.inpaint_unknown_guide COMMAND mograd train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out x.h5 --guide audio)
 set_tests_properties(cli.inpaint_unknown_guide PROPERTIES WILL_FAIL TRUE)
+
+# A stopped GAN training resumed gives the bits of the run that was never stopped: weights,
+# both optimizers, the generator state and the log (tests/dist/same_training.py).
+add_test(NAME cli.inpaint_resume_continues_the_straight_run COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>; cd ${cli_dir}
+   gan='train inpaint --data inpaint_demo.h5 --frames 48 --hidden 4 --batch 8 --batches-per-epoch 3 --quiet'
+   $M --threads 1 $gan --out straight.h5 --epochs 3
+   $M --threads 1 $gan --out stopped.h5 --epochs 1
+   $M --threads 1 $gan --out stopped.h5 --epochs 3 --resume
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/dist/same_training.py straight.last.h5 stopped.last.h5")
+set_tests_properties(cli.inpaint_resume_continues_the_straight_run PROPERTIES DEPENDS cli.inpaint_train)

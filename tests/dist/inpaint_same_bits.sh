@@ -3,10 +3,8 @@
 # chunks: both networks' weights, the critic's spectral-norm vectors, both Adam states, the
 # generator state and the log (L_G, L_D and the gradient penalty's terms). Likewise with the
 # WGAN loss, 4 chunks over 2 ranks, and a third epoch resumed on 2 ranks from one process's
-# checkpoint against the same resume in one process. (Not against three epochs straight: the
-# one-process GAN's --resume does not give those bits, ranks or not — train_inpaint shuffles
-# its window list in place, so an epoch's order depends on the epochs before it in the same
-# process; docs/distributed.md, "Not done".)
+# checkpoint against the same resume in one process (that a resume is the straight run's
+# continuation is cli.inpaint_resume_continues_the_straight_run's).
 #   inpaint_same_bits.sh MOGRAD WORKDIR MPIRUN...
 source "$(dirname "$0")/demo_workdir.sh" "$@"
 gan=(train inpaint --data demo.h5 --frames 48 --hidden 4 --batch 8 --batches-per-epoch 3 --quiet)

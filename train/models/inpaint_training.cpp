@@ -219,7 +219,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
                               val = inpaint_sequences(ds, "val", options.group);
   // Takes shorter than a window are padded (make_padded_windows; inpaint_inputs.h says why).
   const std::vector<Window> val_windows = make_padded_windows(val, config.frames, 0.0);
-  std::vector<Window> windows = make_padded_windows(train, config.frames, options.overlap);
+  const std::vector<Window> windows = make_padded_windows(train, config.frames, options.overlap);
   if (windows.empty() || val_windows.empty())
     fail("[train inpaint] no sequences in the {} split{}", windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
@@ -271,8 +271,12 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   if (options.chunks > 0) saved_config["inpaint.chunks"] = std::to_string(options.chunks);
 
   while (run.next_epoch()) {
-    shuffle_windows(windows, gen);
-    std::vector<std::span<const Window>> batches = batch_ranges(windows, static_cast<std::size_t>(options.batch));
+    // Each epoch shuffles the windows' own order, not the last epoch's: an epoch's order then
+    // depends on the generator alone, which the checkpoint holds, so a resume continues the
+    // uninterrupted run bit for bit.
+    std::vector<Window> order = windows;
+    shuffle_windows(order, gen);
+    std::vector<std::span<const Window>> batches = batch_ranges(order, static_cast<std::size_t>(options.batch));
     if (options.max_batches_per_epoch > 0 && batches.size() > static_cast<std::size_t>(options.max_batches_per_epoch))
       batches.resize(options.max_batches_per_epoch);
     double sums[7] = {};  // L_G, adversarial, feat, dis, L_D, real + fake, gp
