@@ -19,6 +19,7 @@
 #include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
+#include "train/eval/inpaint_claims.h"
 #include "train/eval/inpaint_eval.h"
 #include "train/models/cleaner_training.h"
 #include "train/models/inpaint_inputs.h"
@@ -131,27 +132,43 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
       // The thesis's one gap-filling figure is the noisy-guided GAN's.
       {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(gan)}};
 
-  if (!a.cleaner.empty()) {
-    // The cleaner sees the whole noisy sequence; its output replaces the truth in each gap.
-    std::shared_ptr<Cleaner> cleaner = load_cleaner(a.cleaner, gen);
-    require_same_channels(cleaner->config().channels, a.cleaner, ds.channels, a.data, "the cleaner");
-    std::vector<Tensor> cleaned;
-    for (const Sequence& s : test) {
-      if (!s.noisy.defined()) fail("{}: test sequence '{}' has no noisy track for the cleaner", a.data, s.id);
-      cleaned.push_back(cleaner_method(*cleaner, true)(s));
-    }
+  // Each gap filled from a whole-sequence track (the cleaner's output, the noisy track), the
+  // truth elsewhere.
+  const auto fills_from = [&](const std::vector<Tensor>& tracks) {
     std::vector<Tensor> fills;
     for (std::size_t i = 0; i < cases.size(); ++i) {
       const GapCase& c = cases[i];
       const Tensor source =  // the window's real frames (a short take's window is padded): the gap lies inside them
-          cleaned[c.window.sequence].narrow_rows(c.window.start, c.window.start + real_frames(test, c.window, frames));
+          tracks[c.window.sequence].narrow_rows(c.window.start, c.window.start + real_frames(test, c.window, frames));
       const std::int64_t C = source.shape()[1];
       Tensor fill = truth[i].clone();
       std::copy(source.data<float>() + c.gap.begin * C, source.data<float>() + c.gap.end * C,
                 fill.data<float>() + c.gap.begin * C);
       fills.push_back(std::move(fill));
     }
-    rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, score(fills)});
+    return fills;
+  };
+  // The noisy track copied into the gaps: a baseline of the noisy-guided GAN, which reads it,
+  // and of the cleaner, which cleans it.
+  std::optional<GapScore> noisy_score;
+  if (config.guide == InpaintGuide::noisy || !a.cleaner.empty()) {
+    std::vector<Tensor> noisy;
+    for (const Sequence& s : test) {
+      if (!s.noisy.defined()) fail("{}: test sequence '{}' has no noisy track", a.data, s.id);
+      noisy.push_back(s.noisy);
+    }
+    noisy_score = score(fills_from(noisy));
+    rows.push_back({"noisy", "Noisy track (raw)", NAN, *noisy_score});
+  }
+  std::optional<GapScore> cleaner_score;
+  if (!a.cleaner.empty()) {
+    // The cleaner sees the whole noisy sequence; its output replaces the truth in each gap.
+    std::shared_ptr<Cleaner> cleaner = load_cleaner(a.cleaner, gen);
+    require_same_channels(cleaner->config().channels, a.cleaner, ds.channels, a.data, "the cleaner");
+    std::vector<Tensor> cleaned;
+    for (const Sequence& s : test) cleaned.push_back(cleaner_method(*cleaner, true)(s));
+    cleaner_score = score(fills_from(cleaned));
+    rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, *cleaner_score});
   }
 
   if (!a.json) {
@@ -198,33 +215,8 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     controls_claim = controls_table(*nets.gen, control_a, editing, test, ds, a.data, a.seed, a.json);
   }
 
-  // The claims: closer to real motion than both interpolations in velocity and in
-  // acceleration (mean |log ratio| over channels), and bilabials closing the mouth.
-  const GapScore &real = rows[0].score, &lin = rows[1].score, &cub = rows[2].score, &ours = rows[3].score;
-  std::vector<ThesisClaim> claims;
-  for (auto [what, pick] : {std::pair{"velocity", &GapScore::velocity}, std::pair{"acceleration", &GapScore::acceleration}}) {
-    const double o = (ours.*pick).log_error, l = (lin.*pick).log_error, c = (cub.*pick).log_error;
-    claims.push_back({fmt::format("the GAN's fills are closer to real motion's {} than both interpolations", what),
-                      o < l && o < c,
-                      fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {} (ratios {} / {} / {})",
-                                  format_number(o, 3), format_number(l, 3), format_number(c, 3),
-                                  format_number((ours.*pick).mean, 3), format_number((lin.*pick).mean, 3),
-                                  format_number((cub.*pick).mean, 3))});
-  }
-  if (config.guide == InpaintGuide::visemes)
-    claims.push_back({"bilabial visemes inside the gap close the mouth in >= 80 % of cases",
-                      ours.bilabials > 0 && ours.bilabial_share() >= 0.8,
-                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)",
-                                  format_number(100 * ours.bilabial_share(), 1), ours.bilabials,
-                                  format_number(100 * real.bilabial_share(), 1),
-                                  format_number(100 * cub.bilabial_share(), 1))});
-  if (config.guide == InpaintGuide::noisy && rows.size() > 4)
-    // Two-sided: the thesis's GAN is close to the cleaner, slightly worse; one far better
-    // is as much unlike it as one far worse.
-    claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's, either way (thesis 0.013 vs 0.012)",
-                      ours.mse <= 1.25 * rows[4].score.mse && ours.mse >= 0.75 * rows[4].score.mse,
-                      fmt::format("GAN {} vs cleaner {} inside the gaps", format_number(ours.mse),
-                                  format_number(rows[4].score.mse))});
+  std::vector<ThesisClaim> claims =
+      inpaint_claims({rows[0].score, rows[1].score, rows[2].score, rows[3].score, cleaner_score, noisy_score}, config.guide);
   if (controls_claim) claims.push_back(*controls_claim);
   print_claims(claims, a.json,
                fmt::format("The thesis's claims on this data ({} guidance{})", guide,

@@ -67,8 +67,6 @@ std::unique_ptr<EditingSystem> load_unseen_editing_system(const std::string& pat
 
 }  // namespace
 
-std::string format_number(double v, int digits) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
-
 void print_effort_table(const std::string& method, const std::vector<EffortRow>& rows, bool json) {
   EditingEffort fill, truth;
   double seconds = 0, slowest = 0;

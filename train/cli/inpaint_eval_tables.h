@@ -14,9 +14,6 @@
 
 namespace mograd {
 
-// `v` with `digits` decimals, "-" when not finite (a figure the thesis or the data lacks).
-std::string format_number(double v, int digits = 5);
-
 // One edit of Table 6.3: the fill of frames [start, start + effort.frames) of a sequence.
 struct EffortRow {
   std::string sequence;

@@ -12,4 +12,8 @@ struct ThesisClaim {
   std::string detail;
 };
 
+// `v` with `digits` decimals, "-" when not finite (a figure the thesis or the data lacks):
+// how a claim's detail and a table quote a number.
+std::string format_number(double v, int digits = 5);
+
 }  // namespace mograd

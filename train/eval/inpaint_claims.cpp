@@ -1,0 +1,45 @@
+#include "train/eval/inpaint_claims.h"
+
+#include <cmath>
+#include <fmt/format.h>
+
+namespace mograd {
+
+std::vector<ThesisClaim> inpaint_claims(const InpaintClaimScores& s, InpaintGuide guide) {
+  std::vector<ThesisClaim> claims;
+  // Under noisy guidance the noisy track is a baseline too: the GAN reads it, and copying it
+  // into the gap has plenty of motion, most of it the tracker's.
+  const bool against_noisy = guide == InpaintGuide::noisy && s.noisy;
+  for (auto [what, pick] : {std::pair{"velocity", &GapScore::velocity}, std::pair{"acceleration", &GapScore::acceleration}}) {
+    const double o = (s.model.*pick).log_error, l = (s.linear.*pick).log_error, c = (s.cubic.*pick).log_error;
+    const double n = against_noisy ? ((*s.noisy).*pick).log_error : NAN;
+    claims.push_back(
+        {fmt::format("the GAN's fills are closer to real motion's {} than both interpolations{}", what,
+                     against_noisy ? " and the noisy track" : ""),
+         o < l && o < c && (!against_noisy || o < n),
+         fmt::format("mean |log ratio| GAN {} vs linear {}, cubic {}{} (ratios {} / {} / {}{})", format_number(o, 3),
+                     format_number(l, 3), format_number(c, 3),
+                     against_noisy ? fmt::format(", noisy track {}", format_number(n, 3)) : "",
+                     format_number((s.model.*pick).mean, 3), format_number((s.linear.*pick).mean, 3),
+                     format_number((s.cubic.*pick).mean, 3),
+                     against_noisy ? fmt::format(" / {}", format_number(((*s.noisy).*pick).mean, 3)) : "")});
+  }
+  if (guide == InpaintGuide::visemes)
+    claims.push_back({"bilabial visemes inside the gap close the mouth in >= 80 % of cases",
+                      s.model.bilabials > 0 && s.model.bilabial_share() >= 0.8,
+                      fmt::format("{} % of {} cases (real motion {} %, cubic {} %)",
+                                  format_number(100 * s.model.bilabial_share(), 1), s.model.bilabials,
+                                  format_number(100 * s.truth.bilabial_share(), 1),
+                                  format_number(100 * s.cubic.bilabial_share(), 1))});
+  if (guide == InpaintGuide::noisy && s.cleaner && s.noisy) {
+    const double gan = s.model.mse, cleaner = s.cleaner->mse, linear = s.linear.mse, noisy = s.noisy->mse;
+    claims.push_back({"noisy-guided GAN MSE within 25 % of the ch. 4 cleaner's, either way (thesis 0.013 vs 0.012), "
+                      "and below linear interpolation's and the noisy track's",
+                      gan <= 1.25 * cleaner && gan >= 0.75 * cleaner && gan < linear && gan < noisy,
+                      fmt::format("GAN {} vs cleaner {}, linear {}, noisy track {} inside the gaps", format_number(gan),
+                                  format_number(cleaner), format_number(linear), format_number(noisy))});
+  }
+  return claims;
+}
+
+}  // namespace mograd
