@@ -27,7 +27,7 @@ struct Problem {
   mograd::LSTM lstm;
   mograd::Var x;
   mograd::Var grad_y;
-  Problem(const Dims& d, mograd::LSTMImpl impl)
+  Problem(const Dims& d, mograd::RecurrentImpl impl)
       : lstm(d.in, d.hidden, gen, {.impl = impl}),
         x(mograd::rand_uniform({d.batch, d.steps, d.in}, -1.0, 1.0, gen), true),
         grad_y(mograd::rand_uniform({d.batch, d.steps, d.hidden}, -1.0, 1.0, gen)) {}
@@ -47,11 +47,11 @@ struct Problem {
   }
 };
 
-void run(benchmark::State& state, const Dims& d, mograd::LSTMImpl impl) {
+void run(benchmark::State& state, const Dims& d, mograd::RecurrentImpl impl) {
   const int threads = use_threads(state);
   const std::string key = fmt::format("lstm/{}/threads:{}", d.name(), threads);
   validate_once(key, [&] {
-    Problem fused(d, mograd::LSTMImpl::fused), composite(d, mograd::LSTMImpl::composite);
+    Problem fused(d, mograd::RecurrentImpl::fused), composite(d, mograd::RecurrentImpl::composite);
     std::vector<mograd::Tensor> got = fused.results(), want = composite.results();
     const char* what[] = {"output", "dx", "dw_ih", "dw_hh", "db_ih", "db_hh"};
     for (std::size_t i = 0; i < got.size(); ++i) expect_close(key, what[i], values(got[i]), values(want[i]), 1e-4);
@@ -66,8 +66,8 @@ void run(benchmark::State& state, const Dims& d, mograd::LSTMImpl impl) {
 
 void register_lstm() {
   for (Dims d : {Dims{32, 64, 128, 128}}) {
-    Variant reference{"reference", [d](benchmark::State& s) { run(s, d, mograd::LSTMImpl::composite); }};
-    Variant fused{"mograd", [d](benchmark::State& s) { run(s, d, mograd::LSTMImpl::fused); }};
+    Variant reference{"reference", [d](benchmark::State& s) { run(s, d, mograd::RecurrentImpl::composite); }};
+    Variant fused{"mograd", [d](benchmark::State& s) { run(s, d, mograd::RecurrentImpl::fused); }};
     add_twins("lstm", d.name(), reference, fused);
   }
 }

@@ -7,73 +7,55 @@
 //   a  = x·W_ih + b_ih + h·W_hh + b_hh            x [B, in], h, c [B, H], a [B, 4H]
 //   i, f, o = σ(a_i), σ(a_f), σ(a_o)    g = tanh(a_g)
 //   c' = f⊙c + i⊙g                      h' = o⊙tanh(c')
-// Weights are stored [in, 4H] and [H, 4H] (like Linear, [in, out]: PyTorch stores the
-// transposes), initialised U(−1/√H, 1/√H) like PyTorch; names w_ih, w_hh, b_ih, b_hh.
+// Parameters as every cell's (layers/recurrent_cell.h), G = 4.
 //
-// Two implementations, chosen by LSTMImpl:
+// Two implementations, chosen by RecurrentImpl:
 //   composite  autograd ops (matmul, slice, sigmoid, tanh, mul, add): the reference,
 //              differentiable to any order
 //   fused      one node per step (layers/lstm_kernels.h): both GEMMs, the gate math in one
 //              pass, a hand-written backward; first order only (a second-order gradient
 //              through it raises the engine's error naming "lstm_cell_fused")
+#include <span>
 #include <string>
 
-#include "layers/module.h"
-#include "tensor/random.h"
+#include "layers/recurrent_stack.h"
 
 namespace mograd {
-
-enum class LSTMImpl { fused, composite };
 
 // The recurrent state; either part may be undefined, meaning zeros.
 struct LSTMState {
   Var h, c;  // [B, H] each
 };
 
-// One direction of one layer.
-struct LSTMWeights {
-  Var w_ih, w_hh, b_ih, b_hh;  // [in, 4H], [H, 4H], [4H], [4H]
-};
-
 // One step as a function of its weights (so that gradient checks can make them inputs).
-LSTMState lstm_cell(const Var& x, const LSTMState& state, const LSTMWeights& w, LSTMImpl impl = LSTMImpl::fused);
+LSTMState lstm_cell(const Var& x, const LSTMState& state, const RecurrentWeights& w, RecurrentImpl impl = RecurrentImpl::fused);
 
 // The composite gate math: pre-activations a [B, 4H] and c [B, H] (undefined: zeros) ->
 // the new state. Shared by the composite cell and the composite sequence layer.
 LSTMState lstm_gates_composite(const Var& a, const Var& c);
 
-struct LSTMCellOptions {
-  LSTMImpl impl = LSTMImpl::fused;
-  Dtype dtype = Dtype::f32;
-};
-
-class LSTMCell : public Module {
+class LSTMCell : public RecurrentCell {
  public:
-  LSTMCell(std::int64_t in, std::int64_t hidden, Generator& gen, LSTMCellOptions options = {});
+  LSTMCell(std::int64_t in, std::int64_t hidden, Generator& gen, RecurrentCellOptions options = {});
 
   // x [B, in], state (h, c) [B, H] each (default: zeros) -> the new state.
   LSTMState forward(const Var& x, const LSTMState& state = {});
   LSTMState operator()(const Var& x, const LSTMState& state = {}) { return forward(x, state); }
-  std::string describe() const override;
 
-  std::int64_t input_size() const { return in_; }
-  std::int64_t hidden_size() const { return hidden_; }
-  LSTMImpl impl() const { return impl_; }
-  void set_impl(LSTMImpl impl) { impl_ = impl; }
-  LSTMWeights weights() const { return {*w_ih_, *w_hh_, *b_ih_, *b_hh_}; }
-  Var& w_ih() { return *w_ih_; }
-  Var& w_hh() { return *w_hh_; }
-  Var& b_ih() { return *b_ih_; }
-  Var& b_hh() { return *b_hh_; }
-
-  // "[who] ..." errors for an input of the wrong shape (shared with LSTM).
+  // --- what the recurrent stack reads (layers/recurrent_stack.h) -------------------------
+  using State = LSTMState;
+  static constexpr const char* layer_name = "LSTM";
   static void check_state(const char* who, const LSTMState& state, std::int64_t batch, std::int64_t hidden, Dtype dtype,
                           const std::string& which = "");
-
- private:
-  std::int64_t in_, hidden_;
-  LSTMImpl impl_;
-  Var *w_ih_, *w_hh_, *b_ih_, *b_hh_;
+  static const Var& hidden_of(const LSTMState& s) { return s.h; }
+  // x·W_ih + (b_ih + b_hh): both biases, since nothing between them depends on the step.
+  static Var project(const Var& x, const RecurrentWeights& w);
+  // The composite step (the fused path runs whole layers, see layer()).
+  static LSTMState step(const Var& projected, const LSTMState& state, const RecurrentWeights& w, RecurrentImpl impl);
+  // Fused: one node over all steps and both directions (lstm_fused); composite: the stack's
+  // composite loop. Defined in lstm.cpp.
+  static RecurrentResult<LSTMState> layer(const Var& x, std::span<const RecurrentWeights> w,
+                                          std::span<const LSTMState> initial, RecurrentImpl impl, bool want_final);
 };
 
 }  // namespace mograd

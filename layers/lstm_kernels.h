@@ -1,7 +1,7 @@
 #pragma once
 // The fused LSTM: one node for a whole layer over a whole sequence (or one step), with a
 // hand-written tensor backward. First order only: the composite path (layers/lstm.h,
-// LSTMImpl::composite) is the reference it is tested against and the route for gradients
+// RecurrentImpl::composite) is the reference it is tested against and the route for gradients
 // of gradients.
 //
 // Per direction, with the gate order of PyTorch (i, f, g, o stacked along the 4H axis):

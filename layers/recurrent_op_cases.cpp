@@ -33,7 +33,7 @@ void add_weights(Inputs& in, Generator& g, std::int64_t layer_in) {
   in.push_back(weight(g, {4 * H}));
 }
 
-LSTMWeights weights_at(Args a, std::size_t at) { return {a[at], a[at + 1], a[at + 2], a[at + 3]}; }
+RecurrentWeights weights_at(Args a, std::size_t at) { return {a[at], a[at + 1], a[at + 2], a[at + 3]}; }
 
 // x [B, T, In], then `states` initial states (h, c), then per layer and direction 4 weights.
 Inputs stack_inputs(Generator& g, std::int64_t layers, std::int64_t dirs, std::int64_t states) {
@@ -45,16 +45,17 @@ Inputs stack_inputs(Generator& g, std::int64_t layers, std::int64_t dirs, std::i
 }
 
 // The stack's output and every final state, flattened into one [B, ·] matrix.
-Var run_stack(Args a, std::int64_t layers, bool bidirectional, std::int64_t states, LSTMImpl impl) {
+Var run_stack(Args a, std::int64_t layers, bool bidirectional, std::int64_t states, RecurrentImpl impl) {
   const std::int64_t dirs = bidirectional ? 2 : 1;
   std::vector<LSTMState> initial;
   for (std::int64_t k = 0; k < states; ++k) initial.push_back({a[1 + 2 * k], a[2 + 2 * k]});
   initial.resize(states ? static_cast<std::size_t>(layers * dirs) : 0);  // the layers after: zeros
-  std::vector<LSTMWeights> w;
+  std::vector<RecurrentWeights> w;
   for (std::int64_t k = 0; k < layers * dirs; ++k) w.push_back(weights_at(a, 1 + 2 * states + 4 * k));
   Generator dropout_gen(11);  // the same mask at every evaluation
-  LSTMStackSpec spec{bidirectional, true, 0.3, true, impl, &dropout_gen};
-  LSTMResult r = lstm_stack(a[0], w, initial, spec, true);
+  const LSTMOptions options{.num_layers = layers, .bidirectional = bidirectional, .dropout = 0.3, .residual = true,
+                            .impl = impl, .dtype = f64, .dropout_generator = &dropout_gen};
+  LSTMResult r = recurrent_stack<LSTMCell>(a[0], w, initial, options, true, true);
   std::vector<Var> parts{reshape(r.output, {B, -1})};
   for (const LSTMState& s : r.final) parts.insert(parts.end(), {s.h, s.c});
   return concat(parts, 1);
@@ -66,7 +67,7 @@ Inputs cell_inputs(Generator& g) {
   return in;
 }
 
-Var run_cell(Args a, LSTMImpl impl) {
+Var run_cell(Args a, RecurrentImpl impl) {
   LSTMState s = lstm_cell(a[0], {a[1], a[2]}, weights_at(a, 3), impl);
   return concat({s.h, s.c}, 1);
 }
@@ -75,14 +76,14 @@ Var run_cell(Args a, LSTMImpl impl) {
 
 std::vector<OpCase> recurrent_op_cases() {
   std::vector<OpCase> t;
-  t.push_back({"lstm_cell", 2, cell_inputs, [](Args a) { return run_cell(a, LSTMImpl::composite); }});
-  t.push_back({"lstm_cell_fused", 1, cell_inputs, [](Args a) { return run_cell(a, LSTMImpl::fused); }});
+  t.push_back({"lstm_cell", 2, cell_inputs, [](Args a) { return run_cell(a, RecurrentImpl::composite); }});
+  t.push_back({"lstm_cell_fused", 1, cell_inputs, [](Args a) { return run_cell(a, RecurrentImpl::fused); }});
   auto lstm_in = [](Generator& g) { return stack_inputs(g, 2, 1, 1); };
-  t.push_back({"lstm", 2, lstm_in, [](Args a) { return run_stack(a, 2, false, 1, LSTMImpl::composite); }});
-  t.push_back({"lstm_fused", 1, lstm_in, [](Args a) { return run_stack(a, 2, false, 1, LSTMImpl::fused); }});
+  t.push_back({"lstm", 2, lstm_in, [](Args a) { return run_stack(a, 2, false, 1, RecurrentImpl::composite); }});
+  t.push_back({"lstm_fused", 1, lstm_in, [](Args a) { return run_stack(a, 2, false, 1, RecurrentImpl::fused); }});
   auto bilstm_in = [](Generator& g) { return stack_inputs(g, 2, 2, 2); };
-  t.push_back({"bilstm", 2, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, LSTMImpl::composite); }});
-  t.push_back({"bilstm_fused", 1, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, LSTMImpl::fused); }});
+  t.push_back({"bilstm", 2, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, RecurrentImpl::composite); }});
+  t.push_back({"bilstm_fused", 1, bilstm_in, [](Args a) { return run_stack(a, 2, true, 2, RecurrentImpl::fused); }});
   return t;
 }
 

@@ -97,13 +97,13 @@ TEST(LstmCell, OneStepMatchesTheEquationsWrittenOut) {
       want_h[b * H + j] = og * std::tanh(want_c[b * H + j]);
     }
   }
-  for (LSTMImpl impl : {LSTMImpl::composite, LSTMImpl::fused}) {
+  for (RecurrentImpl impl : {RecurrentImpl::composite, RecurrentImpl::fused}) {
     cell.set_impl(impl);
     LSTMState s = cell(Var(x), {Var(h), Var(c)});
     std::vector<double> got_h = s.h.value().to_vector(), got_c = s.c.value().to_vector();
     for (std::int64_t k = 0; k < B * H; ++k) {
-      EXPECT_NEAR(got_h[k], want_h[k], 1e-14) << "h " << k << (impl == LSTMImpl::fused ? " fused" : " composite");
-      EXPECT_NEAR(got_c[k], want_c[k], 1e-14) << "c " << k << (impl == LSTMImpl::fused ? " fused" : " composite");
+      EXPECT_NEAR(got_h[k], want_h[k], 1e-14) << "h " << k << (impl == RecurrentImpl::fused ? " fused" : " composite");
+      EXPECT_NEAR(got_c[k], want_c[k], 1e-14) << "c " << k << (impl == RecurrentImpl::fused ? " fused" : " composite");
     }
   }
 }
@@ -128,7 +128,7 @@ TEST(LstmCell, FusedMatchesCompositeValuesAndGradients) {
   Var x = leaf(randn(g, {2, 3})), h = leaf(randn(g, {2, 4}, 0.5)), c = leaf(randn(g, {2, 4}, 0.5));
   std::vector<std::string> names;
   std::vector<Var> leaves = leaves_of(cell, names, {x, h, c}, {"x", "h", "c"});
-  auto run = [&](LSTMImpl impl, bool with_state) {
+  auto run = [&](RecurrentImpl impl, bool with_state) {
     cell.set_impl(impl);
     return evaluate([&] {
       LSTMState s = with_state ? cell(x, {h, c}) : cell(x);
@@ -137,7 +137,7 @@ TEST(LstmCell, FusedMatchesCompositeValuesAndGradients) {
   };
   for (bool with_state : {true, false}) {
     SCOPED_TRACE(with_state ? "with state" : "zero state");
-    expect_same(run(LSTMImpl::fused, with_state), run(LSTMImpl::composite, with_state), 1e-12, names);
+    expect_same(run(RecurrentImpl::fused, with_state), run(RecurrentImpl::composite, with_state), 1e-12, names);
   }
 }
 
@@ -148,7 +148,7 @@ TEST(LstmCell, FeedbackLoopFusedMatchesComposite) {
   Var x0 = leaf(randn(g, {3, 4}));
   std::vector<std::string> names;
   std::vector<Var> leaves = leaves_of(cell, names, {x0}, {"x0"});
-  auto run = [&](LSTMImpl impl) {
+  auto run = [&](RecurrentImpl impl) {
     cell.set_impl(impl);
     return evaluate([&] {
       Var x = x0;
@@ -162,7 +162,7 @@ TEST(LstmCell, FeedbackLoopFusedMatchesComposite) {
       return concat(outs, 1);
     }, leaves);
   };
-  expect_same(run(LSTMImpl::fused), run(LSTMImpl::composite), 1e-12, names);
+  expect_same(run(RecurrentImpl::fused), run(RecurrentImpl::composite), 1e-12, names);
 }
 
 // backward() takes the fused cell's weight gradients as factors and multiplies them after
@@ -202,7 +202,7 @@ TEST(LstmCell, SecondOrderThroughTheFusedCellNamesTheOp) {
   EXPECT_NE(msg.find("lstm_cell_fused"), std::string::npos) << msg;
   EXPECT_NE(msg.find("first-order"), std::string::npos) << msg;
   // The composite cell is the route for gradients of gradients.
-  cell.set_impl(LSTMImpl::composite);
+  cell.set_impl(RecurrentImpl::composite);
   s = cell(x);
   gx = grad({sum(square(s.h))}, {x}, {}, {.create_graph = true})[0];
   EXPECT_NO_THROW(grad({sum(square(gx))}, {x}));
@@ -226,7 +226,7 @@ TEST(LstmCell, ShapeErrorsNameTheLayerAndTheShapes) {
 
 // A stack run in both implementations, with initial states, final states and dropout
 // (each run draws its masks from a generator with the same seed).
-Outcome run_stack(LSTM& lstm, LSTMImpl impl, const Var& x, const std::vector<LSTMState>& initial,
+Outcome run_stack(LSTM& lstm, RecurrentImpl impl, const Var& x, const std::vector<LSTMState>& initial,
                   const std::vector<Var>& leaves) {
   lstm.set_impl(impl);
   return evaluate([&] {
@@ -265,17 +265,17 @@ TEST_P(LstmStack, FusedMatchesCompositeValuesAndAllGradients) {
   }
   std::vector<std::string> names;
   std::vector<Var> leaves = leaves_of(lstm, names, extra, extra_names);
-  Outcome fused = run_stack(lstm, LSTMImpl::fused, x, initial, leaves);
+  Outcome fused = run_stack(lstm, RecurrentImpl::fused, x, initial, leaves);
   // The same masks for the composite run: a generator in the same state.
   dropout_a = dropout_b;
-  Outcome composite = run_stack(lstm, LSTMImpl::composite, x, initial, leaves);
+  Outcome composite = run_stack(lstm, RecurrentImpl::composite, x, initial, leaves);
   expect_same(fused, composite, 1e-10, names);
   // Also without initial states and without final states (the plain forward).
   dropout_a = dropout_b;
-  lstm.set_impl(LSTMImpl::fused);
+  lstm.set_impl(RecurrentImpl::fused);
   Outcome plain_fused = evaluate([&] { return lstm(x); }, leaves);
   dropout_a = dropout_b;
-  lstm.set_impl(LSTMImpl::composite);
+  lstm.set_impl(RecurrentImpl::composite);
   Outcome plain_composite = evaluate([&] { return lstm(x); }, leaves);
   expect_same(plain_fused, plain_composite, 1e-10, names);
 }
@@ -320,7 +320,7 @@ TEST(Lstm, SecondOrderThroughTheFusedLayerNamesTheOp) {
   Var gx = grad({sum(square(lstm(x)))}, {x}, {}, {.create_graph = true})[0];
   std::string msg = error_of([&] { grad({sum(square(gx))}, {x}); });
   EXPECT_NE(msg.find("lstm_fused"), std::string::npos) << msg;
-  lstm.set_impl(LSTMImpl::composite);
+  lstm.set_impl(RecurrentImpl::composite);
   gx = grad({sum(square(lstm(x)))}, {x}, {}, {.create_graph = true})[0];
   EXPECT_NO_THROW(grad({sum(square(gx))}, {x}));
 }
@@ -336,7 +336,7 @@ TEST(BiLstm, ReverseDirectionIsAnLstmOnTheReversedSequence) {
   for (std::int64_t t = T - 1; t >= 0; --t) rev.push_back(t);
   EXPECT_EQ(bi.describe(), "BiLSTM(3 -> 8)");
   EXPECT_EQ(bi.named_parameters()[4].first, "0_reverse.w_ih");
-  for (LSTMImpl impl : {LSTMImpl::fused, LSTMImpl::composite}) {
+  for (RecurrentImpl impl : {RecurrentImpl::fused, RecurrentImpl::composite}) {
     bi.set_impl(impl);
     uni.set_impl(impl);
     Tensor both = bi(Var(x)).value();
@@ -352,17 +352,17 @@ TEST(BiLstm, ReverseDirectionIsAnLstmOnTheReversedSequence) {
 
 TEST(Lstm, ResidualAddsTheInputWhereSizesMatch) {
   const std::int64_t B = 2, T = 5, In = 3, H = 4;
-  for (LSTMImpl impl : {LSTMImpl::fused, LSTMImpl::composite}) {
+  for (RecurrentImpl impl : {RecurrentImpl::fused, RecurrentImpl::composite}) {
     Generator g1(4), g2(4);
     LSTM res(In, H, g1, {.num_layers = 2, .residual = true, .impl = impl, .dtype = f64});
     LSTM plain(In, H, g2, {.num_layers = 2, .impl = impl, .dtype = f64});  // the same weights
     Generator gx(1);
     Var x(randn(gx, {B, T, In}));
     // Layer 0 (3 -> 4): no residual; layer 1 (4 -> 4): y = LSTM_1(y0) + y0.
-    std::vector<LSTMWeights> w = plain.weights();
-    LSTMStackSpec one{.impl = impl};
-    Var y0 = lstm_stack(x, std::span(w).subspan(0, 1), {}, one).output;
-    Var y1 = lstm_stack(y0, std::span(w).subspan(1, 1), {}, one).output;
+    std::vector<RecurrentWeights> w = plain.weights();
+    LSTMOptions one{.impl = impl};
+    Var y0 = recurrent_stack<LSTMCell>(x, std::span(w).subspan(0, 1), {}, one, false).output;
+    Var y1 = recurrent_stack<LSTMCell>(y0, std::span(w).subspan(1, 1), {}, one, false).output;
     EXPECT_LE(max_abs_diff(res(x).value(), (y1 + y0).value()), 1e-14);
     EXPECT_GT(max_abs_diff(res(x).value(), plain(x).value()), 1e-3);
   }
@@ -373,16 +373,16 @@ TEST(Lstm, DropoutOnlyInTrainingWithTheSameMaskForTheSameSeed) {
   const double p = 0.3;
   Generator gx(1);
   Var x(randn(gx, {B, T, In}));
-  for (LSTMImpl impl : {LSTMImpl::fused, LSTMImpl::composite}) {
+  for (RecurrentImpl impl : {RecurrentImpl::fused, RecurrentImpl::composite}) {
     Generator g(4), drop(17), drop_again(17), other(18);
     LSTM lstm(In, H, g, {.num_layers = 2, .dropout = p, .impl = impl, .dtype = f64, .dropout_generator = &drop});
-    std::vector<LSTMWeights> w = lstm.weights();
-    LSTMStackSpec one{.impl = impl};
+    std::vector<RecurrentWeights> w = lstm.weights();
+    LSTMOptions one{.impl = impl};
     // What training mode must compute: layer 1 reads layer 0's output times a mask of
     // 0 and 1/(1 − p), the mask drawn from the generator.
-    Var y0 = lstm_stack(x, std::span(w).subspan(0, 1), {}, one).output;
+    Var y0 = recurrent_stack<LSTMCell>(x, std::span(w).subspan(0, 1), {}, one, false).output;
     Tensor mask = mul_scalar(rand_bernoulli(y0.shape(), 1.0 - p, drop_again, f64), 1.0 / (1.0 - p));
-    Var want = lstm_stack(y0 * Var(mask), std::span(w).subspan(1, 1), {}, one).output;
+    Var want = recurrent_stack<LSTMCell>(y0 * Var(mask), std::span(w).subspan(1, 1), {}, one, false).output;
     Tensor trained = lstm(x).value();
     EXPECT_LE(max_abs_diff(trained, want.value()), 1e-14);
     // The same seed gives the same masks; another seed, others.
@@ -393,7 +393,7 @@ TEST(Lstm, DropoutOnlyInTrainingWithTheSameMaskForTheSameSeed) {
     // Evaluation: no dropout, the generator untouched.
     lstm.eval();
     Generator before = drop;
-    Var no_drop = lstm_stack(y0, std::span(w).subspan(1, 1), {}, one).output;
+    Var no_drop = recurrent_stack<LSTMCell>(y0, std::span(w).subspan(1, 1), {}, one, false).output;
     EXPECT_LE(max_abs_diff(lstm(x).value(), no_drop.value()), 1e-14);
     EXPECT_EQ(drop.next_u64(), before.next_u64());
   }
@@ -401,7 +401,7 @@ TEST(Lstm, DropoutOnlyInTrainingWithTheSameMaskForTheSameSeed) {
 
 TEST(Lstm, StatesChainAcrossCallsAndDefaultToZeros) {
   const std::int64_t B = 2, T = 8, In = 3, H = 4;
-  for (LSTMImpl impl : {LSTMImpl::fused, LSTMImpl::composite}) {
+  for (RecurrentImpl impl : {RecurrentImpl::fused, RecurrentImpl::composite}) {
     Generator g(12);
     LSTM lstm(In, H, g, {.num_layers = 2, .residual = true, .impl = impl, .dtype = f64});
     Tensor xs = randn(g, {B, T, In});
@@ -420,8 +420,8 @@ TEST(Lstm, StatesChainAcrossCallsAndDefaultToZeros) {
     ASSERT_EQ(first.final.size(), 2u);
     EXPECT_EQ(first.final[0].h.shape(), (Shape{B, H}));
     EXPECT_EQ(first.final[0].c.shape(), (Shape{B, H}));
-    std::vector<LSTMWeights> w = lstm.weights();
-    Var y0 = lstm_stack(Var(slice(xs, 1, 0, 5)), std::span(w).subspan(0, 1), {}, {.impl = impl}).output;
+    std::vector<RecurrentWeights> w = lstm.weights();
+    Var y0 = recurrent_stack<LSTMCell>(Var(slice(xs, 1, 0, 5)), std::span(w).subspan(0, 1), {}, {.impl = impl}, false).output;
     EXPECT_LE(max_abs_diff(first.final[0].h.value(), reshape(slice(y0, 1, 4, 5), {B, H}).value()), 1e-15);
   }
 }
@@ -431,7 +431,7 @@ TEST(BiLstm, FinalStateOfTheReverseDirectionIsAtTimeZero) {
   Generator g(13);
   BiLSTM bi(In, H, g, {.dtype = f64});
   Var x(randn(g, {B, T, In}));
-  for (LSTMImpl impl : {LSTMImpl::fused, LSTMImpl::composite}) {
+  for (RecurrentImpl impl : {RecurrentImpl::fused, RecurrentImpl::composite}) {
     bi.set_impl(impl);
     LSTMResult r = bi.forward(x, {});
     ASSERT_EQ(r.final.size(), 2u);

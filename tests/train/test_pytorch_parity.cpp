@@ -41,7 +41,7 @@ class PyTorchParity : public ::testing::Test {
 };
 
 // A 2-layer LSTM (or BiLSTM) with PyTorch's weights, through both implementations.
-void check_lstm(const std::string& group, bool bidirectional, LSTMImpl impl) {
+void check_lstm(const std::string& group, bool bidirectional, RecurrentImpl impl) {
   Generator g(1);
   LSTM lstm(4, 5, g, {.num_layers = 2, .bidirectional = bidirectional, .impl = impl, .dtype = f64});
   for (int layer = 0; layer < 2; ++layer)
@@ -62,10 +62,10 @@ void check_lstm(const std::string& group, bool bidirectional, LSTMImpl impl) {
   }
 }
 
-TEST_F(PyTorchParity, LSTMFused) { check_lstm("lstm", false, LSTMImpl::fused); }
-TEST_F(PyTorchParity, LSTMComposite) { check_lstm("lstm", false, LSTMImpl::composite); }
-TEST_F(PyTorchParity, BiLSTMFused) { check_lstm("bilstm", true, LSTMImpl::fused); }
-TEST_F(PyTorchParity, BiLSTMComposite) { check_lstm("bilstm", true, LSTMImpl::composite); }
+TEST_F(PyTorchParity, LSTMFused) { check_lstm("lstm", false, RecurrentImpl::fused); }
+TEST_F(PyTorchParity, LSTMComposite) { check_lstm("lstm", false, RecurrentImpl::composite); }
+TEST_F(PyTorchParity, BiLSTMFused) { check_lstm("bilstm", true, RecurrentImpl::fused); }
+TEST_F(PyTorchParity, BiLSTMComposite) { check_lstm("bilstm", true, RecurrentImpl::composite); }
 
 TEST_F(PyTorchParity, Conv1D) {
   Generator g(1);

@@ -103,7 +103,7 @@ Cleaner::Cleaner(CleanerConfig config, Generator& gen) : config_(std::move(confi
   output_scale_ = &register_buffer("output_scale", Tensor::ones({config_.order * M}));
 }
 
-void Cleaner::set_cell_impl(LSTMImpl impl) {
+void Cleaner::set_cell_impl(RecurrentImpl impl) {
   for (auto& cell : cells_) cell->set_impl(impl);
 }
 

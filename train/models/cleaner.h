@@ -146,7 +146,7 @@ class Cleaner : public Module {
 
   void set_dropout_generator(Generator& gen) { dropout_gen_ = &gen; }
   // Fused cells (the default) or composite ones (the reference the benchmarks compare with).
-  void set_cell_impl(LSTMImpl impl);
+  void set_cell_impl(RecurrentImpl impl);
 
  private:
   // x_c^(1..K) (corrective variants) or u^(0..K) (the others), from u^(0..K).
