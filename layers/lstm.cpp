@@ -35,10 +35,4 @@ LSTMResult LSTMCell::layer(const Var& x, std::span<const RecurrentWeights> w, st
   return composite_layer<LSTMCell>(x, w, initial, impl);
 }
 
-BiLSTM::BiLSTM(std::int64_t in, std::int64_t hidden, Generator& gen, LSTMOptions options)
-    : LSTM(in, hidden, gen, [&] {
-        options.bidirectional = true;
-        return options;
-      }()) {}
-
 }  // namespace mograd

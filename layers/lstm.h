@@ -28,7 +28,8 @@ class LSTM : public Recurrent<LSTMCell> {
 // with options.bidirectional set, output [B, T, 2H].
 class BiLSTM : public LSTM {
  public:
-  BiLSTM(std::int64_t in, std::int64_t hidden, Generator& gen, LSTMOptions options = {});
+  BiLSTM(std::int64_t in, std::int64_t hidden, Generator& gen, LSTMOptions options = {})
+      : LSTM(in, hidden, gen, bidirectional(options)) {}
 };
 
 }  // namespace mograd

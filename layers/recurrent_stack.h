@@ -61,6 +61,12 @@ struct RecurrentOptions {
   Generator* dropout_generator = nullptr;
 };
 
+// `options` with bidirectional set: what BiLSTM and BiGRU construct their stack with.
+inline RecurrentOptions bidirectional(RecurrentOptions options) {
+  options.bidirectional = true;
+  return options;
+}
+
 // The output sequence and, per layer and direction (index l·D + d), the final state.
 template <class State> struct RecurrentResult {
   Var output;  // [B, T, D·H]
