@@ -1,14 +1,17 @@
 // Parity with PyTorch: the same weights and inputs give the same outputs and gradients.
 // The reference numbers were made once by data/make_pytorch_reference.py (Debian's
-// python3-torch) and committed, so this test needs no torch. All float64.
+// python3-torch) and committed, so this test needs no torch. All float64. The GRU's are in
+// a file of their own (the script says why).
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <map>
 
 #include "autograd/engine.h"
 #include "autograd/ops.h"
 #include "layers/batch_norm.h"
 #include "layers/conv.h"
+#include "layers/gru.h"
 #include "layers/linear.h"
 #include "layers/lstm.h"
 #include "layers/losses.h"
@@ -21,51 +24,65 @@ namespace {
 
 constexpr Dtype f64 = Dtype::f64;
 constexpr double kTolerance = 1e-10;
+constexpr const char* kLayers = "pytorch_reference.h5";
+constexpr const char* kGru = "pytorch_gru_reference.h5";
 
 class PyTorchParity : public ::testing::Test {
  public:
-  static h5::File& file() {
-    static h5::File f = h5::File::open(std::string(MOGRAD_TEST_DATA) + "/pytorch_reference.h5");
-    return f;
+  static h5::File& file(const std::string& name) {
+    static std::map<std::string, h5::File> open;
+    auto it = open.find(name);
+    if (it == open.end()) it = open.emplace(name, h5::File::open(std::string(MOGRAD_TEST_DATA) + "/" + name)).first;
+    return it->second;
   }
-  static Tensor ref(const std::string& group, const std::string& name) { return file().read_tensor("/" + group + "/" + name); }
-  static void expect_matches(const Tensor& ours, const std::string& group, const std::string& name) {
-    Tensor theirs = ref(group, name);
+  static Tensor ref(const std::string& group, const std::string& name, const std::string& in = kLayers) {
+    return file(in).read_tensor("/" + group + "/" + name);
+  }
+  static void expect_matches(const Tensor& ours, const std::string& group, const std::string& name,
+                             const std::string& in = kLayers) {
+    Tensor theirs = ref(group, name, in);
     ASSERT_EQ(ours.shape(), theirs.shape()) << group << "/" << name;
     EXPECT_LT(max_abs_diff(ours.to(f64), theirs), kTolerance) << group << "/" << name;
   }
   // Overwrites a module's parameter or buffer (by state_dict name) with a reference tensor.
-  static void set(Module& m, const std::string& entry, const std::string& group, const std::string& name) {
-    m.state_dict().at(entry).copy_from(ref(group, name));
+  static void set(Module& m, const std::string& entry, const std::string& group, const std::string& name,
+                  const std::string& in = kLayers) {
+    m.state_dict().at(entry).copy_from(ref(group, name, in));
   }
 };
 
-// A 2-layer LSTM (or BiLSTM) with PyTorch's weights, through both implementations.
-void check_lstm(const std::string& group, bool bidirectional, RecurrentImpl impl) {
+// A 2-layer recurrent stack (LSTM, GRU; bidirectional or not) with PyTorch's weights, read
+// from group `group` of file `in`: output, input gradient and every weight gradient.
+template <class Stack> void check_recurrent(const std::string& in, const std::string& group, bool bidirectional, RecurrentImpl impl) {
+  using P = PyTorchParity;
   Generator g(1);
-  LSTM lstm(4, 5, g, {.num_layers = 2, .bidirectional = bidirectional, .impl = impl, .dtype = f64});
+  Stack rnn(4, 5, g, {.num_layers = 2, .bidirectional = bidirectional, .impl = impl, .dtype = f64});
   for (int layer = 0; layer < 2; ++layer)
     for (int d = 0; d < (bidirectional ? 2 : 1); ++d) {
       std::string ours = std::to_string(layer) + (d ? "_reverse" : ""), theirs = "layer" + std::to_string(layer) + (d ? "_reverse" : "_forward");
-      for (const char* w : {"w_ih", "w_hh", "b_ih", "b_hh"}) PyTorchParity::set(lstm, ours + "." + w, group, theirs + "/" + w);
+      for (const char* w : {"w_ih", "w_hh", "b_ih", "b_hh"}) P::set(rnn, ours + "." + w, group, theirs + "/" + w, in);
     }
-  Var x(PyTorchParity::ref(group, "x"), true);
-  Var y = lstm(x);
-  backward(y, Var(PyTorchParity::ref(group, "grad_output")));
-  PyTorchParity::expect_matches(y.value(), group, "y");
-  PyTorchParity::expect_matches(x.grad().value(), group, "grad_x");
-  for (auto& [name, p] : lstm.named_parameters()) {
+  Var x(P::ref(group, "x", in), true);
+  Var y = rnn(x);
+  backward(y, Var(P::ref(group, "grad_output", in)));
+  P::expect_matches(y.value(), group, "y", in);
+  P::expect_matches(x.grad().value(), group, "grad_x", in);
+  for (auto& [name, p] : rnn.named_parameters()) {
     std::string layer = name.substr(0, name.find('.')), w = name.substr(name.find('.') + 1);
     bool reverse = layer.find("_reverse") != std::string::npos;
     std::string theirs = "layer" + layer.substr(0, 1) + (reverse ? "_reverse" : "_forward") + "/grad_" + w;
-    PyTorchParity::expect_matches(p.grad().value(), group, theirs);
+    P::expect_matches(p.grad().value(), group, theirs, in);
   }
 }
 
-TEST_F(PyTorchParity, LSTMFused) { check_lstm("lstm", false, RecurrentImpl::fused); }
-TEST_F(PyTorchParity, LSTMComposite) { check_lstm("lstm", false, RecurrentImpl::composite); }
-TEST_F(PyTorchParity, BiLSTMFused) { check_lstm("bilstm", true, RecurrentImpl::fused); }
-TEST_F(PyTorchParity, BiLSTMComposite) { check_lstm("bilstm", true, RecurrentImpl::composite); }
+TEST_F(PyTorchParity, LSTMFused) { check_recurrent<LSTM>(kLayers, "lstm", false, RecurrentImpl::fused); }
+TEST_F(PyTorchParity, LSTMComposite) { check_recurrent<LSTM>(kLayers, "lstm", false, RecurrentImpl::composite); }
+TEST_F(PyTorchParity, BiLSTMFused) { check_recurrent<LSTM>(kLayers, "bilstm", true, RecurrentImpl::fused); }
+TEST_F(PyTorchParity, BiLSTMComposite) { check_recurrent<LSTM>(kLayers, "bilstm", true, RecurrentImpl::composite); }
+TEST_F(PyTorchParity, GRUFused) { check_recurrent<GRU>(kGru, "gru", false, RecurrentImpl::fused); }
+TEST_F(PyTorchParity, GRUComposite) { check_recurrent<GRU>(kGru, "gru", false, RecurrentImpl::composite); }
+TEST_F(PyTorchParity, BiGRUFused) { check_recurrent<GRU>(kGru, "bigru", true, RecurrentImpl::fused); }
+TEST_F(PyTorchParity, BiGRUComposite) { check_recurrent<GRU>(kGru, "bigru", true, RecurrentImpl::composite); }
 
 TEST_F(PyTorchParity, Conv1D) {
   Generator g(1);

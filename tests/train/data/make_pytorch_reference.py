@@ -1,26 +1,32 @@
 #!/usr/bin/python3
-"""Writes pytorch_reference.h5: inputs, weights, outputs and gradients of PyTorch's LSTM,
-BiLSTM, Conv1d, BatchNorm1d, spectral norm and a masked WGAN-GP penalty, so that
-tests/train/test_pytorch_parity.cpp can check mograd against them without torch.
+"""Writes pytorch_reference.h5 (PyTorch's LSTM, BiLSTM, Conv1d, BatchNorm1d, spectral norm
+and a masked WGAN-GP penalty) and pytorch_gru_reference.h5 (GRU, BiGRU): inputs, weights,
+outputs and gradients, so that tests/train/test_pytorch_parity.cpp can check mograd against
+them without torch.
 
-Run once with Debian's torch (python3-torch) and commit the output:
-    /usr/bin/python3 tests/train/data/make_pytorch_reference.py
+Run with Debian's torch (python3-torch) and commit the output:
+    /usr/bin/python3 tests/train/data/make_pytorch_reference.py [--only gru]
+The GRU data has a file (and a seed) of its own so that adding it left the first file as it
+was: rerun on another machine, torch draws the same inputs and weights but its outputs and
+gradients move by rounding (up to 1e-15), and a committed reference should only change when
+what it records does. `--only gru` rewrites just the GRU file.
 
 Everything is float64 and stored in mograd's layouts:
   sequences [B, T, C] (PyTorch's Conv1d wants [B, C, T]: transposed here, not in mograd);
   Linear weight [in, out] = PyTorch's weight.T;
   LSTM w_ih [in, 4H], w_hh [H, 4H] = PyTorch's weight_ih.T, weight_hh.T (gate order i, f, g, o);
+  GRU w_ih [in, 3H], w_hh [H, 3H] likewise (gate order r, z, n);
   Conv1d weight [K, Cin, Cout] = PyTorch's weight.permute(2, 1, 0).
 Each case's loss is sum(output * grad_output) with a random grad_output that is stored too.
 """
+import argparse
 import os
 
 import h5py
 import torch
 
-torch.manual_seed(20211)
 torch.set_default_dtype(torch.float64)
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pytorch_reference.h5")
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def put(group, name, tensor):
@@ -35,11 +41,12 @@ def conv_weight(w):  # PyTorch [Cout, Cin, K] -> mograd [K, Cin, Cout]
     return w.permute(2, 1, 0)
 
 
-def lstm_case(f, name, bidirectional):
+def recurrent_case(f, name, module, bidirectional):
+    """module: torch.nn.LSTM or torch.nn.GRU, 2 layers."""
     B, T, I, H, L = 3, 6, 4, 5, 2
-    lstm = torch.nn.LSTM(I, H, num_layers=L, batch_first=True, bidirectional=bidirectional)
+    rnn = module(I, H, num_layers=L, batch_first=True, bidirectional=bidirectional)
     x = torch.randn(B, T, I, requires_grad=True)
-    y, _ = lstm(x)
+    y, _ = rnn(x)
     g_out = torch.randn_like(y)
     (y * g_out).sum().backward()
     grp = f.create_group(name)
@@ -54,7 +61,7 @@ def lstm_case(f, name, bidirectional):
             key = f"layer{layer}_{direction}"
             for torch_name, ours, transpose in [("weight_ih", "w_ih", True), ("weight_hh", "w_hh", True),
                                                 ("bias_ih", "b_ih", False), ("bias_hh", "b_hh", False)]:
-                p = getattr(lstm, f"{torch_name}_l{layer}{suffix}")
+                p = getattr(rnn, f"{torch_name}_l{layer}{suffix}")
                 put(grp, f"{key}/{ours}", p.t() if transpose else p)
                 put(grp, f"{key}/grad_{ours}", p.grad.t() if transpose else p.grad)
 
@@ -156,17 +163,37 @@ def gradient_penalty_case(f):
         put(grp, name, t)
 
 
-def main():
-    with h5py.File(OUT, "w") as f:
+def write(name, seed, cases):
+    torch.manual_seed(seed)
+    path = os.path.join(HERE, name)
+    with h5py.File(path, "w") as f:
         f.attrs["made_by"] = "tests/train/data/make_pytorch_reference.py"
         f.attrs["torch_version"] = str(torch.__version__)
-        lstm_case(f, "lstm", bidirectional=False)
-        lstm_case(f, "bilstm", bidirectional=True)
-        conv_case(f)
-        batch_norm_case(f)
-        spectral_norm_case(f)
-        gradient_penalty_case(f)
-    print("wrote", OUT)
+        cases(f)
+    print("wrote", path)
+
+
+def layer_cases(f):
+    recurrent_case(f, "lstm", torch.nn.LSTM, bidirectional=False)
+    recurrent_case(f, "bilstm", torch.nn.LSTM, bidirectional=True)
+    conv_case(f)
+    batch_norm_case(f)
+    spectral_norm_case(f)
+    gradient_penalty_case(f)
+
+
+def gru_cases(f):
+    recurrent_case(f, "gru", torch.nn.GRU, bidirectional=False)
+    recurrent_case(f, "bigru", torch.nn.GRU, bidirectional=True)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", choices=["gru"], help="write only this file")
+    args = parser.parse_args()
+    if args.only is None:
+        write("pytorch_reference.h5", 20211, layer_cases)
+    write("pytorch_gru_reference.h5", 20231, gru_cases)
 
 
 if __name__ == "__main__":
