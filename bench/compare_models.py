@@ -60,6 +60,8 @@ FIGURES = [
            ratio={1: 1.5, 2: 1.5}, training=True),
     Figure("LSTM 128→128 fwd+bwd, B32 T64", "lstm", 40, {"batch": 32, "frames": 64}, ratio={1: 1.5, 2: 1.5},
            training=True),
+    # No target yet: the GRU's fused path is one node per step, not the LSTM's sequence kernel.
+    Figure("GRU 128→128 fwd+bwd, B32 T64", "gru", 40, {"batch": 32, "frames": 64}, training=True),
     Figure("Conv1D 128→128 k3 fwd+bwd, B32 T64", "conv1d", 60, {"batch": 32, "frames": 64}, ratio={1: 1.0, 2: 1.0},
            training=True),
     Figure("cleaner streaming, 1 frame, B1", "stream", 5, {"layers": 3}, latency=16e-6),
@@ -307,8 +309,8 @@ def main():
     p.add_argument("--only", default=None,
                    help="comma-separated workloads (cleaner, regressor, ..., stream; `mograd bench` names) to measure "
                         "alone; the GEMM peak is always measured")
-    p.add_argument("--sweep", choices=("lstm", "conv1d"), help="a layer's size sweep beside its twin instead of "
-                   "the workload table: --hidden (lstm), --channels and --kernel (conv1d), --batch, --frames")
+    p.add_argument("--sweep", choices=("lstm", "gru", "conv1d"), help="a layer's size sweep beside its twin instead "
+                   "of the workload table: --hidden (lstm, gru), --channels and --kernel (conv1d), --batch, --frames")
     for size in ("hidden", "channels", "kernel", "batch", "frames"):
         p.add_argument(f"--{size}", help=f"--sweep: comma-separated {size} values")
     args = p.parse_args()

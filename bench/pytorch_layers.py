@@ -68,19 +68,28 @@ def median_seconds(step, repeats=15, min_time=0.05):
     return statistics.median(times)
 
 
-def lstm_step_fn(B=32, T=64, H=128):
-    """LSTM H -> H over [B, T, H]; returns the step, the frames it processes and the layer."""
-    lstm = torch.nn.LSTM(H, H, batch_first=True)
+def recurrent_step_fn(module, B=32, T=64, H=128):
+    """module (torch.nn.LSTM, torch.nn.GRU) H -> H over [B, T, H]; returns the step, the
+    frames it processes and the layer."""
+    rnn = module(H, H, batch_first=True)
     x = torch.randn(B, T, H, requires_grad=True)
     g = torch.randn(B, T, H)
 
     def step():
-        lstm.zero_grad(set_to_none=True)
+        rnn.zero_grad(set_to_none=True)
         x.grad = None
-        y, _ = lstm(x)
+        y, _ = rnn(x)
         y.backward(g)
 
-    return step, B * T, lstm
+    return step, B * T, rnn
+
+
+def lstm_step_fn(B=32, T=64, H=128):
+    return recurrent_step_fn(torch.nn.LSTM, B, T, H)
+
+
+def gru_step_fn(B=32, T=64, H=128):
+    return recurrent_step_fn(torch.nn.GRU, B, T, H)
 
 
 def conv1d_step_fn(B=32, T=200, C=64, K=3):
@@ -98,7 +107,7 @@ def conv1d_step_fn(B=32, T=200, C=64, K=3):
 
 
 def main():
-    layers = {"lstm": lstm_step_fn, "conv1d": conv1d_step_fn}
+    layers = {"lstm": lstm_step_fn, "gru": gru_step_fn, "conv1d": conv1d_step_fn}
     wanted = sys.argv[1:] or list(layers)
     torch.manual_seed(0)
     for threads in (1, 2):

@@ -21,7 +21,8 @@ What each twin mirrors, file by file (the mograd side):
   stream,
   edit-infer,
   inpaint-infer  CleanerStream, EditingSystem::animate, inpaint_take
-  lstm, conv1d   bench/pytorch_layers.py, at mograd bench's shapes
+  lstm, gru,     bench/pytorch_layers.py, at mograd bench's shapes
+  conv1d
 
 Alone:  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 bench/pytorch_models.py cleaner --threads 1
 """
@@ -33,7 +34,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from pytorch_layers import conv1d_step_fn, held_to, lstm_step_fn, median_seconds
+from pytorch_layers import conv1d_step_fn, gru_step_fn, held_to, lstm_step_fn, median_seconds
 
 # The standard rig's sizes (train/face/rig.cpp): 34 blendshapes, 18 distances, 6 of them the
 # loss distances; per face group (lower, upper, eyelids) its control distances and channels.
@@ -324,7 +325,7 @@ def inpaint_inference_fn(frames=200, layers=2):
 
 def layer_fn(step_fn):
     """A layer workload at `mograd bench`'s sizes: batch, frames, and the layer's own (hidden
-    for the LSTM, channels and kernel for Conv1d, as `mograd bench --hidden/--channels/--kernel`)."""
+    for the LSTM and GRU, channels and kernel for Conv1d, as `mograd bench --hidden/--channels/--kernel`)."""
     def make(batch=32, frames=64, **shape):
         step, n, module = step_fn(batch, frames, shape)
         return step, n, 1, param_count(module)
@@ -337,6 +338,7 @@ WORKLOADS = {
     "autoencoder": lambda batch=128, frames=64: unet_step_fn(batch, frames, True),
     "inpaint": inpaint_step_fn,
     "lstm": layer_fn(lambda b, t, shape: lstm_step_fn(b, t, shape.get("hidden", 128))),
+    "gru": layer_fn(lambda b, t, shape: gru_step_fn(b, t, shape.get("hidden", 128))),
     "conv1d": layer_fn(lambda b, t, shape: conv1d_step_fn(b, t, shape.get("channels", 128), shape.get("kernel", 3))),
     "stream": stream_step_fn,
     "edit-infer": edit_inference_fn,

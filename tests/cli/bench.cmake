@@ -3,7 +3,7 @@
 set(bench_row_tail "\\\"median_s\\\": [0-9.e-]*, \\\"frames_per_s\\\": [0-9.e+]*, \\\"params\\\": [0-9]*, \\\"flops\\\": [0-9.e+]*, \\\"gflops_per_s\\\": [0-9.e+-]*")
 add_test(NAME cli.bench_json_rows COMMAND sh -c
   "set -e; M=$<TARGET_FILE:mograd>
-   for w in cleaner regressor autoencoder inpaint lstm conv1d; do
+   for w in cleaner regressor autoencoder inpaint lstm gru conv1d; do
      $M --threads 1 bench $w --batch 2 --frames 16 --repeats 2 --warmup 1 --json |
        grep -q \"^{\\\"name\\\": \\\"$w\\\", \\\"threads\\\": 1, \\\"batch\\\": 2, \\\"frames\\\": 16, ${bench_row_tail}\"
    done
@@ -28,8 +28,9 @@ add_test(NAME cli.bench_layers_on_regressor COMMAND mograd bench regressor --lay
 set_tests_properties(cli.bench_unknown_workload cli.bench_batch_on_stream cli.bench_layers_on_regressor
                      PROPERTIES WILL_FAIL TRUE)
 # A sweep: one row per combination (2 hidden sizes x 2 batches), each carrying its size and
-# the GEMM peak timed in the same run, and the SVG drawn beside it; --hidden on conv1d (a
-# size the layer does not take) is a usage error.
+# the GEMM peak timed in the same run, and the SVG drawn beside it; the GRU sweeps --hidden
+# too (at H = 16 its parameters are 2·3H·H + 2·3H = 1632, PyTorch's nn.GRU count); --hidden
+# on conv1d (a size the layer does not take) is a usage error.
 add_test(NAME cli.bench_sweep COMMAND sh -c
   "set -e; M=$<TARGET_FILE:mograd>; d=$(mktemp -d)
    $M --threads 1 bench lstm --hidden 8,16 --batch 1,2 --frames 4 --repeats 1 --warmup 0 --json --svg $d/l.svg > $d/rows
@@ -37,6 +38,7 @@ add_test(NAME cli.bench_sweep COMMAND sh -c
    grep -q '\"batch\": 2, .*\"hidden\": 16,' $d/rows
    grep -q '\"batch\": 1, .*\"hidden\": 8,' $d/rows
    grep -q '<svg' $d/l.svg && grep -q 'GEMM peak' $d/l.svg
+   $M --threads 1 bench gru --hidden 8,16 --frames 4 --batch 2 --repeats 1 --warmup 0 --json | grep -q '\"name\": \"gru\".*\"params\": 1632, .*\"hidden\": 16,'
    $M --threads 1 bench conv1d --channels 8 --kernel 3,5 --frames 8 --batch 2 --repeats 1 --warmup 0 | grep -q '% peak'
    ! $M bench conv1d --hidden 8 --repeats 1 2> $d/err
    grep -q 'hidden applies to lstm' $d/err

@@ -17,6 +17,10 @@
 namespace mograd {
 namespace {
 
+// The layers whose width is their hidden size (conv1d's is its channels).
+bool recurrent_layer(const std::string& what) { return what == "lstm" || what == "gru"; }
+const char* width_name(const std::string& what) { return recurrent_layer(what) ? "hidden" : "channels"; }
+
 // One size option and the values it sweeps.
 struct Axis {
   const char* option;  // "--hidden"
@@ -83,7 +87,7 @@ std::string json_row(const std::string& what, const Timing& t, WeightFormat weig
       .field("params", static_cast<long long>(t.w.params))
       .field("flops", t.w.flops)
       .field("gflops_per_s", t.gflops);
-  if (t.w.width > 0) row.field(what == "lstm" ? "hidden" : "channels", static_cast<long long>(t.w.width));
+  if (t.w.width > 0) row.field(width_name(what), static_cast<long long>(t.w.width));
   if (t.w.kernel > 0) row.field("kernel", static_cast<long long>(t.w.kernel));
   if (peak > 0) row.field("peak_gflops_per_s", peak);
   if (t.w.layers > 0) row.field("layers", static_cast<long long>(t.w.layers));
@@ -96,7 +100,7 @@ std::string summary(const std::string& what, const Timing& t, WeightFormat weigh
   const bool per_frame = t.w.units_per_step > 1;
   const std::string shape = per_frame ? "one frame at batch 1" : fmt::format("batch {}, {} frames", t.w.batch, t.w.frames);
   std::string extra = t.w.layers > 0 ? fmt::format(", {} LSTM layers", t.w.layers) : "";
-  if (t.w.width > 0) extra += fmt::format(", {} {}", what == "lstm" ? "hidden" : "channels", t.w.width);
+  if (t.w.width > 0) extra += fmt::format(", {} {}", width_name(what), t.w.width);
   if (t.w.kernel > 0) extra += fmt::format(", kernel {}", t.w.kernel);
   if (what == "stream") extra += fmt::format(", {} weights", weight_format_name(weights));
   return fmt::format("{}: {}{}, {} thread{}: median {:.4g} ms {} ({} frames/s, {:.1f} GFLOP/s) over {} repeats", what,
@@ -140,7 +144,7 @@ void write_sweep_svg(const std::string& path, const std::string& what, const std
 void add_bench_command(CLI::App& app, BenchArgs& a) {
   CLI::App* cmd = app.add_subcommand("bench", "Time one training step of a model (or a layer, an inference, a GEMM)");
   cmd->add_option("what", a.what,
-                  "Training steps: cleaner, regressor, autoencoder, inpaint; layers: lstm, conv1d; inference: stream, "
+                  "Training steps: cleaner, regressor, autoencoder, inpaint; layers: lstm, gru, conv1d; inference: stream, "
                   "edit-infer, inpaint-infer; the GEMM peak: gemm")
       ->required()
       ->check(CLI::IsMember(workload_names()));
@@ -153,7 +157,7 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
         "side, 1024)",
         integer_in(2, 100000));
   sizes("--layers", a.layers, "LSTM layers of cleaner, stream, inpaint, inpaint-infer (default 2)", integer_in(1, 64));
-  sizes("--hidden", a.hidden, "lstm: input and hidden size (default 128)", integer_in(1, 8192));
+  sizes("--hidden", a.hidden, "lstm, gru: input and hidden size (default 128)", integer_in(1, 8192));
   sizes("--channels", a.channels, "conv1d: input and output channels (default 128)", integer_in(1, 8192));
   sizes("--kernel", a.kernel, "conv1d: kernel size (default 3)", integer_in(1, 64));
   cmd->add_option("--threads", a.threads, "Worker threads (default: as `mograd --threads`, MOGRAD_THREADS, all cores)")
@@ -174,8 +178,9 @@ int run_bench(const BenchArgs& a) {
   const WeightFormat weights = a.bf16 ? WeightFormat::bf16 : WeightFormat::f32;
   const std::vector<Axis> axes = axes_of(a);
   const std::vector<std::vector<std::int64_t>> combos = combinations(axes);
-  if (!a.hidden.empty() && a.what != "lstm") fail("[bench] --hidden applies to lstm (conv1d takes --channels)");
-  if (!a.channels.empty() && a.what != "conv1d") fail("[bench] --channels applies to conv1d (lstm takes --hidden)");
+  if (!a.hidden.empty() && !recurrent_layer(a.what))
+    fail("[bench] --hidden applies to lstm and gru (conv1d takes --channels)");
+  if (!a.channels.empty() && a.what != "conv1d") fail("[bench] --channels applies to conv1d (lstm and gru take --hidden)");
   const bool sweep = combos.size() > 1;
   double peak = 0;
   if (sweep || a.peak || !a.svg.empty()) {

@@ -4,9 +4,16 @@
 
 namespace mograd {
 
-double lstm_flops(double rows, std::int64_t in, std::int64_t hidden) {
-  return 2.0 * rows * static_cast<double>((in + hidden) * 4 * hidden);
+namespace {
+// A recurrent cell's two products over `rows`: [in] · [in, G·H] and [H] · [H, G·H].
+double cell_products(double rows, std::int64_t in, std::int64_t hidden, std::int64_t gates) {
+  return 2.0 * rows * static_cast<double>((in + hidden) * gates * hidden);
 }
+}  // namespace
+
+double lstm_flops(double rows, std::int64_t in, std::int64_t hidden) { return cell_products(rows, in, hidden, 4); }
+
+double gru_flops(double rows, std::int64_t in, std::int64_t hidden) { return cell_products(rows, in, hidden, 3); }
 
 double conv1d_flops(double batch, std::int64_t out_frames, std::int64_t in, std::int64_t out, std::int64_t kernel) {
   return 2.0 * batch * static_cast<double>(out_frames * in * kernel * out);

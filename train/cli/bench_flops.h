@@ -22,6 +22,8 @@ inline constexpr double kBackwardFactor = 3.0;  // forward + backward, in forwar
 
 // One LSTM direction over `rows` = batch × steps rows: x·W_ih [in, 4H] and h·W_hh [H, 4H].
 double lstm_flops(double rows, std::int64_t in, std::int64_t hidden);
+// One GRU direction: x·W_ih [in, 3H] and h·W_hh [H, 3H].
+double gru_flops(double rows, std::int64_t in, std::int64_t hidden);
 // Conv1D over `batch` sequences of `out_frames` output frames: [Cin·K] · [Cin·K, Cout] a frame.
 double conv1d_flops(double batch, std::int64_t out_frames, std::int64_t in, std::int64_t out, std::int64_t kernel);
 

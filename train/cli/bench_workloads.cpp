@@ -5,6 +5,7 @@
 #include "autograd/engine.h"
 #include "autograd/ops.h"
 #include "layers/conv.h"
+#include "layers/gru.h"
 #include "layers/losses.h"
 #include "layers/lstm.h"
 #include "layers/unet.h"
@@ -133,13 +134,22 @@ Workload inpaint_step(std::int64_t B, std::int64_t T, std::int64_t layers, Gener
           .flops = inpaint_iteration_flops(config, B)};
 }
 
-Workload layer_step(std::int64_t B, std::int64_t T, bool lstm, std::int64_t C, std::int64_t K, Generator& gen) {
+// One layer of `name` (lstm, gru, conv1d) C -> C.
+Workload layer_step(const std::string& name, std::int64_t B, std::int64_t T, std::int64_t C, std::int64_t K, Generator& gen) {
   std::shared_ptr<UnaryModule> layer;
-  if (lstm) layer = std::make_shared<LSTM>(C, C, gen);
-  else layer = std::make_shared<Conv1D>(C, C, K, gen, Conv1DOptions{.padding = (K - 1) / 2});
+  const double rows = static_cast<double>(B * T);
+  double forward = 0;
+  if (name == "lstm") {
+    layer = std::make_shared<LSTM>(C, C, gen);
+    forward = lstm_flops(rows, C, C);
+  } else if (name == "gru") {
+    layer = std::make_shared<GRU>(C, C, gen);
+    forward = gru_flops(rows, C, C);
+  } else {
+    layer = std::make_shared<Conv1D>(C, C, K, gen, Conv1DOptions{.padding = (K - 1) / 2});
+    forward = conv1d_flops(B, T + 2 * ((K - 1) / 2) - K + 1, C, C, K);
+  }
   Var x(uniform({B, T, C}, gen), true);
-  const std::int64_t out_frames = T + 2 * ((K - 1) / 2) - K + 1;
-  const double forward = lstm ? lstm_flops(static_cast<double>(B * T), C, C) : conv1d_flops(B, out_frames, C, C, K);
   return {.step = [=]() mutable {
             x.zero_grad();
             for (Var& p : layer->parameters()) p.zero_grad();
@@ -221,7 +231,7 @@ Defaults defaults_of(const std::string& name) {
   if (name == "cleaner") return {32, 64, 2};
   if (name == "regressor" || name == "autoencoder") return {128, 64, 0};
   if (name == "inpaint") return {32, 200, 2};
-  if (name == "lstm" || name == "conv1d") return {32, 64, 0};
+  if (name == "lstm" || name == "gru" || name == "conv1d") return {32, 64, 0};
   if (name == "stream") return {0, 0, 2};
   if (name == "edit-infer") return {0, 202, 0};
   if (name == "inpaint-infer") return {0, 200, 2};
@@ -232,8 +242,8 @@ Defaults defaults_of(const std::string& name) {
 }  // namespace
 
 const std::vector<std::string>& workload_names() {
-  static const std::vector<std::string> names{"cleaner", "regressor",  "autoencoder",   "inpaint", "lstm",
-                                              "conv1d",  "stream",     "edit-infer",    "inpaint-infer", "gemm"};
+  static const std::vector<std::string> names{"cleaner", "regressor", "autoencoder", "inpaint",       "lstm", "gru",
+                                              "conv1d",  "stream",    "edit-infer",  "inpaint-infer", "gemm"};
   return names;
 }
 
@@ -246,8 +256,8 @@ Workload make_workload(const std::string& name, const WorkloadSize& size, Genera
   const std::int64_t B = resolve(size.batch, d.batch, "--batch"), T = resolve(size.frames, d.frames, "--frames"),
                      L = resolve(size.layers, d.layers, "--layers");
   if (size.weights != WeightFormat::f32 && name != "stream") fail("[bench] --bf16 applies to stream only");
-  const bool layer = name == "lstm" || name == "conv1d";
-  if (size.width > 0 && !layer) fail("[bench] --hidden and --channels apply to lstm and conv1d only");
+  const bool layer = name == "lstm" || name == "gru" || name == "conv1d";
+  if (size.width > 0 && !layer) fail("[bench] --hidden and --channels apply to lstm, gru and conv1d only");
   if (size.kernel > 0 && name != "conv1d") fail("[bench] --kernel applies to conv1d only");
   const std::int64_t width = layer ? (size.width > 0 ? size.width : 128) : 0;
   const std::int64_t kernel = name == "conv1d" ? (size.kernel > 0 ? size.kernel : 3) : 0;
@@ -261,7 +271,7 @@ Workload make_workload(const std::string& name, const WorkloadSize& size, Genera
                : name == "edit-infer"    ? edit_inference(T, gen)
                : name == "inpaint-infer" ? inpaint_inference(T, L, gen)
                : name == "gemm"          ? gemm(T, gen)
-                                         : layer_step(B, T, name == "lstm", width, kernel, gen);
+                                         : layer_step(name, B, T, width, kernel, gen);
   w.batch = B > 0 ? B : 1;
   w.frames = T > 0 ? T : 1;
   w.layers = L;

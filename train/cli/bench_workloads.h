@@ -10,8 +10,8 @@
 //   inpaint        ch. 6 training iteration (inpaint_iteration): D step with the WGAN-GP
 //                  double-backward penalty, then G step (BiLSTM `layers` × 128; batch 32,
 //                  200 frames, no guidance, masks drawn as in training)
-//   lstm, conv1d   one LSTM `width` → `width` (default 128), or Conv1D `width` → `width`
-//                  kernel `kernel` (default 3, padded to keep the length), forward +
+//   lstm, gru,     one LSTM or GRU `width` → `width` (default 128), or Conv1D `width` →
+//   conv1d         `width` kernel `kernel` (default 3, padded to keep the length), forward +
 //                  backward (batch 32, 64 frames)
 //   stream         the cleaner live at batch 1 (CleanerStream, float32 or bf16 weights, each
 //                  frame split over the threads); a repeat streams 1000 frames
@@ -35,14 +35,14 @@ namespace mograd {
 // The sizes a workload is built with (0 = its default), and the format of stream's weights.
 struct WorkloadSize {
   std::int64_t batch = 0, frames = 0, layers = 0;
-  std::int64_t width = 0, kernel = 0;  // lstm: hidden size; conv1d: channels and kernel
+  std::int64_t width = 0, kernel = 0;  // lstm, gru: hidden size; conv1d: channels and kernel
   WeightFormat weights = WeightFormat::f32;
 };
 
 struct Workload {
   std::function<void()> step;  // one timed repeat
   std::int64_t batch = 0, frames = 0, layers = 0;  // as built, defaults resolved (layers 0: none)
-  std::int64_t width = 0, kernel = 0;              // lstm, conv1d: as built (0: not a size of it)
+  std::int64_t width = 0, kernel = 0;              // lstm, gru, conv1d: as built (0: not a size of it)
   double frames_per_step = 0;  // frames one repeat processes
   double units_per_step = 1;   // what median_s is per: 1 (a repeat) or, for stream, its frames
   std::int64_t params = 0;     // parameters of the networks the step runs (trained or frozen)
