@@ -4,10 +4,10 @@
 // [B, T, in] -> [B, T, D·H]; the same numbers as torch.nn.GRU with batch_first=True
 // (tests/train/test_pytorch_parity.cpp), whose weight_ih_l0 is our "0.w_ih" transposed.
 //
-// Both implementations hoist the input projection of all steps into one matmul and loop
-// over time; RecurrentImpl::fused (the default) makes each step one "gru_cell_fused" node
-// (first order only), RecurrentImpl::composite a graph of autograd ops (the reference, and
-// the path for gradients of gradients).
+// Both implementations hoist the input projection of all steps into one matmul;
+// RecurrentImpl::fused (the default) then runs each direction as one "gru_fused" node over
+// all steps (layers/gru_kernels.h; first order only), RecurrentImpl::composite loops a graph
+// of autograd ops per step (the reference, and the path for gradients of gradients).
 //
 // Parameters: "0.w_ih", "0_reverse.w_hh", ... (GRUCell: w_ih [in_l, 3H], w_hh [H, 3H],
 // b_ih, b_hh [3H]).

@@ -40,13 +40,26 @@ GRUState GRUCell::forward(const Var& x, const GRUState& state) {
 Var GRUCell::project(const Var& x, const RecurrentWeights& w) { return matmul(x, w.w_ih) + w.b_ih; }
 
 GRUState GRUCell::step(const Var& gi, const GRUState& state, const RecurrentWeights& w, RecurrentImpl impl) {
-  if (impl == RecurrentImpl::fused) return {gru_cell_fused(gi, state.h, w.w_hh, w.b_hh)};
-  return gates_composite(gi, state.h, w);
+  if (impl == RecurrentImpl::composite) return gates_composite(gi, state.h, w);
+  const std::int64_t B = gi.size(0), H = w.w_hh.size(0);
+  return {reshape(gru_fused(reshape(gi, {B, 1, 3 * H}), state.h, w.w_hh, w.b_hh, false), {B, H})};
 }
 
 RecurrentResult<GRUState> GRUCell::layer(const Var& x, std::span<const RecurrentWeights> w,
-                                         std::span<const GRUState> initial, RecurrentImpl impl, bool) {
-  return composite_layer<GRUCell>(x, w, initial, impl);
+                                         std::span<const GRUState> initial, RecurrentImpl impl, bool want_final) {
+  if (impl == RecurrentImpl::composite) return composite_layer<GRUCell>(x, w, initial, impl);
+  const std::int64_t B = x.size(0), T = x.size(1), H = w[0].w_hh.size(0);
+  RecurrentResult<GRUState> layer;
+  std::vector<Var> outs;
+  for (std::size_t d = 0; d < w.size(); ++d) {
+    const bool reverse = d == 1;
+    Var y = gru_fused(project(x, w[d]), initial.empty() ? Var() : initial[d].h, w[d].w_hh, w[d].b_hh, reverse);
+    const std::int64_t t_last = reverse ? 0 : T - 1;
+    if (want_final) layer.final.push_back({reshape(slice(y, 1, t_last, t_last + 1), {B, H})});
+    outs.push_back(y);
+  }
+  layer.output = outs.size() == 1 ? outs[0] : concat(outs, 2);
+  return layer;
 }
 
 }  // namespace mograd

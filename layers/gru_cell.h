@@ -13,8 +13,8 @@
 //
 // Two implementations, chosen by RecurrentImpl:
 //   composite  autograd ops: the reference, differentiable to any order
-//   fused      gi by autograd matmul, the rest one node per step (layers/gru_kernels.h,
-//              "gru_cell_fused") with a hand-written backward; first order only
+//   fused      gi by autograd matmul, the rest one node (layers/gru_kernels.h, "gru_fused":
+//              the sequence kernel with T = 1) with a hand-written backward; first order only
 #include <span>
 #include <string>
 
@@ -46,10 +46,11 @@ class GRUCell : public RecurrentCell {
   static const Var& hidden_of(const GRUState& s) { return s.h; }
   // gi = x·W_ih + b_ih for every step (b_hh cannot join it: b_hn is multiplied by r).
   static Var project(const Var& x, const RecurrentWeights& w);
-  // One step from gi [B, 3H]: the fused node or the composite gates.
+  // One step from gi [B, 3H]: the fused node or the composite gates (the composite loop's
+  // step, and the cell's).
   static GRUState step(const Var& gi, const GRUState& state, const RecurrentWeights& w, RecurrentImpl impl);
-  // Both implementations run the stack's loop over step(); the fused one puts one node per
-  // step in it.
+  // Composite: the stack's loop over step(). Fused: per direction, the projection and one
+  // gru_fused node over all steps.
   static RecurrentResult<GRUState> layer(const Var& x, std::span<const RecurrentWeights> w,
                                          std::span<const GRUState> initial, RecurrentImpl impl, bool want_final);
 };

@@ -1,111 +1,157 @@
 #include "layers/gru_kernels.h"
 
-#include <cmath>
+#include <algorithm>
+#include <cstring>
 #include <memory>
 
 #include "autograd/record.h"
-#include "tensor/ops_elementwise.h"
+#include "layers/gate_packets.h"
 #include "tensor/ops_linalg.h"
 #include "tensor/ops_reduce.h"
+#include "tensor/ops_shape.h"
 
 namespace mograd {
 namespace {
 
-// What backward reads: the activated gates [B, 3H] (r, z, n) and gh_n [B, H].
+// What backward reads, time-major: the activated gates r, z, n [T, B, 3H], gh_n [T, B, H]
+// (h·W_hn + b_hn) and the h each step started from [T, B, H].
 struct GruSaved {
-  Tensor gates, gh_n;
+  Tensor gates, gh_n, hprev;
 };
 
-template <class T> T sigmoid_of(T v) { return T(1) / (T(1) + std::exp(-v)); }
+// The rows run on SIMD packets over units j (layers/gate_packets.h): σ and tanh are most
+// of a step's work besides its product.
+template <class T> using P = simd::Packet<T>;
+template <class T> P<T> at(const T* p, std::int64_t j, std::int64_t m) { return simd::load_first(p + j, m); }
 
-// h' from gi and gh (both [B, 3H]) and h (null: zeros), saving the gates.
+// One step's rows: gi, gh (h·W_hh without bias; null when h is zeros) [B, 3H] -> h_new [B, H],
+// saving the gates and gh_n.
 template <class T>
-void forward_rows(const T* gi, const T* gh, const T* h, T* h_new, T* gates, T* gh_n, std::int64_t B, std::int64_t H) {
+void forward_rows(const T* gi, const T* gh, const T* bias, const T* h, T* h_new, T* gates, T* gh_n, std::int64_t B,
+                  std::int64_t H) {
+  using K = GatePackets<T>;
+  const P<T> one = simd::ei::pset1<P<T>>(T(1));
   for (std::int64_t b = 0; b < B; ++b) {
-    const T *gi_b = gi + b * 3 * H, *gh_b = gh + b * 3 * H;
-    T* g_b = gates + b * 3 * H;
-    for (std::int64_t j = 0; j < H; ++j) {
-      const T r = sigmoid_of(gi_b[j] + gh_b[j]), z = sigmoid_of(gi_b[H + j] + gh_b[H + j]);
-      const T n = std::tanh(gi_b[2 * H + j] + r * gh_b[2 * H + j]);
-      g_b[j] = r;
-      g_b[H + j] = z;
-      g_b[2 * H + j] = n;
-      gh_n[b * H + j] = gh_b[2 * H + j];
-      h_new[b * H + j] = (T(1) - z) * n + (h ? z * h[b * H + j] : T(0));
+    const T *gi_b = gi + b * 3 * H, *gh_b = gh ? gh + b * 3 * H : nullptr, *h_b = h + b * H;
+    T *g_b = gates + b * 3 * H, *hn_b = gh_n + b * H, *y_b = h_new + b * H;
+    for (std::int64_t j = 0; j < H; j += K::L) {
+      const std::int64_t m = std::min<std::int64_t>(K::L, H - j);
+      P<T> hr = at(bias, j, m), hz = at(bias, H + j, m), hn = at(bias, 2 * H + j, m);
+      if (gh_b) {
+        hr = simd::ei::padd(hr, at(gh_b, j, m));
+        hz = simd::ei::padd(hz, at(gh_b, H + j, m));
+        hn = simd::ei::padd(hn, at(gh_b, 2 * H + j, m));
+      }
+      const P<T> r = K::sigmoid(simd::ei::padd(at(gi_b, j, m), hr));
+      const P<T> z = K::sigmoid(simd::ei::padd(at(gi_b, H + j, m), hz));
+      const P<T> n = K::tanh(simd::ei::padd(at(gi_b, 2 * H + j, m), simd::ei::pmul(r, hn)));
+      const P<T> y = simd::ei::padd(simd::ei::pmul(simd::ei::psub(one, z), n), simd::ei::pmul(z, at(h_b, j, m)));
+      simd::store_first(g_b + j, r, m);
+      simd::store_first(g_b + H + j, z, m);
+      simd::store_first(g_b + 2 * H + j, n, m);
+      simd::store_first(hn_b + j, hn, m);
+      simd::store_first(y_b + j, y, m);
     }
   }
 }
 
-// dgi and dgh [B, 3H] and the direct part of dh (dh'⊙z; null when h is not wanted).
+// One step back: dy + dh_next is dh' -> dgi, dgh [B, 3H] and dh'⊙z into dh_direct.
 template <class T>
-void backward_rows(const T* dy, const T* gates, const T* gh_n, const T* h, T* dgi, T* dgh, T* dh_direct, std::int64_t B,
-                   std::int64_t H) {
+void backward_rows(const T* dy, const T* dh_next, const T* gates, const T* gh_n, const T* h, T* dgi, T* dgh,
+                   T* dh_direct, std::int64_t B, std::int64_t H) {
+  using K = GatePackets<T>;
+  namespace ei = simd::ei;
+  const P<T> one = ei::pset1<P<T>>(T(1));
   for (std::int64_t b = 0; b < B; ++b) {
-    const T* g_b = gates + b * 3 * H;
-    for (std::int64_t j = 0; j < H; ++j) {
-      const std::int64_t k = b * H + j, row = b * 3 * H;
-      const T r = g_b[j], z = g_b[H + j], n = g_b[2 * H + j], g = dy[k];
-      const T dz = g * ((h ? h[k] : T(0)) - n), da_n = g * (T(1) - z) * (T(1) - n * n);
-      const T da_r = da_n * gh_n[k] * r * (T(1) - r), da_z = dz * z * (T(1) - z);
-      dgi[row + j] = dgh[row + j] = da_r;
-      dgi[row + H + j] = dgh[row + H + j] = da_z;
-      dgi[row + 2 * H + j] = da_n;
-      dgh[row + 2 * H + j] = da_n * r;
-      if (dh_direct) dh_direct[k] = g * z;
+    const std::int64_t row = b * 3 * H, k = b * H;
+    for (std::int64_t j = 0; j < H; j += K::L) {
+      const std::int64_t m = std::min<std::int64_t>(K::L, H - j);
+      const P<T> r = at(gates + row, j, m), z = at(gates + row, H + j, m), n = at(gates + row, 2 * H + j, m);
+      const P<T> g = ei::padd(at(dy + k, j, m), at(dh_next + k, j, m));
+      const P<T> dz = ei::pmul(g, ei::psub(at(h + k, j, m), n));
+      const P<T> da_n = ei::pmul(ei::pmul(g, ei::psub(one, z)), ei::psub(one, ei::pmul(n, n)));
+      const P<T> da_r = ei::pmul(ei::pmul(da_n, at(gh_n + k, j, m)), ei::pmul(r, ei::psub(one, r)));
+      const P<T> da_z = ei::pmul(dz, ei::pmul(z, ei::psub(one, z)));
+      simd::store_first(dgi + row + j, da_r, m);
+      simd::store_first(dgh + row + j, da_r, m);
+      simd::store_first(dgi + row + H + j, da_z, m);
+      simd::store_first(dgh + row + H + j, da_z, m);
+      simd::store_first(dgi + row + 2 * H + j, da_n, m);
+      simd::store_first(dgh + row + 2 * H + j, ei::pmul(da_n, r), m);
+      simd::store_first(dh_direct + k + j, ei::pmul(g, z), m);
     }
   }
 }
 
-template <class T> const T* data_or_null(const Tensor& t) { return t.defined() ? t.data<T>() : nullptr; }
+// Step t of the time loop (in time order: T−1 first when reverse).
+std::int64_t time_at(std::int64_t step, std::int64_t T, bool reverse) { return reverse ? T - 1 - step : step; }
 
 template <class T>
-Tensor forward(const Tensor& gi, const Tensor& h, const Tensor& w_hh, const Tensor& b_hh, GruSaved& saved) {
-  const std::int64_t B = gi.shape()[0], H = w_hh.shape()[0];
-  const Tensor gh = h.defined() ? add(matmul(h, w_hh), b_hh) : broadcast_to(b_hh, {B, 3 * H});
-  Tensor h_new = Tensor::empty({B, H}, gi.dtype());
-  saved.gates = Tensor::empty({B, 3 * H}, gi.dtype());
-  saved.gh_n = Tensor::empty({B, H}, gi.dtype());
-  forward_rows<T>(gi.data<T>(), gh.data<T>(), data_or_null<T>(h), h_new.data<T>(), saved.gates.data<T>(),
-                  saved.gh_n.data<T>(), B, H);
-  return h_new;
+Tensor forward(const Tensor& gi_bt, const Tensor& h0, const Tensor& w_hh, const Tensor& b_hh, bool reverse,
+               GruSaved& saved) {
+  const std::int64_t B = gi_bt.shape()[0], T_ = gi_bt.shape()[1], H = w_hh.shape()[0];
+  const Tensor gi = permute(gi_bt, {1, 0, 2});  // [T, B, 3H]
+  const Dtype dt = gi.dtype();
+  saved.gates = Tensor::empty({T_, B, 3 * H}, dt);
+  saved.gh_n = Tensor::empty({T_, B, H}, dt);
+  saved.hprev = Tensor::empty({T_, B, H}, dt);
+  Tensor y = Tensor::empty({T_, B, H}, dt), gh = Tensor::empty({B, 3 * H}, dt);
+  Tensor h = h0.defined() ? h0 : Tensor::zeros({B, H}, dt);
+  const std::size_t step_bytes = static_cast<std::size_t>(B * H) * sizeof(T);
+  for (std::int64_t s = 0; s < T_; ++s) {
+    const std::int64_t t = time_at(s, T_, reverse);
+    const bool zeros = s == 0 && !h0.defined();
+    if (!zeros) matmul_into(gh, h, w_hh, false, false, 0.0);
+    std::memcpy(saved.hprev.data<T>() + t * B * H, h.data<T>(), step_bytes);
+    Tensor h_new = Tensor::empty({B, H}, dt);
+    forward_rows<T>(gi.data<T>() + t * B * 3 * H, zeros ? nullptr : gh.data<T>(), b_hh.data<T>(), h.data<T>(),
+                    h_new.data<T>(), saved.gates.data<T>() + t * B * 3 * H, saved.gh_n.data<T>() + t * B * H, B, H);
+    std::memcpy(y.data<T>() + t * B * H, h_new.data<T>(), step_bytes);
+    h = std::move(h_new);
+  }
+  return permute(y, {1, 0, 2});
 }
 
-// Gradients for gi, h, w_hh, b_hh (undefined where not wanted or deferred).
-template <class T> std::vector<Tensor> backward(const GradContext& c, const GruSaved& saved) {
-  const Tensor& dy = c.grad.value();
+// Gradients for gi, h0, w_hh, b_hh (undefined where not wanted or deferred).
+template <class T> std::vector<Tensor> backward(const GradContext& c, const GruSaved& saved, bool reverse) {
+  const Tensor dy = permute(c.grad.value(), {1, 0, 2});  // [T, B, H]
   const Tensor& w_hh = c.inputs[2].value();
-  const bool has_h = c.inputs[1].defined();
-  const Tensor h = has_h ? c.inputs[1].value() : Tensor();
-  const std::int64_t B = dy.shape()[0], H = dy.shape()[1];
-  Tensor dgi = Tensor::empty({B, 3 * H}, dy.dtype()), dgh = Tensor::empty({B, 3 * H}, dy.dtype());
-  const bool want_h = has_h && c.needs_grad(1);
-  Tensor dh = want_h ? Tensor::empty({B, H}, dy.dtype()) : Tensor();
-  backward_rows<T>(dy.data<T>(), saved.gates.data<T>(), saved.gh_n.data<T>(), data_or_null<T>(h), dgi.data<T>(),
-                   dgh.data<T>(), want_h ? dh.data<T>() : nullptr, B, H);
-  std::vector<Tensor> out(4);
-  if (c.needs_grad(0)) out[0] = dgi;
-  if (want_h) out[1] = add(dh, matmul(dgh, w_hh, false, true));
-  if (has_h && c.can_defer(2)) {
-    c.defer_outer(2, h, dgh);
-  } else if (c.needs_grad(2)) {
-    out[2] = has_h ? matmul(h, dgh, true, false) : Tensor::zeros(w_hh.shape(), w_hh.dtype());
+  const std::int64_t T_ = dy.shape()[0], B = dy.shape()[1], H = dy.shape()[2];
+  const Dtype dt = dy.dtype();
+  Tensor dgi = Tensor::empty({T_, B, 3 * H}, dt), dgh = Tensor::empty({T_, B, 3 * H}, dt);
+  Tensor dh = Tensor::zeros({B, H}, dt), dgh_t = Tensor::empty({B, 3 * H}, dt);
+  for (std::int64_t s = T_ - 1; s >= 0; --s) {
+    const std::int64_t t = time_at(s, T_, reverse);
+    Tensor dh_prev = Tensor::empty({B, H}, dt);
+    backward_rows<T>(dy.data<T>() + t * B * H, dh.data<T>(), saved.gates.data<T>() + t * B * 3 * H,
+                     saved.gh_n.data<T>() + t * B * H, saved.hprev.data<T>() + t * B * H,
+                     dgi.data<T>() + t * B * 3 * H, dgh_t.data<T>(), dh_prev.data<T>(), B, H);
+    std::memcpy(dgh.data<T>() + t * B * 3 * H, dgh_t.data<T>(), static_cast<std::size_t>(B * 3 * H) * sizeof(T));
+    matmul_into(dh_prev, dgh_t, w_hh, false, true, 1.0);  // + dgh·W_hhᵀ
+    dh = std::move(dh_prev);
   }
-  if (c.needs_grad(3)) out[3] = sum(dgh, {0});
+  std::vector<Tensor> out(4);
+  if (c.needs_grad(0)) out[0] = permute(dgi, {1, 0, 2});
+  if (c.needs_grad(1)) out[1] = dh;
+  const Tensor hprev_rows = saved.hprev.reshape({T_ * B, H}), dgh_rows = dgh.reshape({T_ * B, 3 * H});
+  if (c.can_defer(2)) c.defer_outer(2, hprev_rows, dgh_rows);
+  else if (c.needs_grad(2)) out[2] = matmul(hprev_rows, dgh_rows, true, false);
+  if (c.needs_grad(3)) out[3] = sum(dgh_rows, {0});
   return out;
 }
 
 }  // namespace
 
-Var gru_cell_fused(const Var& gi, const Var& h, const Var& w_hh, const Var& b_hh) {
-  if (gi.rank() != 2 || w_hh.rank() != 2 || gi.size(1) != w_hh.size(1) || w_hh.size(1) != 3 * w_hh.size(0))
-    fail("[gru_cell_fused] expected gi [B, 3H] and w_hh [H, 3H], got {} and {}", gi.shape().str(), w_hh.shape().str());
+Var gru_fused(const Var& gi, const Var& h0, const Var& w_hh, const Var& b_hh, bool reverse) {
+  if (gi.rank() != 3 || w_hh.rank() != 2 || gi.size(2) != w_hh.size(1) || w_hh.size(1) != 3 * w_hh.size(0))
+    fail("[gru_fused] expected gi [B, T, 3H] and w_hh [H, 3H], got {} and {}", gi.shape().str(), w_hh.shape().str());
   auto saved = std::make_shared<GruSaved>();
   const bool f64 = gi.dtype() == Dtype::f64;
-  const Tensor h_value = h.defined() ? h.value() : Tensor();
-  Tensor y = f64 ? forward<double>(gi.value(), h_value, w_hh.value(), b_hh.value(), *saved)
-                 : forward<float>(gi.value(), h_value, w_hh.value(), b_hh.value(), *saved);
-  return record_first_order("gru_cell_fused", std::move(y), {gi, h, w_hh, b_hh}, [saved, f64](const GradContext& c) {
-    return f64 ? backward<double>(c, *saved) : backward<float>(c, *saved);
+  const Tensor h_value = h0.defined() ? h0.value() : Tensor();
+  Tensor y = f64 ? forward<double>(gi.value(), h_value, w_hh.value(), b_hh.value(), reverse, *saved)
+                 : forward<float>(gi.value(), h_value, w_hh.value(), b_hh.value(), reverse, *saved);
+  return record_first_order("gru_fused", std::move(y), {gi, h0, w_hh, b_hh}, [saved, f64, reverse](const GradContext& c) {
+    return f64 ? backward<double>(c, *saved, reverse) : backward<float>(c, *saved, reverse);
   });
 }
 

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "autograd/record.h"
+#include "layers/gate_packets.h"
 #include "tensor/eigen_map.h"
 #include "tensor/error.h"
 #include "tensor/parallel.h"
@@ -20,37 +21,8 @@ namespace {
 
 namespace ei = Eigen::internal;
 
-// --- SIMD packets ------------------------------------------------------------------------
-// The gate math runs on explicit packets: Eigen's array .tanh() on these maps compiled to a
-// scalar tanhf loop (a third of the layer's time). float uses Eigen's fast rational
-// approximations (a few ulp); double, kept for the gradient checks, the libm functions lane
-// by lane. A partial packet (a unit range not a multiple of the width) goes through the same
-// packet code on a zero-padded copy (simd::load_first), so an element's value never depends
-// on where a range starts.
-template <class T> struct Packets {
-  using P = simd::Packet<T>;
-  static constexpr int L = simd::kLanes<T>;
-  static P sigmoid(const P& x) {
-    if constexpr (std::is_same_v<T, float>) {
-      return ei::scalar_logistic_op<float>().packetOp(x);
-    } else {
-      return lanes(x, [](T v) { return T(1) / (T(1) + std::exp(-v)); });
-    }
-  }
-  static P tanh(const P& x) {
-    if constexpr (std::is_same_v<T, float>) {
-      return ei::ptanh(x);
-    } else {
-      return lanes(x, [](T v) { return std::tanh(v); });
-    }
-  }
-  template <class F> static P lanes(const P& x, F f) {
-    alignas(64) T v[L];
-    ei::pstore(v, x);
-    for (int l = 0; l < L; ++l) v[l] = f(v[l]);
-    return ei::pload<P>(v);
-  }
-};
+// The gate math runs on explicit packets (layers/gate_packets.h).
+template <class T> using Packets = GatePackets<T>;
 
 // --- the products ------------------------------------------------------------------------
 // Every product of the layer (the input projection of all steps, h·W_hh per step, da·W_hhᵀ

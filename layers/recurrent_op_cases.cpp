@@ -8,7 +8,7 @@
 //   <cell>             2 layers, residual (layer 1 only: layer 0 has in ≠ H), dropout between
 //                      them (a fixed seed, so every evaluation draws the same mask), initial
 //                      and final states; composite, orders 1 and 2
-//   <cell>_fused       the same stack, fused (the LSTM's layer op, the GRU's step op), order 1
+//   <cell>_fused       the same stack through the fused layer op, order 1
 //   bi<cell>           2 bidirectional layers, residual (layer 1: 2H in, 2H out), initial
 //                      states for both directions of layer 0; composite, orders 1 and 2
 //   bi<cell>_fused     the same, fused, order 1

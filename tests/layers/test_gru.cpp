@@ -132,13 +132,28 @@ TEST(GruCell, DeferredWeightGradientsOfALoopEqualThePerStepOnes) {
   }
 }
 
+// The same over a whole bidirectional sequence: one gru_fused node per direction, W_hh's
+// gradient one deferred product over all steps' rows.
+TEST(Gru, DeferredWeightGradientsOfASequenceEqualTheOnesGradReturns) {
+  Generator g(8);
+  BiGRU gru(3, 4, g, {.num_layers = 2, .dtype = f64});
+  Var x(randn(g, {2, 5, 3}));
+  const std::vector<Var> params = gru.parameters();
+  const std::vector<Var> expected = grad({sum(square(gru(x)))}, params);
+  backward(sum(square(gru(x))));
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    ASSERT_TRUE(params[i].grad().defined()) << i;
+    EXPECT_LE(max_abs_diff(params[i].grad().value(), expected[i].value()), 1e-12) << i;
+  }
+}
+
 TEST(GruCell, SecondOrderThroughTheFusedCellNamesTheOp) {
   Generator g(2);
   GRUCell cell(3, 4, g, {.dtype = f64});
   Var x = leaf(randn(g, {2, 3})), h = leaf(randn(g, {2, 4}));
   Var gx = grad({sum(square(cell(x, {h}).h))}, {x}, {}, {.create_graph = true})[0];
   std::string msg = error_of([&] { grad({sum(square(gx))}, {x}); });
-  EXPECT_NE(msg.find("gru_cell_fused"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("gru_fused"), std::string::npos) << msg;
   EXPECT_NE(msg.find("first-order"), std::string::npos) << msg;
   cell.set_impl(RecurrentImpl::composite);
   gx = grad({sum(square(cell(x, {h}).h))}, {x}, {}, {.create_graph = true})[0];
@@ -211,6 +226,20 @@ INSTANTIATE_TEST_SUITE_P(Shapes, GruStack,
                                            StackCase{"bidirectional", 2, 5, 3, 4, 2, true, true, 0.3},
                                            StackCase{"one_step", 2, 1, 3, 4, 2, true, false, 0.0}),
                          [](const ::testing::TestParamInfo<StackCase>& info) { return std::string(info.param.name); });
+
+// float32 runs the gate math on SIMD packets with Eigen's approximations of σ and tanh (a
+// few ulp), over a hidden size that ends in a partial packet.
+TEST(Gru, Float32FusedMatchesCompositeToAFewUlp) {
+  Generator g(3);
+  BiGRU gru(16, 21, g, {.num_layers = 2});
+  Var x = leaf(randn(g, {4, 9, 16}, 1.0, Dtype::f32));
+  std::vector<std::string> names;
+  std::vector<Var> leaves = leaves_of(gru, names, {x}, {"x"});
+  gru.set_impl(RecurrentImpl::fused);
+  Outcome fused = evaluate([&] { return gru(x); }, leaves);
+  gru.set_impl(RecurrentImpl::composite);
+  expect_same(fused, evaluate([&] { return gru(x); }, leaves), 2e-5, names);
+}
 
 TEST(Gru, SequenceIsTheCellLoopedOverTime) {
   const std::int64_t B = 2, T = 6, In = 3, H = 4;
