@@ -60,7 +60,7 @@ FIGURES = [
            ratio={1: 1.5, 2: 1.5}, training=True),
     Figure("LSTM 128→128 fwd+bwd, B32 T64", "lstm", 40, {"batch": 32, "frames": 64}, ratio={1: 1.5, 2: 1.5},
            training=True),
-    # No target yet: the GRU's fused path is one node per step, not the LSTM's sequence kernel.
+    # No target: issue 23 sets none for the GRU; the figure shows where it stands beside nn.GRU.
     Figure("GRU 128→128 fwd+bwd, B32 T64", "gru", 40, {"batch": 32, "frames": 64}, training=True),
     Figure("Conv1D 128→128 k3 fwd+bwd, B32 T64", "conv1d", 60, {"batch": 32, "frames": 64}, ratio={1: 1.0, 2: 1.0},
            training=True),
