@@ -302,7 +302,7 @@ CASES = [
      rf"cleaner\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the same order\): "
      rf"channel 1 is '{channels[0]}' in cleaner\.h5, '{channels[1]}' in reordered\.h5", None),
     ("time stamps 1e300 s apart, cleaned to CSV", ["clean", "--model", "cleaner.h5", "--in", "huge_time.csv", "--out",
-     "o29.csv"], rf"\[clean\] huge_time\.csv:3: the cleaned values are not finite: inf at frame 1, channel 0 "
+     "o29.csv"], rf"clean: huge_time\.csv:3: the cleaned values are not finite: inf at frame 1, channel 0 "
      rf"\({channels[0]}\)", "o29.csv"),
     ("time stamps 1e300 s apart, cleaned to a dataset", ["clean", "--model", "cleaner.h5", "--in", "huge_time.h5", "--out",
      "o30.h5"], r"o30\.h5 \(being written\): /sequences/\w+/clean: expected finite values, found -?nan at frame \d+, "
@@ -317,7 +317,7 @@ CASES = [
      r"--drift-minutes must be <= 4 on this machine \(10 would need 37\.4 MiB .*; 16 MiB are available "
      r"\(MOGRAD_MAX_MEMORY\)\)", None, {"MOGRAD_MAX_MEMORY": "16M"}),
     ("a network larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o31.h5", "--hidden",
-     "4096", "--layers", "4"], r"\[train cleaner\] 4 x LSTM\(4096\) over \d+ inputs would need 12 GiB, .*give a "
+     "4096", "--layers", "4"], r"train cleaner: 4 x LSTM\(4096\) over \d+ inputs would need 12 GiB, .*give a "
      r"smaller --hidden or --layers", "o31.h5", {"MOGRAD_MAX_MEMORY": "1G"}),
     ("batches larger than memory allows", ["train", "cleaner", "--data", "good.h5", "--out", "o32.h5", "--window", "10",
      "--batch", "32"], r"--batch must be <= \d+ on this machine \(\d+ would need [0-9.]+ MiB for batches of \d+-frame "
@@ -326,7 +326,7 @@ CASES = [
      "--frames", "200", "--batch", "16"], r"--batch must be <= \d+ on this machine \(16 would need [0-9.]+ MiB for "
      r"batches of 200-frame windows \(--frames 200\) through 2 x BiLSTM\(128\)", "o34.h5", {"MOGRAD_MAX_MEMORY": "64M"}),
     ("overlapping windows larger than memory allows", ["train", "regressor", "--data", "good.h5", "--out", "o35.h5",
-     "--overlap", "0.95", "--widths", "4,4,4", "--blocks", "1"], r"\[train regressor\] \d+ windows of 64 frames "
+     "--overlap", "0.95", "--widths", "4,4,4", "--blocks", "1"], r"train regressor: \d+ windows of 64 frames "
      r"\(--window 64, --overlap 0\.95\) .* would need [0-9.]+ MiB, .*give a smaller --overlap", "o35.h5",
      {"MOGRAD_MAX_MEMORY": "1M"}),
     ("a memory cap that is not a size", ["train", "cleaner", "--data", "good.h5", "--out", "o33.h5"],
@@ -338,10 +338,10 @@ CASES = [
                         "--out", "o37.csv"], r"edit 'mouth_corners\*nan@40:120' at column 15: expected a finite number",
      "o37.csv"),
     ("a window of under 2 frames", ["train", "cleaner", "--data", "good.h5", "--out", "o38.h5", "--window", "0.01"],
-     r"\[train cleaner\] sequence \w+ at \d+ fps: a 0\.01 s window \(--window\) holds 0\.\d+ frames, expected at "
+     r"train cleaner: sequence \w+ at \d+ fps: a 0\.01 s window \(--window\) holds 0\.\d+ frames, expected at "
      r"least 2", "o38.h5"),
     ("a window of 1e300 s", ["train", "cleaner", "--data", "good.h5", "--out", "o39.h5", "--window", "1e300"],
-     r"\[train cleaner\] every sequence is shorter than a 1e\+300 s window", "o39.h5"),
+     r"train cleaner: every sequence is shorter than a 1e\+300 s window", "o39.h5"),
     ("a time budget of 0 minutes (once: no limit)", ["train", "cleaner", "--data", "good.h5", "--out", "o40.h5",
      "--minutes", "0"], r"--minutes: expected a number > 0, got '0'", "o40.h5"),
     ("ragged CSV", ["import", "--csv", "ragged.csv", "--out", "o16.h5"], r"ragged\.csv:4: expected 63 cells", "o16.h5"),

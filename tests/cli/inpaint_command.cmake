@@ -24,5 +24,5 @@ assert all(0 <= v <= 1 for v in clipped), \"a filled weight outside [0, 1] by de
 assert any(not 0 <= v <= 1 for v in raw), \"--raw gave nothing outside [0, 1]: the check shows nothing\"
 ' inpaint_cmd_take_1.csv inpaint_cmd_raw.csv
    if $M inpaint --model inpaint_cmd.h5 --in inpaint_cmd_in.csv --mask 60:20 --out bad.csv 2> inpaint_cmd_err.txt; then exit 1; fi
-   grep -q \"error: --mask '60:20': range 1 (60:20) is empty, expected a < b\" inpaint_cmd_err.txt && test ! -e bad.csv")
+   grep -q \"error: inpaint: --mask '60:20': range 1 (60:20) is empty, expected a < b\" inpaint_cmd_err.txt && test ! -e bad.csv")
 set_tests_properties(cli.inpaint_command PROPERTIES TIMEOUT 300)

@@ -41,19 +41,19 @@ check() {
 }
 
 check cleaner c.last.h5 \
-  "^mograd: error: \[train cleaner\] epoch 2 batch 1: not finite: the loss terms are loss [0-9.e-]+, mse [0-9.e-]+, der [0-9.e-]+, dis [0-9.e-]+; the gradient of '[a-z_.0-9]+' holds nan" \
+  "^mograd: error: train cleaner: epoch 2 batch 1: not finite: the loss terms are loss [0-9.e-]+, mse [0-9.e-]+, der [0-9.e-]+, dis [0-9.e-]+; the gradient of '[a-z_.0-9]+' holds nan" \
   train cleaner --data ../demo.h5 --out c.h5 --hidden 4 --layers 1 --batches-per-epoch 2 --patience 0
 check regressor m.runs/lower_face.regressor.last.h5 \
-  "^mograd: error: \[train lower_face.regressor\] epoch 2 batch 1: not finite: the loss terms are mse [0-9.e-]+, penalty [0-9.e-]+; the gradient of 'regressor\.[a-z_.0-9]+' holds nan" \
+  "^mograd: error: train regressor: \[train lower_face.regressor\] epoch 2 batch 1: not finite: the loss terms are mse [0-9.e-]+, penalty [0-9.e-]+; the gradient of 'regressor\.[a-z_.0-9]+' holds nan" \
   train regressor --data ../demo.h5 --out m.h5 --widths 4,4 --blocks 1 --patience 0
 check holden h.runs/lower_face.holden_autoencoder.last.h5 \
-  "^mograd: error: \[train lower_face.holden_autoencoder\] epoch 2 batch 1: not finite: the loss terms are mse [0-9.e-]+, penalty [0-9.e-]+; the gradient of '[a-z_.0-9]+' holds nan" \
+  "^mograd: error: train regressor: \[train lower_face.holden_autoencoder\] epoch 2 batch 1: not finite: the loss terms are mse [0-9.e-]+, penalty [0-9.e-]+; the gradient of '[a-z_.0-9]+' holds nan" \
   train regressor --baseline holden --data ../demo.h5 --out h.h5 --patience 0
 check inpaint g.last.h5 \
-  "^mograd: error: \[train inpaint\] epoch 2 batch 1 \(D step\): not finite: the loss terms are L_D [0-9.e-]+, real [0-9.e-]+, fake [0-9.e-]+, gp [0-9.e-]+; the gradient of 'disc\.[a-z_.0-9]+' holds nan" \
+  "^mograd: error: train inpaint: epoch 2 batch 1 \(D step\): not finite: the loss terms are L_D [0-9.e-]+, real [0-9.e-]+, fake [0-9.e-]+, gp [0-9.e-]+; the gradient of 'disc\.[a-z_.0-9]+' holds nan" \
   train inpaint --data ../demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 --batches-per-epoch 2
 STEP="G step" check inpaint_g g.last.h5 \
-  "^mograd: error: \[train inpaint\] epoch 2 batch 1 \(G step\): not finite: the loss terms are L_G [0-9.e-]+, adv [0-9.e-]+, feat [0-9.e-]+, dis [0-9.e-]+; the gradient of 'gen\.[a-z_.0-9]+' holds nan" \
+  "^mograd: error: train inpaint: epoch 2 batch 1 \(G step\): not finite: the loss terms are L_G [0-9.e-]+, adv [0-9.e-]+, feat [0-9.e-]+, dis [0-9.e-]+; the gradient of 'gen\.[a-z_.0-9]+' holds nan" \
   train inpaint --data ../demo.h5 --out g.h5 --guide visemes --frames 48 --hidden 4 --batch 8 --batches-per-epoch 2
 
 # An epoch whose only batch is skipped has no mean loss: its log cells are empty, never "nan".

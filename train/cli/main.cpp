@@ -57,6 +57,14 @@ std::string path_of(const CLI::App* app) {  // e.g. "train regressor"
   return path;
 }
 
+// An error as the program prints it: the subcommand first, as a usage error names it, and the
+// message without a leading "[<subcommand>] " tag that would repeat it.
+std::string error_line(const std::string& command, const std::string& what) {
+  if (command.empty()) return what;
+  const std::string tag = "[" + command + "] ";
+  return command + ": " + (what.starts_with(tag) ? what.substr(tag.size()) : what);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -102,24 +110,27 @@ int main(int argc, char** argv) {
     if (mograd::ranks().is_root()) fmt::print(stderr, "mograd: error: {}\n", message);
     return mograd::kUsageError;
   }
+  std::string running;  // the subcommand's path, once one runs
   try {
     if (threads > 0) mograd::set_num_threads(threads);
     mograd::num_threads();  // surfaces a bad MOGRAD_THREADS as a clear error now
     ranks.require_ranks_agree();
     for (const Command& c : commands) {
       if (!c.app->parsed()) continue;
-      if (!c.spreads_over_ranks) mograd::require_one_rank(path_of(c.app));
+      running = path_of(c.app);
+      if (!c.spreads_over_ranks) mograd::require_one_rank(running);
       return c.run();
     }
   } catch (const mograd::Interrupted& e) {
     if (mograd::ranks().is_root()) fmt::print(stderr, "mograd: {}\n", e.what());  // every rank agreed to stop
     return e.exit_code();
   } catch (const std::exception& e) {
+    const std::string message = error_line(running, e.what());
     if (mograd::ranks().size() == 1) {
-      fmt::print(stderr, "mograd: error: {}\n", e.what());
+      fmt::print(stderr, "mograd: error: {}\n", message);
       return 1;
     }
-    fmt::print(stderr, "mograd: error (rank {} of {}): {}\n", mograd::ranks().rank(), mograd::ranks().size(), e.what());
+    fmt::print(stderr, "mograd: error (rank {} of {}): {}\n", mograd::ranks().rank(), mograd::ranks().size(), message);
     std::fflush(stderr);
     mograd::ranks().abort(1);  // the other ranks would wait for this one until their timeout
   }
