@@ -33,6 +33,14 @@ void RecurrentCell::check_state_part(const char* who, const Var& v, const char* 
     fail("[{}] {}state {} is {}, the input is {}", who, which, part, dtype_name(v.dtype()), dtype_name(dtype));
 }
 
+const char* recurrent_cell_name(RecurrentCellKind kind) { return kind == RecurrentCellKind::gru ? "gru" : "lstm"; }
+
+RecurrentCellKind parse_recurrent_cell(const std::string& name) {
+  if (name == "lstm") return RecurrentCellKind::lstm;
+  if (name == "gru") return RecurrentCellKind::gru;
+  fail("unknown recurrent cell '{}', expected lstm or gru", name);
+}
+
 std::string RecurrentCell::describe() const {
   return fmt::format("{}({} -> {}{})", name_, in_, hidden_, impl_ == RecurrentImpl::composite ? ", composite" : "");
 }

@@ -19,6 +19,12 @@ namespace mograd {
 // the engine's error naming the node).
 enum class RecurrentImpl { fused, composite };
 
+// Which cell a model's recurrent layers use, where a model offers the choice (train's
+// `--cell`); names "lstm" and "gru", parse_recurrent_cell's errors list them.
+enum class RecurrentCellKind { lstm, gru };
+const char* recurrent_cell_name(RecurrentCellKind kind);
+RecurrentCellKind parse_recurrent_cell(const std::string& name);
+
 // One direction of one layer: the cell's parameters as Vars (so that gradient checks can
 // make them inputs).
 struct RecurrentWeights {

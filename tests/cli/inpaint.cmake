@@ -35,3 +35,21 @@ add_test(NAME cli.inpaint_resume_continues_the_straight_run COMMAND sh -c
    $M --threads 1 $gan --out stopped.h5 --epochs 3 --resume
    /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/dist/same_training.py straight.last.h5 stopped.last.h5")
 set_tests_properties(cli.inpaint_resume_continues_the_straight_run PROPERTIES DEPENDS cli.inpaint_train)
+
+# --cell gru: the generator's BiLSTM becomes a BiGRU of the same size, the checkpoint says so
+# (inpaint.cell) and holds its weights under gen.gru, and eval inpaint rebuilds it from the file.
+add_test(NAME cli.inpaint_trains_a_gru_generator COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>; cd ${cli_dir}
+   $M --threads 1 train inpaint --data inpaint_demo.h5 --cell gru --frames 48 --hidden 4 --batch 8 --epochs 2 --out gru_gan.h5 --quiet
+   /usr/bin/python3 -c '
+import sys, h5py
+names = []
+with h5py.File(sys.argv[1]) as f:
+    f.visit(names.append)
+    cell = f[\"config\"].attrs[\"inpaint.cell\"]
+assert (cell.decode() if isinstance(cell, bytes) else str(cell)) == \"gru\", \"inpaint.cell is \" + repr(cell)
+assert any(\"gen.gru.0.w_hh\" in n for n in names), \"no GRU weights in the checkpoint\"
+assert not any(\"gen.lstm\" in n for n in names), \"an LSTM in a GRU generator\"
+' gru_gan.h5
+   $M --threads 1 eval inpaint --model gru_gan.h5 --data inpaint_demo.h5 --gap 20 --json | grep -q '\"method\": \"gan_none\"'")
+set_tests_properties(cli.inpaint_trains_a_gru_generator PROPERTIES DEPENDS cli.inpaint_train)

@@ -45,8 +45,9 @@ double unet_forward_flops(std::int64_t in, std::int64_t out, const UNetOptions& 
 double generator_forward_flops(const InpaintConfig& c, std::int64_t batch, std::int64_t frames) {
   const double rows = static_cast<double>(batch * frames);
   double f = 0;
+  const auto cell_flops = c.cell == RecurrentCellKind::gru ? gru_flops : lstm_flops;
   for (std::int64_t l = 0; l < c.layers; ++l)
-    f += 2 * lstm_flops(rows, l == 0 ? c.generator_inputs() : 2 * c.hidden, c.hidden);  // two directions
+    f += 2 * cell_flops(rows, l == 0 ? c.generator_inputs() : 2 * c.hidden, c.hidden);  // two directions
   return f + 2.0 * rows * static_cast<double>(2 * c.hidden * c.num_channels());
 }
 

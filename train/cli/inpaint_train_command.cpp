@@ -45,9 +45,11 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)");
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)");
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)");
-  cmd->add_option("--layers", a.config.layers, "BiLSTM layers (default 2)")->check(integer_in(1, 16));
-  cmd->add_option("--hidden", a.config.hidden, "BiLSTM hidden units per direction (default 128)")->check(integer_in(1, 4096));
-  cmd->add_option("--dropout", a.config.dropout, "Dropout between BiLSTM layers (default 0.3)")->check(number_in(0.0, 0.95));
+  cmd->add_option("--cell", a.cell, "The generator's recurrent cell: lstm (default, the thesis's) or gru")
+      ->check(CLI::IsMember({"lstm", "gru"}));
+  cmd->add_option("--layers", a.config.layers, "Bidirectional recurrent layers (default 2)")->check(integer_in(1, 16));
+  cmd->add_option("--hidden", a.config.hidden, "Hidden units per direction (default 128)")->check(integer_in(1, 4096));
+  cmd->add_option("--dropout", a.config.dropout, "Dropout between the recurrent layers (default 0.3)")->check(number_in(0.0, 0.95));
   cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
   refuse_outputs_over_inputs(cmd, {{"--out", training_side_files}}, {"--data"});
 }
@@ -56,6 +58,7 @@ int run_inpaint_train(InpaintTrainArgs a) {
   const Dataset ds = read_dataset(a.data);
   a.config.channels = ds.channels;
   a.config.guide = parse_inpaint_guide(a.guide);
+  a.config.cell = parse_recurrent_cell(a.cell);
   a.options.loss.form = parse_adversarial_form(a.loss);
   a.options.run.max_seconds = a.minutes * 60.0;
   a.options.run.data = a.data;

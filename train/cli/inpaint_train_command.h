@@ -9,7 +9,7 @@
 namespace mograd {
 
 struct InpaintTrainArgs {
-  std::string data, guide = "none", loss = "hinge";
+  std::string data, guide = "none", loss = "hinge", cell = "lstm";
   InpaintConfig config;
   InpaintTrainOptions options;
   double minutes = 0;

@@ -27,6 +27,7 @@ void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
   config["inpaint.frames"] = std::to_string(frames);
   config["inpaint.layers"] = std::to_string(layers);
   config["inpaint.hidden"] = std::to_string(hidden);
+  config["inpaint.cell"] = recurrent_cell_name(cell);
   config["inpaint.dropout"] = fmt::format("{}", dropout);
   config["inpaint.distances"] = std::to_string(distances);
   config["inpaint.critic_channels"] = fmt::format("{}", fmt::join(critic_channels, ","));
@@ -45,6 +46,11 @@ InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>&
   c.frames = config_int(config, "inpaint.frames", path, 16, 1 << 24);
   c.layers = config_int(config, "inpaint.layers", path, 1, 64);
   c.hidden = config_int(config, "inpaint.hidden", path, 1, 1 << 16);
+  if (const auto cell = config.find("inpaint.cell"); cell != config.end()) try {
+      c.cell = parse_recurrent_cell(cell->second);
+    } catch (const Error& e) {
+      fail("{}: config 'inpaint.cell': {}", path, e.what());
+    }
   c.dropout = config_real(config, "inpaint.dropout", path, 0.0, 1.0, "a probability in [0, 1)");
   c.distances = config_int(config, "inpaint.distances", path, 0, 1 << 16);
   const std::vector<std::string> critic =
@@ -86,20 +92,23 @@ InpaintGenerator::InpaintGenerator(const InpaintConfig& config, Generator& gen) 
   if (config_.channels.empty()) fail("[inpaint] no channels");
   if (config_.layers < 1 || config_.hidden < 1)
     fail("[inpaint] layers and hidden must be positive, got {} and {}", config_.layers, config_.hidden);
-  // Fused BiLSTM: the generator is only ever differentiated once (the penalty's second
-  // order runs through the discriminator, on a detached fill).
-  lstm_ = register_module("lstm", std::make_shared<BiLSTM>(config_.generator_inputs(), config_.hidden, gen,
-                                                            LSTMOptions{.num_layers = config_.layers,
-                                                                        .dropout = config_.dropout,
-                                                                        .dtype = config_.dtype,
-                                                                        .dropout_generator = &gen}));
-  out_ = register_module("out", std::make_shared<Linear>(lstm_->output_size(), config_.num_channels(), gen,
+  // Fused cells: the generator is only ever differentiated once (the penalty's second order
+  // runs through the discriminator, on a detached fill).
+  const RecurrentOptions options{.num_layers = config_.layers, .dropout = config_.dropout, .dtype = config_.dtype,
+                                 .dropout_generator = &gen};
+  const std::int64_t in = config_.generator_inputs(), H = config_.hidden;
+  // The module keeps its cell's name, so an LSTM generator's weights read "lstm.0.w_ih" as before.
+  if (config_.cell == RecurrentCellKind::gru)
+    recurrent_ = register_module("gru", std::make_shared<BiGRU>(in, H, gen, options));
+  else
+    recurrent_ = register_module("lstm", std::make_shared<BiLSTM>(in, H, gen, options));
+  out_ = register_module("out", std::make_shared<Linear>(2 * H, config_.num_channels(), gen,
                                                          LinearOptions{.dtype = config_.dtype}));
 }
 
 std::string InpaintGenerator::describe() const {
-  return fmt::format("InpaintGenerator({} guidance, {} inputs -> {} channels)", inpaint_guide_name(config_.guide),
-                     config_.generator_inputs(), config_.num_channels());
+  return fmt::format("InpaintGenerator({} guidance, {} inputs -> {} channels, {})", inpaint_guide_name(config_.guide),
+                     config_.generator_inputs(), config_.num_channels(), recurrent_cell_name(config_.cell));
 }
 
 Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noise, const Var& constraint) {
@@ -118,7 +127,7 @@ Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noi
            want.str(), constraint.defined() ? constraint.shape().str() : "none");
     parts.push_back(constraint);
   }
-  return out_->forward(lstm_->forward(concat(parts, 2)));
+  return out_->forward(recurrent_->forward(concat(parts, 2)));
 }
 
 InpaintDiscriminator::InpaintDiscriminator(const InpaintConfig& config, Generator& gen) : config_(config) {

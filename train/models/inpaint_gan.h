@@ -6,7 +6,7 @@
 //   M                      the mask, 1 where the frame is erased     [1]
 //   z ~ N(0, 1)            one noise value                           [1]
 //   C = M̃ ⊙ C_gt           the guidance of the network's kind, zeros [F] (F = 0 for none)
-// through 2 BiLSTM layers of 128 units (dropout 0.3 between them, training only) and a dense
+// through 2 BiLSTM layers of 128 units (or BiGRU, InpaintConfig::cell) (dropout 0.3 between them, training only) and a dense
 // layer to the N blendshapes: [B, T, N + 2 + F] -> [B, T, N]. The mask is one column, not
 // the thesis's L × N matrix: the thesis erases whole frames, so its N columns are equal.
 //
@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "layers/linear.h"
+#include "layers/gru.h"
 #include "layers/lstm.h"
 #include "layers/spectral_norm.h"
 #include "tensor/random.h"
@@ -54,6 +55,9 @@ struct InpaintConfig {
   std::int64_t frames = 200;          // L: the discriminator's Linear is sized by it
   std::int64_t layers = 2;
   std::int64_t hidden = 128;
+  // The generator's recurrent cell: the thesis's LSTM, or a GRU (layers/gru.h) of the same
+  // layers and units (fewer weights: 3 gates against 4).
+  RecurrentCellKind cell = RecurrentCellKind::lstm;
   double dropout = 0.3;
   std::int64_t distances = 6;         // loss distances beside the animation in Y
   std::array<std::int64_t, 4> critic_channels{64, 32, 16, 8};
@@ -72,7 +76,7 @@ struct InpaintConfig {
   std::int64_t critic_frames() const;       // T after the four stride-2 convolutions
 
   // The checkpoint's description of both networks ("inpaint.channels", ".guide", ".frames",
-  // ".layers", ".hidden", ".dropout", ".distances", ".critic_channels", ".leaky_slope", ".distance_scale"):
+  // ".layers", ".hidden", ".cell" (absent in older files: lstm), ".dropout", ".distances", ".critic_channels", ".leaky_slope", ".distance_scale"):
   // enough to rebuild them from the file alone. read_from's errors name `path` and the key.
   // The dtype is not stored (checkpoints are f32).
   void write_to(std::map<std::string, std::string>& config) const;
@@ -92,7 +96,7 @@ class InpaintGenerator : public Module {
 
  private:
   InpaintConfig config_;
-  std::shared_ptr<LSTM> lstm_;
+  std::shared_ptr<UnaryModule> recurrent_;  // the BiLSTM or BiGRU: [B, T, inputs] -> [B, T, 2H]
   std::shared_ptr<Linear> out_;
 };
 
