@@ -260,16 +260,21 @@ TrackerParams sample_tracker_params(Generator& g, TrackerModel model) {
   return p;
 }
 
-Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const SequenceSpec& spec, std::uint64_t seed) {
-  if (!(spec.fps > 0)) fail("[synth] sequence '{}': fps must be > 0, got {}", spec.id, spec.fps);
-  Generator g(seed);
-  const Ch c(rig);
-  const std::int64_t C = rig.num_channels();
-  const double rate = style.speech_rate;
+namespace {
 
-  // --- phone timeline -----------------------------------------------------------------
+// --- the sources of a take's motion, drawn in this order from its generator -----------------
+
+// The phones of a take and its length: sentences with pauses (speech), or talk bursts
+// between silences over exactly spec.frames (performance).
+struct Timeline {
   std::vector<Phone> phones;
   double duration = 0.0;
+  std::int64_t frames = 0;
+};
+
+Timeline phone_timeline(const SequenceSpec& spec, double rate, Generator& g) {
+  Timeline tl;
+  std::vector<Phone>& phones = tl.phones;
   if (spec.sentences > 0) {
     double t = g.uniform(0.3, 0.8);
     phones.push_back({0.0, t, kVisemeSil, false});
@@ -279,17 +284,17 @@ Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const Sequ
       phones.push_back({t, t + pause, kVisemeSil, false});
       t += pause;
     }
-    duration = t;
+    tl.duration = t;
   } else {
     if (spec.frames < 1) fail("[synth] sequence '{}': a performance needs frames ≥ 1", spec.id);
-    duration = static_cast<double>(spec.frames) / spec.fps;
+    tl.duration = static_cast<double>(spec.frames) / spec.fps;
     double t = 0.0;
-    while (t < duration) {
+    while (t < tl.duration) {
       const double silence = g.uniform(0.8, 5.0);
       phones.push_back({t, t + silence, kVisemeSil, false});
       t += silence;
       const int burst = 1 + static_cast<int>(g.below(4));
-      for (int s = 0; s < burst && t < duration; ++s) {
+      for (int s = 0; s < burst && t < tl.duration; ++s) {
         t = add_sentence(phones, t, rate, g);
         const double pause = g.uniform(0.35, 1.0);
         phones.push_back({t, t + pause, kVisemeSil, false});
@@ -297,129 +302,161 @@ Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const Sequ
       }
     }
   }
-  const std::int64_t T = spec.sentences > 0 ? std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(duration * spec.fps)))
-                                            : spec.frames;
+  tl.frames = spec.sentences > 0 ? std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(tl.duration * spec.fps)))
+                                 : spec.frames;
+  return tl;
+}
 
-  std::vector<Pose> vis_pose(kNumVisemes);
-  for (int v = 0; v < kNumVisemes; ++v) vis_pose[v] = viseme_pose(c, v);
-
-  // --- blinks ---------------------------------------------------------------------------
+std::vector<Blink> sample_blinks(const SubjectStyle& style, double duration, Generator& g) {
   std::vector<Blink> blinks;
-  {
-    const double mean = 60.0 / style.blink_rate;
-    double t = g.uniform(0.0, mean);
-    while (t < duration) {
-      Blink b;
-      b.start = t;
-      const double d = g.uniform(0.1, 0.4);
-      b.hold = g.uniform(0.0, 0.03);
-      b.close = 0.3 * (d - b.hold);
-      b.open = d - b.hold - b.close;
-      b.offsetR = g.uniform(-0.008, 0.008);
-      const double kind = g.uniform();
-      if (kind < 0.83) {
-        b.depthL = b.depthR = 1.0;
-      } else if (kind < 0.96) {
-        b.depthL = g.uniform(0.35, 0.7);
-        b.depthR = std::clamp(b.depthL + g.uniform(-0.05, 0.05), 0.0, 1.0);
-      } else if (g.bernoulli(0.5)) {
-        b.depthL = 1.0, b.depthR = 0.0;
-      } else {
-        b.depthL = 0.0, b.depthR = 1.0;
-      }
-      blinks.push_back(b);
-      // renewal: 30 % of the mean fixed, the rest exponential (min gap 0.3 s)
-      t += std::max(0.3, 0.3 * mean + 0.7 * mean * -std::log(1.0 - g.uniform()));
+  const double mean = 60.0 / style.blink_rate;
+  double t = g.uniform(0.0, mean);
+  while (t < duration) {
+    Blink b;
+    b.start = t;
+    const double d = g.uniform(0.1, 0.4);
+    b.hold = g.uniform(0.0, 0.03);
+    b.close = 0.3 * (d - b.hold);
+    b.open = d - b.hold - b.close;
+    b.offsetR = g.uniform(-0.008, 0.008);
+    const double kind = g.uniform();
+    if (kind < 0.83) {
+      b.depthL = b.depthR = 1.0;
+    } else if (kind < 0.96) {
+      b.depthL = g.uniform(0.35, 0.7);
+      b.depthR = std::clamp(b.depthL + g.uniform(-0.05, 0.05), 0.0, 1.0);
+    } else if (g.bernoulli(0.5)) {
+      b.depthL = 1.0, b.depthR = 0.0;
+    } else {
+      b.depthL = 0.0, b.depthR = 1.0;
     }
+    blinks.push_back(b);
+    // renewal: 30 % of the mean fixed, the rest exponential (min gap 0.3 s)
+    t += std::max(0.3, 0.3 * mean + 0.7 * mean * -std::log(1.0 - g.uniform()));
   }
+  return blinks;
+}
 
-  // --- expressions ----------------------------------------------------------------------
+std::vector<ExprSegment> sample_expressions(const SubjectStyle& style, double duration, Generator& g) {
   std::vector<ExprSegment> segs;
-  {
-    double t = 0.0;
-    while (t < duration + 1.0) {
-      ExprSegment s;
-      s.start = t;
-      s.end = t + g.uniform(2.0, 8.0);
-      s.emotion = g.bernoulli(0.3) ? 0 : 1 + static_cast<int>(g.below(6));
-      s.intensity = g.uniform(0.3, 1.0) * style.expressiveness;
-      s.trans = g.uniform(0.4, 1.5);
-      segs.push_back(s);
-      t = s.end;
-    }
+  double t = 0.0;
+  while (t < duration + 1.0) {
+    ExprSegment s;
+    s.start = t;
+    s.end = t + g.uniform(2.0, 8.0);
+    s.emotion = g.bernoulli(0.3) ? 0 : 1 + static_cast<int>(g.below(6));
+    s.intensity = g.uniform(0.3, 1.0) * style.expressiveness;
+    s.trans = g.uniform(0.4, 1.5);
+    segs.push_back(s);
+    t = s.end;
   }
-  std::vector<Pose> emo_pose(7);
-  for (int e = 0; e < 7; ++e) emo_pose[e] = emotion_pose(c, e);
+  return segs;
+}
 
-  // brow emphasis pulses on stressed syllables
-  struct Pulse {
-    double centre, width, inner, outer;
-  };
+// Brow emphasis pulses on stressed syllables.
+struct Pulse {
+  double centre, width, inner, outer;
+};
+
+std::vector<Pulse> sample_brow_pulses(const std::vector<Phone>& phones, const SubjectStyle& style, Generator& g) {
   std::vector<Pulse> pulses;
   for (const Phone& p : phones)
     if (p.stressed && g.bernoulli(0.5)) {
       const double a = g.uniform(0.15, 0.4) * style.expressiveness;
       pulses.push_back({0.5 * (p.start + p.end), g.uniform(0.08, 0.16), a, a * g.uniform(0.3, 1.0)});
     }
+  return pulses;
+}
 
-  // micro-motion: 3 sinusoids per channel
-  struct Sine {
-    double amp, freq, phase;
-  };
-  std::vector<std::array<Sine, 3>> micro(C);
+// Micro-motion: 3 sinusoids per channel.
+struct Sine {
+  double amp, freq, phase;
+};
+using MicroMotion = std::vector<std::array<Sine, 3>>;
+
+MicroMotion sample_micro_motion(std::int64_t channels, Generator& g) {
+  MicroMotion micro(static_cast<std::size_t>(channels));
   for (auto& m : micro)
     for (Sine& s : m) s = {g.uniform(0.002, 0.01) / 3.0, g.uniform(0.1, 1.5), g.uniform(0.0, 2 * kPi)};
+  return micro;
+}
 
-  std::vector<double> side(C, 1.0);
-  for (std::int64_t k = 0; k < C; ++k) {
-    const std::string& n = rig.channel_names()[k];
-    if (is_left(n)) side[k] = 1.0 + style.asymmetry;
-    if (is_right(n)) side[k] = 1.0 - style.asymmetry;
-  }
+// The rig's coefficients for the lip contact: lip_gap_mid as a function of the weights.
+struct LipContact {
+  bool possible = false;
+  std::int64_t gap_mid = -1, D = 0;
+  const float* A = nullptr;
+  double d0_mid = 0.0, a_close = 0.0;
+};
 
-  // rig coefficients for the lip contact
+LipContact lip_contact(const Rig& rig, const Ch& c) {
+  LipContact lc;
   const DistanceCoefficients& dc = rig.distance_coefficients();
-  const std::int64_t D = rig.num_distances();
-  const bool can_close = c.close >= 0 && [&] {
+  lc.D = rig.num_distances();
+  lc.possible = c.close >= 0 && [&] {
     for (const auto& d : rig.distance_definitions())
       if (d.name == "lip_gap_mid") return true;
     return false;
   }();
-  const std::int64_t gap_mid = can_close ? rig.distance_index("lip_gap_mid") : -1;
-  const float* A = dc.a.data<float>();
-  const double d0_mid = can_close ? dc.d0.data<float>()[gap_mid] : 0.0;
-  const double a_close = can_close ? A[c.close * D + gap_mid] : 0.0;
+  lc.gap_mid = lc.possible ? rig.distance_index("lip_gap_mid") : -1;
+  lc.A = dc.a.data<float>();
+  lc.d0_mid = lc.possible ? dc.d0.data<float>()[lc.gap_mid] : 0.0;
+  lc.a_close = lc.possible ? lc.A[c.close * lc.D + lc.gap_mid] : 0.0;
+  return lc;
+}
 
-  // --- sample ---------------------------------------------------------------------------
-  std::vector<float> W(static_cast<std::size_t>(T * C), 0.0f);
-  std::vector<std::int8_t> vis(static_cast<std::size_t>(T), kVisemeSil);
-  std::vector<double> w(C), num(C);
-  std::size_t p0 = 0, cover = 0, b0 = 0, s0 = 0, q0 = 0;
-  const std::size_t P = phones.size();
-  for (std::int64_t i = 0; i < T; ++i) {
-    const double t = static_cast<double>(i) / spec.fps;
+// --- one frame from the sources, walked forward in time (each source keeps a cursor) -------
+class FrameComposer {
+ public:
+  FrameComposer(const Rig& rig, const Ch& c, const SubjectStyle& style, Timeline tl, std::vector<Blink> blinks,
+                std::vector<ExprSegment> segs, std::vector<Pulse> pulses, MicroMotion micro)
+      : c_(c), style_(style), phones_(std::move(tl.phones)), blinks_(std::move(blinks)), segs_(std::move(segs)),
+        pulses_(std::move(pulses)), micro_(std::move(micro)), lips_(lip_contact(rig, c)),
+        C_(rig.num_channels()), num_(static_cast<std::size_t>(C_)), side_(static_cast<std::size_t>(C_), 1.0) {
+    for (int v = 0; v < kNumVisemes; ++v) vis_pose_.push_back(viseme_pose(c, v));
+    for (int e = 0; e < 7; ++e) emo_pose_.push_back(emotion_pose(c, e));
+    for (std::int64_t k = 0; k < C_; ++k) {
+      const std::string& n = rig.channel_names()[k];
+      if (is_left(n)) side_[k] = 1.0 + style.asymmetry;
+      if (is_right(n)) side_[k] = 1.0 - style.asymmetry;
+    }
+  }
+
+  // The weights w [C] at time t (frames in increasing time), and the viseme the frame shows.
+  void frame(double t, std::vector<double>& w, std::int8_t& viseme) {
     std::fill(w.begin(), w.end(), 0.0);
+    const double contact = speech(t, w, viseme);
+    add_expressions(t, w);
+    add_brow_pulses(t, w);
+    add_micro_motion(t, w);
+    if (contact > 0 && lips_.possible) press_lips(contact, w);
+    close_lids(t, w);  // after everything else: the lid closes fully over any expression
+  }
 
-    // speech: dominance-weighted blend of targets over nearby phones
-    // (Gaussian dominance, width ≤ 0.15 s, cut at 6 widths so the window never jumps; a long
-    // pause gets two sil anchors 0.1 s inside its ends, and the rest pose between them)
-    while (p0 < P && phones[p0].end < t - 1.0) ++p0;
-    std::fill(num.begin(), num.end(), 0.0);
+ private:
+  // Speech: dominance-weighted blend of targets over nearby phones (Gaussian dominance,
+  // width ≤ 0.15 s, cut at 6 widths so the window never jumps; a long pause gets two sil
+  // anchors 0.1 s inside its ends, and the rest pose between them). Returns how far the lips
+  // are in a bilabial's contact (0 to 1).
+  double speech(double t, std::vector<double>& w, std::int8_t& viseme) {
+    const std::size_t P = phones_.size();
+    while (p0_ < P && phones_[p0_].end < t - 1.0) ++p0_;
+    std::fill(num_.begin(), num_.end(), 0.0);
     double den = 1e-3;  // rest (neutral) dominance
     double contact = 0.0;
-    for (std::size_t k = p0; k < P && phones[k].start < t + 1.0; ++k) {
-      const Phone& ph = phones[k];
+    for (std::size_t k = p0_; k < P && phones_[k].start < t + 1.0; ++k) {
+      const Phone& ph = phones_[k];
       const double len = ph.end - ph.start;
       std::array<double, 2> centres = {0.5 * (ph.start + ph.end), 0.0};
       int anchors = 1;
       double width = std::clamp(0.4 * len, 0.035, 0.15);
       if (ph.viseme == kVisemeSil && len > 0.3) centres = {ph.start + 0.1, ph.end - 0.1}, anchors = 2, width = 0.1;
-      const double amp = style.amplitude * (ph.stressed ? 1.2 : 1.0);
+      const double amp = style_.amplitude * (ph.stressed ? 1.2 : 1.0);
       for (int a = 0; a < anchors; ++a) {
         const double z = (t - centres[a]) / width;
         if (std::abs(z) > 6.0) continue;
         const double dom = kVisemes[ph.viseme].dominance * std::exp(-0.5 * z * z);
-        for (const auto& [ch, v] : vis_pose[ph.viseme]) num[ch] += dom * v * (ch == c.jaw || kVisemes[ph.viseme].vowel ? amp : 1.0);
+        for (const auto& [ch, v] : vis_pose_[ph.viseme]) num_[ch] += dom * v * (ch == c_.jaw || kVisemes[ph.viseme].vowel ? amp : 1.0);
         den += dom;
       }
       if (ph.viseme == kVisemeMBP) {
@@ -430,67 +467,111 @@ Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const Sequ
         contact = std::max(contact, l);
       }
     }
-    for (std::int64_t k = 0; k < C; ++k) w[k] = num[k] / den;
-    while (cover < P && phones[cover].end <= t) ++cover;
-    if (cover < P && phones[cover].start <= t) vis[i] = static_cast<std::int8_t>(phones[cover].viseme);
+    for (std::int64_t k = 0; k < C_; ++k) w[k] = num_[k] / den;
+    while (cover_ < P && phones_[cover_].end <= t) ++cover_;
+    if (cover_ < P && phones_[cover_].start <= t) viseme = static_cast<std::int8_t>(phones_[cover_].viseme);
+    return contact;
+  }
 
-    // expressions, with smooth transitions at the end of each segment
-    while (s0 + 1 < segs.size() && segs[s0].end <= t - segs[s0].trans) ++s0;
-    for (std::size_t k = s0; k < segs.size() && segs[k].start <= t + 2.0; ++k) {
-      const ExprSegment& s = segs[k];
-      const double prev_trans = k > 0 ? segs[k - 1].trans : 0.0;
+  // Expressions, with smooth transitions at the end of each segment.
+  void add_expressions(double t, std::vector<double>& w) {
+    while (s0_ + 1 < segs_.size() && segs_[s0_].end <= t - segs_[s0_].trans) ++s0_;
+    for (std::size_t k = s0_; k < segs_.size() && segs_[k].start <= t + 2.0; ++k) {
+      const ExprSegment& s = segs_[k];
+      const double prev_trans = k > 0 ? segs_[k - 1].trans : 0.0;
       const double in = k == 0 ? 1.0 : smoothstep((t - s.start + 0.5 * prev_trans) / std::max(prev_trans, 1e-6));
       const double out = 1.0 - smoothstep((t - s.end + 0.5 * s.trans) / std::max(s.trans, 1e-6));
       const double a = in * out * s.intensity;
       if (a <= 0) continue;
-      for (const auto& [ch, v] : emo_pose[s.emotion]) w[ch] += a * v;
+      for (const auto& [ch, v] : emo_pose_[s.emotion]) w[ch] += a * v;
     }
+  }
 
-    // brow emphasis
-    while (q0 < pulses.size() && pulses[q0].centre < t - 1.0) ++q0;
-    for (std::size_t k = q0; k < pulses.size() && pulses[k].centre < t + 1.0; ++k) {
-      const double z = (t - pulses[k].centre) / pulses[k].width;
+  void add_brow_pulses(double t, std::vector<double>& w) {
+    while (q0_ < pulses_.size() && pulses_[q0_].centre < t - 1.0) ++q0_;
+    for (std::size_t k = q0_; k < pulses_.size() && pulses_[k].centre < t + 1.0; ++k) {
+      const double z = (t - pulses_[k].centre) / pulses_[k].width;
       if (std::abs(z) > 6.0) continue;
       const double b = std::exp(-0.5 * z * z);
-      if (c.browInnerUp >= 0) w[c.browInnerUp] += b * pulses[k].inner;
-      if (c.browOuterL >= 0) w[c.browOuterL] += b * pulses[k].outer;
-      if (c.browOuterR >= 0) w[c.browOuterR] += b * pulses[k].outer;
+      if (c_.browInnerUp >= 0) w[c_.browInnerUp] += b * pulses_[k].inner;
+      if (c_.browOuterL >= 0) w[c_.browOuterL] += b * pulses_[k].outer;
+      if (c_.browOuterR >= 0) w[c_.browOuterR] += b * pulses_[k].outer;
     }
+  }
 
-    // micro-motion and asymmetry
-    for (std::int64_t k = 0; k < C; ++k) {
+  // Micro-motion and asymmetry.
+  void add_micro_motion(double t, std::vector<double>& w) const {
+    for (std::int64_t k = 0; k < C_; ++k) {
       double m = 0.0;
-      for (const Sine& s : micro[k]) m += s.amp * (1.0 + std::sin(2 * kPi * s.freq * t + s.phase));
-      w[k] = std::clamp(w[k] * side[k] + 0.5 * m, 0.0, 1.0);
+      for (const Sine& s : micro_[k]) m += s.amp * (1.0 + std::sin(2 * kPi * s.freq * t + s.phase));
+      w[k] = std::clamp(w[k] * side_[k] + 0.5 * m, 0.0, 1.0);
     }
+  }
 
-    // bilabial contact: press the lips (0.9 takes up most of the neutral 2 mm gap, so that
-    // mouthClose stays ≈ ≤ jawOpen as in ARKit) and solve mouthClose so that lip_gap_mid = 0
-    if (contact > 0 && can_close) {
-      for (std::int64_t ch : {c.pressL, c.pressR})
-        if (ch >= 0) w[ch] = std::max(w[ch], 0.9 * contact);
-      // shapes that part the lips give way while they are pressed together
-      for (std::int64_t ch : {c.funnel, c.lowerDownL, c.lowerDownR, c.upperUpL, c.upperUpR, c.shrugUpper})
-        if (ch >= 0) w[ch] *= 1.0 - 0.8 * contact;
-      double gap = d0_mid;
-      for (std::int64_t k = 0; k < C; ++k)
-        if (k != c.close) gap += w[k] * A[k * D + gap_mid];
-      const double needed = std::clamp(gap / -a_close, 0.0, 1.0);
-      w[c.close] = (1.0 - contact) * w[c.close] + contact * needed;
-    }
+  // Bilabial contact: press the lips (0.9 takes up most of the neutral 2 mm gap, so that
+  // mouthClose stays ≈ ≤ jawOpen as in ARKit) and solve mouthClose so that lip_gap_mid = 0.
+  void press_lips(double contact, std::vector<double>& w) const {
+    for (std::int64_t ch : {c_.pressL, c_.pressR})
+      if (ch >= 0) w[ch] = std::max(w[ch], 0.9 * contact);
+    // shapes that part the lips give way while they are pressed together
+    for (std::int64_t ch : {c_.funnel, c_.lowerDownL, c_.lowerDownR, c_.upperUpL, c_.upperUpR, c_.shrugUpper})
+      if (ch >= 0) w[ch] *= 1.0 - 0.8 * contact;
+    double gap = lips_.d0_mid;
+    for (std::int64_t k = 0; k < C_; ++k)
+      if (k != c_.close) gap += w[k] * lips_.A[k * lips_.D + lips_.gap_mid];
+    const double needed = std::clamp(gap / -lips_.a_close, 0.0, 1.0);
+    w[c_.close] = (1.0 - contact) * w[c_.close] + contact * needed;
+  }
 
-    // blinks (after everything else: the lid closes fully over any expression)
-    while (b0 < blinks.size() && blinks[b0].start + 0.5 < t) ++b0;
+  void close_lids(double t, std::vector<double>& w) {
+    while (b0_ < blinks_.size() && blinks_[b0_].start + 0.5 < t) ++b0_;
     double bl = 0.0, br = 0.0;
-    for (std::size_t k = b0; k < blinks.size() && blinks[k].start < t + 0.05; ++k) {
-      bl = std::max(bl, blinks[k].depthL * blink_profile(blinks[k], t));
-      br = std::max(br, blinks[k].depthR * blink_profile(blinks[k], t - blinks[k].offsetR));
+    for (std::size_t k = b0_; k < blinks_.size() && blinks_[k].start < t + 0.05; ++k) {
+      bl = std::max(bl, blinks_[k].depthL * blink_profile(blinks_[k], t));
+      br = std::max(br, blinks_[k].depthR * blink_profile(blinks_[k], t - blinks_[k].offsetR));
     }
-    if (c.blinkL >= 0) w[c.blinkL] = bl + (1.0 - bl) * w[c.blinkL];
-    if (c.blinkR >= 0) w[c.blinkR] = br + (1.0 - br) * w[c.blinkR];
-    if (c.wideL >= 0) w[c.wideL] *= 1.0 - bl;
-    if (c.wideR >= 0) w[c.wideR] *= 1.0 - br;
+    if (c_.blinkL >= 0) w[c_.blinkL] = bl + (1.0 - bl) * w[c_.blinkL];
+    if (c_.blinkR >= 0) w[c_.blinkR] = br + (1.0 - br) * w[c_.blinkR];
+    if (c_.wideL >= 0) w[c_.wideL] *= 1.0 - bl;
+    if (c_.wideR >= 0) w[c_.wideR] *= 1.0 - br;
+  }
 
+  const Ch& c_;
+  const SubjectStyle& style_;
+  std::vector<Phone> phones_;
+  std::vector<Blink> blinks_;
+  std::vector<ExprSegment> segs_;
+  std::vector<Pulse> pulses_;
+  MicroMotion micro_;
+  LipContact lips_;
+  std::int64_t C_;
+  std::vector<Pose> vis_pose_, emo_pose_;
+  std::vector<double> num_, side_;
+  std::size_t p0_ = 0, cover_ = 0, b0_ = 0, s0_ = 0, q0_ = 0;  // the sources' cursors
+};
+
+}  // namespace
+
+Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const SequenceSpec& spec, std::uint64_t seed) {
+  if (!(spec.fps > 0)) fail("[synth] sequence '{}': fps must be > 0, got {}", spec.id, spec.fps);
+  Generator g(seed);
+  const Ch c(rig);
+  const std::int64_t C = rig.num_channels();
+  // The sources, drawn in this order (the order of the draws is the corpus: keep it).
+  Timeline timeline = phone_timeline(spec, style.speech_rate, g);
+  const std::int64_t T = timeline.frames;
+  std::vector<Blink> blinks = sample_blinks(style, timeline.duration, g);
+  std::vector<ExprSegment> segs = sample_expressions(style, timeline.duration, g);
+  std::vector<Pulse> pulses = sample_brow_pulses(timeline.phones, style, g);
+  MicroMotion micro = sample_micro_motion(C, g);
+  FrameComposer composer(rig, c, style, std::move(timeline), std::move(blinks), std::move(segs), std::move(pulses),
+                         std::move(micro));
+
+  std::vector<float> W(static_cast<std::size_t>(T * C), 0.0f);
+  std::vector<std::int8_t> vis(static_cast<std::size_t>(T), kVisemeSil);
+  std::vector<double> w(static_cast<std::size_t>(C));
+  for (std::int64_t i = 0; i < T; ++i) {
+    composer.frame(static_cast<double>(i) / spec.fps, w, vis[i]);
     float* row = W.data() + i * C;
     for (std::int64_t k = 0; k < C; ++k) row[k] = static_cast<float>(std::clamp(w[k], 0.0, 1.0));
   }
