@@ -30,4 +30,4 @@ echo "not a dataset" > bad.h5
 if timeout 100 "${mpirun[@]}" -np 2 "$M" --threads 1 repro --budget tiny --data bad.h5 --out bad > bad.txt 2>&1; then
   echo "a failing step did not fail the job"; cat bad.txt; exit 1
 fi
-grep -q '\[repro\] step [0-9]* (train the .*) failed on rank [01] of 2' bad.txt || { echo "no step named"; cat bad.txt; exit 1; }
+grep -q 'repro: step [0-9]* (train the .*) failed on rank [01] of 2' bad.txt || { echo "no step named"; cat bad.txt; exit 1; }

@@ -18,7 +18,7 @@ elapsed=$(( $(date +%s) - start ))
 for pid in $(pgrep -f "^$M --threads 1 repro --budget tiny --out stopped$"); do kill -KILL "$pid" 2> /dev/null; done
 [ "$rc" -ne 0 ] || { echo "a stopped rank did not stop the job"; cat stopped.txt; exit 1; }
 [ "$rc" -ne 124 ] || { echo "the job with a stopped rank hung until the test's timeout"; cat stopped.txt; exit 1; }
-grep -q "\[repro\] rank 1 of 2 has not answered for [0-9]* s (MOGRAD_MPI_TIMEOUT 3 s), the last it said being " stopped.txt ||
+grep -q "repro: rank 1 of 2 has not answered for [0-9]* s (MOGRAD_MPI_TIMEOUT 3 s), the last it said being " stopped.txt ||
   { echo "no message naming the rank"; cat stopped.txt; exit 1; }
 grep -q "the last it said being \(on step [0-9]* (.*)\|waiting for every rank to finish .*\)" stopped.txt ||
   { echo "no step named"; cat stopped.txt; exit 1; }
