@@ -5,6 +5,7 @@
 
 #include "tensor/eigen_map.h"
 #include "tensor/parallel.h"
+#include "tensor/simd.h"
 
 namespace mograd {
 namespace {
@@ -263,15 +264,31 @@ Tensor elu_backward(const Tensor& x, const Tensor& y, const Tensor& g, double al
   check_same_shape(x, g, "elu_backward");
   check_same_dtype(x, y, "elu_backward");
   check_same_dtype(x, g, "elu_backward");
-  return map_pointwise(
-      [a = static_cast<double>(alpha)](auto vx, auto vy, auto vg) {
-        using T = decltype(vx);
-        // Both branches computed: GCC does not if-convert (so vectorise) a branch holding
-        // floating-point arithmetic, which may trap.
-        const T negative = vg * (vy + T(a));
-        return vx > T(0) ? vg : negative;
-      },
-      x, y, g);
+  Tensor out = Tensor::empty(x.shape(), x.dtype());
+  dispatch(x.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    namespace ei = Eigen::internal;
+    using Pk = simd::Packet<T>;
+    constexpr std::int64_t L = simd::kLanes<T>;
+    const T *px = x.data<T>(), *py = y.data<T>(), *pg = g.data<T>();
+    T* po = out.data<T>();
+    const T a = static_cast<T>(alpha);
+    // g where x > 0, else g·(y + α), as a packet select: written as `?:` on scalars (or as an
+    // Eigen select, which 3.4 does not vectorise) it kept a branch per element, a fifth of a
+    // regressor step (`mograd bench regressor`: its U-Nets are ELUs). The same operations as
+    // the scalar tail, so the same bits.
+    parallel_for_elements(x.numel(), [&](std::int64_t b, std::int64_t e) {
+      std::int64_t i = b;
+      for (; i + L <= e; i += L) {
+        const Pk vg = ei::ploadu<Pk>(pg + i);
+        const Pk negative = ei::pmul(vg, ei::padd(ei::ploadu<Pk>(py + i), ei::pset1<Pk>(a)));
+        const Pk positive = ei::pcmp_lt(ei::pzero(vg), ei::ploadu<Pk>(px + i));
+        ei::pstoreu(po + i, ei::pselect(positive, vg, negative));
+      }
+      for (; i < e; ++i) po[i] = px[i] > T(0) ? pg[i] : pg[i] * (py[i] + a);
+    });
+  });
+  return out;
 }
 
 Tensor broadcast_to(const Tensor& x, const Shape& shape) {
