@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <memory>
+#include <utility>
 
 #include "autograd/record.h"
 #include "layers/gate_packets.h"
@@ -96,6 +97,7 @@ Tensor forward(const Tensor& gi_bt, const Tensor& h0, const Tensor& w_hh, const 
   saved.gh_n = Tensor::empty({T_, B, H}, dt);
   saved.hprev = Tensor::empty({T_, B, H}, dt);
   Tensor y = Tensor::empty({T_, B, H}, dt), gh = Tensor::empty({B, 3 * H}, dt);
+  const Tensor y_steps = y.reshape({T_, B * H});
   Tensor h = h0.defined() ? h0 : Tensor::zeros({B, H}, dt);
   const std::size_t step_bytes = static_cast<std::size_t>(B * H) * sizeof(T);
   for (std::int64_t s = 0; s < T_; ++s) {
@@ -103,11 +105,10 @@ Tensor forward(const Tensor& gi_bt, const Tensor& h0, const Tensor& w_hh, const 
     const bool zeros = s == 0 && !h0.defined();
     if (!zeros) matmul_into(gh, h, w_hh, false, false, 0.0);
     std::memcpy(saved.hprev.data<T>() + t * B * H, h.data<T>(), step_bytes);
-    Tensor h_new = Tensor::empty({B, H}, dt);
+    Tensor h_new = y_steps.narrow_rows(t, t + 1).reshape({B, H});  // h_t written where y keeps it
     forward_rows<T>(gi.data<T>() + t * B * 3 * H, zeros ? nullptr : gh.data<T>(), b_hh.data<T>(), h.data<T>(),
                     h_new.data<T>(), saved.gates.data<T>() + t * B * 3 * H, saved.gh_n.data<T>() + t * B * H, B, H);
-    std::memcpy(y.data<T>() + t * B * H, h_new.data<T>(), step_bytes);
-    h = std::move(h_new);
+    h = h_new;
   }
   return permute(y, {1, 0, 2});
 }
@@ -119,16 +120,17 @@ template <class T> std::vector<Tensor> backward(const GradContext& c, const GruS
   const std::int64_t T_ = dy.shape()[0], B = dy.shape()[1], H = dy.shape()[2];
   const Dtype dt = dy.dtype();
   Tensor dgi = Tensor::empty({T_, B, 3 * H}, dt), dgh = Tensor::empty({T_, B, 3 * H}, dt);
-  Tensor dh = Tensor::zeros({B, H}, dt), dgh_t = Tensor::empty({B, 3 * H}, dt);
+  const Tensor dgh_steps = dgh.reshape({T_, B * 3 * H});
+  // dh from step t+1 and the one step t sends back: two buffers, swapped each step.
+  Tensor dh = Tensor::zeros({B, H}, dt), dh_prev = Tensor::empty({B, H}, dt);
   for (std::int64_t s = T_ - 1; s >= 0; --s) {
     const std::int64_t t = time_at(s, T_, reverse);
-    Tensor dh_prev = Tensor::empty({B, H}, dt);
+    Tensor dgh_t = dgh_steps.narrow_rows(t, t + 1).reshape({B, 3 * H});  // written where dgh keeps it
     backward_rows<T>(dy.data<T>() + t * B * H, dh.data<T>(), saved.gates.data<T>() + t * B * 3 * H,
                      saved.gh_n.data<T>() + t * B * H, saved.hprev.data<T>() + t * B * H,
                      dgi.data<T>() + t * B * 3 * H, dgh_t.data<T>(), dh_prev.data<T>(), B, H);
-    std::memcpy(dgh.data<T>() + t * B * 3 * H, dgh_t.data<T>(), static_cast<std::size_t>(B * 3 * H) * sizeof(T));
     matmul_into(dh_prev, dgh_t, w_hh, false, true, 1.0);  // + dgh·W_hhᵀ
-    dh = std::move(dh_prev);
+    std::swap(dh, dh_prev);
   }
   std::vector<Tensor> out(4);
   if (c.needs_grad(0)) out[0] = permute(dgi, {1, 0, 2});
