@@ -302,7 +302,7 @@ CASES = [
      rf"cleaner\.h5: the model's {C} channels are not reordered\.h5's {C} channels \(same names in the same order\): "
      rf"channel 1 is '{channels[0]}' in cleaner\.h5, '{channels[1]}' in reordered\.h5", None),
     ("time stamps 1e300 s apart, cleaned to CSV", ["clean", "--model", "cleaner.h5", "--in", "huge_time.csv", "--out",
-     "o29.csv"], rf"clean: huge_time\.csv:3: the cleaned values are not finite: inf at frame 1, channel 0 "
+     "o29.csv"], rf"clean: huge_time\.csv:3: the cleaned values are not finite: -?inf at frame 1, channel 0 "
      rf"\({channels[0]}\)", "o29.csv"),
     ("time stamps 1e300 s apart, cleaned to a dataset", ["clean", "--model", "cleaner.h5", "--in", "huge_time.h5", "--out",
      "o30.h5"], r"o30\.h5 \(being written\): /sequences/\w+/clean: expected finite values, found -?nan at frame \d+, "

@@ -29,23 +29,28 @@ add_test(NAME cli.cleaner_rejects_bad_input COMMAND sh -c
 set_tests_properties(cli.cleaner_rejects_bad_input PROPERTIES DEPENDS cli.cleaner_train_resume_eval)
 
 # Every claim of eval cleaner can fail: none holds for a cleaner that returns its input (one
-# step at a learning rate of 1e-12 leaves the untrained corrective cleaner, which does) nor
-# for a broken one (one step at a learning rate of 1), with ablations made alike.
+# step at a learning rate of 1e-12 leaves the untrained anchored cleaner, which does), for
+# the untrained thesis's form (its start passes the input through, plus what its untrained
+# cells add), nor for broken ones (one step at a learning rate of 0.03: one of 0.1 already
+# makes the loop diverge, and a model that is not finite is never saved), ablations made alike.
 add_test(NAME cli.cleaner_claims_fail_for_trivial_models COMMAND sh -c
   "set -e; cd ${cleaner_dir}; M=$<TARGET_FILE:mograd>
    $M synth --preset demo --out trivial_demo.h5 > /dev/null
-   for lr in 1e-12 1; do
+   for run in 1e-12:anchored 0.03:anchored 1e-12:derivative 0.03:derivative; do
+     lr=\${run%%:*} output=\${run#*:} name=\${lr}_\${output}
      for v in full no_loop no_corrective no_loop_no_corrective; do
-       $M train cleaner --data trivial_demo.h5 --out trivial_\${v}_$lr.h5 --variant $v --epochs 1 --batches-per-epoch 1 --lr $lr --quiet 2> /dev/null
+       $M train cleaner --data trivial_demo.h5 --out trivial_\${v}_\$name.h5 --variant $v --output \$output --epochs 1 \
+         --batches-per-epoch 1 --lr \$lr --quiet 2> /dev/null
      done
-     $M eval cleaner --model trivial_full_$lr.h5 --data trivial_demo.h5 --json --no-baselines --drift-minutes 2 \
-       --ablation trivial_no_loop_$lr.h5 --ablation trivial_no_corrective_$lr.h5 --ablation trivial_no_loop_no_corrective_$lr.h5 > trivial_$lr.json
+     $M eval cleaner --model trivial_full_\$name.h5 --data trivial_demo.h5 --json --no-baselines --drift-minutes 2 \
+       --ablation trivial_no_loop_\$name.h5 --ablation trivial_no_corrective_\$name.h5 \
+       --ablation trivial_no_loop_no_corrective_\$name.h5 > trivial_\$name.json
      /usr/bin/python3 -c '
 import json, sys
 claims = [r for r in map(json.loads, open(sys.argv[1])) if r.get(\"table\") == \"claims\"]
 assert len(claims) >= 7, claims
 held = [c[\"method\"] for c in claims if c[\"holds\"]]
 assert not held, (sys.argv[1], held)
-' trivial_$lr.json
+' trivial_\$name.json
    done")
 set_tests_properties(cli.cleaner_claims_fail_for_trivial_models PROPERTIES TIMEOUT 300)

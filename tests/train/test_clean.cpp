@@ -36,6 +36,9 @@ struct RandomCleaner {
       float* v = t.data<float>();
       for (std::int64_t i = 0; i < t.numel(); ++i) v[i] = static_cast<float>(gen.uniform(-0.3, 0.3));
     }
+    // Derivatives of a few per second, a face's own speeds: the estimate leaves [0, 1] in a take.
+    for (auto& [name, b] : model.named_buffers())
+      if (name == "output_scale") fill_(b, 4.0);
     model.eval();
   }
 };

@@ -53,14 +53,22 @@ TEST(CleanerConfig, RoundTripsThroughCheckpointConfig) {
   CleanerConfig c{.channels = test::channel_names(3), .layers = 3, .hidden = 16, .order = 2, .dropout = 0.25,
                   .variant = CleanerVariant::no_loop};
   std::map<std::string, std::string> m;
-  c.output = CleanerOutput::derivative;
+  c.output = CleanerOutput::anchored;
   c.write_to(m);
   const CleanerConfig r = CleanerConfig::read_from(m, "x.h5");
-  EXPECT_EQ(r.output, CleanerOutput::derivative);
-  // A checkpoint from before the choice existed is the anchored form it was trained as.
+  EXPECT_EQ(r.output, CleanerOutput::anchored);
+  EXPECT_TRUE(r.first_cell_residual);
+  EXPECT_EQ(CleanerConfig{}.output, CleanerOutput::derivative);  // the thesis's form is the default
+  // A checkpoint from before the choice existed is the anchored form it was trained as, and
+  // one from before the first cell's residual has none (its weights have no projection).
   std::map<std::string, std::string> old = m;
   old.erase("cleaner.output");
+  old.erase("cleaner.first_residual");
   EXPECT_EQ(CleanerConfig::read_from(old, "x.h5").output, CleanerOutput::anchored);
+  EXPECT_FALSE(CleanerConfig::read_from(old, "x.h5").first_cell_residual);
+  old["cleaner.first_residual"] = "dense";
+  EXPECT_THROW(CleanerConfig::read_from(old, "x.h5"), Error);
+  old.erase("cleaner.first_residual");
   old["cleaner.output"] = "delta";
   EXPECT_THROW(CleanerConfig::read_from(old, "x.h5"), Error);
   EXPECT_EQ(r.channels, c.channels);
@@ -89,22 +97,74 @@ TEST(CleanerConfig, InputFeaturesFollowTheVariant) {
   EXPECT_EQ(c.input_features(), 34 * 2);  // u, u'
 }
 
-// With the correction at zero (as constructed), x̂[n+1] = x̂[n] + Δt·x_c = x_i[n+1]: the
-// corrective cleaner starts as the identity, at any frame rate, uneven steps included.
-TEST(Cleaner, UntrainedCorrectiveCleanerReturnsItsInput) {
+// The anchored output with its correction at zero (as constructed): x̂[n+1] = x̂[n] + Δt·x_c =
+// x_i[n+1], the identity at any frame rate, uneven steps included.
+TEST(Cleaner, UntrainedAnchoredCleanerReturnsItsInput) {
   Generator gen(1);
-  Cleaner model(CleanerConfig{.channels = test::channel_names(4), .layers = 2, .hidden = 8}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(4), .layers = 2, .hidden = 8, .output = CleanerOutput::anchored}, gen);
   model.eval();
   const Tensor x = test::random_tensor({9, 4}, 3, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::from({0.01, 0.02, 0.005, 0.03, 0.01, 0.01, 0.04, 0.01, 0.01}, {9}, Dtype::f64);
   EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5);
 }
 
-// The open-loop variant integrates its input's derivative: untrained, it too follows the
-// input increments — but an error it makes is never corrected (no x̂ in its inputs).
+// Standardisation that is not the identity, as fit_normalisation leaves it.
+void set_statistics(Cleaner& model, Generator& gen) {
+  for (auto& [name, t] : model.named_buffers()) {
+    float* p = t.data<float>();
+    for (std::int64_t i = 0; i < t.numel(); ++i) p[i] = static_cast<float>(gen.uniform(0.5, 1.5));
+  }
+}
+
+// Cells that add nothing (zero weights: c and h stay 0), so only the linear path is left.
+void silence_cells(Cleaner& model) {
+  for (auto& [name, p] : model.named_parameters())
+    if (name.rfind("out", 0) != 0 && name.rfind("in_proj", 0) != 0) {
+      Tensor t = p.value();  // shares the parameter's buffer
+      fill_(t, 0.0);
+    }
+}
+
+// The derivative output after start_from_the_input passes its identity signal through: with
+// silent cells, the corrective variants return their input (x̂' = x_c) and the open-loop ones
+// integrate the input's own derivative (x̂' = u'), which gives the input as well — for both
+// widths of the first cell (projected residual, and identity residual when F = H).
+TEST(Cleaner, DerivativeOutputStartsFromItsInput) {
+  for (CleanerVariant v : {CleanerVariant::full, CleanerVariant::no_loop, CleanerVariant::no_corrective,
+                           CleanerVariant::no_loop_no_corrective})
+    for (std::int64_t hidden : {8, 4}) {
+      Generator gen(1);
+      Cleaner model(CleanerConfig{.channels = test::channel_names(4), .layers = 2, .hidden = hidden, .variant = v}, gen);
+      set_statistics(model, gen);
+      silence_cells(model);
+      model.start_from_the_input();
+      model.eval();
+      const Tensor x = test::random_tensor({9, 4}, 3, 0.0, 1.0, Dtype::f32);
+      const Tensor dt = Tensor::from({0.01, 0.02, 0.005, 0.03, 0.01, 0.01, 0.04, 0.01, 0.01}, {9}, Dtype::f64);
+      const bool fits = model.config().input_features() == hidden || model.config().projects_first_residual();
+      if (fits) EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5) << cleaner_variant_name(v) << " hidden " << hidden;
+    }
+}
+
+// Untrained (constructed, zero dense layer), the derivative output holds the first frame: it
+// is start_from_the_input that makes it follow the input.
+TEST(Cleaner, DerivativeOutputWithoutItsStartHoldsTheFirstFrame) {
+  Generator gen(1);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(2), .hidden = 8}, gen);
+  model.eval();
+  const Tensor x = test::random_tensor({6, 2}, 4, 0.0, 1.0, Dtype::f32);
+  const Tensor out = model.clean(x, Tensor::full({6}, 0.02, Dtype::f64));
+  for (std::int64_t n = 0; n < 6; ++n) EXPECT_LT(max_abs_diff(slice(out, 0, n, n + 1), slice(x, 0, 0, 1)), 1e-6) << n;
+  EXPECT_GT(max_abs_diff(out, x), 0.1);
+}
+
+// The open-loop anchored variant integrates its input's derivative: untrained, it too
+// follows the input increments — but an error it makes is never corrected (no x̂ in its inputs).
 TEST(Cleaner, OpenLoopVariantIntegratesTheInputDerivative) {
   Generator gen(1);
-  Cleaner model(CleanerConfig{.channels = test::channel_names(2), .hidden = 8, .variant = CleanerVariant::no_loop_no_corrective}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(2), .hidden = 8, .variant = CleanerVariant::no_loop_no_corrective,
+                              .output = CleanerOutput::anchored},
+                gen);
   model.eval();
   const Tensor x = test::random_tensor({6, 2}, 4, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::full({6}, 0.02, Dtype::f64);
@@ -122,10 +182,7 @@ TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
       Cleaner model(
           CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .order = order, .variant = v, .output = output}, gen);
       randomize(model, gen);
-      for (auto& [name, t] : model.named_buffers()) {  // standardisation that is not the identity
-        float* p = t.data<float>();
-        for (std::int64_t i = 0; i < t.numel(); ++i) p[i] = static_cast<float>(gen.uniform(0.5, 1.5));
-      }
+      set_statistics(model, gen);
       model.eval();
       const Tensor x = test::random_tensor({7, 3}, 5, 0.0, 1.0, Dtype::f32);
       const Tensor dt = Tensor::from({1.0 / 60, 1.0 / 30, 1.0 / 120, 1.0 / 60, 1.0 / 50, 1.0 / 60, 1.0 / 60}, {7});

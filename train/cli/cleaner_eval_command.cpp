@@ -195,16 +195,17 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
   auto drift_of = [&](Cleaner& m) { return long_seq ? measure_drift(m, *long_seq) : DriftScore{0, NAN, NAN}; };
   struct Row {
     std::string name;
+    CleanerConfig config;
     double mse, mae;
     DriftScore drift;
   };
-  std::vector<Row> rows{{model.config().form_name(), ours.mse, ours.mae, drift_of(model)}};
+  std::vector<Row> rows{{model.config().form_name(), model.config(), ours.mse, ours.mae, drift_of(model)}};
   for (const std::string& path : a.ablations) {
     std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
     require_same_channels(m->config().channels, path, ds.channels, a.data);
     CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
     const MethodScore s = score_methods(test, {method}, nullptr).front();
-    rows.push_back({m->config().form_name(), s.mse, s.mae, drift_of(*m)});
+    rows.push_back({m->config().form_name(), m->config(), s.mse, s.mae, drift_of(*m)});
   }
   if (!a.json)
     fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<24} {:>9} {:>9} {:>8}\n",
@@ -226,14 +227,17 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
                       fmt::format("ratio {:.3f} over {:.0f} minutes; last minute {} vs raw {}", rows.front().drift.ratio(),
                                   rows.front().drift.minutes, number(rows.front().drift.last_mse),
                                   number(rows.front().drift.raw_last_mse))});
-  auto mse_of = [&](const char* variant) -> double {
+  // The variants are compared within the model's own output form.
+  const CleanerOutput form = model.config().output;
+  auto row_of = [&](CleanerVariant v) -> const Row* {
     for (const Row& r : rows)
-      if (r.name == variant) return r.mse;
-    return NAN;
+      if (r.config.variant == v && r.config.output == form) return &r;
+    return nullptr;
   };
-  if (rows.size() == 4) {
-    const double full = mse_of("full"), nl = mse_of("no_loop"), nc = mse_of("no_corrective"),
-                 nn = mse_of("no_loop_no_corrective");
+  auto mse_of = [&](CleanerVariant v) { return row_of(v) ? row_of(v)->mse : NAN; };
+  if (rows.size() >= 4) {
+    const double full = mse_of(CleanerVariant::full), nl = mse_of(CleanerVariant::no_loop),
+                 nc = mse_of(CleanerVariant::no_corrective), nn = mse_of(CleanerVariant::no_loop_no_corrective);
     // "Matters most" by a margin: variants equal up to rounding rank no way.
     claims.push_back({"ablations rank as Fig. 4.7 (full best, the loop matters most)",
                       full <= std::min({nl, nc, nn}) * 1.02 && nl > 1.02 * nc,
@@ -242,14 +246,17 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
   }
   // Fig. 4.8 judged by the variants against each other: the open loop (no loop, no
   // corrective input) integrates blindly and should drift where the full model does not.
-  const Row* open_loop = nullptr;
-  for (const Row& r : rows)
-    if (r.name == "no_loop_no_corrective") open_loop = &r;
-  if (long_seq && open_loop && rows.front().name == "full")
-    claims.push_back({"the loop prevents drift (the open loop's last minute grows >= 20 % more than the full model's)",
-                      open_loop->drift.ratio() > 1.2 * rows.front().drift.ratio(),
-                      fmt::format("drift ratio: open loop {:.3f}, full {:.3f}", open_loop->drift.ratio(),
-                                  rows.front().drift.ratio())});
+  const Row* open_loop = row_of(CleanerVariant::no_loop_no_corrective);
+  // And the full model must clean that last minute (>= 5 % better than raw): a loop that
+  // only keeps an untrained network near its input prevents nothing worth the name.
+  if (long_seq && open_loop && model.config().variant == CleanerVariant::full) {
+    const DriftScore& full = rows.front().drift;
+    claims.push_back({"the loop prevents drift (the open loop's last minute grows >= 20 % more than the full model's, "
+                      "whose last minute is >= 5 % better than raw's)",
+                      open_loop->drift.ratio() > 1.2 * full.ratio() && full.last_mse < 0.95 * full.raw_last_mse,
+                      fmt::format("drift ratio: open loop {:.3f}, full {:.3f}; full's last minute {} vs raw {}",
+                                  open_loop->drift.ratio(), full.ratio(), number(full.last_mse), number(full.raw_last_mse))});
+  }
 
 }
 
@@ -308,6 +315,17 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   methods.push_back({"ours_clip", "Ours + Clip", "4.2", 0.012, cleaner_method(*model, true)});
   // mograd's own row: the same model streaming bf16 weights (`mograd clean --bf16`).
   methods.push_back({"ours_bf16", "Ours, bf16 weights", "4.1", NAN, cleaner_method(*model, false, WeightFormat::bf16)});
+  // A full model of the other output form among the ablations gets its own Table 4.1 row
+  // (the thesis's derivative output beside mograd's anchored one, or the other way round).
+  std::vector<std::shared_ptr<Cleaner>> other_forms;
+  for (const std::string& path : a.ablations) {
+    std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
+    if (m->config().variant != CleanerVariant::full || m->config().output == model->config().output) continue;
+    require_same_channels(m->config().channels, path, ds.channels, a.data);
+    const std::string form = cleaner_output_name(m->config().output);
+    methods.push_back({"ours_" + form, fmt::format("Ours, {} output", form), "4.1", NAN, cleaner_method(*m, false)});
+    other_forms.push_back(std::move(m));
+  }
   const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);
   const std::string where = fmt::format("{} test sequences, {} frames", test.size(), frames);
   print_method_table("4.1", "Comparison with exponential and Gaussian smoothing (MSE; " + where + ")", scores, a.json);

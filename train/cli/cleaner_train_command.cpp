@@ -47,9 +47,9 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
                   "Time constant (s) of the output residual's offset from the input (default 0.2; see cleaner.h)")
       ->check(positive_number());
   cmd->add_option("--output", a.output,
-                  "What the dense layer gives: anchored (default; mograd's: the input's derivative, a decaying offset "
-                  "and a learned correction) or derivative (the thesis's: the derivative estimate itself, integrated "
-                  "and fed back; trained on 2 s windows it drifts on long takes, docs/cleaner.md)")
+                  "What the dense layer gives: derivative (default, the thesis's: the derivative estimate itself, "
+                  "integrated and fed back) or anchored (mograd's: the input's derivative, a decaying offset and a "
+                  "learned correction; docs/cleaner.md compares them)")
       ->check(CLI::IsMember({"derivative", "anchored"}));
   cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
       ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));

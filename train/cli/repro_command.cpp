@@ -32,8 +32,8 @@ namespace {
 
 constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
-// Synthesis (unless --data), 9 trainings, 5 evaluations, 2 drawn fills.
-constexpr int kStepsAfterData = 16;
+// Synthesis (unless --data), 10 trainings, 5 evaluations, 2 drawn fills.
+constexpr int kStepsAfterData = 17;
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -150,6 +150,13 @@ int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, Ran
         run_cleaner_train, TrainingRun::last_path(path));
     ablations.insert(ablations.end(), {"--ablation", path});
   }
+  // mograd's anchored output beside the thesis's, on the same budget: a row of Table 4.1 and
+  // of the ablation table.
+  const std::string anchored = model("cleaner_anchored.h5");
+  steps.run<CleanerTrainArgs>("train the cleaner, anchored output (mograd's)", "train",
+                              concat(concat({"cleaner", "--output", "anchored", "--out", anchored}, on_data), budget.cleaner),
+                              add_train_cleaner, run_cleaner_train, TrainingRun::last_path(anchored));
+  ablations.insert(ablations.end(), {"--ablation", anchored});
   steps.run<RegressorTrainArgs>("train the ch. 5 regressor + autoencoder", "train",
                                 concat(concat({"regressor", "--out", model("editing.h5")}, on_data), budget.regressor),
                                 add_train_regressor, run_regressor_train, model("editing.runs"));

@@ -52,7 +52,7 @@ CleanerOutput parse_cleaner_output(const std::string& name) {
 }
 
 std::string CleanerConfig::form_name() const {
-  return std::string(cleaner_variant_name(variant)) + (output == CleanerOutput::derivative ? " + derivative output" : "");
+  return std::string(cleaner_variant_name(variant)) + (output == CleanerOutput::anchored ? " + anchored output" : "");
 }
 
 void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
@@ -64,6 +64,7 @@ void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
   config["cleaner.variant"] = cleaner_variant_name(variant);
   config["cleaner.offset_decay_s"] = fmt::format("{}", offset_decay_s);
   config["cleaner.output"] = cleaner_output_name(output);
+  config["cleaner.first_residual"] = first_cell_residual ? "projection" : "none";
 }
 
 CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
@@ -79,6 +80,11 @@ CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>&
     const auto out = config.find("cleaner.output");
     c.output = out == config.end() ? CleanerOutput::anchored : parse_cleaner_output(out->second);
     c.variant = parse_cleaner_variant(config_value(config, "cleaner.variant", path));
+    // Checkpoints from before the first cell had its residual have none.
+    const auto first = config.find("cleaner.first_residual");
+    c.first_cell_residual = first != config.end() && first->second == "projection";
+    if (first != config.end() && first->second != "projection" && first->second != "none")
+      fail("cleaner.first_residual is '{}', expected projection or none", first->second);
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
   }
@@ -95,6 +101,8 @@ Cleaner::Cleaner(CleanerConfig config, Generator& gen) : config_(std::move(confi
   for (std::int64_t l = 0; l < config_.layers; ++l)
     cells_.push_back(register_module(std::to_string(l), std::make_shared<LSTMCell>(l == 0 ? F : config_.hidden,
                                                                                    config_.hidden, gen)));
+  if (config_.projects_first_residual())
+    input_projection_ = register_module("in_proj", std::make_shared<Linear>(F, config_.hidden, gen, LinearOptions{.bias = false}));
   output_ = register_module("out", std::make_shared<Linear>(config_.hidden, config_.order * M, gen));
   // A zero correction to start from: the untrained model is its output residual alone.
   for (Tensor t : {output_->weight().value(), output_->bias()->value()}) fill_(t, 0.0);  // shares the storage
@@ -121,6 +129,12 @@ std::vector<Var> Cleaner::signal(const CleanerState& state, const std::vector<Va
     corrective.push_back((u[k - 1] - e) / dt);
   }
   return corrective;
+}
+
+std::int64_t Cleaner::identity_feature(std::int64_t j) const {
+  const std::int64_t K = config_.order, M = config_.num_channels();
+  const std::int64_t loop = has_loop(config_.variant) ? M * (1 + K) : 0;  // x̂, x̂^(1..K) first
+  return loop + (has_corrective(config_.variant) ? 0 : M) + j;             // x_c^(1..K), or u^(1..K) after u^(0)
 }
 
 Var Cleaner::features(const CleanerState& state, const std::vector<Var>& signal) const {
@@ -152,9 +166,16 @@ Var Cleaner::step(CleanerState& state, const Var& next_input, const Var& dt) {
   Var x = features(state, sig);
   for (std::size_t l = 0; l < cells_.size(); ++l) {
     state.cells[l] = cells_[l]->forward(x, state.cells[l]);
+    // Dropout on the cell's branch, not on the residual (x + dropout(cell(x)), as residual
+    // networks place it): dropping the residual would cut the linear path from x_c to the
+    // output at random, a loop gain of 0 or 1/(1 − p) from frame to frame.
     Var h = state.cells[l].h;
-    if (x.value().shape() == h.value().shape()) h = h + x;
-    x = config_.dropout > 0 && is_training() ? dropout(h, config_.dropout, true, *dropout_gen_) : h;
+    if (config_.dropout > 0 && is_training()) h = dropout(h, config_.dropout, true, *dropout_gen_);
+    if (l == 0 && input_projection_)
+      h = h + input_projection_->forward(x);
+    else if (x.value().shape() == h.value().shape())
+      h = h + x;
+    x = h;
   }
   // The output's residual (see the header): the input's own derivatives, the offset from
   // the input decaying with time constant τ, and the learned correction.
@@ -227,16 +248,27 @@ void Cleaner::fit_normalisation(const std::vector<Sequence>& sequences) {
     for (std::int64_t a = 0; a < T - 1; a += kChunkRows) {
       const std::int64_t b = std::min(T - 1, a + kChunkRows);
       const std::int64_t a0 = std::max<std::int64_t>(0, a - (K + 1)), b0 = std::min(T, b + K + 1), n = b0 - a0;
-      const Tensor clean = slice(s.clean, 0, a0, b0), dt = slice(dt_all, 0, a0, b0);
-      // Every frame of the chunk at once, time as the batch: the clean track stands in for the estimate.
-      std::vector<Tensor> clean_d{clean}, noisy_u{slice(s.noisy, 0, a0, b0)};
-      for (std::int64_t k = 1; k <= K; ++k) {
-        clean_d.push_back(pad(forward_difference(clean_d.back(), dt), 0, 0, 1));  // x^(k)[n], 0 past the end
-        noisy_u.push_back(backward_difference(noisy_u.back(), dt));
-      }
+      const Tensor dt = slice(dt_all, 0, a0, b0);
+      // x^(0..K)[n] of a track, forward differences, 0 past the end.
+      auto forward_derivatives = [&](const Tensor& track) {
+        std::vector<Tensor> d{slice(track, 0, a0, b0)};
+        for (std::int64_t k = 1; k <= K; ++k) d.push_back(pad(forward_difference(d.back(), dt), 0, 0, 1));
+        return d;
+      };
+      const std::vector<Tensor> clean_d = forward_derivatives(s.clean);
+      // Every frame of the chunk at once, time as the batch, a track standing in for the
+      // estimate: for the anchored output the clean one (what the estimate should be); for the
+      // derivative output the noisy one, what the estimate is when training starts from the
+      // input (start_from_the_input): measured on the clean track, the noisy derivatives the
+      // loop feeds back would stand hundreds of deviations out, and a step of the optimizer
+      // on their weights would be a loop gain past 1.
+      const std::vector<Tensor> stand_in_d =
+          config_.output == CleanerOutput::derivative ? forward_derivatives(s.noisy) : clean_d;
+      std::vector<Tensor> noisy_u{slice(s.noisy, 0, a0, b0)};
+      for (std::int64_t k = 1; k <= K; ++k) noisy_u.push_back(backward_difference(noisy_u.back(), dt));
       CleanerState st;
-      st.estimate = Var(slice(clean, 0, 0, n - 1));
-      for (std::int64_t k = 1; k <= K; ++k) st.estimate_derivs.push_back(Var(pad(slice(clean_d[k], 0, 0, n - 2), 0, 1, 0)));
+      st.estimate = Var(slice(stand_in_d[0], 0, 0, n - 1));
+      for (std::int64_t k = 1; k <= K; ++k) st.estimate_derivs.push_back(Var(pad(slice(stand_in_d[k], 0, 0, n - 2), 0, 1, 0)));
       std::vector<Var> u;
       for (std::int64_t k = 0; k <= K; ++k) u.push_back(Var(slice(noisy_u[k], 0, 1, n)));
       const Tensor raw = features(st, signal(st, u, Var(slice(dt, 0, 0, n - 1)))).value();
@@ -264,6 +296,41 @@ void Cleaner::fit_normalisation(const std::vector<Sequence>& sequences) {
   }
   float* scale = output_scale_->data<float>();
   for (std::int64_t j = 0; j < K * M; ++j) scale[j] = static_cast<float>(std::max(std::sqrt(d_sq[j] / rows), 1e-3));
+  // The derivative output starts as its identity signal: scaled by that signal's std, the
+  // dense layer's start is a weight of 1 (scaled by the clean derivatives', up to several
+  // hundred where a channel barely moves, too large for the optimizer's steps to lower).
+  if (config_.output == CleanerOutput::derivative)
+    for (std::int64_t j = 0; j < K * M && identity_feature(j) < F; ++j) scale[j] = 1.f / inv[identity_feature(j)];
+}
+
+void Cleaner::start_from_the_input() {
+  if (config_.output != CleanerOutput::derivative) return;
+  NoGradGuard no_grad;
+  const std::int64_t K = config_.order, M = config_.num_channels(), H = config_.hidden, F = config_.input_features();
+  // The unit that carries feature f into the last cell's output: the projection's choice,
+  // or f itself when the first cell's input is as wide as its output.
+  const bool same_width = F == H;
+  if (!input_projection_ && !same_width) return;  // no linear path (a checkpoint from before)
+  Tensor w = output_->weight().value(), b = output_->bias()->value();  // share the storage
+  fill_(w, 0.0);
+  fill_(b, 0.0);
+  Tensor p;
+  if (input_projection_) {
+    p = input_projection_->weight().value();
+    fill_(p, 0.0);
+  }
+  const float* mean = feature_mean_->data<float>();
+  const float* inv_std = feature_inv_std_->data<float>();
+  const float* scale = output_scale_->data<float>();
+  // Output j reads the unit that carries standardised feature f: σ_j (f_std / (σ_j ι_f) + μ_f / σ_j)
+  // is the feature itself. Outputs past H (more outputs than units) start from zero.
+  for (std::int64_t j = 0; j < std::min(K * M, H); ++j) {
+    const std::int64_t f = identity_feature(j), unit = p.defined() ? j : f;
+    if (f >= F) break;
+    if (p.defined()) p.data<float>()[f * H + j] = 1.f;
+    w.data<float>()[unit * K * M + j] = 1.f / (scale[j] * inv_std[f]);
+    b.data<float>()[j] = mean[f] / scale[j];
+  }
 }
 
 }  // namespace mograd

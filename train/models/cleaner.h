@@ -23,29 +23,44 @@
 //   no_loop_no_corrective   u^(0..K)[n+1]        (open loop: integrates blindly)
 // Each feature is standardised ((f − mean) / std, statistics from the training data, see
 // fit_normalisation) so that inputs in [0, 1] and derivatives of tens per second meet the
-// LSTM on the same scale; the dense output is multiplied by the ground truth derivatives'
-// per-channel std for the same reason. Both are buffers, saved with the weights.
+// LSTM on the same scale; the dense output is multiplied by a per-channel std for the same
+// reason (the ground truth derivatives' for the anchored output, the identity signal's for
+// the derivative output, whose start passes that signal through). Both are buffers, saved
+// with the weights.
 //
-// Output, the residual between the network's input and output of Martinez et al., which the
-// thesis adopts: the input's own derivatives plus a learned correction c = σ ⊙ dense(h),
+// Output. The thesis's form (CleanerOutput::derivative, the default): the dense output is the
+// derivative estimate itself, x̂^(k)[n] = σ ⊙ dense(h). mograd's anchored form
+// (CleanerOutput::anchored, `--output anchored`, measured beside it): the input's own
+// derivatives plus a learned correction c = σ ⊙ dense(h),
 //   x̂^(1)[n] = u^(1)[n+1] − λ(Δt[n]) · (x̂[n] − x_i[n]) + c^(1),   λ(Δt) = (1 − e^(−Δt/τ)) / Δt
 //   x̂^(k)[n] = u^(k)[n+1] + c^(k),  k ≥ 2
 // so that the offset o = x̂ − x_i evolves as o[n+1] = e^(−Δt/τ) o[n] + Δt c^(1)[n]: a
 // correction builds an offset from the input (a blink the tracker flattened regains its
 // depth) that decays with time constant τ (offset_decay_s) unless the network sustains it.
-// Why this form: frame-rate independent (the decay is exact for any Δt, the correction is a
+// Why the anchored form: frame-rate independent (the decay is exact for any Δt, the correction is a
 // rate of the size of the motion's own speed), bounded (|o| ≤ τ·max|c|: no drift however long
 // the take), and it starts from the identity — the dense layer starts at zero, so an
 // untrained cleaner of any variant returns its input exactly and training learns the
 // correction, not the identity. (A residual on x_c alone would reset x̂ to x_i every frame
 // and need corrections growing with the frame rate; one on u alone lets the offset drift.)
 //
-// Network: `layers` LSTM cells of `hidden` units, a residual connection around every cell
-// whose input and output sizes agree (Martinez et al. 2017; the first cell's input is the
-// M·(1+2K) features, so it has none — a projection would add weights the thesis does not
-// describe), dropout between cells and before the dense output (training only), and a dense
-// layer to the K·M derivatives. Cells, not a whole-sequence LSTM: the loop feeds each step's
-// output into the next step's input.
+// Network: `layers` LSTM cells of `hidden` units, a residual connection between the input and
+// the output of every cell (§4.2.1, after Martinez et al. 2017); the first cell's input is the
+// M·(1+2K) features, not `hidden` wide, so its residual goes through a learned projection
+// (mograd's reading: the thesis does not say how it matched the sizes; checkpoints from
+// before it have no residual on the first cell). Dropout on each cell's output before the
+// residual is added (training only), and a dense layer to the K·M derivatives. Cells, not a
+// whole-sequence LSTM: the loop feeds each step's output into the next step's input.
+//
+// The derivative output (the thesis's form, the default) starts from the input too:
+// start_from_the_input() sets the projection and the dense layer so that the untrained
+// network's derivative is its identity signal (x_c^(k) for the corrective variants, which
+// returns the input; u^(k) for the others, which integrates the input's own derivatives),
+// plus what the untrained cells add. The linear path from x_c to the output is a
+// proportional feedback that extrapolates: an estimate that drifts away from the input meets
+// a correction that grows with the distance, where a network that learned x_c only through
+// its cells saturates (trained from zero, the thesis's form drifted on long takes:
+// docs/cleaner.md).
 #include <algorithm>
 #include <cstdint>
 #include <map>
@@ -84,15 +99,18 @@ struct CleanerConfig {
   double dropout = 0.3;
   CleanerVariant variant = CleanerVariant::full;
   double offset_decay_s = 0.2;  // τ of the output residual (see above)
-  CleanerOutput output = CleanerOutput::anchored;
+  CleanerOutput output = CleanerOutput::derivative;
+  bool first_cell_residual = true;  // the projected residual around the first cell (above)
 
   std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
   std::int64_t input_features() const;  // per step, by variant (table above)
+  // The first cell's residual needs a projection: it is on and the sizes differ.
+  bool projects_first_residual() const { return first_cell_residual && input_features() != hidden; }
   // Checkpoint config entries (cleaner.*) and back; a missing or bad entry names the key.
   void write_to(std::map<std::string, std::string>& config) const;
   static CleanerConfig read_from(const std::map<std::string, std::string>& config, const std::string& path);
-  // The variant's name, "+ derivative output" added for the thesis's output form: a row
-  // name in the ablation table.
+  // The variant's name, "+ anchored output" added for mograd's output form: a row name in
+  // the ablation table.
   std::string form_name() const;
 };
 
@@ -115,6 +133,10 @@ class Cleaner : public Module {
   // the features are measured with the clean track standing in for the estimate (what the
   // estimate should be), the output scale is the clean derivatives' std per channel.
   void fit_normalisation(const std::vector<Sequence>& sequences);
+  // The derivative output's starting point (the header), after fit_normalisation: the
+  // projection and the dense layer pass the identity signal through. The anchored output
+  // starts from its input with a zero dense layer already, and is left as it is.
+  void start_from_the_input();
 
   // The state before the first frame of a batch: x̂[0] = first [B, M].
   CleanerState initial_state(const Var& first) const;
@@ -140,6 +162,7 @@ class Cleaner : public Module {
   // What an inference engine (CleanerStream) reads of the network.
   LSTMCell& cell(std::size_t layer) { return *cells_.at(layer); }
   Linear& output_layer() { return *output_; }
+  Linear* first_residual_projection() { return input_projection_.get(); }  // null without one
   const Tensor& feature_mean() const { return *feature_mean_; }
   const Tensor& feature_inv_std() const { return *feature_inv_std_; }
   const Tensor& output_scale() const { return *output_scale_; }
@@ -151,12 +174,15 @@ class Cleaner : public Module {
  private:
   // x_c^(1..K) (corrective variants) or u^(0..K) (the others), from u^(0..K).
   std::vector<Var> signal(const CleanerState& state, const std::vector<Var>& u, const Var& dt) const;
+  // Where output j's identity signal sits in the features: x_c^(k) (corrective variants)
+  // or u^(k) (the others), k = 1 + j / M.
+  std::int64_t identity_feature(std::int64_t j) const;
   // The standardised network input: the loop's part (by variant) and the signal.
   Var features(const CleanerState& state, const std::vector<Var>& signal) const;
 
   CleanerConfig config_;
   std::vector<std::shared_ptr<LSTMCell>> cells_;
-  std::shared_ptr<Linear> output_;
+  std::shared_ptr<Linear> output_, input_projection_;
   Tensor *feature_mean_, *feature_inv_std_, *output_scale_;
   Generator* dropout_gen_;
 };

@@ -49,18 +49,23 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : 
     const std::int64_t in = cell.input_size();
     const Tensor w = concat({cell.w_ih().value(), cell.w_hh().value()}, 0);
     const Tensor bias = add(cell.b_ih().value(), cell.b_hh().value());
+    Linear* projection = l == 0 ? model.first_residual_projection() : nullptr;
     Layer layer;
     layer.in = in;
-    layer.residual = in == H;
+    layer.projected = projection != nullptr;
+    layer.residual = !layer.projected && in == H;
     for (const auto& [u0, u1] : unit_ranges(H, slices_)) {
       const std::size_t n = static_cast<std::size_t>(u1 - u0);
       layer.slices.push_back({.u0 = u0,
                               .u1 = u1,
                               .w = PackedMatrix(gate_columns(w, H, u0, u1), format),
+                              .projection = projection ? PackedMatrix(slice(projection->weight().value(), 1, u0, u1), format)
+                                                       : PackedMatrix(),
                               .bias = values_of(gate_columns(bias, H, u0, u1)),
                               .xh = std::vector<float>(static_cast<std::size_t>(in + H)),
                               .a = std::vector<float>(4 * n),
-                              .tanh_c = std::vector<float>(n)});
+                              .tanh_c = std::vector<float>(n),
+                              .projected = std::vector<float>(projection ? n : 0)});
     }
     for (auto& h : layer.h) h.assign(static_cast<std::size_t>(H), 0.f);
     layer.c.assign(static_cast<std::size_t>(H), 0.f);
@@ -84,7 +89,7 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : 
 std::int64_t CleanerStream::weight_bytes() const {
   std::int64_t bytes = out_w_.bytes();
   for (const Layer& l : layers_)
-    for (const Slice& s : l.slices) bytes += s.w.bytes();
+    for (const Slice& s : l.slices) bytes += s.w.bytes() + (l.projected ? s.projection.bytes() : 0);
   return bytes;
 }
 
@@ -127,7 +132,7 @@ void CleanerStream::features(std::span<const float> frame, float dt) {
 
 const float* CleanerStream::network_output(int parity) const {
   const Layer& last = layers_.back();
-  return last.residual ? last.out.data() : last.h[parity].data();
+  return last.residual || last.projected ? last.out.data() : last.h[parity].data();
 }
 
 void CleanerStream::run_slice(std::size_t s, int parity) {
@@ -140,13 +145,17 @@ void CleanerStream::run_slice(std::size_t s, int parity) {
     sl.w.multiply(sl.xh.data(), sl.a.data());
     float* h = l.h[parity].data() + sl.u0;
     lstm_gate_step(sl.a.data(), sl.bias.data(), l.c.data() + sl.u0, sl.tanh_c.data(), h, n);
-    // The layer's output h' + x goes to the next cell; the state keeps h'.
+    // The layer's output h' + x (or h' + P x) goes to the next cell; the state keeps h'.
     if (l.residual)
       for (std::int64_t j = sl.u0; j < sl.u1; ++j) l.out[j] = l.h[parity][j] + x[j];
+    if (l.projected) {
+      sl.projection.multiply(x, sl.projected.data());
+      for (std::int64_t j = sl.u0; j < sl.u1; ++j) l.out[j] = l.h[parity][j] + sl.projected[j - sl.u0];
+    }
     if (slices_ > 1) {
 #pragma omp barrier
     }
-    x = l.residual ? l.out.data() : l.h[parity].data();
+    x = l.residual || l.projected ? l.out.data() : l.h[parity].data();
   }
 }
 

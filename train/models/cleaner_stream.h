@@ -51,16 +51,18 @@ class CleanerStream {
   struct Slice {
     std::int64_t u0, u1;
     PackedMatrix w;            // [in + H, 4·(u1 − u0)], multiplied by [x | h]
+    PackedMatrix projection;   // [in, u1 − u0], the first cell's residual (when it has one)
     std::vector<float> bias;   // b_ih + b_hh of those columns
-    std::vector<float> xh, a, tanh_c;  // per frame scratch
+    std::vector<float> xh, a, tanh_c, projected;  // per frame scratch
   };
   struct Layer {
     std::int64_t in;           // the cell's input size
     bool residual;             // in == H: the cell's input is added to its output
+    bool projected;            // the input's projection is added to the output instead
     std::vector<Slice> slices;
     std::vector<float> h[2];   // h of the previous frame and of this one (by frame parity):
                                // a slice reads all of the old while others write the new
-    std::vector<float> c, out; // the cell (each slice updates its units), h' + x when residual
+    std::vector<float> c, out; // the cell (each slice updates its units), h' + x (or + P x)
   };
   void first_frame(std::span<const float> frame);
   void features(std::span<const float> frame, float dt);

@@ -175,6 +175,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
     restore(*run.resumed(), model, opt, gen, TrainingRun::last_path(options.run.out), ds, options.run.data);
   } else {
     model.fit_normalisation(train);
+    model.start_from_the_input();
   }
   model.train();
   CleanerStep step(model, options.chunks);
