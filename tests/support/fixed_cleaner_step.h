@@ -24,11 +24,11 @@ inline FixedCleanerStep fixed_cleaner_step(int chunks, double dropout, Ranks& ra
   const Tensor noisy = random_tensor({6, 7, 3}, 11, 0.0, 1.0, Dtype::f32);
   const Tensor clean = random_tensor({6, 7, 3}, 12, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::full({6, 7, 1}, 1.0 / 30.0);
-  const Tensor distance_a = random_tensor({3, 6}, 13, -1.0, 1.0, Dtype::f32);
+  const DistanceMap distances = DistanceMap::linear(Tensor::zeros({6}), random_tensor({3, 6}, 13, -1.0, 1.0, Dtype::f32));
   CleanerStep step(model, chunks, ranks);
   Generator gen(9);
   FixedCleanerStep r;
-  r.loss = step.backward(clean, noisy, dt, distance_a, {}, gen);
+  r.loss = step.backward(clean, noisy, dt, distances, {}, gen);
   for (auto& [name, p] : model.named_parameters()) r.grads.push_back(p.grad().defined() ? p.grad().value() : Tensor());
   return r;
 }

@@ -144,7 +144,7 @@ TEST(CleanerLoss, MatchesTheThesisFormula) {
   const Tensor noisy = Tensor::from({0.0, 0.2, 0.6}, {3, 1, 1});
   const Tensor dt = Tensor::from({0.5, 0.5, 0.5}, {3, 1, 1});
   Cleaner::Output out{Var(Tensor::from({0.0, 0.4, 0.7}, {3, 1, 1})), Var(Tensor::from({0.8, 0.6}, {2, 1, 1}))};
-  const Tensor a = Tensor::from({2.0}, {1, 1});
+  const DistanceMap a = DistanceMap::linear(Tensor::from({0.3}, {1}), Tensor::from({2.0}, {1, 1}));  // d = 0.3 + 2 x
   const CleanerLoss l = cleaner_loss(out, clean, noisy, dt, a, 1, {.der = 0.01, .dis = 0.1, .alpha_dis = 0.8});
   const double mse = (0.1 * 0.1 + 0.3 * 0.3) / 2;           // frames 1, 2
   const double der = ((1.0 - 0.8) * (1.0 - 0.8) + (1.0 - 0.6) * (1.0 - 0.6)) / 2;  // gt' = 1, 1

@@ -5,6 +5,8 @@
 #include "tests/support/test_support.h"
 #include "tensor/ops_elementwise.h"
 #include "train/eval/plausibility.h"
+#include "tensor/ops_linalg.h"
+#include "train/models/distance_map_state.h"
 #include "train/models/editing_system.h"
 #include "train/models/regressor_windows.h"
 
@@ -35,19 +37,52 @@ TEST(EditingLayout, TheStandardRigsThreeGroups) {
 TEST(EditingLayout, ConfigRoundTripAndItsErrors) {
   const EditingLayout l = rest_layout();
   const auto config = l.to_config();
-  const EditingLayout back = EditingLayout::from_config(config, l.d0.clone(), l.a.clone(), "m.h5");
+  const StateDict buffers = distance_map_buffers(l.rig_distances);
+  const EditingLayout back = EditingLayout::from_config(config, buffers, "m.h5");
   EXPECT_EQ(back.channels, l.channels);
+  const Tensor w = test::random_tensor({9, 34}, 5, 0.0, 1.0, Dtype::f32);
+  EXPECT_EQ(max_abs_diff(back.measure(w), l.measure(w)), 0.0);  // correctives and Euclidean distances kept
   EXPECT_EQ(back.group(FaceGroup::lower_face).controls, l.group(FaceGroup::lower_face).controls);
   EXPECT_EQ(back.distance_mean, l.distance_mean);
   auto broken = config;
   broken["layout.eyelids.channels"] = "23,99";
-  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, l.d0, l.a, "m.h5"); })
+  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, buffers, "m.h5"); })
                 .find("m.h5: config 'layout.eyelids.channels' has index 99, outside [0, 34)"),
             std::string::npos);
   broken = config;
   broken.erase("layout.channel_max");
-  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, l.d0, l.a, "m.h5"); }).find("m.h5: config has no 'layout.channel_max'"),
+  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, buffers, "m.h5"); }).find("m.h5: config has no 'layout.channel_max'"),
             std::string::npos);
+  broken = config;
+  broken["layout.distance_correctives"] = "0:x";
+  EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, buffers, "m.h5"); })
+                .find("m.h5: config 'layout.distance_correctives' holds 'x', expected a non-negative integer"),
+            std::string::npos);
+}
+
+// A model written before the rig was nonlinear holds the distances as d0 and a, and no
+// distance entries in its config: it loads, and measures controls as the linear rig it was.
+TEST(EditingSystem, AnOldModelLoadsAsALinearRig) {
+  Generator gen(3);
+  EditingConfig config;
+  config.widths = {8, 16};
+  EditingSystem system(rest_layout(), config, gen);
+  Checkpoint old = system.checkpoint();
+  const DistanceCoefficients linear = system.layout().rig_distances.linearisation_at(Tensor::zeros({34}));
+  for (const char* name : {"distance_offset", "distance_basis", "distance_corrective_basis"}) old.weights.erase(name);
+  old.config.erase("layout.distance_euclidean");
+  old.config.erase("layout.distance_correctives");
+  old.weights["distance_d0"] = linear.d0;
+  old.weights["distance_a"] = linear.a;
+  const auto back = EditingSystem::from_checkpoint(old, "old.h5");
+  EXPECT_TRUE(back->layout().rig_distances.is_linear());
+  const Tensor w = test::random_tensor({6, 34}, 8, 0.0, 1.0, Dtype::f32);
+  EXPECT_LT(max_abs_diff(back->layout().measure(w), add(matmul(w, linear.a), linear.d0)), 1e-5);
+  const Tensor controls = system.layout().measure(w);
+  const EditingMethod method = system.methods().back();
+  EXPECT_EQ(max_abs_diff(back->animate(controls, method), system.animate(controls, method)), 0.0);  // the same networks
+  // Saved again, it is written in today's form.
+  EXPECT_TRUE(back->checkpoint().weights.contains("distance_offset"));
 }
 
 class EditingFile : public test::TempDirTest {};
@@ -128,7 +163,9 @@ TEST(Plausibility, CrossedEyelidsAreCaught) {
   const std::int64_t gap = l.distance_index("eyelid_gap_right"), blink = 24;  // eyeBlinkRight
   ASSERT_EQ(l.channels[blink], "eyeBlinkRight");
   // The blink weight that puts the right lids half a millimetre past each other.
-  const float per_unit = l.a.data<float>()[blink * l.a.size(1) + gap], rest = l.d0.data<float>()[gap];
+  // The gap is affine in the blink alone (its only corrective is with eyeSquint, at 0 here).
+  const DistanceCoefficients at_rest = l.rig_distances.linearisation_at(Tensor::zeros({34}));
+  const float per_unit = at_rest.a.at({blink, gap}), rest = at_rest.d0.at({gap});
   Tensor w = Tensor::zeros({1, 34});
   w.data<float>()[blink] = (-0.06f - rest) / per_unit;
   EditingLayout wide = l;

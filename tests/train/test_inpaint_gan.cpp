@@ -78,11 +78,11 @@ TEST(InpaintInputs, GuidanceOnlyWhereTheAnimationIsErased) {
   const Batch batch = toy_batch(B, T, N);
   Generator gen(5);
   const Tensor mask = random_frame_mask(B, T, gen);
-  const Tensor control_a = random_tensor({N, 8}, 6, -1, 1, Dtype::f32);
+  const DistanceMap controls = DistanceMap::linear(Tensor::full({8}, 2.0), random_tensor({N, 8}, 6, -1, 1, Dtype::f32));
   for (InpaintGuide g : {InpaintGuide::none, InpaintGuide::keyframes, InpaintGuide::noisy, InpaintGuide::visemes,
                          InpaintGuide::controls}) {
     InpaintConfig config{.channels = test::channel_names(N), .guide = g};
-    const InpaintInputs in = make_inpaint_inputs(g, batch, mask, control_a, 25, gen);
+    const InpaintInputs in = make_inpaint_inputs(g, batch, mask, controls, 25, gen);
     const float *m = mask.data<float>(), *x = in.masked.data<float>();
     for (std::int64_t i = 0; i < B * T; ++i)
       for (std::int64_t c = 0; c < N; ++c)
@@ -121,7 +121,7 @@ TEST(InpaintGan, ShapesAndTheirErrors) {
   const Var frame(Tensor::zeros({B, T, 1}));
   const Var fill = g.forward(Var(Tensor::zeros({B, T, 34})), frame, frame, Var(Tensor::zeros({B, T, kNumVisemes})));
   EXPECT_EQ(fill.shape(), Shape({B, T, 34}));
-  EXPECT_EQ(d.forward(critic_input(fill, Tensor::zeros({34, 6}))).shape(), Shape({B, 1}));
+  EXPECT_EQ(d.forward(critic_input(fill, DistanceMap::linear(Tensor::zeros({6}), Tensor::zeros({34, 6})))).shape(), Shape({B, 1}));
   EXPECT_NE(error_of([&] { g.forward(Var(Tensor::zeros({B, T, 34})), frame, frame, Var()); }).find("visemes guidance"),
             std::string::npos);
   EXPECT_NE(error_of([&] { d.forward(Var(Tensor::zeros({B, 100, 40}))); }).find("expected Y [B, 200, 40]"),
@@ -138,14 +138,14 @@ TEST(InpaintLoss, TermsAsTheThesisWritesThem) {
   constexpr std::int64_t B = 2, T = 4, N = 2;
   const Tensor truth = random_tensor({B, T, N}, 8);
   const Tensor mask = Tensor::from({0, 1, 1, 0, 1, 1, 1, 1}, {B, T, 1}, Dtype::f64);
-  const Tensor a = random_tensor({N, 6}, 9);
+  const DistanceMap a = DistanceMap::linear(Tensor::full({6}, 0.5), random_tensor({N, 6}, 9));  // d = 0.5 + x · a
   Var fill(random_tensor({B, T, N}, 10), true);
   const Critic two = [](const Var& y) { return sum(y, {1, 2}) * 0.0 + 2.0; };
   InpaintLossWeights w;
   const GeneratorLoss gl = generator_loss(two, fill, truth, mask, a, w);
   double feat = 0, dis = 0;
   const std::vector<double> f = fill.value().to_vector(), x = truth.to_vector(), m = mask.to_vector(),
-                            av = a.to_vector();
+                            av = a.basis().to_vector();
   for (std::int64_t i = 0; i < B * T; ++i) {
     for (std::int64_t c = 0; c < N; ++c) feat += (m[i] == 1 ? 10.0 : 1.0) * std::abs(f[i * N + c] - x[i * N + c]);
     for (std::int64_t k = 0; k < 6; ++k) {

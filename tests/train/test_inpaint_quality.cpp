@@ -68,14 +68,11 @@ TEST_F(InpaintQuality, ASecondsLongGanSeparatesRealFromUnfilledAndFillsBetterTha
   const Batch b = make_batch(test, windows, config.frames);
   const Tensor mask = random_frame_mask(static_cast<std::int64_t>(windows.size()), config.frames, gen);
   const InpaintInputs in = make_inpaint_inputs(InpaintGuide::none, b, mask, {}, kInpaintFps, gen);
-  const Tensor distance_a = [&] {
-    const Rig rig = Rig::from_data(*ds.rig, ds.channels);
-    return index_select(rig.distance_coefficients().a, 1, rig.distance_indices(kRoleLoss));
-  }();
+  const DistanceMap loss_distances = Rig::from_data(*ds.rig, ds.channels).distance_map(kRoleLoss);
 
   NoGradGuard no_grad;
-  const std::vector<double> real = nets.disc->forward(critic_input(Var(b.clean), distance_a)).value().to_vector();
-  const std::vector<double> unfilled = nets.disc->forward(critic_input(Var(in.masked), distance_a)).value().to_vector();
+  const std::vector<double> real = nets.disc->forward(critic_input(Var(b.clean), loss_distances)).value().to_vector();
+  const std::vector<double> unfilled = nets.disc->forward(critic_input(Var(in.masked), loss_distances)).value().to_vector();
   std::size_t separated = 0;
   for (std::size_t i = 0; i < real.size(); ++i) separated += real[i] > unfilled[i];
   // A critic that cannot tell them apart ranks each pair right half the time: the bar is

@@ -1,11 +1,13 @@
-// The built-in face rig: channels and groups, plausible displacements, and the linear
-// distance form checked against the landmark computation.
+// The built-in face rig: channels and groups, plausible displacements and correctives, and
+// the distances (nonlinear in the weights) checked against the landmark computation and
+// finite differences.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <set>
 
 #include "autograd/engine.h"
+#include "autograd/gradcheck.h"
 #include "autograd/ops.h"
 #include "tensor/ops_elementwise.h"
 #include "train/face/rig.h"
@@ -104,43 +106,100 @@ TEST(Rig, LeftAndRightAreMirrorImages) {
   }
 }
 
-TEST(Rig, LinearFormEqualsLandmarkComputation) {
+TEST(Rig, DistancesEqualTheLandmarkComputation) {
   const Rig& r = rig();
   const std::int64_t T = 50, C = r.num_channels(), D = r.num_distances();
   for (Dtype dt : {Dtype::f32, Dtype::f64}) {
     const Tensor w = random_tensor({T, C}, 7, 0.0, 1.0, dt);
-    const Tensor linear = r.distances(w);
-    ASSERT_EQ(linear.shape(), Shape({T, D}));
-    EXPECT_EQ(linear.dtype(), dt);
+    const Tensor d = r.distances(w);
+    ASSERT_EQ(d.shape(), Shape({T, D}));
+    EXPECT_EQ(d.dtype(), dt);
     const Tensor positions = r.landmark_positions(w);
     ASSERT_EQ(positions.shape(), Shape({T, r.num_landmarks(), 3}));
     const Tensor reference = r.distances_from_landmarks(positions);
-    EXPECT_LT(max_abs_diff(linear, reference), dt == Dtype::f32 ? 1e-4 : 1e-6);
-    // One frame at a time, too.
+    EXPECT_LT(max_abs_diff(d, reference), dt == Dtype::f32 ? 1e-4 : 1e-6);
+    // One frame at a time, too, and the differentiable form.
     const Tensor w0 = w.narrow_rows(3, 4).reshape({C});
     EXPECT_LT(max_abs_diff(r.distances(w0), r.distances_from_landmarks(r.landmark_positions(w0))),
               dt == Dtype::f32 ? 1e-4 : 1e-6);
+    EXPECT_LT(max_abs_diff(r.distances(Var(w)).value(), d), dt == Dtype::f32 ? 1e-6 : 1e-12);
   }
-  // Neutral: d = d0.
+  // Neutral: the linearisation's d0, and its Jacobian is the gradient there.
   const Tensor zero = Tensor::zeros({C});
-  EXPECT_LT(max_abs_diff(r.distances(zero), r.distance_coefficients().d0), 1e-7);
-  EXPECT_EQ(r.distance_coefficients().a.shape(), Shape({C, D}));
+  EXPECT_LT(max_abs_diff(r.distances(zero), r.neutral_linearisation().d0), 1e-6);
+  EXPECT_EQ(r.neutral_linearisation().a.shape(), Shape({C, D}));
+  for (std::int64_t k = 0; k < D; ++k) {
+    Var w(Tensor::zeros({1, C}, Dtype::f64), true);
+    backward(sum(slice(r.distances(w), 1, k, k + 1)));
+    for (std::int64_t c = 0; c < C; ++c)
+      EXPECT_NEAR(w.grad().value().at({0, c}), r.neutral_linearisation().a.at({c, k}), 1e-6)
+          << r.distance_definitions()[k].name << " " << r.channel_names()[c];
+  }
 }
 
-TEST(Rig, DifferentiableDistancesHaveTheCoefficientsAsGradient) {
+// First and second derivatives of the distances in float64 against finite differences, at
+// poses where every corrective and Euclidean length is in play (the WGAN-GP penalty
+// differentiates the critic's gradient, which runs through these).
+TEST(Rig, DistancesAreDifferentiableToSecondOrder) {
   const Rig& r = rig();
-  const std::int64_t T = 4, C = r.num_channels();
-  Var w(random_tensor({T, C}, 11, 0.0, 1.0, Dtype::f64), true);
-  Var d = r.distances(w);
-  EXPECT_LT(max_abs_diff(d.value(), r.distances(w.value())), 1e-12);
-  backward(sum(d));
-  // d(Σ_t Σ_k d_tk) / d w_tc = Σ_k A[c, k] for every t.
-  const Tensor& A = r.distance_coefficients().a;
-  for (std::int64_t c = 0; c < C; ++c) {
-    double row = 0.0;
-    for (std::int64_t k = 0; k < r.num_distances(); ++k) row += A.at({c, k});
-    for (std::int64_t t = 0; t < T; ++t) EXPECT_NEAR(w.grad().value().at({t, c}), row, 1e-5);
+  const VarFunction f = [&](const std::vector<Var>& in) { return r.distances(in[0]); };
+  const Tensor w = random_tensor({2, r.num_channels()}, 21, 0.0, 1.0, Dtype::f64);
+  const GradcheckResult first = gradcheck(f, {w});
+  EXPECT_TRUE(first.pass) << first.detail;
+  Generator gen(4);
+  const GradcheckResult second = gradgradcheck(f, {w}, gen);
+  EXPECT_TRUE(second.pass) << second.detail;
+}
+
+// What the linear rig could not do. A corrective pair: jawOpen and mouthClose together move
+// the face by more than their sum; and a Euclidean distance sees the mouth slide sideways,
+// which its vertical projection does not.
+TEST(Rig, DistancesAreNotLinearInTheWeights) {
+  const Rig& r = rig();
+  const Tensor n = pose({}), jaw = pose({{"jawOpen", 1.0}}), close = pose({{"mouthClose", 1.0}});
+  const Tensor both = pose({{"jawOpen", 1.0}, {"mouthClose", 1.0}});
+  const Tensor d0 = r.distances(n);
+  const Tensor sum_of_parts = add(sub(r.distances(jaw), d0), sub(r.distances(close), d0));
+  const Tensor together = sub(r.distances(both), d0);
+  const std::int64_t width = r.distance_index("mouth_width");
+  EXPECT_LT(together.at({width}), sum_of_parts.at({width}) - 0.3);  // the corrective brings the corners in
+  // The sealed lips stay sealed: the corrective moves both lips together.
+  EXPECT_NEAR(dist(both, "lip_gap_mid"), 0.0, 0.02);
+
+  const Tensor sideways = pose({{"mouthLeft", 1.0}});
+  const RigDistance& nose = r.distance_definitions()[r.distance_index("nose_bridge_to_upper_lip")];
+  ASSERT_EQ(nose.axis, 'e');
+  EXPECT_GT(dist(sideways, "nose_bridge_to_upper_lip"), dist(n, "nose_bridge_to_upper_lip") + 0.04);
+  const auto vertical = [&](const Tensor& w) {
+    return landmark(w, "nose_bridge", 1) - landmark(w, "upper_lip_outer_mid", 1);
+  };
+  EXPECT_NEAR(vertical(sideways), vertical(n), 1e-6);  // the old 'y' distance: unchanged
+}
+
+// Each corrective matters (a few mm at both weights 1) and keeps the face physical there:
+// no gap crosses, no Euclidean length collapses.
+TEST(Rig, CorrectivesAreMillimetreSizedAndKeepDistancesPhysical) {
+  const Rig& r = rig();
+  ASSERT_EQ(r.correctives().size(), 11u);
+  const std::int64_t V = r.num_landmarks();
+  const std::vector<double> cd = r.corrective_deltas().to_vector();
+  for (std::size_t k = 0; k < r.correctives().size(); ++k) {
+    const auto [a, b] = r.correctives()[k];
+    const std::string name = r.channel_names()[a] + " x " + r.channel_names()[b];
+    double biggest = 0.0;
+    for (std::int64_t i = 0; i < V * 3; ++i) biggest = std::max(biggest, std::abs(cd[k * V * 3 + i]));
+    EXPECT_GE(biggest, 0.1) << name;
+    EXPECT_LE(biggest, 0.5) << name;
+    std::vector<double> w(r.num_channels(), 0.0);
+    w[a] = w[b] = 1.0;
+    const Tensor d = r.distances(Tensor::from(w, {r.num_channels()}));
+    for (std::int64_t j = 0; j < r.num_distances(); ++j) {
+      const RigDistance& def = r.distance_definitions()[j];
+      EXPECT_GE(d.at({j}), def.axis == 'e' ? 1.0 : -0.02) << name << ": " << def.name;
+    }
   }
+  // Blink + squint would cross the lids by 4 mm without their corrective; they meet.
+  EXPECT_NEAR(dist(pose({{"eyeBlinkLeft", 1.0}, {"eyeSquintLeft", 1.0}}), "eyelid_gap_left"), 0.0, 0.02);
 }
 
 TEST(Rig, JawOpenLowersChinAndLowerLipByOneAndAHalfToTwoCentimetres) {
@@ -192,8 +251,9 @@ TEST(Rig, BilabialClosureIsReachable) {
   // Lips closed over an open jaw (mouthClose follows jawOpen, ARKit style).
   for (double jaw : {0.0, 0.2, 0.5, 1.0}) {
     const Tensor open = pose({{"jawOpen", jaw}});
-    const Tensor a = rig().distance_coefficients().a;
-    // The mouthClose weight that closes the middle, from the linear form.
+    // The mouthClose weight that closes the middle: the gap is affine in mouthClose at a
+    // given jaw (its corrective with jawOpen is a product), so its slope there gives it.
+    const Tensor a = rig().distance_map().linearisation_at(open).a;
     const double need = dist(open, "lip_gap_mid") / -a.at({rig().channel_index("mouthClose"), rig().distance_index("lip_gap_mid")});
     EXPECT_GE(need, 0.0);
     EXPECT_LE(need, 1.0 + 1e-6);
@@ -227,12 +287,18 @@ TEST(Rig, LossAndControlDistancesHaveTheThesisMeanings) {
                                       "nose_bridge_to_upper_lip", "chin_to_lower_lip"}));
   EXPECT_EQ(names(upper), (std::vector<std::string>{"brow_inner_right", "brow_outer_right", "brow_inner_left",
                                                     "brow_outer_left"}));
-  // All positive at neutral, axes x or y only.
-  const Tensor d0 = r.distance_coefficients().d0;
+  // All positive at neutral; Euclidean across the mouth and along the face, the gaps
+  // (whose sign says the lips or lids crossed) and brow heights vertical.
+  const Tensor d0 = r.distances(pose({}));
+  std::vector<std::string> euclidean;
   for (std::int64_t k = 0; k < r.num_distances(); ++k) {
-    EXPECT_GT(d0.at({k}), 0.0) << r.distance_definitions()[k].name;
-    EXPECT_TRUE(r.distance_definitions()[k].axis == 'x' || r.distance_definitions()[k].axis == 'y');
+    const RigDistance& d = r.distance_definitions()[k];
+    EXPECT_GT(d0.at({k}), 0.0) << d.name;
+    EXPECT_TRUE(d.axis == 'y' || d.axis == 'e') << d.name;
+    if (d.axis == 'e') euclidean.push_back(d.name);
   }
+  EXPECT_EQ(euclidean, (std::vector<std::string>{"mouth_width", "inner_lip_horizontal", "nose_bridge_to_upper_lip",
+                                                 "chin_to_lower_lip"}));
   // The ch. 5 split of the controls: 6 lower face, 2 eyelids, 4 upper face.
   EXPECT_EQ(names(r.control_indices(FaceGroup::lower_face)),
             (std::vector<std::string>{"inner_lip_vertical", "inner_lip_horizontal", "upper_lip_to_corner_right",
@@ -261,10 +327,12 @@ TEST(Rig, LossAndControlDistancesHaveTheThesisMeanings) {
   EXPECT_GT(dist(pose({{"browOuterUpRight", 1.0}}), "brow_outer_right"), dist(n, "brow_outer_right") + 0.5);
   EXPECT_NEAR(dist(pose({{"browOuterUpRight", 1.0}}), "brow_outer_left"), dist(n, "brow_outer_left"), 1e-6);
   EXPECT_LT(dist(pose({{"browDownLeft", 1.0}}), "brow_inner_left"), dist(n, "brow_inner_left") - 0.4);
-  // The loss and eyelid distances stay clear of brow channels and vice versa.
-  const Tensor& A = r.distance_coefficients().a;
-  for (auto c : r.channels_in(FaceGroup::upper_face))
-    for (auto k : loss) EXPECT_EQ(A.at({c, k}), 0.0);
+  // The loss distances stay clear of brow channels, at any pose (so also through the
+  // correctives): a random face measures the same without its brows.
+  const Tensor face = random_tensor({r.num_channels()}, 17, 0.0, 1.0, Dtype::f32);
+  Tensor browless = face.clone();
+  for (auto c : r.channels_in(FaceGroup::upper_face)) browless.data<float>()[c] = 0.0f;
+  for (auto k : loss) EXPECT_NEAR(r.distances(face).at({k}), r.distances(browless).at({k}), 1e-6);
 }
 
 TEST(Rig, RigDataRoundTrip) {
@@ -290,8 +358,12 @@ TEST(Rig, RigDataRoundTrip) {
     EXPECT_EQ(x.axis, y.axis);
     EXPECT_EQ(x.role, y.role);
   }
-  EXPECT_EQ(max_abs_diff(back.distance_coefficients().a, r.distance_coefficients().a), 0.0);
-  EXPECT_EQ(max_abs_diff(back.distance_coefficients().d0, r.distance_coefficients().d0), 0.0);
+  ASSERT_EQ(back.correctives().size(), r.correctives().size());
+  for (std::size_t k = 0; k < r.correctives().size(); ++k) {
+    EXPECT_EQ(back.correctives()[k].channel_a, r.correctives()[k].channel_a);
+    EXPECT_EQ(back.correctives()[k].channel_b, r.correctives()[k].channel_b);
+  }
+  EXPECT_EQ(max_abs_diff(back.corrective_deltas(), r.corrective_deltas()), 0.0);
   const Tensor w = random_tensor({5, r.num_channels()}, 3, 0.0, 1.0, Dtype::f32);
   EXPECT_EQ(max_abs_diff(back.distances(w), r.distances(w)), 0.0);
 
@@ -312,6 +384,15 @@ TEST(Rig, SelectChannelsReordersTheCoefficients) {
   const Tensor wf = pose({{"eyeBlinkRight", 0.3}, {"jawOpen", 0.7}, {"browInnerUp", 0.2}, {"mouthPressLeft", 0.9}});
   EXPECT_LT(max_abs_diff(sub.distances(ws), r.distances(wf)), 1e-6);
   EXPECT_LT(max_abs_diff(sub.landmark_positions(ws), r.landmark_positions(wf)), 1e-6);
+  // Only the correctives of two kept channels stay (jawOpen × mouthPressLeft is none).
+  EXPECT_TRUE(sub.correctives().empty());
+  const Rig jaw_and_close = r.select_channels({"mouthClose", "jawOpen"});
+  ASSERT_EQ(jaw_and_close.correctives().size(), 1u);
+  EXPECT_EQ(jaw_and_close.correctives()[0].channel_a, 1);
+  EXPECT_EQ(jaw_and_close.correctives()[0].channel_b, 0);
+  EXPECT_LT(max_abs_diff(jaw_and_close.distances(Tensor::from({0.6, 0.8}, {2})),
+                         r.distances(pose({{"mouthClose", 0.6}, {"jawOpen", 0.8}}))),
+            1e-6);
   EXPECT_NE(error_of([&] { r.select_channels({"tongueOut"}); }).find("tongueOut"), std::string::npos);
 }
 
@@ -336,6 +417,13 @@ TEST(Rig, RejectsInconsistentData) {
   EXPECT_NE(error_of([&] { Rig::from_data(data, channels); }).find("duplicate channel"), std::string::npos);
   EXPECT_NE(error_of([&] { r.distances(Tensor::zeros({3, 5})); }).find("[rig] distances"), std::string::npos);
   EXPECT_NE(error_of([&] { r.channel_index("tongueOut"); }).find("tongueOut"), std::string::npos);
+  bad = r.to_data();
+  bad.correctives[0].channel_b = bad.correctives[0].channel_a;
+  EXPECT_NE(error_of([&] { Rig::from_data(bad, r.channel_names()); }).find("two different channels"), std::string::npos);
+  bad = r.to_data();
+  bad.correctives.pop_back();
+  EXPECT_NE(error_of([&] { Rig::from_data(bad, r.channel_names()); }).find("corrective deltas must be float32 [10, 22, 3]"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -59,7 +59,7 @@ TEST_F(ShortTakesGan, TrainsValidatesAndEvaluatesOnTakesShorterThanItsWindow) {
   for (const GapCase& c : cases) EXPECT_LE(c.gap.end + 2, real_frames(test, c.window, kWindow));
   Generator gen(7);
   const InpaintNetworks nets = load_inpaint_networks(path("gan.h5"), gen);
-  std::vector<Tensor> fills = generator_gap_fills(*nets.gen, InpaintGuide::none, test, cases, kWindow, Tensor(), gen);
+  std::vector<Tensor> fills = generator_gap_fills(*nets.gen, InpaintGuide::none, test, cases, kWindow, DistanceMap(), gen);
   const GapScore clean_padding = score_gap_fills(test, cases, fills, kWindow, nullptr, kInpaintFps);
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const std::int64_t real = real_frames(test, cases[i].window, kWindow), C = fills[i].shape()[1];
@@ -88,7 +88,7 @@ TEST_F(ShortTakesGan, GapsLieInsideTheRealFrames) {
   }
   // A mask that erases padding is refused rather than trained on.
   const Tensor all = Tensor::ones(b.valid.shape());
-  EXPECT_NE(test::error_of([&] { make_inpaint_inputs(InpaintGuide::none, b, all, Tensor(), kInpaintFps, gen); })
+  EXPECT_NE(test::error_of([&] { make_inpaint_inputs(InpaintGuide::none, b, all, DistanceMap(), kInpaintFps, gen); })
                 .find("inside the real frames"),
             std::string::npos);
 }
@@ -99,9 +99,9 @@ struct Step {
   double g, d;
   std::vector<Tensor> grads;
 };
-Step step_on(InpaintGenerator& g, InpaintDiscriminator& d, const Batch& b, const Tensor& mask, const Tensor& distance_a) {
+Step step_on(InpaintGenerator& g, InpaintDiscriminator& d, const Batch& b, const Tensor& mask, const DistanceMap& distance_a) {
   Generator draws(11);
-  const InpaintInputs in = make_inpaint_inputs(InpaintGuide::noisy, b, mask, Tensor(), kInpaintFps, draws);
+  const InpaintInputs in = make_inpaint_inputs(InpaintGuide::noisy, b, mask, DistanceMap(), kInpaintFps, draws);
   const Critic critic = [&](const Var& y) { return d.forward(y); };
   const InpaintLossWeights w;
   for (auto& [name, p] : g.named_parameters()) p.zero_grad();
@@ -125,7 +125,8 @@ TEST_F(ShortTakesGan, WhatThePaddingHoldsChangesNoLossAndNoGradient) {
   g.eval();
   d.eval();
   Generator gen(6);
-  const Tensor distance_a = test::random_tensor({config.num_channels(), config.distances}, 6, -1.0, 1.0, Dtype::f32);
+  const DistanceMap distance_a = DistanceMap::linear(Tensor::full({config.distances}, 0.7),
+                                                     test::random_tensor({config.num_channels(), config.distances}, 6, -1.0, 1.0, Dtype::f32));
   const Tensor mask = random_frame_mask(b, gen);
   const Tensor valid = b.valid.clone();
 

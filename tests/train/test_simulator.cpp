@@ -186,7 +186,7 @@ TEST(Simulator, BlinkRateWithinRange) {
 TEST(Simulator, CleanBilabialsCloseTheLips) {
   const std::int64_t mid = rig().distance_index("lip_gap_mid"), left = rig().distance_index("lip_gap_left"),
                      right = rig().distance_index("lip_gap_right"), D = rig().num_distances();
-  const double neutral = rig().distance_coefficients().d0.data<float>()[mid];
+  const double neutral = rig().distance_map().at_neutral().data<float>()[mid];
   int bilabial = 0, labiodental = 0;
   double open_gap = 0.0, roll = 0.0;
   int open_frames = 0;

@@ -36,11 +36,6 @@ Tensor uniform(const Shape& shape, Generator& gen) {
   return t;
 }
 
-// The rig's [N, 6] loss-distance coefficients (cleaner_loss.h, inpaint_loss.h).
-Tensor loss_distances(const Rig& rig) {
-  return index_select(rig.distance_coefficients().a, 1, rig.distance_indices(kRoleLoss));
-}
-
 CleanerConfig cleaner_config(const Rig& rig, std::int64_t layers) {
   CleanerConfig c{.channels = rig.channel_names()};
   c.layers = layers;
@@ -55,14 +50,14 @@ Workload cleaner_step(std::int64_t B, std::int64_t T, std::int64_t layers, Gener
   const std::int64_t M = rig.num_channels();
   const Tensor clean = uniform({T, B, M}, gen), noisy = uniform({T, B, M}, gen);
   const Tensor dt = Tensor::full({T, B, 1}, 1.0 / 60.0);
-  const Tensor a = loss_distances(rig);
+  const DistanceMap loss_distances = rig.distance_map(kRoleLoss);
   model->train();
   // What `mograd train cleaner` runs: the batch in the training's default chunks.
   auto step = std::make_shared<CleanerStep>(*model, CleanerTrainOptions{}.chunks);
   auto dropout = std::make_shared<Generator>(gen.next_u64());
-  return {.step = [model, opt, step, dropout, clean, noisy, dt, a] {  // the step refers to the model: keep both alive
+  return {.step = [model, opt, step, dropout, clean, noisy, dt, loss_distances] {  // the step refers to the model: keep both alive
             opt->zero_grad();
-            step->backward(clean, noisy, dt, a, {}, *dropout);
+            step->backward(clean, noisy, dt, loss_distances, {}, *dropout);
             clip_grad_norm(opt->parameters(), 1.0);
             opt->step();
           },
@@ -125,10 +120,10 @@ Workload inpaint_step(std::int64_t B, std::int64_t T, std::int64_t layers, Gener
   batch.clean = uniform({B, T, rig.num_channels()}, gen);
   const Tensor mask = random_frame_mask(B, T, gen);
   auto in = std::make_shared<InpaintInputs>(
-      make_inpaint_inputs(InpaintGuide::none, batch, mask, Tensor(), kInpaintFps, gen));
-  const Tensor a = loss_distances(rig);
+      make_inpaint_inputs(InpaintGuide::none, batch, mask, DistanceMap(), kInpaintFps, gen));
+  const DistanceMap loss_distances = rig.distance_map(kRoleLoss);
   auto penalty_gen = std::make_shared<Generator>(2);
-  return {.step = [=] { inpaint_iteration(*g, *d, *opt_g, *opt_d, *in, batch.clean, a, {}, *penalty_gen); },
+  return {.step = [=] { inpaint_iteration(*g, *d, *opt_g, *opt_d, *in, batch.clean, loss_distances, {}, *penalty_gen); },
           .frames_per_step = static_cast<double>(B * T),
           .params = g->parameter_count() + d->parameter_count(),
           .flops = inpaint_iteration_flops(config, B)};

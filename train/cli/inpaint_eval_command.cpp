@@ -37,14 +37,14 @@ struct Row {
 // Seconds for the generator to fill `erased` of the whole sequence `s` in one pass (the
 // thesis's "full-sequence CPU inference"), the best of three runs.
 double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequence& s, FrameGap erased,
-                             const Tensor& control_a) {
+                             const DistanceMap& controls) {
   NoGradGuard no_grad;
   const std::int64_t T = s.frames();
   const Batch b = make_batch({s}, std::vector<Window>{{0, 0}}, T);
   Tensor mask = Tensor::zeros({1, T, 1});
   for (std::int64_t t = erased.begin; t < erased.end; ++t) mask.data<float>()[t] = 1.0f;
   Generator gen(1);
-  const InpaintInputs in = make_inpaint_inputs(guide, b, mask, control_a, kInpaintFps, gen);
+  const InpaintInputs in = make_inpaint_inputs(guide, b, mask, controls, kInpaintFps, gen);
   double best = INFINITY;
   for (int run = 0; run < 3; ++run) {
     const auto start = std::chrono::steady_clock::now();
@@ -58,14 +58,14 @@ double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequ
 // generator timed on the gap's whole sequence.
 std::vector<EffortRow> effort_rows(InpaintGenerator& g, InpaintGuide guide, const std::vector<Sequence>& test,
                                    const std::vector<GapCase>& cases, const std::vector<Tensor>& fills,
-                                   const std::vector<Tensor>& truth, const Tensor& control_a) {
+                                   const std::vector<Tensor>& truth, const DistanceMap& controls) {
   std::vector<EffortRow> rows;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const GapCase& c = cases[i];
     const Sequence& s = test[c.window.sequence];
     const FrameGap in_sequence{c.window.start + c.gap.begin, c.window.start + c.gap.end};
     rows.push_back({s.id, in_sequence.begin, s.frames(), editing_effort(fills[i], c.gap),
-                    editing_effort(truth[i], c.gap), full_sequence_seconds(g, guide, s, in_sequence, control_a)});
+                    editing_effort(truth[i], c.gap), full_sequence_seconds(g, guide, s, in_sequence, controls)});
   }
   return rows;
 }
@@ -107,10 +107,10 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
          a.group, a.gap);
   std::optional<Rig> rig;
   if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
-  Tensor control_a;
+  DistanceMap controls;
   if (config.guide == InpaintGuide::controls) {
     if (!rig) fail("{}: controls guidance needs the dataset's rig", a.data);
-    control_a = index_select(rig->distance_coefficients().a, 1, rig->distance_indices(kRoleControl));
+    controls = rig->distance_map(kRoleControl);
   }
 
   // Every method's fill of every case, then the same scoring for all (the truth scored as
@@ -121,7 +121,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     linear.push_back(linear_gap_fill(truth.back(), c.gap));
     cubic.push_back(cubic_gap_fill(truth.back(), c.gap));
   }
-  const std::vector<Tensor> gan = generator_gap_fills(*nets.gen, config.guide, test, cases, frames, control_a, gen);
+  const std::vector<Tensor> gan = generator_gap_fills(*nets.gen, config.guide, test, cases, frames, controls, gen);
   const Rig* r = rig ? &*rig : nullptr;
   auto score = [&](const std::vector<Tensor>& fills) { return score_gap_fills(test, cases, fills, frames, r, kInpaintFps); };
   const std::string guide = inpaint_guide_name(config.guide);
@@ -204,7 +204,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     }
   }
 
-  print_effort_table("gan_" + guide, effort_rows(*nets.gen, config.guide, test, cases, gan, truth, control_a), a.json);
+  print_effort_table("gan_" + guide, effort_rows(*nets.gen, config.guide, test, cases, gan, truth, controls), a.json);
   if (!a.json) fmt::print("  ({} thread(s))\n", num_threads());
 
   std::optional<ThesisClaim> controls_claim;
@@ -212,7 +212,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     std::vector<std::string> editing;
     for (const std::string& path : {a.editing, a.holden})
       if (!path.empty()) editing.push_back(path);
-    controls_claim = controls_table(*nets.gen, control_a, editing, test, ds, a.data, a.seed, a.json);
+    controls_claim = controls_table(*nets.gen, controls, editing, test, ds, a.data, a.seed, a.json);
   }
 
   std::vector<ThesisClaim> claims =

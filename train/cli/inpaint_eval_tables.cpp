@@ -211,7 +211,7 @@ ThesisClaim print_controls_table(const ControlsComparison& c, bool json) {
 
 }  // namespace
 
-ThesisClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
+ThesisClaim controls_table(InpaintGenerator& generator, const DistanceMap& controls,
                             const std::vector<std::string>& editing_paths, const std::vector<Sequence>& test,
                             const Dataset& ds, const std::string& data_path, std::uint64_t seed, bool json) {
   std::vector<std::unique_ptr<EditingSystem>> loaded;
@@ -220,7 +220,7 @@ ThesisClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
     loaded.push_back(load_unseen_editing_system(path, test, ds, data_path));
     systems.push_back(loaded.back().get());
   }
-  return print_controls_table(compare_from_controls(generator, control_a, systems, test, seed), json);
+  return print_controls_table(compare_from_controls(generator, controls, systems, test, seed), json);
 }
 
 }  // namespace mograd

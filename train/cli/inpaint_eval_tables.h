@@ -26,12 +26,12 @@ struct EffortRow {
 void print_effort_table(const std::string& method, const std::vector<EffortRow>& rows, bool json);
 
 // Table 6.4 (train/eval/controls_comparison.h): `generator`, trained with controls
-// guidance (`control_a` its [N, 8] control coefficients), beside the ch. 5 models of
+// guidance (`controls` its control distances), beside the ch. 5 models of
 // `editing_paths` (`mograd train regressor`, ours or Holden) on the whole takes `test` of
 // dataset `ds` (read from `data_path`), beside the thesis's figures (Holden 0.016, ch. 5 0.018,
 // GAN 0.014); returns whether the GAN is best, as the thesis found. A ch. 5 model that did not
 // hold out every subject of `test`, or has other channels than `ds`, is an error naming it.
-ThesisClaim controls_table(InpaintGenerator& generator, const Tensor& control_a,
+ThesisClaim controls_table(InpaintGenerator& generator, const DistanceMap& controls,
                             const std::vector<std::string>& editing_paths, const std::vector<Sequence>& test,
                             const Dataset& ds, const std::string& data_path, std::uint64_t seed, bool json);
 

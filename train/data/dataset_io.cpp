@@ -58,9 +58,33 @@ void check_rig(const Where& w, const RigData& rig, std::int64_t channels) {
     std::string obj = fmt::format("/rig/distances (row {}, '{}')", i, r.name);
     if (r.vertex_a < 0 || r.vertex_a >= v || r.vertex_b < 0 || r.vertex_b >= v)
       w.bad(obj, fmt::format("expected vertex indices in [0, {}), found {} and {}", v, r.vertex_a, r.vertex_b));
-    if (r.axis != 'x' && r.axis != 'y' && r.axis != 'z') w.bad(obj, fmt::format("expected axis x, y or z, found '{}'", r.axis));
+    if (r.axis != 'x' && r.axis != 'y' && r.axis != 'z' && r.axis != 'e')
+      w.bad(obj, fmt::format("expected axis x, y, z or e (Euclidean), found '{}'", r.axis));
     if (r.role != "loss" && r.role != "control" && r.role != "control_upper")
       w.bad(obj, fmt::format("expected role 'loss', 'control' or 'control_upper', found '{}'", r.role));
+  }
+  const auto k = static_cast<std::int64_t>(rig.correctives.size());
+  for (std::int64_t i = 0; i < k; ++i) {
+    const RigCorrective& c = rig.correctives[i];
+    const std::string obj = fmt::format("/rig/correctives (row {})", i);
+    if (c.channel_a < 0 || c.channel_a >= channels || c.channel_b < 0 || c.channel_b >= channels)
+      w.bad(obj, fmt::format("expected channel indices in [0, {}) (the length of /channels), found {} and {}", channels,
+                             c.channel_a, c.channel_b));
+    if (c.channel_a == c.channel_b)
+      w.bad(obj, fmt::format("expected two different channels, found channel {} twice", c.channel_a));
+  }
+  if (k == 0 && rig.corrective_deltas.defined())
+    w.bad("/rig/corrective_deltas", "found without /rig/correctives (expected the channel pair of each corrective)");
+  if (k > 0) {
+    const Tensor& cd = rig.corrective_deltas;
+    if (!cd.defined())
+      w.bad("/rig/corrective_deltas", fmt::format("missing dataset (expected [K, V, 3] with K = {}, the rows of /rig/correctives)", k));
+    if (cd.rank() != 3 || cd.shape()[0] != k || cd.shape()[1] != v || cd.shape()[2] != 3)
+      w.bad("/rig/corrective_deltas",
+            fmt::format("expected shape [K, V, 3] with K = {} (the rows of /rig/correctives) and V = {} (as in /rig/deltas), "
+                        "found {}",
+                        k, v, shape_str(cd)));
+    check_finite(w, "/rig/corrective_deltas", cd);
   }
 }
 
@@ -178,10 +202,22 @@ Dataset read_dataset(const std::string& path) {
         if (size != n)
           w.bad(g + "/" + col, fmt::format("expected {} rows (as many as {}/name), found {}", n, g, size));
       for (std::size_t i = 0; i < n; ++i) {
-        if (axes[i].size() != 1) w.bad(g + "/axis", fmt::format("row {}: expected x, y or z, found '{}'", i, axes[i]));
+        if (axes[i].size() != 1) w.bad(g + "/axis", fmt::format("row {}: expected x, y, z or e, found '{}'", i, axes[i]));
         rig.distances.push_back({names[i], va[i], vb[i], axes[i][0], roles[i]});
       }
     }
+    if (f.exists("/rig/correctives")) {
+      const std::string g = "/rig/correctives";
+      if (!f.is_group(g)) w.bad(g, "expected a group of 1-D int64 datasets channel_a, channel_b");
+      for (const char* col : {"channel_a", "channel_b"})
+        if (!f.exists(g + "/" + col)) w.bad(g + "/" + col, "missing dataset (a column of the corrective table)");
+      const std::vector<std::int64_t> ca = f.read_ints(g + "/channel_a"), cb = f.read_ints(g + "/channel_b");
+      if (cb.size() != ca.size())
+        w.bad(g + "/channel_b", fmt::format("expected {} rows (as many as {}/channel_a), found {}", ca.size(), g, cb.size()));
+      for (std::size_t i = 0; i < ca.size(); ++i) rig.correctives.push_back({ca[i], cb[i]});
+    }
+    if (f.exists("/rig/corrective_deltas"))
+      rig.corrective_deltas = read_float(f, w, "/rig/corrective_deltas", 3, Dtype::f32, "[K, V, 3] displacement per corrective");
     d.rig = std::move(rig);
   }
   check_header(w, d);
@@ -253,6 +289,16 @@ void write_dataset(const std::string& path, const Dataset& d) {
         f.write_i64("/rig/distances/vertex_b", vb);
         f.write_strings("/rig/distances/axis", axes);
         f.write_strings("/rig/distances/role", roles);
+      }
+      if (!r.correctives.empty()) {
+        std::vector<std::int64_t> ca, cb;
+        for (const RigCorrective& c : r.correctives) {
+          ca.push_back(c.channel_a);
+          cb.push_back(c.channel_b);
+        }
+        f.write_i64("/rig/correctives/channel_a", ca);
+        f.write_i64("/rig/correctives/channel_b", cb);
+        f.write_tensor("/rig/corrective_deltas", r.corrective_deltas.to(Dtype::f32));
       }
     }
     f.create_group("/sequences");

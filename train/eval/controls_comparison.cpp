@@ -14,7 +14,7 @@ double ControlsComparison::mse(const EditingScore& score) const {
   return values > 0 ? sse / values : NAN;
 }
 
-ControlsComparison compare_from_controls(InpaintGenerator& generator, const Tensor& control_a,
+ControlsComparison compare_from_controls(InpaintGenerator& generator, const DistanceMap& controls,
                                          const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes,
                                          std::uint64_t seed) {
   if (takes.empty()) fail("[table 6.4] no takes to compare on");
@@ -29,12 +29,11 @@ ControlsComparison compare_from_controls(InpaintGenerator& generator, const Tens
   double sse = 0, values = 0;
   for (std::size_t k = 0; k < takes.size(); ++k) {
     const Tensor& truth = takes[k].clean;
-    if (truth.shape()[1] != control_a.shape()[0])
-      fail("[table 6.4] take '{}' has {} channels, the GAN's control coefficients {}", takes[k].id, truth.shape()[1],
-           control_a.shape()[0]);
+    if (truth.shape()[1] != controls.num_channels())
+      fail("[table 6.4] take '{}' has {} channels, the GAN's control distances {}", takes[k].id, truth.shape()[1],
+           controls.num_channels());
     const std::int64_t T = truth.shape()[0];
-    const Tensor controls = matmul(truth, control_a);
-    const Tensor filled = inpaint_take(generator, truth, {FrameGap{0, T}}, controls, seed + k);
+    const Tensor filled = inpaint_take(generator, truth, {FrameGap{0, T}}, controls.relative(truth), seed + k);
     add_method_score(r.gan, score_editing_take(layout, truth, filled, r.editing.thresholds));
     const float *x = truth.data<float>(), *y = filled.data<float>();
     for (std::int64_t i = 0; i < truth.numel(); ++i) sse += std::pow(double(y[i]) - double(x[i]), 2);

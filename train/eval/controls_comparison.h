@@ -29,9 +29,9 @@ struct ControlsComparison {
 };
 
 // `generator` (trained with controls guidance) and `systems` (ch. 5 models sharing one
-// layout whose channels are the takes') on `takes`; `control_a` [N, 8] the rig's control
+// layout whose channels are the takes') on `takes`; `controls` the rig's control
 // coefficients as the GAN was trained with. Noise of the GAN from `seed` (one sample per take).
-ControlsComparison compare_from_controls(InpaintGenerator& generator, const Tensor& control_a,
+ControlsComparison compare_from_controls(InpaintGenerator& generator, const DistanceMap& controls,
                                          const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes,
                                          std::uint64_t seed);
 

@@ -21,14 +21,13 @@ std::int64_t channel_index(const std::vector<std::string>& channels, const std::
 // Lip contact inside runs of bilabial frames, for one track. Adds to runs/closed.
 void count_bilabial_closures(const Sequence& s, const Tensor& track, const Rig& rig, std::int64_t& runs, std::int64_t& closed) {
   constexpr double kContactCm = 0.1;
-  Tensor gap = rig.distances(track);  // [T, D]
-  const std::int64_t D = gap.shape()[1], lip = rig.distance_index("lip_gap_mid");
+  const Tensor gap = rig.distance_map({rig.distance_index("lip_gap_mid")})(track);  // [T, 1]: only the gap is measured
   const float* g = gap.data<float>();
   const std::int64_t T = s.frames();
   for (std::int64_t t = 0; t < T; ++t) {
     if (s.visemes[t] != kVisemeMBP) continue;
-    double smallest = g[t * D + lip];
-    while (t + 1 < T && s.visemes[t + 1] == kVisemeMBP) smallest = std::min<double>(smallest, g[++t * D + lip]);
+    double smallest = g[t];
+    while (t + 1 < T && s.visemes[t + 1] == kVisemeMBP) smallest = std::min<double>(smallest, g[++t]);
     ++runs;
     closed += smallest < kContactCm;
   }

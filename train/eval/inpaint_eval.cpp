@@ -133,7 +133,7 @@ GapScore score_gap_fills(const std::vector<Sequence>& sequences, const std::vect
 
 std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuide guide,
                                         const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
-                                        std::int64_t frames, const Tensor& control_a, Generator& gen) {
+                                        std::int64_t frames, const DistanceMap& controls, Generator& gen) {
   NoGradGuard no_grad;
   generator.eval();
   std::vector<Window> windows;
@@ -147,7 +147,7 @@ std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuid
       const FrameGap gap = cases[first + i].gap;
       for (std::int64_t t = gap.begin; t < gap.end; ++t) mask.data<float>()[i * frames + t] = 1.0f;
     }
-    const InpaintInputs in = make_inpaint_inputs(guide, b, mask, control_a, kInpaintFps, gen);
+    const InpaintInputs in = make_inpaint_inputs(guide, b, mask, controls, kInpaintFps, gen);
     const Tensor out = generator
                            .forward(Var(in.masked), Var(in.mask), Var(in.noise),
                                     in.constraint.defined() ? Var(in.constraint) : Var())

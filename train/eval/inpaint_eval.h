@@ -68,9 +68,9 @@ GapScore score_gap_fills(const std::vector<Sequence>& sequences, const std::vect
                          const std::vector<Tensor>& fills, std::int64_t frames, const Rig* rig, double fps);
 
 // The generator's fill of every case (its guidance built as in training, keyframes drawn
-// from `gen`), recomposed: the truth outside the gap. `control_a` as make_inpaint_inputs.
+// from `gen`), recomposed: the truth outside the gap. `controls` as make_inpaint_inputs.
 std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuide guide,
                                         const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
-                                        std::int64_t frames, const Tensor& control_a, Generator& gen);
+                                        std::int64_t frames, const DistanceMap& controls, Generator& gen);
 
 }  // namespace mograd

@@ -9,6 +9,7 @@
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_linalg.h"
+#include "tensor/ops_shape.h"
 
 namespace mograd {
 
@@ -271,8 +272,62 @@ const std::vector<DeltaRow>& delta_table() {
 }
 
 // ---------------------------------------------------------------------------------------
+// Corrective shapes (cm at both weights 1, added with w_a · w_b): what two channels do
+// together that their sum does not. A sided row pairs the Left channels (or a centre channel
+// with a Left one) and is mirrored onto the Right ones, its moves given for the left side;
+// a centre row's moves are mirrored like a centre channel's. Sized to matter (a few mm)
+// and to keep every distance physical: closed lips over an open jaw stay closed (the upper
+// and lower inner lips move together), blink + squint meet instead of crossing.
+struct CorrectiveRow {
+  const char* a;  // a channel, or the stem of a Left / Right pair ("mouthSmile")
+  const char* b;
+  bool sided;
+  std::vector<Move> moves;
+};
+
+const std::vector<CorrectiveRow>& corrective_table() {
+  static const std::vector<CorrectiveRow> table = {
+      // Lips sealed over an open jaw roll forward and sag with it; the corners come in.
+      {"jawOpen", "mouthClose", false,
+       {{upper_lip_inner_mid, 0, -0.2, 0.3},
+        {lower_lip_inner_mid, 0, -0.2, 0.3},
+        {upper_lip_inner_left, 0, -0.2, 0.25},
+        {lower_lip_inner_left, 0, -0.2, 0.25},
+        {upper_lip_outer_mid, 0, -0.15, 0.35},
+        {lower_lip_outer_mid, 0, -0.25, 0.35},
+        {mouth_corner_left, -0.35, -0.1, 0.1}}},
+      // An open funnel: the lips part further and the corners come in more.
+      {"jawOpen", "mouthFunnel", false,
+       {{upper_lip_inner_mid, 0, 0.15, 0.1},
+        {lower_lip_inner_mid, 0, -0.1, 0.1},
+        {upper_lip_inner_left, -0.1, 0.1, 0.1},
+        {lower_lip_inner_left, -0.1, -0.1, 0.1},
+        {mouth_corner_left, -0.3, 0, 0.1}}},
+      // An open jaw stretches the pucker: less forward, less narrow.
+      {"jawOpen", "mouthPucker", false,
+       {{upper_lip_outer_mid, 0, 0, -0.3},
+        {lower_lip_outer_mid, 0, -0.1, -0.3},
+        {upper_lip_inner_left, 0.1, 0, -0.2},
+        {lower_lip_inner_left, 0.1, 0, -0.2},
+        {mouth_corner_left, 0.4, 0, -0.1}}},
+      // A smile over an open jaw: the corner is pulled out and down with the jaw.
+      {"jawOpen", "mouthSmile", true, {{mouth_corner_left, 0.3, -0.3, -0.1}, {cheek_left, 0, -0.15, 0}}},
+      // Smile and stretch both pull the corner out; together they do not add up.
+      {"mouthSmile", "mouthStretch", true,
+       {{mouth_corner_left, -0.35, 0.2, 0.1}, {lower_lip_inner_left, -0.05, 0.1, 0}}},
+      // Blink + squint would cross the lids by 0.4 cm: they meet instead.
+      {"eyeBlink", "eyeSquint", true, {{upper_eyelid_left, 0, 0.1, 0}, {lower_eyelid_left, 0, -0.3, -0.05}}},
+      // Frontalis against corrugator: the inner brow is drawn in and up (the worried brow).
+      {"browInnerUp", "browDown", true, {{brow_inner_left, -0.1, 0.25, 0.05}, {brow_outer_left, 0, -0.1, 0}}},
+  };
+  return table;
+}
+
+// ---------------------------------------------------------------------------------------
 // The distances: 6 loss, 8 control (THESIS.md, Data), 4 brow heights for the upper face.
-// d = (p_b − p_a)[axis], oriented so that every distance is positive at the neutral pose.
+// d = (p_b − p_a)[axis], oriented so that every distance is positive at the neutral pose, or
+// the length |p_b − p_a| (axis 'e') where the mesh measure is naturally one: across the mouth
+// and along the face, not the gaps whose sign says the lips or lids have crossed.
 struct DistanceRow {
   const char* name;
   L a, b;
@@ -284,20 +339,20 @@ constexpr std::array<DistanceRow, 18> kDistances{{
     {"lip_gap_mid", lower_lip_inner_mid, upper_lip_inner_mid, 'y', kRoleLoss},
     {"lip_gap_right", lower_lip_inner_right, upper_lip_inner_right, 'y', kRoleLoss},
     {"lip_gap_left", lower_lip_inner_left, upper_lip_inner_left, 'y', kRoleLoss},
-    {"mouth_width", mouth_corner_right, mouth_corner_left, 'x', kRoleLoss},
+    {"mouth_width", mouth_corner_right, mouth_corner_left, 'e', kRoleLoss},
     {"eyelid_gap_right", lower_eyelid_right, upper_eyelid_right, 'y', kRoleLoss},
     {"eyelid_gap_left", lower_eyelid_left, upper_eyelid_left, 'y', kRoleLoss},
     // control (ch. 5): inner lip vertical / horizontal (the inner contour meets at the
     // commissures, so horizontal is corner to corner), eyelids, upper-lip centre to each
     // corner, nose bridge to upper-lip centre, chin to lower-lip centre.
     {"inner_lip_vertical", lower_lip_inner_mid, upper_lip_inner_mid, 'y', kRoleControl},
-    {"inner_lip_horizontal", mouth_corner_right, mouth_corner_left, 'x', kRoleControl},
+    {"inner_lip_horizontal", mouth_corner_right, mouth_corner_left, 'e', kRoleControl},
     {"eyelid_right", lower_eyelid_right, upper_eyelid_right, 'y', kRoleControl},
     {"eyelid_left", lower_eyelid_left, upper_eyelid_left, 'y', kRoleControl},
     {"upper_lip_to_corner_right", mouth_corner_right, upper_lip_outer_mid, 'y', kRoleControl},
     {"upper_lip_to_corner_left", mouth_corner_left, upper_lip_outer_mid, 'y', kRoleControl},
-    {"nose_bridge_to_upper_lip", upper_lip_outer_mid, nose_bridge, 'y', kRoleControl},
-    {"chin_to_lower_lip", chin, lower_lip_outer_mid, 'y', kRoleControl},
+    {"nose_bridge_to_upper_lip", upper_lip_outer_mid, nose_bridge, 'e', kRoleControl},
+    {"chin_to_lower_lip", chin, lower_lip_outer_mid, 'e', kRoleControl},
     // control_upper (mograd's addition): brow height above the upper eyelid
     {"brow_inner_right", upper_eyelid_right, brow_inner_right, 'y', kRoleControlUpper},
     {"brow_outer_right", upper_eyelid_right, brow_outer_right, 'y', kRoleControlUpper},
@@ -310,8 +365,15 @@ int axis_index(char axis) {
     case 'x': return 0;
     case 'y': return 1;
     case 'z': return 2;
-    default: fail("[rig] distance axis must be 'x', 'y' or 'z', got '{}'", axis);
+    default: fail("[rig] distance axis must be 'x', 'y', 'z' or 'e', got '{}'", axis);
   }
+}
+
+double measured(const RigDistance& d, const double* a, const double* b) {
+  if (d.axis != 'e') return b[axis_index(d.axis)] - a[axis_index(d.axis)];
+  double s = 0.0;
+  for (int ax = 0; ax < 3; ++ax) s += (b[ax] - a[ax]) * (b[ax] - a[ax]);
+  return std::sqrt(s + kEuclideanSmoothing * kEuclideanSmoothing) - kEuclideanSmoothing;
 }
 
 }  // namespace
@@ -342,13 +404,16 @@ FaceGroup default_channel_group(std::string_view channel) {
 
 // ---------------------------------------------------------------------------------------
 Rig::Rig(std::vector<std::string> channels, std::vector<FaceGroup> groups, std::vector<std::string> landmarks,
-         Tensor neutral, Tensor deltas, std::vector<RigDistance> distances)
+         Tensor neutral, Tensor deltas, std::vector<RigDistance> distances, std::vector<RigCorrective> correctives,
+         Tensor corrective_deltas)
     : channels_(std::move(channels)),
       groups_(std::move(groups)),
       landmarks_(std::move(landmarks)),
       neutral_(std::move(neutral)),
       deltas_(std::move(deltas)),
-      distances_(std::move(distances)) {
+      distances_(std::move(distances)),
+      correctives_(std::move(correctives)),
+      corrective_deltas_(std::move(corrective_deltas)) {
   if (!neutral_.defined() || neutral_.rank() != 2 || neutral_.size(1) != 3)
     fail("[rig] neutral must be [V, 3], got {}", neutral_.defined() ? neutral_.shape().str() : "undefined");
   if (!deltas_.defined() || deltas_.rank() != 3 || deltas_.size(2) != 3)
@@ -378,36 +443,45 @@ Rig::Rig(std::vector<std::string> channels, std::vector<FaceGroup> groups, std::
   for (const RigDistance& d : distances_) {
     if (d.vertex_a < 0 || d.vertex_a >= V || d.vertex_b < 0 || d.vertex_b >= V)
       fail("[rig] distance '{}' uses vertices {} and {}, the rig has {}", d.name, d.vertex_a, d.vertex_b, V);
-    axis_index(d.axis);
+    if (d.axis != 'e') axis_index(d.axis);
     if (d.role.empty()) fail("[rig] distance '{}' has no role", d.name);
     dnames.push_back(d.name);
   }
   check_unique(dnames, "distance");
-
-  // d0[k] = (n_b − n_a)[axis];  A[c, k] = (Δ_c,b − Δ_c,a)[axis]   (computed in double)
-  const std::int64_t D = num_distances();
-  const float* n = neutral_.data<float>();
-  const float* dl = deltas_.data<float>();
-  std::vector<double> d0(D), a(C * D);
-  for (std::int64_t k = 0; k < D; ++k) {
-    const RigDistance& d = distances_[k];
-    const int ax = axis_index(d.axis);
-    d0[k] = double(n[d.vertex_b * 3 + ax]) - double(n[d.vertex_a * 3 + ax]);
-    for (std::int64_t c = 0; c < C; ++c)
-      a[c * D + k] = double(dl[(c * V + d.vertex_b) * 3 + ax]) - double(dl[(c * V + d.vertex_a) * 3 + ax]);
+  const auto K = static_cast<std::int64_t>(correctives_.size());
+  if (K > 0 || corrective_deltas_.defined()) {
+    if (!corrective_deltas_.defined() || !(corrective_deltas_.shape() == Shape{K, V, 3}) ||
+        corrective_deltas_.dtype() != Dtype::f32)
+      fail("[rig] corrective deltas must be float32 [{}, {}, 3] ({} correctives), got {}", K, V, K,
+           corrective_deltas_.defined()
+               ? fmt::format("{} {}", corrective_deltas_.shape().str(), dtype_name(corrective_deltas_.dtype()))
+               : std::string("undefined"));
+    for (std::int64_t k = 0; k < K; ++k) {
+      const RigCorrective& c = correctives_[k];
+      if (c.channel_a < 0 || c.channel_a >= C || c.channel_b < 0 || c.channel_b >= C || c.channel_a == c.channel_b)
+        fail("[rig] corrective {} pairs channels {} and {}, expected two different channels in [0, {})", k, c.channel_a,
+             c.channel_b, C);
+    }
   }
-  coefficients_.d0 = Tensor::from(d0, {D});
-  coefficients_.a = Tensor::from(a, {C, D});
+
+  std::vector<std::int64_t> every(distances_.size());
+  for (std::size_t k = 0; k < every.size(); ++k) every[k] = static_cast<std::int64_t>(k);
+  all_distances_ = DistanceMap(neutral_, deltas_, correctives_, corrective_deltas_, distances_, every);
+  neutral_linearisation_ = all_distances_.linearisation_at(Tensor::zeros({C}));
 }
 
 Rig Rig::from_data(const RigData& data, std::vector<std::string> channels, std::vector<std::string> landmarks) {
   std::vector<FaceGroup> groups;
   for (const auto& c : channels) groups.push_back(default_channel_group(c));
   return Rig(std::move(channels), std::move(groups), std::move(landmarks), data.neutral.defined() ? data.neutral.clone() : Tensor(),
-             data.deltas.defined() ? data.deltas.clone() : Tensor(), data.distances);
+             data.deltas.defined() ? data.deltas.clone() : Tensor(), data.distances, data.correctives,
+             data.corrective_deltas.defined() ? data.corrective_deltas.clone() : Tensor());
 }
 
-RigData Rig::to_data() const { return RigData{neutral_.clone(), deltas_.clone(), distances_}; }
+RigData Rig::to_data() const {
+  return RigData{neutral_.clone(), deltas_.clone(), distances_, correctives_,
+                 corrective_deltas_.defined() ? corrective_deltas_.clone() : Tensor()};
+}
 
 Rig Rig::select_channels(const std::vector<std::string>& channels) const {
   const std::int64_t V = num_landmarks(), C = static_cast<std::int64_t>(channels.size());
@@ -420,7 +494,20 @@ Rig Rig::select_channels(const std::vector<std::string>& channels) const {
     std::copy(src + c * V * 3, src + (c + 1) * V * 3, dst + i * V * 3);
     groups.push_back(groups_[c]);
   }
-  return Rig(channels, std::move(groups), landmarks_, neutral_.clone(), std::move(deltas), distances_);
+  auto position = [&](std::int64_t c) {
+    return std::find(channels.begin(), channels.end(), channels_[c]) - channels.begin();
+  };
+  std::vector<RigCorrective> correctives;
+  std::vector<std::int64_t> kept;
+  for (std::size_t k = 0; k < correctives_.size(); ++k) {
+    const std::int64_t a = position(correctives_[k].channel_a), b = position(correctives_[k].channel_b);
+    if (a == C || b == C) continue;
+    correctives.push_back({a, b});
+    kept.push_back(static_cast<std::int64_t>(k));
+  }
+  Tensor corrective_deltas = kept.empty() ? Tensor() : index_select(corrective_deltas_, 0, kept);
+  return Rig(channels, std::move(groups), landmarks_, neutral_.clone(), std::move(deltas), distances_,
+             std::move(correctives), std::move(corrective_deltas));
 }
 
 FaceGroup Rig::channel_group(std::int64_t c) const {
@@ -461,6 +548,16 @@ Tensor Rig::landmark_positions(const Tensor& weights) const {
   const Tensor w = single ? weights.reshape({1, C}) : weights;
   const Tensor basis = deltas_.reshape({C, V * 3}).to(weights.dtype());
   Tensor p = add(matmul(w, basis), neutral_.reshape({V * 3}).to(weights.dtype()));
+  if (!correctives_.empty()) {
+    std::vector<std::int64_t> first, second;
+    for (const RigCorrective& c : correctives_) {
+      first.push_back(c.channel_a);
+      second.push_back(c.channel_b);
+    }
+    const Tensor pairs = mul(index_select(w, 1, first), index_select(w, 1, second));
+    const auto K = static_cast<std::int64_t>(correctives_.size());
+    p = add(p, matmul(pairs, corrective_deltas_.reshape({K, V * 3}).to(weights.dtype())));
+  }
   return single ? p.reshape({V, 3}) : p.reshape({w.size(0), V, 3});
 }
 
@@ -481,7 +578,7 @@ FaceGroup Rig::distance_group(std::int64_t d) const {
   if (d < 0 || d >= num_distances()) fail("[rig] distance {} out of range [0, {})", d, num_distances());
   if (distances_[d].role == kRoleControlUpper) return FaceGroup::upper_face;
   const std::int64_t D = num_distances();
-  const float* a = coefficients_.a.data<float>();
+  const float* a = neutral_linearisation_.a.data<float>();
   std::array<double, 3> mass{};
   for (std::int64_t c = 0; c < num_channels(); ++c) mass[static_cast<int>(groups_[c])] += std::abs(a[c * D + d]);
   int best = static_cast<int>(FaceGroup::lower_face);
@@ -500,27 +597,20 @@ std::vector<std::int64_t> Rig::control_indices(FaceGroup group) const {
 }
 
 Tensor Rig::distances(const Tensor& weights) const {
-  const std::int64_t C = num_channels(), D = num_distances();
-  const bool single = weights.rank() == 1;
-  if (!(weights.rank() == 1 || weights.rank() == 2) || weights.size(-1) != C)
-    fail("[rig] distances expects weights [C] or [T, C] with C = {}, got {}", C, weights.shape().str());
-  const Tensor w = single ? weights.reshape({1, C}) : weights;
-  const Tensor& A = coefficients_.a;
-  const Tensor& d0 = coefficients_.d0;
-  Tensor out = weights.dtype() == Dtype::f32 ? add(matmul(w, A), d0)
-                                             : add(matmul(w, A.to(weights.dtype())), d0.to(weights.dtype()));
-  return single ? out.reshape({D}) : out;
+  if (!(weights.rank() == 1 || weights.rank() == 2) || weights.size(-1) != num_channels())
+    fail("[rig] distances expects weights [C] or [T, C] with C = {}, got {}", num_channels(), weights.shape().str());
+  return all_distances_(weights);
 }
 
 Var Rig::distances(const Var& weights) const {
-  const std::int64_t C = num_channels();
-  if (weights.rank() != 2 || weights.size(1) != C)
-    fail("[rig] distances expects weights [T, C] with C = {}, got {}", C, weights.shape().str());
-  const Dtype dt = weights.dtype();
-  const Var A(dt == Dtype::f32 ? coefficients_.a : coefficients_.a.to(dt));
-  const Var d0(dt == Dtype::f32 ? coefficients_.d0 : coefficients_.d0.to(dt));
-  return add(matmul(weights, A), d0);
+  if (weights.rank() != 2 || weights.size(1) != num_channels())
+    fail("[rig] distances expects weights [T, C] with C = {}, got {}", num_channels(), weights.shape().str());
+  return all_distances_(weights);
 }
+
+DistanceMap Rig::distance_map(const std::vector<std::int64_t>& which) const { return all_distances_.select(which); }
+
+DistanceMap Rig::distance_map(std::string_view role) const { return distance_map(distance_indices(role)); }
 
 Tensor Rig::distances_from_landmarks(const Tensor& positions) const {
   const std::int64_t V = num_landmarks(), D = num_distances();
@@ -534,8 +624,7 @@ Tensor Rig::distances_from_landmarks(const Tensor& positions) const {
   for (std::int64_t t = 0; t < T; ++t)
     for (std::int64_t k = 0; k < D; ++k) {
       const RigDistance& d = distances_[k];
-      const int ax = axis_index(d.axis);
-      out[t * D + k] = p[(t * V + d.vertex_b) * 3 + ax] - p[(t * V + d.vertex_a) * 3 + ax];
+      out[t * D + k] = measured(d, &p[(t * V + d.vertex_a) * 3], &p[(t * V + d.vertex_b) * 3]);
     }
   return single ? Tensor::from(out, {D}, positions.dtype()) : Tensor::from(out, {T, D}, positions.dtype());
 }
@@ -555,48 +644,84 @@ Rig standard_rig() {
     neutral.insert(neutral.end(), {row.x, row.y, row.z});
   }
 
-  std::vector<double> deltas(C * V * 3, 0.0);
-  std::vector<bool> defined(C, false);
   auto channel_of = [&](const std::string& name) -> std::int64_t {
     for (std::int64_t c = 0; c < C; ++c)
       if (channels[c] == name) return c;
     fail("[rig] the delta table names '{}', which is not one of the 34 channels", name);
   };
-  auto put = [&](std::int64_t c, L l, double dx, double dy, double dz) {
-    double* p = &deltas[(c * V + l) * 3];
+  // The moves of one shape into row `row` of a [rows, V, 3] table: a centre shape's left
+  // moves mirrored onto the right (it may not move a centre landmark sideways); a sided
+  // shape's into `left` as given and into `right` mirrored.
+  auto put = [&](std::vector<double>& table, std::int64_t row, L l, double dx, double dy, double dz) {
+    double* p = &table[(row * V + l) * 3];
     p[0] += dx;
     p[1] += dy;
     p[2] += dz;
   };
+  auto put_centre = [&](std::vector<double>& table, std::int64_t row, const std::vector<Move>& moves, const char* name) {
+    for (const Move& m : moves) {
+      if (!is_centre(m.landmark) && kLandmarks[m.landmark].x < 0)
+        fail("[rig] centre shape '{}' lists a right-side landmark; give the left one", name);
+      put(table, row, m.landmark, m.dx, m.dy, m.dz);
+      if (!is_centre(m.landmark)) put(table, row, kLandmarks[m.landmark].mirror, -m.dx, m.dy, m.dz);
+      else if (m.dx != 0.0) fail("[rig] centre shape '{}' moves a centre landmark sideways", name);
+    }
+  };
+  auto put_sided = [&](std::vector<double>& table, std::int64_t left, std::int64_t right, const std::vector<Move>& moves) {
+    for (const Move& m : moves) {
+      put(table, left, m.landmark, m.dx, m.dy, m.dz);
+      put(table, right, kLandmarks[m.landmark].mirror, -m.dx, m.dy, m.dz);
+    }
+  };
+
+  std::vector<double> deltas(C * V * 3, 0.0);
+  std::vector<bool> defined(C, false);
   for (const DeltaRow& row : delta_table()) {
     if (row.pair) {
       const std::int64_t left = channel_of(std::string(row.name) + "Left");
       const std::int64_t right = channel_of(std::string(row.name) + "Right");
-      for (const Move& m : row.moves) {
-        put(left, m.landmark, m.dx, m.dy, m.dz);
-        put(right, kLandmarks[m.landmark].mirror, -m.dx, m.dy, m.dz);
-      }
+      put_sided(deltas, left, right, row.moves);
       defined[left] = defined[right] = true;
     } else {
       const std::int64_t c = channel_of(row.name);
-      for (const Move& m : row.moves) {
-        if (!is_centre(m.landmark) && kLandmarks[m.landmark].x < 0)
-          fail("[rig] centre channel '{}' lists a right-side landmark; give the left one", row.name);
-        put(c, m.landmark, m.dx, m.dy, m.dz);
-        if (!is_centre(m.landmark)) put(c, kLandmarks[m.landmark].mirror, -m.dx, m.dy, m.dz);
-        else if (m.dx != 0.0) fail("[rig] centre channel '{}' moves a centre landmark sideways", row.name);
-      }
+      put_centre(deltas, c, row.moves, row.name);
       defined[c] = true;
     }
   }
   for (std::int64_t c = 0; c < C; ++c)
     if (!defined[c]) fail("[rig] channel '{}' has no displacements", channels[c]);
 
+  // A sided corrective's channel on one side: the channel itself when it has no side.
+  auto sided_channel = [&](const char* name, const char* side) {
+    return std::ranges::find(channels, name) != channels.end() ? channel_of(name) : channel_of(std::string(name) + side);
+  };
+  std::vector<RigCorrective> correctives;
+  for (const CorrectiveRow& row : corrective_table()) {
+    if (row.sided) {
+      correctives.push_back({sided_channel(row.a, "Left"), sided_channel(row.b, "Left")});
+      correctives.push_back({sided_channel(row.a, "Right"), sided_channel(row.b, "Right")});
+    } else {
+      correctives.push_back({channel_of(row.a), channel_of(row.b)});
+    }
+  }
+  const auto K = static_cast<std::int64_t>(correctives.size());
+  std::vector<double> corrective_deltas(K * V * 3, 0.0);
+  std::int64_t k = 0;
+  for (const CorrectiveRow& row : corrective_table()) {
+    if (row.sided) {
+      put_sided(corrective_deltas, k, k + 1, row.moves);
+      k += 2;
+    } else {
+      put_centre(corrective_deltas, k++, row.moves, row.a);
+    }
+  }
+
   std::vector<RigDistance> distances;
   for (const DistanceRow& row : kDistances) distances.push_back({row.name, row.a, row.b, row.axis, row.role});
 
   return Rig(std::move(channels), std::move(groups), std::move(landmarks), Tensor::from(neutral, {V, 3}),
-             Tensor::from(deltas, {C, V, 3}), std::move(distances));
+             Tensor::from(deltas, {C, V, 3}), std::move(distances), std::move(correctives),
+             Tensor::from(corrective_deltas, {K, V, 3}));
 }
 
 }  // namespace mograd

@@ -381,27 +381,44 @@ MicroMotion sample_micro_motion(std::int64_t channels, Generator& g) {
   return micro;
 }
 
-// The rig's coefficients for the lip contact: lip_gap_mid as a function of the weights.
+// lip_gap_mid as a function of the weights, from the rig's distance map of that one axis
+// distance: gap(w) = o + Σ_c w_c b_c + Σ_k w_{a_k} w_{b_k} q_k. A corrective multiplies two
+// different channels, so the gap is affine in mouthClose with the others held: the weight
+// that closes it is one division, exact (no Newton steps needed), the slope including the
+// correctives mouthClose takes part in (jawOpen × mouthClose).
 struct LipContact {
   bool possible = false;
-  std::int64_t gap_mid = -1, D = 0;
-  const float* A = nullptr;
-  double d0_mid = 0.0, a_close = 0.0;
+  double offset = 0.0;
+  std::vector<double> basis, corrective;
+  std::vector<RigCorrective> pairs;
+
+  // {the gap with mouthClose at 0, d(gap)/d(mouthClose)} at weights w.
+  std::pair<double, double> gap_and_slope(const std::vector<double>& w, std::int64_t close) const {
+    double rest = offset, slope = basis[close];
+    for (std::size_t c = 0; c < basis.size(); ++c)
+      if (static_cast<std::int64_t>(c) != close) rest += w[c] * basis[c];
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto [a, b] = pairs[k];
+      if (a == close) slope += w[b] * corrective[k];
+      else if (b == close) slope += w[a] * corrective[k];
+      else rest += w[a] * w[b] * corrective[k];
+    }
+    return {rest, slope};
+  }
 };
 
 LipContact lip_contact(const Rig& rig, const Ch& c) {
   LipContact lc;
-  const DistanceCoefficients& dc = rig.distance_coefficients();
-  lc.D = rig.num_distances();
-  lc.possible = c.close >= 0 && [&] {
-    for (const auto& d : rig.distance_definitions())
-      if (d.name == "lip_gap_mid") return true;
-    return false;
-  }();
-  lc.gap_mid = lc.possible ? rig.distance_index("lip_gap_mid") : -1;
-  lc.A = dc.a.data<float>();
-  lc.d0_mid = lc.possible ? dc.d0.data<float>()[lc.gap_mid] : 0.0;
-  lc.a_close = lc.possible ? lc.A[c.close * lc.D + lc.gap_mid] : 0.0;
+  const auto& ds = rig.distance_definitions();
+  const auto it = std::find_if(ds.begin(), ds.end(), [](const RigDistance& d) { return d.name == "lip_gap_mid"; });
+  // A Euclidean gap has no sign to solve for: such a rig gets no lip contact.
+  lc.possible = c.close >= 0 && it != ds.end() && it->axis != 'e';
+  if (!lc.possible) return lc;
+  const DistanceMap gap = rig.distance_map({it - ds.begin()});
+  lc.offset = gap.offset().to_vector()[0];
+  lc.basis = gap.basis().to_vector();
+  lc.pairs = gap.correctives();
+  if (!lc.pairs.empty()) lc.corrective = gap.corrective_basis().to_vector();
   return lc;
 }
 
@@ -516,10 +533,8 @@ class FrameComposer {
     // shapes that part the lips give way while they are pressed together
     for (std::int64_t ch : {c_.funnel, c_.lowerDownL, c_.lowerDownR, c_.upperUpL, c_.upperUpR, c_.shrugUpper})
       if (ch >= 0) w[ch] *= 1.0 - 0.8 * contact;
-    double gap = lips_.d0_mid;
-    for (std::int64_t k = 0; k < C_; ++k)
-      if (k != c_.close) gap += w[k] * lips_.A[k * lips_.D + lips_.gap_mid];
-    const double needed = std::clamp(gap / -lips_.a_close, 0.0, 1.0);
+    const auto [gap, slope] = lips_.gap_and_slope(w, c_.close);
+    const double needed = std::clamp(gap / -slope, 0.0, 1.0);
     w[c_.close] = (1.0 - contact) * w[c_.close] + contact * needed;
   }
 

@@ -5,18 +5,9 @@
 #include "train/models/derivatives.h"
 
 namespace mograd {
-namespace {
-
-// mean((x · A)²) for x [T, B, M] and A [M, D].
-Var mean_square_distance(const Var& x, const Tensor& a) {
-  const Shape& s = x.value().shape();
-  return mean(square(matmul(reshape(x, {s[0] * s[1], s[2]}), Var(a))));
-}
-
-}  // namespace
 
 CleanerLoss cleaner_loss(const Cleaner::Output& out, const Tensor& clean, const Tensor& noisy, const Tensor& dt,
-                         const Tensor& distance_a, std::int64_t order, const CleanerLossWeights& w) {
+                         const DistanceMap& loss_distances, std::int64_t order, const CleanerLossWeights& w) {
   const std::int64_t T = clean.shape()[0], M = clean.shape()[2];
   const Var estimate = slice(out.estimate, 0, 1, T);
   const Var error = Var(slice(clean, 0, 1, T)) - estimate;
@@ -35,9 +26,10 @@ CleanerLoss cleaner_loss(const Cleaner::Output& out, const Tensor& clean, const 
   loss.der = der.value().item();
   total = total + w.der * der;
 
-  if (distance_a.defined()) {
-    const Var to_input = Var(slice(noisy, 0, 1, T)) - estimate;
-    const Var dis = mean_square_distance(error, distance_a) + w.alpha_dis * mean_square_distance(to_input, distance_a);
+  if (loss_distances.num_distances() > 0) {
+    const Var estimated = loss_distances(estimate);
+    const Var truth_distances(loss_distances(slice(clean, 0, 1, T))), input_distances(loss_distances(slice(noisy, 0, 1, T)));
+    const Var dis = mean(square(truth_distances - estimated)) + w.alpha_dis * mean(square(input_distances - estimated));
     loss.dis = dis.value().item();
     total = total + w.dis * dis;
   }

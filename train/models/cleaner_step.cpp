@@ -33,7 +33,7 @@ CleanerStep::CleanerStep(Cleaner& model, int chunks, Ranks& ranks)
       parallel_(model, as_modules(replicas_), ranks) {}
 
 CleanerStepLoss CleanerStep::backward(const Tensor& clean, const Tensor& noisy, const Tensor& dt,
-                                      const Tensor& distance_a, const CleanerLossWeights& weights, Generator& gen) {
+                                      const DistanceMap& loss_distances, const CleanerLossWeights& weights, Generator& gen) {
   const std::int64_t rows = noisy.shape()[1];
   const int chunks = parallel_.chunks();
   for (Generator& g : dropout_) g.seed(gen.next_u64());
@@ -44,7 +44,7 @@ CleanerStepLoss CleanerStep::backward(const Tensor& clean, const Tensor& noisy, 
     const auto part = [&](const Tensor& t) { return slice(t, 1, r.begin, r.end); };
     const Tensor noisy_c = part(noisy);
     const Tensor dt_c = part(dt);
-    const CleanerLoss loss = cleaner_loss(replica.forward(noisy_c, dt_c), part(clean), noisy_c, dt_c, distance_a,
+    const CleanerLoss loss = cleaner_loss(replica.forward(noisy_c, dt_c), part(clean), noisy_c, dt_c, loss_distances,
                                           model_.config().order, weights);
     const double share = static_cast<double>(r.size()) / static_cast<double>(rows);
     mograd::backward(mul(loss.total, share));

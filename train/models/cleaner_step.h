@@ -27,7 +27,7 @@ class CleanerStep {
   // clean and noisy [T, B, M], dt [T, B, 1] (time-major, as Cleaner::forward). Adds the
   // gradients of the batch's loss into the model's .grad(); dropout in chunk c draws from a
   // generator seeded from `gen` (one draw per chunk, in chunk order).
-  CleanerStepLoss backward(const Tensor& clean, const Tensor& noisy, const Tensor& dt, const Tensor& distance_a,
+  CleanerStepLoss backward(const Tensor& clean, const Tensor& noisy, const Tensor& dt, const DistanceMap& loss_distances,
                            const CleanerLossWeights& weights, Generator& gen);
 
  private:

@@ -134,12 +134,9 @@ std::vector<Sequence> cleaner_sequences(const Dataset& ds, const std::string& sp
   return out;
 }
 
-Tensor loss_distance_coefficients(const Dataset& ds) {
+DistanceMap loss_distance_map(const Dataset& ds) {
   if (!ds.rig) return {};
-  const Rig rig = Rig::from_data(*ds.rig, ds.channels);
-  const std::vector<std::int64_t> loss = rig.distance_indices(kRoleLoss);
-  if (loss.empty()) return {};
-  return index_select(rig.distance_coefficients().a, 1, loss);
+  return Rig::from_data(*ds.rig, ds.channels).distance_map(kRoleLoss);
 }
 
 std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen) {
@@ -165,7 +162,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
   if (train_buckets.empty() || val_buckets.empty())
     fail("[train cleaner] every sequence is shorter than a {} s window", options.window_seconds);
   require_training_memory(train_buckets, config, options);
-  const Tensor distance_a = loss_distance_coefficients(ds);
+  const DistanceMap loss_distances = loss_distance_map(ds);
 
   Generator gen(options.seed);
   Cleaner model(config, gen);
@@ -212,7 +209,7 @@ CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, co
     for (std::size_t i = 0; i < batches.size(); ++i) {
       const TimeMajorBatch b = time_major(*batches[i].first, batches[i].second);
       opt.zero_grad();
-      const CleanerStepLoss loss = step.backward(b.clean, b.noisy, b.dt, distance_a, options.loss, gen);
+      const CleanerStepLoss loss = step.backward(b.clean, b.noisy, b.dt, loss_distances, options.loss, gen);
       const double total = loss.total;
       const auto batch = static_cast<std::int64_t>(i + 1);
       if (run.step_ok(batch, {{"loss", total}, {"mse", loss.mse}, {"der", loss.der}, {"dis", loss.dis}}, opt.parameters())) {

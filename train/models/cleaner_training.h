@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "train/data/sequence.h"
+#include "train/face/distance_map.h"
 #include "train/loop/training_run.h"
 #include "train/models/cleaner.h"
 #include "train/models/cleaner_loss.h"
@@ -50,9 +51,9 @@ struct CleanerTrainResult {
 CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, const CleanerConfig& config,
                                  const CleanerTrainOptions& options);
 
-// The distance coefficients L_dis uses: [M, 6] (the rig's "loss" distances), or undefined
-// when ds has no rig.
-Tensor loss_distance_coefficients(const Dataset& ds);
+// The distances L_dis uses (the rig's "loss" distances over ds's channels), or an empty
+// map when ds has no rig.
+DistanceMap loss_distance_map(const Dataset& ds);
 
 // A cleaner from a checkpoint written by train_cleaner, in evaluation mode.
 std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen);

@@ -11,6 +11,7 @@
 #include "tensor/ops_linalg.h"
 #include "tensor/ops_shape.h"
 #include "train/io/checkpoint_config.h"
+#include "train/models/distance_map_state.h"
 
 namespace mograd {
 namespace {
@@ -68,9 +69,10 @@ const std::string& config_entry(const std::map<std::string, std::string>& config
 }
 
 Tensor EditingLayout::measure(const Tensor& weights) const {
-  if (weights.rank() != 2 || weights.size(1) != a.size(0) || weights.dtype() != Dtype::f32)
-    fail("[editing] expected float32 weights [T, {}], got {} {}", a.size(0), weights.shape().str(), dtype_name(weights.dtype()));
-  return add(matmul(weights, a), d0);
+  const std::int64_t C = rig_distances.num_channels();
+  if (weights.rank() != 2 || weights.size(1) != C || weights.dtype() != Dtype::f32)
+    fail("[editing] expected float32 weights [T, {}], got {} {}", C, weights.shape().str(), dtype_name(weights.dtype()));
+  return rig_distances(weights);
 }
 
 Tensor EditingLayout::group_controls(const Tensor& distances, const GroupLayout& g) const {
@@ -95,6 +97,7 @@ std::map<std::string, std::string> EditingLayout::to_config() const {
   std::map<std::string, std::string> c;
   c["layout.channels"] = fmt::format("{}", fmt::join(channels, ","));
   c["layout.distances"] = fmt::format("{}", fmt::join(distances, ","));
+  write_distance_map_config(rig_distances, "layout.", c);
   std::vector<std::string> names;
   for (const GroupLayout& g : groups) {
     const std::string p = fmt::format("layout.{}.", face_group_name(g.group));
@@ -112,18 +115,17 @@ std::map<std::string, std::string> EditingLayout::to_config() const {
   return c;
 }
 
-EditingLayout EditingLayout::from_config(const std::map<std::string, std::string>& config, Tensor d0, Tensor a,
+EditingLayout EditingLayout::from_config(const std::map<std::string, std::string>& config, const StateDict& weights,
                                          const std::string& where) {
   EditingLayout l;
   l.channels = split_list(config_entry(config, "layout.channels", where));
   require_distinct_names(l.channels, "layout.channels", where);
   l.distances = split_list(config_entry(config, "layout.distances", where));
   const auto C = static_cast<std::int64_t>(l.channels.size()), D = static_cast<std::int64_t>(l.distances.size());
-  if (!(d0.shape() == Shape{D}) || !(a.shape() == Shape{C, D}))
-    fail("{}: the rig's distance tensors are {} and {}, expected [{}] and [{}, {}]", where, d0.shape().str(), a.shape().str(), D,
-         C, D);
-  l.d0 = std::move(d0);
-  l.a = std::move(a);
+  l.rig_distances = read_distance_map(config, "layout.", weights, where);
+  if (l.rig_distances.num_distances() != D || l.rig_distances.num_channels() != C)
+    fail("{}: the rig's distance tensors map {} channels to {} distances, expected {} to {}", where,
+         l.rig_distances.num_channels(), l.rig_distances.num_distances(), C, D);
   for (const std::string& name : split_list(config_entry(config, "layout.groups", where))) {
     GroupLayout g;
     try {
@@ -150,8 +152,7 @@ EditingLayout make_editing_layout(const Rig& rig, const std::vector<Sequence>& t
   EditingLayout l;
   l.channels = rig.channel_names();
   for (const RigDistance& d : rig.distance_definitions()) l.distances.push_back(d.name);
-  l.d0 = rig.distance_coefficients().d0.clone();
-  l.a = rig.distance_coefficients().a.clone();
+  l.rig_distances = rig.distance_map();
   const std::vector<std::int64_t> loss = rig.distance_indices(kRoleLoss);
   for (FaceGroup g : kGroups) {
     GroupLayout gl;

@@ -8,6 +8,7 @@
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_shape.h"
+#include "train/models/distance_map_state.h"
 #include "train/models/regressor.h"
 
 namespace mograd {
@@ -58,10 +59,9 @@ EditingConfig parse_editing_config(const std::map<std::string, std::string>& con
 EditingSystem::EditingSystem(EditingLayout layout, EditingConfig config, Generator& gen)
     : layout_(std::move(layout)), config_(std::move(config)) {
   if (layout_.groups.empty()) fail("[editing] the layout has no face group");
-  // The layout's d0 and a become the module's buffers (shared storage), so that loading a
-  // checkpoint fills both.
-  layout_.d0 = register_buffer("distance_d0", layout_.d0);
-  layout_.a = register_buffer("distance_a", layout_.a);
+  // The layout's distance map is the module's buffers (shared storage), so that a model
+  // file holds it.
+  for (auto& [name, tensor] : distance_map_buffers(layout_.rig_distances)) register_buffer(name, tensor);
   UNetOptions unet{.widths = config_.widths, .blocks_per_level = config_.blocks_per_level};
   for (const GroupLayout& g : layout_.groups) {
     const auto in = static_cast<std::int64_t>(g.controls.size()), out = static_cast<std::int64_t>(g.channels.size());
@@ -123,12 +123,7 @@ Checkpoint EditingSystem::checkpoint() const {
 }
 
 std::unique_ptr<EditingSystem> EditingSystem::from_checkpoint(const Checkpoint& checkpoint, const std::string& path) {
-  auto tensor = [&](const char* name) {
-    const auto it = checkpoint.weights.find(name);
-    if (it == checkpoint.weights.end()) fail("{}: no /weights/{} (not a model `mograd train regressor` wrote)", path, name);
-    return it->second.clone();
-  };
-  EditingLayout layout = EditingLayout::from_config(checkpoint.config, tensor("distance_d0"), tensor("distance_a"), path);
+  EditingLayout layout = EditingLayout::from_config(checkpoint.config, checkpoint.weights, path);
   Generator unused;  // the weights come from the file
   EditingConfig config = parse_editing_config(checkpoint.config, path);
   const std::string what =
@@ -140,7 +135,9 @@ std::unique_ptr<EditingSystem> EditingSystem::from_checkpoint(const Checkpoint& 
   auto system = build_under_budget(checkpoint, what, [&] {
     return std::make_unique<EditingSystem>(std::move(layout), std::move(config), unused);
   });
-  load_weights(*system, checkpoint, path);
+  Checkpoint current = checkpoint;  // an old model's distance buffers under today's names
+  current.weights = with_current_distance_names(checkpoint.weights);
+  load_weights(*system, current, path);
   return system;
 }
 

@@ -11,7 +11,8 @@
 // Checkpoint config: system (ours | holden), the architecture (unet.widths,
 // unet.blocks_per_level, holden.hidden, holden.kernel), the layout (EditingLayout's keys),
 // and whatever the trainer adds (held-out subjects, hyperparameters). Weights:
-// <group>.<network>.…, plus the rig's distance map as buffers distance_d0 / distance_a.
+// <group>.<network>.…, plus the rig's distance map as buffers (distance_map_state.h; an old model's
+// distance_d0 / distance_a load as a linear rig).
 #include <map>
 #include <memory>
 #include <string>

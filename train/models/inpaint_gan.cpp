@@ -164,8 +164,8 @@ Var InpaintDiscriminator::forward(const Var& y) {
   return score_->forward(reshape(h, {y.shape()[0], -1}));
 }
 
-Var critic_input(const Var& animation, const Tensor& distance_a) {
-  return concat({animation, matmul(animation, Var(distance_a))}, 2);
+Var critic_input(const Var& animation, const DistanceMap& loss_distances) {
+  return concat({animation, loss_distances.relative(animation)}, 2);
 }
 
 }  // namespace mograd

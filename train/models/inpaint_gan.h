@@ -42,6 +42,7 @@
 #include "layers/lstm.h"
 #include "layers/spectral_norm.h"
 #include "tensor/random.h"
+#include "train/face/distance_map.h"
 
 namespace mograd {
 
@@ -117,7 +118,9 @@ class InpaintDiscriminator : public UnaryModule {
   Tensor column_scale_;  // [1, 1, N + 6]: 1 for the animation, distance_scale for the distances
 };
 
-// Y = X ⊕ X·A: the animation [B, T, N] and its loss distances (A [N, 6] constant).
-Var critic_input(const Var& animation, const Tensor& distance_a);
+// Y = X ⊕ (D(X) − D(0)): the animation [B, T, N] and its loss distances relative to the
+// neutral face (X·A on a linear rig), differentiable in X to second order (the WGAN-GP
+// penalty differentiates the critic's gradient).
+Var critic_input(const Var& animation, const DistanceMap& loss_distances);
 
 }  // namespace mograd

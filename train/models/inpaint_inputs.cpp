@@ -95,7 +95,7 @@ Tensor one_hot_visemes(const Tensor& visemes) {
 
 }  // namespace
 
-InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const Tensor& mask, const Tensor& control_a,
+InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const Tensor& mask, const DistanceMap& controls,
                                   double fps, Generator& gen) {
   const Tensor& clean = batch.clean;
   const std::int64_t B = clean.shape()[0], T = clean.shape()[1], N = clean.shape()[2];
@@ -123,10 +123,9 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
       in.constraint = mul(one_hot_visemes(batch.visemes), mask);
       break;
     case InpaintGuide::controls: {
-      if (!control_a.defined() || control_a.shape()[0] != N)
-        fail("[inpaint] {} guidance needs the rig's [{}, 8] control coefficients", name, N);
-      const Tensor controls = matmul(clean.reshape({B * T, N}), control_a).reshape({B, T, control_a.shape()[1]});
-      in.constraint = mul(controls, mask);
+      if (controls.num_distances() == 0 || controls.num_channels() != N)
+        fail("[inpaint] {} guidance needs the rig's control distances over {} channels", name, N);
+      in.constraint = mul(controls.relative(clean), mask);
       break;
     }
   }

@@ -44,9 +44,9 @@ struct InpaintInputs {
 
 // The generator's inputs for `batch` (its clean track is X_gt) under `mask`. Keyframes are
 // drawn here (at `fps`); noisy guidance needs the batch's noisy track, visemes its visemes,
-// controls the rig's [N, 8] control coefficients `control_a` (distances relative to the
-// neutral face, as the critic's). A missing one is an error naming the guidance.
+// controls the rig's 8 control distances over the N channels (relative to the neutral face,
+// as the critic's). A missing one is an error naming the guidance.
 InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const Tensor& mask,
-                                  const Tensor& control_a, double fps, Generator& gen);
+                                  const DistanceMap& controls, double fps, Generator& gen);
 
 }  // namespace mograd

@@ -34,17 +34,16 @@ Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask, const Te
 }
 
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                             const Tensor& distance_a, const InpaintLossWeights& w, const Tensor& valid) {
+                             const DistanceMap& loss_distances, const InpaintLossWeights& w, const Tensor& valid) {
   if (!(fill.shape() == truth.shape()))
     fail("[inpaint loss] fill {} and truth {} differ in shape", fill.shape().str(), truth.shape().str());
   GeneratorLoss l;
-  const Var adversarial = mean(1.0 - critic(critic_input(recompose(fill, truth, mask, valid), distance_a)));
+  const Var adversarial = mean(1.0 - critic(critic_input(recompose(fill, truth, mask, valid), loss_distances)));
   // α_gt where the animation was erased (1 where kept), or the thesis's other way round.
   const Tensor weight = w.alpha_on_kept ? add_scalar(mul_scalar(mask, 1.0 - w.alpha_gt), w.alpha_gt)
                                         : add_scalar(mul_scalar(mask, w.alpha_gt - 1.0), 1.0);
   const Var feat = mean_over_real(expand(Var(weight), fill.shape()) * abs(fill - Var(truth)), valid);
-  const Var a(distance_a);
-  const Var dis = mean_over_real(square(matmul(fill - Var(truth), a)), valid);
+  const Var dis = mean_over_real(square(loss_distances(fill) - Var(loss_distances(truth))), valid);
   l.total = adversarial * w.adversarial + feat * w.feat + dis * w.dis;
   l.adversarial = adversarial.value().item();
   l.feat = feat.value().item();
@@ -53,10 +52,10 @@ GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor
 }
 
 DiscriminatorLoss discriminator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen,
+                                     const DistanceMap& loss_distances, const InpaintLossWeights& w, Generator& gen,
                                      const Tensor& valid) {
-  const Var y_gt = critic_input(Var(real_part(truth, valid)), distance_a);
-  const Var y_rec = critic_input(recompose(fill.detach(), truth, mask, valid), distance_a);
+  const Var y_gt = critic_input(Var(real_part(truth, valid)), loss_distances);
+  const Var y_rec = critic_input(recompose(fill.detach(), truth, mask, valid), loss_distances);
   Var real = 1.0 - critic(y_gt), fake = 1.0 + critic(y_rec);
   if (w.form == AdversarialForm::hinge) {
     real = relu(real);

@@ -29,6 +29,7 @@
 
 #include "autograd/var.h"
 #include "tensor/random.h"
+#include "train/face/distance_map.h"
 
 namespace mograd {
 
@@ -65,9 +66,9 @@ struct GeneratorLoss {
   Var total;
   double adversarial = 0, feat = 0, dis = 0;  // the unweighted terms
 };
-// fill = G(X_i) [B, T, N], truth X_gt, mask [B, T, 1], distance_a [N, 6].
+// fill = G(X_i) [B, T, N], truth X_gt, mask [B, T, 1], the rig's 6 loss distances over N channels.
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                             const Tensor& distance_a, const InpaintLossWeights& w, const Tensor& valid = Tensor());
+                             const DistanceMap& loss_distances, const InpaintLossWeights& w, const Tensor& valid = Tensor());
 
 struct DiscriminatorLoss {
   Var total;
@@ -75,7 +76,7 @@ struct DiscriminatorLoss {
 };
 // `fill` is detached here; t for U is drawn from `gen`.
 DiscriminatorLoss discriminator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
-                                     const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen,
+                                     const DistanceMap& loss_distances, const InpaintLossWeights& w, Generator& gen,
                                      const Tensor& valid = Tensor());
 
 }  // namespace mograd

@@ -79,22 +79,23 @@ void require_training_memory(const InpaintConfig& config, const InpaintTrainOpti
   require_training_fits(plan);
 }
 
-// The rig's coefficients of one role as [N, D] (relative to the neutral face).
-Tensor role_coefficients(const Dataset& ds, const char* role, std::int64_t want, const char* what) {
+// The rig's distances of one role over the dataset's N channels.
+DistanceMap role_distances(const Dataset& ds, const char* role, std::int64_t want, const char* what) {
   if (!ds.rig) fail("[train inpaint] the dataset has no rig: {} need one", what);
   const Rig rig = Rig::from_data(*ds.rig, ds.channels);
   const std::vector<std::int64_t> idx = rig.distance_indices(role);
   if (static_cast<std::int64_t>(idx.size()) != want)
     fail("[train inpaint] {} need {} '{}' distances in the rig, it has {}", what, want, role, idx.size());
-  return index_select(rig.distance_coefficients().a, 1, idx);
+  return rig.distance_map(idx);
 }
 
-// rms of the weights / rms of their distances X·A over every frame of `sequences`.
-double fitted_distance_scale(const std::vector<Sequence>& sequences, const Tensor& distance_a) {
+// rms of the weights / rms of their distances relative to the neutral face (the critic's
+// distance inputs) over every frame of `sequences`.
+double fitted_distance_scale(const std::vector<Sequence>& sequences, const DistanceMap& loss_distances) {
   double weights = 0, distances = 0, n_weights = 0, n_distances = 0;
   for (const Sequence& s : sequences) {
     const Tensor& x = s.clean;  // float32
-    const Tensor d = matmul(x, distance_a);
+    const Tensor d = loss_distances.relative(x);
     weights += sum_all(mul(x, x)).item();
     distances += sum_all(mul(d, d)).item();
     n_weights += static_cast<double>(x.numel());
@@ -107,8 +108,8 @@ double fitted_distance_scale(const std::vector<Sequence>& sequences, const Tenso
 struct Nets {
   InpaintGenerator& gen;
   InpaintDiscriminator& disc;
-  const Tensor& distance_a;
-  const Tensor& control_a;
+  const DistanceMap& loss_distances;
+  const DistanceMap& controls;
   InpaintGuide guide;
 };
 
@@ -122,7 +123,7 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
   for (std::span<const Window> w : batch_ranges(windows, 32)) {
     const Batch b = make_batch(val, w, frames);
     const Tensor mask = random_frame_mask(b, gen);
-    const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.control_a, kInpaintFps, gen);
+    const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.controls, kInpaintFps, gen);
     const double erased = sum_all(mask).item();
     sum += masked_l1_loss(inpaint_fill(n.gen, in), Var(b.clean), mask).value().item() * erased;
     count += erased;
@@ -134,7 +135,7 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
 }  // namespace
 
 InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
-                                         const InpaintInputs& in, const Tensor& truth, const Tensor& distance_a,
+                                         const InpaintInputs& in, const Tensor& truth, const DistanceMap& loss_distances,
                                          const InpaintLossWeights& w, Generator& gen, const GanStepCheck& step_ok) {
   const Critic critic = [&](const Var& y) { return d.forward(y); };
   Var fill;
@@ -143,7 +144,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
     fill = inpaint_fill(g, in);
   }
   InpaintIterationLosses l;
-  l.d = discriminator_loss(critic, fill, truth, in.mask, distance_a, w, gen, in.valid);
+  l.d = discriminator_loss(critic, fill, truth, in.mask, loss_distances, w, gen, in.valid);
   opt_d.zero_grad();
   backward(l.d.total);
   if (step_ok && !step_ok(GanStep::discriminator,
@@ -153,7 +154,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
   }
   opt_d.step();
 
-  l.g = generator_loss(critic, inpaint_fill(g, in), truth, in.mask, distance_a, w, in.valid);
+  l.g = generator_loss(critic, inpaint_fill(g, in), truth, in.mask, loss_distances, w, in.valid);
   opt_g.zero_grad();
   backward(l.g.total);
   if (step_ok && !step_ok(GanStep::generator,
@@ -224,11 +225,11 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     fail("[train inpaint] no sequences in the {} split{}", windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
   require_training_memory(config, options, static_cast<std::int64_t>(windows.size()));
-  const Tensor distance_a = role_coefficients(ds, kRoleLoss, config.distances, "the loss distances");
-  if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, distance_a);
-  const Tensor control_a = config.guide == InpaintGuide::controls
-                               ? role_coefficients(ds, kRoleControl, 8, "controls guidance")
-                               : Tensor();
+  const DistanceMap loss_distances = role_distances(ds, kRoleLoss, config.distances, "the loss distances");
+  if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, loss_distances);
+  const DistanceMap controls = config.guide == InpaintGuide::controls
+                                   ? role_distances(ds, kRoleControl, 8, "controls guidance")
+                                   : DistanceMap();
 
   Generator gen(options.seed);
   InpaintGenerator g(config, gen);
@@ -247,7 +248,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     if (!c->rng) fail("{}: no generator state to resume from", last);
     gen.set_state(*c->rng);
   }
-  Nets nets{g, d, distance_a, control_a, config.guide};
+  Nets nets{g, d, loss_distances, controls, config.guide};
   // --chunks: the batch in chunks, over this process's threads or the job's ranks.
   std::unique_ptr<InpaintChunkedIteration> chunked;
   if (options.chunks > 0) chunked = std::make_unique<InpaintChunkedIteration>(g, d, config, options.chunks);
@@ -284,7 +285,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     for (std::size_t i = 0; i < batches.size(); ++i) {
       const Batch b = make_batch(train, batches[i], config.frames);
       const Tensor mask = random_frame_mask(b, gen);
-      const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, control_a, kInpaintFps, gen);
+      const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, controls, kInpaintFps, gen);
 
       const auto batch = static_cast<std::int64_t>(i + 1);
       const GanStepCheck step_ok = [&](GanStep step, const Metrics& terms) {
@@ -292,8 +293,8 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
         return run.step_ok(batch, terms, d_step ? d_params : g_params, d_step ? "D step" : "G step");
       };
       const auto [lg, ld, skipped] =
-          chunked ? chunked->run(opt_g, opt_d, in, b.clean, distance_a, options.loss, gen, step_ok)
-                  : inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, distance_a, options.loss, gen, step_ok);
+          chunked ? chunked->run(opt_g, opt_d, in, b.clean, loss_distances, options.loss, gen, step_ok)
+                  : inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, loss_distances, options.loss, gen, step_ok);
       double total_g = NAN;
       if (!skipped) {
         total_g = lg.total.value().item();

@@ -76,7 +76,7 @@ struct InpaintIterationLosses {
 enum class GanStep { discriminator, generator };
 using GanStepCheck = std::function<bool(GanStep step, const Metrics& terms)>;
 InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
-                                         const InpaintInputs& in, const Tensor& truth, const Tensor& distance_a,
+                                         const InpaintInputs& in, const Tensor& truth, const DistanceMap& loss_distances,
                                          const InpaintLossWeights& w, Generator& gen, const GanStepCheck& step_ok = {});
 
 // The two networks of a checkpoint written by train_inpaint, rebuilt from the checkpoint's

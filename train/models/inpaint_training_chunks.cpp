@@ -91,7 +91,7 @@ InpaintChunkedIteration::InpaintChunkedIteration(InpaintGenerator& g, InpaintDis
       parallel_(model_, as_modules(replicas_), ranks, ReplicaBuffers::per_chunk) {}
 
 InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, const InpaintInputs& in,
-                                                    const Tensor& truth, const Tensor& distance_a,
+                                                    const Tensor& truth, const DistanceMap& loss_distances,
                                                     const InpaintLossWeights& w, Generator& gen,
                                                     const GanStepCheck& step_ok) {
   for (Generator& g : draws_) g.seed(gen.next_u64());
@@ -112,7 +112,7 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
           fill = inpaint_fill(p.gen(), chunk);
         }
         const DiscriminatorLoss dl =
-            discriminator_loss(critic, fill, chunk_truth, chunk.mask, distance_a, w, draws, chunk.valid);
+            discriminator_loss(critic, fill, chunk_truth, chunk.mask, loss_distances, w, draws, chunk.valid);
         return ChunkLoss{dl.total, {dl.real, dl.fake, dl.gp}};
       });
   l.d = {scalar_var(d[0]), d[1], d[2], d[3]};
@@ -124,7 +124,7 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
       parallel_, replicas_, draws_, in, truth,
       [&](InpaintPair& p, const Critic& critic, const InpaintInputs& chunk, const Tensor& chunk_truth, Generator&) {
         const GeneratorLoss gl =
-            generator_loss(critic, inpaint_fill(p.gen(), chunk), chunk_truth, chunk.mask, distance_a, w, chunk.valid);
+            generator_loss(critic, inpaint_fill(p.gen(), chunk), chunk_truth, chunk.mask, loss_distances, w, chunk.valid);
         return ChunkLoss{gl.total, {gl.adversarial, gl.feat, gl.dis}};
       });
   l.g = {scalar_var(g[0]), g[1], g[2], g[3]};

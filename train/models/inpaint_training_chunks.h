@@ -45,7 +45,7 @@ class InpaintChunkedIteration {
                           Ranks& ranks = mograd::ranks());
   // inpaint_iteration's contract, the chunks' losses summed by their share of the rows.
   InpaintIterationLosses run(Adam& opt_g, Adam& opt_d, const InpaintInputs& in, const Tensor& truth,
-                             const Tensor& distance_a, const InpaintLossWeights& w, Generator& gen,
+                             const DistanceMap& loss_distances, const InpaintLossWeights& w, Generator& gen,
                              const GanStepCheck& step_ok = {});
 
  private:

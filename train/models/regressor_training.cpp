@@ -27,17 +27,17 @@ NamedParameters parameters_under(Module& m, const std::string& prefix) {
 
 Var weight_penalty(const NamedParameters& params, double beta) { return mul(l2_penalty(params, weights_only), beta); }
 
-// d(distance)/d(weight) of the group's L_distance distances, [N_out, M]; undefined when none.
-Tensor closeness_map(const EditingLayout& layout, const GroupLayout& g) {
+// The group's L_distance distances over its own channels, the other groups' held at 0 (the
+// standard rig's lip and eyelid gaps move with their own group's channels only); an empty
+// map when the group has none.
+DistanceMap closeness_map(const EditingLayout& layout, const GroupLayout& g) {
   if (g.closeness.empty()) return {};
-  return index_select(index_select(layout.a, 0, g.channels), 1, g.closeness);
+  return layout.rig_distances.select(g.closeness).select_channels(g.channels);
 }
 
-// The MSE of the distances between x_out and x_gt over the real frames: the distances are
-// linear in the weights, so their difference is (x_out − x_gt) · a, whatever the other
-// groups' channels are.
-Var distance_loss(const Var& out, const Var& target, const Tensor& map, const Tensor& valid) {
-  const Var squared = square(matmul(reshape(out - target, {-1, out.size(2)}), Var(map)));  // [B·T, M]
+// The MSE of the distances between x_out and x_gt over the real frames.
+Var distance_loss(const Var& out, const Var& target, const DistanceMap& map, const Tensor& valid) {
+  const Var squared = reshape(square(map(out) - map(target)), {-1, map.num_distances()});  // [B·T, M]
   return valid.defined() ? masked_mean(squared, valid.reshape({-1, 1})) : mean(squared);
 }
 
@@ -129,7 +129,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
 
   net.stack();
   net.stacked_regressor().requires_grad(false);
-  const Tensor map = closeness_map(ctx.layout, g);
+  const DistanceMap map = closeness_map(ctx.layout, g);
   // The validation noise is drawn once, so that every epoch is judged on the same inputs.
   Generator val_noise(o.seed ^ 0x5a17ULL);
   const GroupWindows noisy_val{salt_and_pepper(val.controls, ctx.layout, g, o.noise, val_noise), val.targets, val.valid};
@@ -138,7 +138,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   auto terms = [&](GroupEditor& n, const GroupWindows& b) {
     const Var out = full(n, b.controls);
     return std::pair{window_mse(out, Var(b.targets), b.valid),
-                     map.defined() ? distance_loss(out, Var(b.targets), map, b.valid) : Var(Tensor::scalar(0.0))};
+                     map.num_distances() > 0 ? distance_loss(out, Var(b.targets), map, b.valid) : Var(Tensor::scalar(0.0))};
   };
   Stage ae;
   ae.name = name + ".autoencoder";

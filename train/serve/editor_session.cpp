@@ -205,7 +205,7 @@ Tensor EditorSession::guidance(const Gan& gan, const EditorTake& t, const FillRe
       const std::vector<std::int64_t> idx = rig_.distance_indices(kRoleControl);
       Tensor g = index_select(now.controls, 1, idx);
       float* p = g.data<float>();
-      const float* d0 = layout().d0.data<float>();
+      const float* d0 = layout().rig_distances.at_neutral().data<float>();
       const std::int64_t K = static_cast<std::int64_t>(idx.size());
       for (std::int64_t i = 0; i < T * K; ++i) p[i] -= d0[idx[i % K]];
       return g;
