@@ -9,7 +9,9 @@
 #include <set>
 
 #include "tests/support/test_support.h"
+#include "tensor/ops_elementwise.h"
 #include "train/data/dataset_io.h"
+#include "train/face/rig.h"
 #include "train/io/hdf5_file.h"
 
 namespace mograd {
@@ -68,6 +70,9 @@ void expect_interop(const Dataset& d) {
   EXPECT_EQ(d.rig->neutral.to_vector(), e.rig->neutral.to_vector());
   EXPECT_EQ(d.rig->deltas.to_vector(), e.rig->deltas.to_vector());
   EXPECT_EQ(d.rig->deltas.shape(), e.rig->deltas.shape());
+  // A file without /rig/correctives is a linear rig, as every file before them.
+  EXPECT_TRUE(d.rig->correctives.empty());
+  EXPECT_FALSE(d.rig->corrective_deltas.defined());
   ASSERT_EQ(d.rig->distances.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i) {
     EXPECT_EQ(d.rig->distances[i].name, e.rig->distances[i].name);
@@ -122,6 +127,25 @@ TEST_F(DatasetIo, RoundTripWithoutRigOrOptionalTracks) {
   EXPECT_FALSE(r.sequences[0].noisy.defined());
   EXPECT_TRUE(r.sequences[0].visemes.empty());
   EXPECT_DOUBLE_EQ(r.sequences[0].time.to_vector()[2], 2.0 / 60);
+}
+
+TEST_F(DatasetIo, RoundTripWithCorrectivesAndEuclideanDistances) {
+  Dataset d = interop_dataset();
+  d.rig->distances.push_back({"span", 0, 3, 'e', "control"});
+  d.rig->correctives = {{0, 1}, {2, 0}};
+  d.rig->corrective_deltas = test::random_tensor({2, 4, 3}, 4, -0.3, 0.3, Dtype::f32);
+  write_dataset(path("d.h5"), d);
+  const Dataset r = read_dataset(path("d.h5"));
+  ASSERT_EQ(r.rig->correctives.size(), 2u);
+  EXPECT_EQ(r.rig->correctives[1].channel_a, 2);
+  EXPECT_EQ(r.rig->correctives[1].channel_b, 0);
+  EXPECT_EQ(r.rig->corrective_deltas.shape(), Shape({2, 4, 3}));
+  EXPECT_EQ(r.rig->corrective_deltas.to_vector(), d.rig->corrective_deltas.to_vector());
+  EXPECT_EQ(r.rig->distances.back().axis, 'e');
+  // The rig read back measures the same distances.
+  const Rig written = Rig::from_data(*d.rig, d.channels), read = Rig::from_data(*r.rig, r.channels);
+  const Tensor w = test::random_tensor({5, 3}, 6, 0.0, 1.0, Dtype::f32);
+  EXPECT_EQ(max_abs_diff(read.distances(w), written.distances(w)), 0.0);
 }
 
 TEST_F(DatasetIo, WriteRejectsBadDatasets) {
@@ -290,6 +314,30 @@ TEST_F(DatasetIo, BadAttributesAndRigTable) {
     f.write_strings("/rig/distances/role", {"loss"});
   });
   EXPECT_HAS(read_error(path("b.h5"), "/rig/distances"), "vertex indices in [0, 2)");
+}
+
+TEST_F(DatasetIo, BadCorrectives) {
+  auto rig = [](h5::File& f, std::vector<std::int64_t> a, std::vector<std::int64_t> b, const Shape& deltas) {
+    f.write_tensor("/rig/deltas", Tensor::zeros(Shape{2, 2, 3}));
+    f.write_i64("/rig/correctives/channel_a", a);
+    f.write_i64("/rig/correctives/channel_b", b);
+    if (deltas.rank() > 0) f.write_tensor("/rig/corrective_deltas", Tensor::zeros(deltas));
+  };
+  write_raw(path("a.h5"), {}, [&](h5::File& f) { rig(f, {0}, {2}, Shape{1, 2, 3}); });
+  EXPECT_HAS(read_error(path("a.h5"), "/rig/correctives (row 0)"), "expected channel indices in [0, 2) (the length of /channels), found 0 and 2");
+  write_raw(path("b.h5"), {}, [&](h5::File& f) { rig(f, {1}, {1}, Shape{1, 2, 3}); });
+  EXPECT_HAS(read_error(path("b.h5"), "/rig/correctives (row 0)"), "expected two different channels");
+  write_raw(path("c.h5"), {}, [&](h5::File& f) { rig(f, {0, 1}, {1}, Shape{1, 2, 3}); });
+  EXPECT_HAS(read_error(path("c.h5"), "/rig/correctives/channel_b"), "expected 2 rows");
+  write_raw(path("d.h5"), {}, [&](h5::File& f) { rig(f, {0}, {1}, Shape{}); });
+  EXPECT_HAS(read_error(path("d.h5"), "/rig/corrective_deltas"), "missing dataset (expected [K, V, 3] with K = 1");
+  write_raw(path("e.h5"), {}, [&](h5::File& f) { rig(f, {0}, {1}, Shape{2, 2, 3}); });
+  EXPECT_HAS(read_error(path("e.h5"), "/rig/corrective_deltas"), "expected shape [K, V, 3] with K = 1");
+  write_raw(path("f.h5"), {}, [&](h5::File& f) {
+    f.write_tensor("/rig/deltas", Tensor::zeros(Shape{2, 2, 3}));
+    f.write_tensor("/rig/corrective_deltas", Tensor::zeros(Shape{1, 2, 3}));
+  });
+  EXPECT_HAS(read_error(path("f.h5"), "/rig/corrective_deltas"), "found without /rig/correctives");
 }
 
 TEST_F(DatasetIo, DuplicateOrNoChannels) {
