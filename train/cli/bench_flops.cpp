@@ -54,7 +54,7 @@ double generator_forward_flops(const InpaintConfig& c, std::int64_t batch, std::
 double critic_forward_flops(const InpaintConfig& c, std::int64_t batch) {
   const double B = static_cast<double>(batch);
   const Conv1dGeometry strided{.stride = 2, .padding = 1, .dilation = 1};  // inpaint_gan.h's critic
-  double f = 2.0 * B * static_cast<double>(c.frames * c.num_channels() * c.distances);  // X·A
+  double f = 2.0 * B * static_cast<double>(c.frames * c.num_channels() * c.distances);  // the distances' GEMM (DistanceMap; pair products and lengths are fewer)
   std::int64_t t = c.frames, in = c.critic_inputs();
   for (const std::int64_t out : c.critic_channels) {
     t = conv1d_output_length(t, 3, strided);

@@ -35,7 +35,7 @@ double unet_forward_flops(std::int64_t in, std::int64_t out, const UNetOptions& 
                           std::int64_t frames);
 //   generator: both directions of every BiLSTM layer, and the dense output
 double generator_forward_flops(const InpaintConfig& c, std::int64_t batch, std::int64_t frames);
-//   critic: Y = X ⊕ X·A, the four strided convolutions, the linear score
+//   critic: Y = X ⊕ D(X) (counted as its channel GEMM), the four strided convolutions, the linear score
 double critic_forward_flops(const InpaintConfig& c, std::int64_t batch);
 
 // One GAN iteration (inpaint_iteration): 4 generator forwards' worth and 15 critic ones.

@@ -10,10 +10,10 @@
 // layer to the N blendshapes: [B, T, N + 2 + F] -> [B, T, N]. The mask is one column, not
 // the thesis's L × N matrix: the thesis erases whole frames, so its N columns are equal.
 //
-// Discriminator D: reads Y = X ⊕ (X·A) [B, T, N + 6] (the distances scaled inside by
-// config.distance_scale), the animation beside its 6 loss
-// distances (A the rig's [N, 6] coefficients; the neutral d0 is left out: a constant offset
-// the first convolution's bias can absorb, and without it every input is near 0). Four
+// Discriminator D: reads Y = X ⊕ (D(X) − D(0)) [B, T, N + 6] (the distances scaled inside by
+// config.distance_scale), the animation beside its 6 loss distances (measured on the rig,
+// relative to the neutral face: a constant offset the first convolution's bias could absorb,
+// and without it every input is near 0; on a linear rig it is X·A). Four
 // Conv1D (kernel 3, stride 2, padding 1), channels 64/32/16/8, each under spectral
 // normalisation and followed by LeakyReLU(0.2), then a Linear layer from the flattened
 // [T/16, 8] features to one score [B, 1]. The seed puts LeakyReLU "after every layer except

@@ -1,13 +1,14 @@
 #pragma once
 // The chapter 6 losses (seed eq. 6.1–6.3, THESIS.md Model 3), with
-//   X_rec = (1 − M) ⊙ X_gt + M ⊙ G(X_i),   Y = X ⊕ X·A (critic_input, the 6 loss distances)
+//   X_rec = (1 − M) ⊙ X_gt + M ⊙ G(X_i),   Y = X ⊕ (D(X) − D(0)) (critic_input, the 6 loss distances)
 //
 //   L_feat = mean(α_gt (1 − M) ⊙ |G − X_gt| + M ⊙ |G − X_gt|)                       (6.1)
 //            (by default α_gt weighs M instead: see InpaintLossWeights)
-//   L_dis  = mean((G·A − X_gt·A)²)   eq. 4.8's first term: ch. 6 has no tracker input whose
+//   L_dis  = mean((D(G) − D(X_gt))²)  eq. 4.8's first term: ch. 6 has no tracker input whose
 //                                    distances the second term (α_dis ‖D_i − D̂‖²) would use
 //   L_G    = w_adv E[1 − D(Y_rec)] + w_feat L_feat + w_dis L_dis                    (6.2)
 //            (w_adv = 1 in the thesis, 0.05 by default: see InpaintLossWeights)
+// D(X) the rig's loss distances, measured through its DistanceMap (nonlinear in X).
 //   L_D    = E[1 − D(Y_gt)] + E[1 + D(Y_rec)] + w_gp L_gp                           (6.3)
 //   L_gp   = E[(‖∇_U D(U) ⊙ M‖ − 1)²],  U = t Y_gt + (1 − t) Y_rec, t ~ U(0, 1) per sample
 //
