@@ -57,6 +57,7 @@ TEST_F(Serve, ServesThePageAndTheSession) {
   EXPECT_EQ(s["controls"][0]["name"], "inner_lip_vertical");
   EXPECT_EQ(s["channels"].size(), 34u);
   EXPECT_EQ(s["face"]["landmarks"].size(), 22u);
+  EXPECT_EQ(s["face"]["correctives"].size(), 11u);  // drawn with the face: w_a · w_b Δ^corr
   EXPECT_EQ(s["guides"], json::array({"none"}));
   EXPECT_TRUE(s["cleaner"].get<bool>());
   const json t = ok("/api/take", {{"take", 0}});

@@ -61,7 +61,8 @@ json session_json(const EditorSession& s) {
     const std::int64_t d = l.distance_index(name);
     controls.push_back({{"name", name}, {"min", l.distance_min[d]}, {"max", l.distance_max[d]}, {"mean", l.distance_mean[d]}});
   }
-  // The face, front view: each landmark's x, y at rest and per channel (cm).
+  // The face, front view: each landmark's x, y at rest, per channel and per corrective (cm;
+  // a corrective's channels index face.channels).
   const Rig& rig = s.rig();
   const std::int64_t V = rig.num_landmarks(), C = rig.num_channels();
   const float* n = rig.neutral().data<float>();
@@ -73,6 +74,15 @@ json session_json(const EditorSession& s) {
     for (std::int64_t v = 0; v < V; ++v) per.push_back({d[(c * V + v) * 3], d[(c * V + v) * 3 + 1]});
     deltas.push_back(std::move(per));
   }
+  json correctives = json::array();
+  if (!rig.correctives().empty()) {
+    const float* cd = rig.corrective_deltas().data<float>();
+    for (std::size_t k = 0; k < rig.correctives().size(); ++k) {
+      json per = json::array();
+      for (std::int64_t v = 0; v < V; ++v) per.push_back({cd[(k * V + v) * 3], cd[(k * V + v) * 3 + 1]});
+      correctives.push_back({{"a", rig.correctives()[k].channel_a}, {"b", rig.correctives()[k].channel_b}, {"deltas", per}});
+    }
+  }
   const TakeShape shape = s.shape();
   return {{"method", s.method_name()},
           {"channels", l.channels},
@@ -80,7 +90,8 @@ json session_json(const EditorSession& s) {
           {"guides", s.guides()},
           {"cleaner", s.has_cleaner()},
           {"takes", shape.takes},
-          {"face", {{"landmarks", rig.landmark_names()}, {"neutral", neutral}, {"deltas", deltas}, {"channels", rig.channel_names()}}}};
+          {"face", {{"landmarks", rig.landmark_names()}, {"neutral", neutral}, {"deltas", deltas}, {"correctives", correctives},
+                    {"channels", rig.channel_names()}}}};
 }
 
 json take_json(const EditorSession& s, std::int64_t take) {

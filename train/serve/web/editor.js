@@ -169,18 +169,21 @@ function drawWeights() {
 }
 
 // --- the face ---------------------------------------------------------------------------
+// neutral + Σ w_c Δ_c + Σ_k w_a w_b Δ^corr_k, as train/face/rig.h.
 function facePositions(weights, frame, candidate) {
   const face = S.session.face, n = face.neutral.length;
   const pos = face.neutral.map((p) => [p[0], p[1]]);
-  face.channels.forEach((name, fc) => {
+  const w = face.channels.map((name) => {
     const c = S.session.channels.indexOf(name);
-    if (c < 0) return;
-    let w = weights[c][frame];
-    if (candidate) w = candidate(c, w);
-    if (!w) return;
-    const d = face.deltas[fc];
-    for (let v = 0; v < n; ++v) { pos[v][0] += w * d[v][0]; pos[v][1] += w * d[v][1]; }
+    if (c < 0) return 0;
+    return candidate ? candidate(c, weights[c][frame]) : weights[c][frame];
   });
+  const move = (weight, d) => {
+    if (!weight) return;
+    for (let v = 0; v < n; ++v) { pos[v][0] += weight * d[v][0]; pos[v][1] += weight * d[v][1]; }
+  };
+  face.deltas.forEach((d, fc) => move(w[fc], d));
+  (face.correctives || []).forEach((k) => move(w[k.a] * w[k.b], k.deltas));
   const at = {};
   face.landmarks.forEach((name, v) => { at[name] = pos[v]; });
   return at;
