@@ -11,16 +11,20 @@
 
 namespace mograd {
 
-namespace {
+double smoothed_length(double squared_length) {
+  return std::sqrt(squared_length + kEuclideanSmoothing * kEuclideanSmoothing) - kEuclideanSmoothing;
+}
 
 int axis_component(char axis) {
   switch (axis) {
     case 'x': return 0;
     case 'y': return 1;
     case 'z': return 2;
-    default: fail("[distance map] distance axis must be 'x', 'y', 'z' or 'e', got '{}'", axis);
+    default: fail("[rig] distance axis must be 'x', 'y', 'z' or 'e', got '{}'", axis);
   }
 }
+
+namespace {
 
 Tensor in_dtype(const Tensor& t, Dtype dt) { return t.dtype() == dt ? t : t.to(dt); }
 

@@ -29,6 +29,12 @@ namespace mograd {
 
 inline constexpr double kEuclideanSmoothing = 0.01;  // cm
 
+// |u|_ε from |u|² (what the Var form computes, for the reference and the linearisation).
+double smoothed_length(double squared_length);
+// The component an axis distance reads: 'x' → 0, 'y' → 1, 'z' → 2; anything else throws
+// (a Euclidean distance, 'e', reads all three).
+int axis_component(char axis);
+
 // d = d0 + w · a: a map's exact linearisation at one pose (the Jacobian there).
 struct DistanceCoefficients {
   Tensor d0;  // [D] float32, the distances at the pose

@@ -360,20 +360,12 @@ constexpr std::array<DistanceRow, 18> kDistances{{
     {"brow_outer_left", upper_eyelid_left, brow_outer_left, 'y', kRoleControlUpper},
 }};
 
-int axis_index(char axis) {
-  switch (axis) {
-    case 'x': return 0;
-    case 'y': return 1;
-    case 'z': return 2;
-    default: fail("[rig] distance axis must be 'x', 'y', 'z' or 'e', got '{}'", axis);
-  }
-}
-
+// A distance from the positions of its two landmarks.
 double measured(const RigDistance& d, const double* a, const double* b) {
-  if (d.axis != 'e') return b[axis_index(d.axis)] - a[axis_index(d.axis)];
+  if (d.axis != 'e') return b[axis_component(d.axis)] - a[axis_component(d.axis)];
   double s = 0.0;
   for (int ax = 0; ax < 3; ++ax) s += (b[ax] - a[ax]) * (b[ax] - a[ax]);
-  return std::sqrt(s + kEuclideanSmoothing * kEuclideanSmoothing) - kEuclideanSmoothing;
+  return smoothed_length(s);
 }
 
 }  // namespace
@@ -443,7 +435,7 @@ Rig::Rig(std::vector<std::string> channels, std::vector<FaceGroup> groups, std::
   for (const RigDistance& d : distances_) {
     if (d.vertex_a < 0 || d.vertex_a >= V || d.vertex_b < 0 || d.vertex_b >= V)
       fail("[rig] distance '{}' uses vertices {} and {}, the rig has {}", d.name, d.vertex_a, d.vertex_b, V);
-    if (d.axis != 'e') axis_index(d.axis);
+    if (d.axis != 'e') axis_component(d.axis);
     if (d.role.empty()) fail("[rig] distance '{}' has no role", d.name);
     dnames.push_back(d.name);
   }

@@ -152,7 +152,10 @@ EditingLayout make_editing_layout(const Rig& rig, const std::vector<Sequence>& t
   EditingLayout l;
   l.channels = rig.channel_names();
   for (const RigDistance& d : rig.distance_definitions()) l.distances.push_back(d.name);
-  l.rig_distances = rig.distance_map();
+  // A copy of the rig's map with storage of its own: the system's buffers share it.
+  std::vector<std::int64_t> every(rig.num_distances());
+  for (std::size_t k = 0; k < every.size(); ++k) every[k] = static_cast<std::int64_t>(k);
+  l.rig_distances = rig.distance_map(every);
   const std::vector<std::int64_t> loss = rig.distance_indices(kRoleLoss);
   for (FaceGroup g : kGroups) {
     GroupLayout gl;
