@@ -327,12 +327,16 @@ TEST(Rig, LossAndControlDistancesHaveTheThesisMeanings) {
   EXPECT_GT(dist(pose({{"browOuterUpRight", 1.0}}), "brow_outer_right"), dist(n, "brow_outer_right") + 0.5);
   EXPECT_NEAR(dist(pose({{"browOuterUpRight", 1.0}}), "brow_outer_left"), dist(n, "brow_outer_left"), 1e-6);
   EXPECT_LT(dist(pose({{"browDownLeft", 1.0}}), "brow_inner_left"), dist(n, "brow_inner_left") - 0.4);
-  // The loss distances stay clear of brow channels, at any pose (so also through the
-  // correctives): a random face measures the same without its brows.
+  // Each loss distance moves with its own group's channels only, at any pose (so also
+  // through the correctives): a random face measures the same with the other groups at 0.
+  // The ch. 5 L_distance of a group relies on it (regressor_training.cpp).
   const Tensor face = random_tensor({r.num_channels()}, 17, 0.0, 1.0, Dtype::f32);
-  Tensor browless = face.clone();
-  for (auto c : r.channels_in(FaceGroup::upper_face)) browless.data<float>()[c] = 0.0f;
-  for (auto k : loss) EXPECT_NEAR(r.distances(face).at({k}), r.distances(browless).at({k}), 1e-6);
+  for (auto k : loss) {
+    Tensor own = face.clone();
+    for (std::int64_t c = 0; c < r.num_channels(); ++c)
+      if (r.channel_group(c) != r.distance_group(k)) own.data<float>()[c] = 0.0f;
+    EXPECT_NEAR(r.distances(face).at({k}), r.distances(own).at({k}), 1e-6) << r.distance_definitions()[k].name;
+  }
 }
 
 TEST(Rig, RigDataRoundTrip) {
