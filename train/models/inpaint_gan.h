@@ -10,10 +10,10 @@
 // layer to the N blendshapes: [B, T, N + 2 + F] -> [B, T, N]. The mask is one column, not
 // the thesis's L × N matrix: the thesis erases whole frames, so its N columns are equal.
 //
-// Discriminator D: reads Y = X ⊕ (X·A) [B, T, N + 6] (the distances scaled inside by
-// config.distance_scale), the animation beside its 6 loss
-// distances (A the rig's [N, 6] coefficients; the neutral d0 is left out: a constant offset
-// the first convolution's bias can absorb, and without it every input is near 0). Four
+// Discriminator D: reads Y = X ⊕ (D(X) − D(0)) [B, T, N + 6] (the distances scaled inside by
+// config.distance_scale), the animation beside its 6 loss distances (measured on the rig,
+// relative to the neutral face: a constant offset the first convolution's bias could absorb,
+// and without it every input is near 0; on a linear rig it is X·A). Four
 // Conv1D (kernel 3, stride 2, padding 1), channels 64/32/16/8, each under spectral
 // normalisation and followed by LeakyReLU(0.2), then a Linear layer from the flattened
 // [T/16, 8] features to one score [B, 1]. The seed puts LeakyReLU "after every layer except
@@ -42,6 +42,7 @@
 #include "layers/lstm.h"
 #include "layers/spectral_norm.h"
 #include "tensor/random.h"
+#include "train/face/distance_map.h"
 
 namespace mograd {
 
@@ -117,7 +118,9 @@ class InpaintDiscriminator : public UnaryModule {
   Tensor column_scale_;  // [1, 1, N + 6]: 1 for the animation, distance_scale for the distances
 };
 
-// Y = X ⊕ X·A: the animation [B, T, N] and its loss distances (A [N, 6] constant).
-Var critic_input(const Var& animation, const Tensor& distance_a);
+// Y = X ⊕ (D(X) − D(0)): the animation [B, T, N] and its loss distances relative to the
+// neutral face (X·A on a linear rig), differentiable in X to second order (the WGAN-GP
+// penalty differentiates the critic's gradient).
+Var critic_input(const Var& animation, const DistanceMap& loss_distances);
 
 }  // namespace mograd
