@@ -141,8 +141,7 @@ TEST(Cleaner, DerivativeOutputStartsFromItsInput) {
       model.eval();
       const Tensor x = test::random_tensor({9, 4}, 3, 0.0, 1.0, Dtype::f32);
       const Tensor dt = Tensor::from({0.01, 0.02, 0.005, 0.03, 0.01, 0.01, 0.04, 0.01, 0.01}, {9}, Dtype::f64);
-      const bool fits = model.config().input_features() == hidden || model.config().projects_first_residual();
-      if (fits) EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5) << cleaner_variant_name(v) << " hidden " << hidden;
+      EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5) << cleaner_variant_name(v) << " hidden " << hidden;
     }
 }
 
