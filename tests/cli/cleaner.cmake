@@ -15,7 +15,7 @@ add_test(NAME cli.cleaner_train_resume_eval COMMAND sh -c
    grep -q '\"table\": \"4.1\", \"method\": \"raw\", \"mse\": [0-9.e-]*, \"mae\": [0-9.e-]*, \"thesis_mse\": 0.0173' eval.json
    grep -q '\"table\": \"4.2\", \"method\": \"ours_clip\"' eval.json
    grep -q '\"table\": \"fps\", \"method\": \"ours\", \"fps\": 120' eval.json
-   grep -q '\"table\": \"4.7\", \"method\": \"full\", \"mse\": [0-9.e-]*, \"mae\": [0-9.e-]*, \"drift\": [0-9.e-]*' eval.json
+   grep -q '\"table\": \"4.7\", \"method\": \"full (evaluated model)\", \"window_s\": 2, \"mse\": [0-9.e-]*, \"mae\": [0-9.e-]*, \"drift\": [0-9.e-]*' eval.json
    grep -q '\"table\": \"claims\", \"method\": \"ours + clip beats every baseline in MSE\", \"holds\": [a-z]*' eval.json
    grep -q '<polyline' plots/fig4_3_blink.svg && grep -q 'ground truth' plots/fig4_5_smoothing.svg")
 set_tests_properties(cli.cleaner_train_resume_eval PROPERTIES TIMEOUT 300)
@@ -54,3 +54,25 @@ assert not held, (sys.argv[1], held)
 ' trivial_\$name.json
    done")
 set_tests_properties(cli.cleaner_claims_fail_for_trivial_models PROPERTIES TIMEOUT 300)
+
+# Fig. 4.7a/b: variants trained at several windows are rows with their window, drawn as
+# error against window length; the variants are compared at the window nearest 2 s where all
+# four are present (here 1 s: the 2 s point has the full variant only).
+add_test(NAME cli.cleaner_window_sweep COMMAND sh -c
+  "set -e; cd ${cleaner_dir}; M=$<TARGET_FILE:mograd>; rm -rf sweep; mkdir sweep
+   $M synth --preset demo --out sweep/demo.h5 > /dev/null
+   for w in 1 2; do
+     $M --threads 1 train cleaner --data sweep/demo.h5 --out sweep/full_$w.h5 --window $w --epochs 1 --hidden 16 --layers 1 --quiet 2> /dev/null
+   done
+   for v in no_loop no_corrective no_loop_no_corrective; do
+     $M --threads 1 train cleaner --data sweep/demo.h5 --out sweep/\${v}_1.h5 --variant $v --window 1 --epochs 1 --hidden 16 --layers 1 --quiet 2> /dev/null
+   done
+   $M eval cleaner --model sweep/full_2.h5 --data sweep/demo.h5 --json --no-baselines --drift-minutes 0 --plots sweep/plots \
+     --ablation sweep/full_1.h5 --ablation sweep/full_2.h5 --ablation sweep/no_loop_1.h5 --ablation sweep/no_corrective_1.h5 \
+     --ablation sweep/no_loop_no_corrective_1.h5 > sweep/eval.json
+   grep -q '\"table\": \"4.7\", \"method\": \"full\", \"window_s\": 1,' sweep/eval.json
+   grep -q '\"table\": \"4.7\", \"method\": \"no_loop\", \"window_s\": 1,' sweep/eval.json
+   grep -q 'ablations rank as Fig. 4.7.* at 1 s windows' sweep/eval.json
+   test $(grep -c '<polyline' sweep/plots/fig4_7_window.svg) -ge 2
+   grep -q 'training window' sweep/plots/fig4_7_window.svg")
+set_tests_properties(cli.cleaner_window_sweep PROPERTIES TIMEOUT 300)

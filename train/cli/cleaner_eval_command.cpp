@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <map>
 
 #include "tensor/ops_elementwise.h"
 #include "train/cli/claims_output.h"
@@ -186,37 +187,100 @@ void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool 
 
 }
 
-// Drift on a long sequence, and the ablations (Fig. 4.7, 4.8).
+// One row of the ablation table: a model, the window it was trained on, its scores.
+struct AblationRow {
+  std::string name;
+  CleanerConfig config;
+  double window_s;  // NaN when the checkpoint does not say
+  double mse, mae;
+  DriftScore drift;
+  bool main;  // the model under evaluation (the others are --ablation)
+};
+
+// The window at which the variants are compared: one at which the ablations hold all four
+// variants of the main model's output form, the nearest to 2 s (the thesis's best is
+// ≥ 1.7 s); NaN when there is none, and then the main model stands for the full variant.
+double comparison_window(const std::vector<AblationRow>& rows, CleanerOutput form) {
+  std::map<double, int> variants_at;  // window → variants seen (a bit each)
+  for (const AblationRow& r : rows)
+    if (!r.main && r.config.output == form && std::isfinite(r.window_s))
+      variants_at[r.window_s] |= 1 << static_cast<int>(r.config.variant);
+  double best = NAN;
+  for (const auto& [w, seen] : variants_at)
+    if (seen == 0b1111 && !(std::abs(w - 2.0) >= std::abs(best - 2.0))) best = w;
+  return best;
+}
+
+// The thesis's claims on the variants, judged against each other (Fig. 4.7, 4.8).
+void variant_claims(const std::vector<AblationRow>& rows, const Cleaner& model, bool drift_measured,
+                    std::vector<ThesisClaim>& claims) {
+  const CleanerOutput form = model.config().output;
+  const double window = comparison_window(rows, form);
+  auto row_of = [&](CleanerVariant v) -> const AblationRow* {
+    for (const AblationRow& r : rows)
+      if (r.config.variant == v && r.config.output == form &&
+          (std::isfinite(window) ? !r.main && r.window_s == window : true))
+        return &r;
+    return nullptr;
+  };
+  auto mse_of = [&](CleanerVariant v) { return row_of(v) ? row_of(v)->mse : NAN; };
+  const std::string at = std::isfinite(window) ? fmt::format(" at {} s windows", window) : "";
+  if (rows.size() >= 4) {
+    const double full = mse_of(CleanerVariant::full), nl = mse_of(CleanerVariant::no_loop),
+                 nc = mse_of(CleanerVariant::no_corrective), nn = mse_of(CleanerVariant::no_loop_no_corrective);
+    // "Matters most" by a margin: variants equal up to rounding rank no way.
+    claims.push_back({"ablations rank as Fig. 4.7 (full best, the loop matters most)",
+                      full <= std::min({nl, nc, nn}) * 1.02 && nl > 1.02 * nc,
+                      fmt::format("full {}, no_corrective {}, no_loop {}, neither {}{}", number(full), number(nc),
+                                  number(nl), number(nn), at)});
+  }
+  // Fig. 4.8 judged by the variants against each other: the open loop (no loop, no
+  // corrective input) integrates blindly and should drift where the full model does not.
+  // And the full model must clean that last minute (>= 5 % better than raw): a loop that
+  // only keeps an untrained network near its input prevents nothing worth the name.
+  const AblationRow* open_loop = row_of(CleanerVariant::no_loop_no_corrective);
+  const AblationRow* full_row = row_of(CleanerVariant::full);
+  if (drift_measured && open_loop && full_row) {
+    const DriftScore& full = full_row->drift;
+    claims.push_back({"the loop prevents drift (the open loop's last minute grows >= 20 % more than the full model's, "
+                      "whose last minute is >= 5 % better than raw's)",
+                      open_loop->drift.ratio() > 1.2 * full.ratio() && full.last_mse < 0.95 * full.raw_last_mse,
+                      fmt::format("drift ratio: open loop {:.3f}, full {:.3f}; full's last minute {} vs raw {}{}",
+                                  open_loop->drift.ratio(), full.ratio(), number(full.last_mse), number(full.raw_last_mse),
+                                  at)});
+  }
+}
+
+// Drift on a long sequence, and the ablations (Fig. 4.7, 4.8): every --ablation model with
+// the window it was trained on, so that a sweep of windows is Fig. 4.7a/b's curves.
 void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScore& ours, const Dataset& ds,
                       const std::vector<Sequence>& test, Generator& gen, std::vector<ThesisClaim>& claims) {
   const bool synthetic_rig = ds.channels == standard_rig().channel_names();
   std::optional<Sequence> long_seq;
   if (a.drift_minutes > 0 && synthetic_rig) long_seq = drift_sequence(a.drift_minutes);
   auto drift_of = [&](Cleaner& m) { return long_seq ? measure_drift(m, *long_seq) : DriftScore{0, NAN, NAN}; };
-  struct Row {
-    std::string name;
-    CleanerConfig config;
-    double mse, mae;
-    DriftScore drift;
-  };
-  std::vector<Row> rows{{model.config().form_name(), model.config(), ours.mse, ours.mae, drift_of(model)}};
+  std::vector<AblationRow> rows{{model.config().form_name(), model.config(), cleaner_training_window(a.model), ours.mse,
+                                 ours.mae, drift_of(model), true}};
   for (const std::string& path : a.ablations) {
     std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
     require_same_channels(m->config().channels, path, ds.channels, a.data);
     CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
     const MethodScore s = score_methods(test, {method}, nullptr).front();
-    rows.push_back({m->config().form_name(), m->config(), s.mse, s.mae, drift_of(*m)});
+    rows.push_back({m->config().form_name(), m->config(), cleaner_training_window(path), s.mse, s.mae, drift_of(*m), false});
   }
   if (!a.json)
-    fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<24} {:>9} {:>9} {:>8}\n",
+    fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<32} {:>8} {:>9} {:>9} {:>8}\n",
                a.drift_minutes, long_seq ? "" : a.drift_minutes > 0 ? ": skipped, not the synthetic rig" : ": skipped",
-               "variant", "MSE", "MAE", "drift");
-  for (const Row& r : rows) {
+               "variant", "window", "MSE", "MAE", "drift");
+  for (const AblationRow& r : rows) {
+    const std::string name = r.main ? r.name + " (evaluated model)" : r.name;
     if (a.json)
-      fmt::print("{}\n", JsonLine().field("table", "4.7").field("method", r.name).field("mse", r.mse).field("mae", r.mae)
-                             .field("drift", r.drift.ratio()).field("drift_minutes", r.drift.minutes).str());
+      fmt::print("{}\n", JsonLine().field("table", "4.7").field("method", name).field("window_s", r.window_s)
+                             .field("mse", r.mse).field("mae", r.mae).field("drift", r.drift.ratio())
+                             .field("drift_minutes", r.drift.minutes).str());
     else
-      fmt::print("  {:<24} {:>9} {:>9} {:>8}\n", r.name, number(r.mse), number(r.mae), number(r.drift.ratio(), 3));
+      fmt::print("  {:<32} {:>8} {:>9} {:>9} {:>8}\n", name, number(r.window_s, 1), number(r.mse), number(r.mae),
+                 number(r.drift.ratio(), 3));
   }
   if (long_seq)
     // Bounded error alone is no merit (the identity does not drift); the last minute must
@@ -227,37 +291,15 @@ void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScor
                       fmt::format("ratio {:.3f} over {:.0f} minutes; last minute {} vs raw {}", rows.front().drift.ratio(),
                                   rows.front().drift.minutes, number(rows.front().drift.last_mse),
                                   number(rows.front().drift.raw_last_mse))});
-  // The variants are compared within the model's own output form.
-  const CleanerOutput form = model.config().output;
-  auto row_of = [&](CleanerVariant v) -> const Row* {
-    for (const Row& r : rows)
-      if (r.config.variant == v && r.config.output == form) return &r;
-    return nullptr;
-  };
-  auto mse_of = [&](CleanerVariant v) { return row_of(v) ? row_of(v)->mse : NAN; };
-  if (rows.size() >= 4) {
-    const double full = mse_of(CleanerVariant::full), nl = mse_of(CleanerVariant::no_loop),
-                 nc = mse_of(CleanerVariant::no_corrective), nn = mse_of(CleanerVariant::no_loop_no_corrective);
-    // "Matters most" by a margin: variants equal up to rounding rank no way.
-    claims.push_back({"ablations rank as Fig. 4.7 (full best, the loop matters most)",
-                      full <= std::min({nl, nc, nn}) * 1.02 && nl > 1.02 * nc,
-                      fmt::format("full {}, no_corrective {}, no_loop {}, neither {}", number(full), number(nc),
-                                  number(nl), number(nn))});
+  variant_claims(rows, model, long_seq.has_value(), claims);
+  if (!a.plots.empty()) {
+    std::vector<WindowPoint> points;
+    for (const AblationRow& r : rows)
+      if (!r.main && r.config.output == model.config().output)
+        points.push_back({cleaner_variant_name(r.config.variant), r.window_s, r.mse, r.mae});
+    const std::string file = write_window_plot(a.plots, points);
+    if (!file.empty() && !a.json) fmt::print("wrote {}\n", file);
   }
-  // Fig. 4.8 judged by the variants against each other: the open loop (no loop, no
-  // corrective input) integrates blindly and should drift where the full model does not.
-  const Row* open_loop = row_of(CleanerVariant::no_loop_no_corrective);
-  // And the full model must clean that last minute (>= 5 % better than raw): a loop that
-  // only keeps an untrained network near its input prevents nothing worth the name.
-  if (long_seq && open_loop && model.config().variant == CleanerVariant::full) {
-    const DriftScore& full = rows.front().drift;
-    claims.push_back({"the loop prevents drift (the open loop's last minute grows >= 20 % more than the full model's, "
-                      "whose last minute is >= 5 % better than raw's)",
-                      open_loop->drift.ratio() > 1.2 * full.ratio() && full.last_mse < 0.95 * full.raw_last_mse,
-                      fmt::format("drift ratio: open loop {:.3f}, full {:.3f}; full's last minute {} vs raw {}",
-                                  open_loop->drift.ratio(), full.ratio(), number(full.last_mse), number(full.raw_last_mse))});
-  }
-
 }
 
 }  // namespace

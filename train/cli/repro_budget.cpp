@@ -15,11 +15,13 @@ ReproBudget repro_budget(const std::string& name) {
             {"--epochs", "400", "--minutes", "1"},
             {"--epochs", "2000", "--minutes", "2"},
             {"--drift-minutes", "2"},
-            {}};
+            {},
+            {"--epochs", "100", "--minutes", "0.25", "--patience", "0"},
+            {"0.5", "1", "1.7", "2", "4"}};
   if (name == "full")
     // The thesis runs of the chapter pages (docs/cleaner.md, editing.md, inpainting.md).
-    return {"full", "thesis", {"--epochs", "20", "--patience", "0"}, {"--minutes", "10"}, {"--minutes", "4"},
-            {"--epochs", "200"}, {}, {}};
+    return {"full",  "thesis", {"--epochs", "20", "--patience", "0"}, {"--minutes", "10"}, {"--minutes", "4"},
+            {"--epochs", "200"}, {}, {}, {"--epochs", "30", "--patience", "0"}, {"0.5", "1", "1.7", "2", "4"}};
   if (name == "tiny")
     // The smallest models the CLI tests train in seconds.
     return {"tiny",
@@ -29,7 +31,9 @@ ReproBudget repro_budget(const std::string& name) {
             {"--epochs", "1"},
             {"--frames", "48", "--hidden", "8", "--batch", "8", "--epochs", "1"},
             {"--no-baselines", "--drift-minutes", "0"},
-            {"--gap", "20"}};
+            {"--gap", "20"},
+            {"--epochs", "1", "--hidden", "16", "--layers", "1"},
+            {"2"}};
   fail("[repro] unknown budget '{}': expected quick, full or tiny", name);
 }
 

@@ -12,6 +12,9 @@ struct ReproBudget {
   std::string name, preset;
   std::vector<std::string> cleaner, regressor, holden, gan;  // train options
   std::vector<std::string> cleaner_eval, gan_eval;           // eval options
+  // Fig. 4.7's sweep: the four variants trained alike at each window length (seconds), on
+  // more epochs than the main model and without early stopping, as §4.4 says.
+  std::vector<std::string> cleaner_ablation, windows;
 };
 
 // "quick", "full" or "tiny"; anything else is an error listing those.

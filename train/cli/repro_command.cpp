@@ -32,8 +32,9 @@ namespace {
 
 constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
-// Synthesis (unless --data), 10 trainings, 5 evaluations, 2 drawn fills.
-constexpr int kStepsAfterData = 17;
+// Synthesis (unless --data); the cleaner, its 4 variants at each window, its anchored twin,
+// the editing system, Holden and 3 GANs; 5 evaluations; 2 drawn fills.
+int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 2 + 3 + 5 + 2; }
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -121,7 +122,7 @@ int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, Ran
   report::ReproResults r;
   r.budget = budget.name;
   r.machine = report::describe_machine();
-  StepRunner steps(out, kStepsAfterData + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id, heartbeat);
+  StepRunner steps(out, steps_after_data(budget) + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id, heartbeat);
   fmt::print("mograd repro ({} budget) into {}, {} thread(s){}\n", budget.name, out.string(), num_threads(),
              a.resume ? ", resuming" : "");
 
@@ -140,16 +141,18 @@ int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, Ran
   steps.run<CleanerTrainArgs>("train the ch. 4 cleaner", "train",
                               concat(concat({"cleaner", "--out", model("cleaner.h5")}, on_data), budget.cleaner),
                               add_train_cleaner, run_cleaner_train, TrainingRun::last_path(model("cleaner.h5")));
-  // The ablations of Fig. 4.7, on the same budget as the full model.
+  // Fig. 4.7's sweep: the four variants, the full one included, trained alike at each window.
   std::vector<std::string> ablations;
-  for (const char* variant : {"no_loop", "no_corrective", "no_loop_no_corrective"}) {
-    const std::string path = model(fmt::format("cleaner_{}.h5", variant).c_str());
-    steps.run<CleanerTrainArgs>(
-        fmt::format("train the cleaner ablation {}", variant), "train",
-        concat(concat({"cleaner", "--variant", variant, "--out", path}, on_data), budget.cleaner), add_train_cleaner,
-        run_cleaner_train, TrainingRun::last_path(path));
-    ablations.insert(ablations.end(), {"--ablation", path});
-  }
+  for (const std::string& window : budget.windows)
+    for (const char* variant : {"full", "no_loop", "no_corrective", "no_loop_no_corrective"}) {
+      const std::string path = model(fmt::format("cleaner_{}_{}s.h5", variant, window).c_str());
+      steps.run<CleanerTrainArgs>(
+          fmt::format("train the cleaner variant {} on {} s windows", variant, window), "train",
+          concat(concat({"cleaner", "--variant", variant, "--window", window, "--out", path}, on_data),
+                 budget.cleaner_ablation),
+          add_train_cleaner, run_cleaner_train, TrainingRun::last_path(path));
+      ablations.insert(ablations.end(), {"--ablation", path});
+    }
   // mograd's anchored output beside the thesis's, on the same budget: a row of Table 4.1 and
   // of the ablation table.
   const std::string anchored = model("cleaner_anchored.h5");

@@ -1,6 +1,7 @@
 #include "train/eval/cleaner_plots.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
 
@@ -102,6 +103,39 @@ std::vector<std::string> write_cleaner_plots(const std::string& dir, const std::
   write(files[2], "Fig. 4.5: smoothing against the cleaner",
         {panel(channels[blink], blink, s, t0, t1, smoothing), panel(channels[lip], lip, s, t0, t1, smoothing)});
   return files;
+}
+
+std::string write_window_plot(const std::string& dir, std::vector<WindowPoint> points) {
+  std::vector<double> windows;
+  for (const WindowPoint& p : points)
+    if (std::isfinite(p.window_s) && std::find(windows.begin(), windows.end(), p.window_s) == windows.end())
+      windows.push_back(p.window_s);
+  if (windows.size() < 2) return "";
+  std::sort(points.begin(), points.end(), [](const WindowPoint& a, const WindowPoint& b) {
+    return a.variant != b.variant ? a.variant < b.variant : a.window_s < b.window_s;
+  });
+  svg::Figure fig;
+  fig.title = "Fig. 4.7: error against the training window length, per variant (test split)";
+  svg::Panel mse, mae;
+  mse.y_label = "MSE";
+  mae.y_label = "MAE";
+  mae.x_label = "training window (s)";
+  for (const WindowPoint& p : points) {
+    if (!std::isfinite(p.window_s)) continue;
+    if (mse.series.empty() || mse.series.back().name != p.variant) {
+      mse.series.push_back({p.variant, {}, {}});
+      mae.series.push_back({p.variant, {}, {}});
+    }
+    for (auto [panel, y] : {std::pair{&mse, p.mse}, std::pair{&mae, p.mae}}) {
+      panel->series.back().x.push_back(p.window_s);
+      panel->series.back().y.push_back(y);
+    }
+  }
+  fig.panels = {std::move(mse), std::move(mae)};
+  std::filesystem::create_directories(dir);
+  const std::string file = (std::filesystem::path(dir) / "fig4_7_window.svg").string();
+  svg::write_svg_file(file, svg::render_svg(fig));
+  return file;
 }
 
 std::vector<std::string> cleaner_plot_files(const std::string& dir) {

@@ -14,6 +14,7 @@
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
 #include "train/data/channel_match.h"
+#include "train/io/checkpoint_config.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
 #include "train/loop/memory_budget.h"
@@ -137,6 +138,12 @@ std::vector<Sequence> cleaner_sequences(const Dataset& ds, const std::string& sp
 DistanceMap loss_distance_map(const Dataset& ds) {
   if (!ds.rig) return {};
   return Rig::from_data(*ds.rig, ds.channels).distance_map(kRoleLoss);
+}
+
+double cleaner_training_window(const std::string& path) {
+  const Checkpoint c = load_checkpoint(path, kModel);
+  if (c.config.find("train.window_seconds") == c.config.end()) return NAN;
+  return config_real(c.config, "train.window_seconds", path, 1e-3, 1e6, "seconds > 0");
 }
 
 std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen) {

@@ -57,5 +57,8 @@ DistanceMap loss_distance_map(const Dataset& ds);
 
 // A cleaner from a checkpoint written by train_cleaner, in evaluation mode.
 std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen);
+// The window length (s) a cleaner checkpoint was trained on (its train.window_seconds), NaN
+// when the checkpoint does not record one.
+double cleaner_training_window(const std::string& path);
 
 }  // namespace mograd
