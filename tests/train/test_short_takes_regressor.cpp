@@ -86,8 +86,9 @@ TEST_F(ShortTakesRegressor, ShortTakesAreOneWindowEachPaddedAndTheirPaddingChang
     const float* y = w.targets.data<float>() + i * 64 * K;
     for (std::int64_t t = 0; t < 64; ++t) {
       EXPECT_EQ(v[t], t < real ? 1.0f : 0.0f);
-      if (t >= real)
+      if (t >= real) {
         for (std::int64_t k = 0; k < K; ++k) ASSERT_EQ(y[t * K + k], y[(real - 1) * K + k]) << "window " << i << " frame " << t;
+      }
     }
   }
 

@@ -207,7 +207,7 @@ double comparison_window(const std::vector<AblationRow>& rows, CleanerOutput for
       variants_at[r.window_s] |= 1 << static_cast<int>(r.config.variant);
   double best = NAN;
   for (const auto& [w, seen] : variants_at)
-    if (seen == 0b1111 && !(std::abs(w - 2.0) >= std::abs(best - 2.0))) best = w;
+    if (seen == 0b1111 && (std::isnan(best) || std::abs(w - 2.0) < std::abs(best - 2.0))) best = w;
   return best;
 }
 
@@ -253,20 +253,20 @@ void variant_claims(const std::vector<AblationRow>& rows, const Cleaner& model, 
 
 // Drift on a long sequence, and the ablations (Fig. 4.7, 4.8): every --ablation model with
 // the window it was trained on, so that a sweep of windows is Fig. 4.7a/b's curves.
-void ablation_section(const CleanerEvalArgs& a, Cleaner& model, const MethodScore& ours, const Dataset& ds,
-                      const std::vector<Sequence>& test, Generator& gen, std::vector<ThesisClaim>& claims) {
+void ablation_section(const CleanerEvalArgs& a, const TrainedCleaner& evaluated, const MethodScore& ours,
+                      const std::vector<TrainedCleaner>& ablations, const Dataset& ds,
+                      const std::vector<Sequence>& test, std::vector<ThesisClaim>& claims) {
+  Cleaner& model = *evaluated.model;
   const bool synthetic_rig = ds.channels == standard_rig().channel_names();
   std::optional<Sequence> long_seq;
   if (a.drift_minutes > 0 && synthetic_rig) long_seq = drift_sequence(a.drift_minutes);
   auto drift_of = [&](Cleaner& m) { return long_seq ? measure_drift(m, *long_seq) : DriftScore{0, NAN, NAN}; };
-  std::vector<AblationRow> rows{{model.config().form_name(), model.config(), cleaner_training_window(a.model), ours.mse,
-                                 ours.mae, drift_of(model), true}};
-  for (const std::string& path : a.ablations) {
-    std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
-    require_same_channels(m->config().channels, path, ds.channels, a.data);
-    CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m, false)};
+  std::vector<AblationRow> rows{{model.config().form_name(), model.config(), evaluated.window_s, ours.mse, ours.mae,
+                                 drift_of(model), true}};
+  for (const TrainedCleaner& m : ablations) {
+    CleanerMethod method{"x", "x", "", NAN, cleaner_method(*m.model, false)};
     const MethodScore s = score_methods(test, {method}, nullptr).front();
-    rows.push_back({m->config().form_name(), m->config(), cleaner_training_window(path), s.mse, s.mae, drift_of(*m), false});
+    rows.push_back({m.model->config().form_name(), m.model->config(), m.window_s, s.mse, s.mae, drift_of(*m.model), false});
   }
   if (!a.json)
     fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<32} {:>8} {:>9} {:>9} {:>8}\n",
@@ -334,8 +334,14 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
                      "the drift sequence and its cleaning");
   const Dataset ds = read_dataset(a.data);
   Generator gen(1);
-  std::shared_ptr<Cleaner> model = load_cleaner(a.model, gen);
+  const TrainedCleaner evaluated = load_trained_cleaner(a.model, gen);
+  const std::shared_ptr<Cleaner>& model = evaluated.model;
   require_same_channels(model->config().channels, a.model, ds.channels, a.data);
+  std::vector<TrainedCleaner> ablations;
+  for (const std::string& path : a.ablations) {
+    ablations.push_back(load_trained_cleaner(path, gen));
+    require_same_channels(ablations.back().model->config().channels, path, ds.channels, a.data);
+  }
   const std::vector<Sequence> test = cleaner_sequences(ds, "test", a.group);
   if (test.empty()) fail("{}: no test sequences with a noisy track", a.data);
   std::optional<Rig> rig;
@@ -359,14 +365,11 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   methods.push_back({"ours_bf16", "Ours, bf16 weights", "4.1", NAN, cleaner_method(*model, false, WeightFormat::bf16)});
   // A full model of the other output form among the ablations gets its own Table 4.1 row
   // (the thesis's derivative output beside mograd's anchored one, or the other way round).
-  std::vector<std::shared_ptr<Cleaner>> other_forms;
-  for (const std::string& path : a.ablations) {
-    std::shared_ptr<Cleaner> m = load_cleaner(path, gen);
-    if (m->config().variant != CleanerVariant::full || m->config().output == model->config().output) continue;
-    require_same_channels(m->config().channels, path, ds.channels, a.data);
-    const std::string form = cleaner_output_name(m->config().output);
-    methods.push_back({"ours_" + form, fmt::format("Ours, {} output", form), "4.1", NAN, cleaner_method(*m, false)});
-    other_forms.push_back(std::move(m));
+  for (const TrainedCleaner& m : ablations) {
+    const CleanerConfig& c = m.model->config();
+    if (c.variant != CleanerVariant::full || c.output == model->config().output) continue;
+    const std::string form = cleaner_output_name(c.output);
+    methods.push_back({"ours_" + form, fmt::format("Ours, {} output", form), "4.1", NAN, cleaner_method(*m.model, false)});
   }
   const std::vector<MethodScore> scores = score_methods(test, methods, rig ? &*rig : nullptr);
   const std::string where = fmt::format("{} test sequences, {} frames", test.size(), frames);
@@ -376,7 +379,7 @@ int run_cleaner_eval(const CleanerEvalArgs& a) {
   std::vector<ThesisClaim> claims;
   table_claims(scores, rig.has_value(), claims);
   frame_rate_section(*model, test, a.json, claims);
-  ablation_section(a, *model, score_of(scores, "ours"), ds, test, gen, claims);
+  ablation_section(a, evaluated, score_of(scores, "ours"), ablations, ds, test, claims);
   if (!a.plots.empty()) {
     const std::vector<std::string> files = write_cleaner_plots(a.plots, test, *model, ds.channels);
     if (!a.json)

@@ -24,6 +24,17 @@ int axis_component(char axis) {
   }
 }
 
+KeptCorrectives keep_correctives(const std::vector<RigCorrective>& correctives, const std::vector<std::int64_t>& new_index) {
+  KeptCorrectives kept;
+  for (std::size_t k = 0; k < correctives.size(); ++k) {
+    const std::int64_t a = new_index.at(correctives[k].channel_a), b = new_index.at(correctives[k].channel_b);
+    if (a < 0 || b < 0) continue;
+    kept.correctives.push_back({a, b});
+    kept.rows.push_back(static_cast<std::int64_t>(k));
+  }
+  return kept;
+}
+
 namespace {
 
 Tensor in_dtype(const Tensor& t, Dtype dt) { return t.dtype() == dt ? t : t.to(dt); }
@@ -184,20 +195,12 @@ DistanceMap DistanceMap::select(const std::vector<std::int64_t>& which) const {
 }
 
 DistanceMap DistanceMap::select_channels(const std::vector<std::int64_t>& channels) const {
-  auto position = [&](std::int64_t c) {
-    return static_cast<std::int64_t>(std::find(channels.begin(), channels.end(), c) - channels.begin());
-  };
-  const auto C = static_cast<std::int64_t>(channels.size());
-  std::vector<RigCorrective> correctives;
-  std::vector<std::int64_t> kept;
-  for (std::size_t k = 0; k < correctives_.size(); ++k) {
-    const std::int64_t a = position(correctives_[k].channel_a), b = position(correctives_[k].channel_b);
-    if (a == C || b == C) continue;
-    correctives.push_back({a, b});
-    kept.push_back(static_cast<std::int64_t>(k));
-  }
-  return DistanceMap(offset_, index_select(basis_, 0, channels), kept.empty() ? Tensor() : index_select(corrective_basis_, 0, kept),
-                     std::move(correctives), euclidean_, num_distances_);
+  std::vector<std::int64_t> new_index(static_cast<std::size_t>(num_channels()), -1);
+  for (std::size_t i = 0; i < channels.size(); ++i) new_index.at(channels[i]) = static_cast<std::int64_t>(i);
+  KeptCorrectives kept = keep_correctives(correctives_, new_index);
+  Tensor corrective_basis = kept.rows.empty() ? Tensor() : index_select(corrective_basis_, 0, kept.rows);
+  return DistanceMap(offset_, index_select(basis_, 0, channels), std::move(corrective_basis),
+                     std::move(kept.correctives), euclidean_, num_distances_);
 }
 
 DistanceCoefficients DistanceMap::linearisation_at(const Tensor& weights) const {

@@ -35,6 +35,14 @@ double smoothed_length(double squared_length);
 // (a Euclidean distance, 'e', reads all three).
 int axis_component(char axis);
 
+// The correctives of a rig whose channel c becomes channel new_index[c] (−1: dropped): those
+// with both channels kept, renumbered, and the rows of the corrective table they come from.
+struct KeptCorrectives {
+  std::vector<RigCorrective> correctives;
+  std::vector<std::int64_t> rows;
+};
+KeptCorrectives keep_correctives(const std::vector<RigCorrective>& correctives, const std::vector<std::int64_t>& new_index);
+
 // d = d0 + w · a: a map's exact linearisation at one pose (the Jacobian there).
 struct DistanceCoefficients {
   Tensor d0;  // [D] float32, the distances at the pose

@@ -481,25 +481,17 @@ Rig Rig::select_channels(const std::vector<std::string>& channels) const {
   std::vector<FaceGroup> groups;
   const float* src = deltas_.data<float>();
   float* dst = deltas.data<float>();
+  std::vector<std::int64_t> new_index(channels_.size(), -1);
   for (std::int64_t i = 0; i < C; ++i) {
     const std::int64_t c = channel_index(channels[i]);
     std::copy(src + c * V * 3, src + (c + 1) * V * 3, dst + i * V * 3);
     groups.push_back(groups_[c]);
+    new_index[c] = i;
   }
-  auto position = [&](std::int64_t c) {
-    return std::find(channels.begin(), channels.end(), channels_[c]) - channels.begin();
-  };
-  std::vector<RigCorrective> correctives;
-  std::vector<std::int64_t> kept;
-  for (std::size_t k = 0; k < correctives_.size(); ++k) {
-    const std::int64_t a = position(correctives_[k].channel_a), b = position(correctives_[k].channel_b);
-    if (a == C || b == C) continue;
-    correctives.push_back({a, b});
-    kept.push_back(static_cast<std::int64_t>(k));
-  }
-  Tensor corrective_deltas = kept.empty() ? Tensor() : index_select(corrective_deltas_, 0, kept);
+  KeptCorrectives kept = keep_correctives(correctives_, new_index);
+  Tensor corrective_deltas = kept.rows.empty() ? Tensor() : index_select(corrective_deltas_, 0, kept.rows);
   return Rig(channels, std::move(groups), landmarks_, neutral_.clone(), std::move(deltas), distances_,
-             std::move(correctives), std::move(corrective_deltas));
+             std::move(kept.correctives), std::move(corrective_deltas));
 }
 
 FaceGroup Rig::channel_group(std::int64_t c) const {
@@ -688,25 +680,20 @@ Rig standard_rig() {
     return std::ranges::find(channels, name) != channels.end() ? channel_of(name) : channel_of(std::string(name) + side);
   };
   std::vector<RigCorrective> correctives;
+  std::vector<double> corrective_deltas;
   for (const CorrectiveRow& row : corrective_table()) {
+    const auto k = static_cast<std::int64_t>(correctives.size());
+    corrective_deltas.resize(static_cast<std::size_t>((k + (row.sided ? 2 : 1)) * V * 3), 0.0);
     if (row.sided) {
       correctives.push_back({sided_channel(row.a, "Left"), sided_channel(row.b, "Left")});
       correctives.push_back({sided_channel(row.a, "Right"), sided_channel(row.b, "Right")});
+      put_sided(corrective_deltas, k, k + 1, row.moves);
     } else {
       correctives.push_back({channel_of(row.a), channel_of(row.b)});
+      put_centre(corrective_deltas, k, row.moves, row.a);
     }
   }
   const auto K = static_cast<std::int64_t>(correctives.size());
-  std::vector<double> corrective_deltas(K * V * 3, 0.0);
-  std::int64_t k = 0;
-  for (const CorrectiveRow& row : corrective_table()) {
-    if (row.sided) {
-      put_sided(corrective_deltas, k, k + 1, row.moves);
-      k += 2;
-    } else {
-      put_centre(corrective_deltas, k++, row.moves, row.a);
-    }
-  }
 
   std::vector<RigDistance> distances;
   for (const DistanceRow& row : kDistances) distances.push_back({row.name, row.a, row.b, row.axis, row.role});

@@ -104,7 +104,8 @@ Cleaner::Cleaner(CleanerConfig config, Generator& gen) : config_(std::move(confi
   if (config_.projects_first_residual())
     input_projection_ = register_module("in_proj", std::make_shared<Linear>(F, config_.hidden, gen, LinearOptions{.bias = false}));
   output_ = register_module("out", std::make_shared<Linear>(config_.hidden, config_.order * M, gen));
-  // A zero correction to start from: the untrained model is its output residual alone.
+  // A zero dense layer to start from: the anchored output is then its residual alone (the
+  // input); the derivative output holds its first frame until start_from_the_input.
   for (Tensor t : {output_->weight().value(), output_->bias()->value()}) fill_(t, 0.0);  // shares the storage
   feature_mean_ = &register_buffer("feature_mean", Tensor::zeros({F}));
   feature_inv_std_ = &register_buffer("feature_inv_std", Tensor::ones({F}));
@@ -300,7 +301,7 @@ void Cleaner::fit_normalisation(const std::vector<Sequence>& sequences) {
   // dense layer's start is a weight of 1 (scaled by the clean derivatives', up to several
   // hundred where a channel barely moves, too large for the optimizer's steps to lower).
   if (config_.output == CleanerOutput::derivative)
-    for (std::int64_t j = 0; j < K * M && identity_feature(j) < F; ++j) scale[j] = 1.f / inv[identity_feature(j)];
+    for (std::int64_t j = 0; j < K * M; ++j) scale[j] = 1.f / inv[identity_feature(j)];
 }
 
 void Cleaner::start_from_the_input() {
@@ -326,7 +327,6 @@ void Cleaner::start_from_the_input() {
   // is the feature itself. Outputs past H (more outputs than units) start from zero.
   for (std::int64_t j = 0; j < std::min(K * M, H); ++j) {
     const std::int64_t f = identity_feature(j), unit = p.defined() ? j : f;
-    if (f >= F) break;
     if (p.defined()) p.data<float>()[f * H + j] = 1.f;
     w.data<float>()[unit * K * M + j] = 1.f / (scale[j] * inv_std[f]);
     b.data<float>()[j] = mean[f] / scale[j];

@@ -140,13 +140,7 @@ DistanceMap loss_distance_map(const Dataset& ds) {
   return Rig::from_data(*ds.rig, ds.channels).distance_map(kRoleLoss);
 }
 
-double cleaner_training_window(const std::string& path) {
-  const Checkpoint c = load_checkpoint(path, kModel);
-  if (c.config.find("train.window_seconds") == c.config.end()) return NAN;
-  return config_real(c.config, "train.window_seconds", path, 1e-3, 1e6, "seconds > 0");
-}
-
-std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen) {
+TrainedCleaner load_trained_cleaner(const std::string& path, Generator& gen) {
   const Checkpoint c = load_checkpoint(path, kModel);
   CleanerConfig config = CleanerConfig::read_from(c.config, path);
   const std::string what = fmt::format("{}: config declares a cleaner of {} x LSTM({}) over {} channels", path,
@@ -154,8 +148,11 @@ std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen) {
   auto model = build_under_budget(c, what, [&] { return std::make_shared<Cleaner>(std::move(config), gen); });
   load_weights(*model, c, path);
   model->eval();
-  return model;
+  const bool has_window = c.config.find("train.window_seconds") != c.config.end();
+  return {model, has_window ? config_real(c.config, "train.window_seconds", path, 1e-3, 1e6, "seconds > 0") : NAN};
 }
+
+std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen) { return load_trained_cleaner(path, gen).model; }
 
 CleanerTrainResult train_cleaner(const Dataset& ds, const std::string& group, const CleanerConfig& config,
                                  const CleanerTrainOptions& options) {

@@ -57,8 +57,12 @@ DistanceMap loss_distance_map(const Dataset& ds);
 
 // A cleaner from a checkpoint written by train_cleaner, in evaluation mode.
 std::shared_ptr<Cleaner> load_cleaner(const std::string& path, Generator& gen);
-// The window length (s) a cleaner checkpoint was trained on (its train.window_seconds), NaN
-// when the checkpoint does not record one.
-double cleaner_training_window(const std::string& path);
+// The same, with the window length (s) it was trained on (its train.window_seconds; NaN when
+// the checkpoint does not record one).
+struct TrainedCleaner {
+  std::shared_ptr<Cleaner> model;
+  double window_s;
+};
+TrainedCleaner load_trained_cleaner(const std::string& path, Generator& gen);
 
 }  // namespace mograd
