@@ -1,6 +1,6 @@
 #pragma once
 // How much `mograd repro` trains: the corpus preset and the options each step adds to the
-// commands' own defaults. --quick is sized to finish in about 15 minutes on 2 cores at one
+// commands' own defaults. --quick caps its trainings at about 17 minutes in all on 2 cores at one
 // thread (on the demo corpus, so it shows the pipeline, not the thesis-sized results),
 // --full is the thesis-preset budget of docs/reproducing.md, and the hidden "tiny" one is for the tests.
 #include <string>
