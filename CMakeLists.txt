@@ -16,6 +16,21 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 # train on (AMD Zen 2/3, laptops, cloud vCPUs); `x86-64` is the SSE2 baseline every x86-64
 # CPU has. The presets of CMakePresets.json build each; `mograd info --cpu` prints what a
 # binary was built for and the kernel paths it uses.
+# ccache, when the machine has it and no launcher was chosen: CI and the presets build the
+# whole tree three or four times from fresh clones, and with the cache's base directory set to
+# the source tree a clone elsewhere hits the objects of an earlier build (paths inside the tree
+# are hashed relative to it). MOGRAD_CCACHE=OFF builds without it.
+option(MOGRAD_CCACHE "Compile through ccache when it is installed" ON)
+find_program(MOGRAD_CCACHE_PROGRAM ccache)
+if(MOGRAD_CCACHE AND MOGRAD_CCACHE_PROGRAM)
+  foreach(lang C CXX)
+    if(NOT CMAKE_${lang}_COMPILER_LAUNCHER)
+      set(CMAKE_${lang}_COMPILER_LAUNCHER
+          ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${MOGRAD_CCACHE_PROGRAM})
+    endif()
+  endforeach()
+endif()
+
 set(MOGRAD_ARCH native CACHE STRING "Target instruction set (-march=...): native, x86-64-v3, x86-64, ...")
 option(MOGRAD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MOGRAD_BUILD_BENCH "Build the Google Benchmark suite" ON)
