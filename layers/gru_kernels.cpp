@@ -26,7 +26,7 @@ template <class T> using P = simd::Packet<T>;
 template <class T> P<T> at(const T* p, std::int64_t j, std::int64_t m) { return simd::load_first(p + j, m); }
 
 // One step's rows: gi, gh (h·W_hh without bias; null when h is zeros) [B, 3H] -> h_new [B, H],
-// saving the gates and gh_n.
+// saving the gates and gh_n for backward (unless both are null: inference).
 template <class T>
 void forward_rows(const T* gi, const T* gh, const T* bias, const T* h, T* h_new, T* gates, T* gh_n, std::int64_t B,
                   std::int64_t H) {
@@ -34,7 +34,7 @@ void forward_rows(const T* gi, const T* gh, const T* bias, const T* h, T* h_new,
   const P<T> one = simd::ei::pset1<P<T>>(T(1));
   for (std::int64_t b = 0; b < B; ++b) {
     const T *gi_b = gi + b * 3 * H, *gh_b = gh ? gh + b * 3 * H : nullptr, *h_b = h + b * H;
-    T *g_b = gates + b * 3 * H, *hn_b = gh_n + b * H, *y_b = h_new + b * H;
+    T *g_b = gates ? gates + b * 3 * H : nullptr, *hn_b = gh_n ? gh_n + b * H : nullptr, *y_b = h_new + b * H;
     for (std::int64_t j = 0; j < H; j += K::L) {
       const std::int64_t m = std::min<std::int64_t>(K::L, H - j);
       P<T> hr = at(bias, j, m), hz = at(bias, H + j, m), hn = at(bias, 2 * H + j, m);
@@ -47,10 +47,12 @@ void forward_rows(const T* gi, const T* gh, const T* bias, const T* h, T* h_new,
       const P<T> z = K::sigmoid(simd::ei::padd(at(gi_b, H + j, m), hz));
       const P<T> n = K::tanh(simd::ei::padd(at(gi_b, 2 * H + j, m), simd::ei::pmul(r, hn)));
       const P<T> y = simd::ei::padd(simd::ei::pmul(simd::ei::psub(one, z), n), simd::ei::pmul(z, at(h_b, j, m)));
-      simd::store_first(g_b + j, r, m);
-      simd::store_first(g_b + H + j, z, m);
-      simd::store_first(g_b + 2 * H + j, n, m);
-      simd::store_first(hn_b + j, hn, m);
+      if (gates) {
+        simd::store_first(g_b + j, r, m);
+        simd::store_first(g_b + H + j, z, m);
+        simd::store_first(g_b + 2 * H + j, n, m);
+        simd::store_first(hn_b + j, hn, m);
+      }
       simd::store_first(y_b + j, y, m);
     }
   }
@@ -155,6 +157,10 @@ Var gru_fused(const Var& gi, const Var& h0, const Var& w_hh, const Var& b_hh, bo
   return record_first_order("gru_fused", std::move(y), {gi, h0, w_hh, b_hh}, [saved, f64, reverse](const GradContext& c) {
     return f64 ? backward<double>(c, *saved, reverse) : backward<float>(c, *saved, reverse);
   });
+}
+
+void gru_gate_step(const float* gi, const float* gh, const float* b_hh, const float* h, float* h_new, std::int64_t H) {
+  forward_rows<float>(gi, gh, b_hh, h, h_new, nullptr, nullptr, 1, H);
 }
 
 }  // namespace mograd

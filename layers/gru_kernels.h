@@ -30,4 +30,12 @@ namespace mograd {
 // "gru_fused"; its inputs are gi, h0, w_hh, b_hh.
 Var gru_fused(const Var& gi, const Var& h0, const Var& w_hh, const Var& b_hh, bool reverse);
 
+// --- one row, no graph ---------------------------------------------------------------------
+
+// The gate math of one step for one row, on raw buffers (inference engines that make the
+// products themselves, e.g. the streamed cleaner): gi [3H] = x·W_ih + b_ih, gh [3H] = h·W_hh
+// without its bias, b_hh [3H], h [H] the state -> h_new [H] (not aliasing h). The same packet
+// code as the kernel above.
+void gru_gate_step(const float* gi, const float* gh, const float* b_hh, const float* h, float* h_new, std::int64_t H);
+
 }  // namespace mograd

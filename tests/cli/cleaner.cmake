@@ -20,6 +20,25 @@ add_test(NAME cli.cleaner_train_resume_eval COMMAND sh -c
    grep -q '<polyline' plots/fig4_3_blink.svg && grep -q 'ground truth' plots/fig4_5_smoothing.svg")
 set_tests_properties(cli.cleaner_train_resume_eval PROPERTIES TIMEOUT 300)
 
+# --cell gru: the cleaner's LSTM cells become GRU cells of the same size, the checkpoint says
+# so (cleaner.cell) and holds GRU-shaped weights ([in, 3H]), and eval and clean rebuild it.
+add_test(NAME cli.cleaner_trains_gru_cells COMMAND sh -c
+  "set -e; cd ${cleaner_dir}; M=$<TARGET_FILE:mograd>
+   $M --threads 1 train cleaner --data demo.h5 --out gru.h5 --cell gru --epochs 1 --batches-per-epoch 2 --hidden 16 --quiet
+   /usr/bin/python3 -c '
+import sys, h5py
+with h5py.File(sys.argv[1]) as f:
+    cell = f[\"config\"].attrs[\"cleaner.cell\"]
+    names = []
+    f.visit(names.append)
+    w = [f[n].shape for n in names if n.endswith(\"0.w_hh\")]
+assert (cell.decode() if isinstance(cell, bytes) else str(cell)) == \"gru\", \"cleaner.cell is \" + repr(cell)
+assert w and w[0] == (16, 48), w
+' gru.h5
+   $M eval cleaner --model gru.h5 --data demo.h5 --json --no-baselines --drift-minutes 0 | grep -q '\"table\": \"4.1\", \"method\": \"ours\"'
+   $M clean --model gru.h5 --in demo.h5 --out gru_cleaned.h5 > /dev/null && test -s gru_cleaned.h5")
+set_tests_properties(cli.cleaner_trains_gru_cells PROPERTIES DEPENDS cli.cleaner_train_resume_eval)
+
 add_test(NAME cli.cleaner_rejects_bad_input COMMAND sh -c
   "cd ${cleaner_dir}; M=$<TARGET_FILE:mograd>
    if $M eval cleaner --model demo.h5 --data demo.h5 2> err1.txt; then exit 1; fi

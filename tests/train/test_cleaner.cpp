@@ -54,18 +54,26 @@ TEST(CleanerConfig, RoundTripsThroughCheckpointConfig) {
                   .variant = CleanerVariant::no_loop};
   std::map<std::string, std::string> m;
   c.output = CleanerOutput::anchored;
+  c.cell = RecurrentCellKind::gru;
   c.write_to(m);
   const CleanerConfig r = CleanerConfig::read_from(m, "x.h5");
   EXPECT_EQ(r.output, CleanerOutput::anchored);
+  EXPECT_EQ(r.cell, RecurrentCellKind::gru);
   EXPECT_TRUE(r.first_cell_residual);
   EXPECT_EQ(CleanerConfig{}.output, CleanerOutput::derivative);  // the thesis's form is the default
   // A checkpoint from before the choice existed is the anchored form it was trained as, and
-  // one from before the first cell's residual has none (its weights have no projection).
+  // one from before the first cell's residual has none (its weights have no projection), and
+  // one from before the cell could be chosen has LSTM cells.
   std::map<std::string, std::string> old = m;
   old.erase("cleaner.output");
   old.erase("cleaner.first_residual");
+  old.erase("cleaner.cell");
   EXPECT_EQ(CleanerConfig::read_from(old, "x.h5").output, CleanerOutput::anchored);
   EXPECT_FALSE(CleanerConfig::read_from(old, "x.h5").first_cell_residual);
+  EXPECT_EQ(CleanerConfig::read_from(old, "x.h5").cell, RecurrentCellKind::lstm);
+  old["cleaner.cell"] = "rnn";
+  EXPECT_NE(error_of([&] { CleanerConfig::read_from(old, "x.h5"); }).find("rnn"), std::string::npos);
+  old.erase("cleaner.cell");
   old["cleaner.first_residual"] = "dense";
   EXPECT_THROW(CleanerConfig::read_from(old, "x.h5"), Error);
   old.erase("cleaner.first_residual");
@@ -128,20 +136,23 @@ void silence_cells(Cleaner& model) {
 // The derivative output after start_from_the_input passes its identity signal through: with
 // silent cells, the corrective variants return their input (x̂' = x_c) and the open-loop ones
 // integrate the input's own derivative (x̂' = u'), which gives the input as well — for both
-// widths of the first cell (projected residual, and identity residual when F = H).
+// widths of the first cell (projected residual, and identity residual when F = H), and both
+// cells (a GRU with zero weights keeps h = 0 too).
 TEST(Cleaner, DerivativeOutputStartsFromItsInput) {
+  for (RecurrentCellKind cell : {RecurrentCellKind::lstm, RecurrentCellKind::gru})
   for (CleanerVariant v : {CleanerVariant::full, CleanerVariant::no_loop, CleanerVariant::no_corrective,
                            CleanerVariant::no_loop_no_corrective})
     for (std::int64_t hidden : {8, 4}) {
       Generator gen(1);
-      Cleaner model(CleanerConfig{.channels = test::channel_names(4), .layers = 2, .hidden = hidden, .variant = v}, gen);
+      Cleaner model(CleanerConfig{.channels = test::channel_names(4), .layers = 2, .hidden = hidden, .variant = v, .cell = cell}, gen);
       set_statistics(model, gen);
       silence_cells(model);
       model.start_from_the_input();
       model.eval();
       const Tensor x = test::random_tensor({9, 4}, 3, 0.0, 1.0, Dtype::f32);
       const Tensor dt = Tensor::from({0.01, 0.02, 0.005, 0.03, 0.01, 0.01, 0.04, 0.01, 0.01}, {9}, Dtype::f64);
-      EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5) << cleaner_variant_name(v) << " hidden " << hidden;
+      EXPECT_LT(max_abs_diff(model.clean(x, dt), x), 1e-5)
+          << cleaner_variant_name(v) << " hidden " << hidden << " " << recurrent_cell_name(cell);
     }
 }
 
@@ -171,15 +182,18 @@ TEST(Cleaner, OpenLoopVariantIntegratesTheInputDerivative) {
 }
 
 // Cleaner::clean (the streamed inference engine) against Cleaner::forward (the autograd
-// graph training differentiates) for every variant, K = 1 and 2, with a residual layer.
+// graph training differentiates) for every variant, K = 1 and 2, with a residual layer, and
+// both cells.
 TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
+  for (RecurrentCellKind cell : {RecurrentCellKind::lstm, RecurrentCellKind::gru})
   for (CleanerOutput output : {CleanerOutput::anchored, CleanerOutput::derivative})
   for (CleanerVariant v : {CleanerVariant::full, CleanerVariant::no_loop, CleanerVariant::no_corrective,
                            CleanerVariant::no_loop_no_corrective})
     for (std::int64_t order : {1, 2}) {
       Generator gen(2);
       Cleaner model(
-          CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .order = order, .variant = v, .output = output}, gen);
+          CleanerConfig{.channels = test::channel_names(3), .hidden = 8, .order = order, .variant = v, .output = output, .cell = cell},
+          gen);
       randomize(model, gen);
       set_statistics(model, gen);
       model.eval();
@@ -188,7 +202,8 @@ TEST(Cleaner, WindowForwardMatchesWholeSequenceCleaning) {
       const Tensor whole = model.clean(x, dt);
       NoGradGuard no_grad;
       const Tensor window = model.forward(x.reshape({7, 1, 3}), dt.to(Dtype::f32).reshape({7, 1, 1})).estimate.value();
-      const std::string what = fmt::format("{} K={} {}", cleaner_variant_name(v), order, cleaner_output_name(output));
+      const std::string what =
+          fmt::format("{} K={} {} {}", cleaner_variant_name(v), order, cleaner_output_name(output), recurrent_cell_name(cell));
       EXPECT_LT(max_abs_diff(window.reshape({7, 3}), whole), 2e-6 * (1 + max_abs_diff(whole, Tensor::zeros(whole.shape())))) << what;
       EXPECT_GT(max_abs_diff(whole, x), 1e-3) << what << ": trained-like weights change the input";
     }
@@ -246,8 +261,10 @@ TEST(CleanerStream, StreamingEqualsWholeSequenceAndRejectsBadSteps) {
 
 // bf16 weights change the numbers by their rounding only; reset() starts a new take.
 TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
+  for (RecurrentCellKind cell : {RecurrentCellKind::lstm, RecurrentCellKind::gru}) {
+  SCOPED_TRACE(recurrent_cell_name(cell));
   Generator gen(5);
-  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .layers = 3, .hidden = 32}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .layers = 3, .hidden = 32, .cell = cell}, gen);
   randomize(model, gen);
   const Tensor x = test::random_tensor({40, 3}, 8, 0.0, 1.0, Dtype::f32);
   const Tensor dt = Tensor::from(std::vector<double>(40, 1.0 / 60), {40}, Dtype::f64);
@@ -266,14 +283,16 @@ TEST(CleanerStream, Bf16WeightsStayCloseToFloat32AndResetStartsOver) {
     const auto out = stream.step({x.data<float>() + n * 3, 3}, 1.0 / 60);
     for (int c = 0; c < 3; ++c) ASSERT_EQ(out[c], bf16.data<float>()[n * 3 + c]) << n;
   }
+  }
 }
 
 // The units cut into slices run by their own threads (two cores streaming half the weights
 // each) give the same bits as one slice, in both formats.
 TEST(CleanerStream, SlicesOnThreadsGiveTheSameBitsAsOne) {
   set_num_threads(2);
+  for (RecurrentCellKind cell : {RecurrentCellKind::lstm, RecurrentCellKind::gru}) {
   Generator gen(6);
-  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .layers = 3, .hidden = 64}, gen);
+  Cleaner model(CleanerConfig{.channels = test::channel_names(3), .layers = 3, .hidden = 64, .cell = cell}, gen);
   randomize(model, gen);
   const Tensor x = test::random_tensor({30, 3}, 9, 0.0, 1.0, Dtype::f32);
   for (WeightFormat format : {WeightFormat::f32, WeightFormat::bf16}) {
@@ -282,10 +301,11 @@ TEST(CleanerStream, SlicesOnThreadsGiveTheSameBitsAsOne) {
       const std::span<const float> frame{x.data<float>() + n * 3, 3};
       const auto a = one.step(frame, 1.0 / 60), b = two.step(frame, 1.0 / 60), c = three.step(frame, 1.0 / 60);
       for (int ch = 0; ch < 3; ++ch) {
-        ASSERT_EQ(a[ch], b[ch]) << weight_format_name(format) << " frame " << n;
-        ASSERT_EQ(a[ch], c[ch]) << weight_format_name(format) << " frame " << n;
+        ASSERT_EQ(a[ch], b[ch]) << recurrent_cell_name(cell) << " " << weight_format_name(format) << " frame " << n;
+        ASSERT_EQ(a[ch], c[ch]) << recurrent_cell_name(cell) << " " << weight_format_name(format) << " frame " << n;
       }
     }
+  }
   }
   set_num_threads(1);
 }

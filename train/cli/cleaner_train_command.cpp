@@ -39,8 +39,10 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--w-der", a.options.loss.der, "Weight of L_der (default 0.01)");
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 0.1)");
   cmd->add_option("--alpha-dis", a.options.loss.alpha_dis, "alpha_dis inside L_dis (default 0.8)");
-  cmd->add_option("--layers", a.config.layers, "LSTM layers (default 2)")->check(integer_in(1, 16));
-  cmd->add_option("--hidden", a.config.hidden, "LSTM hidden units (default 128)")->check(integer_in(1, 4096));
+  cmd->add_option("--layers", a.config.layers, "Recurrent layers (default 2)")->check(integer_in(1, 16));
+  cmd->add_option("--hidden", a.config.hidden, "Hidden units of each layer (default 128)")->check(integer_in(1, 4096));
+  cmd->add_option("--cell", a.cell, "The recurrent cell: lstm (default, the thesis's) or gru")
+      ->check(CLI::IsMember({"lstm", "gru"}));
   cmd->add_option("--order", a.config.order, "K, the derivatives predicted (default 1)")->check(integer_in(1, 4));
   cmd->add_option("--dropout", a.config.dropout, "Dropout (default 0.3)")->check(number_in(0.0, 0.95));
   cmd->add_option("--offset-decay", a.config.offset_decay_s,
@@ -62,6 +64,7 @@ int run_cleaner_train(CleanerTrainArgs a) {
   a.config.channels = ds.channels;
   a.config.variant = parse_cleaner_variant(a.variant);
   a.config.output = parse_cleaner_output(a.output);
+  a.config.cell = parse_recurrent_cell(a.cell);
   a.options.run.max_seconds = a.minutes * 60.0;
   a.options.run.data = a.data;
   if (!ds.rig) fmt::print("{}: no rig, so no distance loss (L_dis)\n", a.data);

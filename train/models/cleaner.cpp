@@ -65,6 +65,7 @@ void CleanerConfig::write_to(std::map<std::string, std::string>& config) const {
   config["cleaner.offset_decay_s"] = fmt::format("{}", offset_decay_s);
   config["cleaner.output"] = cleaner_output_name(output);
   config["cleaner.first_residual"] = first_cell_residual ? "projection" : "none";
+  config["cleaner.cell"] = recurrent_cell_name(cell);
 }
 
 CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>& config, const std::string& path) {
@@ -85,6 +86,9 @@ CleanerConfig CleanerConfig::read_from(const std::map<std::string, std::string>&
     c.first_cell_residual = first != config.end() && first->second == "projection";
     if (first != config.end() && first->second != "projection" && first->second != "none")
       fail("cleaner.first_residual is '{}', expected projection or none", first->second);
+    // Checkpoints from before the choice existed have LSTM cells.
+    const auto cell = config.find("cleaner.cell");
+    c.cell = cell == config.end() ? RecurrentCellKind::lstm : parse_recurrent_cell(cell->second);
   } catch (const Error& e) {
     fail("{}: {}", path, e.what());
   }
@@ -98,9 +102,15 @@ Cleaner::Cleaner(CleanerConfig config, Generator& gen) : config_(std::move(confi
     fail("[cleaner] layers, hidden and order must be positive, got {}, {}, {}", config_.layers, config_.hidden,
          config_.order);
   const std::int64_t F = config_.input_features(), M = config_.num_channels();
-  for (std::int64_t l = 0; l < config_.layers; ++l)
-    cells_.push_back(register_module(std::to_string(l), std::make_shared<LSTMCell>(l == 0 ? F : config_.hidden,
-                                                                                   config_.hidden, gen)));
+  for (std::int64_t l = 0; l < config_.layers; ++l) {
+    const std::int64_t in = l == 0 ? F : config_.hidden;
+    std::shared_ptr<RecurrentCell> cell;
+    if (config_.cell == RecurrentCellKind::gru)
+      cell = std::make_shared<GRUCell>(in, config_.hidden, gen);
+    else
+      cell = std::make_shared<LSTMCell>(in, config_.hidden, gen);
+    cells_.push_back(register_module(std::to_string(l), cell));
+  }
   if (config_.projects_first_residual())
     input_projection_ = register_module("in_proj", std::make_shared<Linear>(F, config_.hidden, gen, LinearOptions{.bias = false}));
   output_ = register_module("out", std::make_shared<Linear>(config_.hidden, config_.order * M, gen));
@@ -117,8 +127,8 @@ void Cleaner::set_cell_impl(RecurrentImpl impl) {
 }
 
 std::string Cleaner::describe() const {
-  return fmt::format("Cleaner({} channels, {} x LSTM({}), K {}, dropout {}, {}, {} output)", config_.num_channels(),
-                     config_.layers, config_.hidden, config_.order, config_.dropout,
+  return fmt::format("Cleaner({} channels, {} x {}({}), K {}, dropout {}, {}, {} output)", config_.num_channels(),
+                     config_.layers, config_.cell == RecurrentCellKind::gru ? "GRU" : "LSTM", config_.hidden, config_.order, config_.dropout,
                      cleaner_variant_name(config_.variant), cleaner_output_name(config_.output));
 }
 
@@ -159,6 +169,13 @@ CleanerState Cleaner::initial_state(const Var& first) const {
   return s;
 }
 
+CleanerCellState Cleaner::advance_cell(std::size_t layer, const Var& x, const CleanerCellState& state) {
+  if (config_.cell == RecurrentCellKind::gru)
+    return {static_cast<GRUCell&>(*cells_[layer]).forward(x, {state.h}).h, Var()};
+  const LSTMState next = static_cast<LSTMCell&>(*cells_[layer]).forward(x, {state.h, state.c});
+  return {next.h, next.c};
+}
+
 Var Cleaner::step(CleanerState& state, const Var& next_input, const Var& dt) {
   const std::int64_t K = config_.order, M = config_.num_channels();
   std::vector<Var> u{next_input};
@@ -166,7 +183,7 @@ Var Cleaner::step(CleanerState& state, const Var& next_input, const Var& dt) {
   const std::vector<Var> sig = signal(state, u, dt);
   Var x = features(state, sig);
   for (std::size_t l = 0; l < cells_.size(); ++l) {
-    state.cells[l] = cells_[l]->forward(x, state.cells[l]);
+    state.cells[l] = advance_cell(l, x, state.cells[l]);
     // Dropout on the cell's branch, not on the residual (x + dropout(cell(x)), as residual
     // networks place it): dropping the residual would cut the linear path from x_c to the
     // output at random, a loop gain of 0 or 1/(1 − p) from frame to frame.

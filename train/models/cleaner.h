@@ -44,7 +44,8 @@
 // correction, not the identity. (A residual on x_c alone would reset x̂ to x_i every frame
 // and need corrections growing with the frame rate; one on u alone lets the offset drift.)
 //
-// Network: `layers` LSTM cells of `hidden` units, a residual connection between the input and
+// Network: `layers` LSTM cells of `hidden` units (the thesis's; or GRU cells, `--cell gru`,
+// mograd's option, layers/gru_cell.h), a residual connection between the input and
 // the output of every cell (§4.2.1, after Martinez et al. 2017); the first cell's input is the
 // M·(1+2K) features, not `hidden` wide, so its residual goes through a learned projection
 // (mograd's reading: the thesis does not say how it matched the sizes; checkpoints from
@@ -70,6 +71,7 @@
 #include <vector>
 
 #include "layers/linear.h"
+#include "layers/gru_cell.h"
 #include "layers/lstm_cell.h"
 #include "layers/module.h"
 #include "tensor/packed_gemv.h"
@@ -101,6 +103,7 @@ struct CleanerConfig {
   double offset_decay_s = 0.2;  // τ of the output residual (see above)
   CleanerOutput output = CleanerOutput::derivative;
   bool first_cell_residual = true;  // the projected residual around the first cell (above)
+  RecurrentCellKind cell = RecurrentCellKind::lstm;
 
   std::int64_t num_channels() const { return static_cast<std::int64_t>(channels.size()); }
   std::int64_t input_features() const;  // per step, by variant (table above)
@@ -114,12 +117,17 @@ struct CleanerConfig {
   std::string form_name() const;
 };
 
+// One cell's state [B, H]: h, and c for an LSTM (undefined for a GRU); undefined is zeros.
+struct CleanerCellState {
+  Var h, c;
+};
+
 // The recurrent state between steps, batch B (all [B, M] unless noted).
 struct CleanerState {
   Var estimate;                       // x̂[n]
   std::vector<Var> estimate_derivs;   // x̂^(k)[n−1], k = 1..K
   std::vector<Var> input_levels;      // u^(k)[n], k = 0..K−1
-  std::vector<LSTMState> cells;       // per layer
+  std::vector<CleanerCellState> cells;  // per layer
 };
 
 class Cleaner : public Module {
@@ -160,7 +168,7 @@ class Cleaner : public Module {
   Tensor clean(const Tensor& noisy, const Tensor& dt, WeightFormat format = WeightFormat::f32, int slices = 1);
 
   // What an inference engine (CleanerStream) reads of the network.
-  LSTMCell& cell(std::size_t layer) { return *cells_.at(layer); }
+  RecurrentCell& cell(std::size_t layer) { return *cells_.at(layer); }
   Linear& output_layer() { return *output_; }
   Linear* first_residual_projection() { return input_projection_.get(); }  // null without one
   const Tensor& feature_mean() const { return *feature_mean_; }
@@ -179,9 +187,11 @@ class Cleaner : public Module {
   std::int64_t identity_feature(std::int64_t j) const;
   // The standardised network input: the loop's part (by variant) and the signal.
   Var features(const CleanerState& state, const std::vector<Var>& signal) const;
+  // Cell `layer`'s step on x, whichever cell the config names.
+  CleanerCellState advance_cell(std::size_t layer, const Var& x, const CleanerCellState& state);
 
   CleanerConfig config_;
-  std::vector<std::shared_ptr<LSTMCell>> cells_;
+  std::vector<std::shared_ptr<RecurrentCell>> cells_;  // LSTMCell or GRUCell, by config_.cell
   std::shared_ptr<Linear> output_, input_projection_;
   Tensor *feature_mean_, *feature_inv_std_, *output_scale_;
   Generator* dropout_gen_;

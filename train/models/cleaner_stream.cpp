@@ -5,6 +5,7 @@
 
 #include <omp.h>
 
+#include "layers/gru_kernels.h"
 #include "layers/lstm_kernels.h"
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
@@ -31,10 +32,11 @@ std::vector<std::pair<std::int64_t, std::int64_t>> unit_ranges(std::int64_t H, s
   return ranges;
 }
 
-// Columns j of gate g for units [u0, u1) of a [rows, 4H] matrix, gate-major: [i f g o].
-Tensor gate_columns(const Tensor& w, std::int64_t H, std::int64_t u0, std::int64_t u1) {
+// Columns j of gate g for units [u0, u1) of a [rows, G·H] matrix, gate-major ([i f g o] of
+// an LSTM, [r z n] of a GRU).
+Tensor gate_columns(const Tensor& w, std::int64_t gates, std::int64_t H, std::int64_t u0, std::int64_t u1) {
   std::vector<Tensor> parts;
-  for (std::int64_t g = 0; g < 4; ++g) parts.push_back(slice(w, w.rank() - 1, g * H + u0, g * H + u1));
+  for (std::int64_t g = 0; g < gates; ++g) parts.push_back(slice(w, w.rank() - 1, g * H + u0, g * H + u1));
   return concat(parts, w.rank() - 1);
 }
 
@@ -45,27 +47,34 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : 
   if (slices < 1) fail("[clean] a frame needs at least one slice, got {}", slices);
   slices_ = static_cast<std::size_t>(std::min<std::int64_t>(slices, (H + 15) / 16));
   for (std::int64_t l = 0; l < config_.layers; ++l) {
-    LSTMCell& cell = model.cell(static_cast<std::size_t>(l));
+    RecurrentCell& cell = model.cell(static_cast<std::size_t>(l));
     const std::int64_t in = cell.input_size();
-    const Tensor w = concat({cell.w_ih().value(), cell.w_hh().value()}, 0);
-    const Tensor bias = add(cell.b_ih().value(), cell.b_hh().value());
+    const bool gru = config_.cell == RecurrentCellKind::gru;
+    const std::int64_t G = gru ? 3 : 4;
+    // An LSTM's products are one: [x | h]·[W_ih; W_hh] and both biases at once.
+    const Tensor w = gru ? cell.w_ih().value() : concat({cell.w_ih().value(), cell.w_hh().value()}, 0);
+    const Tensor bias = gru ? cell.b_ih().value() : add(cell.b_ih().value(), cell.b_hh().value());
     Linear* projection = l == 0 ? model.first_residual_projection() : nullptr;
     Layer layer;
+    layer.gru = gru;
     layer.in = in;
     layer.projected = projection != nullptr;
     layer.residual = !layer.projected && in == H;
     for (const auto& [u0, u1] : unit_ranges(H, slices_)) {
       const std::size_t n = static_cast<std::size_t>(u1 - u0);
-      layer.slices.push_back({.u0 = u0,
-                              .u1 = u1,
-                              .w = PackedMatrix(gate_columns(w, H, u0, u1), format),
-                              .projection = projection ? PackedMatrix(slice(projection->weight().value(), 1, u0, u1), format)
-                                                       : PackedMatrix(),
-                              .bias = values_of(gate_columns(bias, H, u0, u1)),
-                              .xh = std::vector<float>(static_cast<std::size_t>(in + H)),
-                              .a = std::vector<float>(4 * n),
-                              .tanh_c = std::vector<float>(n),
-                              .projected = std::vector<float>(projection ? n : 0)});
+      layer.slices.push_back(
+          {.u0 = u0,
+           .u1 = u1,
+           .w = PackedMatrix(gate_columns(w, G, H, u0, u1), format),
+           .w_hh = gru ? PackedMatrix(gate_columns(cell.w_hh().value(), G, H, u0, u1), format) : PackedMatrix(),
+           .projection = projection ? PackedMatrix(slice(projection->weight().value(), 1, u0, u1), format) : PackedMatrix(),
+           .bias = values_of(gate_columns(bias, G, H, u0, u1)),
+           .bias_hh = gru ? values_of(gate_columns(cell.b_hh().value(), G, H, u0, u1)) : std::vector<float>(),
+           .xh = std::vector<float>(gru ? 0 : static_cast<std::size_t>(in + H)),
+           .a = std::vector<float>(static_cast<std::size_t>(G) * n),
+           .gh = std::vector<float>(gru ? 3 * n : 0),
+           .tanh_c = std::vector<float>(gru ? 0 : n),
+           .projected = std::vector<float>(projection ? n : 0)});
     }
     for (auto& h : layer.h) h.assign(static_cast<std::size_t>(H), 0.f);
     layer.c.assign(static_cast<std::size_t>(H), 0.f);
@@ -89,7 +98,8 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : 
 std::int64_t CleanerStream::weight_bytes() const {
   std::int64_t bytes = out_w_.bytes();
   for (const Layer& l : layers_)
-    for (const Slice& s : l.slices) bytes += s.w.bytes() + (l.projected ? s.projection.bytes() : 0);
+    for (const Slice& s : l.slices)
+      bytes += s.w.bytes() + (l.gru ? s.w_hh.bytes() : 0) + (l.projected ? s.projection.bytes() : 0);
   return bytes;
 }
 
@@ -135,16 +145,30 @@ const float* CleanerStream::network_output(int parity) const {
   return last.residual || last.projected ? last.out.data() : last.h[parity].data();
 }
 
+void CleanerStream::lstm_slice(Layer& l, Slice& sl, const float* x, const float* h_old, float* h_new) {
+  std::copy(x, x + l.in, sl.xh.begin());
+  std::copy(h_old, h_old + l.h[0].size(), sl.xh.begin() + l.in);
+  sl.w.multiply(sl.xh.data(), sl.a.data());
+  lstm_gate_step(sl.a.data(), sl.bias.data(), l.c.data() + sl.u0, sl.tanh_c.data(), h_new, sl.u1 - sl.u0);
+}
+
+void CleanerStream::gru_slice(Slice& sl, const float* x, const float* h_old, float* h_new) {
+  sl.w.multiply(x, sl.a.data());  // gi = x·W_ih + b_ih
+  for (std::size_t j = 0; j < sl.a.size(); ++j) sl.a[j] += sl.bias[j];
+  sl.w_hh.multiply(h_old, sl.gh.data());
+  gru_gate_step(sl.a.data(), sl.gh.data(), sl.bias_hh.data(), h_old + sl.u0, h_new, sl.u1 - sl.u0);
+}
+
 void CleanerStream::run_slice(std::size_t s, int parity) {
   const float* x = features_.data();
   for (Layer& l : layers_) {
     Slice& sl = l.slices[s];
-    const std::int64_t n = sl.u1 - sl.u0;
-    std::copy(x, x + l.in, sl.xh.begin());
-    std::copy(l.h[1 - parity].begin(), l.h[1 - parity].end(), sl.xh.begin() + l.in);
-    sl.w.multiply(sl.xh.data(), sl.a.data());
+    const float* h_old = l.h[1 - parity].data();
     float* h = l.h[parity].data() + sl.u0;
-    lstm_gate_step(sl.a.data(), sl.bias.data(), l.c.data() + sl.u0, sl.tanh_c.data(), h, n);
+    if (l.gru)
+      gru_slice(sl, x, h_old, h);
+    else
+      lstm_slice(l, sl, x, h_old, h);
     // The layer's output h' + x (or h' + P x) goes to the next cell; the state keeps h'.
     if (l.residual)
       for (std::int64_t j = sl.u0; j < sl.u1; ++j) l.out[j] = l.h[parity][j] + x[j];

@@ -1,6 +1,6 @@
 #pragma once
 // The cleaner live: one frame in, one cleaned frame out, causal and in constant memory
-// (the state is the estimate, its derivatives and the LSTM cells — nothing grows with the
+// (the state is the estimate, its derivatives and the recurrent cells — nothing grows with the
 // length of the stream). The computation of Cleaner::step at batch 1 without the autograd
 // graph: Cleaner::clean runs its frames through here, so a file and a stream give the same
 // numbers, and Cleaner::forward (training) agrees to float rounding (tested).
@@ -8,14 +8,15 @@
 // Why its own engine: at batch 1 a frame is ~400 000 multiply-adds that read each weight
 // once, so its time is the time to stream the weights from cache plus whatever else runs.
 // Through the general ops a frame made ~60 tensors and nodes (a third of its time); here
-// the weights are packed once (tensor/packed_gemv.h: each cell's W_ih and W_hh stacked into
-// one matrix, read as one contiguous stream) and a frame allocates nothing.
+// the weights are packed once (tensor/packed_gemv.h: an LSTM cell's W_ih and W_hh stacked
+// into one matrix, read as one contiguous stream; a GRU cell's two apart, since its reset gate
+// multiplies h·W_hn alone) and a frame allocates nothing.
 //
 // bf16 weights (WeightFormat::bf16) halve the bytes streamed; the features, the state and
 // every sum stay float32. docs/benchmarking.md says how its speed and its test-set error beside float32's are measured.
 //
 // Slices: each cell's units can be cut into slices, each with its own packed columns (the
-// four gates of its units) and run by its own thread, so that two cores each stream half of
+// gates of its units) and run by its own thread, so that two cores each stream half of
 // the weights from their own cache; the threads meet once per layer. Every output is the
 // same FMA chain however the units are cut, so the numbers do not depend on the slices.
 #include <cstdint>
@@ -47,23 +48,29 @@ class CleanerStream {
   std::int64_t weight_bytes() const;
 
  private:
-  // One slice of a cell: units [u0, u1), their four gates' columns of [W_ih; W_hh].
+  // One slice of a cell: units [u0, u1) and their gates' columns (n = u1 − u0).
+  //   LSTM  w = [W_ih; W_hh] [in + H, 4n], multiplied by [x | h]; bias b_ih + b_hh
+  //   GRU   w = W_ih [in, 3n] and w_hh = W_hh [H, 3n]; bias b_ih, bias_hh b_hh
   struct Slice {
     std::int64_t u0, u1;
-    PackedMatrix w;            // [in + H, 4·(u1 − u0)], multiplied by [x | h]
-    PackedMatrix projection;   // [in, u1 − u0], the first cell's residual (when it has one)
-    std::vector<float> bias;   // b_ih + b_hh of those columns
-    std::vector<float> xh, a, tanh_c, projected;  // per frame scratch
+    PackedMatrix w, w_hh;
+    PackedMatrix projection;   // [in, n], the first cell's residual (when it has one)
+    std::vector<float> bias, bias_hh;
+    std::vector<float> xh, a, gh, tanh_c, projected;  // per frame scratch
   };
   struct Layer {
+    bool gru;                  // GRU cell (else LSTM)
     std::int64_t in;           // the cell's input size
     bool residual;             // in == H: the cell's input is added to its output
     bool projected;            // the input's projection is added to the output instead
     std::vector<Slice> slices;
     std::vector<float> h[2];   // h of the previous frame and of this one (by frame parity):
                                // a slice reads all of the old while others write the new
-    std::vector<float> c, out; // the cell (each slice updates its units), h' + x (or + P x)
+    std::vector<float> c, out; // the LSTM's cell (each slice updates its units), h' + x (or + P x)
   };
+  // Slice `sl` of one cell: h_old (the whole previous h) -> its units of h_new.
+  static void lstm_slice(Layer& l, Slice& sl, const float* x, const float* h_old, float* h_new);
+  static void gru_slice(Slice& sl, const float* x, const float* h_old, float* h_new);
   void first_frame(std::span<const float> frame);
   void features(std::span<const float> frame, float dt);
   // Slice `s` of every cell in turn, on the features; `parity` picks this frame's h.
