@@ -255,7 +255,13 @@ def sh(*cmd):
 
 def machine():
     lscpu = dict(line.split(":", 1) for line in sh("lscpu").splitlines() if ":" in line)
-    return f"`{lscpu.get('Model name', '?').strip()}` (lscpu model name), {lscpu.get('CPU(s)', '?').strip()} cores"
+    # A virtual CPU's model name can be as bare as "AMD EPYC": the family and model tell its
+    # generation (AMD family 25 is Zen 3/4, 26 Zen 5), the flags what its kernels may use.
+    get = lambda key: lscpu.get(key, "?").strip()
+    flags = get("Flags").split()
+    isa = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
+    return (f"`{get('Model name')}` (lscpu model name; {get('Vendor ID')} family {get('CPU family')} model "
+            f"{get('Model')}, {isa}), {get('CPU(s)')} cores")
 
 
 def load():

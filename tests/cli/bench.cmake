@@ -22,6 +22,19 @@ add_test(NAME cli.bench_threads_and_layers COMMAND sh -c
    three=$($M bench cleaner --layers 3 --batch 2 --frames 4 --repeats 1 --json | sed 's/.*\"params\": \\([0-9]*\\).*/\\1/')
    test $((three - two)) -eq 132096
    $M bench cleaner --layers 3 --batch 2 --frames 4 --repeats 1 --json | grep -q '\"layers\": 3}$'")
+# --cell gru: the cleaner's and the stream's layers are GRU cells (3 gates where the LSTM has
+# 4: the 2-layer cleaner step loses a quarter of its cell weights), the rows say so; --cell
+# on a workload without recurrent layers is refused before anything is timed.
+add_test(NAME cli.bench_gru_cells COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>
+   lstm=$($M --threads 1 bench cleaner --batch 2 --frames 4 --repeats 1 --json | sed 's/.*\"params\": \\([0-9]*\\).*/\\1/')
+   $M --threads 1 bench cleaner --cell gru --batch 2 --frames 4 --repeats 1 --json > gru_row.json
+   grep -q '\"cell\": \"gru\", \"layers\": 2}$' gru_row.json
+   gru=$(sed 's/.*\"params\": \\([0-9]*\\).*/\\1/' gru_row.json)
+   test $gru -lt $lstm
+   $M --threads 1 bench stream --cell gru --repeats 2 | grep -q '^stream: one frame at batch 1, 2 GRU layers, '
+   if $M bench regressor --cell gru --repeats 1 2> cell_err.txt > cell_out.txt; then exit 1; fi
+   grep -q -- '--cell applies to cleaner' cell_err.txt && test ! -s cell_out.txt")
 add_test(NAME cli.bench_unknown_workload COMMAND mograd bench nope)
 add_test(NAME cli.bench_batch_on_stream COMMAND mograd bench stream --batch 4 --repeats 1)
 add_test(NAME cli.bench_layers_on_regressor COMMAND mograd bench regressor --layers 3 --repeats 1)

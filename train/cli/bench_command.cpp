@@ -90,7 +90,7 @@ std::string json_row(const std::string& what, const Timing& t, WeightFormat weig
   if (t.w.width > 0) row.field(width_name(what), static_cast<long long>(t.w.width));
   if (t.w.kernel > 0) row.field("kernel", static_cast<long long>(t.w.kernel));
   if (peak > 0) row.field("peak_gflops_per_s", peak);
-  if (t.w.layers > 0) row.field("layers", static_cast<long long>(t.w.layers));
+  if (t.w.layers > 0) row.field("cell", recurrent_cell_name(t.w.cell)).field("layers", static_cast<long long>(t.w.layers));
   if (what == "stream") row.field("weights", weight_format_name(weights));
   return row.str();
 }
@@ -99,7 +99,8 @@ std::string json_row(const std::string& what, const Timing& t, WeightFormat weig
 std::string summary(const std::string& what, const Timing& t, WeightFormat weights, int repeats) {
   const bool per_frame = t.w.units_per_step > 1;
   const std::string shape = per_frame ? "one frame at batch 1" : fmt::format("batch {}, {} frames", t.w.batch, t.w.frames);
-  std::string extra = t.w.layers > 0 ? fmt::format(", {} LSTM layers", t.w.layers) : "";
+  std::string extra =
+      t.w.layers > 0 ? fmt::format(", {} {} layers", t.w.layers, t.w.cell == RecurrentCellKind::gru ? "GRU" : "LSTM") : "";
   if (t.w.width > 0) extra += fmt::format(", {} {}", width_name(what), t.w.width);
   if (t.w.kernel > 0) extra += fmt::format(", kernel {}", t.w.kernel);
   if (what == "stream") extra += fmt::format(", {} weights", weight_format_name(weights));
@@ -156,7 +157,9 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
         "Frames per window (default 64; inpaint 200; edit-infer 202, inpaint-infer 200: the take; gemm: the matrices' "
         "side, 1024)",
         integer_in(2, 100000));
-  sizes("--layers", a.layers, "LSTM layers of cleaner, stream, inpaint, inpaint-infer (default 2)", integer_in(1, 64));
+  sizes("--layers", a.layers, "Recurrent layers of cleaner, stream, inpaint, inpaint-infer (default 2)", integer_in(1, 64));
+  cmd->add_option("--cell", a.cell, "The recurrent cell of cleaner, stream, inpaint, inpaint-infer: lstm (default) or gru")
+      ->check(CLI::IsMember({"lstm", "gru"}));
   sizes("--hidden", a.hidden, "lstm, gru: input and hidden size (default 128)", integer_in(1, 8192));
   sizes("--channels", a.channels, "conv1d: input and output channels (default 128)", integer_in(1, 8192));
   sizes("--kernel", a.kernel, "conv1d: kernel size (default 3)", integer_in(1, 64));
@@ -181,6 +184,11 @@ int run_bench(const BenchArgs& a) {
   if (!a.hidden.empty() && !recurrent_layer(a.what))
     fail("[bench] --hidden applies to lstm and gru (conv1d takes --channels)");
   if (!a.channels.empty() && a.what != "conv1d") fail("[bench] --channels applies to conv1d (lstm and gru take --hidden)");
+  const auto size_of = [&](const std::vector<std::int64_t>& c) {
+    return WorkloadSize{.batch = c[0], .frames = c[1], .layers = c[2], .width = std::max(c[3], c[4]), .kernel = c[5],
+                        .weights = weights, .cell = parse_recurrent_cell(a.cell)};
+  };
+  for (const auto& c : combos) resolve_workload_size(a.what, size_of(c));  // every size's error before any timing
   const bool sweep = combos.size() > 1;
   double peak = 0;
   if (sweep || a.peak || !a.svg.empty()) {
@@ -196,10 +204,7 @@ int run_bench(const BenchArgs& a) {
     fmt::print("{}{:>12} {:>12} {:>9} {:>7}\n", head, "median ms", "frames/s", "GFLOP/s", "% peak");
   }
   for (const auto& c : combos) {
-    rows.push_back(time_workload(a.what,
-                                 {.batch = c[0], .frames = c[1], .layers = c[2], .width = std::max(c[3], c[4]),
-                                  .kernel = c[5], .weights = weights},
-                                 a.repeats, a.warmup));
+    rows.push_back(time_workload(a.what, size_of(c), a.repeats, a.warmup));
     const Timing& t = rows.back();
     if (a.json) {
       fmt::print("{}\n", json_row(a.what, t, weights, peak));

@@ -28,6 +28,7 @@ struct BenchArgs {
   int repeats = 20, warmup = 3;
   bool json = false;
   bool bf16 = false;  // stream: bf16 weights
+  std::string cell = "lstm";  // the recurrent models' cells
   bool peak = false;  // time the GEMM peak even for one combination
   std::string svg;    // GFLOP/s against size, beside the peak
 };

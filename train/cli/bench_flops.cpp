@@ -22,7 +22,8 @@ double conv1d_flops(double batch, std::int64_t out_frames, std::int64_t in, std:
 double cleaner_forward_flops(const CleanerConfig& c, std::int64_t batch, std::int64_t frames) {
   const double rows = static_cast<double>(batch * (frames - 1));  // one loop step per frame after the first
   double f = 0;
-  for (std::int64_t l = 0; l < c.layers; ++l) f += lstm_flops(rows, l == 0 ? c.input_features() : c.hidden, c.hidden);
+  const auto cell_flops = c.cell == RecurrentCellKind::gru ? gru_flops : lstm_flops;
+  for (std::int64_t l = 0; l < c.layers; ++l) f += cell_flops(rows, l == 0 ? c.input_features() : c.hidden, c.hidden);
   return f + 2.0 * rows * static_cast<double>(c.hidden * c.order * c.num_channels());
 }
 

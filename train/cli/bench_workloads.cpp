@@ -36,15 +36,16 @@ Tensor uniform(const Shape& shape, Generator& gen) {
   return t;
 }
 
-CleanerConfig cleaner_config(const Rig& rig, std::int64_t layers) {
+CleanerConfig cleaner_config(const Rig& rig, std::int64_t layers, RecurrentCellKind cell) {
   CleanerConfig c{.channels = rig.channel_names()};
   c.layers = layers;
+  c.cell = cell;
   return c;
 }
 
-Workload cleaner_step(std::int64_t B, std::int64_t T, std::int64_t layers, Generator& gen) {
+Workload cleaner_step(std::int64_t B, std::int64_t T, std::int64_t layers, RecurrentCellKind cell, Generator& gen) {
   const Rig rig = standard_rig();
-  const CleanerConfig config = cleaner_config(rig, layers);
+  const CleanerConfig config = cleaner_config(rig, layers, cell);
   auto model = std::make_shared<Cleaner>(config, gen);
   auto opt = std::make_shared<Adam>(model->named_parameters());
   const std::int64_t M = rig.num_channels();
@@ -99,19 +100,20 @@ Workload unet_step(std::int64_t B, std::int64_t T, bool autoencoder, Generator& 
                                : kBackwardFactor * regressor_flops};
 }
 
-InpaintConfig inpaint_config(const Rig& rig, std::int64_t frames, std::int64_t layers) {
+InpaintConfig inpaint_config(const Rig& rig, std::int64_t frames, std::int64_t layers, RecurrentCellKind cell) {
   InpaintConfig c{.channels = rig.channel_names()};
   c.frames = frames;
   c.layers = layers;
+  c.cell = cell;
   // train_inpaint fits the critic's distance scale (never exactly 1): so that the critic
   // scales its distance columns here too, a scale of that size.
   c.distance_scale = 0.25;
   return c;
 }
 
-Workload inpaint_step(std::int64_t B, std::int64_t T, std::int64_t layers, Generator& gen) {
+Workload inpaint_step(std::int64_t B, std::int64_t T, std::int64_t layers, RecurrentCellKind cell, Generator& gen) {
   const Rig rig = standard_rig();
-  const InpaintConfig config = inpaint_config(rig, T, layers);
+  const InpaintConfig config = inpaint_config(rig, T, layers, cell);
   auto g = std::make_shared<InpaintGenerator>(config, gen);
   auto d = std::make_shared<InpaintDiscriminator>(config, gen);
   auto opt_g = std::make_shared<Adam>(g->named_parameters());  // lr 1e-3, as train_inpaint
@@ -155,9 +157,9 @@ Workload layer_step(const std::string& name, std::int64_t B, std::int64_t T, std
           .flops = kBackwardFactor * forward};
 }
 
-Workload stream_step(std::int64_t layers, WeightFormat weights, Generator& gen) {
+Workload stream_step(std::int64_t layers, WeightFormat weights, RecurrentCellKind cell, Generator& gen) {
   const Rig rig = standard_rig();
-  const CleanerConfig config = cleaner_config(rig, layers);
+  const CleanerConfig config = cleaner_config(rig, layers, cell);
   Cleaner model(config, gen);
   for (auto& [name, p] : model.named_parameters()) {  // trained-like weights (the output starts at 0)
     Tensor t = p.value();
@@ -198,9 +200,9 @@ Workload edit_inference(std::int64_t T, Generator& gen) {
   return w;
 }
 
-Workload inpaint_inference(std::int64_t T, std::int64_t layers, Generator& gen) {
+Workload inpaint_inference(std::int64_t T, std::int64_t layers, RecurrentCellKind cell, Generator& gen) {
   const Rig rig = standard_rig();
-  const InpaintConfig config = inpaint_config(rig, 200, layers);  // the generator runs on any length
+  const InpaintConfig config = inpaint_config(rig, 200, layers, cell);  // the generator runs on any length
   auto g = std::make_shared<InpaintGenerator>(config, gen);
   g->eval();
   const Tensor take = uniform({T, rig.num_channels()}, gen);
@@ -242,34 +244,47 @@ const std::vector<std::string>& workload_names() {
   return names;
 }
 
-Workload make_workload(const std::string& name, const WorkloadSize& size, Generator& gen) {
+WorkloadSize resolve_workload_size(const std::string& name, const WorkloadSize& size) {
   const Defaults d = defaults_of(name);
   auto resolve = [&](std::int64_t given, std::int64_t fallback, const char* option) {
     if (given > 0 && fallback == 0) fail("[bench] {} does not apply to {}", option, name);
     return given > 0 ? given : fallback;
   };
-  const std::int64_t B = resolve(size.batch, d.batch, "--batch"), T = resolve(size.frames, d.frames, "--frames"),
-                     L = resolve(size.layers, d.layers, "--layers");
+  WorkloadSize r = size;
+  r.batch = resolve(size.batch, d.batch, "--batch");
+  r.frames = resolve(size.frames, d.frames, "--frames");
+  r.layers = resolve(size.layers, d.layers, "--layers");
   if (size.weights != WeightFormat::f32 && name != "stream") fail("[bench] --bf16 applies to stream only");
+  if (size.cell != RecurrentCellKind::lstm && r.layers == 0)
+    fail("[bench] --cell applies to cleaner, stream, inpaint and inpaint-infer (gru is a layer of its own)");
   const bool layer = name == "lstm" || name == "gru" || name == "conv1d";
   if (size.width > 0 && !layer) fail("[bench] --hidden and --channels apply to lstm, gru and conv1d only");
   if (size.kernel > 0 && name != "conv1d") fail("[bench] --kernel applies to conv1d only");
-  const std::int64_t width = layer ? (size.width > 0 ? size.width : 128) : 0;
-  const std::int64_t kernel = name == "conv1d" ? (size.kernel > 0 ? size.kernel : 3) : 0;
-  if (name == "conv1d" && T < kernel) fail("[bench] conv1d needs at least --kernel ({}) frames, got {}", kernel, T);
-  if (name == "inpaint" && T < 16) fail("[bench] inpaint needs at least 16 frames (the critic halves them 4 times)");
-  Workload w = name == "cleaner"         ? cleaner_step(B, T, L, gen)
+  r.width = layer ? (size.width > 0 ? size.width : 128) : 0;
+  r.kernel = name == "conv1d" ? (size.kernel > 0 ? size.kernel : 3) : 0;
+  if (name == "conv1d" && r.frames < r.kernel)
+    fail("[bench] conv1d needs at least --kernel ({}) frames, got {}", r.kernel, r.frames);
+  if (name == "inpaint" && r.frames < 16) fail("[bench] inpaint needs at least 16 frames (the critic halves them 4 times)");
+  return r;
+}
+
+Workload make_workload(const std::string& name, const WorkloadSize& size, Generator& gen) {
+  const WorkloadSize r = resolve_workload_size(name, size);
+  const std::int64_t B = r.batch, T = r.frames, L = r.layers, width = r.width, kernel = r.kernel;
+  const RecurrentCellKind cell = r.cell;
+  Workload w = name == "cleaner"         ? cleaner_step(B, T, L, cell, gen)
                : name == "regressor"     ? unet_step(B, T, false, gen)
                : name == "autoencoder"   ? unet_step(B, T, true, gen)
-               : name == "inpaint"       ? inpaint_step(B, T, L, gen)
-               : name == "stream"        ? stream_step(L, size.weights, gen)
+               : name == "inpaint"       ? inpaint_step(B, T, L, cell, gen)
+               : name == "stream"        ? stream_step(L, r.weights, cell, gen)
                : name == "edit-infer"    ? edit_inference(T, gen)
-               : name == "inpaint-infer" ? inpaint_inference(T, L, gen)
+               : name == "inpaint-infer" ? inpaint_inference(T, L, cell, gen)
                : name == "gemm"          ? gemm(T, gen)
                                          : layer_step(name, B, T, width, kernel, gen);
   w.batch = B > 0 ? B : 1;
   w.frames = T > 0 ? T : 1;
   w.layers = L;
+  w.cell = cell;
   w.width = width;
   w.kernel = kernel;
   return w;

@@ -3,6 +3,8 @@
 // shapes and untrained weights (the time does not depend on their values):
 //   cleaner        ch. 4 training step: forward through the loop, L_MSE + L_der + L_dis,
 //                  backward, clip, Adam (34 channels, `layers` × LSTM 128; batch 32, 64 frames)
+//                  (cleaner, stream, inpaint and inpaint-infer build GRU layers instead with
+//                  WorkloadSize::cell, `mograd bench --cell gru`)
 //   regressor      ch. 5 stage 1 step: U-Net 32/64/128 from the lower face's controls to its
 //                  blendshapes, MSE, backward, Adam (batch 128, 64 frames)
 //   autoencoder    ch. 5 stage 2 step: the frozen regressor (BatchNorm statistics updating),
@@ -27,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "layers/recurrent_cell.h"
 #include "tensor/packed_gemv.h"
 #include "tensor/random.h"
 
@@ -37,11 +40,13 @@ struct WorkloadSize {
   std::int64_t batch = 0, frames = 0, layers = 0;
   std::int64_t width = 0, kernel = 0;  // lstm, gru: hidden size; conv1d: channels and kernel
   WeightFormat weights = WeightFormat::f32;
+  RecurrentCellKind cell = RecurrentCellKind::lstm;  // cleaner, stream, inpaint, inpaint-infer
 };
 
 struct Workload {
   std::function<void()> step;  // one timed repeat
   std::int64_t batch = 0, frames = 0, layers = 0;  // as built, defaults resolved (layers 0: none)
+  RecurrentCellKind cell = RecurrentCellKind::lstm;  // of the layers, when there are some
   std::int64_t width = 0, kernel = 0;              // lstm, gru, conv1d: as built (0: not a size of it)
   double frames_per_step = 0;  // frames one repeat processes
   double units_per_step = 1;   // what median_s is per: 1 (a repeat) or, for stream, its frames
@@ -50,7 +55,10 @@ struct Workload {
 };
 
 const std::vector<std::string>& workload_names();
-// Throws a clear error for a size the workload does not take (--batch on stream, say).
+// The sizes `name` is built with, defaults filled in (0 stays 0 where a size is not one of
+// the workload's); throws a clear error for a size the workload does not take (--batch on
+// stream, say), before anything is built or timed.
+WorkloadSize resolve_workload_size(const std::string& name, const WorkloadSize& size);
 Workload make_workload(const std::string& name, const WorkloadSize& size, Generator& gen);
 
 }  // namespace mograd
