@@ -47,7 +47,7 @@ TEST(EditingLayout, ConfigRoundTripAndItsErrors) {
   auto broken = config;
   broken["layout.eyelids.channels"] = "23,99";
   EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, buffers, "m.h5"); })
-                .find("m.h5: config 'layout.eyelids.channels' has index 99, outside [0, 34)"),
+                .find("m.h5: config 'layout.eyelids.channels' is '99', expected an integer in [0, 33]"),
             std::string::npos);
   broken = config;
   broken.erase("layout.channel_max");
@@ -56,7 +56,7 @@ TEST(EditingLayout, ConfigRoundTripAndItsErrors) {
   broken = config;
   broken["layout.distance_correctives"] = "0:x";
   EXPECT_NE(test::error_of([&] { EditingLayout::from_config(broken, buffers, "m.h5"); })
-                .find("m.h5: config 'layout.distance_correctives' holds 'x', expected a non-negative integer"),
+                .find("m.h5: config 'layout.distance_correctives' is 'x', expected an integer ≥ 0"),
             std::string::npos);
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 
 #include "tensor/error.h"
@@ -19,8 +20,10 @@ std::int64_t parse_config_int(const std::string& s, const std::string& key, cons
                               std::int64_t hi) {
   char* end = nullptr;
   const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < lo || v > hi)
+  if (s.empty() || *end != '\0' || v < lo || v > hi) {
+    if (hi == std::numeric_limits<std::int64_t>::max()) fail("{}: config '{}' is '{}', expected an integer ≥ {}", path, key, s, lo);
     fail("{}: config '{}' is '{}', expected an integer in [{}, {}]", path, key, s, lo, hi);
+  }
   return v;
 }
 
@@ -43,15 +46,39 @@ double parse_config_real(const std::string& s, const std::string& key, const std
   return v;
 }
 
-std::vector<std::string> config_list(const ConfigMap& config, const std::string& key, const std::string& path) {
-  const std::string& s = config_value(config, key, path);
+std::vector<std::string> split_config_items(const std::string& s, char separator, const std::string& key,
+                                            const std::string& path) {
   std::vector<std::string> out;
   for (std::size_t start = 0; start <= s.size();) {
-    const std::size_t comma = std::min(s.find(',', start), s.size());
-    if (comma == start) fail("{}: config '{}' has an empty item in '{}'", path, key, s);
-    out.push_back(s.substr(start, comma - start));
-    start = comma + 1;
+    const std::size_t end = std::min(s.find(separator, start), s.size());
+    if (end == start) fail("{}: config '{}' has an empty item in '{}'", path, key, s);
+    out.push_back(s.substr(start, end - start));
+    start = end + 1;
   }
+  return out;
+}
+
+std::vector<std::string> config_list(const ConfigMap& config, const std::string& key, const std::string& path,
+                                     bool may_be_empty) {
+  const std::string& s = config_value(config, key, path);
+  if (s.empty() && may_be_empty) return {};
+  return split_config_items(s, ',', key, path);
+}
+
+std::vector<double> config_numbers(const ConfigMap& config, const std::string& key, const std::string& path,
+                                   std::size_t count) {
+  std::vector<double> out;
+  constexpr double kLargest = std::numeric_limits<double>::max();
+  for (const std::string& item : config_list(config, key, path, true))
+    out.push_back(parse_config_real(item, key, path, -kLargest, kLargest, "finite numbers separated by commas"));
+  if (count != 0 && out.size() != count) fail("{}: config '{}' has {} values, expected {}", path, key, out.size(), count);
+  return out;
+}
+
+std::vector<std::int64_t> config_indices(const ConfigMap& config, const std::string& key, const std::string& path,
+                                         std::int64_t bound) {
+  std::vector<std::int64_t> out;
+  for (const std::string& item : config_list(config, key, path, true)) out.push_back(parse_config_int(item, key, path, 0, bound - 1));
   return out;
 }
 

@@ -170,7 +170,7 @@ bool TrainingRun::epoch_done(const Metrics& train_metrics, double val_loss, Chec
   std::string row = fmt::format("{},{:.3f}", epoch_, seconds());
   for (const auto& [name, value] : train_metrics) {
     header.push_back(name);
-    row += "," + log_cell(value);
+    row += fmt::format(",{}", log_cell(value));
   }
   header.push_back("val_loss");
   header.push_back("best");

@@ -2,9 +2,10 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <sstream>
+#include <limits>
 
 #include "tensor/error.h"
+#include "train/io/checkpoint_config.h"
 
 namespace mograd {
 namespace {
@@ -15,22 +16,9 @@ constexpr const char* kCorrectiveBasis = "distance_corrective_basis";
 constexpr const char* kLegacyD0 = "distance_d0";
 constexpr const char* kLegacyA = "distance_a";
 
-std::vector<std::string> split(const std::string& text, char separator) {
-  std::vector<std::string> out;
-  if (text.empty()) return out;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, separator);) out.push_back(item);
-  return out;
-}
-
+// A channel or distance index; the map's constructor checks it against its sizes.
 std::int64_t index_in(const std::string& item, const std::string& key, const std::string& where) {
-  try {
-    std::size_t used = 0;
-    const long long v = std::stoll(item, &used);
-    if (used == item.size() && v >= 0) return v;
-  } catch (const std::exception&) {
-  }
-  fail("{}: config '{}' holds '{}', expected a non-negative integer", where, key, item);
+  return parse_config_int(item, key, where, 0, std::numeric_limits<std::int64_t>::max());
 }
 
 const Tensor& weight(const StateDict& weights, const char* name, const std::string& where) {
@@ -64,10 +52,10 @@ DistanceMap read_distance_map(const std::map<std::string, std::string>& config, 
     fail("{}: config has '{}' without '{}'", where, euclidean_entry == config.end() ? correctives_key : euclidean_key,
          euclidean_entry == config.end() ? euclidean_key : correctives_key);
   std::vector<std::int64_t> euclidean;
-  for (const std::string& item : split(euclidean_entry->second, ',')) euclidean.push_back(index_in(item, euclidean_key, where));
+  for (const std::string& item : config_list(config, euclidean_key, where, true)) euclidean.push_back(index_in(item, euclidean_key, where));
   std::vector<RigCorrective> correctives;
-  for (const std::string& item : split(correctives_entry->second, ',')) {
-    const std::vector<std::string> pair = split(item, ':');
+  for (const std::string& item : config_list(config, correctives_key, where, true)) {
+    const std::vector<std::string> pair = split_config_items(item, ':', correctives_key, where);
     if (pair.size() != 2) fail("{}: config '{}' holds '{}', expected channel pairs a:b separated by commas", where, correctives_key, item);
     correctives.push_back({index_in(pair[0], correctives_key, where), index_in(pair[1], correctives_key, where)});
   }

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <limits>
-#include <sstream>
 
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
@@ -18,39 +17,9 @@ namespace {
 
 constexpr FaceGroup kGroups[] = {FaceGroup::lower_face, FaceGroup::upper_face, FaceGroup::eyelids};
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  if (text.empty()) return out;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
-  return out;
-}
-
-template <class T>
-std::vector<T> parse_numbers(const std::map<std::string, std::string>& config, const std::string& key,
-                             std::size_t expected, const std::string& where) {
-  std::vector<T> out;
-  for (const std::string& item : split_list(config_entry(config, key, where))) {
-    try {
-      std::size_t used = 0;
-      const double v = std::stod(item, &used);
-      if (used != item.size()) throw std::invalid_argument(item);
-      out.push_back(static_cast<T>(v));
-    } catch (const std::exception&) {
-      fail("{}: config '{}' holds '{}', expected numbers separated by commas", where, key, item);
-    }
-  }
-  if (expected != 0 && out.size() != expected)
-    fail("{}: config '{}' has {} values, expected {}", where, key, out.size(), expected);
-  return out;
-}
-
-std::vector<std::int64_t> parse_indices(const std::map<std::string, std::string>& config, const std::string& key,
-                                        std::int64_t bound, const std::string& where) {
-  std::vector<std::int64_t> out = parse_numbers<std::int64_t>(config, key, 0, where);
-  for (std::int64_t i : out)
-    if (i < 0 || i >= bound) fail("{}: config '{}' has index {}, outside [0, {})", where, key, i, bound);
-  return out;
+std::vector<float> config_floats(const ConfigMap& config, const std::string& key, std::size_t count, const std::string& where) {
+  const std::vector<double> values = config_numbers(config, key, where, count);
+  return {values.begin(), values.end()};
 }
 
 template <class T> std::string join_numbers(const std::vector<T>& values) {
@@ -60,13 +29,6 @@ template <class T> std::string join_numbers(const std::vector<T>& values) {
 }
 
 }  // namespace
-
-const std::string& config_entry(const std::map<std::string, std::string>& config, const std::string& key,
-                                const std::string& where) {
-  const auto it = config.find(key);
-  if (it == config.end()) fail("{}: config has no '{}' (not a model `mograd train regressor` wrote)", where, key);
-  return it->second;
-}
 
 Tensor EditingLayout::measure(const Tensor& weights) const {
   const std::int64_t C = rig_distances.num_channels();
@@ -118,15 +80,15 @@ std::map<std::string, std::string> EditingLayout::to_config() const {
 EditingLayout EditingLayout::from_config(const std::map<std::string, std::string>& config, const StateDict& weights,
                                          const std::string& where) {
   EditingLayout l;
-  l.channels = split_list(config_entry(config, "layout.channels", where));
+  l.channels = config_list(config, "layout.channels", where, true);
   require_distinct_names(l.channels, "layout.channels", where);
-  l.distances = split_list(config_entry(config, "layout.distances", where));
+  l.distances = config_list(config, "layout.distances", where, true);
   const auto C = static_cast<std::int64_t>(l.channels.size()), D = static_cast<std::int64_t>(l.distances.size());
   l.rig_distances = read_distance_map(config, "layout.", weights, where);
   if (l.rig_distances.num_distances() != D || l.rig_distances.num_channels() != C)
     fail("{}: the rig's distance tensors map {} channels to {} distances, expected {} to {}", where,
          l.rig_distances.num_channels(), l.rig_distances.num_distances(), C, D);
-  for (const std::string& name : split_list(config_entry(config, "layout.groups", where))) {
+  for (const std::string& name : config_list(config, "layout.groups", where, true)) {
     GroupLayout g;
     try {
       g.group = parse_face_group(name);
@@ -134,16 +96,16 @@ EditingLayout EditingLayout::from_config(const std::map<std::string, std::string
       fail("{}: config 'layout.groups' names '{}', not a face group", where, name);
     }
     const std::string p = fmt::format("layout.{}.", name);
-    g.channels = parse_indices(config, p + "channels", C, where);
-    g.controls = parse_indices(config, p + "controls", D, where);
-    g.closeness = parse_indices(config, p + "closeness", D, where);
+    g.channels = config_indices(config, p + "channels", where, C);
+    g.controls = config_indices(config, p + "controls", where, D);
+    g.closeness = config_indices(config, p + "closeness", where, D);
     l.groups.push_back(std::move(g));
   }
-  l.distance_mean = parse_numbers<float>(config, "layout.distance_mean", D, where);
-  l.distance_min = parse_numbers<float>(config, "layout.distance_min", D, where);
-  l.distance_max = parse_numbers<float>(config, "layout.distance_max", D, where);
-  l.channel_min = parse_numbers<float>(config, "layout.channel_min", C, where);
-  l.channel_max = parse_numbers<float>(config, "layout.channel_max", C, where);
+  l.distance_mean = config_floats(config, "layout.distance_mean", D, where);
+  l.distance_min = config_floats(config, "layout.distance_min", D, where);
+  l.distance_max = config_floats(config, "layout.distance_max", D, where);
+  l.channel_min = config_floats(config, "layout.channel_min", C, where);
+  l.channel_max = config_floats(config, "layout.channel_max", C, where);
   return l;
 }
 

@@ -58,10 +58,6 @@ struct EditingLayout {
                                    const std::string& where);
 };
 
-// config[key], or an error naming `where` and the key (a file that is no editing model).
-const std::string& config_entry(const std::map<std::string, std::string>& config, const std::string& key,
-                                const std::string& where);
-
 // The layout of `rig` (channels in the rig's order) with statistics over the clean
 // tracks of `train`. Fails when a group has no control distance or the sequences are empty.
 EditingLayout make_editing_layout(const Rig& rig, const std::vector<Sequence>& train);

@@ -1,33 +1,18 @@
 #include "train/models/editing_system.h"
 
 #include <algorithm>
-#include <charconv>
+#include <limits>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "tensor/error.h"
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_shape.h"
+#include "train/io/checkpoint_config.h"
 #include "train/models/distance_map_state.h"
 #include "train/models/regressor.h"
 
 namespace mograd {
-namespace {
-
-// `text` as a positive integer, or an error naming the file and the config key.
-std::int64_t positive_integer(const std::string& text, const std::string& key, const std::string& where) {
-  std::int64_t v = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || ptr != text.data() + text.size() || v < 1)
-    fail("{}: config '{}' holds '{}', expected a positive integer", where, key, text);
-  return v;
-}
-
-std::int64_t positive_integer(const std::map<std::string, std::string>& config, const std::string& key, const std::string& where) {
-  return positive_integer(config_entry(config, key, where), key, where);
-}
-
-}  // namespace
 
 std::map<std::string, std::string> editing_config_entries(const EditingConfig& c) {
   return {{"system", c.system == EditingArchitecture::ours ? "ours" : "holden"},
@@ -39,20 +24,17 @@ std::map<std::string, std::string> editing_config_entries(const EditingConfig& c
 
 EditingConfig parse_editing_config(const std::map<std::string, std::string>& config, const std::string& where) {
   EditingConfig c;
-  const std::string& system = config_entry(config, "system", where);
+  const std::string& system = config_value(config, "system", where);
   if (system == "ours") c.system = EditingArchitecture::ours;
   else if (system == "holden") c.system = EditingArchitecture::holden;
   else fail("{}: config 'system' is '{}', expected ours or holden", where, system);
   c.widths.clear();
-  const std::string& widths = config_entry(config, "unet.widths", where);
-  for (std::size_t start = 0; start <= widths.size();) {
-    const std::size_t comma = std::min(widths.find(',', start), widths.size());
-    c.widths.push_back(positive_integer(widths.substr(start, comma - start), "unet.widths", where));
-    start = comma + 1;
-  }
-  c.blocks_per_level = static_cast<int>(positive_integer(config, "unet.blocks_per_level", where));
-  c.holden.hidden = positive_integer(config, "holden.hidden", where);
-  c.holden.kernel = positive_integer(config, "holden.kernel", where);
+  constexpr std::int64_t kNoBound = std::numeric_limits<std::int64_t>::max();  // the allocation bound limits sizes
+  for (const std::string& width : config_list(config, "unet.widths", where))
+    c.widths.push_back(parse_config_int(width, "unet.widths", where, 1, kNoBound));
+  c.blocks_per_level = static_cast<int>(config_int(config, "unet.blocks_per_level", where, 1, std::numeric_limits<int>::max()));
+  c.holden.hidden = config_int(config, "holden.hidden", where, 1, kNoBound);
+  c.holden.kernel = config_int(config, "holden.kernel", where, 1, kNoBound);
   return c;
 }
 
