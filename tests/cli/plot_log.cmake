@@ -33,5 +33,6 @@ add_test(NAME cli.plot_rejects_bad_logs COMMAND sh -c
    fails seconds.log.csv \"seconds.log.csv:2: column 2 (seconds): '' is not a number\"
    printf 'epoch,seconds,loss\\n1,0.5,\\n2,1.0,0.1\\n' > gap.log.csv; $M plot --log gap.log.csv --out gap.svg > /dev/null || exit 1
    printf 'epoch,seconds,loss\\n' > rows.log.csv; fails rows.log.csv 'rows.log.csv: a header but no epoch rows'
-   if $M plot demo.h5 --seq x 2> err.txt; then exit 1; fi; grep -q -- '--channels and --out are required' err.txt")
+   $M plot demo.h5 --seq x 2> err.txt && exit 1; test $? -eq 2 && grep -q -- '^mograd: error: plot: --channels and --out are required' err.txt
+   $M plot 2> err.txt && exit 1; test $? -eq 2 && test $(wc -l < err.txt) -eq 1 && grep -q '^mograd: error: plot: give a take' err.txt")
 set_tests_properties(cli.plot_rejects_bad_logs PROPERTIES DEPENDS cli.plot_training_log)

@@ -48,6 +48,11 @@ TEST(UsageErrors, NameTheSubcommandAndSuggestOnlyNearNames) {
   EXPECT_EQ(Parser().error({"info", "--jsn"}), "info: unknown option --jsn (did you mean --json?)");
   EXPECT_EQ(Parser().error({"info", "--verbose"}), "info: unknown option --verbose");
   EXPECT_EQ(Parser().error({"train", "cleaner"}), "train cleaner: --data is required");
+  // A misspelled required option is the slip, not the missing option it was meant to be;
+  // a negative number, and an option's value, are no options.
+  EXPECT_EQ(Parser().error({"train", "cleaner", "--dat", "d.h5"}), "train cleaner: unknown option --dat (did you mean --data?)");
+  EXPECT_EQ(Parser().error({"train", "cleaner", "--out", "-1"}), "train cleaner: --data is required");
+  EXPECT_EQ(Parser().error({"train", "cleaner", "--out", "--weird"}), "train cleaner: --data is required");
   EXPECT_EQ(Parser().error({"train"}), "train: a subcommand is needed: cleaner or regressor");
   EXPECT_EQ(Parser().error({}), "a subcommand is needed: train or info");
 }

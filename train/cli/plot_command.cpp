@@ -134,6 +134,13 @@ void add_plot_command(CLI::App& app, PlotArgs& args) {
       ->excludes(file);
   cmd->add_option("--out", args.out, "The SVG file to write (with --log, default: beside the log, <model>.log.svg)")->check(in_existing_directory());
   refuse_outputs_over_inputs(cmd, {{"--out"}}, {"file", "--log"});
+  // What to draw is a usage error when it is missing, found while parsing as CLI11's own are.
+  cmd->parse_complete_callback([&args] {
+    if (args.log.empty() && args.file.empty())
+      throw CLI::ValidationError("give a take (mograd plot --in F.h5 --channels a,b --out F.svg) or --log M.log.csv");
+    if (args.log.empty() && (args.channels.empty() || args.out.empty()))
+      throw CLI::ValidationError(fmt::format("--channels and --out are required with a take ({})", args.file));
+  });
 }
 
 namespace {
@@ -151,8 +158,6 @@ int plot_log(const PlotArgs& args) {
 
 int run_plot(const PlotArgs& args) {
   if (!args.log.empty()) return plot_log(args);
-  if (args.file.empty()) fail("plot: give a take (mograd plot --in F.h5 --channels a,b --out F.svg) or --log M.log.csv");
-  if (args.channels.empty() || args.out.empty()) fail("plot {}: --channels and --out are required with a take", args.file);
   const Dataset ds = read_dataset_or_csv(args.file);
   const svg::Figure fig = sequence_figure(ds, args.seq, args.channels, args.file);
   svg::write_svg_file(args.out, svg::render_svg(fig));

@@ -1,6 +1,7 @@
 #include "train/cli/usage_errors.h"
 
 #include <algorithm>
+#include <cctype>
 #include <fmt/format.h>
 
 namespace mograd {
@@ -89,6 +90,21 @@ Reached walk(CLI::App& root, const std::vector<std::string>& words) {
   return r;
 }
 
+// The first word written as an option that no subcommand on the path has; a negative
+// number is a value, and so is the word after an option that takes one.
+std::string unknown_option(const CLI::App& app, const std::vector<std::string>& words) {
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    const std::string& w = words[i];
+    if (w == "--") break;
+    const std::string name = w.substr(0, w.find('='));
+    if (name.size() < 2 || name[0] != '-' || std::isdigit(static_cast<unsigned char>(name[1])) || name[1] == '.') continue;
+    const CLI::Option* o = find_option(app, name);
+    if (!o) return name;
+    if (name.size() == w.size() && o->get_expected_min() > 0) ++i;  // its value is the next word
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string closest_name(const std::string& word, const std::vector<std::string>& candidates) {
@@ -109,16 +125,12 @@ std::string usage_error_message(CLI::App& app, const CLI::ParseError& e, const s
   if (!r.unknown.empty())
     return fmt::format("{}unknown subcommand '{}'{}; the subcommands are {}", where, r.unknown, did_you_mean(r.unknown, subs),
                        listed(subs));
-  if (dynamic_cast<const CLI::ExtrasError*>(&e)) {
-    // The first word nothing took: an option no subcommand on the path has, or a stray value.
-    for (std::size_t i = 0; i < words.size(); ++i) {
-      const std::string& w = words[i];
-      const std::string name = w.substr(0, w.find('='));
-      if (name.size() > 1 && name[0] == '-' && !find_option(*r.app, name))
-        return fmt::format("{}unknown option {}{}", where, name, did_you_mean(name, option_names(*r.app)));
-    }
-    return fmt::format("{}{}", where, e.what());
-  }
+  // A word nothing took: an option no subcommand on the path has. It is the cause of an
+  // ExtrasError, and of a RequiredError too when it is the required option misspelled
+  // (`--dat x.h5`: "--data is required" would hide the slip).
+  const std::string unknown = unknown_option(*r.app, words);
+  if (!unknown.empty() && (dynamic_cast<const CLI::ExtrasError*>(&e) || dynamic_cast<const CLI::RequiredError*>(&e)))
+    return fmt::format("{}unknown option {}{}", where, unknown, did_you_mean(unknown, option_names(*r.app)));
   if (!subs.empty() && r.app->get_require_subcommand_min() > 0 && r.app->get_subcommands().empty())
     return fmt::format("{}a subcommand is needed: {}", where, listed(subs));
   return fmt::format("{}{}", where, e.what());
