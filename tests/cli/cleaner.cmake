@@ -39,6 +39,11 @@ assert w and w[0] == (16, 48), w
    $M clean --model gru.h5 --in demo.h5 --out gru_cleaned.h5 > /dev/null && test -s gru_cleaned.h5")
 set_tests_properties(cli.cleaner_trains_gru_cells PROPERTIES DEPENDS cli.cleaner_train_resume_eval)
 
+# Progress: every batch's line in a file stdout is redirected to, one redrawn line on a terminal.
+add_test(NAME cli.training_progress_on_a_terminal_and_in_a_file
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/progress_lines.py $<TARGET_FILE:mograd> ${cleaner_dir}/demo.h5 ${cleaner_dir})
+set_tests_properties(cli.training_progress_on_a_terminal_and_in_a_file PROPERTIES DEPENDS cli.cleaner_train_resume_eval TIMEOUT 120)
+
 add_test(NAME cli.cleaner_rejects_bad_input COMMAND sh -c
   "cd ${cleaner_dir}; M=$<TARGET_FILE:mograd>
    if $M eval cleaner --model demo.h5 --data demo.h5 2> err1.txt; then exit 1; fi

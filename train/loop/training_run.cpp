@@ -57,7 +57,7 @@ std::string TrainingRun::log_path(const std::string& out) { return stem_of(out) 
 TrainingRun::TrainingRun(std::string model, TrainingRunOptions options)
     : model_(std::move(model)),
       options_(std::move(options)),
-      progress_(options_.quiet),
+      progress_(options_.quiet, /*plain_interval_s=*/0.0),
       best_val_(std::numeric_limits<double>::infinity()),
       start_(std::chrono::steady_clock::now()) {
   if (options_.out.empty()) fail("[train] no output checkpoint given (--out)");

@@ -9,6 +9,9 @@
 //   M.last.h5     the checkpoint of the last finished epoch (what --resume continues)
 //   M.log.csv     one row per epoch: epoch, seconds (wall time since the start, across
 //                 resumes), the trainer's metrics, val_loss, best (1 on a new best)
+// Progress on stdout: on a terminal one batch line that redraws itself and a line per epoch;
+// redirected to a file or a pipe, every batch's line and every epoch's, so that the file is
+// the training's whole record (a terminal shows where it is; a log keeps where it went).
 // All three are written atomically (a temporary file renamed over the old one), so an
 // interrupted run leaves the previous versions whole.
 //
