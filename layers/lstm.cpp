@@ -13,7 +13,7 @@ LSTMResult fused_layer(const Var& x, std::span<const RecurrentWeights> w, std::s
   std::vector<LstmDirectionVars> dirs;
   for (std::int64_t d = 0; d < D; ++d) {
     LSTMState s = init.empty() ? LSTMState{} : init[d];
-    dirs.push_back({w[d].w_ih, w[d].w_hh, w[d].b_ih, w[d].b_hh, s.h, s.c, d == 1});
+    dirs.push_back({{w[d].w_ih, w[d].w_hh, w[d].b_ih, w[d].b_hh, s.h, s.c}, /*reverse=*/d == 1});
   }
   Var y = lstm_fused(x, dirs, want_final);
   if (!want_final) return {y, {}};

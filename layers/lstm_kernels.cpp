@@ -261,8 +261,8 @@ void forward_impl(const Geometry& g, const T* x, std::span<const LstmDirection> 
 
 template <class T>
 void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const LstmDirection> dirs, bool final_cell,
-                   const LstmSaved& saved, T* dx, std::span<LstmDirectionGrads> grads,
-                   std::span<const std::array<bool, 6>> wanted, Tensor* da_out) {
+                   const LstmSaved& saved, T* dx, std::span<LstmParts<Tensor>> grads,
+                   std::span<const LstmParts<bool>> wanted, Tensor* da_out) {
   const std::int64_t B = g.B, H = g.H, G4 = 4 * H, BT = B * g.T;
   const Dtype dt = saved.gates.dtype();
   const T* gates = saved.gates.data<T>();
@@ -316,36 +316,36 @@ void backward_impl(const Geometry& g, const T* dy, const T* x, std::span<const L
 
   // The weight and input gradients: one product each over all steps.
   for (std::int64_t d = 0; d < g.D; ++d) {
-    const std::array<bool, 6>& want = wanted[d];
-    LstmDirectionGrads& out = grads[d];
+    const LstmParts<bool>& want = wanted[d];
+    LstmParts<Tensor>& out = grads[d];
     const LstmDirection& dir = dirs[d];
-    if (want[0]) {
+    if (want.w_ih) {
       out.w_ih = Tensor::empty({g.In, G4}, dt);
       tile_gemm_at<T>(g.In, G4, BT, x, g.In, da + d * G4, g.D * G4, out.w_ih.data<T>(), G4);
     }
-    if (want[1]) {
+    if (want.w_hh) {
       out.w_hh = Tensor::empty({H, G4}, dt);
       tile_gemm_at<T>(H, G4, BT, hprev + d * H, g.D * H, da + d * G4, g.D * G4, out.w_hh.data<T>(), G4);
     }
-    if (want[2] || want[3]) {
+    if (want.b_ih || want.b_hh) {
       Tensor bias_grad = db_t.narrow_rows(d * G4, (d + 1) * G4);
-      if (want[2] && want[3]) {
+      if (want.b_ih && want.b_hh) {
         out.b_ih = bias_grad;
         out.b_hh = bias_grad.clone();  // two leaves, two buffers: an in-place update of one must not touch the other
-      } else if (want[2]) {
+      } else if (want.b_ih) {
         out.b_ih = bias_grad;
       } else {
         out.b_hh = bias_grad;
       }
     }
-    if (want[4]) {
+    if (want.h0) {
       const std::int64_t t0 = time_of(g, dir.reverse, 0);
       out.h0 = Tensor::empty({B, H}, dt);
       const T* a0 = da + g.gate_at(0, t0, d);
       if (use_dot) tile_gemm_bt<T>(false, B, H, G4, a0, g.gate_stride(), dir.w_hh.data<T>(), G4, out.h0.data<T>(), H);
       else tile_gemm<T>(Into::overwrite, B, H, G4, StridedA<T>{a0, g.gate_stride(), 1}, w_hh_t[d].data<T>(), H, out.h0.data<T>(), H);
     }
-    if (want[5]) {
+    if (want.c0) {
       out.c0 = Tensor::empty({B, H}, dt);
       T* c0 = out.c0.data<T>();
       for (std::int64_t b = 0; b < B; ++b) std::copy_n(dc_run + b * run_stride + d * H, H, c0 + b * H);
@@ -396,8 +396,8 @@ Tensor lstm_sequence_forward(const Tensor& x, std::span<const LstmDirection> dir
 }
 
 Tensor lstm_sequence_backward(const Tensor& dy, const Tensor& x, std::span<const LstmDirection> dirs, bool final_cell,
-                              const LstmSaved& saved, bool want_x, std::span<LstmDirectionGrads> grads,
-                              std::span<const std::array<bool, 6>> wanted, Tensor* pre_activation_grads) {
+                              const LstmSaved& saved, bool want_x, std::span<LstmParts<Tensor>> grads,
+                              std::span<const LstmParts<bool>> wanted, Tensor* pre_activation_grads) {
   const Geometry g = geometry(x, dirs, final_cell);
   if (!(dy.shape() == Shape{g.B, g.Tout, g.D * g.H}))
     fail("[lstm_fused] expected a gradient of shape [{}, {}, {}], got {}", g.B, g.Tout, g.D * g.H, dy.shape().str());
@@ -414,8 +414,18 @@ Tensor lstm_sequence_backward(const Tensor& dy, const Tensor& x, std::span<const
 
 namespace {
 
+Tensor value_or_none(const Var& v) { return v.defined() ? v.value() : Tensor(); }
+
+// The tensors of a direction's parts (h0 and c0 may be undefined: zeros).
+LstmDirection direction_of(const LstmParts<Var>& v, bool reverse) {
+  LstmDirection d;
+  for (std::size_t j = 0; j < LstmParts<Var>::count; ++j) d[j] = value_or_none(v[j]);
+  d.reverse = reverse;
+  return d;
+}
+
 // The first-order backward shared by the sequence and the cell node: inputs are x, then
-// per direction w_ih, w_hh, b_ih, b_hh, h0, c0. `x_shape` is the shape the kernel saw
+// each direction's parts (lstm_input). `x_shape` is the shape the kernel saw
 // ([B, T, in]); the returned dx takes the node input's own shape. With `defer_weights` (one
 // direction: the one-step cell, whose weights recur at every step of the caller's loop) the
 // weight gradients are left to the engine as factors where it takes them
@@ -424,17 +434,20 @@ std::vector<Tensor> fused_backward(const GradContext& c, const LstmSaved& saved,
                                    bool final_cell, const Shape& x_shape, const Shape& y_shape, bool defer_weights) {
   const std::size_t D = reverse.size();
   std::vector<LstmDirection> dirs(D);
-  std::vector<std::array<bool, 6>> wanted(D);
+  std::vector<LstmParts<bool>> wanted(D);
   for (std::size_t d = 0; d < D; ++d) {
-    const Var* v = &c.inputs[1 + 6 * d];
-    dirs[d] = {v[0].value(), v[1].value(), v[2].value(), v[3].value(), v[4].defined() ? v[4].value() : Tensor(),
-               v[5].defined() ? v[5].value() : Tensor(), reverse[d]};
-    for (std::size_t j = 0; j < 6; ++j) wanted[d][j] = c.needs_grad(1 + 6 * d + j);
+    LstmParts<Var> inputs;
+    for (std::size_t j = 0; j < LstmParts<Var>::count; ++j) {
+      inputs[j] = c.inputs[lstm_input(d, j)];
+      wanted[d][j] = c.needs_grad(lstm_input(d, j));
+    }
+    dirs[d] = direction_of(inputs, reverse[d]);
   }
-  const bool defer_ih = defer_weights && D == 1 && c.can_defer(1), defer_hh = defer_weights && D == 1 && c.can_defer(2);
-  if (defer_ih) wanted[0][0] = false;
-  if (defer_hh) wanted[0][1] = false;
-  std::vector<LstmDirectionGrads> grads(D);
+  const std::size_t w_ih = lstm_input(0, 0), w_hh = lstm_input(0, 1);
+  const bool defer_ih = defer_weights && D == 1 && c.can_defer(w_ih), defer_hh = defer_weights && D == 1 && c.can_defer(w_hh);
+  if (defer_ih) wanted[0].w_ih = false;
+  if (defer_hh) wanted[0].w_hh = false;
+  std::vector<LstmParts<Tensor>> grads(D);
   const Tensor& x = c.inputs[0].value();
   Tensor da;
   Tensor dx = lstm_sequence_backward(c.grad.value().reshape(y_shape), x.reshape(x_shape), dirs, final_cell, saved,
@@ -442,18 +455,16 @@ std::vector<Tensor> fused_backward(const GradContext& c, const LstmSaved& saved,
   if (defer_ih || defer_hh) {
     const std::int64_t rows = x_shape[0] * x_shape[1];
     const Tensor da_rows = da.reshape({rows, da.shape()[2]});
-    if (defer_ih) c.defer_outer(1, x.reshape({rows, x_shape[2]}), da_rows);
-    if (defer_hh) c.defer_outer(2, saved.hprev.reshape({rows, saved.hprev.shape()[2]}), da_rows);
+    if (defer_ih) c.defer_outer(w_ih, x.reshape({rows, x_shape[2]}), da_rows);
+    if (defer_hh) c.defer_outer(w_hh, saved.hprev.reshape({rows, saved.hprev.shape()[2]}), da_rows);
   }
   std::vector<Tensor> out;
-  out.reserve(1 + 6 * D);
+  out.reserve(lstm_input(D, 0));
   out.push_back(dx.defined() ? dx.reshape(x.shape()) : Tensor());
-  for (const LstmDirectionGrads& gd : grads)
-    for (const Tensor* t : {&gd.w_ih, &gd.w_hh, &gd.b_ih, &gd.b_hh, &gd.h0, &gd.c0}) out.push_back(*t);
+  for (const LstmParts<Tensor>& gd : grads)
+    for (std::size_t j = 0; j < LstmParts<Tensor>::count; ++j) out.push_back(gd[j]);
   return out;
 }
-
-Tensor value_or_none(const Var& v) { return v.defined() ? v.value() : Tensor(); }
 
 }  // namespace
 
@@ -462,9 +473,8 @@ Var lstm_fused(const Var& x, std::span<const LstmDirectionVars> dv, bool final_c
   std::vector<Var> inputs{x};
   std::vector<bool> reverse;
   for (const LstmDirectionVars& d : dv) {
-    dirs.push_back({d.w_ih.value(), d.w_hh.value(), d.b_ih.value(), d.b_hh.value(), value_or_none(d.h0), value_or_none(d.c0),
-                    d.reverse});
-    inputs.insert(inputs.end(), {d.w_ih, d.w_hh, d.b_ih, d.b_hh, d.h0, d.c0});
+    dirs.push_back(direction_of(d, d.reverse));
+    for (std::size_t j = 0; j < LstmParts<Var>::count; ++j) inputs.push_back(d[j]);
     reverse.push_back(d.reverse);
   }
   auto saved = std::make_shared<LstmSaved>();
@@ -483,11 +493,11 @@ Var lstm_cell_fused(const Var& x, const Var& h, const Var& c, const Var& w_ih, c
   // One step of the sequence kernel: x as [B, 1, in], the new cell state in slot T = 1,
   // so that the output [B, 2, H] is [h' | c'] row by row, i.e. [B, 2H].
   const Shape x_shape{B, 1, x.size(1)}, y_shape{B, 2, H};
-  const LstmDirection dirs[1] = {
-      {w_ih.value(), w_hh.value(), b_ih.value(), b_hh.value(), value_or_none(h), value_or_none(c), false}};
+  const LstmParts<Var> parts{w_ih, w_hh, b_ih, b_hh, h, c};
+  const LstmDirection dirs[1] = {direction_of(parts, false)};
   auto saved = std::make_shared<LstmSaved>();
   Tensor y = lstm_sequence_forward(x.value().reshape(x_shape), dirs, true, *saved).reshape({B, 2 * H});
-  return record_first_order("lstm_cell_fused", std::move(y), {x, w_ih, w_hh, b_ih, b_hh, h, c},
+  return record_first_order("lstm_cell_fused", std::move(y), {x, w_ih, w_hh, b_ih, b_hh, h, c},  // lstm_input's order
                             [saved, x_shape, y_shape](const GradContext& ctx) {
                               return fused_backward(ctx, *saved, {false}, true, x_shape, y_shape, true);
                             });

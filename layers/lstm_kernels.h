@@ -41,11 +41,25 @@
 
 namespace mograd {
 
+// The six parts of one direction, in the order its node takes them as inputs (after x):
+// the parameters w_ih [in, 4H], w_hh [H, 4H], b_ih, b_hh [4H], and the initial state h0, c0
+// [B, H] (undefined: zeros). One struct of any part type: the tensors, their gradients, the
+// Vars of a node, whether each gradient is wanted.
+template <class P> struct LstmParts {
+  P w_ih, w_hh, b_ih, b_hh, h0, c0;
+  static constexpr std::size_t count = 6;
+  // Part j in input order (0 w_ih ... 5 c0).
+  P& operator[](std::size_t j) { return *std::array<P*, count>{&w_ih, &w_hh, &b_ih, &b_hh, &h0, &c0}[j]; }
+  const P& operator[](std::size_t j) const { return const_cast<LstmParts&>(*this)[j]; }
+};
+// Where part j of direction d sits among a fused node's inputs (x is input 0).
+constexpr std::size_t lstm_input(std::size_t direction, std::size_t part) {
+  return 1 + LstmParts<bool>::count * direction + part;
+}
+
 // One direction's parameters and initial state, as tensors.
-struct LstmDirection {
-  Tensor w_ih, w_hh, b_ih, b_hh;  // [in, 4H], [H, 4H], [4H], [4H]
-  Tensor h0, c0;                   // [B, H] each, or undefined for zeros
-  bool reverse = false;            // walk time from T−1 down to 0
+struct LstmDirection : LstmParts<Tensor> {
+  bool reverse = false;  // walk time from T−1 down to 0
 };
 
 // What backward reads, saved by the forward pass. Direction d's block of a row is
@@ -63,25 +77,21 @@ struct LstmSaved {
 Tensor lstm_sequence_forward(const Tensor& x, std::span<const LstmDirection> dirs, bool final_cell, LstmSaved& saved);
 
 // Gradients of lstm_sequence_forward given dy (its output's shape): returns dx when
-// want_x (else undefined) and fills grads[d] with the entries wanted[d] asks for, in the
-// order w_ih, w_hh, b_ih, b_hh, h0, c0; the rest stay undefined.
-struct LstmDirectionGrads {
-  Tensor w_ih, w_hh, b_ih, b_hh, h0, c0;
-};
+// want_x (else undefined) and fills grads[d] with the parts wanted[d] asks for; the rest
+// stay undefined.
 // When `pre_activation_grads` is not null it receives da [B, T, D·4H], the factor the
 // weight gradients are made of (dW_ih = xᵀ·da, dW_hh = h_prevᵀ·da), for a caller that forms
 // them itself.
 Tensor lstm_sequence_backward(const Tensor& dy, const Tensor& x, std::span<const LstmDirection> dirs, bool final_cell,
-                              const LstmSaved& saved, bool want_x, std::span<LstmDirectionGrads> grads,
-                              std::span<const std::array<bool, 6>> wanted, Tensor* pre_activation_grads = nullptr);
+                              const LstmSaved& saved, bool want_x, std::span<LstmParts<Tensor>> grads,
+                              std::span<const LstmParts<bool>> wanted, Tensor* pre_activation_grads = nullptr);
 
 // --- the fused ops on Vars (one recorded node each) ---------------------------------------
 
 // One layer, one or two directions, over x [B, T, in]. w_ih[d] ... c0[d] per direction
 // (h0, c0 may be undefined: zeros). Returns [B, T + final_cell, D·H] (see above). The
-// node is "lstm_fused"; its inputs are x, then per direction w_ih, w_hh, b_ih, b_hh, h0, c0.
-struct LstmDirectionVars {
-  Var w_ih, w_hh, b_ih, b_hh, h0, c0;
+// node is "lstm_fused"; its inputs are x, then each direction's parts (lstm_input).
+struct LstmDirectionVars : LstmParts<Var> {
   bool reverse = false;
 };
 Var lstm_fused(const Var& x, std::span<const LstmDirectionVars> dirs, bool final_cell);
