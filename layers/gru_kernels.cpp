@@ -86,6 +86,9 @@ void backward_rows(const T* dy, const T* dh_next, const T* gates, const T* gh_n,
   }
 }
 
+// The node's inputs, in gru_fused's order.
+enum GruInput : std::size_t { kGi, kH0, kWhh, kBhh, kGruInputs };
+
 // Step t of the time loop (in time order: T−1 first when reverse).
 std::int64_t time_at(std::int64_t step, std::int64_t T, bool reverse) { return reverse ? T - 1 - step : step; }
 
@@ -118,7 +121,7 @@ Tensor forward(const Tensor& gi_bt, const Tensor& h0, const Tensor& w_hh, const 
 // Gradients for gi, h0, w_hh, b_hh (undefined where not wanted or deferred).
 template <class T> std::vector<Tensor> backward(const GradContext& c, const GruSaved& saved, bool reverse) {
   const Tensor dy = permute(c.grad.value(), {1, 0, 2});  // [T, B, H]
-  const Tensor& w_hh = c.inputs[2].value();
+  const Tensor& w_hh = c.inputs[kWhh].value();
   const std::int64_t T_ = dy.shape()[0], B = dy.shape()[1], H = dy.shape()[2];
   const Dtype dt = dy.dtype();
   Tensor dgi = Tensor::empty({T_, B, 3 * H}, dt), dgh = Tensor::empty({T_, B, 3 * H}, dt);
@@ -134,13 +137,13 @@ template <class T> std::vector<Tensor> backward(const GradContext& c, const GruS
     matmul_into(dh_prev, dgh_t, w_hh, false, true, 1.0);  // + dgh·W_hhᵀ
     std::swap(dh, dh_prev);
   }
-  std::vector<Tensor> out(4);
-  if (c.needs_grad(0)) out[0] = permute(dgi, {1, 0, 2});
-  if (c.needs_grad(1)) out[1] = dh;
+  std::vector<Tensor> out(kGruInputs);
+  if (c.needs_grad(kGi)) out[kGi] = permute(dgi, {1, 0, 2});
+  if (c.needs_grad(kH0)) out[kH0] = dh;
   const Tensor hprev_rows = saved.hprev.reshape({T_ * B, H}), dgh_rows = dgh.reshape({T_ * B, 3 * H});
-  if (c.can_defer(2)) c.defer_outer(2, hprev_rows, dgh_rows);
-  else if (c.needs_grad(2)) out[2] = matmul(hprev_rows, dgh_rows, true, false);
-  if (c.needs_grad(3)) out[3] = sum(dgh_rows, {0});
+  if (c.can_defer(kWhh)) c.defer_outer(kWhh, hprev_rows, dgh_rows);
+  else if (c.needs_grad(kWhh)) out[kWhh] = matmul(hprev_rows, dgh_rows, true, false);
+  if (c.needs_grad(kBhh)) out[kBhh] = sum(dgh_rows, {0});
   return out;
 }
 
@@ -154,7 +157,7 @@ Var gru_fused(const Var& gi, const Var& h0, const Var& w_hh, const Var& b_hh, bo
   const Tensor h_value = h0.defined() ? h0.value() : Tensor();
   Tensor y = f64 ? forward<double>(gi.value(), h_value, w_hh.value(), b_hh.value(), reverse, *saved)
                  : forward<float>(gi.value(), h_value, w_hh.value(), b_hh.value(), reverse, *saved);
-  return record_first_order("gru_fused", std::move(y), {gi, h0, w_hh, b_hh}, [saved, f64, reverse](const GradContext& c) {
+  return record_first_order("gru_fused", std::move(y), {gi, h0, w_hh, b_hh} /* GruInput */, [saved, f64, reverse](const GradContext& c) {
     return f64 ? backward<double>(c, *saved, reverse) : backward<float>(c, *saved, reverse);
   });
 }
