@@ -8,11 +8,12 @@ add_test(NAME cli.cleaner_train_resume_eval COMMAND sh -c
   "set -e; cd ${cleaner_dir}; M=$<TARGET_FILE:mograd>; rm -rf c.* plots
    $M synth --preset demo --out demo.h5 > /dev/null
    $M --threads 1 train cleaner --data demo.h5 --out c.h5 --epochs 2 --hidden 16 --layers 1 --quiet
-   $M --threads 1 train cleaner --data demo.h5 --out c.h5 --epochs 3 --hidden 16 --layers 1 --resume | grep -q 'epoch 3/3'
+   $M --threads 1 train cleaner --data demo.h5 --out c.h5 --epochs 3 --hidden 16 --layers 1 --resume > resume.txt
+   grep -q '^epoch 3/3  [0-9]' resume.txt
    test $(wc -l < c.log.csv) -eq 4
    head -n 1 c.log.csv | grep -q '^epoch,seconds,loss,mse,der,dis,val_loss,best$'
    $M eval cleaner --model c.h5 --data demo.h5 --json --no-baselines --drift-minutes 2 --plots plots > eval.json
-   grep -q '\"table\": \"4.1\", \"method\": \"raw\", \"mse\": [0-9.e-]*, \"mae\": [0-9.e-]*, \"thesis_mse\": 0.0173' eval.json
+   grep -q '\"table\": \"4.1\", \"method\": \"raw\", \"thesis_mse\": 0.0173, \"mse\": [0-9.e-]*, \"mae\": [0-9.e-]*' eval.json
    grep -q '\"table\": \"4.2\", \"method\": \"ours_clip\"' eval.json
    grep -q '\"table\": \"fps\", \"method\": \"ours\", \"fps\": 120' eval.json
    grep -q '\"table\": \"4.7\", \"method\": \"full (evaluated model)\", \"window_s\": 2, \"mse\": [0-9.e-]*, \"mae\": [0-9.e-]*, \"drift\": [0-9.e-]*' eval.json

@@ -29,7 +29,7 @@ add_test(NAME cli.inpaint_eval_beside_cleaner COMMAND sh -c
    $<TARGET_FILE:mograd> --threads 1 train inpaint --data ${cli_dir}/inpaint_eval_demo3.h5 --out ${cli_dir}/inpaint_eval3.h5 --guide noisy --frames 48 --hidden 8 --batch 8 --epochs 1 --quiet > /dev/null
    $<TARGET_FILE:mograd> --threads 1 train cleaner --data ${cli_dir}/inpaint_eval_demo3.h5 --out ${cli_dir}/inpaint_eval_cleaner.h5 --epochs 1 --hidden 16 --layers 1 --quiet > /dev/null
    $<TARGET_FILE:mograd> --threads 1 eval inpaint --model ${cli_dir}/inpaint_eval3.h5 --data ${cli_dir}/inpaint_eval_demo3.h5 --gap 20 --cleaner ${cli_dir}/inpaint_eval_cleaner.h5 --json > ${cli_dir}/inpaint_eval3.jsonl
-   grep -q '\"method\": \"cleaner_clip\", \"mse\": [0-9]' ${cli_dir}/inpaint_eval3.jsonl
+   grep -q '\"method\": \"cleaner_clip\", \"thesis_mse\": 0.012, \"mse\": [0-9]' ${cli_dir}/inpaint_eval3.jsonl
    grep -q '\"method\": \"noisy-guided GAN MSE within 25' ${cli_dir}/inpaint_eval3.jsonl")
 # Tables 6.4 and 6.3: a tiny controls-guided GAN beside tiny ch. 5 models (ours and Holden)
 # trained on the same demo corpus. Every method is scored on the same takes, frames and

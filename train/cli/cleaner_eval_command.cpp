@@ -10,6 +10,7 @@
 #include "tensor/ops_elementwise.h"
 #include "train/cli/claims_output.h"
 #include "train/cli/json.h"
+#include "train/cli/result_table.h"
 #include "train/cli/output_path.h"
 #include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
@@ -38,33 +39,17 @@ std::vector<CleanerMethod> smoothing_methods() {
           {"gauss_5", "Gaussian (σ: 5)", "4.1", 0.0167, gauss(5.0)}};
 }
 
-std::string number(double v, int digits = 5) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-"; }
-
 void print_method_table(const std::string& table, const std::string& title, const std::vector<MethodScore>& scores,
                         bool json) {
-  if (!json) {
-    fmt::print("\nTable {}  {}\n", table, title);
-    fmt::print("  {:<24} {:>8} {:>9} {:>9} {:>10} {:>10}\n", "method", "thesis", "MSE", "MAE", "blink TPR", "blink FPR");
-  }
+  ResultTable t(table, fmt::format("Table {}  {}", table, title),
+                {{"method", ""}, {"", "method", -24}, {"thesis_mse", "thesis", 8, 4}, {"mse", "MSE"}, {"mae", "MAE"},
+                 {"tpr", "blink TPR", 10, 3}, {"fpr", "blink FPR", 10, 4}, {"seconds", ""}});
   for (const MethodScore& s : scores) {
     const CleanerMethod& m = *s.method;
-    if (m.table.find(table) == std::string::npos) continue;
-    if (json) {
-      fmt::print("{}\n", JsonLine()
-                             .field("table", table)
-                             .field("method", m.name)
-                             .field("mse", s.mse)
-                             .field("mae", s.mae)
-                             .field("thesis_mse", m.thesis_mse)
-                             .field("tpr", s.blinks.tpr())
-                             .field("fpr", s.blinks.fpr())
-                             .field("seconds", s.seconds)
-                             .str());
-    } else {
-      fmt::print("  {:<24} {:>8} {:>9} {:>9} {:>10} {:>10}\n", m.label, number(m.thesis_mse, 4), number(s.mse),
-                 number(s.mae), number(s.blinks.tpr(), 3), number(s.blinks.fpr(), 4));
-    }
+    if (m.table.find(table) != std::string::npos)
+      t.add({m.name, m.label, m.thesis_mse, s.mse, s.mae, s.blinks.tpr(), s.blinks.fpr(), s.seconds});
   }
+  t.print(json);
 }
 
 const MethodScore& score_of(const std::vector<MethodScore>& scores, const std::string& name) {
@@ -145,29 +130,30 @@ void table_claims(const std::vector<MethodScore>& scores, bool has_rig, std::vec
     if (smoothing && (!best_smoothing || s.mse < best_smoothing->mse)) best_smoothing = &s;
   }
   claims.push_back({"ours beats every baseline in MSE", ours.mse < best_baseline->mse,
-                    fmt::format("ours {} vs best baseline {} {}", number(ours.mse), best_baseline->method->name,
-                                number(best_baseline->mse))});
+                    fmt::format("ours {} vs best baseline {} {}", format_number(ours.mse), best_baseline->method->name,
+                                format_number(best_baseline->mse))});
   // Clipping can only lower the error (the truth is in [0, 1]), so the claim of Table 4.2 is
   // that the clipped cleaner beats every (clipped) baseline: a smoothed track stays in
   // [0, 1], and FC and GBT are scored clipped.
   claims.push_back({"ours + clip beats every baseline in MSE", ours_clip.mse < best_baseline->mse,
-                    fmt::format("ours + clip {} vs best baseline {} {}", number(ours_clip.mse), best_baseline->method->name,
-                                number(best_baseline->mse))});
+                    fmt::format("ours + clip {} vs best baseline {} {}", format_number(ours_clip.mse), best_baseline->method->name,
+                                format_number(best_baseline->mse))});
   if (has_rig)
     // "Regain their depth": more closed frames found than the best smoothing finds, and at
     // least half of them (a TPR of a few per cent above a smoothing's zero is no blink).
     claims.push_back({"blinks regain their depth (closure TPR above the best smoothing's, and >= 0.5)",
                       ours.blinks.tpr() > best_smoothing->blinks.tpr() && ours.blinks.tpr() >= 0.5,
-                      fmt::format("ours {} vs {} {}, raw {}", number(ours.blinks.tpr(), 3),
-                                  best_smoothing->method->name, number(best_smoothing->blinks.tpr(), 3),
-                                  number(score_of(scores, "raw").blinks.tpr(), 3))});
+                      fmt::format("ours {} vs {} {}, raw {}", format_number(ours.blinks.tpr(), 3),
+                                  best_smoothing->method->name, format_number(best_smoothing->blinks.tpr(), 3),
+                                  format_number(score_of(scores, "raw").blinks.tpr(), 3))});
 
 }
 
 // Error per frame rate: one model, the same content at 30, 60 and 120 fps.
 void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool json, std::vector<ThesisClaim>& claims) {
   const std::vector<RateScore> rates = score_frame_rates(model, test, {30.0, 60.0, 120.0});
-  if (!json) fmt::print("\nError per frame rate (the highest-rate test sequences resampled; one model)\n  {:>5} {:>9} {:>9} {:>8}\n", "fps", "ours", "raw", "frames");
+  ResultTable t("fps", "Error per frame rate (the highest-rate test sequences resampled; one model)",
+                {{"method", ""}, {"fps", "fps", 5, 0}, {"mse", "ours"}, {"raw_mse", "raw"}, {"frames", "frames", 8}});
   // The gain over the raw input at each rate: the cleaner must help at every rate, about
   // equally (frame-rate independence), which the identity fails and a constant error passes not.
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -175,12 +161,9 @@ void frame_rate_section(Cleaner& model, const std::vector<Sequence>& test, bool 
     const double gain = 1.0 - r.mse / r.raw_mse;
     lo = std::min(lo, gain);
     hi = std::max(hi, gain);
-    if (json)
-      fmt::print("{}\n", JsonLine().field("table", "fps").field("method", "ours").field("fps", r.fps).field("mse", r.mse)
-                             .field("raw_mse", r.raw_mse).field("frames", static_cast<long long>(r.frames)).str());
-    else
-      fmt::print("  {:>5.0f} {:>9} {:>9} {:>8}\n", r.fps, number(r.mse), number(r.raw_mse), r.frames);
+    t.add({"ours", r.fps, r.mse, r.raw_mse, static_cast<long long>(r.frames)});
   }
+  t.print(json);
   claims.push_back({"ours beats raw by >= 10 % at each of 30, 60 and 120 fps, the gains within 25 % of each other",
                     lo >= 0.10 && hi / lo - 1.0 < 0.25,
                     fmt::format("gains {:.1f} % to {:.1f} %", 100.0 * lo, 100.0 * hi)});
@@ -231,8 +214,8 @@ void variant_claims(const std::vector<AblationRow>& rows, const Cleaner& model, 
     // "Matters most" by a margin: variants equal up to rounding rank no way.
     claims.push_back({"ablations rank as Fig. 4.7 (full best, the loop matters most)",
                       full <= std::min({nl, nc, nn}) * 1.02 && nl > 1.02 * nc,
-                      fmt::format("full {}, no_corrective {}, no_loop {}, neither {}{}", number(full), number(nc),
-                                  number(nl), number(nn), at)});
+                      fmt::format("full {}, no_corrective {}, no_loop {}, neither {}{}", format_number(full), format_number(nc),
+                                  format_number(nl), format_number(nn), at)});
   }
   // Fig. 4.8 judged by the variants against each other: the open loop (no loop, no
   // corrective input) integrates blindly and should drift where the full model does not.
@@ -246,7 +229,7 @@ void variant_claims(const std::vector<AblationRow>& rows, const Cleaner& model, 
                       "whose last minute is >= 5 % better than raw's)",
                       open_loop->drift.ratio() > 1.2 * full.ratio() && full.last_mse < 0.95 * full.raw_last_mse,
                       fmt::format("drift ratio: open loop {:.3f}, full {:.3f}; full's last minute {} vs raw {}{}",
-                                  open_loop->drift.ratio(), full.ratio(), number(full.last_mse), number(full.raw_last_mse),
+                                  open_loop->drift.ratio(), full.ratio(), format_number(full.last_mse), format_number(full.raw_last_mse),
                                   at)});
   }
 }
@@ -268,20 +251,15 @@ void ablation_section(const CleanerEvalArgs& a, const TrainedCleaner& evaluated,
     const MethodScore s = score_methods(test, {method}, nullptr).front();
     rows.push_back({m.model->config().form_name(), m.model->config(), m.window_s, s.mse, s.mae, drift_of(*m.model), false});
   }
-  if (!a.json)
-    fmt::print("\nAblations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})\n  {:<32} {:>8} {:>9} {:>9} {:>8}\n",
-               a.drift_minutes, long_seq ? "" : a.drift_minutes > 0 ? ": skipped, not the synthetic rig" : ": skipped",
-               "variant", "window", "MSE", "MAE", "drift");
-  for (const AblationRow& r : rows) {
-    const std::string name = r.main ? r.name + " (evaluated model)" : r.name;
-    if (a.json)
-      fmt::print("{}\n", JsonLine().field("table", "4.7").field("method", name).field("window_s", r.window_s)
-                             .field("mse", r.mse).field("mae", r.mae).field("drift", r.drift.ratio())
-                             .field("drift_minutes", r.drift.minutes).str());
-    else
-      fmt::print("  {:<32} {:>8} {:>9} {:>9} {:>8}\n", name, number(r.window_s, 1), number(r.mse), number(r.mae),
-                 number(r.drift.ratio(), 3));
-  }
+  ResultTable t("4.7",
+                fmt::format("Ablations (Fig. 4.7) and drift (Fig. 4.8: MSE of the last minute / the first, {} min sequence{})",
+                            a.drift_minutes,
+                            long_seq ? "" : a.drift_minutes > 0 ? ": skipped, not the synthetic rig" : ": skipped"),
+                {{"method", "variant", -32}, {"window_s", "window", 8, 1}, {"mse", "MSE"}, {"mae", "MAE"},
+                 {"drift", "drift", 8, 3}, {"drift_minutes", ""}});
+  for (const AblationRow& r : rows)
+    t.add({r.main ? r.name + " (evaluated model)" : r.name, r.window_s, r.mse, r.mae, r.drift.ratio(), r.drift.minutes});
+  t.print(a.json);
   if (long_seq)
     // Bounded error alone is no merit (the identity does not drift); the last minute must
     // still be cleaned better than the raw input, by a margin a rounding cannot give.
@@ -289,8 +267,8 @@ void ablation_section(const CleanerEvalArgs& a, const TrainedCleaner& evaluated,
                       rows.front().drift.ratio() <= 1.2 &&
                           rows.front().drift.last_mse < 0.95 * rows.front().drift.raw_last_mse,
                       fmt::format("ratio {:.3f} over {:.0f} minutes; last minute {} vs raw {}", rows.front().drift.ratio(),
-                                  rows.front().drift.minutes, number(rows.front().drift.last_mse),
-                                  number(rows.front().drift.raw_last_mse))});
+                                  rows.front().drift.minutes, format_number(rows.front().drift.last_mse),
+                                  format_number(rows.front().drift.raw_last_mse))});
   variant_claims(rows, model, long_seq.has_value(), claims);
   if (!a.plots.empty()) {
     std::vector<WindowPoint> points;

@@ -15,7 +15,7 @@
 #include "tensor/ops_shape.h"
 #include "train/cli/claims_output.h"
 #include "train/cli/inpaint_eval_tables.h"
-#include "train/cli/json.h"
+#include "train/cli/result_table.h"
 #include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
 #include "train/eval/cleaner_eval.h"
@@ -171,38 +171,30 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, *cleaner_score});
   }
 
-  if (!a.json) {
-    fmt::print("\nTable 6.2  Filling {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)\n", a.gap,
-               cases.size(), frames, test.size());
-    fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", "method", "thesis", "MSE", "vel ratio",
-               "vel |log|", "acc ratio", "acc |log|", "blinks/min", "lips/min", "bilabials");
-  }
+  ResultTable table("6.2",
+                    fmt::format("Table 6.2  Filling {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)", a.gap,
+                                cases.size(), frames, test.size()),
+                    {{"method", ""},
+                     {"", "method", -32},
+                     {"thesis_mse", "thesis", 7, 3},
+                     {"mse", "MSE"},
+                     {"velocity_ratio", "vel ratio", 9, 3},
+                     {"velocity_log_error", "vel |log|", 9, 3},
+                     {"acceleration_ratio", "acc ratio", 9, 3},
+                     {"acceleration_log_error", "acc |log|", 9, 3},
+                     {"blinks_per_minute", "blinks/min", 9, 1},
+                     {"lip_closures_per_minute", "lips/min", 9, 1},
+                     {"bilabials", ""},
+                     {"bilabial_closed_share", ""},
+                     {"", "bilabials", 10}});
   for (const Row& row : rows) {
     const GapScore& s = row.score;
-    if (a.json) {
-      fmt::print("{}\n", JsonLine()
-                             .field("table", "6.2")
-                             .field("method", row.method)
-                             .field("mse", s.mse)
-                             .field("thesis_mse", row.thesis_mse)
-                             .field("velocity_ratio", s.velocity.mean)
-                             .field("velocity_log_error", s.velocity.log_error)
-                             .field("acceleration_ratio", s.acceleration.mean)
-                             .field("acceleration_log_error", s.acceleration.log_error)
-                             .field("blinks_per_minute", s.blinks_per_minute)
-                             .field("lip_closures_per_minute", s.lip_closures_per_minute)
-                             .field("bilabials", static_cast<long long>(s.bilabials))
-                             .field("bilabial_closed_share", s.bilabial_share())
-                             .str());
-    } else {
-      fmt::print("  {:<32} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", row.label,
-                 format_number(row.thesis_mse, 3), format_number(s.mse), format_number(s.velocity.mean, 3),
-                 format_number(s.velocity.log_error, 3), format_number(s.acceleration.mean, 3),
-                 format_number(s.acceleration.log_error, 3), format_number(s.blinks_per_minute, 1),
-                 format_number(s.lip_closures_per_minute, 1),
-                 s.bilabials ? fmt::format("{:.0f}% of {}", 100 * s.bilabial_share(), s.bilabials) : "-");
-    }
+    table.add({row.method, row.label, row.thesis_mse, s.mse, s.velocity.mean, s.velocity.log_error, s.acceleration.mean,
+               s.acceleration.log_error, s.blinks_per_minute, s.lip_closures_per_minute, static_cast<long long>(s.bilabials),
+               s.bilabial_share(),
+               s.bilabials ? fmt::format("{:.0f}% of {}", 100 * s.bilabial_share(), s.bilabials) : std::string("-")});
   }
+  table.print(a.json);
 
   print_effort_table("gan_" + guide, effort_rows(*nets.gen, config.guide, test, cases, gan, truth, controls), a.json);
   if (!a.json) fmt::print("  ({} thread(s))\n", num_threads());

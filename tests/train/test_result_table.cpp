@@ -1,0 +1,40 @@
+// A command's result table (train/cli/result_table.h): one set of rows, two renderings.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/support/test_support.h"
+#include "train/cli/result_table.h"
+
+namespace mograd {
+namespace {
+
+ResultTable sample() {
+  ResultTable t("4.1", "Table 4.1  Smoothing",
+                {{"method", ""}, {"", "method", -8}, {"thesis_mse", "thesis", 7, 3}, {"mse", "MSE", 8, 4}, {"frames", "frames", 6}});
+  t.add({"raw", "Raw", 0.0173, 0.012345, 10LL});
+  t.add({"ours", "Ours", NAN, std::monostate{}, 3LL});
+  return t;
+}
+
+TEST(ResultTable, JsonHasTheKeyedColumnsInOrderWithNullForNothing) {
+  EXPECT_EQ(sample().render(true),
+            "{\"table\": \"4.1\", \"method\": \"raw\", \"thesis_mse\": 0.0173, \"mse\": 0.012345, \"frames\": 10}\n"
+            "{\"table\": \"4.1\", \"method\": \"ours\", \"thesis_mse\": null, \"mse\": null, \"frames\": 3}\n");
+}
+
+TEST(ResultTable, TextHasTheHeadedColumnsAlignedWithDashForNothing) {
+  EXPECT_EQ(sample().render(false),
+            "\nTable 4.1  Smoothing\n"
+            "  method    thesis      MSE frames\n"
+            "  Raw        0.017   0.0123     10\n"
+            "  Ours           -        -      3\n");
+}
+
+TEST(ResultTable, ARowMustFillEveryColumn) {
+  ResultTable t = sample();
+  EXPECT_NE(test::error_of([&] { t.add({"x"}); }).find("a row of 1 cells, the table has 5 columns"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mograd

@@ -1,0 +1,71 @@
+#include "train/cli/result_table.h"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "tensor/error.h"
+#include "train/cli/json.h"
+
+namespace mograd {
+namespace {
+
+std::string text_of(const ResultTable::Cell& cell, int digits) {
+  if (const double* v = std::get_if<double>(&cell)) return std::isfinite(*v) ? fmt::format("{:.{}f}", *v, digits) : "-";
+  if (const long long* v = std::get_if<long long>(&cell)) return std::to_string(*v);
+  if (const std::string* v = std::get_if<std::string>(&cell)) return *v;
+  if (const bool* v = std::get_if<bool>(&cell)) return *v ? "yes" : "no";
+  return "-";
+}
+
+void add_field(JsonLine& line, const std::string& key, const ResultTable::Cell& cell) {
+  if (const double* v = std::get_if<double>(&cell)) line.field(key, *v);
+  else if (const long long* v = std::get_if<long long>(&cell)) line.field(key, *v);
+  else if (const std::string* v = std::get_if<std::string>(&cell)) line.field(key, *v);
+  else if (const bool* v = std::get_if<bool>(&cell)) line.field(key, *v);
+  else line.field(key, NAN);  // null
+}
+
+std::string padded(const std::string& text, int width) {
+  return width < 0 ? fmt::format("{:<{}}", text, -width) : fmt::format("{:>{}}", text, width);
+}
+
+}  // namespace
+
+ResultTable::ResultTable(std::string id, std::string title, std::vector<Column> columns)
+    : id_(std::move(id)), title_(std::move(title)), columns_(std::move(columns)) {}
+
+void ResultTable::add(std::vector<Cell> cells) {
+  if (cells.size() != columns_.size())
+    fail("[table {}] a row of {} cells, the table has {} columns", id_, cells.size(), columns_.size());
+  rows_.push_back(std::move(cells));
+}
+
+std::string ResultTable::render(bool json) const {
+  std::string out;
+  if (json) {
+    for (const auto& row : rows_) {
+      JsonLine line;
+      line.field("table", id_);
+      for (std::size_t c = 0; c < columns_.size(); ++c)
+        if (!columns_[c].key.empty()) add_field(line, columns_[c].key, row[c]);
+      out += fmt::format("{}\n", line.str());
+    }
+    return out;
+  }
+  out += fmt::format("\n{}\n", title_);
+  std::string heading = " ";
+  for (const Column& c : columns_)
+    if (!c.header.empty()) heading += fmt::format(" {}", padded(c.header, c.width));
+  out += fmt::format("{}\n", heading);
+  for (const auto& row : rows_) {
+    std::string line = " ";
+    for (std::size_t c = 0; c < columns_.size(); ++c)
+      if (!columns_[c].header.empty()) line += fmt::format(" {}", padded(text_of(row[c], columns_[c].digits), columns_[c].width));
+    out += fmt::format("{}\n", line);
+  }
+  return out;
+}
+
+void ResultTable::print(bool json) const { fmt::print("{}", render(json)); }
+
+}  // namespace mograd

@@ -1,0 +1,40 @@
+#pragma once
+// A command's result as one set of rows, printed from the same cells as JSON lines
+// (`--json`: {"table": id, key: value, ...}, the form scripts and the report read, see
+// train/report/json_rows.h) or as a text table for people. A table is declared once: each
+// column says what it is called in JSON, what it is headed in text, and how it is shown there,
+// so the two renderings cannot drift apart.
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace mograd {
+
+class ResultTable {
+ public:
+  // A cell: nothing (JSON null, text "-"), a number (non-finite: null and "-"), an integer,
+  // a text or a yes/no.
+  using Cell = std::variant<std::monostate, double, long long, std::string, bool>;
+  struct Column {
+    std::string key;     // the JSON field; empty: shown in text only
+    std::string header;  // the text heading; empty: in JSON only
+    int width = 9;       // text width; negative: left-aligned (a row's name)
+    int digits = 5;      // decimals of a number in text
+  };
+
+  ResultTable(std::string id, std::string title, std::vector<Column> columns);
+  // One row, a cell per column in their order.
+  void add(std::vector<Cell> cells);
+  std::size_t rows() const { return rows_.size(); }
+
+  // JSON lines, or the title after an empty line, the headings and a line per row.
+  std::string render(bool json) const;
+  void print(bool json) const;
+
+ private:
+  std::string id_, title_;
+  std::vector<Column> columns_;
+  std::vector<std::vector<Cell>> rows_;
+};
+
+}  // namespace mograd
