@@ -11,8 +11,11 @@ B is the global batch (past B ranks, some ranks hold no rows); latency 50 us a m
 two one-byte agreements of a step (stop signal) cost 2 * 2 * latency * ceil(log2 N)."""
 
 LATENCY = 50e-6
-# name: (parameters, seconds a step at 1 rank x 1 thread, global batch)
-MODELS = {"cleaner": (255266, 0.51, 32), "regressor": (161539, 0.133, 128), "inpaint": (589955, 0.739, 32)}
+# name: (parameters, seconds a step at 1 rank x 1 thread, global batch). T1 is an idle
+# machine's: the mean of the two 1 x 1 rounds of docs/distributed.md's 2026-12-24 07:26 UTC
+# measurement (measure_scaling.sh, idle 2-core AMD EPYC); a step measured under load is
+# longer, which makes the exchange look smaller than it is.
+MODELS = {"cleaner": (255266, 0.0935, 32), "regressor": (161539, 0.133, 128), "inpaint": (589955, 0.1665, 32)}
 GBITS = (1, 10, 25)
 RANKS = (2, 4, 8, 16, 32, 64)
 
