@@ -3,7 +3,9 @@
 # one process with 1 thread (docs/distributed.md, "Measured on this machine"): the cleaner's
 # (MODEL=cleaner, the default) or the GAN's (MODEL=inpaint: 200-frame windows of the
 # performance takes; the speech sentences, most shorter than a window, give few windows, most
-# of them padded).
+# of them padded) or the editing networks' (MODEL=regressor: a step is one batch through each
+# of its six stages, the regressor and the autoencoder of the three face groups, their logs'
+# wall times summed).
 # Not a test: a measurement. A step's time is the difference of two one-epoch trainings of
 # SHORT and LONG batches, divided by LONG - SHORT, so that start-up, loading and validation
 # cancel; ROUNDS alternate the configurations so that they share the machine's load.
@@ -14,14 +16,16 @@ model=${MODEL:-cleaner}
 case $model in
   cleaner) train=(train cleaner) ;;
   inpaint) train=(train inpaint --group performance --frames 200) ;;
-  *) echo "MODEL must be cleaner or inpaint, got '$model'" >&2; exit 2 ;;
+  regressor) train=(train regressor) ;;
+  *) echo "MODEL must be cleaner, inpaint or regressor, got '$model'" >&2; exit 2 ;;
 esac
 mpirun=(mpirun --allow-run-as-root --oversubscribe --bind-to none --mca btl self,tcp --mca btl_tcp_if_include lo
         --mca oob_tcp_if_include lo)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# seconds CONFIG BATCHES: the log's wall time of a one-epoch training.
+# seconds CONFIG BATCHES: the log's wall time of a one-epoch training (the regressor's: the
+# sum over its stages' logs).
 seconds() {
   local out=$work/$1_$2.h5 cmd=()
   case $1 in
@@ -30,7 +34,11 @@ seconds() {
     1x1) cmd=("$M" --threads 1) ;;
   esac
   "${cmd[@]}" "${train[@]}" --data "$data" --out "$out" --epochs 1 --batches-per-epoch "$2" --chunks 2 --quiet > /dev/null
-  tail -n 1 "${out%.h5}.log.csv" | cut -d, -f2
+  if [[ $model == regressor ]]; then
+    for log in "${out%.h5}".runs/*.log.csv; do tail -n 1 "$log" | cut -d, -f2; done | awk '{ s += $1 } END { print s }'
+  else
+    tail -n 1 "${out%.h5}.log.csv" | cut -d, -f2
+  fi
 }
 
 echo "config,round,seconds_per_step,load_1min"

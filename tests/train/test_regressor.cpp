@@ -9,6 +9,7 @@
 #include "tensor/ops_shape.h"
 #include "tests/support/synthetic_corpus.h"
 #include "train/face/simulator.h"
+#include "train/io/checkpoint.h"
 #include "train/models/regressor_training.h"
 #include "train/models/regressor_windows.h"
 
@@ -67,6 +68,29 @@ TEST_F(RegressorTraining, BeatsTheMeanPoseOnAnUnseenSpeaker) {
   // The file holds the same model: the same animation of a whole take, to the bit.
   const Tensor controls = layout.measure(unseen[0].clean);
   EXPECT_EQ(max_abs_diff(trained->animate(controls, EditingMethod::ours), model->animate(controls, EditingMethod::ours)), 0.0);
+}
+
+// --batches-per-epoch: every stage of every face group steps at most that many batches an
+// epoch, where the whole epoch would take more.
+TEST_F(RegressorTraining, BatchesPerEpochLimitsEveryStage) {
+  const Dataset ds = speakers(2, 2);
+  RegressorTrainOptions o;
+  o.architecture.widths = {4, 8};
+  o.batch = 2;
+  o.epochs = 1;
+  o.quiet = true;
+  const auto steps = [&](const std::string& out, std::int64_t max_batches) {
+    o.out = path(out + ".h5");
+    o.max_batches_per_epoch = max_batches;
+    train_editing_system(ds, o);
+    std::vector<std::int64_t> per_stage;
+    for (const char* group : {"eyelids", "upper_face", "lower_face"})
+      for (const char* stage : {"regressor", "autoencoder"})
+        per_stage.push_back(load_checkpoint(path(fmt::format("{}.runs/{}.{}.last.h5", out, group, stage))).step);
+    return per_stage;
+  };
+  for (const std::int64_t s : steps("whole", 0)) EXPECT_GT(s, 2);
+  for (const std::int64_t s : steps("limited", 2)) EXPECT_EQ(s, 2);
 }
 
 TEST_F(RegressorTraining, AHeldOutSubjectMustExist) {

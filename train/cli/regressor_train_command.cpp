@@ -31,6 +31,8 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_flag("--quiet", o.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", o.skip_nonfinite, kSkipNonfiniteHelp);
   cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(positive_number());
+  cmd->add_option("--batches-per-epoch", o.max_batches_per_epoch, "At most this many batches an epoch of each stage (0 = all windows)")
+      ->check(non_negative_number());
   cmd->add_option("--chunks", o.chunks,
                   "Train each batch as this many chunks, each with its own BatchNorm statistics (default 1: the whole "
                   "batch's); they decide the results: `mpirun -np N` needs at least N and gives the bits of one process "

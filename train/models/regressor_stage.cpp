@@ -100,8 +100,8 @@ std::vector<double> mean_over_batches(const GroupWindows& windows, std::int64_t 
   return total;
 }
 
-StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_t batch, double lr,
-                      const TrainingRunOptions& run_options, Generator& gen) {
+StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_t batch, std::int64_t max_batches,
+                      double lr, const TrainingRunOptions& run_options, Generator& gen) {
   if (train.size() == 0) fail("[editing] {}: no training windows (no training sequence has a frame)", stage.name);
   TrainingRun run(stage.name, run_options);
   DataParallel parallel(*stage.module, stage.replicas, ranks(), ReplicaBuffers::per_chunk);
@@ -111,7 +111,8 @@ StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_
   const std::int64_t frames_per_window = train.controls.size(1);
 
   while (run.next_epoch()) {
-    const auto batches = shuffled_batches(train.size(), batch, gen);
+    auto batches = shuffled_batches(train.size(), batch, gen);
+    if (max_batches > 0 && batches.size() > static_cast<std::size_t>(max_batches)) batches.resize(max_batches);
     double loss_sum = 0.0;
     std::int64_t seen = 0;
     stage.train_mode();

@@ -63,8 +63,9 @@ struct StageResult {
 
 // `run.out` is the stage's best checkpoint. Fails when no epoch finished (a budget too
 // small for even one).
-StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_t batch, double lr,
-                      const TrainingRunOptions& run, Generator& gen);
+// max_batches > 0 trains at most that many of an epoch's shuffled batches.
+StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_t batch, std::int64_t max_batches,
+                      double lr, const TrainingRunOptions& run, Generator& gen);
 
 // The means of the values `batch_values` gives over `windows` in batches of `batch`
 // (weighted by batch size).

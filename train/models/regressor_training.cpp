@@ -101,7 +101,7 @@ struct Context {
   }
   void fit(const Stage& stage, const GroupWindows& train, double weight) {
     if (!o.quiet) fmt::print("{}\n", stage.name);
-    const StageResult r = fit_stage(stage, train, o.batch, o.lr, run_options(stage.name, weight), gen);
+    const StageResult r = fit_stage(stage, train, o.batch, o.max_batches_per_epoch, o.lr, run_options(stage.name, weight), gen);
     results["stage." + stage.name] = fmt::format("best val {:.6g} at epoch {} of {}, {:.1f} s", r.best_val, r.best_epoch, r.epochs, r.seconds);
   }
 };

@@ -41,6 +41,7 @@ struct RegressorTrainOptions {
   std::int64_t window = 64;
   double overlap = 0.75;
   std::int64_t batch = 128;
+  std::int64_t max_batches_per_epoch = 0;  // per stage; 0 = every window once per epoch
   // Each batch trains as this many chunks (regressor_stage.h): they decide the results, so
   // that `mpirun -np N` (N <= chunks) gives the bits of one process with the same chunks.
   int chunks = 1;
