@@ -15,15 +15,15 @@ timeout 200 "${mpirun[@]}" -np 2 "$M" --threads 1 repro --budget tiny --out two 
 grep -q '^\[repro 19/19\]' two.txt && test -s two/report.html || { echo "no report"; cat two.txt; exit 1; }
 [ "$(grep 'claims hold' one.txt | cut -d'(' -f1)" = "$(grep 'claims hold' two.txt | cut -d'(' -f1)" ] ||
   { echo "the claims differ"; grep 'claims hold' one.txt two.txt; exit 1; }
-# Rank 0 printed its own steps, then the report's 17: had it run every step, 34 lines.
+# Rank 0 printed its own steps, then the report's 19: had it run every step, 38 lines.
 lines=$(grep -c '^\[repro' two.txt)
-[ "$lines" -lt 34 ] || { echo "rank 1 ran no step"; cat two.txt; exit 1; }
+[ "$lines" -lt 38 ] || { echo "rank 1 ran no step"; cat two.txt; exit 1; }
 ls two/logs/*.claim > /dev/null 2>&1 && { echo "claims left behind"; exit 1; }
 
 # Resumed, nothing runs again.
 timeout 100 "${mpirun[@]}" -np 2 "$M" --threads 1 repro --budget tiny --out two --resume > resumed.txt 2>&1 ||
   { cat resumed.txt; exit 1; }
-[ "$(grep -c 'finished by an earlier run' resumed.txt)" -ge 16 ] || { echo "resume ran steps again"; cat resumed.txt; exit 1; }
+[ "$(grep -c 'finished by an earlier run' resumed.txt)" -ge 19 ] || { echo "resume ran steps again"; cat resumed.txt; exit 1; }
 
 # A step that fails (a dataset that is not one) stops the job, naming the step.
 echo "not a dataset" > bad.h5
