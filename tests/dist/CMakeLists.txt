@@ -8,6 +8,15 @@ gtest_discover_tests(test_dist)
 # stays on this machine: TCP over loopback alone (the out-of-band channel included), --oversubscribe for a 2-core machine,
 # --allow-run-as-root for CI.
 if(NOT MPI_CXX_FOUND)
+  # The one-process session (train/dist/rank_session_single.cpp): alone it runs; one of
+  # several copies that mpirun started (its environment says so) refuses, writing nothing.
+  add_test(NAME RankSession.without_mpi_runs_alone_and_refuses_mpirun_copies COMMAND sh -c
+    "set -e; M=$<TARGET_FILE:mograd>; cd ${CMAKE_CURRENT_BINARY_DIR}; rm -f alone.h5 copy.h5
+     $M synth --preset demo --out alone.h5 > /dev/null
+     if env OMPI_COMM_WORLD_SIZE=2 $M synth --preset demo --out copy.h5 2> copy.err; then exit 1; fi
+     grep -q 'mpirun started 2 copies of this mograd, which was built without MPI' copy.err
+     test -s alone.h5 && test ! -e copy.h5")
+  set_tests_properties(RankSession.without_mpi_runs_alone_and_refuses_mpirun_copies PROPERTIES TIMEOUT 60)
   return()
 endif()
 set(mpirun ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --bind-to none
