@@ -37,6 +37,11 @@ add_test(NAME dist.repro_shared_by_ranks
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro.sh $<TARGET_FILE:mograd> ${dist_dir}/repro ${mpirun})
 add_test(NAME dist.repro_stopped_rank_stops_the_job
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repro_stopped_rank.sh $<TARGET_FILE:mograd> ${dist_dir}/repro_stopped ${mpirun})
+add_test(NAME dist.only_rank0_writes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/only_rank0_writes.sh $<TARGET_FILE:mograd> ${dist_dir}/only_rank0_writes ${mpirun})
+add_test(NAME dist.mismatched_binary_refused
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mismatched_binary.sh $<TARGET_FILE:mograd> ${dist_dir}/mismatched_binary ${mpirun})
 set_tests_properties(dist.cleaner_same_bits_as_one_process dist.regressor_same_bits_as_one_process
                      dist.inpaint_same_bits_as_one_process dist.mismatched_ranks_refused dist.faults_stop_the_job
-                     dist.repro_shared_by_ranks dist.repro_stopped_rank_stops_the_job PROPERTIES TIMEOUT 240)
+                     dist.repro_shared_by_ranks dist.repro_stopped_rank_stops_the_job dist.only_rank0_writes
+                     dist.mismatched_binary_refused PROPERTIES TIMEOUT 240)

@@ -109,6 +109,9 @@ StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_
   ReduceLROnPlateau plateau(opt, PlateauOptions{.factor = 0.95, .patience = 5});
   if (run.resumed()) restore(*run.resumed(), TrainingRun::last_path(run_options.out), stage, opt, plateau, gen);
   const std::int64_t frames_per_window = train.controls.size(1);
+  // The best epoch's weights, in memory: every rank ends the stage on them, and only rank 0
+  // writes the checkpoint (the other ranks may be on machines that do not share its disk).
+  StateDict best;
 
   while (run.next_epoch()) {
     auto batches = shuffled_batches(train.size(), batch, gen);
@@ -146,11 +149,16 @@ StageResult fit_stage(const Stage& stage, const GroupWindows& train, std::int64_
     snapshot.rng = gen.state();
     Metrics metrics{{"loss", loss_sum / static_cast<double>(seen)}, {"lr", opt.lr()}};
     metrics.insert(metrics.end(), val.parts.begin(), val.parts.end());
-    run.epoch_done(metrics, val.loss, std::move(snapshot));
+    StateDict weights;
+    for (const auto& [name, t] : snapshot.weights) weights[name] = t.clone();
+    if (run.epoch_done(metrics, val.loss, std::move(snapshot))) best = std::move(weights);
   }
   if (run.best_epoch() == 0)
     fail("[editing] {}: no epoch finished within the time budget; give it more (--budget) or fewer stages", stage.name);
-  load_weights(*stage.module, load_checkpoint(run_options.out, stage.name), run_options.out);
+  if (best.empty())  // the best epoch is one a resumed run finished: only its checkpoint holds it
+    load_weights(*stage.module, load_checkpoint(run_options.out, stage.name), run_options.out);
+  else
+    stage.module->load_state_dict(best);
   return {run.best_val(), run.best_epoch(), run.epoch(), run.seconds()};
 }
 

@@ -280,7 +280,9 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
       fmt::print("{}: {} channels from {} controls; {} train / {} validation windows of {} frames\n", face_group_name(g.group),
                  g.channels.size(), g.controls.size(), train.size(), val.size(), o.window);
     const double weight = static_cast<double>(g.channels.size());
-    // Made once the first group's windows are cut, so that a training refused there leaves no directory.
+    // Made once the first group's windows are cut, so that a training refused there leaves no
+    // directory. On every rank, as every rank checks that its --out's directory exists; rank 0
+    // alone writes into it.
     std::filesystem::create_directories(runs_dir);
     GroupNet& net = system->net(g.group);
     if (o.architecture.system == EditingArchitecture::ours) train_ours(ctx, dynamic_cast<GroupEditor&>(net), g, train, val, weight);
