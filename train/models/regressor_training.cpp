@@ -93,6 +93,11 @@ struct Context {
     r.max_seconds = budget.for_stage(weight);
     r.patience = o.patience;
     r.resume = o.resume && std::filesystem::exists(TrainingRun::last_path(r.out));
+    // A rank that would start a stage afresh beside ranks that resume it would meet them in
+    // different exchanges (M.runs/ not shared or copied to its machine): refused by name.
+    if (o.resume)
+      require_same_on_every_rank(r.resume ? "present" : "absent",
+                                 fmt::format("whether {} exists (to resume the stage)", TrainingRun::last_path(r.out)));
     r.quiet = o.quiet;
     r.skip_nonfinite = o.skip_nonfinite;
     r.data = o.data;
