@@ -93,6 +93,11 @@ struct Context {
     r.max_seconds = budget.for_stage(weight);
     r.patience = o.patience;
     r.resume = o.resume && std::filesystem::exists(TrainingRun::last_path(r.out));
+    // A rank that would start a stage afresh beside ranks that resume it would meet them in
+    // different exchanges (M.runs/ not shared or copied to its machine): refused by name.
+    if (o.resume)
+      require_same_on_every_rank(r.resume ? "present" : "absent",
+                                 fmt::format("whether {} exists (to resume the stage)", TrainingRun::last_path(r.out)));
     r.quiet = o.quiet;
     r.skip_nonfinite = o.skip_nonfinite;
     r.data = o.data;
@@ -101,7 +106,7 @@ struct Context {
   }
   void fit(const Stage& stage, const GroupWindows& train, double weight) {
     if (!o.quiet) fmt::print("{}\n", stage.name);
-    const StageResult r = fit_stage(stage, train, o.batch, o.lr, run_options(stage.name, weight), gen);
+    const StageResult r = fit_stage(stage, train, o.batch, o.max_batches_per_epoch, o.lr, run_options(stage.name, weight), gen);
     results["stage." + stage.name] = fmt::format("best val {:.6g} at epoch {} of {}, {:.1f} s", r.best_val, r.best_epoch, r.epochs, r.seconds);
   }
 };
@@ -280,7 +285,9 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
       fmt::print("{}: {} channels from {} controls; {} train / {} validation windows of {} frames\n", face_group_name(g.group),
                  g.channels.size(), g.controls.size(), train.size(), val.size(), o.window);
     const double weight = static_cast<double>(g.channels.size());
-    // Made once the first group's windows are cut, so that a training refused there leaves no directory.
+    // Made once the first group's windows are cut, so that a training refused there leaves no
+    // directory. On every rank, as every rank checks that its --out's directory exists; rank 0
+    // alone writes into it.
     std::filesystem::create_directories(runs_dir);
     GroupNet& net = system->net(g.group);
     if (o.architecture.system == EditingArchitecture::ours) train_ours(ctx, dynamic_cast<GroupEditor&>(net), g, train, val, weight);
