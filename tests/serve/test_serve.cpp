@@ -4,7 +4,10 @@
 // refuses: foreign Host and Origin headers, files outside its root, malformed and oversized
 // bodies (each a 4xx with a message, the server serving on), and concurrent edits.
 #include <atomic>
+#include <fcntl.h>
 #include <fstream>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "tensor/ops_shape.h"
 #include "tests/serve/editor_fixture.h"
@@ -193,6 +196,36 @@ TEST_F(Serve, SavesEveryFormatAtomicallyUnderItsRoot) {
   EXPECT_NE(error("/api/save", R"({"path": "out.csv", "format": "xls"})").find("'format' must be csv, llf or h5"), std::string::npos);
   EXPECT_NE(error("/api/save", R"({"path": "missing/out.csv"})").find("missing"), std::string::npos);
   EXPECT_NE(error("/api/open", R"({"path": "../take.h5"})").find("climbs out"), std::string::npos);
+}
+
+// Opening a FIFO blocks until another process opens its other end: a save to one would hold
+// the session, and every request after it would wait. FIFOs and directories are refused at
+// once, each a 400 with a message, and the server serves on.
+TEST_F(Serve, AFifoOrDirectoryIsRefusedAtOnceAndTheServerServesOn) {
+  client_->set_read_timeout(5, 0);  // a blocked request is no answer in 5 s, not a hung test
+  // The error of `body` at `endpoint`, which names `fifo`. A request that opened the FIFO
+  // would be blocked there still: its other end, opened and closed, lets it return, so that
+  // the next request (and the server's stop) is not stuck behind it.
+  const auto refused = [&](const std::string& endpoint, const std::string& body, const std::string& fifo) {
+    const std::string e = error(endpoint, body);
+    const int fd = ::open(path(fifo).c_str(), O_RDWR | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+    return e;
+  };
+  for (const char* fifo : {"save.csv", "open.csv"}) ASSERT_EQ(::mkfifo(path(fifo).c_str(), 0600), 0);
+  EXPECT_NE(refused("/api/save", R"({"path": "save.csv", "format": "csv"})", "save.csv").find("'save.csv' is a FIFO (named pipe)"),
+            std::string::npos);
+  EXPECT_NE(refused("/api/open", R"({"path": "open.csv"})", "open.csv").find("'open.csv' is a FIFO (named pipe)"), std::string::npos);
+  std::filesystem::create_directory(dir_ / "dir.csv");
+  EXPECT_NE(error("/api/save", R"({"path": "dir.csv", "format": "csv"})").find("'dir.csv' is a directory"), std::string::npos);
+  EXPECT_NE(error("/api/open", R"({"path": "dir.csv"})").find("'dir.csv' is a directory"), std::string::npos);
+  // A take the page opened whose file has become a FIFO since is not read again.
+  export_csv(path("second.csv"), take_, session_->layout().channels);
+  ok("/api/open", {{"path", "second.csv"}});
+  std::filesystem::remove(path("second.csv"));
+  ASSERT_EQ(::mkfifo(path("second.csv").c_str(), 0600), 0);
+  EXPECT_NE(refused("/api/reload", R"({"take": 1})", "second.csv").find("'second.csv' is a FIFO (named pipe)"), std::string::npos);
+  EXPECT_EQ(ok("/api/take", {{"take", 0}})["frames"], kFrames);
 }
 
 TEST_F(Serve, ALiveLinkFaceTakeKeepsEveryColumnItHad) {

@@ -1,6 +1,9 @@
 // The pieces `mograd serve` checks a request with, without a server: the Host and Origin
 // rules (DNS rebinding, other sites) and the request bodies' parsers.
+#include <fstream>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "tests/support/test_support.h"
 #include "train/serve/editor_requests.h"
@@ -29,6 +32,19 @@ TEST(ServeGuard, OriginMustBeTheServersOwnPage) {
   for (const char* bad : {"null", "http://evil.example", "https://127.0.0.1:8080", "http://127.0.0.1:8081",
                           "http://127.0.0.1:8080/path", "file://"})
     EXPECT_NE(check_origin(bad, local), "") << bad;
+}
+
+TEST(ServeGuard, OnlyRegularFilesAreOpenedOrSaved) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("mograd_serve_regular_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "take.csv") << "jawOpen\n0\n";
+  ASSERT_EQ(::mkfifo((dir / "pipe.csv").c_str(), 0600), 0);
+  EXPECT_NO_THROW(require_regular_file(dir / "take.csv", "take.csv"));
+  EXPECT_NO_THROW(require_regular_file(dir / "absent.csv", "absent.csv"));
+  EXPECT_NE(test::error_of([&] { require_regular_file(dir / "pipe.csv", "pipe.csv"); }).find("'pipe.csv' is a FIFO"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { require_regular_file(dir, "d"); }).find("'d' is a directory"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { require_regular_file("/dev/null", "null"); }).find("'null' is a character device"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ServeGuard, PathsStayUnderTheRoot) {

@@ -77,7 +77,7 @@ EditorSession::EditorSession(const EditorFiles& files, std::filesystem::path roo
 }
 
 std::int64_t EditorSession::open(const std::string& path, const std::string& seq, bool trusted) {
-  const std::string file = trusted ? path : resolve_under(root_, path).string();
+  const std::string file = trusted ? path : file_under_root(path).string();
   TakeSource source = read_take_source(file, path, seq, layout().channels);
   source.trusted = trusted;
   TakeState state = read_state(source);
@@ -99,6 +99,12 @@ TakeState EditorSession::read_state(const TakeSource& source) const {
   const Tensor& weights = source.sequence.clean;
   if (weights.shape()[0] < 2) fail("[serve] {}: {} frame(s); the editor needs at least 2", source.path, weights.shape()[0]);
   return {layout().measure(weights), weights};
+}
+
+std::filesystem::path EditorSession::file_under_root(const std::string& relative) const {
+  std::filesystem::path file = resolve_under(root_, relative);
+  require_regular_file(file, relative);
+  return file;
 }
 
 TakeShape EditorSession::shape() const {
@@ -172,7 +178,7 @@ void EditorSession::reload(std::int64_t index) {
   EditorTake& t = take(index);
   const TakeSource& was = t.source();
   // A file the page opened is resolved under the root again: the path may lead elsewhere now.
-  const std::string file = was.trusted ? was.file : resolve_under(root_, was.path).string();
+  const std::string file = was.trusted ? was.file : file_under_root(was.path).string();
   TakeSource source = read_take_source(file, was.path, was.seq, layout().channels);
   source.trusted = was.trusted;
   TakeState state = read_state(source);
@@ -267,7 +273,7 @@ void EditorSession::clean(const SpanRequest& r) {
 }
 
 std::string EditorSession::save(const SaveRequest& r) {
-  const std::filesystem::path file = resolve_under(root_, r.path);
+  const std::filesystem::path file = file_under_root(r.path);
   const std::string ext = file.extension().string();
   if ((r.format == "h5") != (ext == ".h5"))
     fail("[serve] '{}': format {} is written to a {} file", r.path.substr(0, 200), r.format, r.format == "h5" ? ".h5" : ".csv");

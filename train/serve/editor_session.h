@@ -97,6 +97,8 @@ class EditorSession {
   Tensor fill(const Gan& gan, const EditorTake& t, const FillRequest& r, std::uint64_t seed);
   Tensor guidance(const Gan& gan, const EditorTake& t, const FillRequest& r, const Tensor& animation) const;
   TakeState read_state(const TakeSource& source) const;
+  // A path the page named, resolved under the root and checked to be a regular file (or none).
+  std::filesystem::path file_under_root(const std::string& relative) const;
   const Gan& gan_for(const std::string& guide) const;
 
   std::filesystem::path root_;

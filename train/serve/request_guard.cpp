@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <sys/stat.h>
 
 #include "tensor/error.h"
 
@@ -96,6 +97,18 @@ std::filesystem::path resolve_under(const std::filesystem::path& root, std::stri
   const auto [r, f] = std::mismatch(root.begin(), root.end(), full.begin(), full.end());
   if (r != root.end()) fail("[serve] '{}' leads out of the served directory {}", shown, root.string());
   return full;
+}
+
+void require_regular_file(const std::filesystem::path& file, std::string_view shown) {
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0 || S_ISREG(st.st_mode)) return;
+  const char* kind = S_ISFIFO(st.st_mode)  ? "a FIFO (named pipe)"
+                     : S_ISDIR(st.st_mode) ? "a directory"
+                     : S_ISCHR(st.st_mode) ? "a character device"
+                     : S_ISBLK(st.st_mode) ? "a block device"
+                     : S_ISSOCK(st.st_mode) ? "a socket"
+                                            : "not a regular file";
+  fail("[serve] '{}' is {}: the editor opens and saves regular files only", shown.substr(0, 200), kind);
 }
 
 }  // namespace mograd::serve

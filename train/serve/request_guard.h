@@ -8,7 +8,9 @@
 //                   http://<one of those>.
 //   file paths      the user names files relative to the root directory the server was
 //                   given; absolute paths, "..", and symbolic links leading out of the root
-//                   are refused.
+//                   are refused, and so is anything there that is not a regular file: a
+//                   FIFO would block the request until some other process opened its other
+//                   end (a save, holding the session, would block every request after it).
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -36,5 +38,11 @@ std::string check_origin(std::string_view origin_header, const AllowedHosts& all
 // and canonical); throws mograd::Error "[serve] ..." naming the path when it is empty,
 // absolute, climbs out of the root (.., or a symbolic link), or contains a NUL.
 std::filesystem::path resolve_under(const std::filesystem::path& root, std::string_view relative);
+
+// Throws mograd::Error "[serve] ..." naming `shown` (the path as the user typed it) when
+// `file` exists and is not a regular file (a FIFO, device, socket or directory). Checked
+// without opening it: opening a FIFO blocks. A file that does not exist passes (a save
+// creates it; an open's reader says it is missing).
+void require_regular_file(const std::filesystem::path& file, std::string_view shown);
 
 }  // namespace mograd::serve
