@@ -1,7 +1,9 @@
-# `mograd serve`: its HTTP API in C++ (test_serve), and the page in a real browser
+# `mograd serve`: its HTTP API in C++ (test_serve, which also replays fuzz_serve_request's
+# seeds and regressions), and the page in a real browser
 # (browser_test.py, Debian's headless chromium driven through its DevTools protocol).
-add_executable(test_serve test_serve.cpp test_serve_guidance.cpp test_serve_requests.cpp)
+add_executable(test_serve test_serve.cpp test_serve_guidance.cpp test_serve_requests.cpp test_serve_fuzz_replay.cpp)
 target_link_libraries(test_serve PRIVATE mograd_serve GTest::gtest_main)
+target_compile_definitions(test_serve PRIVATE MOGRAD_FUZZ_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz")
 gtest_discover_tests(test_serve DISCOVERY_TIMEOUT 60)
 
 # The files `mograd serve` starts with in the browser test and the benchmark.
