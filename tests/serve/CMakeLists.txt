@@ -10,6 +10,27 @@ gtest_discover_tests(test_serve DISCOVERY_TIMEOUT 60)
 add_executable(serve_fixture serve_fixture.cpp)
 target_link_libraries(serve_fixture PRIVATE mograd_train)
 
+# --host: an address other than loopback's own is served with a warning (127.0.0.2 is this
+# machine's, on loopback, but not one the program knows as local-only), a wildcard is refused
+# before anything is loaded. The server is stopped with SIGTERM once it prints its URL; a
+# refusal that no longer happens is cut short by timeout.
+set(serve_cli_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_host)
+file(MAKE_DIRECTORY ${serve_cli_dir})
+add_test(NAME serve.cli_host COMMAND sh -c
+  "set -e; cd ${serve_cli_dir}; M=$<TARGET_FILE:mograd>
+   rm -f out.txt err.txt wildcard.txt
+   $<TARGET_FILE:serve_fixture> . 32
+   $M --threads 1 serve --model model.h5 --in take.h5 --host 127.0.0.2 --port 0 > out.txt 2> err.txt & pid=$!
+   for i in $(seq 600); do grep -q 'open http://' out.txt && break; kill -0 $pid; sleep 0.1; done
+   kill -TERM $pid; wait $pid
+   grep -q '^mograd serve: warning: listening on 127.0.0.2, not only this machine: anyone who can reach it can read and write files under ' err.txt
+   grep -q '^mograd serve: open http://127.0.0.2:[0-9]*/$' out.txt && grep -q '^mograd serve: stopped$' out.txt
+   for host in 0.0.0.0 ::; do
+     if timeout 10 $M serve --model model.h5 --in take.h5 --host $host --port 0 > /dev/null 2> wildcard.txt; then exit 1; fi
+     grep -qF \"mograd: error: serve: --host must be one address of this machine (its LAN address, say), not '$host'\" wildcard.txt
+   done")
+set_tests_properties(serve.cli_host PROPERTIES TIMEOUT 120)
+
 # Debian's python3 (python3-websocket is a Debian package), as the h5py interop tests use.
 find_program(CHROMIUM chromium)
 set(debian_python /usr/bin/python3)
