@@ -5,7 +5,10 @@ curves rebuilt, select a span with the keyboard's tool key and fill it with the 
 with Ctrl+Z; set two keyframes in the span (a double click, and K at the playhead) and fill
 through them; save, and check the saved file against what the page shows; clean the span;
 reload the take from disk and undo that; open a second take beside the first and see its
-curves drawn beside the edited take's; take a screenshot.
+curves drawn beside the edited take's; see the face change when the frame is scrubbed or
+played; draw a stroke, and scale, offset, smooth and reset a selected span, each changing
+that curve inside the span only and the blendshape curves (and, for the stroke, the edited
+face); take a screenshot.
 
   browser_test.py --mograd build/train/mograd --fixture build/tests/serve/serve_fixture \
                   --chromium /usr/bin/chromium --work /tmp/editor [--screenshot docs/editor.png]
@@ -128,6 +131,30 @@ def colour_pixels(page, canvas_id, rgb, tolerance=40):
 
 
 BESIDE = (0x9C, 0x27, 0xB0)  # the other take's curves (editor.js)
+
+
+def snapshot(page, canvas_id, name):
+    """Keeps the pixels of a canvas in the page as `name`, for changed_pixels."""
+    page.eval(f"""(() => {{
+        const c = document.getElementById('{canvas_id}');
+        (window.testShots = window.testShots || {{}})['{name}'] = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        return 0;
+    }})()""")
+
+
+def changed_pixels(page, a, b):
+    """How many pixels differ between two snapshots of the same canvas."""
+    return page.eval(f"""(() => {{
+        const x = window.testShots['{a}'], y = window.testShots['{b}'];
+        let n = 0;
+        for (let i = 0; i < x.length; i += 4)
+            if (x[i] !== y[i] || x[i + 1] !== y[i + 1] || x[i + 2] !== y[i + 2] || x[i + 3] !== y[i + 3]) n += 1;
+        return n;
+    }})()""")
+
+
+def set_frame(page, frame):
+    page.eval(f"(() => {{ const s = document.getElementById('scrub'); s.value = {frame}; s.oninput(); }})()")
 
 
 def start_server(args, work):
@@ -305,6 +332,114 @@ def run(args, work, profile):
         assert page.eval("document.getElementById('take-select').options.length") == 2
         assert not page.eval("document.getElementById('second-take').hidden")
         assert colour_pixels(page, "controls-canvas", BESIDE) > 500
+
+        # The face follows the playhead: scrubbing to another frame redraws both faces, and
+        # Play advances the frame and redraws them again.
+        set_frame(page, 20)
+        snapshot(page, "face-edited", "frame20")
+        set_frame(page, 100)
+        snapshot(page, "face-edited", "frame100")
+        scrubbed = changed_pixels(page, "frame20", "frame100")
+        assert scrubbed > 50, f"the face did not change from frame 20 to 100 ({scrubbed} pixels)"
+        page.click("play")
+        page.wait(f"{E}.frame >= 104", "Play to advance the frame")
+        page.click("play")
+        assert not page.eval(f"{E}.playing") and page.eval("document.getElementById('play').textContent") == "Play"
+        played_to = page.eval(f"{E}.frame")
+        snapshot(page, "face-edited", "played")
+        played = changed_pixels(page, "frame100", "played")
+        assert played > 0, f"Play moved the playhead to {played_to} but the face stayed"
+        assert page.eval("document.getElementById('frame-text').textContent") == f"frame {played_to} / 201"
+        print(f"face: {scrubbed} pixels changed from frame 20 to 100, {played} after Play to frame {played_to}")
+
+        # The other tools on the control curves, each one undo step that the model answers
+        # with new blendshape curves. Draw (P): a level stroke over frames 120..150 of row 1
+        # sets those frames to the mouse's height, joining the frames between; the playhead
+        # inside it, the edited face changes and the original does not.
+        controls = page.eval(f"{E}.session.controls.map((c) => c.name)")
+        row_height = page.eval(f"document.getElementById('controls-canvas').getBoundingClientRect().height / {len(controls)}")
+
+        def state():
+            return page.eval(f"{E}.takes[0].current")
+
+        def committed(edits, what):
+            page.wait(f"{E}.stats.edits === {edits} && !{E}.inflight && !{E}.work", what)
+
+        before, undo0 = state(), page.eval(f"{E}.takes[0].undo")
+        set_frame(page, 135)
+        for face in ("face-original", "face-edited"):
+            snapshot(page, face, f"{face}-before")
+        page.key("p", "KeyP", 80)
+        assert page.eval("document.querySelector('input[name=tool]:checked').value") == "draw"
+        drawn_name = controls[1]
+        page.drag(canvas_point(page, 120, 1, dy=-0.3 * row_height), canvas_point(page, 150, 1, dy=-0.3 * row_height), steps=10, pause=0.01)
+        committed(1, "the stroke's edit")
+        drawn = state()
+        was, now = before["controls"][drawn_name], drawn["controls"][drawn_name]
+        level = now[120:151]
+        assert max(level) - min(level) < 1e-5, f"a level stroke gave {min(level)}..{max(level)}"
+        assert max(abs(a - b) for a, b in zip(was[120:151], level)) > 0.01, "the stroke changed nothing"
+        assert now[:120] == was[:120] and now[151:] == was[151:], "the stroke changed frames outside it"
+        assert all(drawn["controls"][c] == before["controls"][c] for c in controls if c != drawn_name)
+        assert page.eval(f"{E}.takes[0].undo") == undo0 + 1
+        stroke_change = total_change(before["weights"], drawn["weights"])
+        assert stroke_change > 0.01, stroke_change
+        for face in ("face-original", "face-edited"):
+            snapshot(page, face, f"{face}-after")
+        edited_face = changed_pixels(page, "face-edited-before", "face-edited-after")
+        assert edited_face > 0, "the edited face did not follow the stroke"
+        assert changed_pixels(page, "face-original-before", "face-original-after") == 0, "the original face changed"
+        print(f"draw: {drawn_name} 120..150 set to {level[0]:.3f} cm; blendshapes Σ|Δ| = {stroke_change:.2f}; "
+              f"edited face {edited_face} pixels changed")
+
+        # A span of row 2 (Select, S): × scale, + offset, Smooth and Reset span apply to the
+        # curve the span was selected on, inside the span only.
+        page.key("s", "KeyS", 83)
+        span_name = controls[2]
+        page.drag(canvas_point(page, 30, 2), canvas_point(page, 50, 2), steps=5)
+        assert page.eval(f"{E}.selection") == {"first": 30, "end": 51}, page.eval(f"{E}.selection")
+        assert page.eval(f"{E}.active") == span_name
+        inside = range(30, 51)
+
+        def span_op(button, edits, what):
+            prev = state()
+            page.click(button)
+            committed(edits, what)
+            now = state()
+            a, b = prev["controls"][span_name], now["controls"][span_name]
+            assert a[:30] == b[:30] and a[51:] == b[51:], f"{what} changed frames outside the span"
+            assert all(now["controls"][c] == prev["controls"][c] for c in controls if c != span_name), f"{what} changed another curve"
+            change = total_change(prev["weights"], now["weights"])
+            assert change > 1e-3, f"{what}: the blendshape curves did not change ({change})"
+            return a, b, change
+
+        page.eval("document.getElementById('scale-value').value = '1.5'")
+        a, b, scale_change = span_op("span-scale", 2, "× scale")
+        worst = max(abs(b[f] - 1.5 * a[f]) for f in inside)
+        assert worst < 1e-5 * max(1, max(abs(v) for v in a)), f"× 1.5: off by {worst}"
+        page.eval("document.getElementById('offset-value').value = '0.3'")
+        a, b, offset_change = span_op("span-offset", 3, "+ offset")
+        worst = max(abs(b[f] - a[f] - 0.3) for f in inside)
+        assert worst < 1e-5, f"+ 0.3: off by {worst}"
+        a, b, smooth_change = span_op("span-smooth", 4, "Smooth")
+        # The offset left a step at each end of the span: smoothing lowers the curve's
+        # roughness there (Σ of squared second differences over the span).
+        rough = lambda v: sum((v[f - 1] - 2 * v[f] + v[f + 1]) ** 2 for f in inside)
+        rough_before, rough_after = rough(a), rough(b)
+        assert rough_after < 0.5 * rough_before, (rough_before, rough_after)
+        a, b, reset_change = span_op("span-reset", 5, "Reset span")
+        original_curve = page.eval(f"{E}.takes[0].original.controls['{span_name}']")
+        worst = max(abs(b[f] - original_curve[f]) for f in inside)
+        assert worst < 2e-6, f"Reset span: {worst} from the original"
+        assert page.eval(f"{E}.takes[0].undo") == undo0 + 5
+        print(f"span 30:51 of {span_name}: × 1.5, + 0.3 cm, Smooth (roughness {rough_before:.4f} → {rough_after:.4f}), Reset span; "
+              f"blendshapes Σ|Δ| {scale_change:.2f}, {offset_change:.2f}, {smooth_change:.2f}, {reset_change:.2f}")
+        # Five undos take the five edits back.
+        for k in range(5):
+            page.key("z", "KeyZ", 90, modifiers=2)
+            page.wait(f"{E}.takes[0].undo === {undo0 + 4 - k}", "undo")
+        assert state() == before, "undoing the tools' edits did not bring the take back"
+        page.key("d", "KeyD", 68)
 
         # Scrub to the edited frame for the picture.
         page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")
