@@ -5,10 +5,10 @@ curves rebuilt, select a span with the keyboard's tool key and fill it with the 
 with Ctrl+Z; set two keyframes in the span (a double click, and K at the playhead) and fill
 through them; save, and check the saved file against what the page shows; clean the span;
 reload the take from disk and undo that; open a second take beside the first and see its
-curves drawn beside the edited take's; see the face change when the frame is scrubbed or
-played; draw a stroke, and scale, offset, smooth and reset a selected span, each changing
-that curve inside the span only and the blendshape curves (and, for the stroke, the edited
-face); take a screenshot.
+curves drawn beside the edited take's; take a screenshot; see the face change when the
+frame is scrubbed or played; draw a stroke, and scale, offset, smooth and reset a selected
+span, each changing that curve inside the span only and the blendshape curves (and, for the
+stroke, the edited face).
 
   browser_test.py --mograd build/train/mograd --fixture build/tests/serve/serve_fixture \
                   --chromium /usr/bin/chromium --work /tmp/editor [--screenshot docs/editor.png]
@@ -158,9 +158,11 @@ def set_frame(page, frame):
 
 
 def start_server(args, work):
-    cmd = [args.mograd, "--threads", "1", "serve", "--model", f"{work}/model.h5", "--in", f"{work}/take.h5", "--gan", f"{work}/gan.h5",
-           "--gan", f"{work}/gan_keyframes.h5", "--cleaner", f"{work}/cleaner.h5", "--root", work, "--port", "0"]
-    server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Started in the work dir with its files named as a user in that dir names them: the page
+    # (and the screenshot) shows "take.h5", not the work dir's path.
+    cmd = [os.path.abspath(args.mograd), "--threads", "1", "serve", "--model", "model.h5", "--in", "take.h5", "--gan", "gan.h5",
+           "--gan", "gan_keyframes.h5", "--cleaner", "cleaner.h5", "--port", "0"]
+    server = subprocess.Popen(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     end = time.time() + 60
     while time.time() < end:
         line = server.stdout.readline()
@@ -211,6 +213,8 @@ def run(args, work, profile):
         E = "window.mogradEditor"
         frames = page.eval(f"{E}.takes[0].frames")
         assert frames == 202, frames
+        shown = page.eval("document.getElementById('take-name').textContent")
+        assert shown.startswith("take.h5 · 202 frames · "), shown
         original = weights(page)
 
         # Drag inner_lip_vertical (row 0) up around frame 100: previews while dragging, one
@@ -323,7 +327,7 @@ def run(args, work, profile):
         # Switching the take edits the second one, with the first beside it.
         page.eval("(() => { const s = document.getElementById('take-select'); s.value = '1'; s.dispatchEvent(new Event('change')); })()")
         assert page.eval(f"{E}.take") == 1 and colour_pixels(page, "controls-canvas", BESIDE) > 500
-        assert page.eval("document.getElementById('overlay-name').textContent").endswith("take.h5")
+        assert page.eval("document.getElementById('overlay-name').textContent") == "take.h5"
         page.eval("(() => { const s = document.getElementById('take-select'); s.value = '0'; s.dispatchEvent(new Event('change')); })()")
         print(f"second take: its curves beside the first's ({beside['controls-canvas']} + {beside['weights-canvas']} purple pixels)")
         # The page opened again shows the takes the server holds, the second beside the first.
@@ -332,6 +336,16 @@ def run(args, work, profile):
         assert page.eval("document.getElementById('take-select').options.length") == 2
         assert not page.eval("document.getElementById('second-take').hidden")
         assert colour_pixels(page, "controls-canvas", BESIDE) > 500
+
+        # Scrub to the edited frame for the picture.
+        page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")
+        shot = page.send("Page.captureScreenshot", format="png")
+        png = base64.b64decode(shot["data"])
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
+        with open(os.path.join(work, "editor.png"), "wb") as f:
+            f.write(png)
+        if args.screenshot:
+            shutil.copyfile(os.path.join(work, "editor.png"), args.screenshot)
 
         # The face follows the playhead: scrubbing to another frame redraws both faces, and
         # Play advances the frame and redraws them again.
@@ -440,16 +454,6 @@ def run(args, work, profile):
             page.wait(f"{E}.takes[0].undo === {undo0 + 4 - k}", "undo")
         assert state() == before, "undoing the tools' edits did not bring the take back"
         page.key("d", "KeyD", 68)
-
-        # Scrub to the edited frame for the picture.
-        page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")
-        shot = page.send("Page.captureScreenshot", format="png")
-        png = base64.b64decode(shot["data"])
-        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
-        with open(os.path.join(work, "editor.png"), "wb") as f:
-            f.write(png)
-        if args.screenshot:
-            shutil.copyfile(os.path.join(work, "editor.png"), args.screenshot)
 
         if args.bench:
             # One mouse move at a time, each after the page has drawn the previous one's
