@@ -42,6 +42,8 @@ TEST(ServeGuard, OnlyRegularFilesAreOpenedOrSaved) {
   EXPECT_NO_THROW(require_regular_file(dir / "take.csv", "take.csv"));
   EXPECT_NO_THROW(require_regular_file(dir / "absent.csv", "absent.csv"));
   EXPECT_NE(test::error_of([&] { require_regular_file(dir / "pipe.csv", "pipe.csv"); }).find("'pipe.csv' is a FIFO"), std::string::npos);
+  std::filesystem::create_symlink(dir / "pipe.csv", dir / "link.csv");  // what a link leads to is checked
+  EXPECT_NE(test::error_of([&] { require_regular_file(dir / "link.csv", "link.csv"); }).find("'link.csv' is a FIFO"), std::string::npos);
   EXPECT_NE(test::error_of([&] { require_regular_file(dir, "d"); }).find("'d' is a directory"), std::string::npos);
   EXPECT_NE(test::error_of([&] { require_regular_file("/dev/null", "null"); }).find("'null' is a character device"), std::string::npos);
   std::filesystem::remove_all(dir);
