@@ -89,91 +89,112 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
   cmd->add_flag("--json", a.json, "One JSON object per table row");
 }
 
-int run_inpaint_eval(const InpaintEvalArgs& a) {
-  const Dataset ds = read_dataset(a.data);
-  Generator gen(a.seed);
-  InpaintNetworks nets = load_inpaint_networks(a.model, gen);
-  const InpaintConfig& config = nets.config;
-  const bool table_6_4 = !a.editing.empty() || !a.holden.empty();
+namespace {
+
+// What every table is scored on: the model, the test sequences and the gaps placed in them.
+struct EvalSetup {
+  Dataset ds;
+  InpaintNetworks nets;
+  std::vector<Sequence> test;
+  std::vector<GapCase> cases;
+  std::optional<Rig> rig;
+  DistanceMap controls;  // the controls guidance's distances (empty for other guidance)
+};
+
+EvalSetup load_eval_setup(const InpaintEvalArgs& a, bool table_6_4, Generator& gen) {
+  EvalSetup e{.ds = read_dataset(a.data), .nets = load_inpaint_networks(a.model, gen), .test = {}, .cases = {}, .rig = {}, .controls = {}};
+  const InpaintConfig& config = e.nets.config;
   if (table_6_4 && config.guide != InpaintGuide::controls)
     fail("{}: Table 6.4 (--editing, --holden) needs a GAN trained with --guide controls, this one has {} guidance",
          a.model, inpaint_guide_name(config.guide));
-  require_same_channels(config.channels, a.model, ds.channels, a.data);
-  const std::vector<Sequence> test = inpaint_sequences(ds, "test", a.group);
-  const std::int64_t frames = config.frames;
-  const std::vector<GapCase> cases = place_gaps(test, frames, a.gap, a.seed);
-  if (cases.empty())
+  require_same_channels(config.channels, a.model, e.ds.channels, a.data);
+  e.test = inpaint_sequences(e.ds, "test", a.group);
+  e.cases = place_gaps(e.test, config.frames, a.gap, a.seed);
+  if (e.cases.empty())
     fail("{}: no test sequence of group '{}' holds a {}-frame gap and two kept frames either side at 25 fps", a.data,
          a.group, a.gap);
-  std::optional<Rig> rig;
-  if (ds.rig) rig = Rig::from_data(*ds.rig, ds.channels);
-  DistanceMap controls;
+  if (e.ds.rig) e.rig = Rig::from_data(*e.ds.rig, e.ds.channels);
   if (config.guide == InpaintGuide::controls) {
-    if (!rig) fail("{}: controls guidance needs the dataset's rig", a.data);
-    controls = rig->distance_map(kRoleControl);
+    if (!e.rig) fail("{}: controls guidance needs the dataset's rig", a.data);
+    e.controls = e.rig->distance_map(kRoleControl);
   }
+  return e;
+}
 
+// Each gap filled from a whole-sequence track (the cleaner's output, the noisy track), the
+// truth elsewhere.
+std::vector<Tensor> fills_from(const EvalSetup& e, const std::vector<Tensor>& truth, const std::vector<Tensor>& tracks) {
+  std::vector<Tensor> fills;
+  for (std::size_t i = 0; i < e.cases.size(); ++i) {
+    const GapCase& c = e.cases[i];
+    const Tensor source =  // the window's real frames (a short take's window is padded): the gap lies inside them
+        tracks[c.window.sequence].narrow_rows(c.window.start,
+                                              c.window.start + real_frames(e.test, c.window, e.nets.config.frames));
+    const std::int64_t C = source.shape()[1];
+    Tensor fill = truth[i].clone();
+    std::copy(source.data<float>() + c.gap.begin * C, source.data<float>() + c.gap.end * C,
+              fill.data<float>() + c.gap.begin * C);
+    fills.push_back(std::move(fill));
+  }
+  return fills;
+}
+
+// Table 6.2's rows and its scores of the two baselines that read a whole track (the noisy
+// track copied into the gaps, and the ch. 4 cleaner's output), which the claims compare with.
+struct GapRows {
+  std::vector<Row> rows;  // truth, linear, cubic, the GAN, then the track baselines
+  std::vector<Tensor> truth, gan;
+  std::optional<GapScore> noisy, cleaner;
+};
+
+GapRows gap_rows(const InpaintEvalArgs& a, EvalSetup& e, Generator& gen) {
+  const InpaintConfig& config = e.nets.config;
+  const std::int64_t frames = config.frames;
   // Every method's fill of every case, then the same scoring for all (the truth scored as
   // a fill gives real motion's rates and ratio 1).
-  std::vector<Tensor> truth, linear, cubic;
-  for (const GapCase& c : cases) {
-    truth.push_back(window_truth(test, c, frames));
-    linear.push_back(linear_gap_fill(truth.back(), c.gap));
-    cubic.push_back(cubic_gap_fill(truth.back(), c.gap));
+  GapRows g;
+  std::vector<Tensor> linear, cubic;
+  for (const GapCase& c : e.cases) {
+    g.truth.push_back(window_truth(e.test, c, frames));
+    linear.push_back(linear_gap_fill(g.truth.back(), c.gap));
+    cubic.push_back(cubic_gap_fill(g.truth.back(), c.gap));
   }
-  const std::vector<Tensor> gan = generator_gap_fills(*nets.gen, config.guide, test, cases, frames, controls, gen);
-  const Rig* r = rig ? &*rig : nullptr;
-  auto score = [&](const std::vector<Tensor>& fills) { return score_gap_fills(test, cases, fills, frames, r, kInpaintFps); };
+  g.gan = generator_gap_fills(*e.nets.gen, config.guide, e.test, e.cases, frames, e.controls, gen);
+  const Rig* r = e.rig ? &*e.rig : nullptr;
+  auto score = [&](const std::vector<Tensor>& fills) { return score_gap_fills(e.test, e.cases, fills, frames, r, kInpaintFps); };
   const std::string guide = inpaint_guide_name(config.guide);
-  std::vector<Row> rows{
-      {"truth", "Real motion", NAN, score(truth)},
-      {"linear", "Linear interpolation", NAN, score(linear)},
-      {"cubic", "Cubic (Hermite) interpolation", NAN, score(cubic)},
-      // The thesis's one gap-filling figure is the noisy-guided GAN's.
-      {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(gan)}};
-
-  // Each gap filled from a whole-sequence track (the cleaner's output, the noisy track), the
-  // truth elsewhere.
-  const auto fills_from = [&](const std::vector<Tensor>& tracks) {
-    std::vector<Tensor> fills;
-    for (std::size_t i = 0; i < cases.size(); ++i) {
-      const GapCase& c = cases[i];
-      const Tensor source =  // the window's real frames (a short take's window is padded): the gap lies inside them
-          tracks[c.window.sequence].narrow_rows(c.window.start, c.window.start + real_frames(test, c.window, frames));
-      const std::int64_t C = source.shape()[1];
-      Tensor fill = truth[i].clone();
-      std::copy(source.data<float>() + c.gap.begin * C, source.data<float>() + c.gap.end * C,
-                fill.data<float>() + c.gap.begin * C);
-      fills.push_back(std::move(fill));
-    }
-    return fills;
-  };
+  g.rows = {{"truth", "Real motion", NAN, score(g.truth)},
+            {"linear", "Linear interpolation", NAN, score(linear)},
+            {"cubic", "Cubic (Hermite) interpolation", NAN, score(cubic)},
+            // The thesis's one gap-filling figure is the noisy-guided GAN's.
+            {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(g.gan)}};
   // The noisy track copied into the gaps: a baseline of the noisy-guided GAN, which reads it,
   // and of the cleaner, which cleans it.
-  std::optional<GapScore> noisy_score;
   if (config.guide == InpaintGuide::noisy || !a.cleaner.empty()) {
     std::vector<Tensor> noisy;
-    for (const Sequence& s : test) {
+    for (const Sequence& s : e.test) {
       if (!s.noisy.defined()) fail("{}: test sequence '{}' has no noisy track", a.data, s.id);
       noisy.push_back(s.noisy);
     }
-    noisy_score = score(fills_from(noisy));
-    rows.push_back({"noisy", "Noisy track (raw)", NAN, *noisy_score});
+    g.noisy = score(fills_from(e, g.truth, noisy));
+    g.rows.push_back({"noisy", "Noisy track (raw)", NAN, *g.noisy});
   }
-  std::optional<GapScore> cleaner_score;
   if (!a.cleaner.empty()) {
     // The cleaner sees the whole noisy sequence; its output replaces the truth in each gap.
     std::shared_ptr<Cleaner> cleaner = load_cleaner(a.cleaner, gen);
-    require_same_channels(cleaner->config().channels, a.cleaner, ds.channels, a.data, "the cleaner");
+    require_same_channels(cleaner->config().channels, a.cleaner, e.ds.channels, a.data, "the cleaner");
     std::vector<Tensor> cleaned;
-    for (const Sequence& s : test) cleaned.push_back(cleaner_method(*cleaner, true)(s));
-    cleaner_score = score(fills_from(cleaned));
-    rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, *cleaner_score});
+    for (const Sequence& s : e.test) cleaned.push_back(cleaner_method(*cleaner, true)(s));
+    g.cleaner = score(fills_from(e, g.truth, cleaned));
+    g.rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, *g.cleaner});
   }
+  return g;
+}
 
+void print_gap_table(const InpaintEvalArgs& a, const EvalSetup& e, const std::vector<Row>& rows) {
   ResultTable table("6.2",
                     fmt::format("Table 6.2  Filling {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)", a.gap,
-                                cases.size(), frames, test.size()),
+                                e.cases.size(), e.nets.config.frames, e.test.size()),
                     {{"method", ""},
                      {"", "method", -32},
                      {"thesis_mse", "thesis", 7, 3},
@@ -195,8 +216,20 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
                s.bilabials ? fmt::format("{:.0f}% of {}", 100 * s.bilabial_share(), s.bilabials) : std::string("-")});
   }
   table.print(a.json);
+}
 
-  print_effort_table("gan_" + guide, effort_rows(*nets.gen, config.guide, test, cases, gan, truth, controls), a.json);
+}  // namespace
+
+int run_inpaint_eval(const InpaintEvalArgs& a) {
+  Generator gen(a.seed);
+  const bool table_6_4 = !a.editing.empty() || !a.holden.empty();
+  EvalSetup e = load_eval_setup(a, table_6_4, gen);
+  const InpaintConfig& config = e.nets.config;
+  const std::string guide = inpaint_guide_name(config.guide);
+  const GapRows g = gap_rows(a, e, gen);
+  print_gap_table(a, e, g.rows);
+
+  print_effort_table("gan_" + guide, effort_rows(*e.nets.gen, config.guide, e.test, e.cases, g.gan, g.truth, e.controls), a.json);
   if (!a.json) fmt::print("  ({} thread(s))\n", num_threads());
 
   std::optional<ThesisClaim> controls_claim;
@@ -204,11 +237,11 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     std::vector<std::string> editing;
     for (const std::string& path : {a.editing, a.holden})
       if (!path.empty()) editing.push_back(path);
-    controls_claim = controls_table(*nets.gen, controls, editing, test, ds, a.data, a.seed, a.json);
+    controls_claim = controls_table(*e.nets.gen, e.controls, editing, e.test, e.ds, a.data, a.seed, a.json);
   }
 
   std::vector<ThesisClaim> claims =
-      inpaint_claims({rows[0].score, rows[1].score, rows[2].score, rows[3].score, cleaner_score, noisy_score}, config.guide);
+      inpaint_claims({g.rows[0].score, g.rows[1].score, g.rows[2].score, g.rows[3].score, g.cleaner, g.noisy}, config.guide);
   if (controls_claim) claims.push_back(*controls_claim);
   print_claims(claims, a.json,
                fmt::format("The thesis's claims on this data ({} guidance{})", guide,
