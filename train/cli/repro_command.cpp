@@ -110,130 +110,157 @@ void add_repro_command(CLI::App& app, ReproArgs& a) {
 
 namespace {
 
-// One walk through the steps (train/cli/repro_steps.h's StepPass); the share pass stops after
-// the last step, the others write the report.
-int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, RankHeartbeat* heartbeat = nullptr) {
-  const ReproBudget budget = repro_budget(!a.budget.empty() ? a.budget : a.full ? "full" : "quick");
-  const fs::path out(a.out), models = out / "models", figures = out / "figures";
-  fs::create_directories(models);
-  fs::create_directories(figures);
-  auto model = [&](const char* name) { return (models / name).string(); };
+// Where one run's files go and what its steps share.
+struct ReproPaths {
+  fs::path out, models, figures;
+  std::string data;                  // the corpus every step reads
+  std::vector<std::string> on_data;  // "--data <corpus>"
+  std::string model(const std::string& name) const { return (models / name).string(); }
+  std::string figure(const std::string& name) const { return (figures / name).string(); }
+};
 
-  report::ReproResults r;
-  r.budget = budget.name;
-  r.machine = report::describe_machine();
-  StepRunner steps(out, steps_after_data(budget) + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id, heartbeat);
-  fmt::print("mograd repro ({} budget) into {}, {} thread(s){}\n", budget.name, out.string(), num_threads(),
-             a.resume ? ", resuming" : "");
-
-  std::string data = a.data;
-  if (data.empty()) {
-    data = (out / fmt::format("{}.h5", budget.preset)).string();
+// The corpus: synthesised with the budget's preset, unless --data gave one.
+void corpus_step(const ReproArgs& a, const ReproBudget& budget, ReproPaths& p, StepRunner& steps, report::ReproResults& r) {
+  p.data = a.data;
+  if (p.data.empty()) {
+    p.data = (p.out / fmt::format("{}.h5", budget.preset)).string();
     steps.run<SynthArgs>(fmt::format("synthesise the {} corpus", budget.preset), "",
-                         {"synth", "--preset", budget.preset, "--out", data},
+                         {"synth", "--preset", budget.preset, "--out", p.data},
                          [](CLI::App& app, SynthArgs& s) { add_synth_command(app, s); }, run_synth);
     r.data = fmt::format("synthetic, preset {} (seed 1)", budget.preset);
   } else {
-    r.data = data;
+    r.data = p.data;
   }
-  const std::vector<std::string> on_data{"--data", data};
+  p.on_data = {"--data", p.data};
+}
 
+// Every model of the three chapters; returns the cleaner ablations' `--ablation` words.
+std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPaths& p, StepRunner& steps) {
   steps.run<CleanerTrainArgs>("train the ch. 4 cleaner", "train",
-                              concat(concat({"cleaner", "--out", model("cleaner.h5")}, on_data), budget.cleaner),
-                              add_train_cleaner, run_cleaner_train, TrainingRun::last_path(model("cleaner.h5")));
+                              concat(concat({"cleaner", "--out", p.model("cleaner.h5")}, p.on_data), budget.cleaner),
+                              add_train_cleaner, run_cleaner_train, TrainingRun::last_path(p.model("cleaner.h5")));
   // Fig. 4.7's sweep: the four variants, the full one included, trained alike at each window.
   std::vector<std::string> ablations;
   for (const std::string& window : budget.windows)
     for (const char* variant : {"full", "no_loop", "no_corrective", "no_loop_no_corrective"}) {
-      const std::string path = model(fmt::format("cleaner_{}_{}s.h5", variant, window).c_str());
+      const std::string path = p.model(fmt::format("cleaner_{}_{}s.h5", variant, window));
       steps.run<CleanerTrainArgs>(
           fmt::format("train the cleaner variant {} on {} s windows", variant, window), "train",
-          concat(concat({"cleaner", "--variant", variant, "--window", window, "--out", path}, on_data),
+          concat(concat({"cleaner", "--variant", variant, "--window", window, "--out", path}, p.on_data),
                  budget.cleaner_ablation),
           add_train_cleaner, run_cleaner_train, TrainingRun::last_path(path));
       ablations.insert(ablations.end(), {"--ablation", path});
     }
   // mograd's anchored output beside the thesis's, on the same budget: a row of Table 4.1 and
   // of the ablation table.
-  const std::string anchored = model("cleaner_anchored.h5");
+  const std::string anchored = p.model("cleaner_anchored.h5");
   steps.run<CleanerTrainArgs>("train the cleaner, anchored output (mograd's)", "train",
-                              concat(concat({"cleaner", "--output", "anchored", "--out", anchored}, on_data), budget.cleaner),
+                              concat(concat({"cleaner", "--output", "anchored", "--out", anchored}, p.on_data), budget.cleaner),
                               add_train_cleaner, run_cleaner_train, TrainingRun::last_path(anchored));
   ablations.insert(ablations.end(), {"--ablation", anchored});
   steps.run<RegressorTrainArgs>("train the ch. 5 regressor + autoencoder", "train",
-                                concat(concat({"regressor", "--out", model("editing.h5")}, on_data), budget.regressor),
-                                add_train_regressor, run_regressor_train, model("editing.runs"));
+                                concat(concat({"regressor", "--out", p.model("editing.h5")}, p.on_data), budget.regressor),
+                                add_train_regressor, run_regressor_train, p.model("editing.runs"));
   steps.run<RegressorTrainArgs>(
       "train the Holden et al. 2016 baseline", "train",
-      concat(concat({"regressor", "--baseline", "holden", "--out", model("holden.h5")}, on_data), budget.holden),
-      add_train_regressor, run_regressor_train, model("holden.runs"));
+      concat(concat({"regressor", "--baseline", "holden", "--out", p.model("holden.h5")}, p.on_data), budget.holden),
+      add_train_regressor, run_regressor_train, p.model("holden.runs"));
   for (const char* guide : {"visemes", "noisy", "controls"}) {
-    const std::string path = model(fmt::format("gan_{}.h5", guide).c_str());
+    const std::string path = p.model(fmt::format("gan_{}.h5", guide));
     steps.run<InpaintTrainArgs>(fmt::format("train the ch. 6 GAN, {} guidance", guide), "train",
-                                concat(concat({"inpaint", "--guide", guide, "--out", path}, on_data), budget.gan),
+                                concat(concat({"inpaint", "--guide", guide, "--out", path}, p.on_data), budget.gan),
                                 add_train_inpaint, run_inpaint_train, TrainingRun::last_path(path));
   }
+  return ablations;
+}
 
-  const std::string cleaner_plots = (figures / "cleaner").string(), fig5_10 = (figures / "fig5_10.svg").string(),
-                    fig5_8 = (figures / "fig5_8.svg").string();
+// The evaluations, their rows kept for the report.
+void evaluation_steps(const ReproBudget& budget, const ReproPaths& p, const std::vector<std::string>& ablations,
+                      StepRunner& steps, report::ReproResults& r) {
+  const std::string cleaner_plots = p.figure("cleaner"), fig5_10 = p.figure("fig5_10.svg"), fig5_8 = p.figure("fig5_8.svg");
   auto rows = [&](const std::string& text, const char* step) { return report::parse_json_rows(text, step); };
   r.cleaner = rows(steps.run<CleanerEvalArgs>("evaluate the cleaners (Tables 4.1, 4.2, Fig. 4.7)", "eval",
-                                              concat(concat({"cleaner", "--model", model("cleaner.h5"), "--plots",
+                                              concat(concat({"cleaner", "--model", p.model("cleaner.h5"), "--plots",
                                                              cleaner_plots, "--json"},
-                                                            concat(on_data, ablations)),
+                                                            concat(p.on_data, ablations)),
                                                      budget.cleaner_eval),
                                               add_eval_cleaner, run_cleaner_eval),
                    "eval cleaner");
   r.regressor = rows(steps.run<RegressorEvalArgs>("evaluate the editing system (Table 5.1)", "eval",
-                                                  concat({"regressor", "--model", model("editing.h5"), "--holden",
-                                                          model("holden.h5"), "--svg", fig5_10, "--lip-svg", fig5_8, "--json"},
-                                                         on_data),
+                                                  concat({"regressor", "--model", p.model("editing.h5"), "--holden",
+                                                          p.model("holden.h5"), "--svg", fig5_10, "--lip-svg", fig5_8, "--json"},
+                                                         p.on_data),
                                                   add_eval_regressor, run_regressor_eval),
                      "eval regressor");
   auto eval_gan = [&](const char* name, std::vector<std::string> words) {
-    return rows(steps.run<InpaintEvalArgs>(name, "eval", concat(concat(concat(std::move(words), on_data), budget.gan_eval),
+    return rows(steps.run<InpaintEvalArgs>(name, "eval", concat(concat(concat(std::move(words), p.on_data), budget.gan_eval),
                                                                 {"--json"}),
                                            add_eval_inpaint, run_inpaint_eval),
                 "eval inpaint");
   };
-  r.gan_visemes = eval_gan("evaluate the visemes GAN (gaps, Table 6.3)", {"inpaint", "--model", model("gan_visemes.h5")});
+  r.gan_visemes = eval_gan("evaluate the visemes GAN (gaps, Table 6.3)", {"inpaint", "--model", p.model("gan_visemes.h5")});
   r.gan_noisy = eval_gan("evaluate the noisy GAN beside the cleaner",
-                         {"inpaint", "--model", model("gan_noisy.h5"), "--cleaner", model("cleaner.h5")});
+                         {"inpaint", "--model", p.model("gan_noisy.h5"), "--cleaner", p.model("cleaner.h5")});
   r.gan_controls = eval_gan("evaluate the controls GAN (Table 6.4)",
-                            {"inpaint", "--model", model("gan_controls.h5"), "--editing", model("editing.h5"),
-                             "--holden", model("holden.h5")});
+                            {"inpaint", "--model", p.model("gan_controls.h5"), "--editing", p.model("editing.h5"),
+                             "--holden", p.model("holden.h5")});
+}
 
-  // A gap filled by two of the GANs, drawn against linear interpolation (mograd inpaint --plot).
-  const std::string take = take_for_a_fill(data);
+// A gap filled by two of the GANs, drawn against linear interpolation (mograd inpaint --plot).
+void fill_figure_steps(const ReproPaths& p, StepRunner& steps, report::ReproResults& r) {
+  const std::string take = take_for_a_fill(p.data);
   for (const char* guide : {"visemes", "noisy"}) {
     const std::string name = fmt::format("draw a gap filled by the {} GAN", guide);
     if (take.empty()) {
       steps.skip(name, fmt::format("no speech test take of {} frames", kFillMaskEnd + 40));
       continue;
     }
-    const std::string stem = (figures / fmt::format("fill_{}", guide)).string();
+    const std::string stem = p.figure(fmt::format("fill_{}", guide));
     steps.run<InpaintArgs>(name, "",
-                           {"inpaint", "--model", model(fmt::format("gan_{}.h5", guide).c_str()), "--in", data, "--seq",
-                            take, "--mask", fmt::format("{}:{}", kFillMaskBegin, kFillMaskEnd), "--out", model(fmt::format("fill_{}.h5", guide).c_str()),
-                            "--plot", stem + ".svg"},
+                           {"inpaint", "--model", p.model(fmt::format("gan_{}.h5", guide)), "--in", p.data, "--seq", take,
+                            "--mask", fmt::format("{}:{}", kFillMaskBegin, kFillMaskEnd), "--out",
+                            p.model(fmt::format("fill_{}.h5", guide)), "--plot", stem + ".svg"},
                            [](CLI::App& app, InpaintArgs& i) { add_inpaint_command(app, i); }, run_inpaint);
     r.figures_ch6.push_back({fmt::format("{}: frames {} to {} erased and filled by the {}-guided GAN, beside linear "
                                          "interpolation (mograd inpaint --plot)",
                                          take, kFillMaskBegin, kFillMaskEnd, guide),
                              stem + ".svg"});
   }
+}
 
-  if (pass == StepPass::share) return 0;  // rank 0's gather pass writes the report
-
-  r.figures_ch4 = svg_files(cleaner_plots, "Fig. 4.3-4.5 (cleaner curves)");
-  r.figures_ch5 = {{"Fig. 5.8: the inner-lip distance of held-out takes from their own controls, beside Holden et al. 2016", fig5_8},
-                   {"Fig. 5.10: closure TPR / FPR against the threshold", fig5_10}};
-  r.training_logs = training_logs(models);
-  const fs::path report_path = out / "report.html";
+void write_report(const ReproPaths& p, report::ReproResults& r) {
+  r.figures_ch4 = svg_files(p.figure("cleaner"), "Fig. 4.3-4.5 (cleaner curves)");
+  r.figures_ch5 = {{"Fig. 5.8: the inner-lip distance of held-out takes from their own controls, beside Holden et al. 2016",
+                    p.figure("fig5_8.svg")},
+                   {"Fig. 5.10: closure TPR / FPR against the threshold", p.figure("fig5_10.svg")}};
+  r.training_logs = training_logs(p.models);
+  const fs::path report_path = p.out / "report.html";
   const report::RenderedReport rendered = report::render_report(r);
-  write_text_atomically((out / "report.md").string(), rendered.markdown);
+  write_text_atomically((p.out / "report.md").string(), rendered.markdown);
   write_text_atomically(report_path.string(), rendered.html);
   print_summary(r, report_path);
+}
+
+// One walk through the steps (train/cli/repro_steps.h's StepPass); the share pass stops after
+// the last step, the others write the report.
+int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, RankHeartbeat* heartbeat = nullptr) {
+  const ReproBudget budget = repro_budget(!a.budget.empty() ? a.budget : a.full ? "full" : "quick");
+  ReproPaths p{.out = a.out, .models = fs::path(a.out) / "models", .figures = fs::path(a.out) / "figures", .data = {}, .on_data = {}};
+  fs::create_directories(p.models);
+  fs::create_directories(p.figures);
+
+  report::ReproResults r;
+  r.budget = budget.name;
+  r.machine = report::describe_machine();
+  StepRunner steps(p.out, steps_after_data(budget) + (a.data.empty() ? 1 : 0), a.resume, r, pass, run_id, heartbeat);
+  fmt::print("mograd repro ({} budget) into {}, {} thread(s){}\n", budget.name, p.out.string(), num_threads(),
+             a.resume ? ", resuming" : "");
+  corpus_step(a, budget, p, steps, r);
+  const std::vector<std::string> ablations = training_steps(budget, p, steps);
+  evaluation_steps(budget, p, ablations, steps, r);
+  fill_figure_steps(p, steps, r);
+  if (pass == StepPass::share) return 0;  // rank 0's gather pass writes the report
+  write_report(p, r);
   return 0;
 }
 
