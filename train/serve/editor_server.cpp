@@ -48,6 +48,13 @@ void EditorServer::stop() { http_->stop(); }
 
 void EditorServer::routes() {
   httplib::Server& h = *http_;
+  configure_connections(h);
+  guard_requests(h);
+  serve_page(h);
+  api_routes(h);
+}
+
+void EditorServer::configure_connections(httplib::Server& h) {
   h.set_payload_max_length(kMaxRequestBytes);
   // An answer is one write: without this, Nagle's algorithm holds it for the client's
   // delayed ACK, which adds tens of milliseconds to every edit.
@@ -57,6 +64,9 @@ void EditorServer::routes() {
   h.set_keep_alive_max_count(1000);
   h.set_read_timeout(10, 0);
   h.set_write_timeout(10, 0);
+}
+
+void EditorServer::guard_requests(httplib::Server& h) {
   // Before any route: the request must be addressed to this server, from its own page.
   h.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     const AllowedHosts hosts = allowed_hosts(host_, port_);
@@ -88,6 +98,9 @@ void EditorServer::routes() {
       reply_error(res, 500, e.what());
     }
   });
+}
+
+void EditorServer::serve_page(httplib::Server& h) {
   for (const WebAsset& a : web_assets())
     h.Get(std::string(a.path), [a](const httplib::Request&, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");
@@ -95,7 +108,9 @@ void EditorServer::routes() {
       res.set_header("X-Frame-Options", "DENY");
       res.set_content(std::string(a.body), std::string(a.content_type));
     });
+}
 
+void EditorServer::api_routes(httplib::Server& h) {
   const auto api = [&h](const char* path, auto&& handler) {
     h.Post(path, [handler](const httplib::Request& req, httplib::Response& res) {
       const auto start = std::chrono::steady_clock::now();

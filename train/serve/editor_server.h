@@ -27,6 +27,10 @@ class EditorServer {
 
  private:
   void routes();
+  static void configure_connections(httplib::Server& h);  // sizes, timeouts, keep-alive
+  void guard_requests(httplib::Server& h);                 // Host and Origin checks, error answers
+  static void serve_page(httplib::Server& h);              // the page's built-in assets
+  void api_routes(httplib::Server& h);                     // /api/*: the session's operations
   EditorSession& session_;
   std::unique_ptr<httplib::Server> http_;
   std::string host_;
