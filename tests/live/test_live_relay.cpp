@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <thread>
 
@@ -137,6 +138,30 @@ TEST(LiveRelay, ForwardsCleanedFramesAndRecordsBothStreamsAsReadableCsv) {
       EXPECT_EQ(rv[f * 61 + static_cast<std::int64_t>(i)], live_test::frame(static_cast<int>(f)).values[i]);
       EXPECT_EQ(cv[f * 61 + static_cast<std::int64_t>(i)], got[static_cast<std::size_t>(f)].values[i]);
     }
+}
+
+// Values near float's limit are no capture: dropped before they reach the cleaner, and
+// neither the frames sent on nor the recordings hold anything but finite values.
+TEST(LiveRelay, HugeValuesAreDroppedAndTheRecordingStaysReadable) {
+  Fixture fx("huge");
+  for (int f = 0; f < 30; ++f) {
+    LiveLinkPacket p = live_test::frame(f);
+    if (f == 10 || f == 11)
+      for (std::size_t i = 0; i < kLiveLinkValues; ++i) p.values[i] = (i + f) % 2 ? 3e38f : -3e38f;
+    fx.send(bytes_of(p));
+  }
+  EXPECT_EQ(fx.relay->counters()[LiveEvent::malformed], 2);
+  const std::vector<LiveLinkPacket> got = drain(fx.sink, 28);
+  ASSERT_EQ(got.size(), 28u);
+  for (const LiveLinkPacket& p : got)
+    for (float v : p.values) ASSERT_TRUE(std::isfinite(v) && v >= 0 && v <= 1) << p.frame_number;
+  fx.relay->flush_recordings();
+  const std::vector<std::string> channels(live_link_packet_names().begin(), live_link_packet_names().end());
+  for (const char* suffix : {"_raw.csv", "_clean.csv"}) {
+    const auto files = fx.recordings(suffix);
+    ASSERT_EQ(files.size(), 1u) << suffix;
+    EXPECT_EQ(import_csv(files[0].string(), channels).sequence.frames(), 28) << suffix;
+  }
 }
 
 TEST(LiveRelay, ARestartedSenderStartsANewRecording) {

@@ -4,6 +4,8 @@
 // or a gap resets the cleaner; subjects keep separate state; unknown channels pass through.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -133,6 +135,31 @@ TEST(LiveSubject, TwoSubjectsInterleavedGiveWhatEachGivesAlone) {
     alone.accept(solo, live_frame_time(solo));
     EXPECT_EQ(pa.values, solo.values) << f;
   }
+}
+
+// Values finite but near float's limit overflow the cleaner to NaN, which its state would
+// carry into every later frame: the state is reset and the frame goes on as captured.
+TEST(LiveSubject, ACleanedFrameThatOverflowsResetsTheStateAndGoesOnAsCaptured) {
+  auto model = live_test::small_cleaner();
+  const std::vector<std::size_t> slots = model_slots(*model);
+  LiveSubject s("dev", "face", model.get(), slots, WeightFormat::f32, {}, /*raw=*/true);
+  std::vector<LiveLinkPacket> frames;
+  for (int f = 0; f < 40; ++f) {
+    LiveLinkPacket p = live_test::frame(f);
+    if (f == 10 || f == 11)
+      for (std::size_t i = 0; i < kLiveLinkValues; ++i) p.values[i] = (i + f) % 2 ? 3e38f : -3e38f;
+    frames.push_back(p);
+  }
+  const Judged j = judge(s, frames);
+  EXPECT_NE(std::count(j.verdicts.begin(), j.verdicts.end(), FrameVerdict::nonfinite_output), 0);
+  for (std::size_t f = 0; f < j.values.size(); ++f) {
+    for (float v : j.values[f]) ASSERT_TRUE(std::isfinite(v)) << "frame " << f;
+    if (j.verdicts[f] == FrameVerdict::nonfinite_output) {
+      EXPECT_EQ(j.values[f], frames[f].values) << f;
+    }
+  }
+  EXPECT_EQ(j.verdicts.back(), FrameVerdict::cleaned);
+  EXPECT_NE(j.values.back()[slots[0]], frames.back().values[slots[0]]);  // cleaning again
 }
 
 TEST(LiveSubject, AModelChannelAPacketLacksIsNamed) {

@@ -95,9 +95,9 @@ void LiveRelay::say(const std::string& line) {
 
 void LiveRelay::count(LiveEvent e, const char* what) {
   // The first of each kind is said at once (with what was wrong), later ones every 10 s.
-  if (counters_[e]++ == 0 && is_drop(e))
-    say(fmt::format("live: {} from {}: {} (dropped; more are counted and reported every 10 s)", live_event_name(e),
-                    address_text(sender_), what));
+  if (counters_[e]++ == 0)
+    say(fmt::format("live: {} from {}: {} ({}more are counted and reported every 10 s)", live_event_name(e),
+                    address_text(sender_), what, is_drop(e) ? "dropped; " : ""));
 }
 
 LiveRelay::Slot* LiveRelay::find_or_add_subject(const LiveLinkPacket& p, std::int64_t now_ns) {
@@ -168,6 +168,9 @@ void LiveRelay::handle(std::span<const std::uint8_t> datagram, bool cut, std::in
     case FrameVerdict::late: return count(LiveEvent::late, "a frame time before the previous frame's");
     case FrameVerdict::new_take: counters_[LiveEvent::new_take]++; break;
     case FrameVerdict::after_gap: counters_[LiveEvent::after_gap]++; break;
+    case FrameVerdict::nonfinite_output:
+      count(LiveEvent::nonfinite_output, "values so large that the cleaned frame overflowed (state reset, frame sent as captured)");
+      break;
     case FrameVerdict::cleaned: break;
   }
   if (options_.forward) {

@@ -24,6 +24,7 @@ const char* live_event_name(LiveEvent e) {
     case LiveEvent::too_many_subjects: return "too_many_subjects";
     case LiveEvent::new_take: return "new_take";
     case LiveEvent::after_gap: return "after_gap";
+    case LiveEvent::nonfinite_output: return "nonfinite_output";
     case LiveEvent::send_failed: return "send_failed";
     case LiveEvent::count_: break;
   }

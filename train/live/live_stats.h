@@ -13,7 +13,7 @@ enum class LiveEvent {
   // drops: the datagram or frame is not passed on
   truncated, oversized, wrong_version, malformed, nonfinite, duplicate, late, too_many_subjects,
   // frames passed on after a reset of their subject's state
-  new_take, after_gap,
+  new_take, after_gap, nonfinite_output,
   // the forward socket refused a frame
   send_failed,
   count_

@@ -5,6 +5,7 @@
 
 #include "tensor/error.h"
 #include "train/data/csv_rows.h"
+#include "train/data/finite_frames.h"
 
 namespace mograd {
 
@@ -40,7 +41,9 @@ LiveSubject::LiveSubject(std::string device_id, std::string subject, Cleaner* mo
       frame_(slots.size()),
       timing_(timing),
       raw_(raw) {
-  if (model) stream_ = std::make_unique<CleanerStream>(*model, format);
+  if (!model) return;
+  stream_ = std::make_unique<CleanerStream>(*model, format);
+  channels_ = model->config().channels;
 }
 
 FrameVerdict LiveSubject::accept(LiveLinkPacket& p, const LiveFrameTime& time) {
@@ -69,7 +72,12 @@ FrameVerdict LiveSubject::accept(LiveLinkPacket& p, const LiveFrameTime& time) {
   if (!stream_) return verdict;
   if (verdict != FrameVerdict::cleaned) stream_->reset();
   for (std::size_t i = 0; i < slots_.size(); ++i) frame_[i] = p.values[slots_[i]];
-  const std::span<const float> cleaned = stream_->step(frame_, dt);
+  std::span<const float> cleaned = stream_->step(frame_, dt);
+  if (!first_non_finite_in_frame(cleaned, channels_, stream_->frames() - 1).empty()) {
+    stream_->reset();
+    cleaned = stream_->step(frame_, 0.0);  // the first frame of a take: the capture itself
+    verdict = FrameVerdict::nonfinite_output;
+  }
   for (std::size_t i = 0; i < slots_.size(); ++i) p.values[slots_[i]] = raw_ ? cleaned[i] : std::clamp(cleaned[i], 0.0f, 1.0f);
   return verdict;
 }

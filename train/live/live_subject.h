@@ -7,6 +7,9 @@
 //     connection for a while, so the cleaner's past no longer applies: its state is reset
 //     and the frame starts a new take (passed on as captured, as the first frame is);
 //   - otherwise cleaned with Δt = the time since the previous frame.
+// A cleaned frame that is not finite (values huge enough to overflow the cleaner's
+// arithmetic) would poison every later frame through the state: the state is reset and the
+// frame goes on as captured.
 // Times come from live_frame_time; a timecode that wraps at midnight is a step forward.
 #include <cstdint>
 #include <memory>
@@ -25,7 +28,7 @@ struct LiveTiming {
   double restart_after = 1.0;  // seconds: a longer step back is a restarted sender
 };
 
-enum class FrameVerdict { cleaned, new_take, after_gap, duplicate, late };
+enum class FrameVerdict { cleaned, new_take, after_gap, duplicate, late, nonfinite_output };
 
 // Where the model's channels sit among the packet's values (case-insensitive names); throws
 // naming the channels a packet does not carry.
@@ -50,6 +53,7 @@ class LiveSubject {
   std::string device_id_, subject_;
   std::unique_ptr<CleanerStream> stream_;
   std::vector<std::size_t> slots_;
+  std::vector<std::string> channels_;  // the model's, for naming a non-finite value
   std::vector<float> frame_;
   LiveTiming timing_;
   bool raw_;

@@ -110,13 +110,15 @@ PacketCheck decode_live_link(std::span<const std::uint8_t> bytes, LiveLinkPacket
     return problem(PacketProblem::malformed, "a frame rate outside 1 to 1000 frames per second");
   if (count != kLiveLinkValues) return problem(PacketProblem::malformed, "a value count other than 61");
   if (!r.has(4 * kLiveLinkValues)) return problem(PacketProblem::truncated, "ends in the values");
-  bool finite = true;
+  bool finite = true, bounded = true;
   for (float& v : out.values) {
     v = r.f32();
     finite = finite && std::isfinite(v);
+    bounded = bounded && !(std::fabs(v) > kLiveLinkMaxValue);
   }
   if (r.left() != 0) return problem(PacketProblem::malformed, "bytes after the values");
   if (!finite) return problem(PacketProblem::nonfinite, "a value that is NaN or infinite");
+  if (!bounded) return problem(PacketProblem::malformed, "a value beyond ±1000 (blendshapes are 0 to 1, rotations radians)");
   return {};
 }
 

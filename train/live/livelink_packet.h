@@ -33,6 +33,9 @@ inline constexpr std::size_t kLiveLinkValues = 61;
 inline constexpr std::size_t kLiveLinkMaxName = 256;
 inline constexpr std::size_t kLiveLinkMinBytes = 1 + 4 + 4 + 16 + 1 + 4 * kLiveLinkValues;
 inline constexpr std::size_t kLiveLinkMaxBytes = kLiveLinkMinBytes + 2 * kLiveLinkMaxName;
+// Blendshapes are 0 to 1 and rotations radians: a value beyond this is no capture, and values
+// near float's limit overflow the cleaner's arithmetic.
+inline constexpr float kLiveLinkMaxValue = 1000.0f;
 
 // The value names in packet order (PascalCase, as the CSV's header spells them).
 const std::array<const char*, kLiveLinkValues>& live_link_packet_names();
@@ -52,7 +55,8 @@ enum class PacketProblem {
   truncated,      // ends before a field it announces
   oversized,      // longer than any packet can be, or a name over kLiveLinkMaxName
   wrong_version,  // a first byte other than kLiveLinkVersion
-  malformed,      // a value count other than 61, a bad frame time, bytes after the values
+  malformed,      // a value count other than 61, a bad frame time, bytes after the values,
+                  // a value beyond ±kLiveLinkMaxValue
   nonfinite,      // a value that is NaN or infinite
 };
 const char* packet_problem_name(PacketProblem p);  // "truncated", ...

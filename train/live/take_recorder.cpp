@@ -10,6 +10,7 @@
 #include "tensor/error.h"
 #include "train/data/csv.h"
 #include "train/data/csv_rows.h"
+#include "train/data/finite_frames.h"
 
 namespace mograd {
 
@@ -18,7 +19,8 @@ constexpr std::int64_t kFlushEveryNs = 1'000'000'000;
 constexpr std::size_t kFlushBytes = std::size_t{1} << 18;  // a second of rows at 240 fps
 }  // namespace
 
-TakeRecorder::TakeRecorder(std::string path) : path_(std::move(path)) {
+TakeRecorder::TakeRecorder(std::string path)
+    : path_(std::move(path)), names_(live_link_packet_names().begin(), live_link_packet_names().end()) {
   // The CSV's columns by name (it orders the jaw and mouth sides unlike the packet).
   const std::vector<std::string>& columns = live_link_face_columns();
   const auto& names = live_link_packet_names();
@@ -48,6 +50,8 @@ TakeRecorder::~TakeRecorder() {
 }
 
 void TakeRecorder::append(const LiveFrameTime& t, const std::array<float, kLiveLinkValues>& values) {
+  if (const std::string bad = first_non_finite_in_frame(values, names_, rows_); !bad.empty())
+    fail("[live] {}: refusing to record {}", path_, bad);
   append_timecode(buffer_, t);
   buffer_ += ",61";
   for (std::size_t slot : column_of_slot_) {
@@ -70,11 +74,20 @@ void TakeRecorder::write_all() {
     const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
+      const int error = errno;
+      // What went out ends in a row cut short: back to the last whole row.
+      const std::size_t whole = done == 0 ? 0 : buffer_.rfind('\n', done - 1) + 1;  // npos + 1 = 0
       buffer_.clear();
-      fail("[live] {}: cannot write the recording: {}", path_, std::strerror(errno));
+      if (done != whole && (::ftruncate(fd_, written_ + static_cast<off_t>(whole)) != 0 ||
+                            ::lseek(fd_, written_ + static_cast<off_t>(whole), SEEK_SET) < 0))
+        fail("[live] {}: cannot write the recording: {}; its last row is cut short and could not be removed: {}",
+             path_, std::strerror(error), std::strerror(errno));
+      written_ += static_cast<off_t>(whole);
+      fail("[live] {}: cannot write the recording: {}", path_, std::strerror(error));
     }
     done += static_cast<std::size_t>(n);
   }
+  written_ += static_cast<off_t>(done);
   buffer_.clear();
 }
 
