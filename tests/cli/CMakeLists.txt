@@ -109,6 +109,24 @@ add_test(NAME cli.numeric_options_say_what_they_expect COMMAND sh -c
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --clip-grad inf; grep -q -- \"--clip-grad: expected a number >= 0, got 'inf'\" num_err.txt || exit 1
    expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --dropout 1.5; grep -q -- \"--dropout: expected a number in \\[0, 0.95\\], got '1.5'\" num_err.txt || exit 1
    expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --minutes -1; grep -q -- \"--minutes: expected a number > 0, got '-1'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --w-der nan; grep -q -- \"--w-der: expected a number >= 0, got 'nan'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --w-dis -1; grep -q -- \"--w-dis: expected a number >= 0, got '-1'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --alpha-dis inf; grep -q -- \"--alpha-dis: expected a number >= 0, got 'inf'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --patience -1; grep -q -- \"--patience: expected an integer >= 0, got '-1'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --patience nan; grep -q -- \"--patience: expected an integer >= 0, got 'nan'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --batches-per-epoch -3; grep -q -- \"--batches-per-epoch: expected an integer >= 0, got '-3'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --seed abc; grep -q -- \"--seed: expected an integer >= 0, got 'abc'\" num_err.txt || exit 1
+   expect $M train cleaner --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --epochs 2.5; grep -q -- \"--epochs: expected an integer >= 1, got '2.5'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --alpha-gt nan; grep -q -- \"--alpha-gt: expected a number >= 0, got 'nan'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --w-adv -0.5; grep -q -- \"--w-adv: expected a number >= 0, got '-0.5'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --w-feat inf; grep -q -- \"--w-feat: expected a number >= 0, got 'inf'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --w-dis nan; grep -q -- \"--w-dis: expected a number >= 0, got 'nan'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --w-gp -10; grep -q -- \"--w-gp: expected a number >= 0, got '-10'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --patience -1; grep -q -- \"--patience: expected an integer >= 0, got '-1'\" num_err.txt || exit 1
+   expect $M train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --chunks 0; grep -q -- \"--chunks: expected an integer in \\[1, 1024\\], got '0'\" num_err.txt || exit 1
+   expect $M train regressor --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --patience nan; grep -q -- \"--patience: expected an integer >= 0, got 'nan'\" num_err.txt || exit 1
+   expect $M train regressor --data ${CMAKE_CURRENT_LIST_FILE} --out y.h5 --seed -1; grep -q -- \"--seed: expected an integer >= 0, got '-1'\" num_err.txt || exit 1
+   expect $M synth --out y.h5 --seed abc; grep -q -- \"--seed: expected an integer >= 0, got 'abc'\" num_err.txt || exit 1
    ! grep -q 1797693 num_err.txt")
 
 # One grammar for inputs: every command reads its take with --in, a CSV as well as a dataset,

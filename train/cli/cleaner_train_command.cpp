@@ -17,16 +17,18 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
       ->check(a_file_to_replace());
   cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
   // Defaults: the demo corpus stops early (its validation set is small), in seconds.
-  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_number());
+  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_integer());
   a.options.run.epochs = 100;
   a.options.run.patience = 10;
   cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (> 0; default: no limit)")->check(positive_number());
-  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (default 10; 0 = never)");
-  cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
+  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation MSE (default 10; 0 = never)")
+      ->check(non_negative_integer());
+  cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)")
+      ->check(non_negative_integer());
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
-  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(positive_number());
+  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(positive_integer());
   cmd->add_option("--chunks", a.options.chunks,
                   "Cut each batch into this many chunks trained side by side, over threads and MPI ranks (default 2; at "
                   "least the rank count): the results depend on it, not on the threads or ranks")
@@ -36,9 +38,9 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(number_in(0.0, 0.95));
   cmd->add_option("--lr", a.options.lr, "Adam learning rate (default 1e-3)")->check(positive_number());
   cmd->add_option("--clip-grad", a.options.clip_grad, "Max gradient norm (default 1; 0 = off)")->check(non_negative_number());
-  cmd->add_option("--w-der", a.options.loss.der, "Weight of L_der (default 0.01)");
-  cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 0.1)");
-  cmd->add_option("--alpha-dis", a.options.loss.alpha_dis, "alpha_dis inside L_dis (default 0.8)");
+  cmd->add_option("--w-der", a.options.loss.der, "Weight of L_der (default 0.01)")->check(non_negative_number());
+  cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 0.1)")->check(non_negative_number());
+  cmd->add_option("--alpha-dis", a.options.loss.alpha_dis, "alpha_dis inside L_dis (default 0.8)")->check(non_negative_number());
   cmd->add_option("--layers", a.config.layers, "Recurrent layers (default 2)")->check(integer_in(1, 16));
   cmd->add_option("--hidden", a.config.hidden, "Hidden units of each layer (default 128)")->check(integer_in(1, 4096));
   cmd->add_option("--cell", a.cell, "The recurrent cell: lstm (default, the thesis's) or gru")
@@ -55,7 +57,7 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
       ->check(CLI::IsMember({"derivative", "anchored"}));
   cmd->add_option("--variant", a.variant, "full (default), or an ablation: no_loop, no_corrective, no_loop_no_corrective")
       ->check(CLI::IsMember({"full", "no_loop", "no_corrective", "no_loop_no_corrective"}));
-  cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
+  cmd->add_option("--seed", a.options.seed, "Random seed (default 1)")->check(non_negative_integer());
   refuse_outputs_over_inputs(cmd, {{"--out", training_side_files}}, {"--data"});
 }
 

@@ -85,7 +85,7 @@ void add_corpus_eval_command(CLI::App& eval, CorpusEvalArgs& a) {
   cmd->add_option("--svg", a.svg, "Write the distributions and spectra, overlaid, to this SVG file")->check(in_existing_directory());
   cmd->add_option("--resamples", a.resamples, "Bootstrap resamples of the real takes for the spread (default 200)")
       ->check(integer_in(20, 100000));
-  cmd->add_option("--seed", a.seed, "Seed of the bootstrap (default 1)");
+  cmd->add_option("--seed", a.seed, "Seed of the bootstrap (default 1)")->check(non_negative_integer());
   cmd->add_flag("--per-channel", a.per_channel, "Also print each channel's spectral slope, low-band power and mean level");
   cmd->add_flag("--json", a.json, "One JSON object per statistic, then a summary");
   refuse_outputs_over_inputs(cmd, {{"--svg"}}, {"--data", "--real"});

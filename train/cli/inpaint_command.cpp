@@ -122,7 +122,7 @@ void add_inpaint_command(CLI::App& app, InpaintArgs& a) {
   cmd->add_option("--out", a.out, "The filled take: .csv (the input's layout) or .h5")->check(in_existing_directory())->required();
   cmd->add_option("--samples", a.samples, "Fillings to draw, each from its own noise; N > 1 writes OUT_1 ... OUT_N")
       ->check(integer_in(1, 1000));
-  cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)");
+  cmd->add_option("--seed", a.seed, "Noise seed of the first sample (sample k uses seed + k - 1)")->check(non_negative_integer());
   cmd->add_flag("--raw", a.raw, "Write the generator's output as it is (by default the filled frames are clipped to [0, 1])");
   cmd->add_option("--plot", a.plot, "An SVG of the filled jaw, lip and eyelid channels against linear interpolation")->check(in_existing_directory());
   refuse_outputs_over_inputs(cmd,

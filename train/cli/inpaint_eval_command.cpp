@@ -85,7 +85,7 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--holden", a.holden, "Table 6.4: a ch. 5 Holden baseline (mograd train regressor --baseline holden)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--seed", a.seed, "Seed of the gap placement and the generator's noise (default 7)");
+  cmd->add_option("--seed", a.seed, "Seed of the gap placement and the generator's noise (default 7)")->check(non_negative_integer());
   cmd->add_flag("--json", a.json, "One JSON object per table row");
 }
 

@@ -21,36 +21,39 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--loss", a.loss, "Adversarial form of L_D: hinge (default) or wgan")
       ->check(CLI::IsMember({"hinge", "wgan"}));
   cmd->add_option("--group", a.options.group, "Train on this sequence group (default speech; '' = all)");
-  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_number());
+  cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_integer());
   a.options.run.epochs = 100;
   cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (> 0; default: no limit)")->check(positive_number());
-  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation L1 (0 = never, the default)");
-  cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)");
+  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation L1 (0 = never, the default)")
+      ->check(non_negative_integer());
+  cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)")
+      ->check(non_negative_integer());
   cmd->add_flag("--resume", a.options.run.resume, "Continue from <out>.last.h5");
   cmd->add_flag("--quiet", a.options.run.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", a.options.run.skip_nonfinite, kSkipNonfiniteHelp);
-  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(positive_number());
+  cmd->add_option("--batch", a.options.batch, "Windows per batch (default 32)")->check(positive_integer());
   cmd->add_option("--chunks", a.options.chunks,
                   "Train each batch as this many chunks, each with its own random draws (default: whole batches); they "
                   "decide the results: `mpirun -np N` needs at least N and gives the bits of one process with the same "
                   "--chunks")
-      ->check(positive_number());
+      ->check(integer_in(1, 1024));
   cmd->add_option("--frames", a.config.frames, "Window length in frames at 25 fps (default 200)")->check(integer_in(16, 100000));
   cmd->add_option("--overlap", a.options.overlap, "Overlap of consecutive windows (default 0.5)")->check(number_in(0.0, 0.95));
   cmd->add_option("--lr", a.options.lr, "Adam learning rate of both networks (default 1e-3)")->check(positive_number());
-  cmd->add_option("--alpha-gt", a.options.loss.alpha_gt, "alpha_gt in L_feat (default 10)");
-  cmd->add_option("--w-adv", a.options.loss.adversarial, "Weight of L_G's adversarial term (default 0.05; the thesis 1)");
+  cmd->add_option("--alpha-gt", a.options.loss.alpha_gt, "alpha_gt in L_feat (default 10)")->check(non_negative_number());
+  cmd->add_option("--w-adv", a.options.loss.adversarial, "Weight of L_G's adversarial term (default 0.05; the thesis 1)")
+      ->check(non_negative_number());
   cmd->add_flag("--alpha-on-kept", a.options.loss.alpha_on_kept, "alpha_gt weighs the kept frames as the thesis writes (default: the erased ones)");
   cmd->add_flag("!--no-fit-distance-scale", a.options.fit_distance_scale, "The critic reads raw distances in cm (default: scaled to the weights' rms)");
-  cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)");
-  cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)");
-  cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)");
+  cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)")->check(non_negative_number());
+  cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)")->check(non_negative_number());
+  cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)")->check(non_negative_number());
   cmd->add_option("--cell", a.cell, "The generator's recurrent cell: lstm (default, the thesis's) or gru")
       ->check(CLI::IsMember({"lstm", "gru"}));
   cmd->add_option("--layers", a.config.layers, "Bidirectional recurrent layers (default 2)")->check(integer_in(1, 16));
   cmd->add_option("--hidden", a.config.hidden, "Hidden units per direction (default 128)")->check(integer_in(1, 4096));
   cmd->add_option("--dropout", a.config.dropout, "Dropout between the recurrent layers (default 0.3)")->check(number_in(0.0, 0.95));
-  cmd->add_option("--seed", a.options.seed, "Random seed (default 1)");
+  cmd->add_option("--seed", a.options.seed, "Random seed (default 1)")->check(non_negative_integer());
   refuse_outputs_over_inputs(cmd, {{"--out", training_side_files}}, {"--data"});
 }
 

@@ -49,4 +49,12 @@ CLI::Validator integer_in(long long lo, long long hi) {
                [lo, hi](double v) { return std::floor(v) == v && v >= static_cast<double>(lo) && v <= static_cast<double>(hi); });
 }
 
+CLI::Validator positive_integer() {
+  return check("an integer >= 1", [](double v) { return std::floor(v) == v && v >= 1 && v <= 1e18; });
+}
+
+CLI::Validator non_negative_integer() {
+  return check("an integer >= 0", [](double v) { return std::floor(v) == v && v >= 0 && v <= 1e18; });
+}
+
 }  // namespace mograd

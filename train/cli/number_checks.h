@@ -13,5 +13,8 @@ CLI::Validator positive_number();      // finite, > 0
 CLI::Validator non_negative_number();  // finite, >= 0
 CLI::Validator number_in(double lo, double hi);               // finite, in [lo, hi]
 CLI::Validator integer_in(long long lo, long long hi);         // a whole number in [lo, hi]
+// For 64-bit counts and seeds, whose upper bound (1e18) is no one's concern: "an integer >= 1".
+CLI::Validator positive_integer();
+CLI::Validator non_negative_integer();
 
 }  // namespace mograd

@@ -181,9 +181,9 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
   cmd->add_option("--holden", a.holden, "A baseline of `mograd train regressor --baseline holden`, for its row")->check(CLI::ExistingFile);
   cmd->add_option("--subjects", a.subjects, "Test on these subjects instead (comma-separated)");
   cmd->add_option("--loso", a.loso, "Leave-one-subject-out: train both systems for K held-out subjects, pool the results")
-      ->check(positive_number());
+      ->check(integer_in(1, 10000));
   cmd->add_option("--minutes", a.minutes, "--loso: time budget of each training (per fold and system)")->check(non_negative_number());
-  cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(positive_number());
+  cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(positive_integer());
   cmd->add_option("--work", a.work, "--loso: keep the folds' models in this folder (default: a temporary one)");
   cmd->add_option("--group", a.train.group, "The sequences to test (and, with --loso, train) on (default speech)");
   cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file")->check(in_existing_directory());
@@ -191,7 +191,7 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
                   fmt::format("Write Fig. 5.8 (the inner-lip distance of the first {} held-out takes over time: the "
                               "truth and every method) to this SVG file",
                               kLipCurveTakes))->check(in_existing_directory());
-  cmd->add_option("--seed", a.train.seed, "Seed of the robustness test's noise and of --loso's trainings (default 1)");
+  cmd->add_option("--seed", a.train.seed, "Seed of the robustness test's noise and of --loso's trainings (default 1)")->check(non_negative_integer());
   cmd->add_flag("--json", a.json, "One JSON object per row: table 5.1, 5.10 and robustness");
   refuse_outputs_over_inputs(cmd, {{"--svg"}, {"--lip-svg"}}, {"--data", "--model", "--holden"});
 }

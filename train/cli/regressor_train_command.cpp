@@ -24,19 +24,20 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
       ->check(CLI::IsMember({"none", "holden"}));
   cmd->add_option("--group", o.group, "Train on the sequences of this group (default speech)");
   cmd->add_option("--holdout", a.holdout, "Subjects left out for testing, comma-separated (default: the test split's; 'none')");
-  cmd->add_option("--epochs", o.epochs, fmt::format("Epochs per stage (default {})", o.epochs))->check(positive_number());
+  cmd->add_option("--epochs", o.epochs, fmt::format("Epochs per stage (default {})", o.epochs))->check(positive_integer());
   cmd->add_option("--minutes", a.minutes, "Time budget for all stages together (> 0; default: no limit)")->check(positive_number());
-  cmd->add_option("--patience", o.patience, fmt::format("Stop a stage after this many epochs without a better validation loss (default {}; 0 = never)", o.patience));
+  cmd->add_option("--patience", o.patience, fmt::format("Stop a stage after this many epochs without a better validation loss (default {}; 0 = never)", o.patience))
+      ->check(non_negative_integer());
   cmd->add_flag("--resume", o.resume, "Continue every stage from its <out>.runs/*.last.h5");
   cmd->add_flag("--quiet", o.quiet, "No progress output");
   cmd->add_flag("--skip-nonfinite", o.skip_nonfinite, kSkipNonfiniteHelp);
-  cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(positive_number());
+  cmd->add_option("--batch", o.batch, "Windows per batch (default 128)")->check(positive_integer());
   cmd->add_option("--chunks", o.chunks,
                   "Train each batch as this many chunks, each with its own BatchNorm statistics (default 1: the whole "
                   "batch's); they decide the results: `mpirun -np N` needs at least N and gives the bits of one process "
                   "with the same --chunks")
-      ->check(positive_number());
-  cmd->add_option("--window", o.window, "Window length in frames (default 64)")->check(positive_number());
+      ->check(integer_in(1, 1024));
+  cmd->add_option("--window", o.window, "Window length in frames (default 64)")->check(positive_integer());
   cmd->add_option("--overlap", o.overlap, "Overlap of consecutive windows (default 0.75)")->check(number_in(0.0, 0.95));
   cmd->add_option("--lr", o.lr, "Adam learning rate (default 1e-3)")->check(positive_number());
   cmd->add_option("--beta", o.beta, fmt::format("Weight of the L2 penalty on the kernels (default {:g})", o.beta))->check(non_negative_number());
@@ -48,7 +49,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
       ->check(number_in(0.05, 0.99));
   cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(positive_number());
   cmd->add_option("--blocks", o.architecture.blocks_per_level, "Conv blocks per U-Net level (default 2)")->check(integer_in(1, 8));
-  cmd->add_option("--seed", o.seed, "Random seed (default 1)");
+  cmd->add_option("--seed", o.seed, "Random seed (default 1)")->check(non_negative_integer());
   refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--data"});
 }
 

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "tensor/error.h"
+#include "train/cli/number_checks.h"
 #include "train/cli/output_path.h"
 #include "train/data/dataset_io.h"
 #include "train/data/takes.h"
@@ -52,7 +53,8 @@ void add_synth_command(CLI::App& app, SynthArgs& args) {
                   "sequence whose noisy twin is the tracker's reading of it (repeat for more)")
       ->check(CLI::ExistingFile)
       ->excludes(preset);
-  cmd->add_option("--seed", args.seed, "Random seed (default 1); the same seed gives the same file");
+  cmd->add_option("--seed", args.seed, "Random seed (default 1); the same seed gives the same file")
+      ->check(non_negative_integer());
   cmd->add_option("--tracker", args.tracker,
                   "The tracker the noisy twins imitate: thesis (default; the thesis's video tracker, Table 4.1) or arkit "
                   "(an iPhone's ARKit, as Live Link Face streams it); docs/tracker-models.md")
