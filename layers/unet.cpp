@@ -33,6 +33,23 @@ std::shared_ptr<Sequential> UNet1D::make_blocks(std::int64_t in, std::int64_t ou
   return blocks;
 }
 
+double unet_parameter_count(std::int64_t in, std::int64_t out, const UNetOptions& options) {
+  const double k = static_cast<double>(options.kernel);
+  // A block: BatchNorm's scale and shift of its input, the convolution's kernel and bias.
+  const auto blocks = [&](double from, double to) {
+    const double first = 2 * from + k * from * to + to, rest = 2 * to + k * to * to + to;
+    return first + (options.blocks_per_level - 1) * rest;
+  };
+  const auto& w = options.widths;
+  if (w.empty()) return 0;  // UNet1D refuses it, naming the problem
+  const auto width = [&](std::size_t l) { return static_cast<double>(w[l]); };
+  const std::size_t D = w.size() - 1;
+  double n = blocks(D == 0 ? static_cast<double>(in) : width(D - 1), width(D));
+  for (std::size_t l = 0; l < D; ++l)
+    n += blocks(l == 0 ? static_cast<double>(in) : width(l - 1), width(l)) + blocks(width(l) + width(l + 1), width(l));
+  return n + k * width(0) * static_cast<double>(out) + static_cast<double>(out);
+}
+
 UNet1D::UNet1D(std::int64_t in, std::int64_t out, Generator& gen, UNetOptions o) : in_(in), out_(out), options_(std::move(o)) {
   const auto& w = options_.widths;
   if (in < 1 || out < 1) fail("[UNet1D] channel counts must be positive, got {} -> {}", in, out);

@@ -58,6 +58,10 @@ struct UNetFeatures {
   Var bottom;              // [B, T / 2^D, w_D]
 };
 
+// The number of parameters UNet1D(in, out, ·, options) has, without building it: for bounds
+// on what a training of it allocates (a double: widths a user asks for may not fit int64).
+double unet_parameter_count(std::int64_t in, std::int64_t out, const UNetOptions& options);
+
 class UNet1D : public UnaryModule {
  public:
   UNet1D(std::int64_t in_channels, std::int64_t out_channels, Generator& gen, UNetOptions options = {});

@@ -329,6 +329,10 @@ CASES = [
      "--overlap", "0.95", "--widths", "4,4,4", "--blocks", "1"], r"train regressor: \d+ windows of 64 frames "
      r"\(--window 64, --overlap 0\.95\) .* would need [0-9.]+ MiB, .*give a smaller --overlap", "o35.h5",
      {"MOGRAD_MAX_MEMORY": "1M"}),
+    ("U-Nets larger than memory allows", ["train", "regressor", "--data", "good.h5", "--out", "o41.h5", "--widths",
+     "1024,2048,4096", "--blocks", "1"], r"train regressor: the U-Nets of --widths 1024,2048,4096 --blocks 1 \(.*\) would "
+     r"need [0-9.]+ GiB, and on this machine 256 MiB are available \(MOGRAD_MAX_MEMORY\); the widest that fits with "
+     r"--blocks 1 is --widths \d+,\d+,\d+$", "o41.h5", {"MOGRAD_MAX_MEMORY": "256M"}),
     ("a memory cap that is not a size", ["train", "cleaner", "--data", "good.h5", "--out", "o33.h5"],
      r"MOGRAD_MAX_MEMORY: expected a number of bytes > 0, optionally followed by K, M or G, got 'lots'", "o33.h5",
      {"MOGRAD_MAX_MEMORY": "lots"}),

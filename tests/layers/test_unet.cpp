@@ -70,6 +70,17 @@ TEST(UNet1D, ParametersAreNamedByLevelAndBlock) {
   EXPECT_EQ(running_means, 6);
 }
 
+TEST(UNet1D, ParameterCountIsWhatTheBuiltNetworkHas) {
+  for (const UNetOptions& o : {UNetOptions{.widths = {4, 6}, .blocks_per_level = 2}, UNetOptions{.widths = {5}},
+                               UNetOptions{.widths = {3, 7, 2, 9}, .blocks_per_level = 3, .kernel = 5}}) {
+    Generator g(2);
+    UNet1D net(3, 2, g, o);
+    std::int64_t n = 0;
+    for (auto& [name, p] : net.named_parameters()) n += p.value().numel();
+    EXPECT_EQ(unet_parameter_count(3, 2, o), static_cast<double>(n)) << o.widths.size() << " levels";
+  }
+}
+
 TEST(UNet1D, RejectsLengthsThatDoNotHalveDepthTimes) {
   Generator g(3);
   UNet1D net(2, 2, g, {.widths = {4, 4, 4}, .blocks_per_level = 1});

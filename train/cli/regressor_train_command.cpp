@@ -47,7 +47,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
                 "Stage 2: keep the frozen regressor's BatchNorm statistics from stage 1 (default: they follow the noisy inputs, as in the thesis)");
   cmd->add_option("--train-share", o.train_share, "Share of the sequences trained on, the rest validates (default 0.95)")
       ->check(number_in(0.05, 0.99));
-  cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(positive_number());
+  cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(positive_integer());
   cmd->add_option("--blocks", o.architecture.blocks_per_level, "Conv blocks per U-Net level (default 2)")->check(integer_in(1, 8));
   cmd->add_option("--seed", o.seed, "Random seed (default 1)")->check(non_negative_integer());
   refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--data"});

@@ -8,12 +8,14 @@
 #include <set>
 
 #include "autograd/ops.h"
+#include "layers/unet.h"
 #include "layers/losses.h"
 #include "optim/regularization.h"
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
 #include "train/data/windows.h"
 #include "train/loop/data_parallel.h"
+#include "train/loop/memory_budget.h"
 #include "train/loop/ranks.h"
 #include "train/models/regressor.h"
 #include "train/models/regressor_stage.h"
@@ -221,6 +223,50 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
   ctx.fit(reg, train, weight / 2);
 }
 
+// What the U-Nets of `widths` take trained: per group the regressor, its stacked copy and the
+// autoencoder, each weight with a gradient and Adam's two moments, and each chunk's replica
+// of a stage's network with its weights and gradients (rough, and more than they take).
+double unet_training_bytes(const EditingLayout& layout, const UNetOptions& unet, int chunks) {
+  double parameters = 0;
+  for (const GroupLayout& g : layout.groups) {
+    const auto in = static_cast<std::int64_t>(g.controls.size()), out = static_cast<std::int64_t>(g.channels.size());
+    parameters += 2 * unet_parameter_count(in, out, unet) + unet_parameter_count(out, out, unet);
+  }
+  return 4.0 * parameters * (4.0 + 2.0 * chunks);
+}
+
+// Refuses U-Nets too large for the memory there is, before building them (which would end
+// in std::bad_alloc), naming --widths and --blocks and the widest that fits.
+void require_unets_fit(const EditingLayout& layout, const RegressorTrainOptions& o) {
+  if (o.architecture.system != EditingArchitecture::ours) return;
+  const UNetOptions asked{.widths = o.architecture.widths, .blocks_per_level = o.architecture.blocks_per_level};
+  const double needed = unet_training_bytes(layout, asked, o.chunks);
+  const auto available = static_cast<double>(available_memory_bytes());
+  if (needed <= available) return;
+  // The widths scaled down by the largest factor that fits (found by bisection).
+  const auto scaled = [&](double f) {
+    UNetOptions u = asked;
+    for (std::int64_t& w : u.widths) w = std::max<std::int64_t>(1, static_cast<std::int64_t>(static_cast<double>(w) * f));
+    return u;
+  };
+  double lo = 0, hi = 1;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = (lo + hi) / 2;
+    (unet_training_bytes(layout, scaled(mid), o.chunks) <= available ? lo : hi) = mid;
+  }
+  const UNetOptions widest = scaled(lo);
+  const std::string advice =
+      unet_training_bytes(layout, widest, o.chunks) <= available
+          ? fmt::format("the widest that fits with --blocks {} is --widths {}", asked.blocks_per_level, fmt::join(widest.widths, ","))
+          : fmt::format("not even --widths {} fits with --blocks {}", fmt::join(widest.widths, ","), asked.blocks_per_level);
+  require_memory(needed,
+                 fmt::format("[train regressor] the U-Nets of --widths {} --blocks {} (a regressor, its stacked copy and an "
+                             "autoencoder for each of {} face groups, trained with Adam over {} chunk{})",
+                             fmt::join(asked.widths, ","), asked.blocks_per_level, layout.groups.size(), o.chunks,
+                             o.chunks == 1 ? "" : "s"),
+                 advice);
+}
+
 }  // namespace
 
 std::vector<Sequence> group_sequences(const Dataset& ds, const std::string& group) {
@@ -265,6 +311,7 @@ std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const Reg
   const SequenceSplit split = split_train_val(with_subjects(all, o.heldout, false), o.train_share, gen);
   const Rig rig = Rig::from_data(*ds.rig, ds.channels);
   EditingLayout layout = make_editing_layout(rig, split.train);
+  require_unets_fit(layout, o);
   Generator init(o.seed);
   auto system = std::make_unique<EditingSystem>(layout, o.architecture, init);
 
