@@ -100,6 +100,8 @@ nan[3, 5] = np.nan
 edited("nan_clean.h5", lambda f: replace(f, S + "/clean", nan))
 edited("inf_noisy.h5", lambda f: f[S + "/noisy"].__setitem__((7, 2), np.inf))
 edited("nan_time.h5", lambda f: replace(f, S + "/time", np.where(np.arange(T) == 4, np.nan, np.arange(T) / 30.0)))
+edited("huge_fps.h5", lambda f: f[S].attrs.__setitem__("fps", 1e19))
+edited("zero_fps.h5", lambda f: f[S].attrs.__setitem__("fps", 0.0))
 edited("backwards_time.h5", lambda f: replace(f, S + "/time", np.arange(T, dtype=np.float64)[::-1] / 30.0))
 # Declared sizes far beyond the file: HDF5 keeps unwritten chunks implicit, so a file of a few
 # kB can declare terabytes (and gigabytes that an allocation would accept).
@@ -235,6 +237,11 @@ CASES = [
     ("NaN value", ["info", "nan_clean.h5"], rf"nan_clean\.h5: {S}/clean: expected finite values, found nan at frame 3, channel 5", None),
     ("Inf value", ["train", "cleaner", "--data", "inf_noisy.h5", "--out", "o9.h5"],
      rf"inf_noisy\.h5: {S}/noisy: expected finite values, found inf at frame 7, channel 2", "o9.h5"),
+    ("a frame rate of 1e19", ["train", "cleaner", "--data", "huge_fps.h5", "--out", "o42.h5"],
+     rf"huge_fps\.h5: {S}: attribute 'fps' should be a frame rate in \(0, 10000\] frames per second, found 1e\+19",
+     "o42.h5"),
+    ("a frame rate of 0", ["info", "zero_fps.h5"],
+     rf"zero_fps\.h5: {S}: attribute 'fps' should be a frame rate in \(0, 10000\] frames per second, found 0$", None),
     ("NaN time stamp", ["info", "nan_time.h5"], rf"nan_time\.h5: {S}/time: expected finite values, found nan at frame 4", None),
     ("time going backwards", ["info", "backwards_time.h5"], rf"backwards_time\.h5: {S}/time: expected strictly increasing", None),
     ("huge declared size", ["info", "huge_clean.h5"], rf"huge_clean\.h5: {S}/clean: declares", None),

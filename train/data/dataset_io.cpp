@@ -13,6 +13,9 @@
 namespace mograd {
 namespace {
 
+// Above any camera's or tracker's rate; beyond it a rate is a corrupt attribute.
+constexpr double kMaxDatasetFps = 10000;
+
 // Names where a problem is: "<file>: <path inside>: <what was expected>".
 struct Where {
   std::string file;
@@ -122,7 +125,9 @@ void check_sequence(const Where& w, const Sequence& s, const std::vector<std::st
     w.bad(obj, "missing dataset 'time' and no positive attribute 'fps' (expected [T] float64 seconds, or fps for "
                "uniform sampling)");
   }
-  if (!std::isfinite(s.fps) || s.fps < 0) w.bad(obj, fmt::format("attribute 'fps' should be positive, found {}", s.fps));
+  if (!std::isfinite(s.fps) || s.fps < 0 || s.fps > kMaxDatasetFps)
+    w.bad(obj, fmt::format("attribute 'fps' should be a frame rate in (0, {:g}] frames per second, found {}",
+                           kMaxDatasetFps, s.fps));
   if (!s.visemes.empty() && static_cast<std::int64_t>(s.visemes.size()) != t)
     w.bad(obj + "/visemes", fmt::format("expected {} values (one per frame of clean), found {}", t, s.visemes.size()));
   if (!valid_split(s.split))
@@ -232,7 +237,13 @@ Dataset read_dataset(const std::string& path) {
     s.subject = read_opt_string(f, obj, "subject");
     s.split = read_opt_string(f, obj, "split");
     s.group = read_opt_string(f, obj, "group");
-    if (f.has_attr(obj, "fps")) s.fps = f.read_double_attr(obj, "fps");
+    if (f.has_attr(obj, "fps")) {
+      s.fps = f.read_double_attr(obj, "fps");
+      // A rate no capture has (0, 1e19) would reach the trainers as windows of 0 or 2 frames.
+      if (!(s.fps > 0 && s.fps <= kMaxDatasetFps))
+        w.bad(obj, fmt::format("attribute 'fps' should be a frame rate in (0, {:g}] frames per second, found {}",
+                               kMaxDatasetFps, s.fps));
+    }
     s.clean = read_float(f, w, obj + "/clean", 2, Dtype::f32, "[T, C] float32 ground truth");
     if (s.clean.shape()[1] != channels)
       w.bad(obj + "/clean", fmt::format("expected {} channels (the length of /channels), found {} {}", channels,
