@@ -2,6 +2,8 @@
 // name the edit, the column, the file and the line.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "tests/support/test_support.h"
 #include "train/models/control_edits.h"
 
@@ -88,6 +90,14 @@ TEST_F(ControlEdits, ACsvReplacesTheCurvesItNames) {
   apply_control_csv_text(copy, format_control_csv(distances, layout), "round.csv", layout);
   EXPECT_FLOAT_EQ(copy.data<float>()[layout.distance_index("eyelid_left")], 0.1f);
   EXPECT_FLOAT_EQ(copy.data<float>()[2 * copy.size(1) + layout.distance_index("brow_inner_left")], 1.0f);
+}
+
+TEST_F(ControlEdits, ACsvOfCurvesThatAreNotFiniteIsRefused) {
+  distances = Tensor::full({3, distances.size(1)}, 1.0);
+  distances.data<float>()[2 * distances.size(1) + layout.distance_index("eyelid_left")] = std::nanf("");
+  const std::string error = error_of([&] { format_control_csv(distances, layout); });
+  EXPECT_TRUE(contains(error, "nan at frame 2, channel")) << error;
+  EXPECT_TRUE(contains(error, "(eyelid_left)")) << error;
 }
 
 TEST_F(ControlEdits, CsvErrorsNameTheFileTheLineAndTheColumn) {

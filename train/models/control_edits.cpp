@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "tensor/error.h"
+#include "train/data/finite_frames.h"
 
 namespace mograd {
 namespace {
@@ -225,13 +226,19 @@ void apply_control_csv_text(Tensor& distances, std::string_view text, const std:
 std::string format_control_csv(const Tensor& distances, const EditingLayout& layout) {
   const std::int64_t T = distances.size(0), D = distances.size(1);
   const std::vector<std::int64_t> controls = control_columns(layout);
+  std::vector<std::string> names;
+  for (std::int64_t d : controls) names.push_back(layout.distances[d]);
   std::string text = "frame";
-  for (std::int64_t d : controls) text += "," + layout.distances[d];
+  for (const std::string& n : names) text += "," + n;
   text += '\n';
   const float* v = distances.data<float>();
+  std::vector<float> row(controls.size());
   for (std::int64_t t = 0; t < T; ++t) {
+    for (std::size_t c = 0; c < controls.size(); ++c) row[c] = v[t * D + controls[c]];
+    if (const std::string bad = first_non_finite_in_frame(row, names, t); !bad.empty())
+      fail("[edit] the control curves are not finite: {} (no controls CSV written)", bad);
     text += std::to_string(t);
-    for (std::int64_t d : controls) text += fmt::format(",{}", v[t * D + d]);
+    for (float x : row) text += fmt::format(",{}", x);
     text += '\n';
   }
   return text;

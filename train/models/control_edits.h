@@ -50,7 +50,8 @@ void apply_control_edits(Tensor& distances, const std::vector<ControlEdit>& edit
 void apply_control_csv(Tensor& distances, const std::string& path, const EditingLayout& layout);
 void apply_control_csv_text(Tensor& distances, std::string_view text, const std::string& name, const EditingLayout& layout);
 
-// The model's control curves as a controls CSV (frame, then every control distance).
+// The model's control curves as a controls CSV (frame, then every control distance); fails
+// naming the frame and control of a value that is not finite.
 std::string format_control_csv(const Tensor& distances, const EditingLayout& layout);
 
 }  // namespace mograd
