@@ -2,7 +2,8 @@
 # Writing never destroys what it should not (issue 22, item 2), through the program:
 # 1. An output naming one of the command's inputs, by the same path, a symbolic link or a
 #    hard link, is refused before any work, naming both options, and the input is unchanged:
-#    import, export, train cleaner (its --out and its side file <out>.last.h5), eval cleaner
+#    import, export, train cleaner (its --out and its side file <out>.last.h5), train
+#    regressor (a stage's checkpoint under <out>.runs/), eval cleaner
 #    (a baseline it would save beside the model), inpaint, clean (a model and a CSV).
 # 2. A symbolic link as output is followed: the file it points to is written, the link kept.
 # 3. A FIFO is written in place (a reader gets the whole file) and stays a FIFO; /dev/null
@@ -55,6 +56,11 @@ expect_refused "--out m.h5's side file m.last.h5 $same --data m.last.h5" \
   "$M" train cleaner --data m.last.h5 --out m.h5 "${small[@]}"
 unchanged m.last.h5
 [ ! -e m.h5 ] || die "train cleaner wrote m.h5 after refusing"
+mkdir -p r.runs && cp d.h5 r.runs/lower_face.regressor.last.h5 && cp d.h5 r.runs/lower_face.regressor.last.h5.orig
+expect_refused "--out r.h5's side file r.runs/lower_face.regressor.last.h5 $same --data r.runs/lower_face.regressor.last.h5" \
+  "$M" train regressor --data r.runs/lower_face.regressor.last.h5 --out r.h5 --epochs 1
+unchanged r.runs/lower_face.regressor.last.h5
+[ ! -e r.h5 ] || die "train regressor wrote r.h5 after refusing"
 expect_refused "--out d.h5 $same --in d.h5" "$M" inpaint --model ip.h5 --in d.h5 --seq "$seq" --mask 20:60 --out d.h5
 cp d.h5 c.fc.h5 && cp c.fc.h5 c.fc.h5.orig
 expect_refused "--model c.h5's side file c.fc.h5 $same --data c.fc.h5" "$M" eval cleaner --model c.h5 --data c.fc.h5
@@ -64,7 +70,7 @@ expect_refused "--out c.h5 $same --model c.h5" "$M" clean --model c.h5 --in take
 expect_refused "--out take.csv $same --in take.csv" "$M" clean --model c.h5 --in take.csv --out take.csv
 expect_refused "--out take_hard.csv $same --in take.csv" "$M" clean --model c.h5 --in take.csv --out take_hard.csv
 for f in d.h5 take.csv c.h5 ip.h5; do unchanged "$f"; done
-echo "an output naming an input (path, symbolic link, hard link, side file) is refused in 7 commands; inputs unchanged"
+echo "an output naming an input (path, symbolic link, hard link, side file) is refused in 8 commands; inputs unchanged"
 
 # 2. A symbolic link as output: its target is written, the link stays.
 ln -s cleaned_target.csv cleaned_link.csv

@@ -50,7 +50,7 @@ void add_regressor_train_command(CLI::App& train, RegressorTrainArgs& a) {
   cmd->add_option("--widths", o.architecture.widths, "U-Net widths per level (default 32,64,128)")->delimiter(',')->check(positive_integer());
   cmd->add_option("--blocks", o.architecture.blocks_per_level, "Conv blocks per U-Net level (default 2)")->check(integer_in(1, 8));
   cmd->add_option("--seed", o.seed, "Random seed (default 1)")->check(non_negative_integer());
-  refuse_outputs_over_inputs(cmd, {{"--out"}}, {"--data"});
+  refuse_outputs_over_inputs(cmd, {{"--out", regressor_run_files}}, {"--data"});
 }
 
 std::vector<std::string> parse_holdout(const std::string& text, const Dataset& ds, const std::string& group) {

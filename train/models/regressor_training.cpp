@@ -295,6 +295,18 @@ std::vector<std::string> test_subjects(const Dataset& ds, const std::string& gro
   return {out.begin(), out.end()};
 }
 
+std::vector<std::string> regressor_run_files(const std::string& out) {
+  // The stages' names, as train_ours and train_holden give them.
+  static constexpr const char* kStages[] = {"regressor", "autoencoder", "holden_autoencoder", "holden_regressor"};
+  std::vector<std::string> files;
+  for (FaceGroup g : {FaceGroup::eyelids, FaceGroup::upper_face, FaceGroup::lower_face})
+    for (const char* stage : kStages) {
+      const std::string h5 = fmt::format("{}.runs/{}.{}.h5", stem_of(out), face_group_name(g), stage);
+      files.insert(files.end(), {h5, TrainingRun::last_path(h5), TrainingRun::log_path(h5)});
+    }
+  return files;
+}
+
 std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const RegressorTrainOptions& o) {
   if (!ds.rig) fail("the dataset has no rig: the control curves are distances measured on it");
   if (o.out.empty()) fail("[train] no output model given (--out)");

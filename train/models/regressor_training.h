@@ -70,6 +70,10 @@ std::vector<Sequence> with_subjects(const std::vector<Sequence>& sequences, cons
 // The subjects of ds's "test" split within `group`: the default held-out set.
 std::vector<std::string> test_subjects(const Dataset& ds, const std::string& group);
 
+// The files the stages write for out = M.h5: M.runs/<group>.<stage>.{h5,last.h5,log.csv}
+// of every face group and stage (ours and the baseline's), written or not.
+std::vector<std::string> regressor_run_files(const std::string& out);
+
 // Trains every group's networks on the `group` sequences of ds whose subject is not held
 // out, writes options.out and returns the model. ds must have a rig.
 std::unique_ptr<EditingSystem> train_editing_system(const Dataset& ds, const RegressorTrainOptions& options);
