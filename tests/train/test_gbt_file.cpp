@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <tuple>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "tests/support/test_support.h"
@@ -165,6 +167,20 @@ TEST_F(GbtFile, AClassifierIsRefused) {
   m = valid_model();
   m["learner"]["objective"]["name"] = "multi:softprob";
   EXPECT_NE(load_error(m).find("the objective is \"multi:softprob\", expected \"reg:squarederror\""), std::string::npos);
+}
+
+TEST_F(GbtFile, ChannelAndTargetCountsAreBoundedBeforeUse) {
+  for (const auto& [key, value, want] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"mograd.channels", "1e300", "attribute 'mograd.channels' is '1e300', expected an integer in [1, 100000]"},
+           {"mograd.channels", "-1e300", "attribute 'mograd.channels' is '-1e300', expected an integer in [1, 100000]"},
+           {"mograd.channels", "2.5", "attribute 'mograd.channels' is '2.5', expected an integer in [1, 100000]"},
+           {"mograd.targets", "1e19", "attribute 'mograd.targets' is '1e19', expected an integer in [1, "}}) {
+    json model = valid_model();
+    model["learner"]["attributes"][key] = value;
+    const std::string error = load_error(model);
+    EXPECT_NE(error.find(want), std::string::npos) << key << " = " << value << ": " << error;
+    EXPECT_NE(error.find("m.gbt.json"), std::string::npos) << error;
+  }
 }
 
 TEST_F(GbtFile, TextThatIsNotJsonNamesTheFile) {

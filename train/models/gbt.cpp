@@ -25,6 +25,8 @@ namespace {
 
 constexpr const char* kFormat = "mograd.gbt_baseline";
 constexpr std::int64_t kVersion = 1;
+// More channels than any face rig has; a larger count is a corrupt attribute.
+constexpr std::int64_t kMaxGbtChannels = 100000;
 
 // XGBoost's message for the last failed call, without its time stamp and the stack trace
 // it may append.
@@ -279,9 +281,16 @@ GbtBaseline GbtBaseline::load(const std::string& path) {
     fail("{}: GBT model version {} is not supported (this mograd reads version {})", path, attr("mograd.version"), kVersion);
   if (number("mograd.order") != kBaselineOrder)
     fail("{}: the model uses derivatives of order {}, this mograd order {}", path, attr("mograd.order"), kBaselineOrder);
-  const auto channels = static_cast<std::int64_t>(number("mograd.channels"));
-  const auto targets = static_cast<std::int64_t>(number("mograd.targets"));
-  if (channels < 1 || (targets != 1 && targets != kBaselineOrder))
+  // Bounded before the cast to int64 (undefined beyond its range) and before sizing by them.
+  auto count = [&](const char* key, std::int64_t most) {
+    const double v = number(key);
+    if (!(v >= 1 && v <= static_cast<double>(most) && std::floor(v) == v))
+      fail("{}: attribute '{}' is '{}', expected an integer in [1, {}]", path, key, attr(key), most);
+    return static_cast<std::int64_t>(v);
+  };
+  const std::int64_t channels = count("mograd.channels", kMaxGbtChannels);
+  const std::int64_t targets = count("mograd.targets", kBaselineOrder);
+  if (targets != 1 && targets != kBaselineOrder)
     fail("{}: mograd.channels = {} and mograd.targets = {} are not a model's sizes", path, channels, targets);
   ColumnStats stats{numbers("mograd.target_mean", targets), numbers("mograd.target_std", targets)};
   return GbtBaseline(std::move(booster), channels, targets, number("mograd.alpha"), std::move(stats));
