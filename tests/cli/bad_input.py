@@ -100,6 +100,8 @@ nan[3, 5] = np.nan
 edited("nan_clean.h5", lambda f: replace(f, S + "/clean", nan))
 edited("inf_noisy.h5", lambda f: f[S + "/noisy"].__setitem__((7, 2), np.inf))
 edited("nan_time.h5", lambda f: replace(f, S + "/time", np.where(np.arange(T) == 4, np.nan, np.arange(T) / 30.0)))
+edited("huge_fps.h5", lambda f: f[S].attrs.__setitem__("fps", 1e19))
+edited("zero_fps.h5", lambda f: f[S].attrs.__setitem__("fps", 0.0))
 edited("backwards_time.h5", lambda f: replace(f, S + "/time", np.arange(T, dtype=np.float64)[::-1] / 30.0))
 # Declared sizes far beyond the file: HDF5 keeps unwritten chunks implicit, so a file of a few
 # kB can declare terabytes (and gigabytes that an allocation would accept).
@@ -235,6 +237,11 @@ CASES = [
     ("NaN value", ["info", "nan_clean.h5"], rf"nan_clean\.h5: {S}/clean: expected finite values, found nan at frame 3, channel 5", None),
     ("Inf value", ["train", "cleaner", "--data", "inf_noisy.h5", "--out", "o9.h5"],
      rf"inf_noisy\.h5: {S}/noisy: expected finite values, found inf at frame 7, channel 2", "o9.h5"),
+    ("a frame rate of 1e19", ["train", "cleaner", "--data", "huge_fps.h5", "--out", "o42.h5"],
+     rf"huge_fps\.h5: {S}: attribute 'fps' should be a frame rate in \(0, 10000\] frames per second, found 1e\+19",
+     "o42.h5"),
+    ("a frame rate of 0", ["info", "zero_fps.h5"],
+     rf"zero_fps\.h5: {S}: attribute 'fps' should be a frame rate in \(0, 10000\] frames per second, found 0$", None),
     ("NaN time stamp", ["info", "nan_time.h5"], rf"nan_time\.h5: {S}/time: expected finite values, found nan at frame 4", None),
     ("time going backwards", ["info", "backwards_time.h5"], rf"backwards_time\.h5: {S}/time: expected strictly increasing", None),
     ("huge declared size", ["info", "huge_clean.h5"], rf"huge_clean\.h5: {S}/clean: declares", None),
@@ -329,6 +336,10 @@ CASES = [
      "--overlap", "0.95", "--widths", "4,4,4", "--blocks", "1"], r"train regressor: \d+ windows of 64 frames "
      r"\(--window 64, --overlap 0\.95\) .* would need [0-9.]+ MiB, .*give a smaller --overlap", "o35.h5",
      {"MOGRAD_MAX_MEMORY": "1M"}),
+    ("U-Nets larger than memory allows", ["train", "regressor", "--data", "good.h5", "--out", "o41.h5", "--widths",
+     "1024,2048,4096", "--blocks", "1"], r"train regressor: the U-Nets of --widths 1024,2048,4096 --blocks 1 \(.*\) would "
+     r"need [0-9.]+ GiB, and on this machine 256 MiB are available \(MOGRAD_MAX_MEMORY\); the widest that fits with "
+     r"--blocks 1 is --widths \d+,\d+,\d+$", "o41.h5", {"MOGRAD_MAX_MEMORY": "256M"}),
     ("a memory cap that is not a size", ["train", "cleaner", "--data", "good.h5", "--out", "o33.h5"],
      r"MOGRAD_MAX_MEMORY: expected a number of bytes > 0, optionally followed by K, M or G, got 'lots'", "o33.h5",
      {"MOGRAD_MAX_MEMORY": "lots"}),
