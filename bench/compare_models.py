@@ -212,10 +212,11 @@ def table(runs, figures):
     return lines, passed, marks
 
 
-def ratio_svg(marks, title):
+def ratio_svg(marks, title, line_label="target"):
     """A standalone SVG: one bar per workload and thread count, its length the measured value
     over its target (a throughput ratio over the ratio asked for, or the latency asked for over
-    the one measured), so that every target sits on one line at 1 and a bar past it passed."""
+    the one measured), so that every target sits on one line at 1 and a bar past it passed.
+    A sweep draws mograd / PyTorch itself, the line at 1 being parity."""
     row, left, width = 22, 330, 420
     top = 40
     height = top + row * len(marks) + 40
@@ -232,7 +233,7 @@ def ratio_svg(marks, title):
         out.append(f'<text x="{x(score) + 6:.1f}" y="{y + 14}">{escape(text)}</text>')
     out.append(f'<line x1="{x(1):.1f}" y1="{top - 6}" x2="{x(1):.1f}" y2="{top + row * len(marks)}" stroke="black" '
                'stroke-dasharray="4 3"/>')
-    out.append(f'<text x="{x(1):.1f}" y="{top + row * len(marks) + 16}" text-anchor="middle">target</text>')
+    out.append(f'<text x="{x(1):.1f}" y="{top + row * len(marks) + 16}" text-anchor="middle">{escape(line_label)}</text>')
     out.append("</svg>")
     return "\n".join(out) + "\n"
 
@@ -271,7 +272,8 @@ def load():
 def sweep(binary, layer, axes, rounds):
     """`mograd bench LAYER` over every combination of `axes` ({"hidden": [64, 128], "batch":
     [1, 32]}) beside its PyTorch twin at the same sizes, at 1 and 2 threads, interleaved; and
-    the GEMM peak of each side. Returns the table's lines."""
+    the GEMM peak of each side. Returns the table's lines, and a bar per size and thread count
+    (mograd / PyTorch) for ratio_svg."""
     names = list(axes)
     combos = [dict(zip(names, values)) for values in itertools.product(*(axes[n] for n in names))]
     torch = PyTorch(twin_caps(binary))
@@ -291,6 +293,7 @@ def sweep(binary, layer, axes, rounds):
              "ratio > 1: mograd is faster)",
              "".join(f"{n:>9}" for n in names) + f" {'thr':>3} {'mograd':>11} {'PyTorch':>11} {'ratio':>6} {'GFLOP/s':>8} "
              f"{'% peak':>6}"]
+    marks = []
     for t in THREADS:
         best = max(max(peaks[("mograd", t)]), max(peaks[("pytorch", t)]))
         for c in combos:
@@ -299,10 +302,11 @@ def sweep(binary, layer, axes, rounds):
             gflops = median_of(slot["mograd"], "gflops_per_s")
             lines.append("".join(f"{v:>9}" for v in c.values()) + f" {t:>3} {ours:>11,.0f} {theirs:>11,.0f} "
                          f"{ours / theirs:>6.2f} {gflops:>8.1f} {100 * gflops / best:>5.0f}%")
+            marks.append((", ".join(f"{n} {v}" for n, v in c.items()) or layer, t, ours / theirs, f"{ours / theirs:.2f}×"))
         lines.append(f"GEMM peak at {t} thread{'s' if t > 1 else ''} (1024³, best of the rounds): mograd "
                      f"{max(peaks[('mograd', t)]):.0f} GFLOP/s, PyTorch {max(peaks[('pytorch', t)]):.0f}; "
                      "% peak is against the better")
-    return lines
+    return lines, marks
 
 
 def main():
@@ -317,21 +321,26 @@ def main():
                         "alone; the GEMM peak is always measured")
     p.add_argument("--sweep", choices=("lstm", "gru", "conv1d"), help="a layer's size sweep beside its twin instead "
                    "of the workload table: --hidden (lstm, gru), --channels and --kernel (conv1d), --batch, --frames")
-    for size in ("hidden", "channels", "kernel", "batch", "frames"):
+    sizes = ("hidden", "layers", "channels", "kernel", "batch", "frames")
+    for size in sizes:
         p.add_argument(f"--{size}", help=f"--sweep: comma-separated {size} values")
     args = p.parse_args()
     if args.sweep:
-        axes = {n: [int(v) for v in getattr(args, n).split(",")] for n in ("hidden", "channels", "kernel", "batch", "frames")
-                if getattr(args, n)}
+        axes = {n: [int(v) for v in getattr(args, n).split(",")] for n in sizes if getattr(args, n)}
         started, load_before = datetime.datetime.now(datetime.timezone.utc), load()
-        lines = sweep(args.mograd, args.sweep, axes, 1 if args.quick else args.rounds)
+        lines, marks = sweep(args.mograd, args.sweep, axes, 1 if args.quick else args.rounds)
         print("\n".join(lines))
         if not args.no_write:
             command = args.command or " ".join(["bench/compare_models.py", *sys.argv[1:]])
+            svg_name = f"sweep-{args.sweep}-{started:%Y%m%d-%H%M}.svg"
+            with open(os.path.join(HERE, svg_name), "w") as out:
+                out.write(ratio_svg(marks, f"mograd bench {args.sweep} / its PyTorch twin (frames/s), "
+                                           f"{build_of(args.mograd)}, {started:%Y-%m-%d %H:%M} UTC", "PyTorch's speed"))
             with open(os.path.join(HERE, "RESULTS.md"), "a") as out:
                 out.write("\n".join([f"\n## {started:%Y-%m-%d %H:%M} UTC — `{command}`\n",
                                       f"Machine: {machine()}, mograd built with {build_of(args.mograd)}. Load average before: "
-                                      f"{load_before}; after: {load()}.\n", "```", *lines, "```"]) + "\n")
+                                      f"{load_before}; after: {load()}.\n", "```", *lines, "```",
+                                      f"\n![mograd / PyTorch per size and thread count]({svg_name})"]) + "\n")
         return
     figures = FIGURES
     if args.only:

@@ -68,10 +68,10 @@ def median_seconds(step, repeats=15, min_time=0.05):
     return statistics.median(times)
 
 
-def recurrent_step_fn(module, B=32, T=64, H=128):
-    """module (torch.nn.LSTM, torch.nn.GRU) H -> H over [B, T, H]; returns the step, the
-    frames it processes and the layer."""
-    rnn = module(H, H, batch_first=True)
+def recurrent_step_fn(module, B=32, T=64, H=128, L=1):
+    """module (torch.nn.LSTM, torch.nn.GRU), L layers H -> H over [B, T, H]; returns the step,
+    the frames it processes and the layer."""
+    rnn = module(H, H, num_layers=L, batch_first=True)
     x = torch.randn(B, T, H, requires_grad=True)
     g = torch.randn(B, T, H)
 
@@ -84,12 +84,12 @@ def recurrent_step_fn(module, B=32, T=64, H=128):
     return step, B * T, rnn
 
 
-def lstm_step_fn(B=32, T=64, H=128):
-    return recurrent_step_fn(torch.nn.LSTM, B, T, H)
+def lstm_step_fn(B=32, T=64, H=128, L=1):
+    return recurrent_step_fn(torch.nn.LSTM, B, T, H, L)
 
 
-def gru_step_fn(B=32, T=64, H=128):
-    return recurrent_step_fn(torch.nn.GRU, B, T, H)
+def gru_step_fn(B=32, T=64, H=128, L=1):
+    return recurrent_step_fn(torch.nn.GRU, B, T, H, L)
 
 
 def conv1d_step_fn(B=32, T=200, C=64, K=3):

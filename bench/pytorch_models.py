@@ -325,7 +325,8 @@ def inpaint_inference_fn(frames=200, layers=2):
 
 def layer_fn(step_fn):
     """A layer workload at `mograd bench`'s sizes: batch, frames, and the layer's own (hidden
-    for the LSTM and GRU, channels and kernel for Conv1d, as `mograd bench --hidden/--channels/--kernel`)."""
+    and layers for the LSTM and GRU, channels and kernel for Conv1d, as `mograd bench
+    --hidden/--layers/--channels/--kernel`)."""
     def make(batch=32, frames=64, **shape):
         step, n, module = step_fn(batch, frames, shape)
         return step, n, 1, param_count(module)
@@ -337,8 +338,8 @@ WORKLOADS = {
     "regressor": lambda batch=128, frames=64: unet_step_fn(batch, frames, False),
     "autoencoder": lambda batch=128, frames=64: unet_step_fn(batch, frames, True),
     "inpaint": inpaint_step_fn,
-    "lstm": layer_fn(lambda b, t, shape: lstm_step_fn(b, t, shape.get("hidden", 128))),
-    "gru": layer_fn(lambda b, t, shape: gru_step_fn(b, t, shape.get("hidden", 128))),
+    "lstm": layer_fn(lambda b, t, shape: lstm_step_fn(b, t, shape.get("hidden", 128), shape.get("layers", 1))),
+    "gru": layer_fn(lambda b, t, shape: gru_step_fn(b, t, shape.get("hidden", 128), shape.get("layers", 1))),
     "conv1d": layer_fn(lambda b, t, shape: conv1d_step_fn(b, t, shape.get("channels", 128), shape.get("kernel", 3))),
     "stream": stream_step_fn,
     "edit-infer": edit_inference_fn,

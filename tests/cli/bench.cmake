@@ -43,7 +43,8 @@ set_tests_properties(cli.bench_unknown_workload cli.bench_batch_on_stream cli.be
 # A sweep: one row per combination (2 hidden sizes x 2 batches), each carrying its size and
 # the GEMM peak timed in the same run, and the SVG drawn beside it; the GRU sweeps --hidden
 # too (at H = 16 its parameters are 2·3H·H + 2·3H = 1632, PyTorch's nn.GRU count); --hidden
-# on conv1d (a size the layer does not take) is a usage error.
+# on conv1d (a size the layer does not take) is a usage error; --layers stacks LSTM layers
+# (each of H = 8 has 4H·2H + 2·4H = 576 parameters).
 add_test(NAME cli.bench_sweep COMMAND sh -c
   "set -e; M=$<TARGET_FILE:mograd>; d=$(mktemp -d)
    $M --threads 1 bench lstm --hidden 8,16 --batch 1,2 --frames 4 --repeats 1 --warmup 0 --json --svg $d/l.svg > $d/rows
@@ -51,6 +52,8 @@ add_test(NAME cli.bench_sweep COMMAND sh -c
    grep -q '\"batch\": 2, .*\"hidden\": 16,' $d/rows
    grep -q '\"batch\": 1, .*\"hidden\": 8,' $d/rows
    grep -q '<svg' $d/l.svg && grep -q 'GEMM peak' $d/l.svg
+   $M --threads 1 bench lstm --layers 1,2 --hidden 8 --batch 1 --frames 4 --repeats 1 --warmup 0 --json > $d/layers
+   grep -q '\"params\": 576, .*\"layers\": 1}' $d/layers && grep -q '\"params\": 1152, .*\"layers\": 2}' $d/layers
    $M --threads 1 bench gru --hidden 8,16 --frames 4 --batch 2 --repeats 1 --warmup 0 --json | grep -q '\"name\": \"gru\".*\"params\": 1632, .*\"hidden\": 16,'
    $M --threads 1 bench conv1d --channels 8 --kernel 3,5 --frames 8 --batch 2 --repeats 1 --warmup 0 | grep -q '% peak'
    ! $M bench conv1d --hidden 8 --repeats 1 2> $d/err

@@ -100,7 +100,9 @@ std::string summary(const std::string& what, const Timing& t, WeightFormat weigh
   const bool per_frame = t.w.units_per_step > 1;
   const std::string shape = per_frame ? "one frame at batch 1" : fmt::format("batch {}, {} frames", t.w.batch, t.w.frames);
   std::string extra =
-      t.w.layers > 0 ? fmt::format(", {} {} layers", t.w.layers, t.w.cell == RecurrentCellKind::gru ? "GRU" : "LSTM") : "";
+      t.w.layers > 0 ? fmt::format(", {} {} layer{}", t.w.layers, t.w.cell == RecurrentCellKind::gru ? "GRU" : "LSTM",
+                                   t.w.layers == 1 ? "" : "s")
+                     : "";
   if (t.w.width > 0) extra += fmt::format(", {} {}", width_name(what), t.w.width);
   if (t.w.kernel > 0) extra += fmt::format(", kernel {}", t.w.kernel);
   if (what == "stream") extra += fmt::format(", {} weights", weight_format_name(weights));
@@ -157,7 +159,8 @@ void add_bench_command(CLI::App& app, BenchArgs& a) {
         "Frames per window (default 64; inpaint 200; edit-infer 202, inpaint-infer 200: the take; gemm: the matrices' "
         "side, 1024)",
         integer_in(2, 100000));
-  sizes("--layers", a.layers, "Recurrent layers of cleaner, stream, inpaint, inpaint-infer (default 2)", integer_in(1, 64));
+  sizes("--layers", a.layers, "Recurrent layers of cleaner, stream, inpaint, inpaint-infer (default 2) and of lstm, gru (default 1)",
+        integer_in(1, 64));
   cmd->add_option("--cell", a.cell, "The recurrent cell of cleaner, stream, inpaint, inpaint-infer: lstm (default) or gru")
       ->check(CLI::IsMember({"lstm", "gru"}));
   sizes("--hidden", a.hidden, "lstm, gru: input and hidden size (default 128)", integer_in(1, 8192));

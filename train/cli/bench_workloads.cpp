@@ -132,16 +132,17 @@ Workload inpaint_step(std::int64_t B, std::int64_t T, std::int64_t layers, Recur
 }
 
 // One layer of `name` (lstm, gru, conv1d) C -> C.
-Workload layer_step(const std::string& name, std::int64_t B, std::int64_t T, std::int64_t C, std::int64_t K, Generator& gen) {
+Workload layer_step(const std::string& name, std::int64_t B, std::int64_t T, std::int64_t L, std::int64_t C,
+                    std::int64_t K, Generator& gen) {
   std::shared_ptr<UnaryModule> layer;
   const double rows = static_cast<double>(B * T);
   double forward = 0;
   if (name == "lstm") {
-    layer = std::make_shared<LSTM>(C, C, gen);
-    forward = lstm_flops(rows, C, C);
+    layer = std::make_shared<LSTM>(C, C, gen, LSTMOptions{.num_layers = L});
+    forward = static_cast<double>(L) * lstm_flops(rows, C, C);
   } else if (name == "gru") {
-    layer = std::make_shared<GRU>(C, C, gen);
-    forward = gru_flops(rows, C, C);
+    layer = std::make_shared<GRU>(C, C, gen, GRUOptions{.num_layers = L});
+    forward = static_cast<double>(L) * gru_flops(rows, C, C);
   } else {
     layer = std::make_shared<Conv1D>(C, C, K, gen, Conv1DOptions{.padding = (K - 1) / 2});
     forward = conv1d_flops(B, T + 2 * ((K - 1) / 2) - K + 1, C, C, K);
@@ -228,7 +229,8 @@ Defaults defaults_of(const std::string& name) {
   if (name == "cleaner") return {32, 64, 2};
   if (name == "regressor" || name == "autoencoder") return {128, 64, 0};
   if (name == "inpaint") return {32, 200, 2};
-  if (name == "lstm" || name == "gru" || name == "conv1d") return {32, 64, 0};
+  if (name == "lstm" || name == "gru") return {32, 64, 1};
+  if (name == "conv1d") return {32, 64, 0};
   if (name == "stream") return {0, 0, 2};
   if (name == "edit-infer") return {0, 202, 0};
   if (name == "inpaint-infer") return {0, 200, 2};
@@ -255,7 +257,8 @@ WorkloadSize resolve_workload_size(const std::string& name, const WorkloadSize& 
   r.frames = resolve(size.frames, d.frames, "--frames");
   r.layers = resolve(size.layers, d.layers, "--layers");
   if (size.weights != WeightFormat::f32 && name != "stream") fail("[bench] --bf16 applies to stream only");
-  if (size.cell != RecurrentCellKind::lstm && r.layers == 0)
+  const bool model_with_cells = name == "cleaner" || name == "stream" || name == "inpaint" || name == "inpaint-infer";
+  if (size.cell != RecurrentCellKind::lstm && !model_with_cells)
     fail("[bench] --cell applies to cleaner, stream, inpaint and inpaint-infer (gru is a layer of its own)");
   const bool layer = name == "lstm" || name == "gru" || name == "conv1d";
   if (size.width > 0 && !layer) fail("[bench] --hidden and --channels apply to lstm, gru and conv1d only");
@@ -280,11 +283,11 @@ Workload make_workload(const std::string& name, const WorkloadSize& size, Genera
                : name == "edit-infer"    ? edit_inference(T, gen)
                : name == "inpaint-infer" ? inpaint_inference(T, L, cell, gen)
                : name == "gemm"          ? gemm(T, gen)
-                                         : layer_step(name, B, T, width, kernel, gen);
+                                         : layer_step(name, B, T, L, width, kernel, gen);
   w.batch = B > 0 ? B : 1;
   w.frames = T > 0 ? T : 1;
   w.layers = L;
-  w.cell = cell;
+  w.cell = name == "gru" ? RecurrentCellKind::gru : name == "lstm" ? RecurrentCellKind::lstm : cell;
   w.width = width;
   w.kernel = kernel;
   return w;

@@ -12,9 +12,9 @@
 //   inpaint        ch. 6 training iteration (inpaint_iteration): D step with the WGAN-GP
 //                  double-backward penalty, then G step (BiLSTM `layers` × 128; batch 32,
 //                  200 frames, no guidance, masks drawn as in training)
-//   lstm, gru,     one LSTM or GRU `width` → `width` (default 128), or Conv1D `width` →
-//   conv1d         `width` kernel `kernel` (default 3, padded to keep the length), forward +
-//                  backward (batch 32, 64 frames)
+//   lstm, gru,     `layers` (default 1) LSTM or GRU layers `width` → `width` (default 128), or
+//   conv1d         Conv1D `width` → `width` kernel `kernel` (default 3, padded to keep the
+//                  length), forward + backward (batch 32, 64 frames)
 //   stream         the cleaner live at batch 1 (CleanerStream, float32 or bf16 weights, each
 //                  frame split over the threads); a repeat streams 1000 frames
 //   edit-infer     `mograd edit`'s networks: the three face groups' regressor + autoencoder
