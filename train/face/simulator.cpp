@@ -610,23 +610,39 @@ Sequence simulate_sequence(const Rig& rig, const SubjectStyle& style, const Sequ
   return seq;
 }
 
-Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const TrackerParams& p, Generator& g) {
-  if (clean.rank() != 2 || clean.size(1) != rig.num_channels())
-    fail("[synth] tracker: clean must be [T, {}], got {}", rig.num_channels(), clean.shape().str());
-  const Ch c(rig);
-  const std::int64_t T = clean.size(0), C = clean.size(1);
-  const float* x = clean.data<float>();
-  const double dt = 1.0 / fps;
-  std::vector<double> y(static_cast<std::size_t>(T * C));
+namespace {
 
-  // cross-talk (source → target, gain), then compression
-  struct Leak {
-    std::int64_t from, to;
-    double gain;
-  };
+// --- the tracker's failures, in the order of simulator.h's list ------------------------------
+
+// A take as the tracker reads it: weights [T, C], frame-major, in double until the output.
+struct Reading {
+  std::int64_t T, C;
+  double fps, dt;  // dt = 1 / fps
+  std::vector<double> w;
+
+  Reading(std::int64_t frames, std::int64_t channels, double rate)
+      : T(frames), C(channels), fps(rate), dt(1.0 / rate), w(static_cast<std::size_t>(frames * channels)) {}
+  double seconds() const { return T * dt; }
+  double& at(std::int64_t i, std::int64_t k) { return w[i * C + k]; }
+  double at(std::int64_t i, std::int64_t k) const { return w[i * C + k]; }
+};
+
+// How many times a failure of `per_minute` happens in a take: the expected count, rounded
+// down or up at random so that its mean stays the expected count.
+int event_count(double per_minute, double seconds, Generator& g) {
+  return static_cast<int>(std::floor(per_minute * seconds / 60.0 + g.uniform()));
+}
+
+// Cross-talk: a shape the tracker confuses with another leaks into it (source → target, gain).
+struct Leak {
+  std::int64_t from, to;
+  double gain;
+};
+
+std::vector<Leak> sample_crosstalk(const Ch& c, double crosstalk, Generator& g) {
   std::vector<Leak> leaks;
   auto leak = [&](std::int64_t a, std::int64_t b, double lo, double hi) {
-    if (a >= 0 && b >= 0) leaks.push_back({a, b, p.crosstalk * g.uniform(lo, hi)});
+    if (a >= 0 && b >= 0) leaks.push_back({a, b, crosstalk * g.uniform(lo, hi)});
   };
   leak(c.jaw, c.funnel, 0.1, 0.25);
   leak(c.jaw, c.lowerDownL, 0.05, 0.15);
@@ -642,104 +658,138 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
   leak(c.browInnerUp, c.browOuterR, 0.1, 0.25);
   leak(c.close, c.pressL, 0.05, 0.2);
   leak(c.close, c.pressR, 0.05, 0.2);
-  std::vector<double> cap(C, p.face_cap), gain(C);
+  return leaks;
+}
+
+// The tracker's response to each shape is the same curve on every take (a solver's bias,
+// which a cleaner can learn): x → (1 − gain_loss·u) x^γ, log γ ~ N(0, response_spread),
+// u ~ U(0, 1) fixed per channel; only the size of the gain loss varies from take to take.
+// The eyelids are compressed to eye_cap, the other shapes to face_cap.
+struct ShapeResponse {
+  std::vector<double> gamma, gain, cap;
+};
+
+ShapeResponse shape_response(const Ch& c, std::int64_t C, const TrackerParams& p) {
+  ShapeResponse r{std::vector<double>(C), std::vector<double>(C), std::vector<double>(C, p.face_cap)};
   for (std::int64_t k : {c.blinkL, c.blinkR})
-    if (k >= 0) cap[k] = p.eye_cap;
-  // The tracker's response to each shape is the same curve on every take (a solver's bias,
-  // which a cleaner can learn): x → (1 − gain_loss·u) x^γ, log γ ~ N(0, response_spread),
-  // u ~ U(0, 1) fixed per channel; only the size of the gain loss varies from take to take.
-  std::vector<double> response(C);
+    if (k >= 0) r.cap[k] = p.eye_cap;
   Generator fixed(0x7472616b6572ULL);
   for (std::int64_t k = 0; k < C; ++k) {
-    response[k] = std::exp(p.response_spread * fixed.normal());
-    gain[k] = 1.0 - p.gain_loss * fixed.uniform();
+    r.gamma[k] = std::exp(p.response_spread * fixed.normal());
+    r.gain[k] = 1.0 - p.gain_loss * fixed.uniform();
   }
-  for (std::int64_t i = 0; i < T; ++i) {
-    const float* xi = x + i * C;
-    double* yi = y.data() + i * C;
-    for (std::int64_t k = 0; k < C; ++k) yi[k] = std::pow(static_cast<double>(xi[k]), response[k]);
-    for (const Leak& l : leaks) yi[l.to] += l.gain * xi[l.from];
-    for (std::int64_t k = 0; k < C; ++k) yi[k] = cap[k] * std::tanh(std::max(0.0, gain[k] * yi[k]) / cap[k]);
-  }
+  return r;
+}
 
-  // lag (linear interpolation of a delay) and first-order low-pass
-  std::vector<double> z(y.size());
-  const double lag = p.lag_s * fps;
-  const double alpha = 1.0 - std::exp(-dt / p.tau_s);
-  for (std::int64_t i = 0; i < T; ++i) {
+// Each frame's shapes as the solver reads them: the response curve, the cross-talk, then the
+// gain loss and the compression (cap·tanh(x / cap)).
+Reading read_shapes(const Tensor& clean, double fps, const ShapeResponse& r, const std::vector<Leak>& leaks) {
+  Reading y(clean.size(0), clean.size(1), fps);
+  const std::int64_t C = y.C;
+  const float* x = clean.data<float>();
+  for (std::int64_t i = 0; i < y.T; ++i) {
+    const float* xi = x + i * C;
+    double* yi = y.w.data() + i * C;
+    for (std::int64_t k = 0; k < C; ++k) yi[k] = std::pow(static_cast<double>(xi[k]), r.gamma[k]);
+    for (const Leak& l : leaks) yi[l.to] += l.gain * xi[l.from];
+    for (std::int64_t k = 0; k < C; ++k) yi[k] = r.cap[k] * std::tanh(std::max(0.0, r.gain[k] * yi[k]) / r.cap[k]);
+  }
+  return y;
+}
+
+// Lag (linear interpolation of a delay) and a first-order low-pass.
+Reading lag_and_low_pass(const Reading& y, const TrackerParams& p) {
+  Reading z = y;
+  const double lag = p.lag_s * y.fps;
+  const double alpha = 1.0 - std::exp(-y.dt / p.tau_s);
+  for (std::int64_t i = 0; i < y.T; ++i) {
     const double src = std::max(0.0, static_cast<double>(i) - lag);
     const std::int64_t a = static_cast<std::int64_t>(std::floor(src));
-    const std::int64_t b = std::min(a + 1, T - 1);
+    const std::int64_t b = std::min(a + 1, y.T - 1);
     const double f = src - static_cast<double>(a);
-    for (std::int64_t k = 0; k < C; ++k) {
-      const double v = (1 - f) * y[a * C + k] + f * y[b * C + k];
-      z[i * C + k] = i == 0 ? v : z[(i - 1) * C + k] + alpha * (v - z[(i - 1) * C + k]);
+    for (std::int64_t k = 0; k < y.C; ++k) {
+      const double v = (1 - f) * y.at(a, k) + f * y.at(b, k);
+      z.at(i, k) = i == 0 ? v : z.at(i - 1, k) + alpha * (v - z.at(i - 1, k));
     }
   }
+  return z;
+}
 
-  // slow drift: one sinusoid per channel, random period and phase
-  for (std::int64_t k = 0; k < C; ++k) {
+// The take's neutral read as a pose (a constant per channel) and a slow drift: one sinusoid
+// per channel, random period and phase.
+void add_offset_and_drift(Reading& z, const TrackerParams& p, Generator& g) {
+  for (std::int64_t k = 0; k < z.C; ++k) {
     const double amp = g.uniform(0.3, 1.0) * p.drift_amp, period = g.uniform(10.0, 60.0), phase = g.uniform(0.0, 2 * kPi);
-    const double offset = p.offset * g.normal();  // the take's neutral read as a pose
-    for (std::int64_t i = 0; i < T; ++i) z[i * C + k] += offset + amp * std::sin(2 * kPi * i * dt / period + phase);
+    const double offset = p.offset * g.normal();
+    for (std::int64_t i = 0; i < z.T; ++i) z.at(i, k) += offset + amp * std::sin(2 * kPi * i * z.dt / period + phase);
   }
+}
 
-  // spurious activations: a shape the face does not make, raised for a while
-  const double seconds = T * dt;
-  const int spurious = static_cast<int>(std::floor(p.spurious_rate * seconds / 60.0 + g.uniform()));
+// Spurious activations: a shape the face does not make, raised for a while.
+void add_spurious_activations(Reading& z, double per_minute, Generator& g) {
+  const double seconds = z.seconds();
+  const int spurious = event_count(per_minute, seconds, g);
   for (int s = 0; s < spurious; ++s) {
     const double len = g.uniform(0.3, 2.0), amp = g.uniform(0.05, 0.3), start = g.uniform(-len, seconds);
-    const std::int64_t k = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(C)));
-    const std::int64_t a = std::max<std::int64_t>(0, static_cast<std::int64_t>(start * fps));
-    const std::int64_t b = std::min<std::int64_t>(T, static_cast<std::int64_t>((start + len) * fps) + 1);
+    const std::int64_t k = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(z.C)));
+    const std::int64_t a = std::max<std::int64_t>(0, static_cast<std::int64_t>(start * z.fps));
+    const std::int64_t b = std::min<std::int64_t>(z.T, static_cast<std::int64_t>((start + len) * z.fps) + 1);
     for (std::int64_t i = a; i < b; ++i) {
-      const double u = (i * dt - start) / len;  // 0 .. 1 over the activation
-      if (u > 0 && u < 1) z[i * C + k] += amp * 0.5 * (1 - std::cos(2 * kPi * u));
+      const double u = (i * z.dt - start) / len;  // 0 .. 1 over the activation
+      if (u > 0 && u < 1) z.at(i, k) += amp * 0.5 * (1 - std::cos(2 * kPi * u));
     }
   }
+}
 
-  // occlusions: whole face, lower face or eyes; frozen or dropped to neutral
-  const int occlusions = static_cast<int>(std::floor(p.occlusion_rate * seconds / 60.0 + g.uniform()));
-  const auto lower = rig.channels_in(FaceGroup::lower_face);
+// Occlusions: the lower face or the whole face lost for a while, frozen at the frame before
+// or dropped to neutral.
+void occlude(Reading& z, const std::vector<std::int64_t>& lower_face, double per_minute, Generator& g) {
+  const double seconds = z.seconds();
+  const int occlusions = event_count(per_minute, seconds, g);
+  std::vector<std::int64_t> whole_face(static_cast<std::size_t>(z.C));
+  for (std::int64_t k = 0; k < z.C; ++k) whole_face[k] = k;
   for (int o = 0; o < occlusions; ++o) {
     const double len = g.uniform(0.2, 3.0);
-    const std::int64_t a = static_cast<std::int64_t>(g.uniform(0.0, std::max(0.0, seconds - len)) * fps);
-    const std::int64_t b = std::min(T, a + std::max<std::int64_t>(1, static_cast<std::int64_t>(len * fps)));
+    const std::int64_t a = static_cast<std::int64_t>(g.uniform(0.0, std::max(0.0, seconds - len)) * z.fps);
+    const std::int64_t b = std::min(z.T, a + std::max<std::int64_t>(1, static_cast<std::int64_t>(len * z.fps)));
     const bool frozen = g.bernoulli(0.5);
-    const double which = g.uniform();
-    std::vector<std::int64_t> chans;
-    if (which < 0.5) {
-      chans = lower;
-    } else {
-      chans.resize(C);
-      for (std::int64_t k = 0; k < C; ++k) chans[k] = k;
-    }
+    const std::vector<std::int64_t>& chans = g.uniform() < 0.5 ? lower_face : whole_face;
     for (std::int64_t i = a; i < b; ++i)
-      for (std::int64_t k : chans) z[i * C + k] = frozen && a > 0 ? z[(a - 1) * C + k] : 0.0;
+      for (std::int64_t k : chans) z.at(i, k) = frozen && a > 0 ? z.at(a - 1, k) : 0.0;
   }
+}
 
-  // held frames: the tracker misses a camera frame and repeats its last output
-  // (the output of a held frame is the frame before it, jitter included: filled in below)
+// Held frames: the tracker misses a camera frame and repeats its last output (the output of
+// a held frame is the frame before it, jitter included: jittered_output fills them in).
+std::vector<bool> sample_held_frames(std::int64_t T, double seconds, double per_minute, Generator& g) {
   std::vector<bool> held(static_cast<std::size_t>(T), false);
-  const int holds = static_cast<int>(std::floor(p.hold_rate * seconds / 60.0 + g.uniform()));
+  const int holds = event_count(per_minute, seconds, g);
   for (int h = 0; h < holds && T > 1; ++h) {
     const std::int64_t a = 1 + static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(T - 1)));
+    // The bound is drawn again at each test of the loop: the corpus depends on those draws.
     for (std::int64_t i = a; i < std::min(T, a + 1 + static_cast<std::int64_t>(g.below(2))); ++i) held[i] = true;
   }
+  return held;
+}
 
-  // impulsive spikes
-  const int spikes = static_cast<int>(std::floor(p.spike_rate * seconds / 60.0 + g.uniform()));
+// Impulsive spikes: one shape pushed up or down for 1–3 frames.
+void add_spikes(Reading& z, double per_minute, Generator& g) {
+  const int spikes = event_count(per_minute, z.seconds(), g);
   for (int s = 0; s < spikes; ++s) {
-    const std::int64_t a = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(T)));
+    const std::int64_t a = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(z.T)));
     const std::int64_t len = 1 + static_cast<std::int64_t>(g.below(3));
-    const std::int64_t k = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(C)));
+    const std::int64_t k = static_cast<std::int64_t>(g.below(static_cast<std::uint64_t>(z.C)));
     const double amp = g.uniform(0.2, 0.6) * (g.bernoulli(0.7) ? 1.0 : -1.0);
-    for (std::int64_t i = a; i < std::min(T, a + len); ++i) z[i * C + k] += amp;
+    for (std::int64_t i = a; i < std::min(z.T, a + len); ++i) z.at(i, k) += amp;
   }
+}
 
-  // jitter: Gaussian, correlated over jitter_tau_s (a tracker's noise is not white at a high
-  // frame rate), its stationary std p.jitter at any rate
-  const double rho = p.jitter_tau_s > 0 ? std::exp(-dt / p.jitter_tau_s) : 0.0, fresh = std::sqrt(1 - rho * rho);
+// The output: jitter added (Gaussian, correlated over jitter_tau_s, since a tracker's noise is
+// not white at a high frame rate; its stationary std p.jitter at any rate), clamped to
+// [0, 1], and the held frames repeating the output before them.
+Tensor jittered_output(const Reading& z, const std::vector<bool>& held, const TrackerParams& p, Generator& g) {
+  const std::int64_t T = z.T, C = z.C;
+  const double rho = p.jitter_tau_s > 0 ? std::exp(-z.dt / p.jitter_tau_s) : 0.0, fresh = std::sqrt(1 - rho * rho);
   std::vector<double> e(C, 0.0);
   for (std::int64_t k = 0; k < C; ++k) e[k] = p.jitter * g.normal();
   Tensor out = Tensor::empty({T, C});
@@ -747,9 +797,27 @@ Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const Trac
   for (std::int64_t i = 0; i < T; ++i)
     for (std::int64_t k = 0; k < C; ++k) {
       if (i > 0) e[k] = rho * e[k] + fresh * p.jitter * g.normal();
-      o[i * C + k] = held[i] ? o[(i - 1) * C + k] : static_cast<float>(std::clamp(z[i * C + k] + e[k], 0.0, 1.0));
+      o[i * C + k] = held[i] ? o[(i - 1) * C + k] : static_cast<float>(std::clamp(z.at(i, k) + e[k], 0.0, 1.0));
     }
   return out;
+}
+
+}  // namespace
+
+Tensor apply_tracker(const Rig& rig, const Tensor& clean, double fps, const TrackerParams& p, Generator& g) {
+  if (clean.rank() != 2 || clean.size(1) != rig.num_channels())
+    fail("[synth] tracker: clean must be [T, {}], got {}", rig.num_channels(), clean.shape().str());
+  const Ch c(rig);
+  // The failures in the order of their draws from g (the order of the draws is the corpus: keep it).
+  const std::vector<Leak> leaks = sample_crosstalk(c, p.crosstalk, g);
+  const Reading shapes = read_shapes(clean, fps, shape_response(c, clean.size(1), p), leaks);
+  Reading z = lag_and_low_pass(shapes, p);
+  add_offset_and_drift(z, p, g);
+  add_spurious_activations(z, p.spurious_rate, g);
+  occlude(z, rig.channels_in(FaceGroup::lower_face), p.occlusion_rate, g);
+  const std::vector<bool> held = sample_held_frames(z.T, z.seconds(), p.hold_rate, g);
+  add_spikes(z, p.spike_rate, g);
+  return jittered_output(z, held, p, g);
 }
 
 Dataset synthesize_preset(const std::string& preset, std::uint64_t seed,
