@@ -211,117 +211,201 @@ std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& sp
   return out;
 }
 
-InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, const InpaintTrainOptions& options) {
-  InpaintConfig config = given;
+namespace {
+
+// The options a training cannot start with, refused before the data is read.
+void require_trainable(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options) {
   if (config.channels != ds.channels) fail("[train inpaint] the model's channels are not the dataset's");
   if (options.chunks < 0) fail("[train inpaint] --chunks must be at least 1, got {}", options.chunks);
   if (options.chunks > 0 || ranks().size() > 1) require_chunks_for_ranks(options.chunks);
-  const std::vector<Sequence> train = inpaint_sequences(ds, "train", options.group),
-                              val = inpaint_sequences(ds, "val", options.group);
+}
+
+// The train and val sequences at 25 fps and their windows; an empty split, or batches that
+// would not fit in memory, are refused.
+struct InpaintSplits {
+  std::vector<Sequence> train, val;
+  std::vector<Window> windows, val_windows;
+};
+
+InpaintSplits inpaint_splits(const Dataset& ds, const InpaintConfig& config, const InpaintTrainOptions& options) {
+  InpaintSplits s;
+  s.train = inpaint_sequences(ds, "train", options.group);
+  s.val = inpaint_sequences(ds, "val", options.group);
   // Takes shorter than a window are padded (make_padded_windows; inpaint_inputs.h says why).
-  const std::vector<Window> val_windows = make_padded_windows(val, config.frames, 0.0);
-  const std::vector<Window> windows = make_padded_windows(train, config.frames, options.overlap);
-  if (windows.empty() || val_windows.empty())
-    fail("[train inpaint] no sequences in the {} split{}", windows.empty() ? "train" : "val",
+  s.val_windows = make_padded_windows(s.val, config.frames, 0.0);
+  s.windows = make_padded_windows(s.train, config.frames, options.overlap);
+  if (s.windows.empty() || s.val_windows.empty())
+    fail("[train inpaint] no sequences in the {} split{}", s.windows.empty() ? "train" : "val",
          options.group.empty() ? "" : fmt::format(" of group '{}'", options.group));
-  require_training_memory(config, options, static_cast<std::int64_t>(windows.size()));
-  const DistanceMap loss_distances = role_distances(ds, kRoleLoss, config.distances, "the loss distances");
-  if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(train, loss_distances);
-  const DistanceMap controls = config.guide == InpaintGuide::controls
-                                   ? role_distances(ds, kRoleControl, 8, "controls guidance")
-                                   : DistanceMap();
+  require_training_memory(config, options, static_cast<std::int64_t>(s.windows.size()));
+  return s;
+}
 
-  Generator gen(options.seed);
-  InpaintGenerator g(config, gen);
-  InpaintDiscriminator d(config, gen);
-  Adam opt_g(g.named_parameters(), AdamOptions{.lr = options.lr});
-  Adam opt_d(d.named_parameters(), AdamOptions{.lr = options.lr});
-  TrainingRun run(kModel, options.run);
-  if (const auto& c = run.resumed()) {
-    // Checked before the first step: the channels as eval pairs them, weights, both optimizers.
-    const std::string last = TrainingRun::last_path(options.run.out);
-    require_same_channels(InpaintConfig::read_from(c->config, last).channels, last, ds.channels, options.run.data);
-    load_gan_weights(g, d, *c, last);
-    load_optimizer_state(opt_g, unprefixed(c->optimizer, "gen."), last, "gen.");
-    load_optimizer_state(opt_d, unprefixed(c->optimizer, "disc."), last, "disc.");
-    require_step_of(*c, opt_g, last);
-    if (!c->rng) fail("{}: no generator state to resume from", last);
-    gen.set_state(*c->rng);
+// The checkpoint's config: the model's and the options that trained it.
+std::map<std::string, std::string> saved_config(const InpaintConfig& config, const InpaintTrainOptions& options) {
+  std::map<std::string, std::string> saved{{"inpaint.group", options.group},
+                                           {"inpaint.overlap", fmt::format("{}", options.overlap)},
+                                           {"inpaint.lr", fmt::format("{}", options.lr)},
+                                           {"inpaint.loss", adversarial_form_name(options.loss.form)},
+                                           {"inpaint.alpha_gt", fmt::format("{}", options.loss.alpha_gt)},
+                                           {"inpaint.alpha_on", options.loss.alpha_on_kept ? "kept" : "erased"},
+                                           {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
+                                           {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
+                                           {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
+                                           {"inpaint.w_gp", fmt::format("{}", options.loss.gp)}};
+  config.write_to(saved);
+  if (options.chunks > 0) saved["inpaint.chunks"] = std::to_string(options.chunks);
+  return saved;
+}
+
+// The two networks and their optimizers, as a checkpoint holds them ("gen.", "disc.").
+struct Gan {
+  InpaintGenerator g;
+  InpaintDiscriminator d;
+  Adam opt_g, opt_d;
+
+  Gan(const InpaintConfig& config, double lr, Generator& gen)
+      : g(config, gen), d(config, gen), opt_g(g.named_parameters(), AdamOptions{.lr = lr}),
+        opt_d(d.named_parameters(), AdamOptions{.lr = lr}) {}
+
+  // Checked before the first step: the channels as eval pairs them, weights, both optimizers.
+  void resume(const Checkpoint& c, const Dataset& ds, const TrainingRunOptions& run, Generator& gen) {
+    const std::string last = TrainingRun::last_path(run.out);
+    require_same_channels(InpaintConfig::read_from(c.config, last).channels, last, ds.channels, run.data);
+    load_gan_weights(g, d, c, last);
+    load_optimizer_state(opt_g, unprefixed(c.optimizer, "gen."), last, "gen.");
+    load_optimizer_state(opt_d, unprefixed(c.optimizer, "disc."), last, "disc.");
+    require_step_of(c, opt_g, last);
+    if (!c.rng) fail("{}: no generator state to resume from", last);
+    gen.set_state(*c.rng);
   }
-  Nets nets{g, d, loss_distances, controls, config.guide};
-  // --chunks: the batch in chunks, over this process's threads or the job's ranks.
-  std::unique_ptr<InpaintChunkedIteration> chunked;
-  if (options.chunks > 0) chunked = std::make_unique<InpaintChunkedIteration>(g, d, config, options.chunks);
-  // The checkpoint's names, for the non-finite guard's messages.
-  const NamedParameters g_params = prefixed_parameters(g.named_parameters(), "gen."),
-                        d_params = prefixed_parameters(d.named_parameters(), "disc.");
-  run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
-                                  windows.size(), val_windows.size(), config.frames, inpaint_guide_name(config.guide),
-                                  adversarial_form_name(options.loss.form)));
-  std::map<std::string, std::string> saved_config{{"inpaint.group", options.group},
-                                                  {"inpaint.overlap", fmt::format("{}", options.overlap)},
-                                                  {"inpaint.lr", fmt::format("{}", options.lr)},
-                                                  {"inpaint.loss", adversarial_form_name(options.loss.form)},
-                                                  {"inpaint.alpha_gt", fmt::format("{}", options.loss.alpha_gt)},
-                                                  {"inpaint.alpha_on", options.loss.alpha_on_kept ? "kept" : "erased"},
-                                                  {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
-                                                  {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
-                                                  {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
-                                                  {"inpaint.w_gp", fmt::format("{}", options.loss.gp)}};
-  config.write_to(saved_config);
-  if (options.chunks > 0) saved_config["inpaint.chunks"] = std::to_string(options.chunks);
 
-  while (run.next_epoch()) {
+  Checkpoint snapshot(const std::map<std::string, std::string>& config, const Generator& gen) const {
+    Checkpoint s;
+    s.config = config;
+    s.weights = prefixed(g.state_dict(), "gen.");
+    s.weights.merge(prefixed(d.state_dict(), "disc."));
+    s.optimizer = prefixed(opt_g.state_dict(), "gen.");
+    s.optimizer.merge(prefixed(opt_d.state_dict(), "disc."));
+    s.step = opt_g.steps();
+    s.rng = gen.state();
+    return s;
+  }
+};
+
+// An epoch's losses, summed over the batches that trained both networks.
+class EpochLosses {
+ public:
+  // Adds a batch's terms; returns its L_G, the progress line's loss.
+  double add(const InpaintIterationLosses& l) {
+    const double total_g = l.g.total.value().item();
+    const double terms[7] = {total_g, l.g.adversarial, l.g.feat, l.g.dis, l.d.total.value().item(), l.d.real + l.d.fake, l.d.gp};
+    for (int k = 0; k < 7; ++k) sums_[k] += terms[k];
+    nb_ += 1;
+    return total_g;
+  }
+
+  Metrics means() const {
+    return {{"loss_g", sums_[0] / nb_}, {"adv_g", sums_[1] / nb_}, {"feat", sums_[2] / nb_}, {"dis", sums_[3] / nb_},
+            {"loss_d", sums_[4] / nb_}, {"adv_d", sums_[5] / nb_}, {"gp", sums_[6] / nb_}};
+  }
+
+ private:
+  double sums_[7] = {};  // L_G, adversarial, feat, dis, L_D, real + fake, gp
+  double nb_ = 0;
+};
+
+// The epochs' batches: each one's frame mask and guidance drawn, then the D and G steps, on
+// the whole batch or in --chunks.
+class GanEpochs {
+ public:
+  GanEpochs(Gan& gan, TrainingRun& run, const InpaintConfig& config, const InpaintTrainOptions& options,
+            const std::vector<Sequence>& train, const DistanceMap& loss_distances, const DistanceMap& controls)
+      : gan_(gan), run_(run), config_(config), options_(options), train_(train), loss_distances_(loss_distances),
+        controls_(controls),
+        chunked_(options.chunks > 0 ? std::make_unique<InpaintChunkedIteration>(gan.g, gan.d, config, options.chunks)
+                                    : nullptr),
+        g_params_(prefixed_parameters(gan.g.named_parameters(), "gen.")),
+        d_params_(prefixed_parameters(gan.d.named_parameters(), "disc.")) {}
+
+  EpochLosses epoch(const std::vector<Window>& windows, Generator& gen) {
     // Each epoch shuffles the windows' own order, not the last epoch's: an epoch's order then
     // depends on the generator alone, which the checkpoint holds, so a resume continues the
     // uninterrupted run bit for bit.
     std::vector<Window> order = windows;
     shuffle_windows(order, gen);
-    std::vector<std::span<const Window>> batches = batch_ranges(order, static_cast<std::size_t>(options.batch));
-    if (options.max_batches_per_epoch > 0 && batches.size() > static_cast<std::size_t>(options.max_batches_per_epoch))
-      batches.resize(options.max_batches_per_epoch);
-    double sums[7] = {};  // L_G, adversarial, feat, dis, L_D, real + fake, gp
-    double nb = 0;        // batches that trained both networks
+    const std::vector<std::span<const Window>> batches = epoch_batches(order);
+    EpochLosses losses;
     for (std::size_t i = 0; i < batches.size(); ++i) {
-      const Batch b = make_batch(train, batches[i], config.frames);
+      const Batch b = make_batch(train_, batches[i], config_.frames);
       const Tensor mask = random_frame_mask(b, gen);
-      const InpaintInputs in = make_inpaint_inputs(config.guide, b, mask, controls, kInpaintFps, gen);
-
+      const InpaintInputs in = make_inpaint_inputs(config_.guide, b, mask, controls_, kInpaintFps, gen);
       const auto batch = static_cast<std::int64_t>(i + 1);
-      const GanStepCheck step_ok = [&](GanStep step, const Metrics& terms) {
-        const bool d_step = step == GanStep::discriminator;
-        return run.step_ok(batch, terms, d_step ? d_params : g_params, d_step ? "D step" : "G step");
-      };
-      const auto [lg, ld, skipped] =
-          chunked ? chunked->run(opt_g, opt_d, in, b.clean, loss_distances, options.loss, gen, step_ok)
-                  : inpaint_iteration(g, d, opt_g, opt_d, in, b.clean, loss_distances, options.loss, gen, step_ok);
-      double total_g = NAN;
-      if (!skipped) {
-        total_g = lg.total.value().item();
-        const double terms[7] = {total_g, lg.adversarial, lg.feat, lg.dis, ld.total.value().item(), ld.real + ld.fake, ld.gp};
-        for (int k = 0; k < 7; ++k) sums[k] += terms[k];
-        nb += 1;
-      }
-      if (!run.batch_done(batch, static_cast<std::int64_t>(batches.size()), b.clean.shape()[0] * config.frames, total_g))
+      const InpaintIterationLosses l = step(batch, in, b.clean, gen);
+      const double total_g = l.skipped ? NAN : losses.add(l);
+      if (!run_.batch_done(batch, static_cast<std::int64_t>(batches.size()), b.clean.shape()[0] * config_.frames, total_g))
         break;
     }
-    const double val_l1 = validation_l1(nets, val, val_windows, config.frames, options.seed + 1);
-    Checkpoint snapshot;
-    snapshot.config = saved_config;
-    snapshot.weights = prefixed(g.state_dict(), "gen.");
-    snapshot.weights.merge(prefixed(d.state_dict(), "disc."));
-    snapshot.optimizer = prefixed(opt_g.state_dict(), "gen.");
-    snapshot.optimizer.merge(prefixed(opt_d.state_dict(), "disc."));
-    snapshot.step = opt_g.steps();
-    snapshot.rng = gen.state();
-    run.epoch_done({{"loss_g", sums[0] / nb},
-                    {"adv_g", sums[1] / nb},
-                    {"feat", sums[2] / nb},
-                    {"dis", sums[3] / nb},
-                    {"loss_d", sums[4] / nb},
-                    {"adv_d", sums[5] / nb},
-                    {"gp", sums[6] / nb}},
-                   val_l1, std::move(snapshot));
+    return losses;
+  }
+
+ private:
+  // The windows cut into batches of --batch, at most --batches-per-epoch of them.
+  std::vector<std::span<const Window>> epoch_batches(const std::vector<Window>& order) const {
+    std::vector<std::span<const Window>> batches = batch_ranges(order, static_cast<std::size_t>(options_.batch));
+    if (options_.max_batches_per_epoch > 0 && batches.size() > static_cast<std::size_t>(options_.max_batches_per_epoch))
+      batches.resize(options_.max_batches_per_epoch);
+    return batches;
+  }
+
+  // The D and G steps on one batch; the run's non-finite guard checks each before its optimizer step.
+  InpaintIterationLosses step(std::int64_t batch, const InpaintInputs& in, const Tensor& truth, Generator& gen) {
+    const GanStepCheck step_ok = [&](GanStep step, const Metrics& terms) {
+      const bool d_step = step == GanStep::discriminator;
+      return run_.step_ok(batch, terms, d_step ? d_params_ : g_params_, d_step ? "D step" : "G step");
+    };
+    return chunked_ ? chunked_->run(gan_.opt_g, gan_.opt_d, in, truth, loss_distances_, options_.loss, gen, step_ok)
+                    : inpaint_iteration(gan_.g, gan_.d, gan_.opt_g, gan_.opt_d, in, truth, loss_distances_, options_.loss,
+                                        gen, step_ok);
+  }
+
+  Gan& gan_;
+  TrainingRun& run_;
+  const InpaintConfig& config_;
+  const InpaintTrainOptions& options_;
+  const std::vector<Sequence>& train_;
+  const DistanceMap& loss_distances_;
+  const DistanceMap& controls_;
+  std::unique_ptr<InpaintChunkedIteration> chunked_;
+  const NamedParameters g_params_, d_params_;  // the checkpoint's names, for the non-finite guard's messages
+};
+
+}  // namespace
+
+InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, const InpaintTrainOptions& options) {
+  require_trainable(ds, given, options);
+  const InpaintSplits data = inpaint_splits(ds, given, options);
+  InpaintConfig config = given;
+  const DistanceMap loss_distances = role_distances(ds, kRoleLoss, config.distances, "the loss distances");
+  if (options.fit_distance_scale) config.distance_scale = fitted_distance_scale(data.train, loss_distances);
+  const DistanceMap controls = config.guide == InpaintGuide::controls
+                                   ? role_distances(ds, kRoleControl, 8, "controls guidance")
+                                   : DistanceMap();
+
+  Generator gen(options.seed);
+  Gan gan(config, options.lr, gen);
+  TrainingRun run(kModel, options.run);
+  if (const auto& c = run.resumed()) gan.resume(*c, ds, options.run, gen);
+  GanEpochs epochs(gan, run, config, options, data.train, loss_distances, controls);
+  Nets nets{gan.g, gan.d, loss_distances, controls, config.guide};
+  run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
+                                  data.windows.size(), data.val_windows.size(), config.frames,
+                                  inpaint_guide_name(config.guide), adversarial_form_name(options.loss.form)));
+  const std::map<std::string, std::string> saved = saved_config(config, options);
+  while (run.next_epoch()) {
+    const EpochLosses losses = epochs.epoch(data.windows, gen);
+    const double val_l1 = validation_l1(nets, data.val, data.val_windows, config.frames, options.seed + 1);
+    run.epoch_done(losses.means(), val_l1, gan.snapshot(saved, gen));
   }
   return {run.best_val(), run.best_epoch(), run.epoch(), run.seconds()};
 }
