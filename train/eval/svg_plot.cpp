@@ -91,7 +91,8 @@ std::vector<double> axis(const Range& r, std::optional<double> fixed_lo, std::op
   return ticks;
 }
 
-void render_panel(std::string& out, const Panel& panel, double top, double figure_width, double panel_height) {
+// The x and y ranges of a panel's finite points; its bands widen x.
+std::pair<Range, Range> data_ranges(const Panel& panel) {
   Range xr, yr;
   for (const Series& s : panel.series) {
     const std::size_t n = std::min(s.x.size(), s.y.size());
@@ -99,29 +100,46 @@ void render_panel(std::string& out, const Panel& panel, double top, double figur
       if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) xr.add(s.x[i]), yr.add(s.y[i]);
   }
   for (const Band& b : panel.bands) xr.add(b.x0), xr.add(b.x1);
+  return {xr, yr};
+}
 
-  Frame f{};
+// A panel's plot area (under its header, above its tick labels and x label) and its axes.
+struct Axes {
+  Frame f;
+  std::vector<double> xt, yt;  // ticks
+};
+
+Axes panel_axes(const Panel& panel, double top, double figure_width, double panel_height) {
+  const auto [xr, yr] = data_ranges(panel);
+  Axes a{};
+  Frame& f = a.f;
   f.left = kMarginLeft;
   f.top = top + kHeader;
   f.width = std::max(10.0, figure_width - kMarginLeft - kMarginRight);
   f.height = std::max(10.0, panel_height - kHeader - kTickLabels - (panel.x_label.empty() ? 0.0 : kXLabel));
-  const std::vector<double> xt = axis(xr, panel.x_min, panel.x_max, true, f.x0, f.x1);
-  const std::vector<double> yt = axis(yr, panel.y_min, panel.y_max, false, f.y0, f.y1);
-  const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
+  a.xt = axis(xr, panel.x_min, panel.x_max, true, f.x0, f.x1);
+  a.yt = axis(yr, panel.y_min, panel.y_max, false, f.y0, f.y1);
+  return a;
+}
 
-  out += "<g class=\"panel\">\n";
-  // plot area, grid and ticks
+// The distance between ticks, which decides their labels' decimals.
+double tick_step(const std::vector<double>& ticks) { return ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0; }
+
+// The plot area, a grid line at each tick and the ticks' labels.
+void render_grid(std::string& out, const Axes& a) {
+  const Frame& f = a.f;
   out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#ffffff\" stroke=\"#888888\" stroke-width=\"1\"/>\n",
                      num(f.left), num(f.top), num(f.width), num(f.height));
   out += "<g class=\"ticks\" font-size=\"11\" fill=\"#333333\">\n";
-  for (double t : xt) {
+  const double xstep = tick_step(a.xt), ystep = tick_step(a.yt);
+  for (double t : a.xt) {
     const double x = f.px(t);
     out += fmt::format("<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"#e4e4e4\" stroke-width=\"1\"/>\n", num(x),
                        num(f.top), num(f.top + f.height));
     out += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", num(x), num(f.top + f.height + 14),
                        escape_xml(format_tick(t, xstep)));
   }
-  for (double t : yt) {
+  for (double t : a.yt) {
     const double y = f.py(t);
     out += fmt::format("<line x1=\"{0}\" y1=\"{1}\" x2=\"{2}\" y2=\"{1}\" stroke=\"#e4e4e4\" stroke-width=\"1\"/>\n", num(f.left),
                        num(y), num(f.left + f.width));
@@ -129,70 +147,80 @@ void render_panel(std::string& out, const Panel& panel, double top, double figur
                        escape_xml(format_tick(t, ystep)));
   }
   out += "</g>\n";
+}
 
-  // bands: a strip along the top of the plot area
-  if (!panel.bands.empty()) {
-    out += "<g class=\"bands\" font-size=\"10\" fill=\"#333333\">\n";
-    for (const Band& b : panel.bands) {
-      if (!std::isfinite(b.x0) || !std::isfinite(b.x1)) continue;
-      const double a = std::clamp(f.px(std::min(b.x0, b.x1)), f.left, f.left + f.width);
-      const double z = std::clamp(f.px(std::max(b.x0, b.x1)), f.left, f.left + f.width);
-      out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>\n", num(a), num(f.top), num(z - a),
-                         num(kBandHeight), b.shade % 2 ? "#d0d7e2" : "#e8ecf2");
-      if (!b.label.empty() && (z - a) > kCharWidth * static_cast<double>(b.label.size()) * 0.85 + 2)
-        out += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", num((a + z) / 2), num(f.top + 10.5),
-                           escape_xml(b.label));
-    }
-    out += "</g>\n";
-  }
+// A band: a strip along the top of the plot area, labelled where the label fits.
+void render_band(std::string& out, const Band& b, const Frame& f) {
+  if (!std::isfinite(b.x0) || !std::isfinite(b.x1)) return;
+  const double a = std::clamp(f.px(std::min(b.x0, b.x1)), f.left, f.left + f.width);
+  const double z = std::clamp(f.px(std::max(b.x0, b.x1)), f.left, f.left + f.width);
+  out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>\n", num(a), num(f.top), num(z - a),
+                     num(kBandHeight), b.shade % 2 ? "#d0d7e2" : "#e8ecf2");
+  if (!b.label.empty() && (z - a) > kCharWidth * static_cast<double>(b.label.size()) * 0.85 + 2)
+    out += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", num((a + z) / 2), num(f.top + 10.5),
+                       escape_xml(b.label));
+}
 
-  // series, clipped to the plot area by clamping (values outside fixed limits stay on the edge)
-  out += "<g class=\"series\" fill=\"none\" stroke-linejoin=\"round\" stroke-linecap=\"round\">\n";
-  for (std::size_t si = 0; si < panel.series.size(); ++si) {
-    const Series& s = panel.series[si];
-    const std::size_t n = std::min(s.x.size(), s.y.size());
-    std::string points;
-    std::size_t count = 0;
-    auto flush = [&] {
-      if (count > 0)
-        out += fmt::format("<polyline data-series=\"{}\" stroke=\"{}\" stroke-width=\"{}\"{} points=\"{}\"/>\n", escape_xml(s.name),
-                           colour_of(s, si), num(s.width), dash_of(s.style), points);
-      points.clear();
-      count = 0;
-    };
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
-        flush();
-        continue;
-      }
-      const double x = std::clamp(f.px(s.x[i]), f.left, f.left + f.width);
-      const double y = std::clamp(f.py(s.y[i]), f.top, f.top + f.height);
-      if (count > 0) points += ' ';
-      points += num(x) + ',' + num(y);
-      ++count;
-    }
-    flush();
-  }
+void render_bands(std::string& out, const std::vector<Band>& bands, const Frame& f) {
+  if (bands.empty()) return;
+  out += "<g class=\"bands\" font-size=\"10\" fill=\"#333333\">\n";
+  for (const Band& b : bands) render_band(out, b, f);
   out += "</g>\n";
+}
 
-  // header: title, then the legend
+// A series as polylines broken at its non-finite points, clipped to the plot area by
+// clamping (values outside fixed limits stay on the edge). `index` is its place in the panel.
+void render_polylines(std::string& out, const Series& s, std::size_t index, const Frame& f) {
+  const std::size_t n = std::min(s.x.size(), s.y.size());
+  std::string points;
+  auto flush = [&] {
+    if (!points.empty())
+      out += fmt::format("<polyline data-series=\"{}\" stroke=\"{}\" stroke-width=\"{}\"{} points=\"{}\"/>\n", escape_xml(s.name),
+                         colour_of(s, index), num(s.width), dash_of(s.style), points);
+    points.clear();
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+      flush();
+      continue;
+    }
+    const double x = std::clamp(f.px(s.x[i]), f.left, f.left + f.width);
+    const double y = std::clamp(f.py(s.y[i]), f.top, f.top + f.height);
+    if (!points.empty()) points += ' ';
+    points += num(x) + ',' + num(y);
+  }
+  flush();
+}
+
+void render_series(std::string& out, const std::vector<Series>& series, const Frame& f) {
+  out += "<g class=\"series\" fill=\"none\" stroke-linejoin=\"round\" stroke-linecap=\"round\">\n";
+  for (std::size_t si = 0; si < series.size(); ++si) render_polylines(out, series[si], si, f);
+  out += "</g>\n";
+}
+
+// A series' legend entry at x (a line in its colour and style, then its name); returns
+// where the next one starts.
+double render_legend_entry(std::string& out, const Series& s, std::size_t index, double x, double top) {
+  out += fmt::format("<line x1=\"{0}\" y1=\"{2}\" x2=\"{1}\" y2=\"{2}\" stroke=\"{3}\" stroke-width=\"{4}\"{5}/>\n", num(x), num(x + 22),
+                     num(top + 12), colour_of(s, index), num(std::max(2.0, s.width)), dash_of(s.style));
+  out += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", num(x + 27), num(top + 16), escape_xml(s.name));
+  return x + 27 + kCharWidth * static_cast<double>(s.name.size()) + 16;
+}
+
+// The header row above the plot area: the panel's title, then the legend of its named series.
+void render_header(std::string& out, const Panel& panel, double left, double top) {
   out += "<g class=\"legend\" font-size=\"12\" fill=\"#222222\">\n";
-  double x = f.left;
+  double x = left;
   if (!panel.title.empty()) {
     out += fmt::format("<text x=\"{}\" y=\"{}\" font-weight=\"bold\">{}</text>\n", num(x), num(top + 16), escape_xml(panel.title));
     x += kCharWidth * 1.1 * static_cast<double>(panel.title.size()) + 18;
   }
-  for (std::size_t si = 0; si < panel.series.size(); ++si) {
-    const Series& s = panel.series[si];
-    if (s.name.empty()) continue;
-    out += fmt::format("<line x1=\"{0}\" y1=\"{2}\" x2=\"{1}\" y2=\"{2}\" stroke=\"{3}\" stroke-width=\"{4}\"{5}/>\n", num(x), num(x + 22),
-                       num(top + 12), colour_of(s, si), num(std::max(2.0, s.width)), dash_of(s.style));
-    out += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", num(x + 27), num(top + 16), escape_xml(s.name));
-    x += 27 + kCharWidth * static_cast<double>(s.name.size()) + 16;
-  }
+  for (std::size_t si = 0; si < panel.series.size(); ++si)
+    if (!panel.series[si].name.empty()) x = render_legend_entry(out, panel.series[si], si, x, top);
   out += "</g>\n";
+}
 
-  // axis labels
+void render_axis_labels(std::string& out, const Panel& panel, const Frame& f) {
   if (!panel.x_label.empty())
     out += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" fill=\"#222222\">{}</text>\n",
                        num(f.left + f.width / 2), num(f.top + f.height + kTickLabels + 11), escape_xml(panel.x_label));
@@ -202,6 +230,16 @@ void render_panel(std::string& out, const Panel& panel, double top, double figur
         "<text x=\"{0}\" y=\"{1}\" font-size=\"12\" text-anchor=\"middle\" fill=\"#222222\" transform=\"rotate(-90 {0} {1})\">{2}</text>\n",
         num(lx), num(ly), escape_xml(panel.y_label));
   }
+}
+
+void render_panel(std::string& out, const Panel& panel, double top, double figure_width, double panel_height) {
+  const Axes a = panel_axes(panel, top, figure_width, panel_height);
+  out += "<g class=\"panel\">\n";
+  render_grid(out, a);
+  render_bands(out, panel.bands, a.f);
+  render_series(out, panel.series, a.f);
+  render_header(out, panel, a.f.left, top);
+  render_axis_labels(out, panel, a.f);
   out += "</g>\n";
 }
 
