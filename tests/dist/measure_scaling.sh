@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A training step in one process with 2 threads, on 2 MPI ranks with 1 thread each, and in
-# one process with 1 thread (docs/distributed.md, "Measured on this machine"): the cleaner's
+# one process with 1 thread (docs/distributed.md, "Measuring the scaling on one machine"; runs in bench/RESULTS.md): the cleaner's
 # (MODEL=cleaner, the default) or the GAN's (MODEL=inpaint: 200-frame windows of the
 # performance takes; the speech sentences, most shorter than a window, give few windows, most
 # of them padded) or the editing networks' (MODEL=regressor: a step is one batch through each

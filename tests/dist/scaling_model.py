@@ -13,7 +13,7 @@ two one-byte agreements of a step (stop signal) cost 2 * 2 * latency * ceil(log2
 LATENCY = 50e-6
 # name: (parameters, seconds a step at 1 rank x 1 thread, global batch, gathers a step). The
 # cleaner's and the GAN's T1 are an idle machine's: the mean of the two 1 x 1 rounds of
-# docs/distributed.md's 2026-12-24 07:26 UTC measurement (measure_scaling.sh, idle 2-core AMD
+# bench/RESULTS.md's 2026-12-24 07:26 UTC measurement (measure_scaling.sh, idle 2-core AMD
 # EPYC); a step measured under load is longer, which makes the exchange look smaller than it
 # is. The regressor's step is one batch through each of its six stages (the regressor and the
 # autoencoder of three face groups, each its own gather; P their sum, `mograd bench edit-infer
