@@ -15,7 +15,7 @@ set_tests_properties(cli.clean_stream_constant_memory PROPERTIES TIMEOUT 120)
 # all of it (the whole corpus loaded and cut into windows, as every training does first)
 # for 2 batches and the whole validation: 0.42 GiB, 9-26 s on the shared 2 cores. Its full
 # first epoch peaked at 0.55 GiB, the GAN's at 0.46, the regressor's and Holden's at 0.31 and
-# 0.29 (docs/reliability.md, "Scale"), so the others are left out: the regressor has no
+# 0.29 (bench/RESULTS.md, 2026-12-12 17:05–17:14 UTC; docs/reliability.md, "Scale"), so the others are left out: the regressor has no
 # --batches-per-epoch and an epoch of its 6 stages takes 5 minutes; the GAN would add ~8 s
 # to check a smaller peak.
 set(peak_rss ${CMAKE_CURRENT_SOURCE_DIR}/peak_rss.py)
