@@ -18,7 +18,7 @@ LATENCY = 50e-6
 # is. The regressor's step is one batch through each of its six stages (the regressor and the
 # autoencoder of three face groups, each its own gather; P their sum, `mograd bench edit-infer
 # --json`'s params), and no idle figure exists: T1 is the shortest 1 x 1 round of the loaded
-# 2026-12-24 14:40 UTC measurement (MODEL=regressor measure_scaling.sh, load average 4.9-7.2),
+# 2026-12-24 14:40 UTC measurement (MODEL=regressor measure_scaling.sh, load average 4.8-7.2),
 # load only adding to a step. The GAN gathers twice, for its D and its G step.
 MODELS = {"cleaner": (255266, 0.0935, 32, 1), "regressor": (963424, 0.280, 128, 6), "inpaint": (589955, 0.1665, 32, 2)}
 GBITS = (1, 10, 25)
