@@ -55,40 +55,36 @@ def param_count(*modules):
 # ---- chapter 4: the cleaner ------------------------------------------------------------
 
 class Cleaner(nn.Module):
-    """K = 1, variant full: per step the estimate, its previous derivative and the corrective
-    input x_c = (x_i[n+1] − x̂[n]) / Δt, standardised; LSTMCells with a residual where sizes
-    agree, dropout after each; the output residual u^(1) − λ(Δt)(x̂ − x_i) + σ ⊙ dense(h)."""
+    """K = 1, variant full, the thesis's derivative output (mograd's default): per step the
+    estimate, its previous derivative and the corrective input x_c = (x_i[n+1] − x̂[n]) / Δt,
+    standardised; LSTMCells, each with a residual (the first through a learned projection,
+    its input being 3·34 wide), dropout on the cell's branch; the derivative σ ⊙ dense(h)."""
 
-    def __init__(self, layers, hidden=128, dropout=0.3, tau=0.2):
+    def __init__(self, layers, hidden=128, dropout=0.3):
         super().__init__()
         features = 3 * CHANNELS
         self.cells = nn.ModuleList(nn.LSTMCell(features if l == 0 else hidden, hidden) for l in range(layers))
+        self.in_proj = nn.Linear(features, hidden, bias=False)
         self.out = nn.Linear(hidden, CHANNELS)
-        nn.init.zeros_(self.out.weight)
-        nn.init.zeros_(self.out.bias)
         self.register_buffer("feature_mean", torch.zeros(features))
         self.register_buffer("feature_inv_std", torch.ones(features))
         self.register_buffer("output_scale", torch.ones(CHANNELS))
-        self.dropout, self.tau = dropout, tau
+        self.dropout = dropout
 
     def initial_state(self, first):
-        return {"estimate": first, "derivative": torch.zeros_like(first), "input": first,
-                "cells": [None] * len(self.cells)}
+        return {"estimate": first, "derivative": torch.zeros_like(first), "cells": [None] * len(self.cells)}
 
     def step(self, s, next_input, dt):
-        u1 = (next_input - s["input"]) / dt
         corrective = (next_input - s["estimate"]) / dt
         x = (torch.cat([s["estimate"], s["derivative"], corrective], 1) - self.feature_mean) * self.feature_inv_std
         for l, cell in enumerate(self.cells):
             h, c = cell(x, s["cells"][l])
             s["cells"][l] = (h, c)
-            if h.shape == x.shape:
-                h = h + x
-            x = F.dropout(h, self.dropout, self.training)
-        decay = (1.0 - torch.exp(dt * (-1.0 / self.tau))) / dt
-        d = u1 - decay * (s["estimate"] - s["input"]) + self.out(x) * self.output_scale
+            h = F.dropout(h, self.dropout, self.training)
+            x = h + (self.in_proj(x) if l == 0 else x)
+        d = self.out(x) * self.output_scale
         s["estimate"] = s["estimate"] + dt * d
-        s["derivative"], s["input"] = d, next_input
+        s["derivative"] = d
         return d
 
     def forward(self, noisy, dt):  # [T, B, M], [T, B, 1] -> estimates [T, B, M], derivatives [T−1, B, M]

@@ -24,6 +24,7 @@ double cleaner_forward_flops(const CleanerConfig& c, std::int64_t batch, std::in
   double f = 0;
   const auto cell_flops = c.cell == RecurrentCellKind::gru ? gru_flops : lstm_flops;
   for (std::int64_t l = 0; l < c.layers; ++l) f += cell_flops(rows, l == 0 ? c.input_features() : c.hidden, c.hidden);
+  if (c.projects_first_residual()) f += 2.0 * rows * static_cast<double>(c.input_features() * c.hidden);
   return f + 2.0 * rows * static_cast<double>(c.hidden * c.order * c.num_channels());
 }
 

@@ -28,7 +28,8 @@ double gru_flops(double rows, std::int64_t in, std::int64_t hidden);
 double conv1d_flops(double batch, std::int64_t out_frames, std::int64_t in, std::int64_t out, std::int64_t kernel);
 
 // Forward passes.
-//   cleaner: T − 1 loop steps of the stacked cells and the dense output, batch B
+//   cleaner: T − 1 loop steps of the stacked cells, the first cell's residual projection and
+//            the dense output, batch B
 double cleaner_forward_flops(const CleanerConfig& c, std::int64_t batch, std::int64_t frames);
 //   U-Net: every block's Conv1D at its level's length T / 2^l, and the head
 double unet_forward_flops(std::int64_t in, std::int64_t out, const UNetOptions& o, std::int64_t batch,
