@@ -339,6 +339,12 @@ def run(args, work, profile):
 
         # Scrub to the edited frame for the picture.
         page.eval(f"(() => {{ {E}.selection = {{first: 60, end: 91}}; document.getElementById('scrub').value = 100; document.getElementById('scrub').oninput(); }})()")
+        # The README's picture shows the edit and the fill, not the span the fixture's
+        # untrained cleaner cleaned (its drift ramps every curve): that step is undone for it,
+        # and redone after.
+        if args.screenshot:
+            page.key("z", "KeyZ", 90, modifiers=2)
+            page.wait(f"{E}.takes[0].undo === 1", "undo of the clean for the picture")
         shot = page.send("Page.captureScreenshot", format="png")
         png = base64.b64decode(shot["data"])
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
@@ -346,6 +352,9 @@ def run(args, work, profile):
             f.write(png)
         if args.screenshot:
             shutil.copyfile(os.path.join(work, "editor.png"), args.screenshot)
+            page.key("z", "KeyZ", 90, modifiers=10)  # Ctrl+Shift+Z: redo
+            page.wait(f"{E}.takes[0].undo === 2", "redo of the clean")
+            assert weights(page) == cleaned, "redo did not bring the clean back"
 
         # The face follows the playhead: scrubbing to another frame redraws both faces, and
         # Play advances the frame and redraws them again.
