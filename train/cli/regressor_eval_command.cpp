@@ -8,12 +8,13 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <optional>
+#include <tuple>
 
 #include "tensor/error.h"
 #include "train/cli/claims_output.h"
-#include "train/cli/json.h"
 #include "train/cli/output_path.h"
 #include "train/cli/regressor_train_command.h"
+#include "train/cli/result_table.h"
 #include "train/cli/unseen_model.h"
 #include "train/data/dataset_io.h"
 #include "train/data/windows.h"
@@ -46,62 +47,57 @@ const char* method_label(EditingMethod m) {
   return "?";
 }
 
-void print_json(const EditingReport& r) {
-  for (const auto& [m, s] : r.methods) {
+// Table 5.1 (Table 5.1 of the thesis beside), a row per method and face group.
+ResultTable mse_table(const EditingReport& r) {
+  ResultTable t("5.1", "Table 5.1: MSE on the held-out takes (thesis beside)",
+                {{"method", ""}, {"", "method", -20}, {"group", "group", -11}, {"mse", "MSE", 9, 5},
+                 {"thesis_mse", "thesis", 8, 4}, {"frames", ""}});
+  for (const auto& [m, s] : r.methods)
     for (std::size_t g = 0; g < r.layout.groups.size(); ++g) {
-      JsonLine l;
       const FaceGroup group = r.layout.groups[g].group;
-      l.field("table", "5.1").field("method", editing_method_name(m)).field("group", face_group_name(group)).field("mse", s.mse(g));
-      l.field("thesis_mse", thesis_mse(m, group).value_or(NAN)).field("frames", static_cast<long long>(r.frames));
-      fmt::print("{}\n", l.str());
+      t.add({editing_method_name(m), method_label(m), face_group_name(group), s.mse(g), thesis_mse(m, group).value_or(NAN),
+             static_cast<long long>(r.frames)});
     }
-    for (const auto& [name, counts] : {std::pair{"mouth", &s.mouth}, std::pair{"eyelid", &s.eyelid}})
-      for (std::size_t i = 0; i < r.thresholds.size(); ++i) {
-        JsonLine l;
-        l.field("table", "5.10").field("method", editing_method_name(m)).field("closure", name).field("threshold", r.thresholds[i]);
-        l.field("tpr", (*counts)[i].tpr()).field("fpr", (*counts)[i].fpr());
-        fmt::print("{}\n", l.str());
-      }
-    for (const auto& [scenario, p] : s.robustness) {
-      JsonLine l;
-      l.field("table", "robustness").field("method", editing_method_name(m)).field("scenario", scenario).field("implausible", p.share());
-      l.field("frames", static_cast<long long>(p.frames)).field("out_of_range", static_cast<long long>(p.out_of_range));
-      l.field("lips_crossed", static_cast<long long>(p.lips_crossed)).field("lids_crossed", static_cast<long long>(p.lids_crossed));
-      fmt::print("{}\n", l.str());
-    }
-  }
+  return t;
 }
 
-void print_tables(const EditingReport& r) {
-  fmt::print("held out: {} ({} takes, {} frames)\n\n", fmt::join(r.subjects, ", "), r.takes, r.frames);
-  fmt::print("Table 5.1: MSE on the held-out takes (thesis beside)\n  {:<20}", "method");
-  for (const GroupLayout& g : r.layout.groups) fmt::print("  {:>21}", face_group_name(g.group));
-  fmt::print("\n");
-  for (const auto& [m, s] : r.methods) {
-    fmt::print("  {:<20}", method_label(m));
-    for (std::size_t g = 0; g < r.layout.groups.size(); ++g) {
-      const auto thesis = thesis_mse(m, r.layout.groups[g].group);
-      fmt::print("  {:>9.5f} {:>11}", s.mse(g), thesis ? fmt::format("({:.4f})", *thesis) : "");
-    }
-    fmt::print("\n");
-  }
+// Fig. 5.10's closures, a row per method, closure and threshold: every threshold (the
+// figure's curves), or only the default ones (lip contact, eyelid closed).
+ResultTable closure_table(const EditingReport& r, bool every_threshold) {
+  ResultTable t("5.10", "Fig. 5.10 at the default thresholds: TPR / FPR of closures",
+                {{"method", ""}, {"", "method", -20}, {"closure", "closure", -8}, {"threshold", "< cm", 6, 3},
+                 {"tpr", "TPR", 7, 3}, {"fpr", "FPR", 8, 4}});
   const std::size_t lip = nearest_threshold(r.thresholds, kLipContactCm), lid = nearest_threshold(r.thresholds, kEyelidClosedCm);
-  fmt::print("\nFig. 5.10 at the default thresholds: TPR / FPR of closures\n  {:<20}  {:>22}  {:>22}\n", "method",
-             fmt::format("mouth (< {:g} cm)", r.thresholds[lip]), fmt::format("right eyelid (< {:g} cm)", r.thresholds[lid]));
   for (const auto& [m, s] : r.methods)
-    fmt::print("  {:<20}  {:>10.3f} / {:<9.4f}  {:>10.3f} / {:<9.4f}\n", method_label(m), s.mouth[lip].tpr(), s.mouth[lip].fpr(),
-               s.eyelid[lid].tpr(), s.eyelid[lid].fpr());
-  fmt::print("\nRobustness: share of implausible output frames (out of range / lips crossed / lids crossed)\n  {:<16}", "scenario");
-  for (const auto& [m, s] : r.methods) fmt::print("  {:>30}", method_label(m));
-  fmt::print("\n");
-  for (const Scenario& sc : robustness_scenarios()) {
-    fmt::print("  {:<16}", sc.name);
-    for (const auto& [m, s] : r.methods) {
-      const Plausibility& p = s.robustness.at(sc.name);
-      fmt::print("  {:>30}", fmt::format("{:5.1f} % ({}/{}/{})", 100.0 * p.share(), p.out_of_range, p.lips_crossed, p.lids_crossed));
-    }
-    fmt::print("\n");
-  }
+    for (const auto& [name, counts, default_index] :
+         {std::tuple{"mouth", &s.mouth, lip}, std::tuple{"eyelid", &s.eyelid, lid}})
+      for (std::size_t i = 0; i < r.thresholds.size(); ++i)
+        if (every_threshold || i == default_index)
+          t.add({editing_method_name(m), method_label(m), name, r.thresholds[i], (*counts)[i].tpr(), (*counts)[i].fpr()});
+  return t;
+}
+
+// The robustness test, a row per method and scenario.
+ResultTable robustness_table(const EditingReport& r) {
+  ResultTable t("robustness",
+                "Robustness: share of implausible output frames (out of range / lips crossed / lids crossed)",
+                {{"method", ""}, {"", "method", -20}, {"scenario", "scenario", -16}, {"implausible", "implausible", 11, 3},
+                 {"frames", "frames", 7}, {"out_of_range", "out of range", 12}, {"lips_crossed", "lips crossed", 12},
+                 {"lids_crossed", "lids crossed", 12}});
+  for (const auto& [m, s] : r.methods)
+    for (const auto& [scenario, p] : s.robustness)
+      t.add({editing_method_name(m), method_label(m), scenario, p.share(), static_cast<long long>(p.frames),
+             static_cast<long long>(p.out_of_range), static_cast<long long>(p.lips_crossed),
+             static_cast<long long>(p.lids_crossed)});
+  return t;
+}
+
+// --json: every threshold of Fig. 5.10; the text: the default thresholds.
+void print_tables(const EditingReport& r, bool json) {
+  if (!json) fmt::print("held out: {} ({} takes, {} frames)\n", fmt::join(r.subjects, ", "), r.takes, r.frames);
+  mse_table(r).print(json);
+  closure_table(r, json).print(json);
+  robustness_table(r).print(json);
 }
 
 std::vector<std::string> config_list(const Checkpoint& c, const std::string& key) {
@@ -200,8 +196,7 @@ int run_regressor_eval(RegressorEvalArgs a) {
   if (a.model.empty() == (a.loso == 0)) fail("give either --model (and --holden) or --loso K");
   const Dataset ds = read_dataset(a.data);
   const EditingReport report = a.loso ? evaluate_loso(a, ds) : evaluate_models(a, ds);
-  if (a.json) print_json(report);
-  else print_tables(report);
+  print_tables(report, a.json);
   print_claims(editing_claims(report), a.json, "The thesis's claims on this data");
   if (!a.svg.empty()) {
     svg::write_svg_file(a.svg, closure_figure_svg(report));
