@@ -17,7 +17,7 @@ set -- $seqs
 
 "$mograd" eval corpus --data demo.h5 --real real1.csv --real real2.h5 --resamples 50 --svg fig.svg > table.txt
 grep -q "inside the real spread: clean" table.txt || fail "no summary: $(cat table.txt)"
-grep -q "^blinks_per_minute_left" table.txt || fail "no blink row"
+grep -q "^ *blinks_per_minute_left " table.txt || fail "no blink row"
 grep -q "<polyline" fig.svg || fail "empty figure"
 "$mograd" eval corpus --data demo.h5 --real real1.csv --real real2.h5 --resamples 50 --json > rows.jsonl
 python3 - rows.jsonl <<'PY'

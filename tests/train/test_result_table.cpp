@@ -31,6 +31,13 @@ TEST(ResultTable, TextHasTheHeadedColumnsAlignedWithDashForNothing) {
             "  Ours           -        -      3\n");
 }
 
+TEST(ResultTable, NegativeDigitsAreSignificantOnes) {
+  ResultTable t("x", "X", {{"v", "v", 9, -4}});
+  t.add({2.576e-05});
+  t.add({41.961850835487795});
+  EXPECT_EQ(t.render(false), "\nX\n          v\n  2.576e-05\n      41.96\n");
+}
+
 TEST(ResultTable, ARowMustFillEveryColumn) {
   ResultTable t = sample();
   EXPECT_NE(test::error_of([&] { t.add({"x"}); }).find("a row of 1 cells, the table has 5 columns"), std::string::npos);

@@ -7,6 +7,7 @@
 #include "tensor/error.h"
 #include "train/cli/output_path.h"
 #include "train/cli/json.h"
+#include "train/cli/result_table.h"
 #include "train/data/dataset_io.h"
 #include "train/data/takes.h"
 #include "train/eval/realism.h"
@@ -32,44 +33,51 @@ bool is_per_channel(const std::string& name) {
 
 std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "-"; }
 
-void print_table(const RealismReport& r, const std::string& data, double clean_minutes, double noisy_minutes,
-                 const std::vector<double>& capture_minutes, bool per_channel) {
-  fmt::print("corpus realism: {} (clean {:.1f} min, noisy {:.1f} min at {} Hz) against {} real capture{}\n", data,
-             clean_minutes, noisy_minutes, kRealismHz, r.captures.size(), r.captures.size() == 1 ? "" : "s");
+// A row per statistic: each capture's value, the real takes' bootstrap spread, the corpus's
+// clean and noisy tracks and their verdicts. Every row, or those that are not per channel.
+ResultTable realism_table(const RealismReport& r, bool per_channel) {
+  std::vector<ResultTable::Column> columns{{"statistic", "statistic", -28}};
   for (std::size_t i = 0; i < r.captures.size(); ++i)
-    fmt::print("  real {}: {} ({:.2f} min)\n", i + 1, r.captures[i], capture_minutes[i]);
-  fmt::print("  spectra and correlations over the {} channels the real takes move\n\n", r.spectral_channels.size());
-  std::string head = fmt::format("{:<28}", "statistic");
-  for (std::size_t i = 0; i < r.captures.size(); ++i) head += fmt::format(" {:>9}", fmt::format("real {}", i + 1));
-  fmt::print("{} {:>21} {:>9} {:<7} {:>9} {:<7}\n", head, "real spread", "clean", "", "noisy", "");
+    columns.push_back({fmt::format("real_{}", i + 1), fmt::format("real {}", i + 1), 9, -4});
+  columns.insert(columns.end(), {{"spread_lo", ""}, {"spread_hi", ""}, {"", "real spread", 21}, {"clean", "clean", 9, -4},
+                                 {"clean_verdict", "verdict", -7}, {"noisy", "noisy", 9, -4}, {"noisy_verdict", "verdict", -7}});
+  ResultTable t("realism",
+                fmt::format("Statistics against the real spread (spectra and correlations over the {} channels the real takes move)",
+                            r.spectral_channels.size()),
+                std::move(columns));
   for (const RealismRow& row : r.rows) {
     if (!per_channel && is_per_channel(row.name)) continue;
-    std::string line = fmt::format("{:<28}", row.name);
-    for (double v : row.real) line += fmt::format(" {:>9}", number(v));
+    std::vector<ResultTable::Cell> cells{row.name};
+    for (double v : row.real) cells.push_back(v);
     const std::string spread = std::isfinite(row.spread.lo) ? fmt::format("[{}, {}]", number(row.spread.lo), number(row.spread.hi)) : "-";
-    fmt::print("{} {:>21} {:>9} {:<7} {:>9} {:<7}\n", line, spread, number(row.clean), realism_verdict_name(row.clean_verdict),
-               number(row.noisy), realism_verdict_name(row.noisy_verdict));
+    cells.insert(cells.end(), {row.spread.lo, row.spread.hi, spread, row.clean, realism_verdict_name(row.clean_verdict), row.noisy,
+                               realism_verdict_name(row.noisy_verdict)});
+    t.add(std::move(cells));
+  }
+  return t;
+}
+
+// --json: every statistic, then a summary line; the text: the per-channel ones with --per-channel.
+void print_report(const RealismReport& r, const std::string& data, double clean_minutes, double noisy_minutes,
+                  const std::vector<double>& capture_minutes, bool per_channel, bool json) {
+  if (!json) {
+    fmt::print("corpus realism: {} (clean {:.1f} min, noisy {:.1f} min at {} Hz) against {} real capture{}\n", data,
+               clean_minutes, noisy_minutes, kRealismHz, r.captures.size(), r.captures.size() == 1 ? "" : "s");
+    for (std::size_t i = 0; i < r.captures.size(); ++i)
+      fmt::print("  real {}: {} ({:.2f} min)\n", i + 1, r.captures[i], capture_minutes[i]);
+  }
+  realism_table(r, per_channel || json).print(json);
+  if (json) {
+    JsonLine s;
+    s.field("table", "realism_summary").field("captures", fmt::format("{}", fmt::join(r.captures, ";")))
+        .field("clean_inside", static_cast<long long>(r.inside(false))).field("clean_measured", static_cast<long long>(r.measured(false)))
+        .field("noisy_inside", static_cast<long long>(r.inside(true))).field("noisy_measured", static_cast<long long>(r.measured(true)));
+    fmt::print("{}\n", s.str());
+    return;
   }
   if (!per_channel) fmt::print("(per-channel spectra: --per-channel, or --json)\n");
   fmt::print("\ninside the real spread: clean {} of {}, noisy {} of {} statistics\n", r.inside(false), r.measured(false),
              r.inside(true), r.measured(true));
-}
-
-void print_json(const RealismReport& r) {
-  for (const RealismRow& row : r.rows) {
-    JsonLine l;
-    l.field("table", "realism").field("statistic", row.name);
-    for (std::size_t i = 0; i < row.real.size(); ++i) l.field(fmt::format("real_{}", i + 1), row.real[i]);
-    l.field("spread_lo", row.spread.lo).field("spread_hi", row.spread.hi);
-    l.field("clean", row.clean).field("clean_verdict", realism_verdict_name(row.clean_verdict));
-    l.field("noisy", row.noisy).field("noisy_verdict", realism_verdict_name(row.noisy_verdict));
-    fmt::print("{}\n", l.str());
-  }
-  JsonLine s;
-  s.field("table", "realism_summary").field("captures", fmt::format("{}", fmt::join(r.captures, ";")))
-      .field("clean_inside", static_cast<long long>(r.inside(false))).field("clean_measured", static_cast<long long>(r.measured(false)))
-      .field("noisy_inside", static_cast<long long>(r.inside(true))).field("noisy_measured", static_cast<long long>(r.measured(true)));
-  fmt::print("{}\n", s.str());
 }
 
 }  // namespace
@@ -108,8 +116,7 @@ int run_corpus_eval(const CorpusEvalArgs& a) {
     minutes.push_back(captures.back().minutes());
   }
   const RealismReport report = compare_realism(clean, noisy, captures, names, a.resamples, a.seed);
-  if (a.json) print_json(report);
-  else print_table(report, a.data, clean.minutes(), noisy.minutes(), minutes, a.per_channel);
+  print_report(report, a.data, clean.minutes(), noisy.minutes(), minutes, a.per_channel, a.json);
   if (!a.svg.empty()) {
     std::vector<NamedMotion> sets{{"clean", &clean}};
     if (!noisy.takes.empty()) sets.push_back({"noisy", &noisy});

@@ -10,7 +10,10 @@ namespace mograd {
 namespace {
 
 std::string text_of(const ResultTable::Cell& cell, int digits) {
-  if (const double* v = std::get_if<double>(&cell)) return std::isfinite(*v) ? fmt::format("{:.{}f}", *v, digits) : "-";
+  if (const double* v = std::get_if<double>(&cell)) {
+    if (!std::isfinite(*v)) return "-";
+    return digits < 0 ? fmt::format("{:.{}g}", *v, -digits) : fmt::format("{:.{}f}", *v, digits);
+  }
   if (const long long* v = std::get_if<long long>(&cell)) return std::to_string(*v);
   if (const std::string* v = std::get_if<std::string>(&cell)) return *v;
   if (const bool* v = std::get_if<bool>(&cell)) return *v ? "yes" : "no";

@@ -19,7 +19,7 @@ class ResultTable {
     std::string key;     // the JSON field; empty: shown in text only
     std::string header;  // the text heading; empty: in JSON only
     int width = 9;       // text width; negative: left-aligned (a row's name)
-    int digits = 5;      // decimals of a number in text
+    int digits = 5;      // decimals of a number in text; negative: significant digits ({:g})
   };
 
   ResultTable(std::string id, std::string title, std::vector<Column> columns);
