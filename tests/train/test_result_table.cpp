@@ -31,6 +31,29 @@ TEST(ResultTable, TextHasTheHeadedColumnsAlignedWithDashForNothing) {
             "  Ours           -        -      3\n");
 }
 
+TEST(ResultTable, AnAbsentCellIsLeftOutOfItsJsonLineAndBlankInText) {
+  ResultTable t("m", "Means", {{"method", "method", -6}, {"edits", "edits", 5}, {"mse", "MSE", 6, 3}});
+  t.add({"a", ResultTable::Absent{}, 0.5});
+  t.add({"mean", 2LL, ResultTable::Absent{}});
+  EXPECT_EQ(t.render(true),
+            "{\"table\": \"m\", \"method\": \"a\", \"mse\": 0.5}\n"
+            "{\"table\": \"m\", \"method\": \"mean\", \"edits\": 2}\n");
+  EXPECT_EQ(t.render(false),
+            "\nMeans\n"
+            "  method edits    MSE\n"
+            "  a             0.500\n"
+            "  mean       2\n");
+}
+
+TEST(ResultTable, TheIdKeyCanBeRenamedOrLeftOut) {
+  ResultTable t = sample();
+  t.id_key("stats");
+  EXPECT_EQ(t.render(true).rfind("{\"stats\": \"4.1\", \"method\": \"raw\", ", 0), 0u);
+  t.id_key("");
+  EXPECT_EQ(t.render(true).rfind("{\"method\": \"raw\", \"thesis_mse\"", 0), 0u);
+  EXPECT_EQ(t.render(false), sample().render(false));
+}
+
 TEST(ResultTable, ARowMustFillEveryColumn) {
   ResultTable t = sample();
   EXPECT_NE(test::error_of([&] { t.add({"x"}); }).find("a row of 1 cells, the table has 5 columns"), std::string::npos);

@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "tensor/error.h"
-#include "train/cli/json.h"
+#include "train/cli/result_table.h"
 #include "train/data/channel_match.h"
 #include "train/eval/controls_comparison.h"
 #include "train/cli/unseen_model.h"
@@ -41,18 +41,6 @@ std::string manual_minutes(std::int64_t points) {
   return fmt::format("{:.0f}-{:.0f} min", points * kThesisKeySecondsLow / 60, points * kThesisKeySecondsHigh / 60);
 }
 
-JsonLine effort_json(const std::string& method, const std::string& sequence, const EditingEffort& fill,
-                     const EditingEffort& truth) {
-  JsonLine l;
-  l.field("table", "6.3").field("method", method).field("sequence", sequence);
-  l.field("frames", static_cast<long long>(fill.frames)).field("channels", static_cast<long long>(fill.channels));
-  l.field("bezier_points", static_cast<long long>(fill.control_points))
-      .field("points_per_channel", fill.points_per_channel());
-  l.field("mean_error", fill.mean_error).field("max_error", fill.max_error).field("tolerance", kBezierTolerance);
-  l.field("truth_bezier_points", static_cast<long long>(truth.control_points));
-  return l;
-}
-
 // A ch. 5 model for Table 6.4, refused unless it held out every subject of `takes` (else it
 // would be scored on takes it was trained on).
 std::unique_ptr<EditingSystem> load_unseen_editing_system(const std::string& path, const std::vector<Sequence>& takes,
@@ -77,58 +65,60 @@ void print_effort_table(const std::string& method, const std::vector<EffortRow>&
     slowest = std::max(slowest, r.seconds);
   }
   const auto n = static_cast<std::int64_t>(rows.size());
-  if (json) {
-    for (const EffortRow& r : rows)
-      fmt::print("{}\n", effort_json(method, r.sequence, r.fill, r.truth)
-                             .field("start", static_cast<long long>(r.start))
-                             .field("seconds", r.seconds)
-                             .field("sequence_frames", static_cast<long long>(r.sequence_frames))
-                             .field("thesis_seconds", 0.13)
-                             .str());
-    // The mean edit, beside the thesis's (null where it has no row for this guidance).
+  const std::int64_t channels = rows.empty() ? 0 : rows.front().fill.channels;
+  // An edit's row and the mean's share one column order; each leaves out what it does not have
+  // (an edit no thesis figures, the mean no start), so their JSON lines keep their own fields.
+  ResultTable t(
+      "6.3",
+      fmt::format(
+          "Table 6.3  Editing effort: cubic Bezier control points fitting each of the {} channels of the fill\n"
+          "  within {} (every frame), and the generator's CPU time on the whole sequence. Thesis: 19-116 frames,\n"
+          "  15-93 points, average error 0.010-0.012, inference 0.12-0.14 s. 'Manual' is the thesis's 12-30 s\n"
+          "  per keyframe (two animators timed) applied to our counts, not a measurement.",
+          channels, kBezierTolerance),
+      {{"method", ""},
+       {"sequence", ""},
+       {"", "edit (sequence@frame)", -24},
+       {"edits", ""},
+       {"frames", "frames", 6, 0},
+       {"thesis_frames", ""},
+       {"channels", ""},
+       {"bezier_points", "points", 7, 0},
+       {"thesis_bezier_points", ""},
+       {"points_per_channel", "/channel", 8, 1},
+       {"mean_error", "avg error", 9, 4},
+       {"thesis_mean_error", ""},
+       {"max_error", ""},
+       {"tolerance", ""},
+       {"truth_bezier_points", "real motion", 11, 0},
+       {"", "manual", 15},
+       {"start", ""},
+       {"seconds", ""},
+       {"", "inference", 9},
+       {"sequence_frames", ""},
+       {"thesis_seconds", ""},
+       {"max_seconds", ""}});
+  const ResultTable::Cell absent = ResultTable::Absent{};
+  auto integer = [](std::int64_t v) { return static_cast<long long>(v); };
+  for (const EffortRow& r : rows)
+    t.add({method, r.sequence, fmt::format("{}@{}", r.sequence, r.start), absent, integer(r.fill.frames), absent,
+           integer(r.fill.channels), integer(r.fill.control_points), absent, r.fill.points_per_channel(),
+           r.fill.mean_error, absent, r.fill.max_error, kBezierTolerance, integer(r.truth.control_points),
+           manual_minutes(r.fill.control_points), integer(r.start), r.seconds, format_number(r.seconds, 4) + "s",
+           integer(r.sequence_frames), 0.13, absent});
+  // The mean edit, beside the thesis's (null where it has no row for this guidance); in JSON
+  // even without edits, in text only with some.
+  if (n || json) {
     const double per_edit = n ? 1.0 / static_cast<double>(n) : NAN;
     const ThesisEffort thesis = thesis_effort(method);
-    fmt::print("{}\n", JsonLine()
-                           .field("table", "6.3")
-                           .field("method", method)
-                           .field("sequence", "mean")
-                           .field("edits", static_cast<long long>(n))
-                           .field("frames", static_cast<double>(fill.frames) * per_edit)
-                           .field("thesis_frames", thesis.frames)
-                           .field("bezier_points", static_cast<double>(fill.control_points) * per_edit)
-                           .field("thesis_bezier_points", thesis.points)
-                           .field("points_per_channel", fill.points_per_channel())
-                           .field("mean_error", fill.mean_error)
-                           .field("thesis_mean_error", thesis.error)
-                           .field("max_error", fill.max_error)
-                           .field("truth_bezier_points", static_cast<double>(truth.control_points) * per_edit)
-                           .field("seconds", seconds * per_edit)
-                           .field("thesis_seconds", thesis.seconds)
-                           .field("max_seconds", slowest)
-                           .str());
-    return;
+    const double points = static_cast<double>(fill.control_points) * per_edit;
+    t.add({method, "mean", fmt::format("mean of {} edits", n), integer(n), static_cast<double>(fill.frames) * per_edit,
+           thesis.frames, absent, points, thesis.points, fill.points_per_channel(), fill.mean_error, thesis.error,
+           fill.max_error, absent, static_cast<double>(truth.control_points) * per_edit,
+           n ? manual_minutes(static_cast<std::int64_t>(std::lround(points))) : std::string("-"), absent,
+           seconds * per_edit, format_number(seconds * per_edit, 4) + "s", absent, thesis.seconds, slowest});
   }
-  const std::int64_t channels = rows.empty() ? 0 : rows.front().fill.channels;
-  fmt::print(
-      "\nTable 6.3  Editing effort: cubic Bezier control points fitting each of the {} channels of the fill\n"
-      "  within {} (every frame), and the generator's CPU time on the whole sequence. Thesis: 19-116 frames,\n"
-      "  15-93 points, average error 0.010-0.012, inference 0.12-0.14 s. 'Manual' is the thesis's 12-30 s\n"
-      "  per keyframe (two animators timed) applied to our counts, not a measurement.\n",
-      channels, kBezierTolerance);
-  fmt::print("  {:<24} {:>6} {:>7} {:>8} {:>9} {:>11} {:>15} {:>9}\n", "edit (sequence@frame)", "frames", "points",
-             "/channel", "avg error", "real motion", "manual", "inference");
-  for (const EffortRow& r : rows)
-    fmt::print("  {:<24} {:>6} {:>7} {:>8} {:>9} {:>11} {:>15} {:>8}s\n", fmt::format("{}@{}", r.sequence, r.start),
-               r.fill.frames, r.fill.control_points, format_number(r.fill.points_per_channel(), 1),
-               format_number(r.fill.mean_error, 4), r.truth.control_points, manual_minutes(r.fill.control_points),
-               format_number(r.seconds, 4));
-  if (n)
-    fmt::print("  {:<24} {:>6} {:>7} {:>8} {:>9} {:>11} {:>15} {:>8}s\n", fmt::format("mean of {} edits", n),
-               format_number(double(fill.frames) / n, 0), format_number(double(fill.control_points) / n, 0),
-               format_number(fill.points_per_channel(), 1), format_number(fill.mean_error, 4),
-               format_number(double(truth.control_points) / n, 0),
-               manual_minutes(static_cast<std::int64_t>(std::lround(double(fill.control_points) / n))),
-               format_number(seconds / n, 4));
+  t.print(json);
 }
 
 namespace {
@@ -157,41 +147,31 @@ ThesisClaim print_controls_table(const ControlsComparison& c, bool json) {
       if (layout.groups[i].group == g) return s.mse(i);
     return NAN;
   };
-  if (json) {
-    for (const Line& l : lines)
-      fmt::print("{}\n", JsonLine()
-                             .field("table", "6.4")
-                             .field("method", l.method)
-                             .field("mse", c.mse(*l.score))
-                             .field("thesis_mse", l.thesis)
-                             .field("lower_face", group_mse(*l.score, FaceGroup::lower_face))
-                             .field("eyelids", group_mse(*l.score, FaceGroup::eyelids))
-                             .field("upper_face", group_mse(*l.score, FaceGroup::upper_face))
-                             .field("channels", static_cast<long long>(c.compared_channels))
-                             .field("takes", static_cast<long long>(c.editing.takes))
-                             .field("frames", static_cast<long long>(c.editing.frames))
-                             .str());
-    fmt::print("{}\n", JsonLine()
-                           .field("table", "6.4")
-                           .field("method", "gan_controls_all_channels")
-                           .field("mse", c.gan_all_channels_mse)
-                           .field("channels", static_cast<long long>(layout.channels.size()))
-                           .str());
-  } else {
-    fmt::print(
-        "\nTable 6.4  The whole take erased, rebuilt from the 8 control curves: MSE over the {} channels of\n"
-        "  ch. 5's lower-face and eyelid groups, every frame of {} takes ({} frames). The upper face's\n"
-        "  network reads brow distances the GAN does not get: apart, not in the MSE.\n",
-        c.compared_channels, c.editing.takes, c.editing.frames);
-    fmt::print("  {:<28} {:>7} {:>9} {:>11} {:>9} {:>11}\n", "method", "thesis", "MSE", "lower face", "eyelids",
-               "upper face");
-    for (const Line& l : lines)
-      fmt::print("  {:<28} {:>7} {:>9} {:>11} {:>9} {:>11}\n", l.label, format_number(l.thesis, 3),
-                 format_number(c.mse(*l.score)), format_number(group_mse(*l.score, FaceGroup::lower_face)),
-                 format_number(group_mse(*l.score, FaceGroup::eyelids)),
-                 format_number(group_mse(*l.score, FaceGroup::upper_face)));
-    fmt::print("  (the GAN over all {} channels: {})\n", layout.channels.size(), format_number(c.gan_all_channels_mse));
-  }
+  // The GAN over all channels is a row of its own: the MSE and the channel count, no more.
+  ResultTable t("6.4",
+                fmt::format("Table 6.4  The whole take erased, rebuilt from the 8 control curves: MSE over the {} channels of\n"
+                            "  ch. 5's lower-face and eyelid groups, every frame of {} takes ({} frames). The upper face's\n"
+                            "  network reads brow distances the GAN does not get: apart, not in the MSE.",
+                            c.compared_channels, c.editing.takes, c.editing.frames),
+                {{"method", ""},
+                 {"", "method", -28},
+                 {"mse", "MSE"},
+                 {"thesis_mse", "thesis", 7, 3},
+                 {"lower_face", "lower face", 11},
+                 {"eyelids", "eyelids", 9},
+                 {"upper_face", "upper face", 11},
+                 {"channels", ""},
+                 {"takes", ""},
+                 {"frames", ""}});
+  const ResultTable::Cell absent = ResultTable::Absent{};
+  for (const Line& l : lines)
+    t.add({l.method, l.label, c.mse(*l.score), l.thesis, group_mse(*l.score, FaceGroup::lower_face),
+           group_mse(*l.score, FaceGroup::eyelids), group_mse(*l.score, FaceGroup::upper_face),
+           static_cast<long long>(c.compared_channels), static_cast<long long>(c.editing.takes),
+           static_cast<long long>(c.editing.frames)});
+  t.add({"gan_controls_all_channels", fmt::format("GAN over all {} channels", layout.channels.size()), c.gan_all_channels_mse,
+         absent, absent, absent, absent, static_cast<long long>(layout.channels.size()), absent, absent});
+  t.print(json);
 
   // The thesis's ordering: the GAN below both regression systems it was compared with.
   const double gan = c.mse(c.gan);

@@ -14,6 +14,7 @@ std::string text_of(const ResultTable::Cell& cell, int digits) {
   if (const long long* v = std::get_if<long long>(&cell)) return std::to_string(*v);
   if (const std::string* v = std::get_if<std::string>(&cell)) return *v;
   if (const bool* v = std::get_if<bool>(&cell)) return *v ? "yes" : "no";
+  if (std::holds_alternative<ResultTable::Absent>(cell)) return "";
   return "-";
 }
 
@@ -22,6 +23,7 @@ void add_field(JsonLine& line, const std::string& key, const ResultTable::Cell& 
   else if (const long long* v = std::get_if<long long>(&cell)) line.field(key, *v);
   else if (const std::string* v = std::get_if<std::string>(&cell)) line.field(key, *v);
   else if (const bool* v = std::get_if<bool>(&cell)) line.field(key, *v);
+  else if (std::holds_alternative<ResultTable::Absent>(cell)) return;
   else line.field(key, NAN);  // null
 }
 
@@ -45,7 +47,7 @@ std::string ResultTable::render(bool json) const {
   if (json) {
     for (const auto& row : rows_) {
       JsonLine line;
-      line.field("table", id_);
+      if (!id_key_.empty()) line.field(id_key_, id_);
       for (std::size_t c = 0; c < columns_.size(); ++c)
         if (!columns_[c].key.empty()) add_field(line, columns_[c].key, row[c]);
       out += fmt::format("{}\n", line.str());
@@ -61,6 +63,7 @@ std::string ResultTable::render(bool json) const {
     std::string line = " ";
     for (std::size_t c = 0; c < columns_.size(); ++c)
       if (!columns_[c].header.empty()) line += fmt::format(" {}", padded(text_of(row[c], columns_[c].digits), columns_[c].width));
+    line.erase(line.find_last_not_of(' ') + 1);  // absent cells at the end leave no blanks
     out += fmt::format("{}\n", line);
   }
   return out;

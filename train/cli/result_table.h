@@ -12,9 +12,12 @@ namespace mograd {
 
 class ResultTable {
  public:
+  // Not in this row (a mean row's or a summary row's column): left out of its JSON line, blank
+  // in text.
+  struct Absent {};
   // A cell: nothing (JSON null, text "-"), a number (non-finite: null and "-"), an integer,
-  // a text or a yes/no.
-  using Cell = std::variant<std::monostate, double, long long, std::string, bool>;
+  // a text, a yes/no, or absent.
+  using Cell = std::variant<std::monostate, double, long long, std::string, bool, Absent>;
   struct Column {
     std::string key;     // the JSON field; empty: shown in text only
     std::string header;  // the text heading; empty: in JSON only
@@ -26,13 +29,19 @@ class ResultTable {
   // One row, a cell per column in their order.
   void add(std::vector<Cell> cells);
   std::size_t rows() const { return rows_.size(); }
+  // The JSON field that names the table in every line, "table" unless set; empty: no such
+  // field (rows that are keyed by their first column, as `mograd bench --json`'s are).
+  ResultTable& id_key(std::string key) {
+    id_key_ = std::move(key);
+    return *this;
+  }
 
   // JSON lines, or the title after an empty line, the headings and a line per row.
   std::string render(bool json) const;
   void print(bool json) const;
 
  private:
-  std::string id_, title_;
+  std::string id_, title_, id_key_ = "table";
   std::vector<Column> columns_;
   std::vector<std::vector<Cell>> rows_;
 };
