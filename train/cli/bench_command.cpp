@@ -8,8 +8,8 @@
 
 #include "tensor/parallel.h"
 #include "train/cli/bench_workloads.h"
-#include "train/cli/json.h"
 #include "train/cli/output_path.h"
+#include "train/cli/result_table.h"
 #include "train/eval/svg_plot.h"
 #include "train/loop/progress.h"
 #include "train/cli/number_checks.h"
@@ -76,23 +76,71 @@ Timing time_workload(const std::string& what, const WorkloadSize& size, int repe
   return t;
 }
 
-std::string json_row(const std::string& what, const Timing& t, WeightFormat weights, double peak) {
-  JsonLine row;
-  row.field("name", what)
-      .field("threads", num_threads())
-      .field("batch", static_cast<long long>(t.w.batch))
-      .field("frames", static_cast<long long>(t.w.frames))
-      .field("median_s", t.per_unit)
-      .field("frames_per_s", t.fps)
-      .field("params", static_cast<long long>(t.w.params))
-      .field("flops", t.w.flops)
-      .field("gflops_per_s", t.gflops);
-  if (t.w.width > 0) row.field(width_name(what), static_cast<long long>(t.w.width));
-  if (t.w.kernel > 0) row.field("kernel", static_cast<long long>(t.w.kernel));
-  if (peak > 0) row.field("peak_gflops_per_s", peak);
-  if (t.w.layers > 0) row.field("cell", recurrent_cell_name(t.w.cell)).field("layers", static_cast<long long>(t.w.layers));
-  if (what == "stream") row.field("weights", weight_format_name(weights));
-  return row.str();
+// The rows of a run: every JSON field a column, in the order scripts have always read
+// (bench/compare_models.py by key); in text the swept axes, then the timings. `frames` and
+// `batch` are headed only when swept; the other axes are text columns of their own (their JSON
+// fields come after the timings) and JSON's by-workload fields are absent where they do not apply.
+ResultTable bench_table(const std::string& what, const std::vector<Axis>& axes, int repeats) {
+  auto swept = [&](const char* name) {
+    for (const Axis& axis : axes)
+      if (axis.name == std::string(name)) return axis.values.size() > 1;
+    return false;
+  };
+  auto axis_header = [&](const char* name) { return swept(name) ? std::string(name) : std::string(); };
+  std::vector<ResultTable::Column> columns{{"name", ""}, {"threads", ""}, {"batch", axis_header("batch"), 8},
+                                          {"frames", axis_header("frames"), 8}};
+  for (const char* name : {"layers", "hidden", "channels", "kernel"})
+    if (swept(name)) columns.push_back({"", name, 8});
+  const std::vector<ResultTable::Column> timings{{"median_s", ""},
+                                                 {"", "median ms", 12},
+                                                 {"frames_per_s", ""},
+                                                 {"", "frames/s", 12},
+                                                 {"params", ""},
+                                                 {"flops", ""},
+                                                 {"gflops_per_s", "GFLOP/s", 9, 1},
+                                                 {width_name(what), ""},
+                                                 {"kernel", ""},
+                                                 {"peak_gflops_per_s", ""},
+                                                 {"", "% peak", 7},
+                                                 {"cell", ""},
+                                                 {"layers", ""},
+                                                 {"weights", ""}};
+  columns.insert(columns.end(), timings.begin(), timings.end());
+  ResultTable t("bench",
+                fmt::format("mograd bench {}, {} thread{}, the median of {} repeats", what, num_threads(),
+                            num_threads() == 1 ? "" : "s", repeats),
+                std::move(columns));
+  t.id_key("");  // a row is named by its workload ("name"), not by a table
+  return t;
+}
+
+void add_bench_row(ResultTable& table, const std::string& what, const std::vector<Axis>& axes, const Timing& t,
+                   WeightFormat weights, double peak) {
+  const ResultTable::Cell absent = ResultTable::Absent{};
+  auto count = [](std::int64_t v) { return static_cast<long long>(v); };
+  std::vector<ResultTable::Cell> cells{what, static_cast<long long>(num_threads()), count(t.w.batch), count(t.w.frames)};
+  for (const Axis& axis : axes) {
+    const std::string name = axis.name;
+    if (axis.values.size() <= 1 || name == "batch" || name == "frames") continue;
+    cells.push_back(count(name == "layers" ? t.w.layers : name == "kernel" ? t.w.kernel : t.w.width));
+  }
+  const std::vector<ResultTable::Cell> timings{
+      t.per_unit,
+      fmt::format("{:.4g}", t.per_unit * 1e3),
+      t.fps,
+      format_rate(t.fps),
+      count(t.w.params),
+      t.w.flops,
+      t.gflops,
+      t.w.width > 0 ? ResultTable::Cell(count(t.w.width)) : absent,
+      t.w.kernel > 0 ? ResultTable::Cell(count(t.w.kernel)) : absent,
+      peak > 0 ? ResultTable::Cell(peak) : absent,
+      peak > 0 ? ResultTable::Cell(fmt::format("{:.0f}%", 100 * t.gflops / peak)) : ResultTable::Cell(std::monostate{}),
+      t.w.layers > 0 ? ResultTable::Cell(std::string(recurrent_cell_name(t.w.cell))) : absent,
+      t.w.layers > 0 ? ResultTable::Cell(count(t.w.layers)) : absent,
+      what == "stream" ? ResultTable::Cell(std::string(weight_format_name(weights))) : absent};
+  cells.insert(cells.end(), timings.begin(), timings.end());
+  table.add(std::move(cells));
 }
 
 // The one-line summary of a single run (no sweep).
@@ -199,29 +247,18 @@ int run_bench(const BenchArgs& a) {
     if (!a.json) fmt::print("GEMM peak, float32 1024³ through matmul, {} thread{}: {:.1f} GFLOP/s\n", num_threads(),
                             num_threads() == 1 ? "" : "s", peak);
   }
+  // A sweep's table (and every JSON row) is printed when the last row is timed.
   std::vector<Timing> rows;
-  if (sweep && !a.json) {
-    std::string head;
-    for (const Axis& axis : axes)
-      if (axis.values.size() > 1) head += fmt::format("{:>9}", axis.name);
-    fmt::print("{}{:>12} {:>12} {:>9} {:>7}\n", head, "median ms", "frames/s", "GFLOP/s", "% peak");
-  }
+  ResultTable table = bench_table(a.what, axes, a.repeats);
   for (const auto& c : combos) {
     rows.push_back(time_workload(a.what, size_of(c), a.repeats, a.warmup));
     const Timing& t = rows.back();
-    if (a.json) {
-      fmt::print("{}\n", json_row(a.what, t, weights, peak));
-    } else if (sweep) {
-      std::string cells;
-      for (std::size_t i = 0; i < axes.size(); ++i)
-        if (axes[i].values.size() > 1) cells += fmt::format("{:>9}", c[i]);
-      fmt::print("{}{:>12.4g} {:>12} {:>9.1f} {:>6.0f}%\n", cells, t.per_unit * 1e3, format_rate(t.fps), t.gflops,
-                 100 * t.gflops / peak);
-    } else {
+    add_bench_row(table, a.what, axes, t, weights, peak);
+    if (!a.json && !sweep)
       fmt::print("{}{}\n", summary(a.what, t, weights, a.repeats),
                  peak > 0 ? fmt::format(" = {:.0f}% of the GEMM peak", 100 * t.gflops / peak) : "");
-    }
   }
+  if (a.json || sweep) table.print(a.json);
   if (!a.svg.empty()) {
     write_sweep_svg(a.svg, a.what, axes, combos, rows, peak);
     if (!a.json) fmt::print("wrote {}\n", a.svg);
