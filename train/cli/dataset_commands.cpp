@@ -10,6 +10,7 @@
 #include "train/cli/json.h"
 #include "train/cli/number_checks.h"
 #include "train/cli/output_path.h"
+#include "train/cli/result_table.h"
 #include "train/cli/take_io.h"
 #include "train/data/csv.h"
 #include "train/data/dataset_io.h"
@@ -63,6 +64,13 @@ void print_cpu(const CpuReport& r, bool json) {
 }
 
 void print_stats(const CorpusStats& st, bool json) {
+  // Each smoothing baseline's noisy-vs-clean MSE: {"stats": "smoothing", ...} lines, or a
+  // table after the statistics.
+  ResultTable smoothing("smoothing", "smoothing baselines on the noisy tracks (MSE against clean)",
+                        {{"method", "method", -10}, {"mse", "MSE", 9}, {"", "removes", 9}});
+  smoothing.id_key("stats");
+  for (const SmoothingResult& r : st.smoothing)
+    smoothing.add({r.method, r.mse, fmt::format("{:.0f} %", 100.0 * (1.0 - r.mse / st.noisy_mse))});
   if (json) {
     JsonLine l;
     l.field("stats", "corpus").field("minutes", st.minutes).field("noisy_mse", st.noisy_mse).field("best_smoothing", st.best.method)
@@ -71,11 +79,7 @@ void print_stats(const CorpusStats& st, bool json) {
         .field("bilabial_runs", static_cast<long long>(st.bilabial_runs)).field("bilabial_closure_clean", st.bilabial_closure_clean)
         .field("bilabial_closure_noisy", st.bilabial_closure_noisy);
     fmt::print("{}\n", l.str());
-    for (const SmoothingResult& r : st.smoothing) {
-      JsonLine m;
-      m.field("stats", "smoothing").field("method", r.method).field("mse", r.mse);
-      fmt::print("{}\n", m.str());
-    }
+    smoothing.print(true);
     return;
   }
   fmt::print("statistics\n");
@@ -83,8 +87,6 @@ void print_stats(const CorpusStats& st, bool json) {
     fmt::print("  no noisy tracks: nothing to compare\n");
   } else {
     fmt::print("  MSE noisy vs clean         {:.5f} ({} sequences)\n", st.noisy_mse, st.noisy_sequences);
-    for (const SmoothingResult& r : st.smoothing)
-      fmt::print("  after {:<8}             {:.5f} (removes {:.0f} %)\n", r.method, r.mse, 100.0 * (1.0 - r.mse / st.noisy_mse));
     fmt::print("  best smoothing             {} removes {:.0f} % of the noisy error\n", st.best.method,
                100.0 * (1.0 - st.best.mse / st.noisy_mse));
   }
@@ -96,6 +98,7 @@ void print_stats(const CorpusStats& st, bool json) {
   fmt::print("  channel ranges (clean)\n");
   for (std::size_t c = 0; c < st.channels.size(); ++c)
     fmt::print("    {:<20} [{:.3f}, {:.3f}]\n", st.channels[c], st.channel_min[c], st.channel_max[c]);
+  if (st.noisy_sequences) smoothing.print(false);
 }
 
 }  // namespace
