@@ -31,6 +31,12 @@ Tensor off_zero(Generator& g, const Shape& s);  // |x| in [0.2, 1.2], either sig
 }  // namespace op_case
 
 const std::vector<OpCase>& op_table();
+// Its parts: each ops file's cases, in a file beside it (autograd/ops_<name>_cases.cpp).
+std::vector<OpCase> elementwise_op_cases();
+std::vector<OpCase> reduce_op_cases();
+std::vector<OpCase> linalg_op_cases();
+std::vector<OpCase> shape_op_cases();
+std::vector<OpCase> conv_op_cases();
 const OpCase* find_op(const std::vector<OpCase>& table, const std::string& name);
 
 // Checks one op at one order (1 or 2) with inputs drawn from a generator seeded by `seed`.
