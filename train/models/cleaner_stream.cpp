@@ -56,7 +56,6 @@ CleanerStream::CleanerStream(Cleaner& model, WeightFormat format, int slices) : 
     const Tensor bias = gru ? cell.b_ih().value() : add(cell.b_ih().value(), cell.b_hh().value());
     Linear* projection = l == 0 ? model.first_residual_projection() : nullptr;
     Layer layer;
-    layer.gru = gru;
     layer.in = in;
     layer.projected = projection != nullptr;
     layer.residual = !layer.projected && in == H;
@@ -99,7 +98,8 @@ std::int64_t CleanerStream::weight_bytes() const {
   std::int64_t bytes = out_w_.bytes();
   for (const Layer& l : layers_)
     for (const Slice& s : l.slices)
-      bytes += s.w.bytes() + (l.gru ? s.w_hh.bytes() : 0) + (l.projected ? s.projection.bytes() : 0);
+      bytes += s.w.bytes() + (config_.cell == RecurrentCellKind::gru ? s.w_hh.bytes() : 0) +
+               (l.projected ? s.projection.bytes() : 0);
   return bytes;
 }
 
@@ -165,7 +165,7 @@ void CleanerStream::run_slice(std::size_t s, int parity) {
     Slice& sl = l.slices[s];
     const float* h_old = l.h[1 - parity].data();
     float* h = l.h[parity].data() + sl.u0;
-    if (l.gru)
+    if (config_.cell == RecurrentCellKind::gru)
       gru_slice(sl, x, h_old, h);
     else
       lstm_slice(l, sl, x, h_old, h);

@@ -59,7 +59,6 @@ class CleanerStream {
     std::vector<float> xh, a, gh, tanh_c, projected;  // per frame scratch
   };
   struct Layer {
-    bool gru;                  // GRU cell (else LSTM)
     std::int64_t in;           // the cell's input size
     bool residual;             // in == H: the cell's input is added to its output
     bool projected;            // the input's projection is added to the output instead
