@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "tensor/error.h"
+#include "train/io/file_kind.h"
 
 namespace mograd {
 namespace {
@@ -53,13 +54,6 @@ std::string follow_links(const std::string& target) {
     p = next.is_absolute() ? next : p.parent_path() / next;
   }
   fail("{}: too many levels of symbolic links", target);
-}
-
-const char* kind_of(mode_t mode) {
-  if (S_ISDIR(mode)) return "a directory";
-  if (S_ISBLK(mode)) return "a block device";
-  if (S_ISSOCK(mode)) return "a socket";
-  return "not a regular file";
 }
 
 // Copies `tmp` into the device or FIFO `dest` through one descriptor, every write checked:
@@ -116,7 +110,7 @@ OutputDestination output_destination(const std::string& target) {
   if (::stat(target.c_str(), &st) != 0) return {follow_links(target), false};
   if (S_ISREG(st.st_mode)) return {follow_links(target), false};
   if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) return {target, true};
-  fail("{}: is {}: refusing to write over it (give a file's path)", target, kind_of(st.st_mode));
+  fail("{}: is {}: refusing to write over it (give a file's path)", target, file_kind(st.st_mode));
 }
 
 void require_directory_of(const std::string& target) {

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include "tensor/error.h"
+#include "train/io/file_kind.h"
 
 namespace mograd::serve {
 namespace {
@@ -102,13 +103,7 @@ std::filesystem::path resolve_under(const std::filesystem::path& root, std::stri
 void require_regular_file(const std::filesystem::path& file, std::string_view shown) {
   struct stat st {};
   if (::stat(file.c_str(), &st) != 0 || S_ISREG(st.st_mode)) return;
-  const char* kind = S_ISFIFO(st.st_mode)  ? "a FIFO (named pipe)"
-                     : S_ISDIR(st.st_mode) ? "a directory"
-                     : S_ISCHR(st.st_mode) ? "a character device"
-                     : S_ISBLK(st.st_mode) ? "a block device"
-                     : S_ISSOCK(st.st_mode) ? "a socket"
-                                            : "not a regular file";
-  fail("[serve] '{}' is {}: the editor opens and saves regular files only", shown.substr(0, 200), kind);
+  fail("[serve] '{}' is {}: the editor opens and saves regular files only", shown.substr(0, 200), file_kind(st.st_mode));
 }
 
 }  // namespace mograd::serve
