@@ -23,6 +23,12 @@
 namespace mograd {
 namespace {
 
+// The stages' names: <group>.<stage> in the logs and under M.runs/ (regressor_run_files).
+constexpr const char* kRegressorStage = "regressor";
+constexpr const char* kAutoencoderStage = "autoencoder";
+constexpr const char* kHoldenAutoencoderStage = "holden_autoencoder";
+constexpr const char* kHoldenRegressorStage = "holden_regressor";
+
 NamedParameters parameters_under(Module& m, const std::string& prefix) {
   return filter_parameters(m.named_parameters(), [&](const std::string& name, const Var&) { return name.starts_with(prefix); });
 }
@@ -120,7 +126,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
   const auto replicas = replicas_of<GroupEditor>(
       g, UNetOptions{.widths = o.architecture.widths, .blocks_per_level = o.architecture.blocks_per_level}, o.chunks);
   Stage reg;
-  reg.name = name + ".regressor";
+  reg.name = fmt::format("{}.{}", name, kRegressorStage);
   reg.module = &net;
   reg.trainable = parameters_under(net, "regressor.");
   reg.train_mode = [&] { net.train(); };
@@ -148,7 +154,7 @@ void train_ours(Context& ctx, GroupEditor& net, const GroupLayout& g, const Grou
                      map.num_distances() > 0 ? distance_loss(out, Var(b.targets), map, b.valid) : Var(Tensor::scalar(0.0))};
   };
   Stage ae;
-  ae.name = name + ".autoencoder";
+  ae.name = fmt::format("{}.{}", name, kAutoencoderStage);
   ae.module = &net;
   ae.trainable = parameters_under(net, "autoencoder.");
   // The frozen regressor stays in training mode, so that its BatchNorm statistics follow the
@@ -188,7 +194,7 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
   };
   const auto replicas = replicas_of<HoldenNet>(g, o.architecture.holden, o.chunks);
   Stage ae;
-  ae.name = name + ".holden_autoencoder";
+  ae.name = fmt::format("{}.{}", name, kHoldenAutoencoderStage);
   ae.module = &net;
   ae.trainable = autoencoder_parameters(net);
   ae.train_mode = [&] { net.train(); };
@@ -205,7 +211,7 @@ void train_holden(Context& ctx, HoldenNet& net, const GroupLayout& g, const Grou
   net.encoder().requires_grad(false);
   net.decoder().requires_grad(false);
   Stage reg;
-  reg.name = name + ".holden_regressor";
+  reg.name = fmt::format("{}.{}", name, kHoldenRegressorStage);
   reg.module = &net;
   reg.trainable = parameters_under(net, "regressor.");
   reg.train_mode = [&] { net.train(); };
@@ -301,11 +307,9 @@ std::vector<std::string> test_subjects(const Dataset& ds, const std::string& gro
 }
 
 std::vector<std::string> regressor_run_files(const std::string& out) {
-  // The stages' names, as train_ours and train_holden give them.
-  static constexpr const char* kStages[] = {"regressor", "autoencoder", "holden_autoencoder", "holden_regressor"};
   std::vector<std::string> files;
   for (FaceGroup g : {FaceGroup::eyelids, FaceGroup::upper_face, FaceGroup::lower_face})
-    for (const char* stage : kStages) {
+    for (const char* stage : {kRegressorStage, kAutoencoderStage, kHoldenAutoencoderStage, kHoldenRegressorStage}) {
       const std::string h5 = fmt::format("{}.runs/{}.{}.h5", stem_of(out), face_group_name(g), stage);
       files.insert(files.end(), {h5, TrainingRun::last_path(h5), TrainingRun::log_path(h5)});
     }
