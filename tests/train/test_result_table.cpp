@@ -61,6 +61,14 @@ TEST(ResultTable, TheIdKeyCanBeRenamedOrLeftOut) {
   EXPECT_EQ(t.render(false), sample().render(false));
 }
 
+// Rows printed as they come (a sweep's) are the same text and lines as the whole table.
+TEST(ResultTable, TheHeadAndEachRowMakeTheWholeTable) {
+  const ResultTable t = sample();
+  for (bool json : {false, true})
+    EXPECT_EQ(t.render_head(json) + t.render_row(0, json) + t.render_row(1, json), t.render(json)) << json;
+  EXPECT_EQ(t.render_head(true), "");
+}
+
 TEST(ResultTable, ARowMustFillEveryColumn) {
   ResultTable t = sample();
   EXPECT_NE(test::error_of([&] { t.add({"x"}); }).find("a row of 1 cells, the table has 5 columns"), std::string::npos);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <fmt/format.h>
 #include <map>
 #include <vector>
@@ -247,18 +248,22 @@ int run_bench(const BenchArgs& a) {
     if (!a.json) fmt::print("GEMM peak, float32 1024³ through matmul, {} thread{}: {:.1f} GFLOP/s\n", num_threads(),
                             num_threads() == 1 ? "" : "s", peak);
   }
-  // A sweep's table (and every JSON row) is printed when the last row is timed.
+  // A sweep's rows (and every JSON row) are printed as they are timed.
   std::vector<Timing> rows;
   ResultTable table = bench_table(a.what, axes, a.repeats);
+  const bool as_table = a.json || sweep;
+  if (as_table) fmt::print("{}", table.render_head(a.json));
   for (const auto& c : combos) {
     rows.push_back(time_workload(a.what, size_of(c), a.repeats, a.warmup));
     const Timing& t = rows.back();
     add_bench_row(table, a.what, axes, t, weights, peak);
-    if (!a.json && !sweep)
+    if (as_table)
+      fmt::print("{}", table.render_row(table.rows() - 1, a.json));
+    else
       fmt::print("{}{}\n", summary(a.what, t, weights, a.repeats),
                  peak > 0 ? fmt::format(" = {:.0f}% of the GEMM peak", 100 * t.gflops / peak) : "");
+    std::fflush(stdout);
   }
-  if (a.json || sweep) table.print(a.json);
   if (!a.svg.empty()) {
     write_sweep_svg(a.svg, a.what, axes, combos, rows, peak);
     if (!a.json) fmt::print("wrote {}\n", a.svg);

@@ -5,14 +5,15 @@
 
 #include "tensor/error.h"
 #include "train/cli/json.h"
+#include "train/eval/thesis_claim.h"
 
 namespace mograd {
 namespace {
 
 std::string text_of(const ResultTable::Cell& cell, int digits) {
   if (const double* v = std::get_if<double>(&cell)) {
-    if (!std::isfinite(*v)) return "-";
-    return digits < 0 ? fmt::format("{:.{}g}", *v, -digits) : fmt::format("{:.{}f}", *v, digits);
+    if (digits >= 0) return format_number(*v, digits);
+    return std::isfinite(*v) ? fmt::format("{:.{}g}", *v, -digits) : "-";
   }
   if (const long long* v = std::get_if<long long>(&cell)) return std::to_string(*v);
   if (const std::string* v = std::get_if<std::string>(&cell)) return *v;
@@ -45,30 +46,33 @@ void ResultTable::add(std::vector<Cell> cells) {
   rows_.push_back(std::move(cells));
 }
 
-std::string ResultTable::render(bool json) const {
-  std::string out;
-  if (json) {
-    for (const auto& row : rows_) {
-      JsonLine line;
-      if (!id_key_.empty()) line.field(id_key_, id_);
-      for (std::size_t c = 0; c < columns_.size(); ++c)
-        if (!columns_[c].key.empty()) add_field(line, columns_[c].key, row[c]);
-      out += fmt::format("{}\n", line.str());
-    }
-    return out;
-  }
-  out += fmt::format("\n{}\n", title_);
+std::string ResultTable::render_head(bool json) const {
+  if (json) return "";
   std::string heading = " ";
   for (const Column& c : columns_)
     if (!c.header.empty()) heading += fmt::format(" {}", padded(c.header, c.width));
-  out += fmt::format("{}\n", heading);
-  for (const auto& row : rows_) {
-    std::string line = " ";
+  return fmt::format("\n{}\n{}\n", title_, heading);
+}
+
+std::string ResultTable::render_row(std::size_t r, bool json) const {
+  const std::vector<Cell>& row = rows_.at(r);
+  if (json) {
+    JsonLine line;
+    if (!id_key_.empty()) line.field(id_key_, id_);
     for (std::size_t c = 0; c < columns_.size(); ++c)
-      if (!columns_[c].header.empty()) line += fmt::format(" {}", padded(text_of(row[c], columns_[c].digits), columns_[c].width));
-    line.erase(line.find_last_not_of(' ') + 1);  // absent cells at the end leave no blanks
-    out += fmt::format("{}\n", line);
+      if (!columns_[c].key.empty()) add_field(line, columns_[c].key, row[c]);
+    return fmt::format("{}\n", line.str());
   }
+  std::string line = " ";
+  for (std::size_t c = 0; c < columns_.size(); ++c)
+    if (!columns_[c].header.empty()) line += fmt::format(" {}", padded(text_of(row[c], columns_[c].digits), columns_[c].width));
+  line.erase(line.find_last_not_of(' ') + 1);  // absent cells at the end leave no blanks
+  return fmt::format("{}\n", line);
+}
+
+std::string ResultTable::render(bool json) const {
+  std::string out = render_head(json);
+  for (std::size_t r = 0; r < rows_.size(); ++r) out += render_row(r, json);
   return out;
 }
 

@@ -39,6 +39,10 @@ class ResultTable {
   // JSON lines, or the title after an empty line, the headings and a line per row.
   std::string render(bool json) const;
   void print(bool json) const;
+  // The same in parts, for rows printed as they come (a sweep's, timed one by one): the
+  // head (nothing in JSON), and row `r`.
+  std::string render_head(bool json) const;
+  std::string render_row(std::size_t r, bool json) const;
 
  private:
   std::string id_, title_, id_key_ = "table";
