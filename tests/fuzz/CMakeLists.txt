@@ -29,10 +29,12 @@ foreach(target fuzz_dataset fuzz_checkpoint fuzz_csv fuzz_livelink)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
 
-# `mograd serve`'s request parsing (train/serve/editor_requests.cpp, request_guard.cpp): JSON
-# and paths only, so it needs neither the tensor kernels nor HDF5.
+# `mograd serve`'s request parsing (train/serve/editor_requests.cpp, request_guard.cpp and the
+# file_kind it names refused paths with): JSON and paths only, so it needs neither the tensor
+# kernels nor HDF5.
 find_package(nlohmann_json 3 REQUIRED)
-add_library(mograd_fuzz_serve STATIC ${train}/serve/editor_requests.cpp ${train}/serve/request_guard.cpp)
+add_library(mograd_fuzz_serve STATIC ${train}/serve/editor_requests.cpp ${train}/serve/request_guard.cpp
+            ${train}/io/file_kind.cpp)
 target_link_libraries(mograd_fuzz_serve PUBLIC mograd_options fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_options(mograd_fuzz_serve PRIVATE ${MOGRAD_FUZZ_FLAGS})
 add_executable(fuzz_serve_request fuzz_serve_request.cpp)
