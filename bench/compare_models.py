@@ -73,11 +73,16 @@ FIGURES = [
 QUICK_REPEATS = 0.4  # --quick: this share of the repeats (at least 3), one round
 
 
-def mograd_run(binary, name, threads, repeats, sizes):
+def mograd_command(binary, name, threads, repeats, sizes):
     cmd = [binary, "bench", name, "--threads", str(threads), "--json", "--repeats", str(repeats)]
     for k, v in sizes.items():
         cmd += [f"--{k}"] if v is True else [f"--{k}", str(v)]
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return cmd
+
+
+def mograd_run(binary, name, threads, repeats, sizes):
+    out = subprocess.run(mograd_command(binary, name, threads, repeats, sizes), check=True, capture_output=True,
+                         text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
