@@ -59,3 +59,12 @@ add_test(NAME cli.bench_sweep COMMAND sh -c
    ! $M bench conv1d --hidden 8 --repeats 1 2> $d/err
    grep -q 'hidden applies to lstm' $d/err
    rm -r $d")
+# bench/compare_builds.py times two builds in turns: the same program on both sides gives a row
+# per workload and thread count (edit-infer is the quickest), a time per flop only where the
+# work differs (here it cannot), and usage errors for an unknown workload or a missing program.
+add_test(NAME cli.compare_builds_times_two_builds COMMAND sh -c
+  "set -e; M=$<TARGET_FILE:mograd>; S=${PROJECT_SOURCE_DIR}/bench/compare_builds.py
+   out=$(python3 $S --before $M --after $M --workloads edit-infer --threads 1 --rounds 1 2>/dev/null)
+   echo \"$out\" | grep -q '^edit-infer/threads:1 .*µs .*µs *[0-9.]*  $'
+   python3 $S --before $M --after $M --workloads nope 2>&1 | grep -q 'workloads: unknown nope; expected some of cleaner,'
+   python3 $S --before /nonexistent --after $M 2>&1 | grep -q 'before: /nonexistent is not an executable program'")
