@@ -95,8 +95,9 @@ TEST(Realism, SpectraPeakAtTheToneAndFallOffLikeTheirProcess) {
 
 // Real-like motion: phrases of syllables at about 4 Hz on the jaw, the mouth following it,
 // still pauses between phrases, blinks every ~4 s of 0.15-0.3 s, 8-bit quantised as a
-// tracker's output is. `flatten`: every blink's depth scaled so that none reaches 0.5.
-MotionSet real_like(std::uint32_t seed, double seconds, bool flatten = false) {
+// tracker's output is (`eight_bit`). `flatten`: every blink's depth scaled so that none
+// reaches 0.5.
+MotionSet real_like(std::uint32_t seed, double seconds, bool flatten = false, bool eight_bit = true) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   const std::size_t N = static_cast<std::size_t>(seconds * kHz);
@@ -121,7 +122,10 @@ MotionSet real_like(std::uint32_t seed, double seconds, bool flatten = false) {
   s.channels = {"eyeBlinkLeft", "eyeBlinkRight", "jawOpen", "mouthFunnel", "mouthSmileLeft"};
   s.takes.push_back({left, right, jaw, funnel, smile});
   for (auto& ch : s.takes[0])
-    for (float& v : ch) v = static_cast<float>(std::round(std::clamp(v, 0.0f, 1.0f) * 255.0) / 255.0);
+    for (float& v : ch) {
+      v = std::clamp(v, 0.0f, 1.0f);
+      if (eight_bit) v = static_cast<float>(std::round(v * 255.0) / 255.0);
+    }
   return s;
 }
 
@@ -220,6 +224,35 @@ TEST(Realism, CorrelationDistanceIsZeroForTheSameCouplingAndGrowsWithout) {
   MotionSet shuffled = a;
   std::swap(shuffled.takes[0][2], shuffled.takes[0][0]);  // the jaw's coupling moved to an eyelid
   EXPECT_GT(correlation_distance(correlation_matrix(shuffled, ch), correlation_matrix(a, ch)), 0.2);
+}
+
+TEST(Realism, FindsTheGridACaptureIsStoredOn) {
+  EXPECT_NEAR(value_quantum(real_like(1, 20)), 1.0 / 255, 1e-15);
+  EXPECT_EQ(value_quantum(real_like(1, 20, false, false)), 0.0);
+  MotionSet ten_bit = real_like(1, 20, false, false);
+  ten_bit = quantized(ten_bit, 1.0 / 1023);
+  EXPECT_NEAR(value_quantum(ten_bit), 1.0 / 1023, 1e-15);
+  MotionSet one_off = real_like(1, 20);
+  one_off.takes[0][2][7] += 0.3f / 255;  // a value between two steps
+  EXPECT_EQ(value_quantum(one_off), 0.0);
+}
+
+// A corpus that is the very motion an 8-bit capture stored, before it was stored, measures
+// as the capture does: read through the capture's grid, its slow drifts and still frames are
+// what the capture's are. Measured without the grid, its speeds differ from the capture's.
+TEST(Realism, ACorpusIsMeasuredThroughTheGridOfEightBitCaptures) {
+  const MotionSet capture = real_like(2, 120), before_storing = real_like(2, 120, false, false);
+  const RealismReport r = compare_realism(before_storing, MotionSet{}, {capture}, {"take"}, 50, 3);
+  EXPECT_NEAR(r.quantum, 1.0 / 255, 1e-15);
+  for (const RealismRow& row : r.rows) {
+    if (!std::isfinite(row.real[0])) continue;
+    EXPECT_NEAR(row.clean, row.real[0], 1e-6 * std::max(1.0, std::abs(row.real[0]))) << row.name;
+  }
+  const std::vector<RealismValue> raw = realism_statistics(before_storing, r.spectral_channels),
+                                  stored = realism_statistics(capture, r.spectral_channels);
+  EXPECT_NE(stat(raw, "mouth_speed_p50"), stat(stored, "mouth_speed_p50"));
+  // A continuous capture has no grid, and the corpus is measured as it is.
+  EXPECT_EQ(compare_realism(capture, MotionSet{}, {before_storing}, {"take"}, 50, 3).quantum, 0.0);
 }
 
 }  // namespace

@@ -65,13 +65,16 @@ void print_report(const RealismReport& r, const std::string& data, double clean_
                clean_minutes, noisy_minutes, kRealismHz, r.captures.size(), r.captures.size() == 1 ? "" : "s");
     for (std::size_t i = 0; i < r.captures.size(); ++i)
       fmt::print("  real {}: {} ({:.2f} min)\n", i + 1, r.captures[i], capture_minutes[i]);
+    if (r.quantum > 0)
+      fmt::print("  the captures' values lie on a grid of 1/{:.0f}: the corpus is measured rounded to it\n", 1 / r.quantum);
   }
   realism_table(r, per_channel || json).print(json);
   if (json) {
     JsonLine s;
     s.field("table", "realism_summary").field("captures", fmt::format("{}", fmt::join(r.captures, ";")))
         .field("clean_inside", static_cast<long long>(r.inside(false))).field("clean_measured", static_cast<long long>(r.measured(false)))
-        .field("noisy_inside", static_cast<long long>(r.inside(true))).field("noisy_measured", static_cast<long long>(r.measured(true)));
+        .field("noisy_inside", static_cast<long long>(r.inside(true))).field("noisy_measured", static_cast<long long>(r.measured(true)))
+        .field("quantum", r.quantum);
     fmt::print("{}\n", s.str());
     return;
   }

@@ -479,14 +479,44 @@ std::int64_t RealismReport::measured(bool noisy) const {
   return n;
 }
 
-RealismReport compare_realism(const MotionSet& clean, const MotionSet& noisy, const std::vector<MotionSet>& captures,
-                              const std::vector<std::string>& capture_names, int resamples, std::uint64_t seed) {
-  if (captures.empty()) fail("[realism] no real capture to compare with");
+double value_quantum(const MotionSet& set) {
+  for (const int n : kCaptureGrids) {
+    bool fits = true;
+    for (const Take& take : set.takes)
+      for (const std::vector<float>& channel : take)
+        for (const float v : channel) {
+          const double steps = static_cast<double>(v) * n;
+          fits = fits && std::abs(steps - std::round(steps)) <= kGridTolerance;
+        }
+    if (fits) return 1.0 / n;
+  }
+  return 0.0;
+}
+
+MotionSet quantized(MotionSet set, double quantum) {
+  for (Take& take : set.takes)
+    for (std::vector<float>& channel : take)
+      for (float& v : channel) v = static_cast<float>(std::round(v / quantum) * quantum);
+  return set;
+}
+
+RealismReport compare_realism(const MotionSet& clean_track, const MotionSet& noisy_track,
+                              const std::vector<MotionSet>& captured, const std::vector<std::string>& capture_names,
+                              int resamples, std::uint64_t seed) {
+  if (captured.empty()) fail("[realism] no real capture to compare with");
   MotionSet real;
-  for (const MotionSet& c : captures) append_motion(real, c);
+  for (const MotionSet& c : captured) append_motion(real, c);
   if (real.takes.empty()) fail("[realism] the real captures hold no take of 3 frames or more at {} Hz", kRealismHz);
   RealismReport report;
   report.captures = capture_names;
+  // On a grid, everything is measured on it: the corpus rounded to it, and the captures
+  // snapped back to it (resampling their rounded time stamps left them a hair off).
+  report.quantum = value_quantum(real);
+  const auto on_grid = [&](const MotionSet& set) { return report.quantum > 0 ? quantized(set, report.quantum) : set; };
+  const MotionSet clean = on_grid(clean_track), noisy = on_grid(noisy_track);
+  std::vector<MotionSet> captures;
+  for (const MotionSet& c : captured) captures.push_back(on_grid(c));
+  real = on_grid(real);
   // Spectra and correlations on the channels the real takes move (a channel a capture holds
   // at 0, or lacks, says nothing of its motion).
   report.spectral_channels = moving_channels(real);

@@ -116,8 +116,22 @@ struct RealismRow {
   RealismVerdict clean_verdict = RealismVerdict::unmeasured, noisy_verdict = RealismVerdict::unmeasured;
 };
 
+// The grid every value of a set lies on: 1/n for the first n of kCaptureGrids that fits all
+// of them (within kGridTolerance of a step: resampling a take whose time stamps were written
+// to the microsecond mixes in a little of the next frame), 0 when none does. A capture stored in 8 bits
+// (Face Cap's glTF export: n = 255) holds still between steps of 1/255, so its speeds and
+// stillness are read through that grid; a corpus is measured through the same one.
+inline constexpr int kCaptureGrids[] = {255, 1023, 4095, 65535};
+inline constexpr double kGridTolerance = 0.02;
+double value_quantum(const MotionSet& set);
+// The set with every value rounded to the nearest multiple of `quantum` (> 0).
+MotionSet quantized(MotionSet set, double quantum);
+
 struct RealismReport {
   std::vector<std::string> captures;           // the real takes' names
+  // The grid the real takes share (value_quantum), 0 if none: the corpus's tracks were
+  // rounded to it before they were measured.
+  double quantum = 0.0;
   std::vector<std::string> spectral_channels;  // the channels measured per channel
   std::vector<RealismRow> rows;
   std::int64_t inside(bool noisy) const;    // rows judged inside
@@ -125,7 +139,9 @@ struct RealismReport {
 };
 
 // `clean`, `noisy`: the corpus's two tracks (noisy may have no takes); `captures`: the
-// real takes, one MotionSet per capture, on the corpus's channels.
+// real takes, one MotionSet per capture, on the corpus's channels. When every capture's
+// values lie on one grid (value_quantum), the corpus is rounded to it first: a speed of
+// less than a step is no speed in the captures, and must be none in the corpus either.
 RealismReport compare_realism(const MotionSet& clean, const MotionSet& noisy, const std::vector<MotionSet>& captures,
                               const std::vector<std::string>& capture_names, int resamples = 200, std::uint64_t seed = 1);
 
