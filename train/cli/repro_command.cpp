@@ -33,8 +33,14 @@ namespace {
 constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
 // Synthesis (unless --data); the cleaner, its 4 variants at each window, its anchored twin,
-// the editing system, Holden and 3 GANs; 5 evaluations; 2 drawn fills.
-int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 2 + 3 + 5 + 2; }
+// the editing system, Holden, 3 GANs and the visemes GAN on the thesis's loss weights; 6
+// evaluations; 2 drawn fills.
+int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 2 + 4 + 6 + 2; }
+
+// §6.2.4's loss weights, where mograd's defaults depart from them (docs/inpainting.md):
+// L_G's adversarial term at 1, α_gt on the kept frames, the critic on distances in cm.
+const std::vector<std::string> kThesisGanWeights = {"--w-adv", "1", "--alpha-on-kept", "--no-fit-distance-scale"};
+constexpr const char* kThesisWeightsGan = "gan_visemes_thesis_weights.h5";
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -171,6 +177,12 @@ std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPa
                                 concat(concat({"inpaint", "--guide", guide, "--out", path}, p.on_data), budget.gan),
                                 add_train_inpaint, run_inpaint_train, TrainingRun::last_path(path));
   }
+  // The visemes GAN again on the thesis's own loss weights: its rows beside mograd's.
+  const std::string thesis_gan = p.model(kThesisWeightsGan);
+  steps.run<InpaintTrainArgs>(
+      "train the ch. 6 GAN, visemes guidance, the thesis's loss weights", "train",
+      concat(concat(concat({"inpaint", "--guide", "visemes", "--out", thesis_gan}, kThesisGanWeights), p.on_data), budget.gan),
+      add_train_inpaint, run_inpaint_train, TrainingRun::last_path(thesis_gan));
   return ablations;
 }
 
@@ -199,6 +211,8 @@ void evaluation_steps(const ReproBudget& budget, const ReproPaths& p, const std:
                 "eval inpaint");
   };
   r.gan_visemes = eval_gan("evaluate the visemes GAN (gaps, Table 6.3)", {"inpaint", "--model", p.model("gan_visemes.h5")});
+  r.gan_visemes_thesis_weights = eval_gan("evaluate the visemes GAN, the thesis's loss weights",
+                                          {"inpaint", "--model", p.model(kThesisWeightsGan)});
   r.gan_noisy = eval_gan("evaluate the noisy GAN beside the cleaner",
                          {"inpaint", "--model", p.model("gan_noisy.h5"), "--cleaner", p.model("cleaner.h5")});
   r.gan_controls = eval_gan("evaluate the controls GAN (Table 6.4)",

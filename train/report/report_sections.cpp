@@ -34,9 +34,11 @@ std::vector<JsonRow> table_6_3_means(const ReproResults& r) {
 // The three GANs' evaluations make some of the same claims; each says which GAN it is about.
 std::vector<Claim> chapter6_claims(const ReproResults& r) {
   std::vector<Claim> claims;
-  for (const auto& [rows, guide] : {std::pair{&r.gan_visemes, "visemes"}, std::pair{&r.gan_noisy, "noisy"},
-                                    std::pair{&r.gan_controls, "controls"}})
-    for (const Claim& c : claims_from_rows(*rows, fmt::format("{} guidance: ", guide))) claims.push_back(c);
+  for (const auto& [rows, guide] :
+       {std::pair{&r.gan_visemes_thesis_weights, "visemes guidance, the thesis's loss weights"},
+        std::pair{&r.gan_visemes, "visemes guidance"}, std::pair{&r.gan_noisy, "noisy guidance"},
+        std::pair{&r.gan_controls, "controls guidance"}})
+    for (const Claim& c : claims_from_rows(*rows, fmt::format("{}: ", guide))) claims.push_back(c);
   return claims;
 }
 
@@ -95,8 +97,13 @@ void chapter5(HtmlReport& h, const ReproResults& r) {
 void chapter6(HtmlReport& h, const ReproResults& r) {
   h.heading("Chapter 6: inpainting");
   add_table(h,
-            "Gap filling (visemes guidance): the GAN against linear and cubic interpolation in erased gaps "
-            "(75 frames at --quick and --full)",
+            "Gap filling (visemes guidance), the thesis's loss weights (§6.2.4: w_adv 1, α_gt on the kept frames, the "
+            "critic on distances in cm): the GAN against linear and cubic interpolation in erased gaps (75 frames at "
+            "--quick and --full)",
+            rows_of(r.gan_visemes_thesis_weights, "6.2"));
+  add_table(h,
+            "Gap filling (visemes guidance), mograd's loss weights (w_adv 0.05, α_gt on the erased frames, distances "
+            "scaled to the weights' rms): the same gaps; this GAN is the one of Table 6.3 and the drawn fill",
             rows_of(r.gan_visemes, "6.2"));
   add_table(h, "Noisy guidance compared with the chapter 4 cleaner on the same gaps",
             rows_of(r.gan_noisy, "6.2"));
