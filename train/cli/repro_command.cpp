@@ -33,9 +33,13 @@ namespace {
 constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
 // Synthesis (unless --data); the cleaner, its 4 variants at each window, its anchored twin,
-// the editing system, Holden, 3 GANs and the visemes GAN on the thesis's loss weights; 6
-// evaluations; 2 drawn fills.
-int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 2 + 4 + 6 + 2; }
+// the editing system on mograd's β and on the thesis's, Holden, 3 GANs and the visemes GAN
+// on the thesis's loss weights; 7 evaluations; 2 drawn fills.
+int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 3 + 4 + 7 + 2; }
+
+// §5.3's weight of the L2 penalty on the kernels; mograd's default is 1e-5 (docs/editing.md).
+const std::vector<std::string> kThesisBeta = {"--beta", "1"};
+constexpr const char* kThesisBetaEditing = "editing_thesis_beta.h5";
 
 // §6.2.4's loss weights, where mograd's defaults depart from them (docs/inpainting.md):
 // L_G's adversarial term at 1, α_gt on the kept frames, the critic on distances in cm.
@@ -168,6 +172,10 @@ std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPa
                                 concat(concat({"regressor", "--out", p.model("editing.h5")}, p.on_data), budget.regressor),
                                 add_train_regressor, run_regressor_train, p.model("editing.runs"));
   steps.run<RegressorTrainArgs>(
+      "train the ch. 5 regressor + autoencoder, the thesis's β = 1", "train",
+      concat(concat(concat({"regressor", "--out", p.model(kThesisBetaEditing)}, kThesisBeta), p.on_data), budget.regressor),
+      add_train_regressor, run_regressor_train, p.model("editing_thesis_beta.runs"));
+  steps.run<RegressorTrainArgs>(
       "train the Holden et al. 2016 baseline", "train",
       concat(concat({"regressor", "--baseline", "holden", "--out", p.model("holden.h5")}, p.on_data), budget.holden),
       add_train_regressor, run_regressor_train, p.model("holden.runs"));
@@ -204,6 +212,11 @@ void evaluation_steps(const ReproBudget& budget, const ReproPaths& p, const std:
                                                          p.on_data),
                                                   add_eval_regressor, run_regressor_eval),
                      "eval regressor");
+  r.regressor_thesis_beta =
+      rows(steps.run<RegressorEvalArgs>("evaluate the editing system, the thesis's β = 1 (Table 5.1)", "eval",
+                                        concat({"regressor", "--model", p.model(kThesisBetaEditing), "--json"}, p.on_data),
+                                        add_eval_regressor, run_regressor_eval),
+           "eval regressor");
   auto eval_gan = [&](const char* name, std::vector<std::string> words) {
     return rows(steps.run<InpaintEvalArgs>(name, "eval", concat(concat(concat(std::move(words), p.on_data), budget.gan_eval),
                                                                 {"--json"}),

@@ -42,6 +42,13 @@ std::vector<Claim> chapter6_claims(const ReproResults& r) {
   return claims;
 }
 
+// The editing system's claims on both β, each saying which.
+std::vector<Claim> chapter5_claims(const ReproResults& r) {
+  std::vector<Claim> claims = claims_from_rows(r.regressor_thesis_beta, "the thesis's β = 1: ");
+  for (const Claim& c : claims_from_rows(r.regressor, "mograd's β = 1e-5: ")) claims.push_back(c);
+  return claims;
+}
+
 void overview(HtmlReport& h, const ReproResults& r) {
   const Machine& m = r.machine;
   h.paragraph(fmt::format("Budget: {}. Corpus: {}. Machine: {}, {} cores, {} thread(s) used. Date: {}. mograd commit: {}.",
@@ -86,11 +93,14 @@ void chapter4(HtmlReport& h, const ReproResults& r) {
 
 void chapter5(HtmlReport& h, const ReproResults& r) {
   h.heading("Chapter 5: editing from control curves");
-  add_table(h, "Table 5.1: MSE per face group on the held-out subjects", rows_of(r.regressor, "5.1"));
-  add_table(h, "Robustness (Fig. 5.12-5.13): share of implausible output frames per control edit",
+  add_table(h, "Table 5.1, the thesis's β = 1 (L2 penalty on the kernels): MSE per face group on the held-out subjects",
+            rows_of(r.regressor_thesis_beta, "5.1"));
+  add_table(h, "Table 5.1, mograd's β = 1e-5: MSE per face group on the held-out subjects, with the Holden baseline",
+            rows_of(r.regressor, "5.1"));
+  add_table(h, "Robustness (Fig. 5.12-5.13), mograd's β: share of implausible output frames per control edit",
             rows_of(r.regressor, "robustness"));
   h.heading("Claims", 3);
-  h.claims(claims_from_rows(r.regressor));
+  h.claims(chapter5_claims(r));
   add_figures(h, r.figures_ch5);
 }
 
@@ -126,7 +136,7 @@ void training_curves(HtmlReport& h, const ReproResults& r) {
 
 std::vector<Claim> all_claims(const ReproResults& r) {
   std::vector<Claim> claims = claims_from_rows(r.cleaner);
-  for (const Claim& c : claims_from_rows(r.regressor)) claims.push_back(c);
+  for (const Claim& c : chapter5_claims(r)) claims.push_back(c);
   for (const Claim& c : chapter6_claims(r)) claims.push_back(c);
   return claims;
 }
