@@ -73,7 +73,7 @@ add_test(NAME cli.readme_results_quotes_the_report COMMAND sh -c
    /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/readme-results ${cli_dir}/repro --into $R --as full/ > /dev/null
    head -1 $R | grep -qx before; tail -1 $R | grep -qx after
    if grep -qx old $R; then echo 'the old block stayed'; exit 1; fi
-   grep -q '^[*][*]Table 5.1: ' $R
+   grep -q '^[*][*]Table 5.1, the thesis.s β = 1' $R
    grep -q '^### Chapter 4: the real-time cleaner' $R
    grep -q 'train cleaner --out full/models/cleaner.h5' $R
    if grep -q '${cli_dir}' $R; then echo 'an absolute path stayed'; exit 1; fi")
