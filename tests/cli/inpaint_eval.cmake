@@ -16,6 +16,9 @@ linear = [r for r in rows if r[\"method\"] == \"linear\"][0]
 assert linear[\"acceleration_ratio\"] < 0.2, linear
 assert any(r[\"table\"] == \"6.3\" and r[\"seconds\"] > 0 for r in rows)
 assert len([r for r in rows if r[\"table\"] == \"claims\"]) == 3
+diversity = [r for r in rows if r[\"table\"] == \"diversity\"]
+assert len(diversity) == 1 and diversity[0][\"method\"] == \"gan_visemes\", diversity
+assert diversity[0][\"draws_difference\"] > 0 and diversity[0][\"truth_from_linear\"] > 0, diversity
 ' ${cli_dir}/inpaint_eval.jsonl")
 add_test(NAME cli.inpaint_eval_gap_too_long COMMAND sh -c
   "set -e; $<TARGET_FILE:mograd> synth --preset demo --out ${cli_dir}/inpaint_eval_demo2.h5 > /dev/null

@@ -90,5 +90,22 @@ TEST(MotionStatistics, GapsArePlacedReproduciblyWithKeptFramesEitherSide) {
   EXPECT_THROW(place_gaps({s}, 50, 48, 3), Error);
 }
 
+// Diversity reads the gaps alone: fills that agree inside them differ by 0 whatever lies
+// outside, and a fill that departs by 0.3 on one channel of two, on every gap frame, by 0.15.
+TEST(GapDiversity, TheMeanDifferenceIsOverTheGapsFramesAndChannelsOnly) {
+  const std::vector<GapCase> cases{{{0, 0}, {2, 5}}, {{0, 0}, {1, 3}}};
+  std::vector<Tensor> a, b;
+  for (int i = 0; i < 2; ++i) {
+    a.push_back(Tensor::from(std::vector<double>(14, 0.5), {7, 2}));
+    b.push_back(a.back().clone());
+    b.back().data<float>()[0] = 0.9f;  // frame 0: outside both gaps
+  }
+  EXPECT_EQ(mean_gap_difference(cases, a, b), 0.0);
+  for (int i = 0; i < 2; ++i)
+    for (std::int64_t t = cases[i].gap.begin; t < cases[i].gap.end; ++t) b[i].data<float>()[t * 2] = 0.8f;
+  EXPECT_NEAR(mean_gap_difference(cases, a, b), 0.15, 1e-6);
+  EXPECT_THROW(mean_gap_difference(cases, a, {b[0]}), Error);
+}
+
 }  // namespace
 }  // namespace mograd

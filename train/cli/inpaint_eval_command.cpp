@@ -143,7 +143,8 @@ std::vector<Tensor> fills_from(const EvalSetup& e, const std::vector<Tensor>& tr
 // track copied into the gaps, and the ch. 4 cleaner's output), which the claims compare with.
 struct GapRows {
   std::vector<Row> rows;  // truth, linear, cubic, the GAN, then the track baselines
-  std::vector<Tensor> truth, gan;
+  std::vector<Tensor> truth, gan, linear;
+  std::vector<Tensor> gan_other_draw;  // the GAN's fills from other noise (its diversity)
   std::optional<GapScore> noisy, cleaner;
 };
 
@@ -153,18 +154,20 @@ GapRows gap_rows(const InpaintEvalArgs& a, EvalSetup& e, Generator& gen) {
   // Every method's fill of every case, then the same scoring for all (the truth scored as
   // a fill gives real motion's rates and ratio 1).
   GapRows g;
-  std::vector<Tensor> linear, cubic;
+  std::vector<Tensor> cubic;
   for (const GapCase& c : e.cases) {
     g.truth.push_back(window_truth(e.test, c, frames));
-    linear.push_back(linear_gap_fill(g.truth.back(), c.gap));
+    g.linear.push_back(linear_gap_fill(g.truth.back(), c.gap));
     cubic.push_back(cubic_gap_fill(g.truth.back(), c.gap));
   }
   g.gan = generator_gap_fills(*e.nets.gen, config.guide, e.test, e.cases, frames, e.controls, gen);
+  Generator other_draw(a.seed + 1);
+  g.gan_other_draw = generator_gap_fills(*e.nets.gen, config.guide, e.test, e.cases, frames, e.controls, other_draw);
   const Rig* r = e.rig ? &*e.rig : nullptr;
   auto score = [&](const std::vector<Tensor>& fills) { return score_gap_fills(e.test, e.cases, fills, frames, r, kInpaintFps); };
   const std::string guide = inpaint_guide_name(config.guide);
   g.rows = {{"truth", "Real motion", NAN, score(g.truth)},
-            {"linear", "Linear interpolation", NAN, score(linear)},
+            {"linear", "Linear interpolation", NAN, score(g.linear)},
             {"cubic", "Cubic (Hermite) interpolation", NAN, score(cubic)},
             // The thesis's one gap-filling figure is the noisy-guided GAN's.
             {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(g.gan)}};
@@ -218,6 +221,22 @@ void print_gap_table(const InpaintEvalArgs& a, const EvalSetup& e, const std::ve
   table.print(a.json);
 }
 
+// Two noise draws of the GAN against each other, on the scale of real motion's departure
+// from linear interpolation in the same gaps.
+void print_diversity(const InpaintEvalArgs& a, const EvalSetup& e, const GapRows& g, const std::string& method) {
+  const double draws = mean_gap_difference(e.cases, g.gan, g.gan_other_draw);
+  const double real = mean_gap_difference(e.cases, g.truth, g.linear);
+  ResultTable table("diversity",
+                    "Diversity: the GAN's fills of the same gaps from two noise draws (mean |difference| over the gaps' "
+                    "frames and channels), beside real motion's departure from linear interpolation",
+                    {{"method", "method", -16}, {"draws_difference", "draws differ", 12, 4},
+                     {"truth_from_linear", "truth vs linear", 15, 4}, {"ratio", "ratio", 7, 3}});
+  table.add({method, draws, real, real > 0 ? draws / real : NAN});
+  table.print(a.json);
+  if (!a.json && e.nets.config.guide == InpaintGuide::keyframes)
+    fmt::print("  (keyframes guidance: the two draws also place different keyframes)\n");
+}
+
 }  // namespace
 
 int run_inpaint_eval(const InpaintEvalArgs& a) {
@@ -228,6 +247,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   const std::string guide = inpaint_guide_name(config.guide);
   const GapRows g = gap_rows(a, e, gen);
   print_gap_table(a, e, g.rows);
+  print_diversity(a, e, g, "gan_" + guide);
 
   print_effort_table("gan_" + guide, effort_rows(*e.nets.gen, config.guide, e.test, e.cases, g.gan, g.truth, e.controls), a.json);
   if (!a.json) fmt::print("  ({} thread(s))\n", num_threads());

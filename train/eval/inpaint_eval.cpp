@@ -164,4 +164,19 @@ std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuid
   return fills;
 }
 
+double mean_gap_difference(const std::vector<GapCase>& cases, const std::vector<Tensor>& a, const std::vector<Tensor>& b) {
+  if (a.size() != cases.size() || b.size() != cases.size())
+    fail("mean_gap_difference: {} cases, but {} and {} fills", cases.size(), a.size(), b.size());
+  double sum = 0;
+  std::int64_t n = 0;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::int64_t C = a[i].shape()[1];
+    const float* x = a[i].data<float>();
+    const float* y = b[i].data<float>();
+    for (std::int64_t k = cases[i].gap.begin * C; k < cases[i].gap.end * C; ++k) sum += std::abs(x[k] - y[k]);
+    n += (cases[i].gap.end - cases[i].gap.begin) * C;
+  }
+  return n > 0 ? sum / static_cast<double>(n) : 0.0;
+}
+
 }  // namespace mograd

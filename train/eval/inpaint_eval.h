@@ -73,4 +73,10 @@ std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuid
                                         const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
                                         std::int64_t frames, const DistanceMap& controls, Generator& gen);
 
+// How far apart two fills of the same cases are inside the gaps: the mean absolute
+// difference over the gaps' frames and channels. Two noise draws of the generator give its
+// diversity (0 for a deterministic fill such as an interpolation); the truth against linear
+// interpolation, how far real motion departs from the plainest fill, the scale to read it on.
+double mean_gap_difference(const std::vector<GapCase>& cases, const std::vector<Tensor>& a, const std::vector<Tensor>& b);
+
 }  // namespace mograd
