@@ -167,13 +167,8 @@ std::string read_opt_string(const h5::File& f, const std::string& obj, const std
   return f.has_attr(obj, name) ? f.read_string_attr(obj, name) : std::string();
 }
 
-}  // namespace
-
-void validate_dataset(const Dataset& dataset, const std::string& where) { check_dataset(Where{where}, dataset); }
-
-Dataset read_dataset(const std::string& path) {
-  h5::File f = h5::File::open(path);
-  const Where w{path};
+// The file's format and version attributes, or an error naming what it found.
+void check_format(const h5::File& f, const Where& w) {
   if (!f.has_attr("/", "format"))
     w.bad("/", fmt::format("missing attribute 'format' (expected \"{}\": is this a mograd dataset?)", kDatasetFormat));
   std::string format = f.read_string_attr("/", "format");
@@ -183,95 +178,114 @@ Dataset read_dataset(const std::string& path) {
   std::int64_t version = f.read_int_attr("/", "version");
   if (version != kDatasetVersion)
     w.bad("/", fmt::format("version {} is not supported (this mograd reads version {})", version, kDatasetVersion));
+}
 
+// /rig/distances: the distance table, one row per distance, its columns as 1-D datasets.
+void read_rig_distances(const h5::File& f, const Where& w, RigData& rig) {
+  const std::string g = "/rig/distances";
+  if (!f.is_group(g)) w.bad(g, "expected a group of 1-D datasets name, vertex_a, vertex_b, axis, role");
+  for (const char* col : {"name", "vertex_a", "vertex_b", "axis", "role"})
+    if (!f.exists(g + "/" + col)) w.bad(g + "/" + col, "missing dataset (a column of the distance table)");
+  std::vector<std::string> names = f.read_strings(g + "/name"), axes = f.read_strings(g + "/axis"),
+                           roles = f.read_strings(g + "/role");
+  std::vector<std::int64_t> va = f.read_ints(g + "/vertex_a"), vb = f.read_ints(g + "/vertex_b");
+  const std::size_t n = names.size();
+  for (auto [col, size] : {std::pair{"axis", axes.size()}, {"role", roles.size()}, {"vertex_a", va.size()},
+                           {"vertex_b", vb.size()}})
+    if (size != n)
+      w.bad(g + "/" + col, fmt::format("expected {} rows (as many as {}/name), found {}", n, g, size));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (axes[i].size() != 1) w.bad(g + "/axis", fmt::format("row {}: expected x, y, z or e, found '{}'", i, axes[i]));
+    rig.distances.push_back({names[i], va[i], vb[i], axes[i][0], roles[i]});
+  }
+}
+
+// /rig/correctives: the pairs of channels each corrective shape multiplies.
+void read_rig_correctives(const h5::File& f, const Where& w, RigData& rig) {
+  const std::string g = "/rig/correctives";
+  if (!f.is_group(g)) w.bad(g, "expected a group of 1-D int64 datasets channel_a, channel_b");
+  for (const char* col : {"channel_a", "channel_b"})
+    if (!f.exists(g + "/" + col)) w.bad(g + "/" + col, "missing dataset (a column of the corrective table)");
+  const std::vector<std::int64_t> ca = f.read_ints(g + "/channel_a"), cb = f.read_ints(g + "/channel_b");
+  if (cb.size() != ca.size())
+    w.bad(g + "/channel_b", fmt::format("expected {} rows (as many as {}/channel_a), found {}", ca.size(), g, cb.size()));
+  for (std::size_t i = 0; i < ca.size(); ++i) rig.correctives.push_back({ca[i], cb[i]});
+}
+
+RigData read_rig(const h5::File& f, const Where& w) {
+  RigData rig;
+  rig.deltas = read_float(f, w, "/rig/deltas", 3, Dtype::f32, "[C, V, 3] displacement per blendshape");
+  if (f.exists("/rig/neutral")) rig.neutral = read_float(f, w, "/rig/neutral", 2, Dtype::f32, "[V, 3] landmark positions");
+  if (f.exists("/rig/distances")) read_rig_distances(f, w, rig);
+  if (f.exists("/rig/correctives")) read_rig_correctives(f, w, rig);
+  if (f.exists("/rig/corrective_deltas"))
+    rig.corrective_deltas = read_float(f, w, "/rig/corrective_deltas", 3, Dtype::f32, "[K, V, 3] displacement per corrective");
+  return rig;
+}
+
+// One sequence's group `obj`, checked against the dataset's channels.
+Sequence read_sequence(const h5::File& f, const Where& w, const std::string& obj, const std::string& id,
+                       const std::vector<std::string>& channel_names) {
+  const auto channels = static_cast<std::int64_t>(channel_names.size());
+  if (!f.is_group(obj)) w.bad(obj, "expected a group (clean, noisy, time, visemes), found a dataset");
+  Sequence s;
+  s.id = id;
+  s.subject = read_opt_string(f, obj, "subject");
+  s.split = read_opt_string(f, obj, "split");
+  s.group = read_opt_string(f, obj, "group");
+  if (f.has_attr(obj, "fps")) {
+    s.fps = f.read_double_attr(obj, "fps");
+    // A rate no capture has (0, 1e19) would reach the trainers as windows of 0 or 2 frames.
+    if (!(s.fps > 0 && s.fps <= kMaxDatasetFps))
+      w.bad(obj, fmt::format("attribute 'fps' should be a frame rate in (0, {:g}] frames per second, found {}",
+                             kMaxDatasetFps, s.fps));
+  }
+  s.clean = read_float(f, w, obj + "/clean", 2, Dtype::f32, "[T, C] float32 ground truth");
+  if (s.clean.shape()[1] != channels)
+    w.bad(obj + "/clean", fmt::format("expected {} channels (the length of /channels), found {} {}", channels,
+                                      s.clean.shape()[1], shape_str(s.clean)));
+  const std::int64_t t = s.clean.shape()[0];
+  if (f.exists(obj + "/noisy")) s.noisy = read_float(f, w, obj + "/noisy", 2, Dtype::f32, "[T, C] float32, like clean");
+  if (f.exists(obj + "/time")) {
+    s.time = read_float(f, w, obj + "/time", 1, Dtype::f64, "[T] float64 seconds");
+  } else if (s.fps > 0 && std::isfinite(s.fps)) {
+    s.time = Tensor::empty(Shape{t}, Dtype::f64);
+    for (std::int64_t i = 0; i < t; ++i) s.time.data<double>()[i] = static_cast<double>(i) / s.fps;
+  }
+  if (f.exists(obj + "/visemes")) {
+    std::vector<std::int64_t> v = f.read_ints(obj + "/visemes");
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (v[i] < -128 || v[i] > 127) w.bad(obj + "/visemes", fmt::format("value {} at frame {} does not fit int8", v[i], i));
+    s.visemes.assign(v.begin(), v.end());
+    if (s.visemes.empty() && t > 0)
+      w.bad(obj + "/visemes", fmt::format("expected {} values (one per frame of clean), found 0", t));
+  }
+  check_sequence(w, s, channel_names);
+  // Without attribute fps, the nominal rate is the mean one of the time stamps.
+  if (!f.has_attr(obj, "fps") && t > 1) {
+    const double* ts = s.time.data<double>();
+    s.fps = static_cast<double>(t - 1) / (ts[t - 1] - ts[0]);
+  }
+  return s;
+}
+
+}  // namespace
+
+void validate_dataset(const Dataset& dataset, const std::string& where) { check_dataset(Where{where}, dataset); }
+
+Dataset read_dataset(const std::string& path) {
+  h5::File f = h5::File::open(path);
+  const Where w{path};
+  check_format(f, w);
   Dataset d;
   if (!f.exists("/channels")) w.bad("/channels", "missing dataset (expected [C] strings, the blendshape names)");
   d.channels = f.read_strings("/channels");
-  const auto channels = static_cast<std::int64_t>(d.channels.size());
-
-  if (f.exists("/rig")) {
-    RigData rig;
-    rig.deltas = read_float(f, w, "/rig/deltas", 3, Dtype::f32, "[C, V, 3] displacement per blendshape");
-    if (f.exists("/rig/neutral")) rig.neutral = read_float(f, w, "/rig/neutral", 2, Dtype::f32, "[V, 3] landmark positions");
-    if (f.exists("/rig/distances")) {
-      const std::string g = "/rig/distances";
-      if (!f.is_group(g)) w.bad(g, "expected a group of 1-D datasets name, vertex_a, vertex_b, axis, role");
-      for (const char* col : {"name", "vertex_a", "vertex_b", "axis", "role"})
-        if (!f.exists(g + "/" + col)) w.bad(g + "/" + col, "missing dataset (a column of the distance table)");
-      std::vector<std::string> names = f.read_strings(g + "/name"), axes = f.read_strings(g + "/axis"),
-                               roles = f.read_strings(g + "/role");
-      std::vector<std::int64_t> va = f.read_ints(g + "/vertex_a"), vb = f.read_ints(g + "/vertex_b");
-      const std::size_t n = names.size();
-      for (auto [col, size] : {std::pair{"axis", axes.size()}, {"role", roles.size()}, {"vertex_a", va.size()},
-                               {"vertex_b", vb.size()}})
-        if (size != n)
-          w.bad(g + "/" + col, fmt::format("expected {} rows (as many as {}/name), found {}", n, g, size));
-      for (std::size_t i = 0; i < n; ++i) {
-        if (axes[i].size() != 1) w.bad(g + "/axis", fmt::format("row {}: expected x, y, z or e, found '{}'", i, axes[i]));
-        rig.distances.push_back({names[i], va[i], vb[i], axes[i][0], roles[i]});
-      }
-    }
-    if (f.exists("/rig/correctives")) {
-      const std::string g = "/rig/correctives";
-      if (!f.is_group(g)) w.bad(g, "expected a group of 1-D int64 datasets channel_a, channel_b");
-      for (const char* col : {"channel_a", "channel_b"})
-        if (!f.exists(g + "/" + col)) w.bad(g + "/" + col, "missing dataset (a column of the corrective table)");
-      const std::vector<std::int64_t> ca = f.read_ints(g + "/channel_a"), cb = f.read_ints(g + "/channel_b");
-      if (cb.size() != ca.size())
-        w.bad(g + "/channel_b", fmt::format("expected {} rows (as many as {}/channel_a), found {}", ca.size(), g, cb.size()));
-      for (std::size_t i = 0; i < ca.size(); ++i) rig.correctives.push_back({ca[i], cb[i]});
-    }
-    if (f.exists("/rig/corrective_deltas"))
-      rig.corrective_deltas = read_float(f, w, "/rig/corrective_deltas", 3, Dtype::f32, "[K, V, 3] displacement per corrective");
-    d.rig = std::move(rig);
-  }
+  if (f.exists("/rig")) d.rig = read_rig(f, w);
   check_header(w, d);
-
   if (!f.exists("/sequences") || !f.is_group("/sequences"))
     w.bad("/sequences", "missing group (expected one subgroup per sequence)");
-  for (const std::string& id : f.list("/sequences")) {
-    const std::string obj = "/sequences/" + id;
-    if (!f.is_group(obj)) w.bad(obj, "expected a group (clean, noisy, time, visemes), found a dataset");
-    Sequence s;
-    s.id = id;
-    s.subject = read_opt_string(f, obj, "subject");
-    s.split = read_opt_string(f, obj, "split");
-    s.group = read_opt_string(f, obj, "group");
-    if (f.has_attr(obj, "fps")) {
-      s.fps = f.read_double_attr(obj, "fps");
-      // A rate no capture has (0, 1e19) would reach the trainers as windows of 0 or 2 frames.
-      if (!(s.fps > 0 && s.fps <= kMaxDatasetFps))
-        w.bad(obj, fmt::format("attribute 'fps' should be a frame rate in (0, {:g}] frames per second, found {}",
-                               kMaxDatasetFps, s.fps));
-    }
-    s.clean = read_float(f, w, obj + "/clean", 2, Dtype::f32, "[T, C] float32 ground truth");
-    if (s.clean.shape()[1] != channels)
-      w.bad(obj + "/clean", fmt::format("expected {} channels (the length of /channels), found {} {}", channels,
-                                        s.clean.shape()[1], shape_str(s.clean)));
-    const std::int64_t t = s.clean.shape()[0];
-    if (f.exists(obj + "/noisy")) s.noisy = read_float(f, w, obj + "/noisy", 2, Dtype::f32, "[T, C] float32, like clean");
-    if (f.exists(obj + "/time")) {
-      s.time = read_float(f, w, obj + "/time", 1, Dtype::f64, "[T] float64 seconds");
-    } else if (s.fps > 0 && std::isfinite(s.fps)) {
-      s.time = Tensor::empty(Shape{t}, Dtype::f64);
-      for (std::int64_t i = 0; i < t; ++i) s.time.data<double>()[i] = static_cast<double>(i) / s.fps;
-    }
-    if (f.exists(obj + "/visemes")) {
-      std::vector<std::int64_t> v = f.read_ints(obj + "/visemes");
-      for (std::size_t i = 0; i < v.size(); ++i)
-        if (v[i] < -128 || v[i] > 127) w.bad(obj + "/visemes", fmt::format("value {} at frame {} does not fit int8", v[i], i));
-      s.visemes.assign(v.begin(), v.end());
-      if (s.visemes.empty() && t > 0)
-        w.bad(obj + "/visemes", fmt::format("expected {} values (one per frame of clean), found 0", t));
-    }
-    check_sequence(w, s, d.channels);
-    // Without attribute fps, the nominal rate is the mean one of the time stamps.
-    if (!f.has_attr(obj, "fps") && t > 1) {
-      const double* ts = s.time.data<double>();
-      s.fps = static_cast<double>(t - 1) / (ts[t - 1] - ts[0]);
-    }
-    d.sequences.push_back(std::move(s));
-  }
+  for (const std::string& id : f.list("/sequences"))
+    d.sequences.push_back(read_sequence(f, w, "/sequences/" + id, id, d.channels));
   return d;  // each sequence was checked as it was read (HDF5 names are unique)
 }
 
