@@ -78,3 +78,12 @@ add_test(NAME cli.readme_results_quotes_the_report COMMAND sh -c
    grep -q 'train cleaner --out full/models/cleaner.h5' $R
    if grep -q '${cli_dir}' $R; then echo 'an absolute path stayed'; exit 1; fi")
 set_tests_properties(cli.readme_results_quotes_the_report PROPERTIES TIMEOUT 30 FIXTURES_REQUIRED repro_report)
+# mograd edit does what it says, on the tiny run's editing model (tests/cli/edit_holds_controls.py):
+# every control and alias, moved down and up by a fifth of its range, measures back within 10 %
+# of its targets and the take outside the edit is the input's; without the fit to the controls
+# (--no-control-fit, the system's output alone) some edits miss, so the test can fail.
+add_test(NAME cli.edit_holds_its_controls COMMAND sh -c
+  "set -e; P=${PROJECT_SOURCE_DIR}/tests/cli/edit_holds_controls.py; M=$<TARGET_FILE:mograd>; R=${cli_dir}/repro
+   /usr/bin/python3 $P $M $R/models/editing.h5 $R/demo.h5 ${cli_dir}/edit_holds
+   /usr/bin/python3 $P $M $R/models/editing.h5 $R/demo.h5 ${cli_dir}/edit_holds_no_fit --no-control-fit")
+set_tests_properties(cli.edit_holds_its_controls PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED repro_report)

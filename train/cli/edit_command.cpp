@@ -15,6 +15,7 @@
 #include "train/data/dataset_io.h"
 #include "train/io/text_file.h"
 #include "train/models/control_edits.h"
+#include "train/models/control_fit.h"
 
 namespace mograd {
 namespace {
@@ -52,9 +53,14 @@ Tensor edit_take(EditingSystem& model, const Tensor& weights, const std::string&
   if (controls_out) *controls_out = distances;
   Tensor out = model.animate(distances, method);
   const std::int64_t T = out.shape()[0], C = out.shape()[1];
+  const std::vector<double> w = edit_blend(measured, distances);
+  if (options.fit_controls) {
+    std::vector<bool> fit(static_cast<std::size_t>(T), options.whole_take);
+    for (std::int64_t t = 0; t < T; ++t) fit[t] = fit[t] || w[t] == 1.0;  // 1: the edit changed this frame
+    out = fit_controls(model.layout(), out, measured, distances, fit);
+  }
   float* y = out.data<float>();
   if (!options.whole_take) {
-    const std::vector<double> w = edit_blend(measured, distances);
     const float* x = weights.data<float>();
     for (std::int64_t t = 0; t < T; ++t)
       for (std::int64_t c = 0; c < C; ++c)
@@ -82,6 +88,9 @@ void add_edit_command(CLI::App& app, EditArgs& a) {
                 "Rebuild the whole take from its controls (by default only the edited frames change, blended into the "
                 "take over 8 frames either side)");
   cmd->add_flag("--raw", a.raw, "Write the model's output as it is (by default the weights are clipped to [0, 1])");
+  cmd->add_flag("!--no-control-fit", a.fit_controls,
+                "The system's output alone, as the thesis has it (by default the edited frames are fitted to their "
+                "controls through the rig after it)");
   refuse_outputs_over_inputs(cmd, {{"--out"}, {"--controls-out"}}, {"--model", "--in", "--controls"});
 }
 
@@ -96,7 +105,7 @@ int run_edit(const EditArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   Tensor controls;
   const Tensor edited =
-      edit_take(*model, take.model_view.clean, a.controls, method, &controls, {.whole_take = a.whole_take, .raw = a.raw});
+      edit_take(*model, take.model_view.clean, a.controls, method, &controls, {.whole_take = a.whole_take, .raw = a.raw, .fit_controls = a.fit_controls});
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!a.controls_out.empty()) write_text_atomically(a.controls_out, format_control_csv(controls, model->layout()));
   const std::int64_t frames = take.sequence.frames();

@@ -13,7 +13,7 @@ namespace mograd {
 
 struct EditArgs {
   std::string model, in, seq, controls, out, controls_out, output, layout;  // layout "": the input's
-  bool whole_take = false, raw = false;
+  bool whole_take = false, raw = false, fit_controls = true;
 };
 
 // How an edit is written back into the take.
@@ -24,6 +24,10 @@ struct EditOptions {
   bool whole_take = false;
   // false: the weights are clipped to their range [0, 1] (what an animation tool takes).
   bool raw = false;
+  // true: the frames the edit changed (every frame with whole_take) are fitted to their
+  // controls (control_fit.h) after the model; false: the model's output as it is (the
+  // thesis's system alone).
+  bool fit_controls = true;
 };
 inline constexpr std::int64_t kEditBlendFrames = 8;
 

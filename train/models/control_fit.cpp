@@ -1,0 +1,75 @@
+#include "train/models/control_fit.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "tensor/error.h"
+
+namespace mograd {
+
+Tensor fit_controls(const EditingLayout& layout, const Tensor& weights, const Tensor& before, const Tensor& targets,
+                    const std::vector<bool>& frames) {
+  const std::int64_t T = weights.size(0), C = weights.size(1), D = targets.size(1);
+  if (targets.size(0) != T || static_cast<std::int64_t>(frames.size()) != T || D != layout.rig_distances.num_distances() ||
+      before.shape() != targets.shape())
+    fail("[edit] fit_controls: weights [{}, {}], targets {}, {} frame flags, a map of {} distances", T, C,
+         targets.shape().str(), frames.size(), layout.rig_distances.num_distances());
+  std::vector<std::int64_t> controls;
+  for (const GroupLayout& g : layout.groups) controls.insert(controls.end(), g.controls.begin(), g.controls.end());
+  std::sort(controls.begin(), controls.end());
+  controls.erase(std::unique(controls.begin(), controls.end()), controls.end());
+  const auto K = static_cast<Eigen::Index>(controls.size());
+  Tensor out = weights.clone();
+  float* y = out.data<float>();
+  const float* x = weights.data<float>();
+  const float* target = targets.data<float>();
+  const float* input = before.data<float>();
+  for (std::int64_t t = 0; t < T; ++t) {
+    if (!frames[t]) continue;
+    Eigen::VectorXd w(C), model(C);
+    for (std::int64_t c = 0; c < C; ++c) w[c] = model[c] = x[t * C + c];
+    for (int step = 0; step < kControlFitSteps; ++step) {
+      Tensor pose = Tensor::empty({C}, Dtype::f32);
+      for (std::int64_t c = 0; c < C; ++c) pose.data<float>()[c] = static_cast<float>(w[c]);
+      const DistanceCoefficients lin = layout.rig_distances.linearisation_at(pose);
+      const float* d0 = lin.d0.data<float>();
+      const float* a = lin.a.data<float>();  // [C, D]
+      Eigen::MatrixXd J(K, C);
+      Eigen::VectorXd r(K);
+      for (Eigen::Index k = 0; k < K; ++k) {
+        const std::int64_t d = controls[static_cast<std::size_t>(k)];
+        const double weight = target[t * D + d] != input[t * D + d] ? std::sqrt(kEditedControlWeight) : 1.0;
+        r[k] = weight * (target[t * D + d] - d0[d]);
+        for (std::int64_t c = 0; c < C; ++c) J(k, c) = weight * a[c * D + d];
+      }
+      const Eigen::MatrixXd H = J.transpose() * J + kControlFitDamping * Eigen::MatrixXd::Identity(C, C);
+      const Eigen::VectorXd g = J.transpose() * r - kControlFitDamping * (w - model);
+      // A weight at a bound that the step would push past it stays there, and the step is
+      // solved again over the others (clamping after the solve would leave the others moved
+      // as if the bound had given way). One at a time, the furthest pushed first: another
+      // may only have been pushed out by it.
+      std::vector<bool> held(static_cast<std::size_t>(C), false);
+      Eigen::VectorXd delta;
+      for (std::int64_t pass = 0; pass <= C; ++pass) {
+        Eigen::MatrixXd Hf = H;
+        Eigen::VectorXd gf = g;
+        for (std::int64_t c = 0; c < C; ++c)
+          if (held[c]) Hf.row(c).setZero(), Hf.col(c).setZero(), Hf(c, c) = 1.0, gf[c] = 0.0;
+        delta = Hf.ldlt().solve(gf);
+        std::int64_t worst = -1;
+        for (std::int64_t c = 0; c < C; ++c)
+          if (!held[c] && ((w[c] <= 0.0 && delta[c] < 0) || (w[c] >= 1.0 && delta[c] > 0)) &&
+              (worst < 0 || std::abs(delta[c]) > std::abs(delta[worst])))
+            worst = c;
+        if (worst < 0) break;
+        held[worst] = true;
+      }
+      w = (w + delta).cwiseMax(0.0).cwiseMin(1.0);
+    }
+    for (std::int64_t c = 0; c < C; ++c) y[t * C + c] = static_cast<float>(w[c]);
+  }
+  return out;
+}
+
+}  // namespace mograd
