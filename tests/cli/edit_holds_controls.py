@@ -80,6 +80,8 @@ for target in EDITS:
         if edited[t] != take[t]:
             misses.append(f"{target}: frame {t}, outside the edit and its blend, differs from the input")
             break
+    if no_fit and misses:
+        break  # one miss shows what the test needs to show (and saves the sanitizer build's time)
 for m in misses:
     print(m)
 if no_fit:

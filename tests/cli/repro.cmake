@@ -86,4 +86,5 @@ add_test(NAME cli.edit_holds_its_controls COMMAND sh -c
   "set -e; P=${PROJECT_SOURCE_DIR}/tests/cli/edit_holds_controls.py; M=$<TARGET_FILE:mograd>; R=${cli_dir}/repro
    /usr/bin/python3 $P $M $R/models/editing.h5 $R/demo.h5 ${cli_dir}/edit_holds
    /usr/bin/python3 $P $M $R/models/editing.h5 $R/demo.h5 ${cli_dir}/edit_holds_no_fit --no-control-fit")
-set_tests_properties(cli.edit_holds_its_controls PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED repro_report)
+# About 90 runs of mograd: seconds natively, minutes under the sanitizers.
+set_tests_properties(cli.edit_holds_its_controls PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED repro_report)
