@@ -20,17 +20,24 @@
 namespace mograd {
 namespace {
 
-// Per frame, how much of the model's output an edit's frames take: 1 on a frame whose
-// controls the edit changed, falling linearly to 0 over kEditBlendFrames either side.
-std::vector<double> edit_blend(const Tensor& before, const Tensor& after) {
+// The frames on which `after` (the edited controls) differs from `before` (the input's).
+std::vector<bool> changed_frames(const Tensor& before, const Tensor& after) {
   const std::int64_t T = before.shape()[0], D = before.shape()[1];
   const float* a = before.data<float>();
   const float* b = after.data<float>();
-  std::vector<double> w(static_cast<std::size_t>(T), 0.0);
+  std::vector<bool> changed(static_cast<std::size_t>(T), false);
+  for (std::int64_t t = 0; t < T; ++t)
+    for (std::int64_t d = 0; d < D && !changed[t]; ++d) changed[t] = a[t * D + d] != b[t * D + d];
+  return changed;
+}
+
+// Per frame, how much of the model's output an edit's frames take: 1 on a changed frame,
+// falling linearly to 0 over kEditBlendFrames either side.
+std::vector<double> edit_blend(const std::vector<bool>& changed) {
+  const auto T = static_cast<std::int64_t>(changed.size());
+  std::vector<double> w(changed.size(), 0.0);
   for (std::int64_t t = 0; t < T; ++t) {
-    bool changed = false;
-    for (std::int64_t d = 0; d < D && !changed; ++d) changed = a[t * D + d] != b[t * D + d];
-    if (!changed) continue;
+    if (!changed[t]) continue;
     for (std::int64_t k = -kEditBlendFrames; k <= kEditBlendFrames; ++k) {
       const std::int64_t u = t + k;
       if (u >= 0 && u < T)
@@ -53,14 +60,13 @@ Tensor edit_take(EditingSystem& model, const Tensor& weights, const std::string&
   if (controls_out) *controls_out = distances;
   Tensor out = model.animate(distances, method);
   const std::int64_t T = out.shape()[0], C = out.shape()[1];
-  const std::vector<double> w = edit_blend(measured, distances);
-  if (options.fit_controls) {
-    std::vector<bool> fit(static_cast<std::size_t>(T), options.whole_take);
-    for (std::int64_t t = 0; t < T; ++t) fit[t] = fit[t] || w[t] == 1.0;  // 1: the edit changed this frame
-    out = fit_controls(model.layout(), out, measured, distances, fit);
-  }
+  const std::vector<bool> changed = changed_frames(measured, distances);
+  if (options.fit_controls)
+    out = fit_controls(model.layout(), out, measured, distances,
+                       options.whole_take ? std::vector<bool>(static_cast<std::size_t>(T), true) : changed);
   float* y = out.data<float>();
   if (!options.whole_take) {
+    const std::vector<double> w = edit_blend(changed);
     const float* x = weights.data<float>();
     for (std::int64_t t = 0; t < T; ++t)
       for (std::int64_t c = 0; c < C; ++c)

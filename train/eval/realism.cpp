@@ -480,16 +480,17 @@ std::int64_t RealismReport::measured(bool noisy) const {
 }
 
 double value_quantum(const MotionSet& set) {
-  for (const int n : kCaptureGrids) {
-    bool fits = true;
+  const auto fits = [&](int n) {
     for (const Take& take : set.takes)
       for (const std::vector<float>& channel : take)
         for (const float v : channel) {
           const double steps = static_cast<double>(v) * n;
-          fits = fits && std::abs(steps - std::round(steps)) <= kGridTolerance;
+          if (std::abs(steps - std::round(steps)) > kGridTolerance) return false;
         }
-    if (fits) return 1.0 / n;
-  }
+    return true;
+  };
+  for (const int n : kCaptureGrids)
+    if (fits(n)) return 1.0 / n;
   return 0.0;
 }
 
@@ -512,11 +513,15 @@ RealismReport compare_realism(const MotionSet& clean_track, const MotionSet& noi
   // On a grid, everything is measured on it: the corpus rounded to it, and the captures
   // snapped back to it (resampling their rounded time stamps left them a hair off).
   report.quantum = value_quantum(real);
-  const auto on_grid = [&](const MotionSet& set) { return report.quantum > 0 ? quantized(set, report.quantum) : set; };
-  const MotionSet clean = on_grid(clean_track), noisy = on_grid(noisy_track);
+  const bool grid = report.quantum > 0;
+  // The corpus's tracks are copied only when they are rounded (they can be hours long).
+  const MotionSet clean_on_grid = grid ? quantized(clean_track, report.quantum) : MotionSet{};
+  const MotionSet noisy_on_grid = grid ? quantized(noisy_track, report.quantum) : MotionSet{};
+  const MotionSet& clean = grid ? clean_on_grid : clean_track;
+  const MotionSet& noisy = grid ? noisy_on_grid : noisy_track;
   std::vector<MotionSet> captures;
-  for (const MotionSet& c : captured) captures.push_back(on_grid(c));
-  real = on_grid(real);
+  for (const MotionSet& c : captured) captures.push_back(grid ? quantized(c, report.quantum) : c);
+  if (grid) real = quantized(std::move(real), report.quantum);
   // Spectra and correlations on the channels the real takes move (a channel a capture holds
   // at 0, or lacks, says nothing of its motion).
   report.spectral_channels = moving_channels(real);

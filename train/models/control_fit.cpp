@@ -8,6 +8,35 @@
 
 namespace mograd {
 
+namespace {
+
+// The Gauss-Newton step H·Δ = g from weights `w` in [0, 1]. A weight at a bound that the
+// step would push past it stays there, and the step is solved again over the others
+// (clamping after the solve would leave the others moved as if the bound had given way).
+// One at a time, the furthest pushed first: another may only have been pushed out by it.
+Eigen::VectorXd bounded_step(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::VectorXd& w) {
+  const Eigen::Index C = w.size();
+  std::vector<bool> held(static_cast<std::size_t>(C), false);
+  Eigen::VectorXd delta;
+  for (Eigen::Index pass = 0; pass <= C; ++pass) {
+    Eigen::MatrixXd Hf = H;
+    Eigen::VectorXd gf = g;
+    for (Eigen::Index c = 0; c < C; ++c)
+      if (held[c]) Hf.row(c).setZero(), Hf.col(c).setZero(), Hf(c, c) = 1.0, gf[c] = 0.0;
+    delta = Hf.ldlt().solve(gf);
+    Eigen::Index worst = -1;
+    for (Eigen::Index c = 0; c < C; ++c) {
+      const bool pushed_out = (w[c] <= 0.0 && delta[c] < 0) || (w[c] >= 1.0 && delta[c] > 0);
+      if (!held[c] && pushed_out && (worst < 0 || std::abs(delta[c]) > std::abs(delta[worst]))) worst = c;
+    }
+    if (worst < 0) break;
+    held[worst] = true;
+  }
+  return delta;
+}
+
+}  // namespace
+
 Tensor fit_controls(const EditingLayout& layout, const Tensor& weights, const Tensor& before, const Tensor& targets,
                     const std::vector<bool>& frames) {
   const std::int64_t T = weights.size(0), C = weights.size(1), D = targets.size(1);
@@ -45,26 +74,7 @@ Tensor fit_controls(const EditingLayout& layout, const Tensor& weights, const Te
       }
       const Eigen::MatrixXd H = J.transpose() * J + kControlFitDamping * Eigen::MatrixXd::Identity(C, C);
       const Eigen::VectorXd g = J.transpose() * r - kControlFitDamping * (w - model);
-      // A weight at a bound that the step would push past it stays there, and the step is
-      // solved again over the others (clamping after the solve would leave the others moved
-      // as if the bound had given way). One at a time, the furthest pushed first: another
-      // may only have been pushed out by it.
-      std::vector<bool> held(static_cast<std::size_t>(C), false);
-      Eigen::VectorXd delta;
-      for (std::int64_t pass = 0; pass <= C; ++pass) {
-        Eigen::MatrixXd Hf = H;
-        Eigen::VectorXd gf = g;
-        for (std::int64_t c = 0; c < C; ++c)
-          if (held[c]) Hf.row(c).setZero(), Hf.col(c).setZero(), Hf(c, c) = 1.0, gf[c] = 0.0;
-        delta = Hf.ldlt().solve(gf);
-        std::int64_t worst = -1;
-        for (std::int64_t c = 0; c < C; ++c)
-          if (!held[c] && ((w[c] <= 0.0 && delta[c] < 0) || (w[c] >= 1.0 && delta[c] > 0)) &&
-              (worst < 0 || std::abs(delta[c]) > std::abs(delta[worst])))
-            worst = c;
-        if (worst < 0) break;
-        held[worst] = true;
-      }
+      const Eigen::VectorXd delta = bounded_step(H, g, w);
       w = (w + delta).cwiseMax(0.0).cwiseMin(1.0);
     }
     for (std::int64_t c = 0; c < C; ++c) y[t * C + c] = static_cast<float>(w[c]);
