@@ -1,6 +1,6 @@
 # Chapter 5 through the program (included by CMakeLists.txt): a tiny editing model trained
 # on the demo corpus, its evaluation (JSON rows of Table 5.1 and the claims, Fig. 5.8 and 5.10 as SVG), edits by
-# expression and by controls CSV, and the errors of bad edits (which write nothing).
+# expression and by controls CSV (with the plot of one), and the errors of bad edits (which write nothing).
 set(reg_dir ${CMAKE_CURRENT_BINARY_DIR}/regressor_work)
 file(MAKE_DIRECTORY ${reg_dir})
 add_test(NAME cli.regressor_train COMMAND sh -c
@@ -19,7 +19,11 @@ add_test(NAME cli.regressor_eval_and_edit COMMAND sh -c
    grep -q '<polyline' fig.svg
    test $(grep -c '<polyline' lips.svg) -eq 9 && grep -q 'ground truth' lips.svg && grep -q 'speech_s04_001' lips.svg
    $M export --in demo.h5 --seq speech_s04_001 --out take.csv > /dev/null
-   $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --out edited.csv --controls-out c.csv | grep -q 'frames edited'
+   $M edit --model m.h5 --in take.csv --controls 'mouth_corners*1.3@10:40' --out edited.csv --controls-out c.csv --plot edit.svg > edit.txt
+   grep -q 'frames edited' edit.txt && grep -q 'edit.svg: plot of the edit' edit.txt
+   # The plot: the two corner controls before, as targeted and as measured after, the range marked in frames.
+   grep -q '>10:40<' edit.svg && grep -q 'upper_lip_to_corner_left' edit.svg && grep -q 'upper_lip_to_corner_right' edit.svg
+   grep -q 'after (measured)' edit.svg && grep -q '>frame<' edit.svg
    head -n 1 c.csv | grep -q '^frame,inner_lip_vertical,'
    head -n 6 take.csv > short.csv  # a take of 5 frames, far shorter than the 64-frame training window
    $M edit --model m.h5 --in short.csv --controls 'mouth_corners*1.3@1:4' --out short_edited.csv | grep -q '5 frames edited'

@@ -9,6 +9,7 @@
 
 #include "tensor/error.h"
 #include "tensor/ops_shape.h"
+#include "train/cli/edit_plot.h"
 #include "train/cli/output_path.h"
 #include "train/cli/take_io.h"
 #include "train/data/csv.h"
@@ -18,9 +19,7 @@
 #include "train/models/control_fit.h"
 
 namespace mograd {
-namespace {
 
-// The frames on which `after` (the edited controls) differs from `before` (the input's).
 std::vector<bool> changed_frames(const Tensor& before, const Tensor& after) {
   const std::int64_t T = before.shape()[0], D = before.shape()[1];
   const float* a = before.data<float>();
@@ -30,6 +29,8 @@ std::vector<bool> changed_frames(const Tensor& before, const Tensor& after) {
     for (std::int64_t d = 0; d < D && !changed[t]; ++d) changed[t] = a[t * D + d] != b[t * D + d];
   return changed;
 }
+
+namespace {
 
 // Per frame, how much of the model's output an edit's frames take: 1 on a changed frame,
 // falling linearly to 0 over kEditBlendFrames either side.
@@ -97,7 +98,11 @@ void add_edit_command(CLI::App& app, EditArgs& a) {
   cmd->add_flag("!--no-control-fit", a.fit_controls,
                 "The system's output alone, as the thesis has it (by default the edited frames are fitted to their "
                 "controls through the rig after it)");
-  refuse_outputs_over_inputs(cmd, {{"--out"}, {"--controls-out"}}, {"--model", "--in", "--controls"});
+  cmd->add_option("--plot", a.plot,
+                  "An SVG of the edit in frames, the edited frames marked: each changed control (before, target, after) "
+                  "and the channels it moved most")
+      ->check(in_existing_directory());
+  refuse_outputs_over_inputs(cmd, {{"--out"}, {"--controls-out"}, {"--plot"}}, {"--model", "--in", "--controls"});
 }
 
 int run_edit(const EditArgs& a) {
@@ -119,6 +124,17 @@ int run_edit(const EditArgs& a) {
   if (!a.layout.empty()) layout = a.layout == "llf" ? CsvLayout::live_link_face : CsvLayout::plain;
   write_take(a.out, take, with_model_channels(take, edited), layout);
   fmt::print("{}: {} frames edited with {} ({}) in {:.1f} ms\n", a.out, frames, a.model, editing_method_name(method), ms);
+  if (!a.plot.empty()) {
+    const Tensor& before = take.model_view.clean;
+    plot_edit(a.plot, model->layout(),
+              {.title = fmt::format("{}: {} by {} ({})", a.in, a.controls.empty() ? "no edit" : a.controls, a.model,
+                                    editing_method_name(method)),
+               .before = &before,
+               .after = &edited,
+               .targets = &controls,
+               .changed = changed_frames(model->layout().measure(before), controls)});
+    fmt::print("{}: plot of the edit\n", a.plot);
+  }
   return 0;
 }
 

@@ -5,6 +5,7 @@
 // model on the whole take and writes the result (.h5, or CSV as `mograd export` writes it).
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 #include "train/data/sequence.h"
 #include "train/models/editing_system.h"
@@ -12,7 +13,7 @@
 namespace mograd {
 
 struct EditArgs {
-  std::string model, in, seq, controls, out, controls_out, output, layout;  // layout "": the input's
+  std::string model, in, seq, controls, out, controls_out, output, layout, plot;  // layout "": the input's
   bool whole_take = false, raw = false, fit_controls = true;
 };
 
@@ -33,6 +34,9 @@ inline constexpr std::int64_t kEditBlendFrames = 8;
 
 void add_edit_command(CLI::App& app, EditArgs& args);
 int run_edit(const EditArgs& args);
+
+// The frames [T] on which `after` (edited control curves [T, D]) differs from `before`.
+std::vector<bool> changed_frames(const Tensor& before, const Tensor& after);
 
 // The edit itself, without files: the take's clean track [T, C] in the model's channels →
 // the edited animation; `controls_out`, when not null, receives the edited control curves.

@@ -15,6 +15,7 @@
 #include "train/data/csv.h"
 #include "train/data/csv_rows.h"
 #include "train/data/dataset_io.h"
+#include "train/eval/channel_series.h"
 #include "train/eval/gap_interpolation.h"
 #include "train/eval/svg_plot.h"
 #include "train/models/inpaint_apply.h"
@@ -39,14 +40,6 @@ Sequence filled_take(const Take& take, const Tensor& filled, const std::vector<F
   return with_model_channels(take, values);
 }
 
-
-// Channel n of x [T, N] over frames [lo, hi].
-std::vector<double> column(const Tensor& x, std::int64_t n, std::int64_t lo, std::int64_t hi) {
-  const std::int64_t N = x.shape()[1];
-  std::vector<double> y;
-  for (std::int64_t t = lo; t <= hi; ++t) y.push_back(x.data<float>()[t * N + n]);
-  return y;
-}
 
 // The interpolation baseline: each gap a straight line between its kept neighbours; a gap at
 // an end of the take has only one, so it gets no line there (NaN: the plot leaves it out).
@@ -74,8 +67,7 @@ void plot_fillings(const std::string& path, const InpaintArgs& a, const Take& ta
   const std::int64_t margin = std::max<std::int64_t>(25, longest / 2);
   const std::int64_t lo = std::max<std::int64_t>(0, gaps.front().begin - margin);
   const std::int64_t hi = std::min<std::int64_t>(input.shape()[0] - 1, gaps.back().end + margin);
-  std::vector<double> frames;
-  for (std::int64_t t = lo; t <= hi; ++t) frames.push_back(static_cast<double>(t));
+  const std::vector<double> frames = frame_axis(lo, hi);
   svg::Figure fig;
   fig.title = fmt::format("{}: mask {} filled by {}", a.in, a.mask, a.model);
   std::vector<std::int64_t> shown;
@@ -89,10 +81,10 @@ void plot_fillings(const std::string& path, const InpaintArgs& a, const Take& ta
     p.x_label = "frame";
     for (const FrameGap& g : gaps)
       p.bands.push_back({static_cast<double>(g.begin), static_cast<double>(g.end - 1), fmt::format("{}:{}", g.begin, g.end)});
-    p.series.push_back({"input", frames, column(input, n, lo, hi), svg::LineStyle::dotted});
-    p.series.push_back({"linear", frames, column(linear, n, lo, hi), svg::LineStyle::dashed});
+    p.series.push_back({"input", frames, channel_series(input, n, lo, hi), svg::LineStyle::dotted});
+    p.series.push_back({"linear", frames, channel_series(linear, n, lo, hi), svg::LineStyle::dashed});
     for (std::size_t k = 0; k < samples.size(); ++k)
-      p.series.push_back({fmt::format("sample {} (seed {})", k + 1, a.seed + k), frames, column(samples[k], n, lo, hi)});
+      p.series.push_back({fmt::format("sample {} (seed {})", k + 1, a.seed + k), frames, channel_series(samples[k], n, lo, hi)});
   }
   svg::write_svg_file(path, svg::render_svg(fig));
 }
