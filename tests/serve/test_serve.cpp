@@ -13,6 +13,7 @@
 #include "tests/serve/editor_fixture.h"
 #include "tests/serve/serve_test_server.h"
 #include "train/data/csv.h"
+#include "train/models/take_edit.h"
 
 namespace mograd {
 namespace {
@@ -96,6 +97,31 @@ TEST_F(Serve, AnEditRebuildsTheCurvesAndUndoRedoWalkTheHistory) {
   const json reset = ok("/api/reset", {{"take", 0}});
   EXPECT_EQ(reset["current"]["weights"], before["current"]["weights"]);
   EXPECT_EQ(reset["undo"], 2);  // reset is an undo step too
+}
+
+// An edit as `mograd edit` makes it: the frames it changed (20-39) meet their controls, measured
+// back on the rig, and only they and their blend (8 frames either side) move.
+TEST_F(Serve, AnEditChangesItsFramesOnlyAndMeetsItsControls) {
+  const json before = ok("/api/take", {{"take", 0}});
+  const double by = 0.3;
+  const json e = ok("/api/edit", raised_curve(before, "inner_lip_vertical", by));
+  const json& now = e["current"]["weights"];
+  const std::int64_t C = static_cast<std::int64_t>(now.size());
+  Tensor weights = Tensor::empty({kFrames, C});
+  for (std::int64_t c = 0; c < C; ++c)
+    for (std::int64_t t = 0; t < kFrames; ++t) {
+      weights.data<float>()[t * C + c] = now[c][t].get<float>();
+      if (t < 20 - kEditBlendFrames || t >= 40 + kEditBlendFrames) {
+        ASSERT_EQ(now[c][t], before["current"]["weights"][c][t]) << "frame " << t << " outside the edit and its blend moved";
+      }
+    }
+  const EditingLayout& layout = session_->layout();
+  const Tensor measured = layout.measure(weights);
+  const std::int64_t D = measured.shape()[1], d = layout.distance_index("inner_lip_vertical");
+  for (std::int64_t t = 20; t < 40; ++t) {
+    const double target = before["current"]["controls"]["inner_lip_vertical"][t].get<double>() + by;
+    EXPECT_NEAR(measured.data<float>()[t * D + d], target, 0.1 * by) << "frame " << t;
+  }
 }
 
 TEST_F(Serve, FillsASpanWithCandidatesAndKeepsTheChosenOne) {

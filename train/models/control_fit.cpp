@@ -10,27 +10,40 @@ namespace mograd {
 
 namespace {
 
-// The Gauss-Newton step H·Δ = g from weights `w` in [0, 1]. A weight at a bound that the
-// step would push past it stays there, and the step is solved again over the others
-// (clamping after the solve would leave the others moved as if the bound had given way).
-// One at a time, the furthest pushed first: another may only have been pushed out by it.
+// The Gauss-Newton step H·Δ = g (g: the descent direction) from weights `w` in [0, 1], a
+// projected Newton step (Bertsekas 1982): a weight at a bound that the descent direction
+// pushes past it stays there, and the step is solved over the others; then a weight at a
+// bound that the step itself would push past it is held too and the step solved again
+// (clamping after the solve would leave the others moved as if the bound had given way),
+// one at a time, the furthest pushed first: another may only have been pushed out by it.
+// Each solve is over the free weights alone: most of a face's weights rest at 0.
 Eigen::VectorXd bounded_step(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::VectorXd& w) {
   const Eigen::Index C = w.size();
-  std::vector<bool> held(static_cast<std::size_t>(C), false);
-  Eigen::VectorXd delta;
-  for (Eigen::Index pass = 0; pass <= C; ++pass) {
-    Eigen::MatrixXd Hf = H;
-    Eigen::VectorXd gf = g;
-    for (Eigen::Index c = 0; c < C; ++c)
-      if (held[c]) Hf.row(c).setZero(), Hf.col(c).setZero(), Hf(c, c) = 1.0, gf[c] = 0.0;
-    delta = Hf.ldlt().solve(gf);
-    Eigen::Index worst = -1;
-    for (Eigen::Index c = 0; c < C; ++c) {
-      const bool pushed_out = (w[c] <= 0.0 && delta[c] < 0) || (w[c] >= 1.0 && delta[c] > 0);
-      if (!held[c] && pushed_out && (worst < 0 || std::abs(delta[c]) > std::abs(delta[worst]))) worst = c;
+  auto pushed_out = [&w](Eigen::Index c, double direction) {
+    return (w[c] <= 0.0 && direction < 0) || (w[c] >= 1.0 && direction > 0);
+  };
+  std::vector<Eigen::Index> free;
+  for (Eigen::Index c = 0; c < C; ++c)
+    if (!pushed_out(c, g[c])) free.push_back(c);
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(C);
+  while (!free.empty()) {
+    const auto F = static_cast<Eigen::Index>(free.size());
+    Eigen::MatrixXd Hf(F, F);
+    Eigen::VectorXd gf(F);
+    for (Eigen::Index i = 0; i < F; ++i) {
+      gf[i] = g[free[i]];
+      for (Eigen::Index j = 0; j < F; ++j) Hf(i, j) = H(free[i], free[j]);
     }
-    if (worst < 0) break;
-    held[worst] = true;
+    const Eigen::VectorXd step = Hf.ldlt().solve(gf);
+    Eigen::Index worst = -1;
+    for (Eigen::Index i = 0; i < F; ++i)
+      if (pushed_out(free[i], step[i]) && (worst < 0 || std::abs(step[i]) > std::abs(step[worst]))) worst = i;
+    if (worst < 0) {
+      delta.setZero();
+      for (Eigen::Index i = 0; i < F; ++i) delta[free[i]] = step[i];
+      break;
+    }
+    free.erase(free.begin() + worst);
   }
   return delta;
 }

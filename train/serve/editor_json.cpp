@@ -10,11 +10,6 @@ namespace {
 
 using nlohmann::json;
 
-// A curve's values as the page shows them: 6 decimals (a millionth of a weight, 10 nm of a
-// distance). A float written as JSON otherwise takes its double's 17 digits, which makes an
-// edit's answer three times larger and slower to write and parse. Saves are exact.
-double shown(float v) { return std::round(static_cast<double>(v) * 1e6) / 1e6; }
-
 // A [T, C] block of frames the page is sent; nlohmann would write a NaN as null.
 void require_finite(const Tensor& x, const std::vector<std::string>& channels, const char* what) {
   if (const std::string bad = first_non_finite_frame(x, channels); !bad.empty())
@@ -29,7 +24,7 @@ json controls_json(const EditorSession& s, const Tensor& controls) {
   for (const std::string& name : s.control_names()) {
     const std::int64_t d = s.layout().distance_index(name);
     std::vector<double> v(static_cast<std::size_t>(T));
-    for (std::int64_t t = 0; t < T; ++t) v[t] = shown(c[t * D + d]);
+    for (std::int64_t t = 0; t < T; ++t) v[t] = shown_value(c[t * D + d]);
     out[name] = v;
   }
   return out;
@@ -48,7 +43,7 @@ json columns_json(const Tensor& x, const std::vector<std::string>& channels) {
   json out = json::array();
   for (std::int64_t c = 0; c < C; ++c) {
     std::vector<double> v(static_cast<std::size_t>(T));
-    for (std::int64_t t = 0; t < T; ++t) v[t] = shown(p[t * C + c]);
+    for (std::int64_t t = 0; t < T; ++t) v[t] = shown_value(p[t * C + c]);
     out.push_back(std::move(v));
   }
   return out;

@@ -7,6 +7,8 @@
 #include "tensor/error.h"
 
 namespace mograd::serve {
+
+double shown_value(float v) { return std::round(static_cast<double>(v) * 1e6) / 1e6; }
 namespace {
 
 using nlohmann::json;

@@ -7,7 +7,8 @@
 //   edit    {"take": 0, "first": 40, "curves": {"inner_lip_vertical": [0.8, 0.9, ...], ...},
 //            "preview": false}
 //           the named control curves from frame `first` on (one value per frame, cm);
-//           a preview (while the mouse drags) is animated but not kept as an undo step
+//           a value equal to the one the page was shown (shown_value) is one it left as it
+//           was; a preview (while the mouse drags) is animated but not kept as an undo step
 //   span    {"take": 0, "first": 40, "end": 120}                       frames [first, end)
 //   fill    span + {"guide": "none", "seed": 7, "count": 3, "keyframes": [40, 80]}
 //           (keyframes: frames inside the span whose current animation the fill keeps)
@@ -22,6 +23,11 @@
 #include <vector>
 
 namespace mograd::serve {
+
+// A curve's value as the page is sent it: rounded to 6 decimals (a millionth of a weight,
+// 10 nm of a distance). A float written as JSON otherwise takes its double's 17 digits,
+// which makes an edit's answer three times larger and slower to write and parse.
+double shown_value(float v);  // saves are exact
 
 // What a request is checked against.
 struct TakeShape {

@@ -11,6 +11,7 @@
 #include "train/io/checkpoint.h"
 #include "train/models/cleaner_training.h"
 #include "train/models/inpaint_apply.h"
+#include "train/models/take_edit.h"
 #include "train/serve/request_guard.h"
 
 namespace mograd::serve {
@@ -136,8 +137,6 @@ EditorSession::TakeView EditorSession::view(std::int64_t index) const {
   return {t.source(), t.original(), t.current(), t.undo_depth(), t.redo_depth()};
 }
 
-Tensor EditorSession::animate(const Tensor& controls) { return model_->animate(controls, method_); }
-
 EditResult EditorSession::edit(const EditRequest& r) {
   std::lock_guard lock(mutex_);
   EditorTake& t = take(r.take);
@@ -146,10 +145,14 @@ EditResult EditorSession::edit(const EditRequest& r) {
   float* c = controls.data<float>();
   for (const auto& [name, values] : r.curves) {
     const std::int64_t d = layout().distance_index(name);
-    for (std::size_t i = 0; i < values.size(); ++i) c[(r.first + static_cast<std::int64_t>(i)) * D + d] = values[i];
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      float& now = c[(r.first + static_cast<std::int64_t>(i)) * D + d];
+      // The page sends whole curves back: only a value it changed is an edit of that frame.
+      if (values[i] != static_cast<float>(shown_value(now))) now = values[i];
+    }
   }
   const auto start = std::chrono::steady_clock::now();
-  Tensor weights = animate(controls);
+  Tensor weights = apply_control_edit(*model_, t.current().weights, t.current().controls, controls, method_);
   EditResult result;
   result.model_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (r.preview) result.preview = {controls, weights};

@@ -3,8 +3,9 @@
 // (at most kMaxTakes, side by side), and every operation the page asks for, under one lock
 // (the networks keep buffers between calls, and the HTTP server answers on several threads).
 //
-//   edit    set some control curves over a span, then the editing model regenerates the whole
-//           take's animation from all the controls (as `mograd edit` does)
+//   edit    set some control curves over a span; the frames whose controls changed are
+//           rebuilt by the editing model, fitted to their controls and blended into the take
+//           (train/models/take_edit.h, as `mograd edit` does); the others stay as they are
 //   fill    the chapter 6 generator of the chosen guidance fills a span; several candidates
 //           are drawn from consecutive noise seeds, and the one the animator picks is applied
 //   clean   the chapter 4 cleaner runs over the whole take (its state needs the frames
@@ -38,7 +39,7 @@ struct EditorFiles {
 };
 
 struct EditResult {
-  double model_ms = 0;  // the editing model's time alone
+  double model_ms = 0;  // the edit's time alone: the editing model and the fit to the controls
   TakeState preview;    // a preview's state (the take's current one is unchanged)
 };
 
@@ -93,7 +94,6 @@ class EditorSession {
   };
   EditorTake& take(std::int64_t index);
   const EditorTake& take(std::int64_t index) const;
-  Tensor animate(const Tensor& controls);
   Tensor fill(const Gan& gan, const EditorTake& t, const FillRequest& r, std::uint64_t seed);
   Tensor guidance(const Gan& gan, const EditorTake& t, const FillRequest& r, const Tensor& animation) const;
   TakeState read_state(const TakeSource& source) const;
