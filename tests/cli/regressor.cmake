@@ -76,3 +76,23 @@ got = [float(l.split(\",\")[yaw]) for l in edited[1:]]
 assert all(abs(g - 0.01 * (t + 1)) < 1e-6 for t, g in enumerate(got)), \"HeadYaw was not kept\"
 ' llf_take.csv llf_edited.csv")
 set_tests_properties(cli.edit_keeps_the_input_layout PROPERTIES FIXTURES_REQUIRED regressor_model)
+
+# Leave-one-subject-out: both systems trained per fold; Table 5.1 fold by fold (three distinct
+# held-out subjects) and as mean and std over the folds.
+add_test(NAME cli.regressor_loso COMMAND sh -c
+  "set -e; cd ${reg_dir}; M=$<TARGET_FILE:mograd>
+   $M --threads 1 eval regressor --data demo.h5 --loso 3 --epochs 1 --widths 8,16 --work loso --json > loso.json
+   /usr/bin/python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+folds = [r for r in rows if r[\"table\"] == \"5.1-fold\"]
+spread = [r for r in rows if r[\"table\"] == \"5.1-loso\"]
+assert len({r[\"subject\"] for r in folds}) == 3, \"expected 3 held-out subjects, got \" + str({r[\"subject\"] for r in folds})
+assert {r[\"method\"] for r in spread} == {\"regressor\", \"ours\", \"holden\"}, spread
+for r in spread:
+    mse = [f[\"mse\"] for f in folds if f[\"method\"] == r[\"method\"] and f[\"group\"] == r[\"group\"]]
+    assert r[\"folds\"] == 3 and abs(r[\"mse_mean\"] - sum(mse) / 3) < 1e-6 * max(1, r[\"mse_mean\"]), (r, mse)
+    assert r[\"mse_std\"] > 0, r
+' loso.json
+   test -e loso/$(/usr/bin/python3 -c 'import json,sys; print(next(json.loads(l)[\"subject\"] for l in open(sys.argv[1]) if \"5.1-fold\" in l))' loso.json)_holden.h5")
+set_tests_properties(cli.regressor_loso PROPERTIES FIXTURES_REQUIRED regressor_model TIMEOUT 300)

@@ -12,12 +12,14 @@ rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
 "$M" --threads 1 repro --budget tiny --out one > one.txt || { cat one.txt; exit 1; }
 timeout 200 "${mpirun[@]}" -np 2 "$M" --threads 1 repro --budget tiny --out two > two.txt 2>&1 || { cat two.txt; exit 1; }
 /usr/bin/python3 "$here/same_repro.py" one two || exit 1
-grep -q '^\[repro 23/23\]' two.txt && test -s two/report.html || { echo "no report"; cat two.txt; exit 1; }
+steps=24
+grep -q "^\[repro $steps/$steps\]" two.txt && test -s two/report.html || { echo "no report"; cat two.txt; exit 1; }
 [ "$(grep 'claims hold' one.txt | cut -d'(' -f1)" = "$(grep 'claims hold' two.txt | cut -d'(' -f1)" ] ||
   { echo "the claims differ"; grep 'claims hold' one.txt two.txt; exit 1; }
-# Rank 0 printed its own steps, then the report's 19: had it run every step, 38 lines.
+# Rank 0 printed the steps it ran, then every step again as it wrote the report: had it run
+# every step, twice as many lines as steps.
 lines=$(grep -c '^\[repro' two.txt)
-[ "$lines" -lt 38 ] || { echo "rank 1 ran no step"; cat two.txt; exit 1; }
+[ "$lines" -lt $((2 * steps)) ] || { echo "rank 1 ran no step"; cat two.txt; exit 1; }
 ls two/logs/*.claim > /dev/null 2>&1 && { echo "claims left behind"; exit 1; }
 
 # Resumed, nothing runs again.

@@ -18,6 +18,7 @@
 #include "train/cli/unseen_model.h"
 #include "train/data/dataset_io.h"
 #include "train/data/windows.h"
+#include "train/io/checkpoint.h"
 #include "train/eval/editing_claims.h"
 #include "train/eval/editing_eval.h"
 #include "train/eval/svg_plot.h"
@@ -92,6 +93,51 @@ ResultTable robustness_table(const EditingReport& r) {
   return t;
 }
 
+// Leave-one-subject-out: the report of each fold, by its held-out subject.
+struct Fold {
+  std::string subject;
+  EditingReport report;
+};
+
+// Table 5.1 fold by fold, a row per fold, method and face group.
+ResultTable fold_table(const std::vector<Fold>& folds) {
+  ResultTable t("5.1-fold", "Table 5.1 per leave-one-subject-out fold",
+                {{"method", ""}, {"", "method", -20}, {"group", "group", -11}, {"subject", "held out", -12},
+                 {"mse", "MSE", 9, 5}, {"frames", "frames", 7}});
+  for (const Fold& f : folds)
+    for (const auto& [m, s] : f.report.methods)
+      for (std::size_t g = 0; g < f.report.layout.groups.size(); ++g)
+        t.add({editing_method_name(m), method_label(m), face_group_name(f.report.layout.groups[g].group), f.subject,
+               s.mse(g), static_cast<long long>(f.report.frames)});
+  return t;
+}
+
+// Table 5.1 over the folds: each method and group's MSE as the mean over the folds and its
+// standard deviation between them (n − 1), the thesis beside.
+ResultTable fold_spread_table(const std::vector<Fold>& folds) {
+  std::vector<std::string> held_out;
+  for (const Fold& f : folds) held_out.push_back(f.subject);
+  ResultTable t("5.1-loso",
+                fmt::format("Table 5.1 over {} leave-one-subject-out folds (held out: {}): MSE mean and std over the folds",
+                            folds.size(), fmt::join(held_out, ", ")),
+                {{"method", ""}, {"", "method", -20}, {"group", "group", -11}, {"mse_mean", "mean", 9, 5},
+                 {"mse_std", "std", 9, 5}, {"folds", "folds", 5}, {"thesis_mse", "thesis", 8, 4}});
+  const EditingReport& first = folds.front().report;
+  for (const auto& [m, unused] : first.methods)
+    for (std::size_t g = 0; g < first.layout.groups.size(); ++g) {
+      std::vector<double> mse;
+      for (const Fold& f : folds) mse.push_back(f.report.methods.at(m).mse(g));
+      double mean = 0, var = 0;
+      for (double v : mse) mean += v / static_cast<double>(mse.size());
+      for (double v : mse) var += (v - mean) * (v - mean);
+      const double std = mse.size() > 1 ? std::sqrt(var / static_cast<double>(mse.size() - 1)) : NAN;
+      const FaceGroup group = first.layout.groups[g].group;
+      t.add({editing_method_name(m), method_label(m), face_group_name(group), mean, std,
+             static_cast<long long>(mse.size()), thesis_mse(m, group).value_or(NAN)});
+    }
+  return t;
+}
+
 // --json: every threshold of Fig. 5.10; the text: the default thresholds.
 void print_tables(const EditingReport& r, bool json) {
   if (!json) fmt::print("held out: {} ({} takes, {} frames)\n", fmt::join(r.subjects, ", "), r.takes, r.frames);
@@ -137,17 +183,19 @@ EditingReport evaluate_models(const RegressorEvalArgs& a, const Dataset& ds) {
 }
 
 // Leave-one-subject-out over K subjects spread over the sorted list: per fold, both systems
-// trained on every other subject within the budget, then tested on the one left out.
-EditingReport evaluate_loso(const RegressorEvalArgs& a, const Dataset& ds) {
+// trained on every other subject within the budget, each checked to have held the fold's
+// subject out, then tested on it.
+std::vector<Fold> evaluate_loso(const RegressorEvalArgs& a, const Dataset& ds) {
   const std::vector<Sequence> all = group_sequences(ds, a.train.group);
   const std::vector<std::string> names = subjects(all);
   if (a.loso > static_cast<int>(names.size())) fail("--loso {}: the data has only {} subjects", a.loso, names.size());
   const bool temporary = a.work.empty();
   const std::string work = temporary ? (std::filesystem::temp_directory_path() / fmt::format("mograd_loso_{}", ::getpid())).string() : a.work;
   std::filesystem::create_directories(work);
-  std::optional<EditingReport> pooled;
+  std::vector<Fold> folds;
   for (int k = 0; k < a.loso; ++k) {
     const std::string& subject = names[static_cast<std::size_t>((k + 0.5) * names.size() / a.loso)];
+    const std::vector<Sequence> takes = with_subjects(all, {subject}, true);
     std::vector<std::unique_ptr<EditingSystem>> trained;
     for (EditingArchitecture arch : {EditingArchitecture::ours, EditingArchitecture::holden}) {
       RegressorTrainOptions o = a.train;
@@ -159,13 +207,13 @@ EditingReport evaluate_loso(const RegressorEvalArgs& a, const Dataset& ds) {
       if (!a.json) fmt::print("fold {}/{}: holding out {}, training {}\n", k + 1, a.loso, subject, o.out);
       std::fflush(stdout);
       trained.push_back(train_editing_system(ds, o));
+      require_held_out(load_checkpoint(o.out, kRegressorModel), o.out, takes,
+                       a.data, "every fold's models are scored on the subject that fold held out");
     }
-    EditingReport r = evaluate_editing({trained[0].get(), trained[1].get()}, with_subjects(all, {subject}, true), a.train.seed);
-    if (pooled) pooled->add(r);
-    else pooled = std::move(r);
+    folds.push_back({subject, evaluate_editing({trained[0].get(), trained[1].get()}, takes, a.train.seed)});
   }
   if (temporary) std::filesystem::remove_all(work);
-  return *pooled;
+  return folds;
 }
 
 }  // namespace
@@ -180,6 +228,11 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
       ->check(integer_in(1, 10000));
   cmd->add_option("--minutes", a.minutes, "--loso: time budget of each training (per fold and system)")->check(non_negative_number());
   cmd->add_option("--epochs", a.train.epochs, fmt::format("--loso: epochs per stage (default {})", a.train.epochs))->check(positive_integer());
+  cmd->add_option("--beta", a.train.beta, fmt::format("--loso: weight of the L2 penalty on the kernels (default {:g})", a.train.beta))
+      ->check(non_negative_number());
+  cmd->add_option("--widths", a.train.architecture.widths, "--loso: the U-Net's widths per level (default 32,64,128)")
+      ->delimiter(',')
+      ->check(positive_integer());
   cmd->add_option("--work", a.work, "--loso: keep the folds' models in this folder (default: a temporary one)");
   cmd->add_option("--group", a.train.group, "The sequences to test (and, with --loso, train) on (default speech)");
   cmd->add_option("--svg", a.svg, "Write Fig. 5.10 (closure TPR / FPR against the threshold) to this SVG file")->check(in_existing_directory());
@@ -195,8 +248,16 @@ void add_regressor_eval_command(CLI::App& eval, RegressorEvalArgs& a) {
 int run_regressor_eval(RegressorEvalArgs a) {
   if (a.model.empty() == (a.loso == 0)) fail("give either --model (and --holden) or --loso K");
   const Dataset ds = read_dataset(a.data);
-  const EditingReport report = a.loso ? evaluate_loso(a, ds) : evaluate_models(a, ds);
+  std::vector<Fold> folds;
+  if (a.loso) folds = evaluate_loso(a, ds);
+  // Leave-one-subject-out: the folds pooled (every held-out take at once), then fold by fold.
+  EditingReport report = folds.empty() ? evaluate_models(a, ds) : folds.front().report;
+  for (std::size_t f = 1; f < folds.size(); ++f) report.add(folds[f].report);
   print_tables(report, a.json);
+  if (!folds.empty()) {
+    fold_table(folds).print(a.json);
+    fold_spread_table(folds).print(a.json);
+  }
   print_claims(editing_claims(report), a.json, "The thesis's claims on this data");
   if (!a.svg.empty()) {
     svg::write_svg_file(a.svg, closure_figure_svg(report));

@@ -17,11 +17,13 @@ ReproBudget repro_budget(const std::string& name) {
             {"--drift-minutes", "2"},
             {},
             {"--epochs", "100", "--minutes", "0.25", "--patience", "0"},
-            {"0.5", "1", "1.7", "2", "4"}};
+            {"0.5", "1", "1.7", "2", "4"},
+            {"--loso", "3", "--epochs", "400", "--minutes", "0.5"}};
   if (name == "full")
     // The thesis runs of the chapter pages (docs/cleaner.md, editing.md, inpainting.md).
     return {"full",  "thesis", {"--epochs", "20", "--patience", "0"}, {"--minutes", "10"}, {"--minutes", "4"},
-            {"--epochs", "200"}, {}, {}, {"--epochs", "30", "--patience", "0"}, {"0.5", "1", "1.7", "2", "4"}};
+            {"--epochs", "200"}, {}, {}, {"--epochs", "30", "--patience", "0"}, {"0.5", "1", "1.7", "2", "4"},
+            {"--loso", "3", "--minutes", "3"}};
   if (name == "tiny")
     // The smallest models the CLI tests train in seconds.
     return {"tiny",
@@ -33,7 +35,8 @@ ReproBudget repro_budget(const std::string& name) {
             {"--no-baselines", "--drift-minutes", "0"},
             {"--gap", "20"},
             {"--epochs", "1", "--hidden", "16", "--layers", "1"},
-            {"2"}};
+            {"2"},
+            {"--loso", "3", "--epochs", "1", "--widths", "8,16"}};
   fail("[repro] unknown budget '{}': expected quick, full or tiny", name);
 }
 

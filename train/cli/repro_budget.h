@@ -1,7 +1,7 @@
 #pragma once
 // How much `mograd repro` trains: the corpus preset and the options each step adds to the
-// commands' own defaults. --quick caps its trainings at about 17 minutes in all on 2 cores at one
-// thread (on the demo corpus, so it shows the pipeline, not the thesis-sized results),
+// commands' own defaults. --quick caps each training by wall time (their sum is in
+// docs/reproducing.md; on the demo corpus, so it shows the pipeline, not the thesis-sized results),
 // --full is the thesis-preset budget of docs/reproducing.md, and the hidden "tiny" one is for the tests.
 #include <string>
 #include <vector>
@@ -15,6 +15,7 @@ struct ReproBudget {
   // Fig. 4.7's sweep: the four variants trained alike at each window length (seconds), on
   // more epochs than the main model and without early stopping, as §4.4 says.
   std::vector<std::string> cleaner_ablation, windows;
+  std::vector<std::string> loso;  // eval regressor's leave-one-subject-out: folds and each fold's training
 };
 
 // "quick", "full" or "tiny"; anything else is an error listing those.

@@ -34,8 +34,8 @@ constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
 // Synthesis (unless --data); the cleaner, its 4 variants at each window, its anchored twin,
 // the editing system on mograd's β and on the thesis's, Holden, 3 GANs and the visemes GAN
-// on the thesis's loss weights; 7 evaluations; 2 drawn fills.
-int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 3 + 4 + 7 + 2; }
+// on the thesis's loss weights; 7 evaluations; 2 drawn fills; leave-one-subject-out.
+int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 3 + 4 + 7 + 2 + 1; }
 
 // §5.3's weight of the L2 penalty on the kernels; mograd's default is 1e-5 (docs/editing.md).
 const std::vector<std::string> kThesisBeta = {"--beta", "1"};
@@ -255,6 +255,17 @@ void fill_figure_steps(const ReproPaths& p, StepRunner& steps, report::ReproResu
   }
 }
 
+// Chapter 5's protocol, leave-one-subject-out, on the thesis's β: both systems trained once
+// per held-out subject (as many folds as the budget gives) inside the evaluation.
+void loso_step(const ReproBudget& budget, const ReproPaths& p, StepRunner& steps, report::ReproResults& r) {
+  r.regressor_loso = report::parse_json_rows(
+      steps.run<RegressorEvalArgs>(
+          "evaluate the editing systems leave-one-subject-out, the thesis's β = 1 (Table 5.1 over folds)", "eval",
+          concat(concat(concat({"regressor", "--work", p.model("loso"), "--json"}, kThesisBeta), p.on_data), budget.loso),
+          add_eval_regressor, run_regressor_eval),
+      "eval regressor");
+}
+
 void write_report(const ReproPaths& p, report::ReproResults& r) {
   r.figures_ch4 = svg_files(p.figure("cleaner"), "Fig. 4.3-4.5 (cleaner curves)");
   r.figures_ch5 = {{"Fig. 5.8: the inner-lip distance of held-out takes from their own controls, beside Holden et al. 2016",
@@ -286,6 +297,7 @@ int repro_pass(const ReproArgs& a, StepPass pass, const std::string& run_id, Ran
   const std::vector<std::string> ablations = training_steps(budget, p, steps);
   evaluation_steps(budget, p, ablations, steps, r);
   fill_figure_steps(p, steps, r);
+  loso_step(budget, p, steps, r);
   if (pass == StepPass::share) return 0;  // rank 0's gather pass writes the report
   write_report(p, r);
   return 0;

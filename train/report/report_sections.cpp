@@ -44,7 +44,8 @@ std::vector<Claim> chapter6_claims(const ReproResults& r) {
 
 // The editing system's claims on both β, each saying which.
 std::vector<Claim> chapter5_claims(const ReproResults& r) {
-  std::vector<Claim> claims = claims_from_rows(r.regressor_thesis_beta, "the thesis's β = 1: ");
+  std::vector<Claim> claims = claims_from_rows(r.regressor_loso, "leave-one-subject-out, the thesis's β = 1: ");
+  for (const Claim& c : claims_from_rows(r.regressor_thesis_beta, "the thesis's β = 1: ")) claims.push_back(c);
   for (const Claim& c : claims_from_rows(r.regressor, "mograd's β = 1e-5: ")) claims.push_back(c);
   return claims;
 }
@@ -93,6 +94,11 @@ void chapter4(HtmlReport& h, const ReproResults& r) {
 
 void chapter5(HtmlReport& h, const ReproResults& r) {
   h.heading("Chapter 5: editing from control curves");
+  add_table(h,
+            "Table 5.1 leave-one-subject-out, the thesis's protocol and β = 1: MSE per face group, mean and standard "
+            "deviation over the folds (both systems trained once per held-out subject)",
+            rows_of(r.regressor_loso, "5.1-loso"));
+  add_table(h, "Table 5.1 per leave-one-subject-out fold, β = 1", rows_of(r.regressor_loso, "5.1-fold"));
   add_table(h, "Table 5.1, the thesis's β = 1 (L2 penalty on the kernels): MSE per face group on the held-out subjects",
             rows_of(r.regressor_thesis_beta, "5.1"));
   add_table(h, "Table 5.1, mograd's β = 1e-5: MSE per face group on the held-out subjects, with the Holden baseline",
