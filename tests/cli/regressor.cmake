@@ -88,7 +88,7 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 folds = [r for r in rows if r[\"table\"] == \"5.1-fold\"]
 spread = [r for r in rows if r[\"table\"] == \"5.1-loso\"]
 assert len({r[\"subject\"] for r in folds}) == 3, \"expected 3 held-out subjects, got \" + str({r[\"subject\"] for r in folds})
-assert {r[\"method\"] for r in spread} == {\"regressor\", \"ours\", \"holden\"}, spread
+assert {r[\"method\"] for r in spread} == {\"regressor\", \"ours\", \"holden\", \"mean_pose\"}, spread
 for r in spread:
     mse = [f[\"mse\"] for f in folds if f[\"method\"] == r[\"method\"] and f[\"group\"] == r[\"group\"]]
     assert r[\"folds\"] == 3 and abs(r[\"mse_mean\"] - sum(mse) / 3) < 1e-6 * max(1, r[\"mse_mean\"]), (r, mse)

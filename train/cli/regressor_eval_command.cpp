@@ -48,16 +48,30 @@ const char* method_label(EditingMethod m) {
   return "?";
 }
 
+// A scored method of Table 5.1: the networks' methods, then the mean pose beside them.
+struct ScoredMethod {
+  std::string name, label;
+  const EditingScore* score;
+  std::optional<EditingMethod> method;  // none: the mean pose, which the thesis has no row of
+  double thesis(FaceGroup g) const { return method ? thesis_mse(*method, g).value_or(NAN) : NAN; }
+};
+
+std::vector<ScoredMethod> scored_methods(const EditingReport& r) {
+  std::vector<ScoredMethod> out;
+  for (const auto& [m, s] : r.methods) out.push_back({editing_method_name(m), method_label(m), &s, m});
+  out.push_back({"mean_pose", "mean pose (mograd's)", &r.mean_pose, std::nullopt});
+  return out;
+}
+
 // Table 5.1 (Table 5.1 of the thesis beside), a row per method and face group.
 ResultTable mse_table(const EditingReport& r) {
   ResultTable t("5.1", "Table 5.1: MSE on the held-out takes (thesis beside)",
                 {{"method", ""}, {"", "method", -20}, {"group", "group", -11}, {"mse", "MSE", 9, 5},
                  {"thesis_mse", "thesis", 8, 4}, {"frames", ""}});
-  for (const auto& [m, s] : r.methods)
+  for (const ScoredMethod& m : scored_methods(r))
     for (std::size_t g = 0; g < r.layout.groups.size(); ++g) {
       const FaceGroup group = r.layout.groups[g].group;
-      t.add({editing_method_name(m), method_label(m), face_group_name(group), s.mse(g), thesis_mse(m, group).value_or(NAN),
-             static_cast<long long>(r.frames)});
+      t.add({m.name, m.label, face_group_name(group), m.score->mse(g), m.thesis(group), static_cast<long long>(r.frames)});
     }
   return t;
 }
@@ -105,10 +119,10 @@ ResultTable fold_table(const std::vector<Fold>& folds) {
                 {{"method", ""}, {"", "method", -20}, {"group", "group", -11}, {"subject", "held out", -12},
                  {"mse", "MSE", 9, 5}, {"frames", "frames", 7}});
   for (const Fold& f : folds)
-    for (const auto& [m, s] : f.report.methods)
+    for (const ScoredMethod& m : scored_methods(f.report))
       for (std::size_t g = 0; g < f.report.layout.groups.size(); ++g)
-        t.add({editing_method_name(m), method_label(m), face_group_name(f.report.layout.groups[g].group), f.subject,
-               s.mse(g), static_cast<long long>(f.report.frames)});
+        t.add({m.name, m.label, face_group_name(f.report.layout.groups[g].group), f.subject, m.score->mse(g),
+               static_cast<long long>(f.report.frames)});
   return t;
 }
 
@@ -123,17 +137,18 @@ ResultTable fold_spread_table(const std::vector<Fold>& folds) {
                 {{"method", ""}, {"", "method", -20}, {"group", "group", -11}, {"mse_mean", "mean", 9, 5},
                  {"mse_std", "std", 9, 5}, {"folds", "folds", 5}, {"thesis_mse", "thesis", 8, 4}});
   const EditingReport& first = folds.front().report;
-  for (const auto& [m, unused] : first.methods)
+  const std::vector<ScoredMethod> methods = scored_methods(first);
+  for (std::size_t k = 0; k < methods.size(); ++k)
     for (std::size_t g = 0; g < first.layout.groups.size(); ++g) {
       std::vector<double> mse;
-      for (const Fold& f : folds) mse.push_back(f.report.methods.at(m).mse(g));
+      for (const Fold& f : folds) mse.push_back(scored_methods(f.report).at(k).score->mse(g));
       double mean = 0, var = 0;
       for (double v : mse) mean += v / static_cast<double>(mse.size());
       for (double v : mse) var += (v - mean) * (v - mean);
       const double std = mse.size() > 1 ? std::sqrt(var / static_cast<double>(mse.size() - 1)) : NAN;
       const FaceGroup group = first.layout.groups[g].group;
-      t.add({editing_method_name(m), method_label(m), face_group_name(group), mean, std,
-             static_cast<long long>(mse.size()), thesis_mse(m, group).value_or(NAN)});
+      t.add({methods[k].name, methods[k].label, face_group_name(group), mean, std, static_cast<long long>(mse.size()),
+             methods[k].thesis(group)});
     }
   return t;
 }

@@ -51,6 +51,9 @@ struct EditingReport {
   std::vector<std::string> subjects;
   std::int64_t takes = 0, frames = 0;
   std::map<EditingMethod, EditingScore> methods;
+  // The trivial editor beside them: every frame the mean pose of the takes scored (the best
+  // constant pose, measured on the held-out takes themselves), MSE and closures only.
+  EditingScore mean_pose;
   std::vector<LipCurve> lip_curves;  // the first kLipCurveTakes takes (over folds: the first folds')
   void add(const EditingReport& other);  // pooled over folds (same layout and thresholds)
 };
@@ -62,7 +65,7 @@ EditingScore score_editing_take(const EditingLayout& layout, const Tensor& truth
 void add_method_score(EditingScore& into, const EditingScore& from);
 
 // Runs every method of `systems` (ours gives regressor and ours, a Holden model holden) on
-// `takes`. The systems must share the channel layout.
+// `takes`, and scores the mean pose beside them. The systems must share the channel layout.
 EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const std::vector<Sequence>& takes,
                                std::uint64_t seed = 1);
 
