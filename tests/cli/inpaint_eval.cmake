@@ -8,7 +8,7 @@ add_test(NAME cli.inpaint_eval COMMAND sh -c
    /usr/bin/python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
-methods = {r[\"method\"] for r in rows if r[\"table\"] == \"6.2\"}
+methods = {r[\"method\"] for r in rows if r[\"table\"] == \"gaps\"}
 assert methods == {\"truth\", \"linear\", \"cubic\", \"gan_visemes\"}, methods
 truth = [r for r in rows if r[\"method\"] == \"truth\"][0]
 assert truth[\"mse\"] == 0 and abs(truth[\"velocity_ratio\"] - 1) < 1e-9, truth

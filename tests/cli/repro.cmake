@@ -17,7 +17,8 @@ add_test(NAME cli.repro_tiny COMMAND sh -c
    grep -q '<td>gan_visemes</td><td>[0-9]*</td><td>19</td>' $R
    grep -q 'class=\"holds\"\\|class=\"fails\"' $R
    if grep -q '<script\\|<link\\|src=' $R; then echo 'the report fetches or runs something'; exit 1; fi
-   grep -q '^\\[repro 24/24\\]' ${cli_dir}/repro.txt
+   grep -q '^\\[repro 26/26\\]' ${cli_dir}/repro.txt
+   grep -q '<td>gan_none</td><td>[0-9]*</td><td>62</td>' $R
    grep -q '<caption>Table 5.1 leave-one-subject-out, the thesis' $R
    grep -q 'leave-one-subject-out, the thesis.s β = 1: ' ${cli_dir}/repro/report.md
    grep -q '<caption>Gap filling (visemes guidance), the thesis' $R
@@ -55,15 +56,15 @@ add_test(NAME cli.repro_unknown_budget COMMAND sh -c
 add_test(NAME cli.repro_resume COMMAND sh -c
   "set -e; D=${cli_dir}/repro_resume; M=$<TARGET_FILE:mograd>; rm -rf $D
    $M --threads 1 repro --budget tiny --out $D > /dev/null
-   sed -i '/^seconds/d' $D/logs/11_inpaint.step; rm $D/logs/18_inpaint.step $D/report.html
+   sed -i '/^seconds/d' $D/logs/11_inpaint.step; rm $D/logs/19_inpaint.step $D/report.html
    $M --threads 1 repro --budget tiny --out $D --resume > $D.txt
-   test $(grep -c 'finished by an earlier run; not run again$' $D.txt) = 22
-   grep -q '^\\[repro 11/24\\] train the ch. 6 GAN, visemes guidance .*continued from its last checkpoint; the time is this run.s part$' $D.txt
-   grep -q '^\\[repro 18/24\\] evaluate the visemes GAN .*18_inpaint.txt)$' $D.txt
+   test $(grep -c 'finished by an earlier run; not run again$' $D.txt) = 24
+   grep -q '^\\[repro 11/26\\] train the ch. 6 GAN, visemes guidance .*continued from its last checkpoint; the time is this run.s part$' $D.txt
+   grep -q '^\\[repro 19/26\\] evaluate the visemes GAN .*19_inpaint.txt)$' $D.txt
    grep -q '^seconds: ' $D/logs/11_inpaint.step
    grep -q 'resuming .*gan_visemes.last.h5 after epoch 1' $D/logs/11_inpaint.txt
    grep -q '<caption>Table 6.3' $D/report.html
-   grep -q 'Resumed (--resume): 23 of the 24 steps ran, in part or whole, before this run' $D/report.md
+   grep -q 'Resumed (--resume): 25 of the 26 steps ran, in part or whole, before this run' $D/report.md
    grep -q '^| train the ch. 4 cleaner (finished by an earlier run; not run again) | ' $D/report.md
    grep -q 'claims hold' $D.txt")
 set_tests_properties(cli.repro_resume PROPERTIES TIMEOUT 120)

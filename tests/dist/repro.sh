@@ -12,7 +12,7 @@ rm -rf "$W" && mkdir -p "$W" && cd "$W" || exit 1
 "$M" --threads 1 repro --budget tiny --out one > one.txt || { cat one.txt; exit 1; }
 timeout 200 "${mpirun[@]}" -np 2 "$M" --threads 1 repro --budget tiny --out two > two.txt 2>&1 || { cat two.txt; exit 1; }
 /usr/bin/python3 "$here/same_repro.py" one two || exit 1
-steps=24
+steps=26
 grep -q "^\[repro $steps/$steps\]" two.txt && test -s two/report.html || { echo "no report"; cat two.txt; exit 1; }
 [ "$(grep 'claims hold' one.txt | cut -d'(' -f1)" = "$(grep 'claims hold' two.txt | cut -d'(' -f1)" ] ||
   { echo "the claims differ"; grep 'claims hold' one.txt two.txt; exit 1; }

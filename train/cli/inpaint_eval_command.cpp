@@ -139,7 +139,7 @@ std::vector<Tensor> fills_from(const EvalSetup& e, const std::vector<Tensor>& tr
   return fills;
 }
 
-// Table 6.2's rows and its scores of the two baselines that read a whole track (the noisy
+// The gap-filling table's rows and its scores of the two baselines that read a whole track (the noisy
 // track copied into the gaps, and the ch. 4 cleaner's output), which the claims compare with.
 struct GapRows {
   std::vector<Row> rows;  // truth, linear, cubic, the GAN, then the track baselines
@@ -195,8 +195,9 @@ GapRows gap_rows(const InpaintEvalArgs& a, EvalSetup& e, Generator& gen) {
 }
 
 void print_gap_table(const InpaintEvalArgs& a, const EvalSetup& e, const std::vector<Row>& rows) {
-  ResultTable table("6.2",
-                    fmt::format("Table 6.2  Filling {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)", a.gap,
+  // Not a table of the thesis's (its Table 6.2 is the animators' timing): its gap MSE is §6.3's.
+  ResultTable table("gaps",
+                    fmt::format("Gap filling: {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)", a.gap,
                                 e.cases.size(), e.nets.config.frames, e.test.size()),
                     {{"method", ""},
                      {"", "method", -32},

@@ -33,9 +33,10 @@ namespace {
 constexpr std::int64_t kFillMaskBegin = 40, kFillMaskEnd = 115;
 
 // Synthesis (unless --data); the cleaner, its 4 variants at each window, its anchored twin,
-// the editing system on mograd's β and on the thesis's, Holden, 3 GANs and the visemes GAN
-// on the thesis's loss weights; 7 evaluations; 2 drawn fills; leave-one-subject-out.
-int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 3 + 4 + 7 + 2 + 1; }
+// the editing system on mograd's β and on the thesis's, Holden, 3 GANs, the visemes GAN
+// on the thesis's loss weights and the unguided GAN; 8 evaluations; 2 drawn fills;
+// leave-one-subject-out.
+int steps_after_data(const ReproBudget& budget) { return 1 + 4 * static_cast<int>(budget.windows.size()) + 1 + 3 + 5 + 8 + 2 + 1; }
 
 // §5.3's weight of the L2 penalty on the kernels; mograd's default is 1e-5 (docs/editing.md).
 const std::vector<std::string> kThesisBeta = {"--beta", "1"};
@@ -191,6 +192,11 @@ std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPa
       "train the ch. 6 GAN, visemes guidance, the thesis's loss weights", "train",
       concat(concat(concat({"inpaint", "--guide", "visemes", "--out", thesis_gan}, kThesisGanWeights), p.on_data), budget.gan),
       add_train_inpaint, run_inpaint_train, TrainingRun::last_path(thesis_gan));
+  // Occlusion, Table 6.3's unguided row: the gap filled from its context alone.
+  const std::string unguided = p.model("gan_none.h5");
+  steps.run<InpaintTrainArgs>("train the ch. 6 GAN, no guidance (occlusion)", "train",
+                              concat(concat({"inpaint", "--guide", "none", "--out", unguided}, p.on_data), budget.gan),
+                              add_train_inpaint, run_inpaint_train, TrainingRun::last_path(unguided));
   return ablations;
 }
 
@@ -231,6 +237,7 @@ void evaluation_steps(const ReproBudget& budget, const ReproPaths& p, const std:
   r.gan_controls = eval_gan("evaluate the controls GAN (Table 6.4)",
                             {"inpaint", "--model", p.model("gan_controls.h5"), "--editing", p.model("editing.h5"),
                              "--holden", p.model("holden.h5")});
+  r.gan_none = eval_gan("evaluate the unguided GAN (occlusion, Table 6.3)", {"inpaint", "--model", p.model("gan_none.h5")});
 }
 
 // A gap filled by two of the GANs, drawn against linear interpolation (mograd inpaint --plot).

@@ -26,7 +26,7 @@ void add_figures(HtmlReport& h, const std::vector<Figure>& figures) {
 // Table 6.3's summary rows (one per GAN), without the per-gap rows.
 std::vector<JsonRow> table_6_3_means(const ReproResults& r) {
   std::vector<JsonRow> rows;
-  for (const auto* eval : {&r.gan_visemes, &r.gan_noisy, &r.gan_controls})
+  for (const auto* eval : {&r.gan_none, &r.gan_visemes, &r.gan_noisy, &r.gan_controls})
     for (const JsonRow& row : rows_of(*eval, "6.3", "sequence", "mean")) rows.push_back(row);
   return rows;
 }
@@ -37,7 +37,7 @@ std::vector<Claim> chapter6_claims(const ReproResults& r) {
   for (const auto& [rows, guide] :
        {std::pair{&r.gan_visemes_thesis_weights, "visemes guidance, the thesis's loss weights"},
         std::pair{&r.gan_visemes, "visemes guidance"}, std::pair{&r.gan_noisy, "noisy guidance"},
-        std::pair{&r.gan_controls, "controls guidance"}})
+        std::pair{&r.gan_controls, "controls guidance"}, std::pair{&r.gan_none, "no guidance (occlusion)"}})
     for (const Claim& c : claims_from_rows(*rows, fmt::format("{}: ", guide))) claims.push_back(c);
   return claims;
 }
@@ -116,13 +116,15 @@ void chapter6(HtmlReport& h, const ReproResults& r) {
             "Gap filling (visemes guidance), the thesis's loss weights (§6.2.4: w_adv 1, α_gt on the kept frames, the "
             "critic on distances in cm): the GAN against linear and cubic interpolation in erased gaps (75 frames at "
             "--quick and --full)",
-            rows_of(r.gan_visemes_thesis_weights, "6.2"));
+            rows_of(r.gan_visemes_thesis_weights, "gaps"));
   add_table(h,
             "Gap filling (visemes guidance), mograd's loss weights (w_adv 0.05, α_gt on the erased frames, distances "
             "scaled to the weights' rms): the same gaps; this GAN is the one of Table 6.3 and the drawn fill",
-            rows_of(r.gan_visemes, "6.2"));
+            rows_of(r.gan_visemes, "gaps"));
   add_table(h, "Noisy guidance compared with the chapter 4 cleaner on the same gaps",
-            rows_of(r.gan_noisy, "6.2"));
+            rows_of(r.gan_noisy, "gaps"));
+  add_table(h, "Gap filling without guidance (occlusion): the gaps filled from their context alone",
+            rows_of(r.gan_none, "gaps"));
   add_table(h, "Table 6.3: editing effort (cubic Bezier control points within 0.01) and inference time, mean per gap (the thesis's edits were 19-116 frames long, ours are the evaluation's gaps)",
             table_6_3_means(r), {"table", "sequence"});
   add_table(h, "Table 6.4: the whole take rebuilt from the 8 control curves (GAN, controls guidance, beside chapter 5)",

@@ -33,6 +33,7 @@ struct ReproResults {
   std::vector<JsonRow> regressor_thesis_beta;       // the editing system on §5.3's β = 1
   std::vector<JsonRow> regressor_loso;              // leave-one-subject-out, β = 1
   std::vector<JsonRow> gan_visemes_thesis_weights;  // the visemes GAN on §6.2.4's loss weights
+  std::vector<JsonRow> gan_none;                    // occlusion: the unguided GAN
   std::vector<Figure> figures_ch4, figures_ch5, figures_ch6;
   std::vector<Figure> training_logs;  // caption + the *.log.csv path
 };
