@@ -19,6 +19,8 @@ add_test(NAME cli.repro_tiny COMMAND sh -c
    if grep -q '<script\\|<link\\|src=' $R; then echo 'the report fetches or runs something'; exit 1; fi
    grep -q '^\\[repro 26/26\\]' ${cli_dir}/repro.txt
    grep -q '<td>gan_none</td><td>[0-9]*</td><td>62</td>' $R
+   grep -q '<caption>Noisy guidance as §6.3.3.2: whole performance test takes' $R
+   grep -q 'noisy guidance: noisy-guided GAN on whole erased takes' ${cli_dir}/repro/report.md
    grep -q '<caption>Table 5.1 leave-one-subject-out, the thesis' $R
    grep -q 'leave-one-subject-out, the thesis.s β = 1: ' ${cli_dir}/repro/report.md
    grep -q '<caption>Gap filling (visemes guidance), the thesis' $R

@@ -5,6 +5,9 @@
 // truth itself, scored as a fill, passes the ones it can (a fill cannot beat its own copy).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "tests/support/synthetic_corpus.h"
@@ -117,6 +120,39 @@ TEST(InpaintClaims, TheTruthAsAFillPassesTheMotionAndBilabialClaims) {
   const std::vector<ThesisClaim> claims = inpaint_claims(scores_with(score(corpus().truth)), InpaintGuide::visemes);
   ASSERT_EQ(claims.size(), 3u);
   for (const ThesisClaim& claim : claims) EXPECT_TRUE(claim.holds) << claim.what << ": " << claim.detail;
+}
+
+// §6.3.3.2's whole-take claim, on the corpus's whole takes: the noisy track copied (what the
+// GAN reads) and the takes' mean pose in the GAN's place fail it, against a cleaner as good as
+// either; a GAN as close to the cleaner as the thesis's, and better than both, passes.
+TEST(InpaintClaims, TheWholeTakeClaimFailsForTheNoisyTrackAndTheMeanPose) {
+  const std::vector<Sequence>& takes = corpus().ds.sequences;
+  double noisy = 0, mean = 0, values = 0;
+  const std::int64_t C = takes.front().clean.shape()[1];
+  std::vector<double> pose(static_cast<std::size_t>(C), 0.0);
+  std::int64_t frames = 0;
+  for (const Sequence& s : takes) {
+    for (std::int64_t i = 0; i < s.frames() * C; ++i) pose[i % C] += s.clean.data<float>()[i];
+    frames += s.frames();
+  }
+  for (double& p : pose) p /= static_cast<double>(frames);
+  for (const Sequence& s : takes)
+    for (std::int64_t i = 0; i < s.frames() * C; ++i) {
+      const double x = s.clean.data<float>()[i];
+      noisy += std::pow(s.noisy.data<float>()[i] - x, 2);
+      mean += std::pow(pose[i % C] - x, 2);
+      values += 1;
+    }
+  WholeTakeScores w{.gan = noisy / values, .cleaner = noisy / values, .noisy = noisy / values, .mean_pose = mean / values,
+                    .takes = static_cast<std::int64_t>(takes.size()), .frames = frames};
+  EXPECT_FALSE(whole_take_claim(w).holds) << "the noisy track: " << whole_take_claim(w).detail;
+  w.gan = w.cleaner = w.mean_pose;
+  EXPECT_FALSE(whole_take_claim(w).holds) << "the mean pose: " << whole_take_claim(w).detail;
+  w.cleaner = 0.8 * std::min(w.noisy, w.mean_pose);
+  w.gan = 1.08 * w.cleaner;  // 0.013 against 0.012
+  EXPECT_TRUE(whole_take_claim(w).holds) << whole_take_claim(w).detail;
+  w.gan = 0.5 * w.cleaner;  // far better than the cleaner: not the thesis's result either
+  EXPECT_FALSE(whole_take_claim(w).holds) << whole_take_claim(w).detail;
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "tensor/ops_shape.h"
 #include "train/cli/claims_output.h"
 #include "train/cli/inpaint_eval_tables.h"
+#include "train/cli/inpaint_whole_takes.h"
 #include "train/cli/result_table.h"
 #include "train/data/channel_match.h"
 #include "train/data/dataset_io.h"
@@ -39,12 +40,8 @@ struct Row {
 double full_sequence_seconds(InpaintGenerator& g, InpaintGuide guide, const Sequence& s, FrameGap erased,
                              const DistanceMap& controls) {
   NoGradGuard no_grad;
-  const std::int64_t T = s.frames();
-  const Batch b = make_batch({s}, std::vector<Window>{{0, 0}}, T);
-  Tensor mask = Tensor::zeros({1, T, 1});
-  for (std::int64_t t = erased.begin; t < erased.end; ++t) mask.data<float>()[t] = 1.0f;
   Generator gen(1);
-  const InpaintInputs in = make_inpaint_inputs(guide, b, mask, controls, kInpaintFps, gen);
+  const InpaintInputs in = whole_sequence_inputs(guide, s, erased, controls, gen);
   double best = INFINITY;
   for (int run = 0; run < 3; ++run) {
     const auto start = std::chrono::steady_clock::now();
@@ -86,6 +83,9 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
   cmd->add_option("--holden", a.holden, "Table 6.4: a ch. 5 Holden baseline (mograd train regressor --baseline holden)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--seed", a.seed, "Seed of the gap placement and the generator's noise (default 7)")->check(non_negative_integer());
+  cmd->add_flag("--whole-takes", a.whole_takes,
+                "Noisy guidance, as §6.3.3.2: also every test take erased whole and regenerated, beside --cleaner and the "
+                "noisy track");
   cmd->add_flag("--json", a.json, "One JSON object per table row");
 }
 
@@ -264,6 +264,17 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
   std::vector<ThesisClaim> claims =
       inpaint_claims({g.rows[0].score, g.rows[1].score, g.rows[2].score, g.rows[3].score, g.cleaner, g.noisy}, config.guide);
   if (controls_claim) claims.push_back(*controls_claim);
+  if (a.whole_takes) {
+    if (config.guide != InpaintGuide::noisy)
+      fail("{}: --whole-takes compares a noisy-guided GAN with the cleaner; this one has {} guidance", a.model, guide);
+    std::shared_ptr<Cleaner> cleaner = a.cleaner.empty() ? nullptr : load_cleaner(a.cleaner, gen);
+    std::vector<Sequence> native;
+    for (const Sequence& s : e.ds.sequences)
+      if (s.split == "test" && (a.group.empty() || s.group == a.group)) native.push_back(s);
+    const WholeTakeScores whole = score_whole_takes(*e.nets.gen, config.guide, native, e.test, cleaner.get(), e.controls, gen);
+    print_whole_take_table(whole, config.guide, a.json);
+    if (cleaner) claims.push_back(whole_take_claim(whole));
+  }
   print_claims(claims, a.json,
                fmt::format("The thesis's claims on this data ({} guidance{})", guide,
                            config.guide == InpaintGuide::visemes ? "" : "; the bilabial claim needs a --guide visemes model"));

@@ -20,6 +20,7 @@ struct InpaintEvalArgs {
   std::int64_t gap = 75;  // frames at 25 fps: 3 s, the thesis's long occlusions
   std::uint64_t seed = 7;
   bool json = false;
+  bool whole_takes = false;  // also §6.3.3.2's whole erased takes (noisy guidance)
 };
 
 void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& args);

@@ -52,6 +52,13 @@ std::vector<std::string> concat(std::vector<std::string> a, const std::vector<st
   return a;
 }
 
+// The takes a GAN trains and is scored on: the thesis trains its noisy-guided GAN on the
+// performance corpus, the cleaner's (§6.3.1); the others on speech, the commands' default.
+std::vector<std::string> group_of(const std::string& guide) {
+  if (guide == "noisy") return {"--group", "performance"};
+  return {};
+}
+
 // The SVG files an evaluation wrote into `dir`, by name.
 std::vector<report::Figure> svg_files(const fs::path& dir, const std::string& what) {
   std::vector<report::Figure> figures;
@@ -183,7 +190,8 @@ std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPa
   for (const char* guide : {"visemes", "noisy", "controls"}) {
     const std::string path = p.model(fmt::format("gan_{}.h5", guide));
     steps.run<InpaintTrainArgs>(fmt::format("train the ch. 6 GAN, {} guidance", guide), "train",
-                                concat(concat({"inpaint", "--guide", guide, "--out", path}, p.on_data), budget.gan),
+                                concat(concat(concat({"inpaint", "--guide", guide, "--out", path}, group_of(guide)), p.on_data),
+                                       budget.gan),
                                 add_train_inpaint, run_inpaint_train, TrainingRun::last_path(path));
   }
   // The visemes GAN again on the thesis's own loss weights: its rows beside mograd's.
@@ -232,8 +240,10 @@ void evaluation_steps(const ReproBudget& budget, const ReproPaths& p, const std:
   r.gan_visemes = eval_gan("evaluate the visemes GAN (gaps, Table 6.3)", {"inpaint", "--model", p.model("gan_visemes.h5")});
   r.gan_visemes_thesis_weights = eval_gan("evaluate the visemes GAN, the thesis's loss weights",
                                           {"inpaint", "--model", p.model(kThesisWeightsGan)});
-  r.gan_noisy = eval_gan("evaluate the noisy GAN beside the cleaner",
-                         {"inpaint", "--model", p.model("gan_noisy.h5"), "--cleaner", p.model("cleaner.h5")});
+  r.gan_noisy = eval_gan("evaluate the noisy GAN beside the cleaner (gaps and whole takes, §6.3.3.2)",
+                         concat({"inpaint", "--model", p.model("gan_noisy.h5"), "--cleaner", p.model("cleaner.h5"),
+                                 "--whole-takes"},
+                                group_of("noisy")));
   r.gan_controls = eval_gan("evaluate the controls GAN (Table 6.4)",
                             {"inpaint", "--model", p.model("gan_controls.h5"), "--editing", p.model("editing.h5"),
                              "--holden", p.model("holden.h5")});

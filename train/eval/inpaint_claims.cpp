@@ -42,4 +42,12 @@ std::vector<ThesisClaim> inpaint_claims(const InpaintClaimScores& s, InpaintGuid
   return claims;
 }
 
+ThesisClaim whole_take_claim(const WholeTakeScores& s) {
+  return {"noisy-guided GAN on whole erased takes: MSE within 25 % of the ch. 4 cleaner's, either way (thesis 0.013 vs "
+          "0.012), and below the noisy track's and the mean pose's",
+          s.gan <= 1.25 * s.cleaner && s.gan >= 0.75 * s.cleaner && s.gan < s.noisy && s.gan < s.mean_pose,
+          fmt::format("GAN {} vs cleaner {}, noisy track {}, mean pose {} over {} takes ({} frames)", format_number(s.gan),
+                      format_number(s.cleaner), format_number(s.noisy), format_number(s.mean_pose), s.takes, s.frames)};
+}
+
 }  // namespace mograd

@@ -11,6 +11,8 @@
 //                           thesis: 0.013 against 0.012), and below both linear
 //                           interpolation's and the raw noisy track's: close to a cleaner that
 //                           is no better than doing nothing would mean nothing.
+#include <cmath>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -25,5 +27,17 @@ struct InpaintClaimScores {
 };
 
 std::vector<ThesisClaim> inpaint_claims(const InpaintClaimScores& s, InpaintGuide guide);
+
+// §6.3.3.2: whole test takes erased and regenerated from the noisy track, MSE over every
+// frame (NaN: not measured).
+struct WholeTakeScores {
+  double gan = NAN, cleaner = NAN, noisy = NAN, mean_pose = NAN;  // mean pose: of the takes themselves
+  std::int64_t takes = 0, frames = 0;
+};
+
+// The noisy-guided GAN's whole-take MSE within 25 % of the cleaner's either way (the thesis:
+// 0.013 against 0.012) and below the noisy track's and the mean pose's: a copy of the noisy
+// track, or the mean pose, fails it.
+ThesisClaim whole_take_claim(const WholeTakeScores& s);
 
 }  // namespace mograd

@@ -121,7 +121,11 @@ void chapter6(HtmlReport& h, const ReproResults& r) {
             "Gap filling (visemes guidance), mograd's loss weights (w_adv 0.05, α_gt on the erased frames, distances "
             "scaled to the weights' rms): the same gaps; this GAN is the one of Table 6.3 and the drawn fill",
             rows_of(r.gan_visemes, "gaps"));
-  add_table(h, "Noisy guidance compared with the chapter 4 cleaner on the same gaps",
+  add_table(h,
+            "Noisy guidance as §6.3.3.2: whole performance test takes erased and regenerated from the noisy track, "
+            "beside the chapter 4 cleaner on the same track (the GAN trained on the performance takes)",
+            rows_of(r.gan_noisy, "whole_takes"));
+  add_table(h, "Noisy guidance compared with the chapter 4 cleaner on the same gaps (performance takes)",
             rows_of(r.gan_noisy, "gaps"));
   add_table(h, "Gap filling without guidance (occlusion): the gaps filled from their context alone",
             rows_of(r.gan_none, "gaps"));
