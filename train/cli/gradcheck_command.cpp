@@ -1,11 +1,12 @@
 #include "train/cli/gradcheck_command.h"
 
+#include <cstdio>
 #include <fmt/format.h>
 
 #include "layers/op_cases.h"
 #include "tensor/error.h"
-#include "train/cli/json.h"
 #include "train/cli/number_checks.h"
+#include "train/cli/result_table.h"
 
 namespace mograd {
 
@@ -32,25 +33,26 @@ int run_gradcheck(const GradcheckArgs& args) {
       ops.push_back(op);
     }
   }
-  if (!args.json) fmt::print("{:<22} {:>5} {:>13} {:>13}  {}\n", "op", "order", "max_abs_err", "max_rel_err", "pass");
-  int failures = 0, rows = 0;
+  // Printed row by row as each check finishes: the second-order checks of the big ops take a while.
+  ResultTable results("gradcheck", "Gradients against central finite differences (float64)",
+                    {{"op", "op", -22}, {"order", "order", 5}, {"max_abs_err", "max_abs_err", 13, -4},
+                     {"max_rel_err", "max_rel_err", 13, -4}, {"pass", ""}, {"detail", ""}, {"", "result", -6}});
+  results.id_key("");
+  fmt::print("{}", results.render_head(args.json));
+  int failures = 0;
   for (const OpCase* op : ops) {
     for (int order = 1; order <= std::min(op->max_order, args.max_order); ++order) {
-      GradcheckResult r = check_op(*op, order);
-      ++rows;
+      const GradcheckResult r = check_op(*op, order);
       failures += !r.pass;
-      if (args.json) {
-        JsonLine line;
-        line.field("op", op->name).field("order", order).field("max_abs_err", r.max_abs_err).field("max_rel_err", r.max_rel_err).field("pass", r.pass);
-        if (!r.pass) line.field("detail", r.detail);
-        fmt::print("{}\n", line.str());
-      } else {
-        fmt::print("{:<22} {:>5} {:>13.3e} {:>13.3e}  {}{}\n", op->name, order, r.max_abs_err, r.max_rel_err, r.pass ? "pass" : "FAIL",
-                   r.pass ? "" : "  (" + r.detail + ")");
-      }
+      results.add({op->name, static_cast<long long>(order), r.max_abs_err, r.max_rel_err, r.pass,
+                 r.pass ? ResultTable::Cell(ResultTable::Absent{}) : ResultTable::Cell(r.detail),
+                 r.pass ? std::string("pass") : "FAIL  (" + r.detail + ")"});
+      fmt::print("{}", results.render_row(results.rows() - 1, args.json));
+      std::fflush(stdout);
     }
   }
-  if (!args.json) fmt::print("{} passed, {} failed\n", rows - failures, failures);
+  const std::size_t rows = results.rows();
+  if (!args.json) fmt::print("{} passed, {} failed\n", rows - static_cast<std::size_t>(failures), failures);
   return failures ? 1 : 0;
 }
 
