@@ -92,6 +92,25 @@ ResultTable closure_table(const EditingReport& r, bool every_threshold) {
   return t;
 }
 
+// Mouth closures kept by the length of the closure, a row per method and length: whether a
+// method loses the short ones (the thesis's over-smoothing) or the data has few of them.
+ResultTable closure_length_table(const EditingReport& r) {
+  ResultTable t("5.10-length",
+                fmt::format("Mouth closures (lips below {} cm) kept, by the closure's length in frames", kClosureLengthThresholdCm),
+                {{"method", ""}, {"", "method", -20}, {"frames_from", ""}, {"frames_to", ""}, {"", "length", -7},
+                 {"closed_frames", "closed frames", 13}, {"tpr", "TPR", 7, 3}});
+  for (const auto& [m, s] : r.methods)
+    for (std::size_t k = 0; k < s.mouth_by_length.size(); ++k) {
+      const std::int64_t from = kClosureLengths[k];
+      const bool last = k + 1 == kClosureLengthBuckets;
+      const ResultTable::Cell to = last ? ResultTable::Cell(std::monostate{}) : ResultTable::Cell(static_cast<long long>(kClosureLengths[k + 1] - 1));
+      t.add({editing_method_name(m), method_label(m), static_cast<long long>(from), to,
+             last ? fmt::format("{}+", from) : fmt::format("{}-{}", from, kClosureLengths[k + 1] - 1),
+             static_cast<long long>(s.mouth_by_length[k].positives()), s.mouth_by_length[k].tpr()});
+    }
+  return t;
+}
+
 // The robustness test, a row per method and scenario.
 ResultTable robustness_table(const EditingReport& r) {
   ResultTable t("robustness",
@@ -158,6 +177,7 @@ void print_tables(const EditingReport& r, bool json) {
   if (!json) fmt::print("held out: {} ({} takes, {} frames)\n", fmt::join(r.subjects, ", "), r.takes, r.frames);
   mse_table(r).print(json);
   closure_table(r, json).print(json);
+  closure_length_table(r).print(json);
   robustness_table(r).print(json);
 }
 

@@ -48,4 +48,25 @@ std::vector<ClosureCounts> closure_curve(const Tensor& truth, const Tensor& meth
   return out;
 }
 
+std::vector<ClosureCounts> closures_by_length(const Tensor& truth, const Tensor& method, std::int64_t column,
+                                              double threshold_cm) {
+  closure_curve(truth, method, column, {});  // the same checks of the two tracks
+  const std::int64_t T = truth.shape()[0], D = truth.shape()[1];
+  const float* t = truth.data<float>();
+  const float* m = method.data<float>();
+  std::vector<ClosureCounts> out(kClosureLengthBuckets);
+  for (std::int64_t i = 0; i < T;) {
+    if (!(t[i * D + column] < threshold_cm)) {
+      ++i;
+      continue;
+    }
+    std::int64_t end = i;
+    while (end < T && t[end * D + column] < threshold_cm) ++end;
+    std::size_t k = 0;
+    while (k + 1 < kClosureLengthBuckets && end - i >= kClosureLengths[k + 1]) ++k;
+    for (; i < end; ++i) (m[i * D + column] < threshold_cm ? out[k].true_pos : out[k].false_neg)++;
+  }
+  return out;
+}
+
 }  // namespace mograd

@@ -9,6 +9,7 @@
 //   FPR = closed in the method only / open in the truth   (closures invented)
 // Sweeping the threshold gives Fig. 5.10's curves.
 #include <cstdint>
+#include <iterator>
 #include <vector>
 
 #include "tensor/tensor.h"
@@ -37,5 +38,15 @@ ClosureCounts count_closures(const Tensor& truth, const Tensor& method, std::int
 // The same for each threshold of `thresholds` (one pass over the frames per threshold).
 std::vector<ClosureCounts> closure_curve(const Tensor& truth, const Tensor& method, std::int64_t column,
                                          const std::vector<double>& thresholds);
+
+// The truth's closed frames of `column` split by the length of the closure (the run of
+// closed frames) each belongs to: bucket k holds runs of [kClosureLengths[k], kClosureLengths[k+1])
+// frames, the last every longer run. Only the positives are counted (TPR per bucket): a
+// method that smooths loses the short closures first, which a pooled TPR hides when the
+// data's closures are long.
+inline constexpr std::int64_t kClosureLengths[] = {1, 3, 6, 11};
+inline constexpr std::size_t kClosureLengthBuckets = std::size(kClosureLengths);
+std::vector<ClosureCounts> closures_by_length(const Tensor& truth, const Tensor& method, std::int64_t column,
+                                              double threshold_cm);
 
 }  // namespace mograd

@@ -56,6 +56,7 @@ void add_method_score(EditingScore& into, const EditingScore& from) {
   for (std::size_t g = 0; g < from.sse.size(); ++g) into.sse[g] += from.sse[g], into.values[g] += from.values[g];
   add_counts(into.mouth, from.mouth);
   add_counts(into.eyelid, from.eyelid);
+  add_counts(into.mouth_by_length, from.mouth_by_length);
   for (const auto& [name, p] : from.robustness) into.robustness[name].add(p);
 }
 
@@ -75,6 +76,7 @@ EditingScore score_editing_take(const EditingLayout& layout, const Tensor& truth
   const Tensor dt = layout.measure(truth), dp = layout.measure(predicted);
   s.mouth = closure_curve(dt, dp, layout.distance_index(kMouthClosureDistance), thresholds);
   s.eyelid = closure_curve(dt, dp, layout.distance_index(kEyelidClosureDistance), thresholds);
+  s.mouth_by_length = closures_by_length(dt, dp, layout.distance_index(kMouthClosureDistance), kClosureLengthThresholdCm);
   return s;
 }
 

@@ -21,6 +21,7 @@ namespace mograd {
 
 inline constexpr const char* kMouthClosureDistance = "lip_gap_mid";
 inline constexpr const char* kEyelidClosureDistance = "eyelid_gap_right";
+inline constexpr double kClosureLengthThresholdCm = 0.025;  // the Holden claim's threshold
 
 // Thresholds of Fig. 5.10: 0.025 to 0.6 cm in steps of 0.025 (so kLipContactCm and
 // kEyelidClosedCm are among them).
@@ -32,6 +33,8 @@ struct EditingScore {
   std::vector<double> sse;            // per group of the layout
   std::vector<std::int64_t> values;   // elements per group
   std::vector<ClosureCounts> mouth, eyelid;  // per threshold
+  // Mouth closures at kClosureLengthThresholdCm by the closure's length (closure.h).
+  std::vector<ClosureCounts> mouth_by_length;
   std::map<std::string, Plausibility> robustness;  // per scenario
   double mse(std::size_t group) const;
 };

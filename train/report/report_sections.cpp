@@ -103,6 +103,10 @@ void chapter5(HtmlReport& h, const ReproResults& r) {
             rows_of(r.regressor_thesis_beta, "5.1"));
   add_table(h, "Table 5.1, mograd's β = 1e-5: MSE per face group on the held-out subjects, with the Holden baseline",
             rows_of(r.regressor, "5.1"));
+  add_table(h,
+            "Mouth closures kept by the closure's length (lips below 0.025 cm, mograd's β, Holden beside): whether a "
+            "method loses the short closures, as over-smoothing would",
+            rows_of(r.regressor, "5.10-length"));
   add_table(h, "Robustness (Fig. 5.12-5.13), mograd's β: share of implausible output frames per control edit",
             rows_of(r.regressor, "robustness"));
   h.heading("Claims", 3);
