@@ -136,6 +136,9 @@ add_test(NAME cli.inputs_are_in_and_csv_everywhere COMMAND sh -c
    $M synth --preset demo --out in_demo.h5 > /dev/null
    $M export --in in_demo.h5 --seq speech_s04_001 --layout llf --out in_take.csv > /dev/null
    $M info --in in_take.csv | grep -q 'sequences  1'
+   $M info --in in_demo.h5 --sequences > in_info.txt
+   grep -q '^  speech_s04_001 .* speech .* yes *yes$' in_info.txt
+   test $(grep -c '^  [a-z]*_[a-z0-9]*_[0-9]* ' in_info.txt) = $(sed -n 's/^  sequences  \\([0-9]*\\).*/\\1/p' in_info.txt)
    $M plot --in in_take.csv --channels jawOpen,eyeBlinkLeft --out in_take.svg | grep -q '2 panels'
    $M import --in in_take.csv --out in_take.h5 2> /dev/null | grep -q \"sequence 'in_take'\"
    $M export --in in_take.h5 --out in_back.csv > /dev/null

@@ -41,6 +41,7 @@ void add_info_command(CLI::App& app, InfoArgs& args) {
   cmd->add_option("file,--in", args.path, "A mograd dataset (.h5), or a CSV take");
   cmd->add_flag("--cpu", args.cpu, "The CPU, the instruction sets this build uses, and each hot product's kernel path");
   cmd->add_flag("--json", args.json, "One JSON object per sequence, then one for the whole file");
+  cmd->add_flag("--sequences", args.sequences, "Also list every sequence: id, subject, split, group, rate, length, tracks");
   cmd->add_flag("--stats", args.stats,
                 "Corpus statistics: noisy-vs-clean MSE and what the smoothing baselines leave of it, blinks, channel ranges");
 }
@@ -121,7 +122,7 @@ void add_import_command(CLI::App& app, ImportArgs& args) {
 void add_export_command(CLI::App& app, ExportArgs& args) {
   CLI::App* cmd = app.add_subcommand("export", "Write one sequence of a dataset as CSV");
   cmd->add_option("--in", args.in, "A dataset (.h5), or a CSV to write in another layout")->required();
-  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info), when the dataset holds several");
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info --sequences), when the dataset holds several");
   cmd->add_option("--out", args.out, "The CSV file to write")->check(in_existing_directory())->required();
   cmd->add_option("--layout", args.layout, "plain (default) or llf (Live Link Face)");
   cmd->add_flag("--noisy", args.noisy, "Write the noisy track instead of the clean one");
@@ -140,6 +141,11 @@ int run_info(const InfoArgs& args) {
   std::map<std::string, int> splits;
   std::set<std::string> subjects, rates;
   int with_noisy = 0, with_visemes = 0;
+  ResultTable listed("sequences", "sequences",
+                     {{"sequence", "id", -24}, {"subject", "subject", -12}, {"split", "split", -6}, {"group", "group", -12},
+                      {"fps", "fps", 5, -4}, {"frames", "frames", 7}, {"seconds", "seconds", 8, 1}, {"noisy", "noisy", 6},
+                      {"visemes", "visemes", 8}});
+  listed.id_key("");
   for (const Sequence& s : ds.sequences) {
     frames += s.frames();
     seconds += duration_of(s);
@@ -148,15 +154,11 @@ int run_info(const InfoArgs& args) {
     rates.insert(fmt::format("{:g}", s.fps));
     with_noisy += s.noisy.defined();
     with_visemes += !s.visemes.empty();
-    if (args.json) {
-      JsonLine l;
-      l.field("sequence", s.id).field("subject", s.subject).field("split", s.split).field("group", s.group).field("fps", s.fps)
-          .field("frames", static_cast<long long>(s.frames())).field("seconds", duration_of(s))
-          .field("noisy", s.noisy.defined()).field("visemes", !s.visemes.empty());
-      fmt::print("{}\n", l.str());
-    }
+    listed.add({s.id, s.subject, s.split, s.group, s.fps, static_cast<long long>(s.frames()), duration_of(s),
+                s.noisy.defined(), !s.visemes.empty()});
   }
   if (args.json) {
+    listed.print(true);
     JsonLine l;
     l.field("file", args.path).field("channels", static_cast<long long>(ds.channels.size())).field("rig", ds.rig.has_value())
         .field("sequences", static_cast<long long>(ds.sequences.size())).field("frames", static_cast<long long>(frames))
@@ -179,6 +181,7 @@ int run_info(const InfoArgs& args) {
   for (const auto& [name, n] : splits) split_counts.push_back(fmt::format("{} {}", name.empty() ? "(none)" : name, n));
   fmt::print("  splits     {}\n", fmt::join(split_counts, ", "));
   fmt::print("  subjects   {}\n", subjects.size());
+  if (args.sequences) listed.print(false);
   if (args.stats) print_stats(corpus_stats(ds), false);
   return 0;
 }

@@ -10,6 +10,7 @@ struct InfoArgs {
   bool json = false;
   bool stats = false;
   bool cpu = false;
+  bool sequences = false;  // text: a row per sequence too (JSON always has them)
 };
 
 struct ImportArgs {

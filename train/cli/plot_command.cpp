@@ -127,7 +127,7 @@ void add_plot_command(CLI::App& app, PlotArgs& args) {
   CLI::App* cmd = app.add_subcommand(
       "plot", "Draw a sequence's curves over time (clean and noisy tracks), or a training log's metrics, as an SVG");
   CLI::Option* file = cmd->add_option("file,--in", args.file, "A mograd dataset (.h5), or a CSV take");
-  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info), when the dataset holds several")->needs(file);
+  cmd->add_option("--seq", args.seq, "Sequence id (see mograd info --sequences), when the dataset holds several")->needs(file);
   cmd->add_option("--channels", args.channels, "Comma-separated channel names, matched case-insensitively (e.g. jawOpen,mouthClose)")
       ->needs(file);
   cmd->add_option("--log", args.log, "A training's per-epoch log (<model>.log.csv) instead: every metric against the epoch")
