@@ -2,7 +2,8 @@
 // speech set, a trivial fill in the GAN's place — linear interpolation, the last kept frame
 // held, the mean pose of the kept frames, and under noisy guidance the noisy track it reads
 // — fails every claim of every guidance, while the
-// truth itself, scored as a fill, passes the ones it can (a fill cannot beat its own copy).
+// truth itself, scored as a fill, passes the ones it can (a fill cannot beat its own copy):
+// motion, closure rates and bilabials.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -109,16 +110,16 @@ TEST(InpaintClaims, EveryClaimFailsForATrivialFill) {
     for (InpaintGuide guide : {InpaintGuide::visemes, InpaintGuide::noisy, InpaintGuide::controls}) {
       if (noisy_only && guide != InpaintGuide::noisy) continue;
       const std::vector<ThesisClaim> claims = inpaint_claims(scores_with(s), guide);
-      EXPECT_EQ(claims.size(), guide == InpaintGuide::controls ? 2u : 3u);
+      EXPECT_EQ(claims.size(), guide == InpaintGuide::controls ? 3u : 4u);
       for (const ThesisClaim& claim : claims)
         EXPECT_FALSE(claim.holds) << name << " (" << inpaint_guide_name(guide) << " guidance) passes '" << claim.what
                                   << "': " << claim.detail;
     }
 }
 
-TEST(InpaintClaims, TheTruthAsAFillPassesTheMotionAndBilabialClaims) {
+TEST(InpaintClaims, TheTruthAsAFillPassesTheMotionClosureAndBilabialClaims) {
   const std::vector<ThesisClaim> claims = inpaint_claims(scores_with(score(corpus().truth)), InpaintGuide::visemes);
-  ASSERT_EQ(claims.size(), 3u);
+  ASSERT_EQ(claims.size(), 4u);
   for (const ThesisClaim& claim : claims) EXPECT_TRUE(claim.holds) << claim.what << ": " << claim.detail;
 }
 

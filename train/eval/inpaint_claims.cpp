@@ -24,6 +24,29 @@ std::vector<ThesisClaim> inpaint_claims(const InpaintClaimScores& s, InpaintGuid
                      format_number((s.cubic.*pick).mean, 3),
                      against_noisy ? fmt::format(" / {}", format_number(((*s.noisy).*pick).mean, 3)) : "")});
   }
+  // Life in the gaps (§6.3's "plausible motion"): the closures real motion has there. Judged
+  // on the kinds the truth's gaps hold; interpolation, a held frame and the mean pose close
+  // nothing, and under noisy guidance the GAN must come nearer than the track it reads.
+  {
+    bool within = true;
+    int kinds = 0;
+    std::string detail;
+    for (auto [what, pick] : {std::pair{"blinks", &GapScore::blinks_per_minute}, std::pair{"lip closures", &GapScore::lip_closures_per_minute}}) {
+      const double truth = s.truth.*pick, model = s.model.*pick;
+      if (!(truth > 0)) continue;
+      ++kinds;
+      const double off = std::abs(model / truth - 1.0);
+      within = within && off <= 0.3;
+      if (against_noisy) within = within && off < std::abs((*s.noisy).*pick / truth - 1.0);
+      detail += fmt::format("{}{}: GAN {} vs real {} a minute{}", detail.empty() ? "" : "; ", what, format_number(model, 1),
+                            format_number(truth, 1),
+                            against_noisy ? fmt::format(", noisy track {}", format_number((*s.noisy).*pick, 1)) : "");
+    }
+    if (kinds > 0)
+      claims.push_back({fmt::format("the GAN's fills blink and close the lips at real motion's rates in the gaps, within 30 %{}",
+                                    against_noisy ? ", nearer than the noisy track" : ""),
+                        within, detail});
+  }
   if (guide == InpaintGuide::visemes)
     claims.push_back({"bilabial visemes inside the gap close the mouth in >= 80 % of cases",
                       s.model.bilabials > 0 && s.model.bilabial_share() >= 0.8,

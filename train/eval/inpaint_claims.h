@@ -6,6 +6,9 @@
 //   velocity, acceleration  the model's mean |log ratio| to real motion below both
 //                           interpolations' (strictly: linear itself ties and fails), and
 //                           under noisy guidance below the noisy track's too;
+//   closure rates           blinks and lip closures a minute within 30 % of real motion's in
+//                           the same gaps (the kinds the truth's gaps hold), and under noisy
+//                           guidance nearer to them than the noisy track's;
 //   bilabials (visemes)     the mouth closes in at least 80 % of the gaps' M/B/P runs;
 //   noisy guidance          the gap MSE within 25 % of the chapter 4 cleaner's, either way (the
 //                           thesis: 0.013 against 0.012), and below both linear
