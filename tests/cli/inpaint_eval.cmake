@@ -15,7 +15,7 @@ assert truth[\"mse\"] == 0 and abs(truth[\"velocity_ratio\"] - 1) < 1e-9, truth
 linear = [r for r in rows if r[\"method\"] == \"linear\"][0]
 assert linear[\"acceleration_ratio\"] < 0.2, linear
 assert any(r[\"table\"] == \"6.3\" and r[\"seconds\"] > 0 for r in rows)
-assert len([r for r in rows if r[\"table\"] == \"claims\"]) == 3
+assert len([r for r in rows if r[\"table\"] == \"claims\"]) == 4
 diversity = [r for r in rows if r[\"table\"] == \"diversity\"]
 assert len(diversity) == 1 and diversity[0][\"method\"] == \"gan_visemes\", diversity
 assert diversity[0][\"draws_difference\"] > 0 and diversity[0][\"truth_from_linear\"] > 0, diversity
