@@ -11,6 +11,7 @@
 #include "tensor/random.h"
 #include "train/eval/editing_claims.h"
 #include "train/eval/editing_eval.h"
+#include "train/eval/mean_pose.h"
 #include "train/face/simulator.h"
 
 namespace mograd {
@@ -40,27 +41,14 @@ class EditingClaims : public ::testing::Test {
   void SetUp() override {
     takes_ = speech_takes();
     layout_ = make_editing_layout(standard_rig(), takes_);
-    const std::int64_t C = static_cast<std::int64_t>(layout_.channels.size());
-    mean_ = Tensor::zeros({C});
-    std::int64_t frames = 0;
-    for (const Sequence& s : takes_) {
-      for (std::int64_t i = 0; i < s.frames() * C; ++i) mean_.data<float>()[i % C] += s.clean.data<float>()[i];
-      frames += s.frames();
-    }
-    for (std::int64_t c = 0; c < C; ++c) mean_.data<float>()[c] /= static_cast<float>(frames);
+    mean_ = mean_pose(takes_);
   }
 
-  Tensor constant(const Sequence& s, const Tensor& pose) const {
-    const std::int64_t C = pose.size(0);
-    Tensor out = Tensor::empty({s.frames(), C});
-    for (std::int64_t t = 0; t < s.frames(); ++t) std::copy_n(pose.data<float>(), C, out.data<float>() + t * C);
-    return out;
-  }
-  Editor mean_pose() const {
-    return [this](const Sequence& s) { return constant(s, mean_); };
+  Editor mean_pose_editor() const {
+    return [this](const Sequence& s) { return held_pose(mean_, s.frames()); };
   }
   Editor pose_of(float value) const {
-    return [this, value](const Sequence& s) { return constant(s, Tensor::full({mean_.size(0)}, value)); };
+    return [this, value](const Sequence& s) { return held_pose(Tensor::full({mean_.size(0)}, value), s.frames()); };
   }
   static Editor oracle(float noise = 0.0f) {
     return [noise](const Sequence& s) {
@@ -79,7 +67,7 @@ class EditingClaims : public ::testing::Test {
     r.layout = layout_;
     r.thresholds = closure_thresholds();
     for (const Sequence& s : takes_) {
-      add_method_score(r.mean_pose, score_editing_take(layout_, s.clean, constant(s, mean_), r.thresholds));
+      add_method_score(r.mean_pose, score_editing_take(layout_, s.clean, held_pose(mean_, s.frames()), r.thresholds));
       for (const auto& [m, editor] : editors) {
         const Tensor out = editor(s);
         EditingScore score = score_editing_take(layout_, s.clean, out, r.thresholds);
@@ -112,7 +100,7 @@ TEST_F(EditingClaims, TheTakesHaveTheClosuresTheClaimsCount) {
 
 TEST_F(EditingClaims, NoneHoldsWhenEveryMethodIsTheMeanPose) {
   const auto v = verdicts(report(
-      {{EditingMethod::regressor, mean_pose()}, {EditingMethod::ours, mean_pose()}, {EditingMethod::holden, mean_pose()}}));
+      {{EditingMethod::regressor, mean_pose_editor()}, {EditingMethod::ours, mean_pose_editor()}, {EditingMethod::holden, mean_pose_editor()}}));
   ASSERT_EQ(v.size(), 3u);
   EXPECT_EQ(v, std::vector<bool>({false, false, false}));
 }
@@ -121,7 +109,7 @@ TEST_F(EditingClaims, NoneHoldsWhenEveryMethodIsTheMeanPose) {
 // MSE of the three methods: the claim asks for lower than the mean pose's too.
 TEST_F(EditingClaims, TheMeanPoseIsNotTheBestRegressorAgainstWorseSystems) {
   const auto claims = editing_claims(report(
-      {{EditingMethod::regressor, mean_pose()}, {EditingMethod::ours, pose_of(0.0f)}, {EditingMethod::holden, pose_of(0.0f)}}));
+      {{EditingMethod::regressor, mean_pose_editor()}, {EditingMethod::ours, pose_of(0.0f)}, {EditingMethod::holden, pose_of(0.0f)}}));
   EXPECT_FALSE(claims.at(0).holds) << claims.at(0).detail;
 }
 
@@ -129,7 +117,7 @@ TEST_F(EditingClaims, TheMeanPoseIsNotTheBestRegressorAgainstWorseSystems) {
 // keep every edit plausible; the claim asks that ours still animate the take.
 TEST_F(EditingClaims, TheMeanPoseKeepsNoEditPlausibleAndLosesNoClosureToHolden) {
   const auto claims = editing_claims(report(
-      {{EditingMethod::regressor, pose_of(1.5f)}, {EditingMethod::ours, mean_pose()}, {EditingMethod::holden, pose_of(0.0f)}}));
+      {{EditingMethod::regressor, pose_of(1.5f)}, {EditingMethod::ours, mean_pose_editor()}, {EditingMethod::holden, pose_of(0.0f)}}));
   ASSERT_EQ(claims.size(), 3u);
   EXPECT_FALSE(claims.at(1).holds) << claims.at(1).detail;  // ours keeps no closure for Holden to lose
   EXPECT_FALSE(claims.at(2).holds) << claims.at(2).detail;
@@ -137,14 +125,14 @@ TEST_F(EditingClaims, TheMeanPoseKeepsNoEditPlausibleAndLosesNoClosureToHolden) 
 
 TEST_F(EditingClaims, AllHoldForAReportThatMeetsThem) {
   const auto claims = editing_claims(report(
-      {{EditingMethod::regressor, oracle()}, {EditingMethod::ours, oracle(0.01f)}, {EditingMethod::holden, mean_pose()}}));
+      {{EditingMethod::regressor, oracle()}, {EditingMethod::ours, oracle(0.01f)}, {EditingMethod::holden, mean_pose_editor()}}));
   ASSERT_EQ(claims.size(), 3u);
   EXPECT_TRUE(claims.at(0).holds) << claims.at(0).detail;
   EXPECT_TRUE(claims.at(1).holds) << claims.at(1).detail;
   // The oracle regressor is as plausible as ours: "fewer implausible frames" cannot hold.
   EXPECT_FALSE(claims.at(2).holds) << claims.at(2).detail;
   const auto plausible = editing_claims(report(
-      {{EditingMethod::regressor, pose_of(1.5f)}, {EditingMethod::ours, oracle(0.01f)}, {EditingMethod::holden, mean_pose()}}));
+      {{EditingMethod::regressor, pose_of(1.5f)}, {EditingMethod::ours, oracle(0.01f)}, {EditingMethod::holden, mean_pose_editor()}}));
   EXPECT_TRUE(plausible.at(2).holds) << plausible.at(2).detail;
 }
 

@@ -13,6 +13,7 @@
 
 #include "tests/support/synthetic_corpus.h"
 #include "train/eval/inpaint_claims.h"
+#include "train/eval/mean_pose.h"
 #include "train/models/inpaint_training.h"
 
 namespace mograd {
@@ -130,20 +131,17 @@ TEST(InpaintClaims, TheWholeTakeClaimFailsForTheNoisyTrackAndTheMeanPose) {
   const std::vector<Sequence>& takes = corpus().ds.sequences;
   double noisy = 0, mean = 0, values = 0;
   const std::int64_t C = takes.front().clean.shape()[1];
-  std::vector<double> pose(static_cast<std::size_t>(C), 0.0);
+  const Tensor pose = mean_pose(takes);
   std::int64_t frames = 0;
   for (const Sequence& s : takes) {
-    for (std::int64_t i = 0; i < s.frames() * C; ++i) pose[i % C] += s.clean.data<float>()[i];
     frames += s.frames();
-  }
-  for (double& p : pose) p /= static_cast<double>(frames);
-  for (const Sequence& s : takes)
     for (std::int64_t i = 0; i < s.frames() * C; ++i) {
       const double x = s.clean.data<float>()[i];
       noisy += std::pow(s.noisy.data<float>()[i] - x, 2);
-      mean += std::pow(pose[i % C] - x, 2);
+      mean += std::pow(pose.data<float>()[i % C] - x, 2);
       values += 1;
     }
+  }
   WholeTakeScores w{.gan = noisy / values, .cleaner = noisy / values, .noisy = noisy / values, .mean_pose = mean / values,
                     .takes = static_cast<std::int64_t>(takes.size()), .frames = frames};
   EXPECT_FALSE(whole_take_claim(w).holds) << "the noisy track: " << whole_take_claim(w).detail;

@@ -1,5 +1,6 @@
 #include "train/cli/inpaint_whole_takes.h"
 
+#include <algorithm>
 #include <fmt/format.h>
 
 #include "autograd/engine.h"
@@ -8,6 +9,7 @@
 #include "train/cli/result_table.h"
 #include "train/data/windows.h"
 #include "train/eval/cleaner_eval.h"
+#include "train/eval/mean_pose.h"
 #include "train/models/inpaint_training.h"
 
 namespace mograd {
@@ -21,20 +23,6 @@ double squared_error(const Tensor& x, const Tensor& y) {
   double sse = 0.0;
   for (std::int64_t i = 0; i < x.numel(); ++i) sse += (double(b[i]) - a[i]) * (double(b[i]) - a[i]);
   return sse;
-}
-
-// The mean over every frame of `takes` → [T, C] of take `s`'s length.
-Tensor mean_pose_track(const std::vector<Sequence>& takes, const Sequence& s) {
-  const std::int64_t C = s.clean.shape()[1];
-  std::vector<double> sum(static_cast<std::size_t>(C), 0.0);
-  std::int64_t frames = 0;
-  for (const Sequence& t : takes) {
-    for (std::int64_t i = 0; i < t.frames() * C; ++i) sum[i % C] += t.clean.data<float>()[i];
-    frames += t.frames();
-  }
-  Tensor out = Tensor::empty({s.frames(), C});
-  for (std::int64_t i = 0; i < s.frames() * C; ++i) out.data<float>()[i] = static_cast<float>(sum[i % C] / frames);
-  return out;
 }
 
 }  // namespace
@@ -53,6 +41,8 @@ WholeTakeScores score_whole_takes(InpaintGenerator& generator, InpaintGuide guid
                                   Generator& gen) {
   if (native.size() != at_25.size()) fail("[eval inpaint] whole takes: {} takes and {} resampled", native.size(), at_25.size());
   WholeTakeScores s;
+  if (at_25.empty()) return s;
+  const Tensor pose = mean_pose(at_25);
   double gan = 0, cleaned = 0, noisy = 0, mean = 0, values = 0;
   NoGradGuard no_grad;
   for (std::size_t i = 0; i < at_25.size(); ++i) {
@@ -66,7 +56,7 @@ WholeTakeScores score_whole_takes(InpaintGenerator& generator, InpaintGuide guid
                             .reshape({T, C});
     gan += squared_error(take.clean, clamp(fill, 0.0, 1.0));
     noisy += squared_error(take.clean, take.noisy);
-    mean += squared_error(take.clean, mean_pose_track(at_25, take));
+    mean += squared_error(take.clean, held_pose(pose, T));
     if (cleaner) {
       // The cleaner at the take's own rate, as it runs on a capture; its output brought to 25 fps.
       Sequence out = native[i];

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "tensor/error.h"
+#include "train/eval/mean_pose.h"
 #include "train/eval/svg_plot.h"
 
 namespace mograd {
@@ -24,29 +25,6 @@ std::vector<double> distance_column(const Tensor& distances, std::int64_t d) {
 void add_counts(std::vector<ClosureCounts>& into, const std::vector<ClosureCounts>& from) {
   if (into.empty()) into.resize(from.size());
   for (std::size_t i = 0; i < from.size(); ++i) into[i].add(from[i]);
-}
-
-// The mean over every frame of `takes` of each of C channels → [C].
-Tensor mean_pose(const std::vector<Sequence>& takes, std::int64_t C) {
-  std::vector<double> sum(static_cast<std::size_t>(C), 0.0);
-  std::int64_t frames = 0;
-  for (const Sequence& take : takes) {
-    const float* x = take.clean.data<float>();
-    for (std::int64_t t = 0; t < take.frames(); ++t)
-      for (std::int64_t c = 0; c < C; ++c) sum[c] += x[t * C + c];
-    frames += take.frames();
-  }
-  Tensor mean = Tensor::zeros({C});
-  for (std::int64_t c = 0; c < C; ++c) mean.data<float>()[c] = static_cast<float>(sum[c] / static_cast<double>(std::max<std::int64_t>(1, frames)));
-  return mean;
-}
-
-// `pose` [C] at every one of T frames → [T, C].
-Tensor repeated_pose(const Tensor& pose, std::int64_t T) {
-  const std::int64_t C = pose.size(0);
-  Tensor out = Tensor::empty({T, C});
-  for (std::int64_t t = 0; t < T; ++t) std::copy_n(pose.data<float>(), C, out.data<float>() + t * C);
-  return out;
 }
 
 }  // namespace
@@ -115,11 +93,11 @@ EditingReport evaluate_editing(const std::vector<EditingSystem*>& systems, const
   r.thresholds = closure_thresholds();
   for (const EditingSystem* s : systems)
     if (s->layout().channels != r.layout.channels) fail("[editing] the models to compare have different channels");
-  const Tensor mean = mean_pose(takes, static_cast<std::int64_t>(r.layout.channels.size()));
+  const Tensor mean = mean_pose(takes);
   std::set<std::string> subjects;
   for (const Sequence& take : takes) {
     subjects.insert(take.subject);
-    add_method_score(r.mean_pose, score_editing_take(r.layout, take.clean, repeated_pose(mean, take.frames()), r.thresholds));
+    add_method_score(r.mean_pose, score_editing_take(r.layout, take.clean, held_pose(mean, take.frames()), r.thresholds));
     ++r.takes;
     r.frames += take.frames();
     const std::int64_t lips = r.layout.distance_index(kMouthClosureDistance);
