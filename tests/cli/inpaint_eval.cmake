@@ -56,9 +56,9 @@ import json, math, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 t51 = [json.loads(l) for l in open(sys.argv[2])]
 t64 = {r[\"method\"]: r for r in rows if r[\"table\"] == \"6.4\"}
-assert set(t64) == {\"holden\", \"ours\", \"regressor\", \"gan_controls\", \"gan_controls_all_channels\"}, set(t64)
+assert set(t64) == {\"holden\", \"ours\", \"regressor\", \"mean_pose\", \"gan_controls\", \"gan_controls_all_channels\"}, set(t64)
 assert t64[\"holden\"][\"thesis_mse\"] == 0.016 and t64[\"ours\"][\"thesis_mse\"] == 0.018 and t64[\"gan_controls\"][\"thesis_mse\"] == 0.014
-for m in (\"holden\", \"ours\", \"regressor\", \"gan_controls\"):
+for m in (\"holden\", \"ours\", \"regressor\", \"mean_pose\", \"gan_controls\"):
     r = t64[m]
     assert r[\"mse\"] > 0 and math.isfinite(r[\"mse\"]), r
     # The pooled MSE lies between the two compared groups, never outside them.
@@ -81,7 +81,8 @@ for r in edits:
     assert r[\"seconds\"] > 0 and r[\"truth_bezier_points\"] >= 34, r
 assert abs(mean[0][\"bezier_points\"] - sum(r[\"bezier_points\"] for r in edits) / len(edits)) < 1e-9, mean
 claim = [r for r in rows if r[\"table\"] == \"claims\" and r[\"method\"].startswith(\"Table 6.4\")]
-assert len(claim) == 1 and claim[0][\"holds\"] == (t64[\"gan_controls\"][\"mse\"] < min(t64[\"holden\"][\"mse\"], t64[\"ours\"][\"mse\"])), claim
+others = min(t64[m][\"mse\"] for m in (\"holden\", \"ours\", \"regressor\", \"mean_pose\"))
+assert len(claim) == 1 and claim[0][\"holds\"] == (t64[\"gan_controls\"][\"mse\"] < others), claim
 ' t64.jsonl t64_table51.jsonl")
 # Table 6.4's refusals: a GAN of another guidance, and a ch. 5 model trained on a test subject.
 add_test(NAME cli.inpaint_eval_table_6_4_refusals COMMAND sh -c

@@ -139,6 +139,7 @@ ThesisClaim print_controls_table(const ControlsComparison& c, bool json) {
   add(EditingMethod::holden, "Holden et al. 2016 [HSK16]", 0.016);
   add(EditingMethod::ours, "Chapter 5 (regressor + AE)", 0.018);
   add(EditingMethod::regressor, "Chapter 5 regressor only", NAN);
+  lines.push_back({"mean_pose", "Mean pose (mograd's)", NAN, &c.editing.mean_pose});
   lines.push_back({"gan_controls", "GAN, controls guidance", 0.014, &c.gan});
 
   const EditingLayout& layout = c.editing.layout;
@@ -173,18 +174,19 @@ ThesisClaim print_controls_table(const ControlsComparison& c, bool json) {
          absent, absent, absent, absent, static_cast<long long>(layout.channels.size()), absent, absent});
   t.print(json);
 
-  // The thesis's ordering: the GAN below both regression systems it was compared with.
+  // The thesis's ordering, against the strongest other row: the GAN below both regression
+  // systems it was compared with, chapter 5's regressor alone and the mean pose too.
   const double gan = c.mse(c.gan);
   double best_other = std::numeric_limits<double>::infinity();
   std::string others;
   for (const Line& l : lines) {
-    if (l.score == &c.gan || l.method == editing_method_name(EditingMethod::regressor)) continue;
+    if (l.score == &c.gan) continue;
     best_other = std::min(best_other, c.mse(*l.score));
     others += fmt::format("{}{} {}", others.empty() ? "" : ", ", l.method, format_number(c.mse(*l.score)));
   }
   return {
       "Table 6.4: the controls-guided GAN rebuilds the animation from the 8 controls with a lower MSE than "
-      "ch. 5 and Holden",
+      "ch. 5 (with and without its autoencoder), Holden and the mean pose",
       gan < best_other,
       fmt::format("GAN {} vs {} (thesis 0.014 vs holden 0.016, ours 0.018)", format_number(gan), others)};
 }
