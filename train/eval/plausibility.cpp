@@ -75,6 +75,12 @@ const std::vector<Scenario>& robustness_scenarios() {
          const std::int64_t k = l.distance_index("inner_lip_vertical");
          for_columns(d, {k}, [&](float, std::int64_t) { return l.distance_max[k]; });
        }},
+      {"mouth_wide_and_open", "inner-lip opening and mouth width both at the data's maximum: two controls the "
+       "face never combines (a wide mouth narrows its opening, a wide-open jaw narrows the mouth)",
+       [](Tensor& d, const EditingLayout& l, Generator&) {
+         const std::int64_t open = l.distance_index("inner_lip_vertical"), wide = l.distance_index("inner_lip_horizontal");
+         for_columns(d, {open, wide}, [&](float, std::int64_t k) { return l.distance_max[k]; });
+       }},
       {"eyelids_cross", "eyelid distances pushed twice as far from their mean: blinks ask the lids to cross",
        [](Tensor& d, const EditingLayout& l, Generator&) {
          for_columns(d, {l.distance_index("eyelid_left"), l.distance_index("eyelid_right")},

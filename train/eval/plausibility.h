@@ -38,7 +38,8 @@ struct Scenario {
   std::function<void(Tensor& distances, const EditingLayout& layout, Generator& gen)> apply;
 };
 
-// unedited, mouth_x2.5, mouth_held_open, eyelids_cross, salt_and_pepper (see the .cpp).
+// unedited, mouth_x2.5, mouth_held_open, mouth_wide_and_open, eyelids_cross, salt_and_pepper
+// (see the .cpp): all but the last are edits the autoencoder never saw in training.
 const std::vector<Scenario>& robustness_scenarios();
 
 }  // namespace mograd
