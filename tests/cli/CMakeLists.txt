@@ -146,3 +146,9 @@ add_test(NAME cli.inputs_are_in_and_csv_everywhere COMMAND sh -c
    head -n 1 in_plain.csv | grep -q '^time,'
    if $M export --in in_demo.h5 --out in_none.csv 2> in_err.txt; then exit 1; fi
    grep -q 'sequences; choose one with --seq: perf_' in_err.txt")
+
+# The README's tutorial runs as written (its trainings cut to one epoch).
+add_test(NAME cli.readme_tutorial_runs
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_tutorial.py ${PROJECT_SOURCE_DIR}/README.md
+                 $<TARGET_FILE:mograd> ${cli_dir}/readme_tutorial)
+set_tests_properties(cli.readme_tutorial_runs PROPERTIES TIMEOUT 600)
