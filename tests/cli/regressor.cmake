@@ -95,4 +95,4 @@ for r in spread:
     assert r[\"mse_std\"] > 0, r
 ' loso.json
    test -e loso/$(/usr/bin/python3 -c 'import json,sys; print(next(json.loads(l)[\"subject\"] for l in open(sys.argv[1]) if \"5.1-fold\" in l))' loso.json)_holden.h5")
-set_tests_properties(cli.regressor_loso PROPERTIES FIXTURES_REQUIRED regressor_model TIMEOUT 600)  # 97 s under ASan
+set_tests_properties(cli.regressor_loso PROPERTIES FIXTURES_REQUIRED regressor_model TIMEOUT 600)  # six trainings, under the sanitizer too

@@ -29,7 +29,7 @@ add_test(NAME cli.repro_tiny COMMAND sh -c
    grep -q 'the thesis.s β = 1: ' ${cli_dir}/repro/report.md
    grep -q 'claims hold' ${cli_dir}/repro.txt
    grep -q \"^Report: ${cli_dir}/repro/report.html\" ${cli_dir}/repro.txt")
-set_tests_properties(cli.repro_tiny PROPERTIES TIMEOUT 900 FIXTURES_SETUP repro_report)  # about 4 minutes under ASan
+set_tests_properties(cli.repro_tiny PROPERTIES TIMEOUT 900 FIXTURES_SETUP repro_report)  # the sanitizer build: six LOSO trainings among the steps
 # The same report as a browser shows it: Debian's chromium renders it headless (no server, no
 # network) and the rendered DOM holds the thesis's tables and the inline figures.
 find_program(CHROMIUM chromium)
@@ -69,7 +69,7 @@ add_test(NAME cli.repro_resume COMMAND sh -c
    grep -q 'Resumed (--resume): 25 of the 26 steps ran, in part or whole, before this run' $D/report.md
    grep -q '^| train the ch. 4 cleaner (finished by an earlier run; not run again) | ' $D/report.md
    grep -q 'claims hold' $D.txt")
-set_tests_properties(cli.repro_resume PROPERTIES TIMEOUT 1200)  # two tiny runs: about 5 minutes under ASan
+set_tests_properties(cli.repro_resume PROPERTIES TIMEOUT 1200)  # two tiny runs, under the sanitizer too
 # scripts/readme-results quotes a run's report.md between a page's markers: the tables come
 # through, the run's absolute directory is written as --as, and the text outside is kept.
 add_test(NAME cli.readme_results_quotes_the_report COMMAND sh -c
