@@ -83,8 +83,7 @@ int run_edit(const EditArgs& a) {
                                     editing_method_name(method)),
                .before = &before,
                .after = &edited,
-               .targets = &controls,
-               .changed = changed_frames(model->layout().measure(before), controls)});
+               .targets = &controls});
     fmt::print("{}: plot of the edit\n", a.plot);
   }
   return 0;

@@ -6,6 +6,7 @@
 
 #include "train/eval/channel_series.h"
 #include "train/eval/svg_plot.h"
+#include "train/models/take_edit.h"
 
 namespace mograd {
 namespace {
@@ -52,7 +53,8 @@ std::vector<std::int64_t> most_changed(const Tensor& a, const Tensor& b, std::in
 void plot_edit(const std::string& path, const EditingLayout& layout, const EditPlot& plot) {
   const Tensor& before = *plot.before;
   const std::int64_t T = before.shape()[0];
-  const auto runs = changed_runs(plot.changed);
+  const Tensor measured_before = layout.measure(before), measured_after = layout.measure(*plot.after);
+  const auto runs = changed_runs(changed_frames(measured_before, *plot.targets));
   // The edited frames with context either side, to see the blend into the take; no edit: the whole take.
   std::int64_t lo = 0, hi = T - 1;
   if (!runs.empty()) {
@@ -64,7 +66,6 @@ void plot_edit(const std::string& path, const EditingLayout& layout, const EditP
   std::vector<svg::Band> bands;
   for (const auto& [begin, end] : runs)
     bands.push_back({static_cast<double>(begin), static_cast<double>(end - 1), fmt::format("{}:{}", begin, end)});
-  const Tensor measured_before = layout.measure(before), measured_after = layout.measure(*plot.after);
 
   svg::Figure fig;
   fig.title = plot.title;

@@ -3,7 +3,6 @@
 // control it changed (the input's curve, the target, and the output's measured back on the
 // rig) and the blendshape channels it moved most (before and after).
 #include <string>
-#include <vector>
 
 #include "tensor/tensor.h"
 #include "train/models/editing_layout.h"
@@ -15,10 +14,10 @@ struct EditPlot {
   const Tensor* before = nullptr;   // the take's weights [T, C]
   const Tensor* after = nullptr;    // the edited take's [T, C]
   const Tensor* targets = nullptr;  // the edited control curves [T, D]
-  std::vector<bool> changed;        // [T]: the frames whose controls the edit changed
 };
 
-// Writes the SVG atomically; `layout` measures the controls of before and after.
+// Writes the SVG atomically; `layout` measures the controls of before and after, and the
+// edited frames are those whose measured controls the targets change.
 void plot_edit(const std::string& path, const EditingLayout& layout, const EditPlot& plot);
 
 }  // namespace mograd
