@@ -16,7 +16,7 @@ set -- $seqs
 "$mograd" import --csv real2.csv --out real2.h5 > /dev/null
 
 "$mograd" eval corpus --data demo.h5 --real real1.csv --real real2.h5 --resamples 50 --svg fig.svg > table.txt
-grep -q "inside the real spread: clean" table.txt || fail "no summary: $(cat table.txt)"
+grep -Eq "^  clean +[0-9]+ of [0-9]+ statistics$" table.txt || fail "no summary: $(cat table.txt)"
 grep -q "^ *blinks_per_minute_left " table.txt || fail "no blink row"
 grep -q "<polyline" fig.svg || fail "empty figure"
 "$mograd" eval corpus --data demo.h5 --real real1.csv --real real2.h5 --resamples 50 --json > rows.jsonl

@@ -69,6 +69,18 @@ TEST(ResultTable, TheHeadAndEachRowMakeTheWholeTable) {
   EXPECT_EQ(t.render_head(true), "");
 }
 
+// The claims' form: each row one line from the pattern, its headed cells in order.
+TEST(ResultTable, ListedRowsFillThePatternWithTheirHeadedCells) {
+  ResultTable t("claims", "Claims", {{"", "verdict"}, {"method", "claim"}, {"holds", ""}, {"detail", "detail"}});
+  t.listed_as("  [{}] {}: {}");
+  t.add({"holds", "a beats b", true, "0.1 vs 0.2"});
+  t.add({"does not hold", "c", false, "-"});
+  EXPECT_EQ(t.render(false), "\nClaims\n  [holds] a beats b: 0.1 vs 0.2\n  [does not hold] c: -\n");
+  EXPECT_EQ(t.render(true),
+            "{\"table\": \"claims\", \"method\": \"a beats b\", \"holds\": true, \"detail\": \"0.1 vs 0.2\"}\n"
+            "{\"table\": \"claims\", \"method\": \"c\", \"holds\": false, \"detail\": \"-\"}\n");
+}
+
 TEST(ResultTable, ARowMustFillEveryColumn) {
   ResultTable t = sample();
   EXPECT_NE(test::error_of([&] { t.add({"x"}); }).find("a row of 1 cells, the table has 5 columns"), std::string::npos);

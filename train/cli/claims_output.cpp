@@ -1,20 +1,15 @@
 #include "train/cli/claims_output.h"
 
-#include <fmt/format.h>
-
-#include "train/cli/json.h"
+#include "train/cli/result_table.h"
 
 namespace mograd {
 
 void print_claims(const std::vector<ThesisClaim>& claims, bool json, const std::string& heading) {
-  if (json) {
-    for (const ThesisClaim& c : claims)
-      fmt::print("{}\n", JsonLine().field("table", "claims").field("method", c.what).field("holds", c.holds)
-                             .field("detail", c.detail).str());
-    return;
-  }
-  fmt::print("\n{}\n", heading);
-  for (const ThesisClaim& c : claims) fmt::print("  [{}] {}: {}\n", c.holds ? "holds" : "does not hold", c.what, c.detail);
+  ResultTable table("claims", heading,
+                    {{"", "verdict"}, {"method", "claim"}, {"holds", ""}, {"detail", "detail"}});
+  table.listed_as("  [{}] {}: {}");
+  for (const ThesisClaim& c : claims) table.add({c.holds ? "holds" : "does not hold", c.what, c.holds, c.detail});
+  table.print(json);
 }
 
 }  // namespace mograd

@@ -6,7 +6,7 @@
 
 #include "tensor/error.h"
 #include "train/cli/output_path.h"
-#include "train/cli/json.h"
+#include "train/cli/result_record.h"
 #include "train/cli/result_table.h"
 #include "train/data/dataset_io.h"
 #include "train/data/takes.h"
@@ -69,18 +69,19 @@ void print_report(const RealismReport& r, const std::string& data, double clean_
       fmt::print("  the captures' values lie on a grid of 1/{:.0f}: the corpus is measured rounded to it\n", 1 / r.quantum);
   }
   realism_table(r, per_channel || json).print(json);
-  if (json) {
-    JsonLine s;
-    s.field("table", "realism_summary").field("captures", fmt::format("{}", fmt::join(r.captures, ";")))
-        .field("clean_inside", static_cast<long long>(r.inside(false))).field("clean_measured", static_cast<long long>(r.measured(false)))
-        .field("noisy_inside", static_cast<long long>(r.inside(true))).field("noisy_measured", static_cast<long long>(r.measured(true)))
-        .field("quantum", r.quantum);
-    fmt::print("{}\n", s.str());
-    return;
-  }
-  if (!per_channel) fmt::print("(per-channel spectra: --per-channel, or --json)\n");
-  fmt::print("\ninside the real spread: clean {} of {}, noisy {} of {} statistics\n", r.inside(false), r.measured(false),
-             r.inside(true), r.measured(true));
+  if (!per_channel && !json) fmt::print("(per-channel spectra: --per-channel, or --json)\n");
+  const auto counted = [](std::size_t inside, std::size_t measured) {
+    return fmt::format("{} of {} statistics", inside, measured);
+  };
+  ResultRecord summary("\ninside the real spread");
+  summary.field("table", "", "realism_summary")
+      .field("captures", "", fmt::format("{}", fmt::join(r.captures, ";")))
+      .field("clean_inside", "clean", static_cast<long long>(r.inside(false)), counted(r.inside(false), r.measured(false)))
+      .field("clean_measured", "", static_cast<long long>(r.measured(false)))
+      .field("noisy_inside", "noisy", static_cast<long long>(r.inside(true)), counted(r.inside(true), r.measured(true)))
+      .field("noisy_measured", "", static_cast<long long>(r.measured(true)))
+      .field("quantum", "", r.quantum);
+  summary.print(json);
 }
 
 }  // namespace

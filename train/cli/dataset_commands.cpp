@@ -7,9 +7,9 @@
 
 #include "tensor/cpu_features.h"
 #include "tensor/error.h"
-#include "train/cli/json.h"
 #include "train/cli/number_checks.h"
 #include "train/cli/output_path.h"
+#include "train/cli/result_record.h"
 #include "train/cli/result_table.h"
 #include "train/cli/take_io.h"
 #include "train/data/csv.h"
@@ -49,19 +49,14 @@ void add_info_command(CLI::App& app, InfoArgs& args) {
 namespace {
 
 void print_cpu(const CpuReport& r, bool json) {
-  if (json) {
-    JsonLine l;
-    l.field("cpu", r.model).field("arch", r.arch);
-    for (const CpuFeature& f : r.features) l.field(f.name, f.present ? (f.compiled ? "used" : "present") : "absent");
-    for (const auto& [product, path] : r.kernels) l.field(product, path);
-    fmt::print("{}\n", l.str());
-    return;
-  }
-  fmt::print("cpu     {}\nbuild   -march={}\n", r.model, r.arch);
+  ResultRecord cpu;
+  cpu.layout(0, 7).field("cpu", "cpu", r.model).field("arch", "build", r.arch, "-march=" + r.arch).layout(2, 11);
   for (const CpuFeature& f : r.features)
-    fmt::print("  {:<11} {}\n", f.name, f.present ? (f.compiled ? "used by this build" : "present, not used by this build") : "absent");
-  fmt::print("kernels\n");
-  for (const auto& [product, path] : r.kernels) fmt::print("  {:<27} {}\n", product, path);
+    cpu.field(f.name, f.name, f.present ? (f.compiled ? "used" : "present") : "absent",
+              f.present ? (f.compiled ? "used by this build" : "present, not used by this build") : "absent");
+  cpu.layout(0, 7).note("kernels").layout(2, 27);
+  for (const auto& [product, path] : r.kernels) cpu.field(product, product, path);
+  cpu.print(json);
 }
 
 void print_stats(const CorpusStats& st, bool json) {
@@ -72,34 +67,34 @@ void print_stats(const CorpusStats& st, bool json) {
   smoothing.id_key("stats");
   for (const SmoothingResult& r : st.smoothing)
     smoothing.add({r.method, r.mse, fmt::format("{:.0f} %", 100.0 * (1.0 - r.mse / st.noisy_mse))});
-  if (json) {
-    JsonLine l;
-    l.field("stats", "corpus").field("minutes", st.minutes).field("noisy_mse", st.noisy_mse).field("best_smoothing", st.best.method)
-        .field("best_smoothing_mse", st.best.mse).field("blinks_per_minute", st.blinks_per_minute)
-        .field("blink_depth_clean", st.blink_depth_clean).field("blink_depth_noisy", st.blink_depth_noisy)
-        .field("bilabial_runs", static_cast<long long>(st.bilabial_runs)).field("bilabial_closure_clean", st.bilabial_closure_clean)
-        .field("bilabial_closure_noisy", st.bilabial_closure_noisy);
-    fmt::print("{}\n", l.str());
-    smoothing.print(true);
-    return;
-  }
-  fmt::print("statistics\n");
+  const auto percent = [](double share) { return fmt::format("{:.0f} %", 100.0 * share); };
+  ResultRecord stats("statistics");
+  stats.layout(2, 26).field("stats", "", "corpus").field("minutes", "", st.minutes);
   if (st.noisy_sequences == 0) {
-    fmt::print("  no noisy tracks: nothing to compare\n");
+    stats.note("no noisy tracks: nothing to compare");
   } else {
-    fmt::print("  MSE noisy vs clean         {:.5f} ({} sequences)\n", st.noisy_mse, st.noisy_sequences);
-    fmt::print("  best smoothing             {} removes {:.0f} % of the noisy error\n", st.best.method,
-               100.0 * (1.0 - st.best.mse / st.noisy_mse));
+    stats.field("noisy_mse", "MSE noisy vs clean", st.noisy_mse, fmt::format("{:.5f} ({} sequences)", st.noisy_mse, st.noisy_sequences))
+        .field("best_smoothing", "best smoothing", st.best.method,
+               fmt::format("{} removes {} of the noisy error", st.best.method, percent(1.0 - st.best.mse / st.noisy_mse)))
+        .field("best_smoothing_mse", "", st.best.mse);
   }
-  fmt::print("  blinks                     {:.1f} a minute, peak eyeBlinkLeft {:.2f} clean, {:.2f} noisy\n", st.blinks_per_minute,
-             st.blink_depth_clean, st.blink_depth_noisy);
+  stats.field("blinks_per_minute", "blinks", st.blinks_per_minute,
+              fmt::format("{:.1f} a minute, peak eyeBlinkLeft {:.2f} clean, {:.2f} noisy", st.blinks_per_minute,
+                          st.blink_depth_clean, st.blink_depth_noisy))
+      .field("blink_depth_clean", "", st.blink_depth_clean)
+      .field("blink_depth_noisy", "", st.blink_depth_noisy)
+      .field("bilabial_runs", "", static_cast<long long>(st.bilabial_runs))
+      .field("bilabial_closure_clean", "", st.bilabial_closure_clean)
+      .field("bilabial_closure_noisy", "", st.bilabial_closure_noisy);
   if (st.bilabial_runs)
-    fmt::print("  bilabials (M, B, P)        lips meet in {:.0f} % of {} runs clean, {:.0f} % noisy\n",
-               100.0 * st.bilabial_closure_clean, st.bilabial_runs, 100.0 * st.bilabial_closure_noisy);
-  fmt::print("  channel ranges (clean)\n");
+    stats.field("", "bilabials (M, B, P)", {},
+                fmt::format("lips meet in {} of {} runs clean, {} noisy", percent(st.bilabial_closure_clean), st.bilabial_runs,
+                            percent(st.bilabial_closure_noisy)));
+  stats.note("channel ranges (clean)").layout(4, 20);
   for (std::size_t c = 0; c < st.channels.size(); ++c)
-    fmt::print("    {:<20} [{:.3f}, {:.3f}]\n", st.channels[c], st.channel_min[c], st.channel_max[c]);
-  if (st.noisy_sequences) smoothing.print(false);
+    stats.field("", st.channels[c], {}, fmt::format("[{:.3f}, {:.3f}]", st.channel_min[c], st.channel_max[c]));
+  stats.print(json);
+  if (json || st.noisy_sequences) smoothing.print(json);
 }
 
 }  // namespace
@@ -157,32 +152,28 @@ int run_info(const InfoArgs& args) {
     listed.add({s.id, s.subject, s.split, s.group, s.fps, static_cast<long long>(s.frames()), duration_of(s),
                 s.noisy.defined(), !s.visemes.empty()});
   }
-  if (args.json) {
-    listed.print(true);
-    JsonLine l;
-    l.field("file", args.path).field("channels", static_cast<long long>(ds.channels.size())).field("rig", ds.rig.has_value())
-        .field("sequences", static_cast<long long>(ds.sequences.size())).field("frames", static_cast<long long>(frames))
-        .field("seconds", seconds).field("subjects", static_cast<long long>(subjects.size()));
-    fmt::print("{}\n", l.str());
-    if (args.stats) print_stats(corpus_stats(ds), true);
-    return 0;
-  }
-  fmt::print("{}\n", args.path);
-  fmt::print("  channels   {} ({}{})\n", ds.channels.size(), fmt::join(ds.channels.begin(), ds.channels.begin() + std::min<std::size_t>(4, ds.channels.size()), ", "),
-             ds.channels.size() > 4 ? ", ..." : "");
-  if (ds.rig)
-    fmt::print("  rig        {} landmarks, {} distances\n", ds.rig->neutral.shape()[0], ds.rig->distances.size());
-  else
-    fmt::print("  rig        none (distance-based losses and controls need one)\n");
-  fmt::print("  sequences  {} ({} with a noisy track, {} with visemes)\n", ds.sequences.size(), with_noisy, with_visemes);
-  fmt::print("  frames     {} ({:.1f} minutes)\n", frames, seconds / 60.0);
-  fmt::print("  fps        {}\n", fmt::join(rates, ", "));
+  const std::size_t shown = std::min<std::size_t>(4, ds.channels.size());
   std::vector<std::string> split_counts;
   for (const auto& [name, n] : splits) split_counts.push_back(fmt::format("{} {}", name.empty() ? "(none)" : name, n));
-  fmt::print("  splits     {}\n", fmt::join(split_counts, ", "));
-  fmt::print("  subjects   {}\n", subjects.size());
-  if (args.sequences) listed.print(false);
-  if (args.stats) print_stats(corpus_stats(ds), false);
+  ResultRecord summary(args.path);
+  summary.field("file", "", args.path)
+      .field("channels", "channels", static_cast<long long>(ds.channels.size()),
+             fmt::format("{} ({}{})", ds.channels.size(), fmt::join(ds.channels.begin(), ds.channels.begin() + shown, ", "),
+                         ds.channels.size() > shown ? ", ..." : ""))
+      .field("rig", "rig", ds.rig.has_value(),
+             ds.rig ? fmt::format("{} landmarks, {} distances", ds.rig->neutral.shape()[0], ds.rig->distances.size())
+                    : "none (distance-based losses and controls need one)")
+      .field("sequences", "sequences", static_cast<long long>(ds.sequences.size()),
+             fmt::format("{} ({} with a noisy track, {} with visemes)", ds.sequences.size(), with_noisy, with_visemes))
+      .field("frames", "frames", static_cast<long long>(frames), fmt::format("{} ({:.1f} minutes)", frames, seconds / 60.0))
+      .field("seconds", "", seconds)
+      .field("", "fps", {}, fmt::format("{}", fmt::join(rates, ", ")))
+      .field("", "splits", {}, fmt::format("{}", fmt::join(split_counts, ", ")))
+      .field("subjects", "subjects", static_cast<long long>(subjects.size()));
+  summary.print(args.json);
+  // Scripts find a sequence's id in the JSON lines, so they list every sequence.
+  if (args.json || args.sequences) listed.print(args.json);
+  if (args.stats) print_stats(corpus_stats(ds), args.json);
   return 0;
 }
 

@@ -10,6 +10,8 @@
 
 namespace mograd {
 
+class JsonLine;
+
 class ResultTable {
  public:
   // Not in this row (a mean row's or a summary row's column): left out of its JSON line, blank
@@ -44,8 +46,20 @@ class ResultTable {
   std::string render_head(bool json) const;
   std::string render_row(std::size_t r, bool json) const;
 
+  // Lists the rows in text instead of tabulating them: no headings, each row one line,
+  // `pattern` (fmt's "{}"s) filled with its headed cells in order, as the claims print
+  // "  [holds] what: detail". JSON is unchanged.
+  ResultTable& listed_as(std::string pattern) {
+    listed_as_ = std::move(pattern);
+    return *this;
+  }
+
+  // How a cell reads in text and is added to a JSON line (for ResultRecord too).
+  static std::string text_of(const Cell& cell, int digits);
+  static void add_to(JsonLine& line, const std::string& key, const Cell& cell);
+
  private:
-  std::string id_, title_, id_key_ = "table";
+  std::string id_, title_, id_key_ = "table", listed_as_;
   std::vector<Column> columns_;
   std::vector<std::vector<Cell>> rows_;
 };
