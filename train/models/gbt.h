@@ -15,8 +15,8 @@
 //           jumping at once: tracker spikes, occlusions)
 // Target: k = 1 only by default, x_gt^(1)[n] of the row's channel — the only order the blend
 // uses. XGBoost 1.7 grows one tree per output and round, so the thesis's K = 4 outputs
-// (GbtOptions::targets = 4) cost ~3× the time for no better first derivative (thesis
-// preset, 2 threads: 198 s against 72 s, test-set error of X̂^(1) 1.258 against 1.253).
+// (GbtOptions::targets = 4) multiply the training's work by the outputs for no better first
+// derivative (on the thesis preset, test-set error of X̂^(1) 1.258 against 1.253).
 // Targets are standardised per order with the training rows' statistics; features are not,
 // since trees only compare a feature with thresholds.
 //
