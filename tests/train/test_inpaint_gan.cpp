@@ -13,6 +13,7 @@
 #include "train/models/inpaint_gan.h"
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_loss.h"
+#include "train/models/masked_linear_base.h"
 
 namespace mograd {
 namespace {
@@ -127,6 +128,52 @@ TEST(InpaintGan, ShapesAndTheirErrors) {
   EXPECT_NE(error_of([&] { d.forward(Var(Tensor::zeros({B, 100, 40}))); }).find("expected Y [B, 200, 40]"),
             std::string::npos);
   EXPECT_NE(error_of([] { parse_inpaint_guide("audio"); }).find("unknown guidance 'audio'"), std::string::npos);
+}
+
+// One window of 6 frames, 2 channels: runs erased between kept frames, at the start and at
+// the end; and a window erased whole.
+TEST(InpaintFill, TheLinearBaseDrawsTheLineAcrossEachRunAndHoldsAtTheEdges) {
+  const Tensor masked = Tensor::from({0, 0, 1, 10, 0, 0, 0, 0, 4, 40, 0, 0,  //
+                                      0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                                     {2, 6, 2});
+  const Tensor mask = Tensor::from({1, 0, 1, 1, 0, 1,  //
+                                    1, 1, 1, 1, 1, 1},
+                                   {2, 6, 1});
+  const Tensor base = masked_linear_base(masked, mask);
+  const std::vector<double> want{1, 10, 1, 10, 2, 20, 3, 30, 4, 40, 4, 40,  //
+                                 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_FLOAT_EQ(base.data<float>()[i], want[i]) << i;
+  EXPECT_NE(error_of([&] { masked_linear_base(masked, Tensor::zeros({2, 6, 2})); }).find("its mask [B, T, 1]"),
+            std::string::npos);
+}
+
+// over-linear: an output layer of zeros fills as linear interpolation; the config keeps the
+// form, and a file without it (before the option) reads as the thesis's whole fill.
+TEST(InpaintFill, AnOverLinearGeneratorOfZerosFillsLinearlyAndTheConfigKeepsTheForm) {
+  InpaintConfig config{.channels = test::channel_names(2), .fill = InpaintFill::over_linear};
+  config.frames = 16;
+  Generator gen(3);
+  InpaintGenerator g(config, gen);
+  g.eval();
+  for (auto [name, p] : g.named_parameters())
+    if (name.rfind("out.", 0) == 0) p.share_value(Tensor::zeros(p.shape()));
+  Tensor masked = random_tensor({1, 16, 2}, 5, 0.0, 1.0, Dtype::f32), mask = Tensor::zeros({1, 16, 1});
+  for (std::int64_t t = 4; t < 12; ++t) {
+    mask.data<float>()[t] = 1;
+    masked.data<float>()[2 * t] = masked.data<float>()[2 * t + 1] = 0;
+  }
+  const Tensor fill = g.forward(Var(masked), Var(mask), Var(random_tensor({1, 16, 1}, 6, -1.0, 1.0, Dtype::f32)), Var()).value();
+  const Tensor want = masked_linear_base(masked, mask);
+  for (std::int64_t i = 0; i < 32; ++i) EXPECT_FLOAT_EQ(fill.data<float>()[i], want.data<float>()[i]) << i;
+
+  std::map<std::string, std::string> file;
+  config.write_to(file);
+  EXPECT_EQ(file.at("inpaint.fill"), "over-linear");
+  EXPECT_EQ(InpaintConfig::read_from(file, "m.h5").fill, InpaintFill::over_linear);
+  file.erase("inpaint.fill");
+  EXPECT_EQ(InpaintConfig::read_from(file, "m.h5").fill, InpaintFill::whole);
+  file["inpaint.fill"] = "cubic";
+  EXPECT_NE(error_of([&] { InpaintConfig::read_from(file, "m.h5"); }).find("m.h5: config 'inpaint.fill'"), std::string::npos);
 }
 
 // A critic whose score is Σ w ⊙ Y: its gradient with respect to Y is w everywhere.

@@ -50,6 +50,9 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)")->check(non_negative_number());
   cmd->add_option("--cell", a.cell, "The generator's recurrent cell: lstm (default, the thesis's) or gru")
       ->check(CLI::IsMember({"lstm", "gru"}));
+  cmd->add_option("--fill", a.fill, "The generator's output: whole (default, the thesis's G) or over-linear (what it adds to "
+                                    "the straight line through each gap; mograd's)")
+      ->check(CLI::IsMember({"whole", "over-linear"}));
   cmd->add_option("--layers", a.config.layers, "Bidirectional recurrent layers (default 2)")->check(integer_in(1, 16));
   cmd->add_option("--hidden", a.config.hidden, "Hidden units per direction (default 128)")->check(integer_in(1, 4096));
   cmd->add_option("--dropout", a.config.dropout, "Dropout between the recurrent layers (default 0.3)")->check(number_in(0.0, 0.95));
@@ -62,6 +65,7 @@ int run_inpaint_train(InpaintTrainArgs a) {
   a.config.channels = ds.channels;
   a.config.guide = parse_inpaint_guide(a.guide);
   a.config.cell = parse_recurrent_cell(a.cell);
+  a.config.fill = parse_inpaint_fill(a.fill);
   a.options.loss.form = parse_adversarial_form(a.loss);
   a.options.run.max_seconds = a.minutes * 60.0;
   a.options.run.data = a.data;

@@ -10,11 +10,13 @@
 #include "train/face/visemes.h"
 #include "train/io/checkpoint_config.h"
 #include "train/io/named_choice.h"
+#include "train/models/masked_linear_base.h"
 
 namespace mograd {
 namespace {
 
 constexpr const char* kGuideNames[] = {"none", "keyframes", "noisy", "visemes", "controls"};
+constexpr const char* kFillNames[] = {"whole", "over-linear"};
 constexpr std::int64_t kControlDistances = 8;
 const Conv1dGeometry kCriticGeometry{.stride = 2, .padding = 1, .dilation = 1};
 constexpr std::int64_t kCriticKernel = 3;
@@ -28,6 +30,7 @@ void InpaintConfig::write_to(std::map<std::string, std::string>& config) const {
   config["inpaint.layers"] = std::to_string(layers);
   config["inpaint.hidden"] = std::to_string(hidden);
   config["inpaint.cell"] = recurrent_cell_name(cell);
+  config["inpaint.fill"] = inpaint_fill_name(fill);
   config["inpaint.dropout"] = fmt::format("{}", dropout);
   config["inpaint.distances"] = std::to_string(distances);
   config["inpaint.critic_channels"] = fmt::format("{}", fmt::join(critic_channels, ","));
@@ -51,6 +54,11 @@ InpaintConfig InpaintConfig::read_from(const std::map<std::string, std::string>&
     } catch (const Error& e) {
       fail("{}: config 'inpaint.cell': {}", path, e.what());
     }
+  if (const auto fill = config.find("inpaint.fill"); fill != config.end()) try {
+      c.fill = parse_inpaint_fill(fill->second);
+    } catch (const Error& e) {
+      fail("{}: config 'inpaint.fill': {}", path, e.what());
+    }
   c.dropout = config_real(config, "inpaint.dropout", path, 0.0, 1.0, "a probability in [0, 1)");
   c.distances = config_int(config, "inpaint.distances", path, 0, 1 << 16);
   const std::vector<std::string> critic =
@@ -69,6 +77,12 @@ const char* inpaint_guide_name(InpaintGuide g) { return kGuideNames[static_cast<
 
 InpaintGuide parse_inpaint_guide(const std::string& name) {
   return choice_from_name<InpaintGuide>(name, kGuideNames, "inpaint", "guidance");
+}
+
+const char* inpaint_fill_name(InpaintFill f) { return kFillNames[static_cast<int>(f)]; }
+
+InpaintFill parse_inpaint_fill(const std::string& name) {
+  return choice_from_name<InpaintFill>(name, kFillNames, "inpaint", "fill");
 }
 
 std::int64_t InpaintConfig::guide_features() const {
@@ -107,8 +121,9 @@ InpaintGenerator::InpaintGenerator(const InpaintConfig& config, Generator& gen) 
 }
 
 std::string InpaintGenerator::describe() const {
-  return fmt::format("InpaintGenerator({} guidance, {} inputs -> {} channels, {})", inpaint_guide_name(config_.guide),
-                     config_.generator_inputs(), config_.num_channels(), recurrent_cell_name(config_.cell));
+  return fmt::format("InpaintGenerator({} guidance, {} inputs -> {} channels, {}, {} fill)", inpaint_guide_name(config_.guide),
+                     config_.generator_inputs(), config_.num_channels(), recurrent_cell_name(config_.cell),
+                     inpaint_fill_name(config_.fill));
 }
 
 Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noise, const Var& constraint) {
@@ -127,7 +142,9 @@ Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noi
            want.str(), constraint.defined() ? constraint.shape().str() : "none");
     parts.push_back(constraint);
   }
-  return out_->forward(recurrent_->forward(concat(parts, 2)));
+  const Var out = out_->forward(recurrent_->forward(concat(parts, 2)));
+  if (config_.fill == InpaintFill::whole) return out;
+  return add(Var(masked_linear_base(masked.value(), mask.value())), out);
 }
 
 InpaintDiscriminator::InpaintDiscriminator(const InpaintConfig& config, Generator& gen) : config_(config) {

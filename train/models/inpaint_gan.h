@@ -47,6 +47,13 @@
 namespace mograd {
 
 enum class InpaintGuide { none, keyframes, noisy, visemes, controls };
+
+// What the generator's output is: the whole fill, as the thesis's G; or what it adds to the
+// straight line through each gap (train/models/masked_linear_base.h; mograd's addition), so
+// that an untrained generator already fills as linear interpolation.
+enum class InpaintFill { whole, over_linear };
+const char* inpaint_fill_name(InpaintFill f);               // "whole", "over-linear"
+InpaintFill parse_inpaint_fill(const std::string& name);    // throws on an unknown name
 const char* inpaint_guide_name(InpaintGuide g);       // "none", "keyframes", ...
 InpaintGuide parse_inpaint_guide(const std::string& name);  // throws on an unknown name
 
@@ -59,6 +66,7 @@ struct InpaintConfig {
   // The generator's recurrent cell: the thesis's LSTM, or a GRU (layers/gru.h) of the same
   // layers and units (fewer weights: 3 gates against 4).
   RecurrentCellKind cell = RecurrentCellKind::lstm;
+  InpaintFill fill = InpaintFill::whole;
   double dropout = 0.3;
   std::int64_t distances = 6;         // loss distances beside the animation in Y
   std::array<std::int64_t, 4> critic_channels{64, 32, 16, 8};
@@ -77,7 +85,7 @@ struct InpaintConfig {
   std::int64_t critic_frames() const;       // T after the four stride-2 convolutions
 
   // The checkpoint's description of both networks ("inpaint.channels", ".guide", ".frames",
-  // ".layers", ".hidden", ".cell" (absent in older files: lstm), ".dropout", ".distances", ".critic_channels", ".leaky_slope", ".distance_scale"):
+  // ".layers", ".hidden", ".cell" (absent in older files: lstm), ".fill" (absent: whole), ".dropout", ".distances", ".critic_channels", ".leaky_slope", ".distance_scale"):
   // enough to rebuild them from the file alone. read_from's errors name `path` and the key.
   // The dtype is not stored (checkpoints are f32).
   void write_to(std::map<std::string, std::string>& config) const;
