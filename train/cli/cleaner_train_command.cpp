@@ -15,7 +15,9 @@ void add_cleaner_train_command(CLI::App& train, CleanerTrainArgs& a) {
   cmd->add_option("--out", a.options.run.out, "Checkpoint to write (.h5); also <out>.last.h5 and <out>.log.csv")
       ->required()
       ->check(a_file_to_replace());
-  cmd->add_option("--group", a.group, "Train on this sequence group when the data has it (default performance; '' = all)");
+  cmd->add_option("--group", a.group,
+                  "Train on this sequence group when the data has it (default: every take with a noisy track; the "
+                  "thesis's corpus is performance)");
   // Defaults: the demo corpus stops early (its validation set is small), in seconds.
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_integer());
   a.options.run.epochs = 100;

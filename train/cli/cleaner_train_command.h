@@ -9,7 +9,7 @@
 namespace mograd {
 
 struct CleanerTrainArgs {
-  std::string data, group = "performance", variant = "full", output = "derivative", cell = "lstm";
+  std::string data, group, variant = "full", output = "derivative", cell = "lstm";
   CleanerConfig config;
   CleanerTrainOptions options;
   double minutes = 0;

@@ -52,10 +52,15 @@ std::vector<std::string> concat(std::vector<std::string> a, const std::vector<st
   return a;
 }
 
+// The thesis's chapter 4 corpus: its performance captures, the only takes it had a tracker's
+// output of (its speech corpus has none). `train cleaner` alone trains on every take with a
+// noisy track, which a synthetic corpus gives its speech too.
+const std::vector<std::string> kThesisCleanerCorpus = {"--group", "performance"};
+
 // The takes a GAN trains and is scored on: the thesis trains its noisy-guided GAN on the
 // performance corpus, the cleaner's (§6.3.1); the others on speech, the commands' default.
 std::vector<std::string> group_of(const std::string& guide) {
-  if (guide == "noisy") return {"--group", "performance"};
+  if (guide == "noisy") return kThesisCleanerCorpus;
   return {};
 }
 
@@ -155,7 +160,8 @@ void corpus_step(const ReproArgs& a, const ReproBudget& budget, ReproPaths& p, S
 // Every model of the three chapters; returns the cleaner ablations' `--ablation` words.
 std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPaths& p, StepRunner& steps) {
   steps.run<CleanerTrainArgs>("train the ch. 4 cleaner", "train",
-                              concat(concat({"cleaner", "--out", p.model("cleaner.h5")}, p.on_data), budget.cleaner),
+                              concat(concat(concat({"cleaner"}, kThesisCleanerCorpus), concat({"--out", p.model("cleaner.h5")}, p.on_data)),
+                                     budget.cleaner),
                               add_train_cleaner, run_cleaner_train, TrainingRun::last_path(p.model("cleaner.h5")));
   // Fig. 4.7's sweep: the four variants, the full one included, trained alike at each window.
   std::vector<std::string> ablations;
@@ -164,7 +170,8 @@ std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPa
       const std::string path = p.model(fmt::format("cleaner_{}_{}s.h5", variant, window));
       steps.run<CleanerTrainArgs>(
           fmt::format("train the cleaner variant {} on {} s windows", variant, window), "train",
-          concat(concat({"cleaner", "--variant", variant, "--window", window, "--out", path}, p.on_data),
+          concat(concat(concat({"cleaner"}, kThesisCleanerCorpus),
+                        concat({"--variant", variant, "--window", window, "--out", path}, p.on_data)),
                  budget.cleaner_ablation),
           add_train_cleaner, run_cleaner_train, TrainingRun::last_path(path));
       ablations.insert(ablations.end(), {"--ablation", path});
@@ -173,7 +180,8 @@ std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPa
   // of the ablation table.
   const std::string anchored = p.model("cleaner_anchored.h5");
   steps.run<CleanerTrainArgs>("train the cleaner, anchored output (mograd's)", "train",
-                              concat(concat({"cleaner", "--output", "anchored", "--out", anchored}, p.on_data), budget.cleaner),
+                              concat(concat(concat({"cleaner"}, kThesisCleanerCorpus), concat({"--output", "anchored", "--out", anchored}, p.on_data)),
+                                     budget.cleaner),
                               add_train_cleaner, run_cleaner_train, TrainingRun::last_path(anchored));
   ablations.insert(ablations.end(), {"--ablation", anchored});
   steps.run<RegressorTrainArgs>("train the ch. 5 regressor + autoencoder", "train",
