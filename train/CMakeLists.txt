@@ -6,6 +6,14 @@ file(GLOB dist_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dist/*.cpp)
 list(REMOVE_ITEM train_sources ${dist_sources})
 list(FILTER train_sources EXCLUDE REGEX "^${CMAKE_CURRENT_SOURCE_DIR}/serve/")  # mograd_serve, below
 add_library(mograd_train ${train_sources})
+# The commit a report names (report/machine.cpp), taken at build time: the binary may be
+# copied and run anywhere, and the tree may move on after it was built.
+set(build_commit_header ${CMAKE_CURRENT_BINARY_DIR}/generated/mograd_build_commit.h)
+add_custom_target(mograd_build_commit
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${build_commit_header} -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/build_commit.cmake
+  BYPRODUCTS ${build_commit_header} VERBATIM)
+add_dependencies(mograd_train mograd_build_commit)
+target_include_directories(mograd_train PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # CLI11 is the program's (the train/cli/ commands, whose headers are not installed) and
 # header-only: an installed mograd_train does not need it.
 target_link_libraries(mograd_train PUBLIC mograd_optim mograd_layers $<BUILD_INTERFACE:CLI11::CLI11>)

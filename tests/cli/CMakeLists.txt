@@ -22,6 +22,12 @@ add_test(NAME cli.info_cpu COMMAND sh -c
    $M info --cpu | grep -Eq '^  streamed cleaner, --bf16 +(AVX512_BF16 dot products|widened to float32 on load)$'
    $M info --cpu --json | grep -q '\"arch\": \"${MOGRAD_ARCH}\"'
    ! $M info 2> /dev/null")
+# --version names the commit the binary was built from (taken at build time, so a copied
+# binary run from anywhere still says it): the source tree's HEAD, or "unknown" outside git.
+add_test(NAME cli.version_names_the_commit COMMAND sh -c
+  "set -e; cd /; v=$($<TARGET_FILE:mograd> --version)
+   head=$(git -C '${PROJECT_SOURCE_DIR}' rev-parse --short HEAD 2> /dev/null || echo unknown)
+   echo \"$v\" | grep -Eq \"^mograd ${PROJECT_VERSION}, commit $head( \\(with uncommitted changes\\))?$\" || { echo \"got: $v; HEAD: $head\"; exit 1; }")
 # A Live Link Face take through import, info and export; a ragged CSV fails and writes nothing.
 set(csv_dir ${PROJECT_SOURCE_DIR}/tests/train/data/csv)
 set(cli_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_work)

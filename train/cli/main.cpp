@@ -28,6 +28,7 @@
 #include "train/live/live_command.h"
 #include "train/loop/ranks.h"
 #include "train/loop/stop_signal.h"
+#include "train/report/machine.h"
 #include "train/serve/serve_command.h"
 #include "train/cli/number_checks.h"
 #include "train/cli/usage_errors.h"
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mograd: motion-sequence training on the CPU (Berson 2021's three facial-animation models)", "mograd"};
   app.require_subcommand(1);
   app.fallthrough();  // inherited by every subcommand: --threads may follow it
+  app.set_version_flag("--version", "mograd " + mograd::report::build_version());
   int threads = 0;
   app.add_option("--threads", threads, "Worker threads (default: MOGRAD_THREADS, else all cores)")->check(mograd::integer_in(1, 1024));
 

@@ -3,9 +3,9 @@
 #include <array>
 #include <cstdio>
 #include <ctime>
-#include <filesystem>
 #include <thread>
 
+#include "mograd_build_commit.h"  // generated at build time (cmake/build_commit.cmake)
 #include "tensor/parallel.h"
 
 namespace mograd::report {
@@ -34,14 +34,10 @@ Machine describe_machine() {
   const std::time_t now = std::time(nullptr);
   std::strftime(date.data(), date.size(), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   m.date_utc = date.data();
-  // The source tree this binary was built from (its path is compiled in); a copied binary
-  // or a tarball has no commit to give.
-  const std::string source = std::filesystem::path(__FILE__).parent_path().string();
-  m.commit = first_line_of("git -C '" + source + "' rev-parse --short HEAD");
-  if (!m.commit.empty() && !first_line_of("git -C '" + source + "' status --porcelain --untracked-files=no").empty())
-    m.commit += " (with uncommitted changes)";
-  if (m.commit.empty()) m.commit = "unknown";
+  m.commit = MOGRAD_BUILD_COMMIT;
   return m;
 }
+
+std::string build_version() { return std::string(MOGRAD_VERSION) + ", commit " + MOGRAD_BUILD_COMMIT; }
 
 }  // namespace mograd::report

@@ -1,7 +1,7 @@
 #pragma once
 // What the report says about where it ran: the CPU (lscpu's model name), the cores, the
-// threads mograd used, the date (UTC) and mograd's commit when the source tree is a git
-// checkout.
+// threads mograd used, the date (UTC) and the commit the binary was built from ("unknown"
+// when it was built outside a git checkout).
 #include <string>
 
 namespace mograd::report {
@@ -13,5 +13,8 @@ struct Machine {
 };
 
 Machine describe_machine();
+
+// "0.1.0, commit abc1234": what `mograd --version` prints.
+std::string build_version();
 
 }  // namespace mograd::report
