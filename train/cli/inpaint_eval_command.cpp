@@ -95,20 +95,23 @@ namespace {
 struct EvalSetup {
   Dataset ds;
   InpaintNetworks nets;
-  std::vector<Sequence> test;
+  std::vector<Sequence> test;    // at 25 fps (inpaint_sequences)
+  std::vector<Sequence> native;  // the same takes at their own rate
   std::vector<GapCase> cases;
   std::optional<Rig> rig;
   DistanceMap controls;  // the controls guidance's distances (empty for other guidance)
 };
 
 EvalSetup load_eval_setup(const InpaintEvalArgs& a, bool table_6_4, Generator& gen) {
-  EvalSetup e{.ds = read_dataset(a.data), .nets = load_inpaint_networks(a.model, gen), .test = {}, .cases = {}, .rig = {}, .controls = {}};
+  EvalSetup e{.ds = read_dataset(a.data), .nets = load_inpaint_networks(a.model, gen), .test = {}, .native = {}, .cases = {}, .rig = {}, .controls = {}};
   const InpaintConfig& config = e.nets.config;
   if (table_6_4 && config.guide != InpaintGuide::controls)
     fail("{}: Table 6.4 (--editing, --holden) needs a GAN trained with --guide controls, this one has {} guidance",
          a.model, inpaint_guide_name(config.guide));
   require_same_channels(config.channels, a.model, e.ds.channels, a.data);
   e.test = inpaint_sequences(e.ds, "test", a.group);
+  for (const Sequence& s : e.ds.sequences)
+    if (s.split == "test" && (a.group.empty() || s.group == a.group)) e.native.push_back(s);
   e.cases = place_gaps(e.test, config.frames, a.gap, a.seed);
   if (e.cases.empty())
     fail("{}: no test sequence of group '{}' holds a {}-frame gap and two kept frames either side at 25 fps", a.data,
@@ -183,11 +186,12 @@ GapRows gap_rows(const InpaintEvalArgs& a, EvalSetup& e, Generator& gen) {
     g.rows.push_back({"noisy", "Noisy track (raw)", NAN, *g.noisy});
   }
   if (!a.cleaner.empty()) {
-    // The cleaner sees the whole noisy sequence; its output replaces the truth in each gap.
+    // The cleaner sees the whole noisy sequence at its own rate; its output replaces the truth
+    // in each gap.
     std::shared_ptr<Cleaner> cleaner = load_cleaner(a.cleaner, gen);
     require_same_channels(cleaner->config().channels, a.cleaner, e.ds.channels, a.data, "the cleaner");
     std::vector<Tensor> cleaned;
-    for (const Sequence& s : e.test) cleaned.push_back(cleaner_method(*cleaner, true)(s));
+    for (const Sequence& s : e.native) cleaned.push_back(cleaned_at_inpaint_rate(*cleaner, s));
     g.cleaner = score(fills_from(e, g.truth, cleaned));
     g.rows.push_back({"cleaner_clip", "Ch. 4 cleaner + Clip (noisy)", 0.012, *g.cleaner});
   }
@@ -268,10 +272,7 @@ int run_inpaint_eval(const InpaintEvalArgs& a) {
     if (config.guide != InpaintGuide::noisy)
       fail("{}: --whole-takes compares a noisy-guided GAN with the cleaner; this one has {} guidance", a.model, guide);
     std::shared_ptr<Cleaner> cleaner = a.cleaner.empty() ? nullptr : load_cleaner(a.cleaner, gen);
-    std::vector<Sequence> native;
-    for (const Sequence& s : e.ds.sequences)
-      if (s.split == "test" && (a.group.empty() || s.group == a.group)) native.push_back(s);
-    const WholeTakeScores whole = score_whole_takes(*e.nets.gen, config.guide, native, e.test, cleaner.get(), e.controls, gen);
+    const WholeTakeScores whole = score_whole_takes(*e.nets.gen, config.guide, e.native, e.test, cleaner.get(), e.controls, gen);
     print_whole_take_table(whole, config.guide, a.json);
     if (cleaner) claims.push_back(whole_take_claim(whole));
   }

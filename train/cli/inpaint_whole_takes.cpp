@@ -36,6 +36,12 @@ InpaintInputs whole_sequence_inputs(InpaintGuide guide, const Sequence& s, Frame
   return make_inpaint_inputs(guide, b, mask, controls, kInpaintFps, gen);
 }
 
+Tensor cleaned_at_inpaint_rate(Cleaner& cleaner, const Sequence& native) {
+  Sequence out = native;
+  out.clean = cleaner_method(cleaner, true)(native);
+  return at_inpaint_rate(out).clean;
+}
+
 WholeTakeScores score_whole_takes(InpaintGenerator& generator, InpaintGuide guide, const std::vector<Sequence>& native,
                                   const std::vector<Sequence>& at_25, Cleaner* cleaner, const DistanceMap& controls,
                                   Generator& gen) {
@@ -57,12 +63,7 @@ WholeTakeScores score_whole_takes(InpaintGenerator& generator, InpaintGuide guid
     gan += squared_error(take.clean, clamp(fill, 0.0, 1.0));
     noisy += squared_error(take.clean, take.noisy);
     mean += squared_error(take.clean, held_pose(pose, T));
-    if (cleaner) {
-      // The cleaner at the take's own rate, as it runs on a capture; its output brought to 25 fps.
-      Sequence out = native[i];
-      out.clean = cleaner_method(*cleaner, true)(native[i]);
-      cleaned += squared_error(take.clean, resample(out, kInpaintFps).clean);
-    }
+    if (cleaner) cleaned += squared_error(take.clean, cleaned_at_inpaint_rate(*cleaner, native[i]));
     values += static_cast<double>(T * C);
     ++s.takes;
     s.frames += T;

@@ -22,6 +22,11 @@ namespace mograd {
 InpaintInputs whole_sequence_inputs(InpaintGuide guide, const Sequence& s, FrameGap erased, const DistanceMap& controls,
                                     Generator& gen);
 
+// The chapter 4 cleaner on a take's noisy track at the take's own rate, as it runs on a
+// capture (a cleaner trained at 30-120 fps is not run at 25), its output brought to 25 fps as
+// inpaint_sequences brings the take.
+Tensor cleaned_at_inpaint_rate(Cleaner& cleaner, const Sequence& native);
+
 // `native` are the group's test takes at their own rate, `at_25` the same resampled to
 // 25 fps (inpaint_sequences); `cleaner` may be null (its MSE is then NaN).
 WholeTakeScores score_whole_takes(InpaintGenerator& generator, InpaintGuide guide, const std::vector<Sequence>& native,

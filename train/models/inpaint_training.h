@@ -48,6 +48,8 @@ struct InpaintTrainOptions {
   TrainingRunOptions run;
 };
 
+// A sequence at the GAN's 25 fps (resampled unless it is at 25 already).
+Sequence at_inpaint_rate(const Sequence& s);
 // The sequences of `split` ("" = all) in `group` ("" = any), at 25 fps.
 std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group);
 
