@@ -80,7 +80,7 @@ add_test(NAME cli.readme_results_quotes_the_report COMMAND sh -c
    if grep -qx old $R; then echo 'the old block stayed'; exit 1; fi
    grep -q '^[*][*]Table 5.1, the thesis.s β = 1' $R
    grep -q '^### Chapter 4: the real-time cleaner' $R
-   grep -q 'train cleaner --out full/models/cleaner.h5' $R
+   grep -q 'train cleaner --group performance --out full/models/cleaner.h5' $R
    if grep -q '${cli_dir}' $R; then echo 'an absolute path stayed'; exit 1; fi")
 set_tests_properties(cli.readme_results_quotes_the_report PROPERTIES TIMEOUT 30 FIXTURES_REQUIRED repro_report)
 # mograd edit does what it says, on the tiny run's editing model (tests/cli/edit_holds_controls.py):
