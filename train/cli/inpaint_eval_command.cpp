@@ -110,8 +110,7 @@ EvalSetup load_eval_setup(const InpaintEvalArgs& a, bool table_6_4, Generator& g
          a.model, inpaint_guide_name(config.guide));
   require_same_channels(config.channels, a.model, e.ds.channels, a.data);
   e.test = inpaint_sequences(e.ds, "test", a.group);
-  for (const Sequence& s : e.ds.sequences)
-    if (s.split == "test" && (a.group.empty() || s.group == a.group)) e.native.push_back(s);
+  e.native = split_sequences(e.ds, "test", a.group);
   e.cases = place_gaps(e.test, config.frames, a.gap, a.seed);
   if (e.cases.empty())
     fail("{}: no test sequence of group '{}' holds a {}-frame gap and two kept frames either side at 25 fps", a.data,

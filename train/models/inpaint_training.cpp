@@ -205,10 +205,16 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
 
 Sequence at_inpaint_rate(const Sequence& s) { return std::abs(s.fps - kInpaintFps) < 1e-9 ? s : resample(s, kInpaintFps); }
 
-std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group) {
+std::vector<Sequence> split_sequences(const Dataset& ds, const std::string& split, const std::string& group) {
   std::vector<Sequence> out;
   for (const Sequence& s : ds.sequences)
-    if ((split.empty() || s.split == split) && (group.empty() || s.group == group)) out.push_back(at_inpaint_rate(s));
+    if ((split.empty() || s.split == split) && (group.empty() || s.group == group)) out.push_back(s);
+  return out;
+}
+
+std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group) {
+  std::vector<Sequence> out = split_sequences(ds, split, group);
+  for (Sequence& s : out) s = at_inpaint_rate(s);
   return out;
 }
 

@@ -50,7 +50,8 @@ struct InpaintTrainOptions {
 
 // A sequence at the GAN's 25 fps (resampled unless it is at 25 already).
 Sequence at_inpaint_rate(const Sequence& s);
-// The sequences of `split` ("" = all) in `group` ("" = any), at 25 fps.
+// The sequences of `split` ("" = all) in `group` ("" = any), at their own rate, and at 25 fps.
+std::vector<Sequence> split_sequences(const Dataset& ds, const std::string& split, const std::string& group);
 std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group);
 
 struct InpaintTrainResult {
