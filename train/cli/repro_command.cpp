@@ -159,30 +159,30 @@ void corpus_step(const ReproArgs& a, const ReproBudget& budget, ReproPaths& p, S
 
 // Every model of the three chapters; returns the cleaner ablations' `--ablation` words.
 std::vector<std::string> training_steps(const ReproBudget& budget, const ReproPaths& p, StepRunner& steps) {
-  steps.run<CleanerTrainArgs>("train the ch. 4 cleaner", "train",
-                              concat(concat(concat({"cleaner"}, kThesisCleanerCorpus), concat({"--out", p.model("cleaner.h5")}, p.on_data)),
-                                     budget.cleaner),
-                              add_train_cleaner, run_cleaner_train, TrainingRun::last_path(p.model("cleaner.h5")));
+  // A cleaner training on the thesis's corpus: `train cleaner --group performance OPTIONS --out
+  // OUT --data D BUDGET`, resumable from OUT's last checkpoint.
+  const auto train_cleaner = [&](const std::string& what, const std::vector<std::string>& options, const std::string& out,
+                                 const std::vector<std::string>& budget_words) {
+    steps.run<CleanerTrainArgs>(what, "train",
+                                concat(concat(concat(concat({"cleaner"}, kThesisCleanerCorpus), options),
+                                              concat({"--out", out}, p.on_data)),
+                                       budget_words),
+                                add_train_cleaner, run_cleaner_train, TrainingRun::last_path(out));
+  };
+  train_cleaner("train the ch. 4 cleaner", {}, p.model("cleaner.h5"), budget.cleaner);
   // Fig. 4.7's sweep: the four variants, the full one included, trained alike at each window.
   std::vector<std::string> ablations;
   for (const std::string& window : budget.windows)
     for (const char* variant : {"full", "no_loop", "no_corrective", "no_loop_no_corrective"}) {
       const std::string path = p.model(fmt::format("cleaner_{}_{}s.h5", variant, window));
-      steps.run<CleanerTrainArgs>(
-          fmt::format("train the cleaner variant {} on {} s windows", variant, window), "train",
-          concat(concat(concat({"cleaner"}, kThesisCleanerCorpus),
-                        concat({"--variant", variant, "--window", window, "--out", path}, p.on_data)),
-                 budget.cleaner_ablation),
-          add_train_cleaner, run_cleaner_train, TrainingRun::last_path(path));
+      train_cleaner(fmt::format("train the cleaner variant {} on {} s windows", variant, window),
+                    {"--variant", variant, "--window", window}, path, budget.cleaner_ablation);
       ablations.insert(ablations.end(), {"--ablation", path});
     }
   // mograd's anchored output beside the thesis's, on the same budget: a row of Table 4.1 and
   // of the ablation table.
   const std::string anchored = p.model("cleaner_anchored.h5");
-  steps.run<CleanerTrainArgs>("train the cleaner, anchored output (mograd's)", "train",
-                              concat(concat(concat({"cleaner"}, kThesisCleanerCorpus), concat({"--output", "anchored", "--out", anchored}, p.on_data)),
-                                     budget.cleaner),
-                              add_train_cleaner, run_cleaner_train, TrainingRun::last_path(anchored));
+  train_cleaner("train the cleaner, anchored output (mograd's)", {"--output", "anchored"}, anchored, budget.cleaner);
   ablations.insert(ablations.end(), {"--ablation", anchored});
   steps.run<RegressorTrainArgs>("train the ch. 5 regressor + autoencoder", "train",
                                 concat(concat({"regressor", "--out", p.model("editing.h5")}, p.on_data), budget.regressor),
