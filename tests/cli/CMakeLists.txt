@@ -106,6 +106,14 @@ add_test(NAME cli.train_cleaner_reports_worse_than_raw COMMAND sh -c
    $<TARGET_FILE:mograd> train cleaner --data worse_demo.h5 --out better.h5 --epochs 3 > better.out 2> better.err
    ! grep -q 'WORSE' better.err")
 
+# train inpaint likewise against linear interpolation on the same validation masks (the
+# thesis's whole fill after one batch at a learning rate of 1).
+add_test(NAME cli.train_inpaint_reports_worse_than_linear COMMAND sh -c
+  "set -e; cd ${cli_dir} && $<TARGET_FILE:mograd> synth --preset demo --out worse_gan_demo.h5 > /dev/null
+   $<TARGET_FILE:mograd> train inpaint --data worse_gan_demo.h5 --out worse_gan.h5 --fill whole --epochs 1 --lr 1 --hidden 8 > worse_gan.out 2> worse_gan.err
+   grep -q 'WORSE than linear interpolation' worse_gan.err && grep -q '(linear interpolation ' worse_gan.out
+   grep -q \"validation MSE over erased frames .* (linear interpolation's \" worse_gan.out")
+
 # Numeric options refuse NaN, infinities and text, and say the range as a person writes it.
 add_test(NAME cli.numeric_options_say_what_they_expect COMMAND sh -c
   "cd ${cli_dir}; M=$<TARGET_FILE:mograd>

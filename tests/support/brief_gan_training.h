@@ -18,7 +18,7 @@ inline void train_gan_briefly(const Dataset& ds, const InpaintConfig& config, In
   options.run.quiet = true;
   const InpaintTrainResult r = train_inpaint(ds, config, options);
   EXPECT_EQ(r.epochs, 2);
-  EXPECT_TRUE(std::isfinite(r.best_val_l1));
+  EXPECT_TRUE(std::isfinite(r.best_val_error));
 }
 
 }  // namespace mograd::test

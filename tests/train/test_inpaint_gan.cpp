@@ -176,6 +176,45 @@ TEST(InpaintFill, AnOverLinearGeneratorOfZerosFillsLinearlyAndTheConfigKeepsTheF
   EXPECT_NE(error_of([&] { InpaintConfig::read_from(file, "m.h5"); }).find("m.h5: config 'inpaint.fill'"), std::string::npos);
 }
 
+// linear-residual: the generator reads the straight line in place of the erased frames and
+// adds its output to it. An output layer of zeros fills as linear interpolation; with the same
+// weights as an over-linear generator (which reads zeros there) it fills differently, which
+// it can only do by reading the line.
+TEST(InpaintFill, ALinearResidualGeneratorReadsTheLineAndAddsToIt) {
+  InpaintConfig config{.channels = test::channel_names(2), .fill = InpaintFill::linear_residual};
+  config.frames = 16;
+  Generator gen(3);
+  InpaintGenerator g(config, gen);
+  config.fill = InpaintFill::over_linear;
+  Generator same(3);
+  InpaintGenerator over(config, same);
+  g.eval();
+  over.eval();
+  Tensor masked = random_tensor({1, 16, 2}, 5, 0.2, 1.0, Dtype::f32), mask = Tensor::zeros({1, 16, 1});
+  for (std::int64_t t = 4; t < 12; ++t) {
+    mask.data<float>()[t] = 1;
+    masked.data<float>()[2 * t] = masked.data<float>()[2 * t + 1] = 0;
+  }
+  const Tensor noise = random_tensor({1, 16, 1}, 6, -1.0, 1.0, Dtype::f32);
+  const auto fill_of = [&](InpaintGenerator& net) { return net.forward(Var(masked), Var(mask), Var(noise), Var()).value(); };
+  const Tensor line = masked_linear_base(masked, mask);
+  const Tensor trained = fill_of(g), zeros_in = fill_of(over);
+  double apart = 0;
+  for (std::int64_t i = 8; i < 24; ++i) apart += std::abs(trained.data<float>()[i] - zeros_in.data<float>()[i]);
+  EXPECT_GT(apart, 1e-3);
+
+  for (auto [name, p] : g.named_parameters())
+    if (name.rfind("out.", 0) == 0) p.share_value(Tensor::zeros(p.shape()));
+  const Tensor fill = fill_of(g);
+  for (std::int64_t i = 0; i < 32; ++i) EXPECT_FLOAT_EQ(fill.data<float>()[i], line.data<float>()[i]) << i;
+
+  std::map<std::string, std::string> file;
+  config.fill = InpaintFill::linear_residual;
+  config.write_to(file);
+  EXPECT_EQ(file.at("inpaint.fill"), "linear-residual");
+  EXPECT_EQ(InpaintConfig::read_from(file, "m.h5").fill, InpaintFill::linear_residual);
+}
+
 // A critic whose score is Σ w ⊙ Y: its gradient with respect to Y is w everywhere.
 Critic linear_critic(const Tensor& w) {
   return [w](const Var& y) { return sum(y * expand(Var(w), y.shape()), {1, 2}); };
@@ -215,6 +254,14 @@ TEST(InpaintLoss, TermsAsTheThesisWritesThem) {
     for (std::int64_t c = 0; c < N; ++c) kept_feat += (m[i] == 1 ? 1.0 : 10.0) * std::abs(f[i * N + c] - x[i * N + c]);
   EXPECT_NEAR(tl.feat, kept_feat / (B * T * N), 1e-12);
   EXPECT_NEAR(tl.total.value().item(), tl.adversarial + tl.feat + tl.dis, 1e-12);
+  // Squared errors (mograd's default in `train inpaint`): the same weighting of (G − X_gt)².
+  InpaintLossWeights squared;
+  squared.feat_squared = true;
+  double squared_feat = 0;
+  for (std::int64_t i = 0; i < B * T; ++i)
+    for (std::int64_t c = 0; c < N; ++c)
+      squared_feat += (m[i] == 1 ? 10.0 : 1.0) * (f[i * N + c] - x[i * N + c]) * (f[i * N + c] - x[i * N + c]);
+  EXPECT_NEAR(generator_loss(two, fill, truth, mask, a, squared).feat, squared_feat / (B * T * N), 1e-12);
 
   // L_D: with D ≡ 2 the WGAN form gives (1 − 2) + (1 + 2), the hinge clips the first at 0.
   Generator gen(11);

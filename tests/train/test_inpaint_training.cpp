@@ -50,6 +50,7 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   EXPECT_DOUBLE_EQ(nets.loss.gp, 10.0);
   EXPECT_DOUBLE_EQ(nets.loss.adversarial, 0.05);
   EXPECT_FALSE(nets.loss.alpha_on_kept);
+  EXPECT_FALSE(nets.loss.feat_squared);
   // Fitted to the data: the distances (cm) are larger than the weights, so scaled down.
   EXPECT_GT(nets.config.distance_scale, 0.0);
   EXPECT_LT(nets.config.distance_scale, 1.0);
@@ -66,11 +67,21 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   for (const auto& [key, value] : std::vector<std::pair<const char*, const char*>>{
            {"inpaint.channels", nullptr}, {"inpaint.hidden", "many"}, {"inpaint.guide", "sketch"},
            {"inpaint.dropout", "1.5"}, {"inpaint.critic_channels", "64,32"}, {"inpaint.loss", "lsgan"},
-           {"inpaint.distance_scale", "0"}, {"inpaint.alpha_on", "both"}, {"inpaint.w_adv", "-1"}}) {
+           {"inpaint.distance_scale", "0"}, {"inpaint.alpha_on", "both"}, {"inpaint.w_adv", "-1"},
+           {"inpaint.feat_loss", "huber"}}) {
     const std::string e = error_with(key, value);
     EXPECT_NE(e.find("edited.h5"), std::string::npos) << e;
     EXPECT_NE(e.find(key), std::string::npos) << e;
   }
+  // A file from before the option reads as the thesis's absolute errors.
+  const auto feat_squared_with = [&](const char* value) {
+    Checkpoint c = saved;
+    if (value) c.config["inpaint.feat_loss"] = value; else c.config.erase("inpaint.feat_loss");
+    save_checkpoint(path("feat.h5"), c);
+    return load_inpaint_networks(path("feat.h5"), gen).loss.feat_squared;
+  };
+  EXPECT_FALSE(feat_squared_with(nullptr));
+  EXPECT_TRUE(feat_squared_with("squared"));
   // Weights that do not fit the stored sizes.
   EXPECT_NE(error_with("inpaint.hidden", "8").find("edited.h5"), std::string::npos);
   // Sizes far past the weights (a 60 000-unit BiLSTM: ~100 GiB) are refused before the

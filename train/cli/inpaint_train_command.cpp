@@ -24,7 +24,7 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--epochs", a.options.run.epochs, "Epochs (default 100)")->check(positive_integer());
   a.options.run.epochs = 100;
   cmd->add_option("--minutes", a.minutes, "Start no epoch after this many minutes (> 0; default: no limit)")->check(positive_number());
-  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation L1 (0 = never, the default)")
+  cmd->add_option("--patience", a.options.run.patience, "Stop after this many epochs without a better validation error (0 = never, the default)")
       ->check(non_negative_integer());
   cmd->add_option("--batches-per-epoch", a.options.max_batches_per_epoch, "At most this many batches an epoch (0 = all windows)")
       ->check(non_negative_integer());
@@ -45,14 +45,19 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
       ->check(non_negative_number());
   cmd->add_flag("--alpha-on-kept", a.options.loss.alpha_on_kept, "alpha_gt weighs the kept frames as the thesis writes (default: the erased ones)");
   cmd->add_flag("!--no-fit-distance-scale", a.options.fit_distance_scale, "The critic reads raw distances in cm (default: scaled to the weights' rms)");
+  cmd->add_option("--feat-loss", a.feat_loss,
+                  "L_feat's error: squared (default, mograd's: the gaps are scored by MSE) or absolute (the thesis's)")
+      ->check(CLI::IsMember({"squared", "absolute"}));
   cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)")->check(non_negative_number());
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)")->check(non_negative_number());
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)")->check(non_negative_number());
   cmd->add_option("--cell", a.cell, "The generator's recurrent cell: lstm (default, the thesis's) or gru")
       ->check(CLI::IsMember({"lstm", "gru"}));
-  cmd->add_option("--fill", a.fill, "The generator's output: whole (default, the thesis's G) or over-linear (what it adds to "
-                                    "the straight line through each gap; mograd's)")
-      ->check(CLI::IsMember({"whole", "over-linear"}));
+  cmd->add_option("--fill", a.fill,
+                  "What the generator reads in a gap and outputs: linear-residual (default, mograd's: it reads the "
+                  "straight line through the gap and outputs what it adds to it), over-linear (it reads zeros and adds "
+                  "to the line) or whole (zeros in, the whole fill out: the thesis's G)")
+      ->check(CLI::IsMember({"linear-residual", "over-linear", "whole"}));
   cmd->add_option("--layers", a.config.layers, "Bidirectional recurrent layers (default 2)")->check(integer_in(1, 16));
   cmd->add_option("--hidden", a.config.hidden, "Hidden units per direction (default 128)")->check(integer_in(1, 4096));
   cmd->add_option("--dropout", a.config.dropout, "Dropout between the recurrent layers (default 0.3)")->check(number_in(0.0, 0.95));
@@ -66,12 +71,21 @@ int run_inpaint_train(InpaintTrainArgs a) {
   a.config.guide = parse_inpaint_guide(a.guide);
   a.config.cell = parse_recurrent_cell(a.cell);
   a.config.fill = parse_inpaint_fill(a.fill);
+  a.options.loss.feat_squared = a.feat_loss == "squared";
   a.options.loss.form = parse_adversarial_form(a.loss);
   a.options.run.max_seconds = a.minutes * 60.0;
   a.options.run.data = a.data;
   const InpaintTrainResult r = train_inpaint(ds, a.config, a.options);
-  fmt::print("{}: best validation L1 over erased frames {:.6f} at epoch {} of {}, trained in {}\n", a.options.run.out,
-             r.best_val_l1, r.best_epoch, r.epochs, format_duration(r.seconds));
+  fmt::print("{}: best validation {} over erased frames {:.6f} at epoch {} of {} (linear interpolation's {:.6f}), "
+             "trained in {}\n",
+             a.options.run.out, validation_error_name(a.options.loss), r.best_val_error, r.best_epoch, r.epochs,
+             r.linear_val_error, format_duration(r.seconds));
+  if (!(r.best_val_error < r.linear_val_error))
+    fmt::print(stderr,
+               "warning: {}: the best model is WORSE than linear interpolation on the validation set ({:.6f} against "
+               "{:.6f}): its fills are further from the animation than a straight line. Train longer (--epochs), on "
+               "more data, or check the data.\n",
+               a.options.run.out, r.best_val_error, r.linear_val_error);
   return 0;
 }
 

@@ -43,8 +43,10 @@ const std::vector<std::string> kThesisBeta = {"--beta", "1"};
 constexpr const char* kThesisBetaEditing = "editing_thesis_beta.h5";
 
 // §6.2.4's loss weights, where mograd's defaults depart from them (docs/inpainting.md):
-// L_G's adversarial term at 1, α_gt on the kept frames, the critic on distances in cm.
-const std::vector<std::string> kThesisGanWeights = {"--w-adv", "1", "--alpha-on-kept", "--no-fit-distance-scale"};
+// L_G's adversarial term at 1, α_gt on the kept frames, the critic on distances in cm, and
+// §6.2's generator and L_feat: the whole fill from zeros in the gaps, absolute errors.
+const std::vector<std::string> kThesisGanWeights = {"--w-adv", "1", "--alpha-on-kept", "--no-fit-distance-scale",
+                                                    "--feat-loss", "absolute", "--fill", "whole"};
 constexpr const char* kThesisWeightsGan = "gan_visemes_thesis_weights.h5";
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {

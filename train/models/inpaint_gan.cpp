@@ -16,7 +16,7 @@ namespace mograd {
 namespace {
 
 constexpr const char* kGuideNames[] = {"none", "keyframes", "noisy", "visemes", "controls"};
-constexpr const char* kFillNames[] = {"whole", "over-linear"};
+constexpr const char* kFillNames[] = {"whole", "over-linear", "linear-residual"};
 constexpr std::int64_t kControlDistances = 8;
 const Conv1dGeometry kCriticGeometry{.stride = 2, .padding = 1, .dilation = 1};
 constexpr std::int64_t kCriticKernel = 3;
@@ -134,7 +134,8 @@ Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noi
   if (!(mask.shape() == frame) || !(noise.shape() == frame))
     fail("[inpaint generator] expected mask and noise {}, got {} and {}", frame.str(), mask.shape().str(),
          noise.shape().str());
-  std::vector<Var> parts{masked, mask, noise};
+  const Var line = config_.fill == InpaintFill::whole ? Var() : Var(masked_linear_base(masked.value(), mask.value()));
+  std::vector<Var> parts{config_.fill == InpaintFill::linear_residual ? line : masked, mask, noise};
   if (F > 0) {
     const Shape want{frame[0], frame[1], F};
     if (!constraint.defined() || !(constraint.shape() == want))
@@ -143,8 +144,7 @@ Var InpaintGenerator::forward(const Var& masked, const Var& mask, const Var& noi
     parts.push_back(constraint);
   }
   const Var out = out_->forward(recurrent_->forward(concat(parts, 2)));
-  if (config_.fill == InpaintFill::whole) return out;
-  return add(Var(masked_linear_base(masked.value(), mask.value())), out);
+  return config_.fill == InpaintFill::whole ? out : add(line, out);
 }
 
 InpaintDiscriminator::InpaintDiscriminator(const InpaintConfig& config, Generator& gen) : config_(config) {

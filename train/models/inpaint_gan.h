@@ -48,11 +48,18 @@ namespace mograd {
 
 enum class InpaintGuide { none, keyframes, noisy, visemes, controls };
 
-// What the generator's output is: the whole fill, as the thesis's G; or what it adds to the
-// straight line through each gap (train/models/masked_linear_base.h; mograd's addition), so
-// that an untrained generator already fills as linear interpolation.
-enum class InpaintFill { whole, over_linear };
-const char* inpaint_fill_name(InpaintFill f);               // "whole", "over-linear"
+// What the generator reads in the erased frames and what its output is:
+//   whole            zeros, and the whole fill (the thesis's G);
+//   over-linear      zeros, and what it adds to the straight line through each gap
+//                    (train/models/masked_linear_base.h; mograd's);
+//   linear-residual  that straight line in place of the erased frames, and what it adds to
+//                    it (mograd's, the default of `train inpaint`): an untrained generator fills
+//                    as linear interpolation, the edges of a gap are exact from the start, and a
+//                    correction that depends on where the line runs (back towards the pose the
+//                    context holds, say) is a function of the frame's own input, not of a line
+//                    the network must first rebuild from the gap's edges.
+enum class InpaintFill { whole, over_linear, linear_residual };
+const char* inpaint_fill_name(InpaintFill f);               // "whole", "over-linear", "linear-residual"
 InpaintFill parse_inpaint_fill(const std::string& name);    // throws on an unknown name
 const char* inpaint_guide_name(InpaintGuide g);       // "none", "keyframes", ...
 InpaintGuide parse_inpaint_guide(const std::string& name);  // throws on an unknown name

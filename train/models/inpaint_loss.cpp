@@ -42,7 +42,8 @@ GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor
   // α_gt where the animation was erased (1 where kept), or the thesis's other way round.
   const Tensor weight = w.alpha_on_kept ? add_scalar(mul_scalar(mask, 1.0 - w.alpha_gt), w.alpha_gt)
                                         : add_scalar(mul_scalar(mask, w.alpha_gt - 1.0), 1.0);
-  const Var feat = mean_over_real(expand(Var(weight), fill.shape()) * abs(fill - Var(truth)), valid);
+  const Var error = fill - Var(truth);
+  const Var feat = mean_over_real(expand(Var(weight), fill.shape()) * (w.feat_squared ? square(error) : abs(error)), valid);
   const Var dis = mean_over_real(square(loss_distances(fill) - Var(loss_distances(truth))), valid);
   l.total = adversarial * w.adversarial + feat * w.feat + dis * w.dis;
   l.adversarial = adversarial.value().item();

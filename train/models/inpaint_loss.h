@@ -3,7 +3,7 @@
 //   X_rec = (1 − M) ⊙ X_gt + M ⊙ G(X_i),   Y = X ⊕ (D(X) − D(0)) (critic_input, the 6 loss distances)
 //
 //   L_feat = mean(α_gt (1 − M) ⊙ |G − X_gt| + M ⊙ |G − X_gt|)                       (6.1)
-//            (by default α_gt weighs M instead: see InpaintLossWeights)
+//            (by default α_gt weighs M instead, and |·| may be (·)²: see InpaintLossWeights)
 //   L_dis  = mean((D(G) − D(X_gt))²)  eq. 4.8's first term: ch. 6 has no tracker input whose
 //                                    distances the second term (α_dis ‖D_i − D̂‖²) would use
 //   L_G    = w_adv E[1 − D(Y_rec)] + w_feat L_feat + w_dis L_dis                    (6.2)
@@ -50,8 +50,14 @@ AdversarialForm parse_adversarial_form(const std::string& name);  // throws on a
 //    thesis writes (6.1): the kept frames are thrown away by the recomposition, so α_gt on
 //    them trains an identity nobody sees while the fill, the only output that matters,
 //    gets the small weight. Inpainting losses weigh the hole (Yu et al. 2019, Jo & Park).
+// and one more, the default of `train inpaint` but not of this struct:
+//  - `feat_squared` makes L_feat a mean of squared errors (the thesis's is absolute). The gaps
+//    are scored by MSE, and under |·| the best fill of a long gap is the per-frame median,
+//    which for speech sits close to the straight line through the gap: what a fill gains over
+//    the line by drawing towards the pose its context holds barely shows in |·|.
 struct InpaintLossWeights {
   double alpha_gt = 10, feat = 1, dis = 1, gp = 10;
+  bool feat_squared = false;  // the thesis: false
   double adversarial = 0.05;  // the thesis: 1
   bool alpha_on_kept = false; // the thesis: true
   AdversarialForm form = AdversarialForm::hinge;

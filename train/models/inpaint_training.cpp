@@ -26,6 +26,7 @@
 #include "train/loop/memory_budget.h"
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_training_chunks.h"
+#include "train/models/masked_linear_base.h"
 
 namespace mograd {
 namespace {
@@ -113,9 +114,11 @@ struct Nets {
   InpaintGuide guide;
 };
 
-// Mean |G − X_gt| over the erased frames of every validation window, masks from `seed`.
-double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows, std::int64_t frames,
-                     std::uint64_t seed) {
+// The mean |fill − X_gt| (or with `squared` (fill − X_gt)²) over the erased frames of every
+// validation window, masks (and guidance) from `seed`: the generator's fill, or with `linear`
+// the straight line through each erased run (masked_linear_base), the fill to beat.
+double validation_error(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows,
+                        std::int64_t frames, std::uint64_t seed, bool squared, bool linear = false) {
   NoGradGuard no_grad;
   n.gen.eval();
   Generator gen(seed);
@@ -125,7 +128,9 @@ double validation_l1(Nets& n, const std::vector<Sequence>& val, const std::vecto
     const Tensor mask = random_frame_mask(b, gen);
     const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.controls, kInpaintFps, gen);
     const double erased = sum_all(mask).item();
-    sum += masked_l1_loss(inpaint_fill(n.gen, in), Var(b.clean), mask).value().item() * erased;
+    const Var fill = linear ? Var(masked_linear_base(in.masked, mask)) : inpaint_fill(n.gen, in);
+    const Var error = squared ? masked_mse_loss(fill, Var(b.clean), mask) : masked_l1_loss(fill, Var(b.clean), mask);
+    sum += error.value().item() * erased;
     count += erased;
   }
   n.gen.train();
@@ -180,6 +185,11 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   if (alpha_on != "erased" && alpha_on != "kept")
     fail("{}: config 'inpaint.alpha_on' is '{}', expected erased or kept", path, alpha_on);
   n.loss.alpha_on_kept = alpha_on == "kept";
+  if (const auto feat = c.config.find("inpaint.feat_loss"); feat != c.config.end()) {  // absent before the option
+    if (feat->second != "absolute" && feat->second != "squared")
+      fail("{}: config 'inpaint.feat_loss' is '{}', expected absolute or squared", path, feat->second);
+    n.loss.feat_squared = feat->second == "squared";
+  }
   for (auto [key, w] : {std::pair{"inpaint.alpha_gt", &n.loss.alpha_gt}, std::pair{"inpaint.w_adv", &n.loss.adversarial},
                         std::pair{"inpaint.w_feat", &n.loss.feat},
                         std::pair{"inpaint.w_dis", &n.loss.dis}, std::pair{"inpaint.w_gp", &n.loss.gp}}) {
@@ -202,6 +212,8 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   n.disc->eval();
   return n;
 }
+
+const char* validation_error_name(const InpaintLossWeights& w) { return w.feat_squared ? "MSE" : "L1"; }
 
 Sequence at_inpaint_rate(const Sequence& s) { return std::abs(s.fps - kInpaintFps) < 1e-9 ? s : resample(s, kInpaintFps); }
 
@@ -256,6 +268,7 @@ std::map<std::string, std::string> saved_config(const InpaintConfig& config, con
                                            {"inpaint.loss", adversarial_form_name(options.loss.form)},
                                            {"inpaint.alpha_gt", fmt::format("{}", options.loss.alpha_gt)},
                                            {"inpaint.alpha_on", options.loss.alpha_on_kept ? "kept" : "erased"},
+                                           {"inpaint.feat_loss", options.loss.feat_squared ? "squared" : "absolute"},
                                            {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
                                            {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
                                            {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
@@ -408,13 +421,17 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
                                   data.windows.size(), data.val_windows.size(), config.frames,
                                   inpaint_guide_name(config.guide), adversarial_form_name(options.loss.form)));
+  const bool squared = options.loss.feat_squared;
+  const double linear_val =
+      validation_error(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared, true);
+  run.set_val_reference("linear interpolation", linear_val);
   const std::map<std::string, std::string> saved = saved_config(config, options);
   while (run.next_epoch()) {
     const EpochLosses losses = epochs.epoch(data.windows, gen);
-    const double val_l1 = validation_l1(nets, data.val, data.val_windows, config.frames, options.seed + 1);
-    run.epoch_done(losses.means(), val_l1, gan.snapshot(saved, gen));
+    const double val = validation_error(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared);
+    run.epoch_done(losses.means(), val, gan.snapshot(saved, gen));
   }
-  return {run.best_val(), run.best_epoch(), run.epoch(), run.seconds()};
+  return {run.best_val(), linear_val, run.best_epoch(), run.epoch(), run.seconds()};
 }
 
 }  // namespace mograd

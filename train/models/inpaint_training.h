@@ -9,8 +9,9 @@
 //   D step: L_D on the detached fill (hinge or WGAN, + w_gp L_gp), Adam on D;
 //   G step: L_G with the updated D, Adam on G;
 // both Adam at lr 1e-3 (the seed). Validation (the val split, evaluation mode, masks from a
-// fixed seed so epochs compare) is the mean |G − X_gt| over the erased frames: what the
-// best checkpoint keeps. The epoch's log row and summary hold L_G, L_D, L_gp and their terms.
+// fixed seed so epochs compare) is the error of L_feat's form over the erased frames, the
+// mean |G − X_gt| or (G − X_gt)² (validation_error_name): what the best checkpoint keeps;
+// linear interpolation's on the same masks is printed beside it, the fill to beat. The epoch's log row and summary hold L_G, L_D, L_gp and their terms.
 //
 // Checkpoint weights are the generator's under "gen." and the discriminator's under "disc.",
 // the two optimizers' states under "gen." and "disc." likewise.
@@ -54,8 +55,12 @@ Sequence at_inpaint_rate(const Sequence& s);
 std::vector<Sequence> split_sequences(const Dataset& ds, const std::string& split, const std::string& group);
 std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group);
 
+// "L1" or "MSE": the validation error of a training with these weights.
+const char* validation_error_name(const InpaintLossWeights& w);
+
 struct InpaintTrainResult {
-  double best_val_l1 = 0;
+  double best_val_error = 0;
+  double linear_val_error = 0;  // linear interpolation's, on the same masks
   std::int64_t best_epoch = 0, epochs = 0;
   double seconds = 0;
 };
@@ -88,7 +93,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
 // Checkpoint config keys: InpaintConfig's "inpaint.*", plus "inpaint.loss" (hinge|wgan),
 // "inpaint.alpha_gt", "inpaint.alpha_on" (erased|kept), "inpaint.w_adv", "inpaint.w_feat",
 // "inpaint.w_dis", "inpaint.w_gp", "inpaint.group",
-// "inpaint.overlap", "inpaint.lr".
+// "inpaint.feat_loss" (absolute|squared; absent in older files: absolute), "inpaint.overlap", "inpaint.lr".
 struct InpaintNetworks {
   InpaintConfig config;
   InpaintLossWeights loss;

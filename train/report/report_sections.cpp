@@ -117,13 +117,14 @@ void chapter5(HtmlReport& h, const ReproResults& r) {
 void chapter6(HtmlReport& h, const ReproResults& r) {
   h.heading("Chapter 6: inpainting");
   add_table(h,
-            "Gap filling (visemes guidance), the thesis's loss weights (§6.2.4: w_adv 1, α_gt on the kept frames, the "
-            "critic on distances in cm): the GAN against linear and cubic interpolation in erased gaps (75 frames at "
-            "--quick and --full)",
+            "Gap filling (visemes guidance), the thesis's loss weights (§6.2.4: w_adv 1, α_gt on the kept frames, "
+            "absolute errors, the critic on distances in cm; the thesis's whole fill): the GAN against linear and cubic "
+            "interpolation in erased gaps (75 frames at --quick and --full)",
             rows_of(r.gan_visemes_thesis_weights, "gaps"));
   add_table(h,
-            "Gap filling (visemes guidance), mograd's loss weights (w_adv 0.05, α_gt on the erased frames, distances "
-            "scaled to the weights' rms): the same gaps; this GAN is the one of Table 6.3 and the drawn fill",
+            "Gap filling (visemes guidance), mograd's loss weights (w_adv 0.05, α_gt on the erased frames, squared "
+            "errors, distances scaled to the weights' rms; the fill added to the straight line through the gap, which "
+            "the generator reads): the same gaps; this GAN is the one of Table 6.3 and the drawn fill",
             rows_of(r.gan_visemes, "gaps"));
   add_table(h,
             "Noisy guidance as §6.3.3.2: whole performance test takes erased and regenerated from the noisy track, "
