@@ -215,6 +215,43 @@ TEST(InpaintFill, ALinearResidualGeneratorReadsTheLineAndAddsToIt) {
   EXPECT_EQ(InpaintConfig::read_from(file, "m.h5").fill, InpaintFill::linear_residual);
 }
 
+// The variety form: per window, L_feat of the fill nearest the truth; the critic's term and
+// L_dis averaged over the fills; one fill is generator_loss itself.
+TEST(InpaintLoss, VarietyTakesEachWindowsNearestFill) {
+  constexpr std::int64_t B = 2, T = 3, N = 2;
+  const Tensor truth = Tensor::zeros({B, T, N}, Dtype::f64), mask = Tensor::full({B, T, 1}, 1.0, Dtype::f64);
+  const DistanceMap a = DistanceMap::linear(Tensor::full({6}, 0.5), random_tensor({N, 6}, 9));
+  // Fill A is near the truth in window 0 (0.1) and far in window 1 (0.5); fill B the reverse.
+  Tensor va = Tensor::full({B, T, N}, 0.1, Dtype::f64), vb = Tensor::full({B, T, N}, 0.5, Dtype::f64);
+  for (std::int64_t i = T * N; i < B * T * N; ++i) {
+    va.data<double>()[i] = 0.5;
+    vb.data<double>()[i] = 0.2;
+  }
+  Var fa(va, true), fb(vb, true);
+  const Critic score = [](const Var& y) { return sum(y, {1, 2}); };
+  InpaintLossWeights w;
+  w.feat_squared = true;
+  const GeneratorLoss one = generator_loss(score, fa, truth, mask, a, w);
+  const GeneratorLoss same = generator_loss_of_draws(score, {fa}, truth, mask, a, w);
+  EXPECT_DOUBLE_EQ(same.total.value().item(), one.total.value().item());
+
+  const GeneratorLoss both = generator_loss_of_draws(score, {fa, fb}, truth, mask, a, w);
+  const GeneratorLoss lb = generator_loss(score, fb, truth, mask, a, w);
+  EXPECT_NEAR(both.feat, 10.0 * (0.1 * 0.1 + 0.2 * 0.2) / 2, 1e-12);  // α_gt = 10 on the erased frames
+  EXPECT_NEAR(both.adversarial, (one.adversarial + lb.adversarial) / 2, 1e-12);
+  EXPECT_NEAR(both.dis, (one.dis + lb.dis) / 2, 1e-12);
+  // L_feat's gradient reaches each window's nearest fill only.
+  w.adversarial = w.dis = 0;
+  backward(generator_loss_of_draws(score, {fa, fb}, truth, mask, a, w).total);
+  const Tensor ga = fa.grad().value(), gb = fb.grad().value();
+  for (std::int64_t i = 0; i < T * N; ++i) {
+    EXPECT_GT(ga.data<double>()[i], 0.0) << i;
+    EXPECT_EQ(gb.data<double>()[i], 0.0) << i;
+    EXPECT_EQ(ga.data<double>()[T * N + i], 0.0) << i;
+    EXPECT_GT(gb.data<double>()[T * N + i], 0.0) << i;
+  }
+}
+
 // A critic whose score is Σ w ⊙ Y: its gradient with respect to Y is w everywhere.
 Critic linear_critic(const Tensor& w) {
   return [w](const Var& y) { return sum(y * expand(Var(w), y.shape()), {1, 2}); };

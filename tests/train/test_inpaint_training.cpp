@@ -68,7 +68,7 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
            {"inpaint.channels", nullptr}, {"inpaint.hidden", "many"}, {"inpaint.guide", "sketch"},
            {"inpaint.dropout", "1.5"}, {"inpaint.critic_channels", "64,32"}, {"inpaint.loss", "lsgan"},
            {"inpaint.distance_scale", "0"}, {"inpaint.alpha_on", "both"}, {"inpaint.w_adv", "-1"},
-           {"inpaint.feat_loss", "huber"}}) {
+           {"inpaint.feat_loss", "huber"}, {"inpaint.variety", "0"}}) {
     const std::string e = error_with(key, value);
     EXPECT_NE(e.find("edited.h5"), std::string::npos) << e;
     EXPECT_NE(e.find(key), std::string::npos) << e;
@@ -82,6 +82,11 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   };
   EXPECT_FALSE(feat_squared_with(nullptr));
   EXPECT_TRUE(feat_squared_with("squared"));
+  EXPECT_EQ(nets.loss.variety, 1);
+  Checkpoint older = saved;
+  older.config.erase("inpaint.variety");  // before the option: one fill
+  save_checkpoint(path("variety.h5"), older);
+  EXPECT_EQ(load_inpaint_networks(path("variety.h5"), gen).loss.variety, 1);
   // Weights that do not fit the stored sizes.
   EXPECT_NE(error_with("inpaint.hidden", "8").find("edited.h5"), std::string::npos);
   // Sizes far past the weights (a 60 000-unit BiLSTM: ~100 GiB) are refused before the

@@ -48,6 +48,10 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--feat-loss", a.feat_loss,
                   "L_feat's error: squared (default, mograd's: the gaps are scored by MSE) or absolute (the thesis's)")
       ->check(CLI::IsMember({"squared", "absolute"}));
+  cmd->add_option("--variety", a.options.loss.variety,
+                  "Fills per window in the G step, each from its own noise, L_feat taken from the nearest to the "
+                  "truth (mograd's; default 1, the thesis's one fill)")
+      ->check(integer_in(1, 64));
   cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)")->check(non_negative_number());
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)")->check(non_negative_number());
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)")->check(non_negative_number());

@@ -46,6 +46,11 @@ std::vector<std::int64_t> real_lengths(const Batch& batch) {
 
 }  // namespace
 
+Tensor inpaint_noise(std::int64_t batch, std::int64_t frames, const Tensor& valid, Generator& gen) {
+  const Tensor noise = rand_normal({batch, frames, 1}, 0.0, 1.0, gen);
+  return valid.defined() ? mul(noise, valid) : noise;
+}
+
 Tensor random_frame_mask(std::int64_t batch, std::int64_t frames, Generator& gen) {
   return mask_within(std::vector<std::int64_t>(static_cast<std::size_t>(batch), frames), frames, gen);
 }
@@ -105,7 +110,7 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
   in.mask = mask;
   in.valid = batch.valid;
   in.masked = mul(clean, add_scalar(neg(mask), 1.0));
-  in.noise = rand_normal({B, T, 1}, 0.0, 1.0, gen);
+  const Tensor noise = rand_normal({B, T, 1}, 0.0, 1.0, gen);  // drawn here: the keyframes' draws follow it
   const char* name = inpaint_guide_name(guide);
   switch (guide) {
     case InpaintGuide::none: break;
@@ -133,8 +138,8 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
     if (!(sum_all(mul(mask, add_scalar(neg(in.valid), 1.0))).item() == 0.0))
       fail("[inpaint] the mask erases padded frames: gaps must lie inside the real frames");
     in.masked = mul(in.masked, in.valid);
-    in.noise = mul(in.noise, in.valid);
   }
+  in.noise = in.valid.defined() ? mul(noise, in.valid) : noise;
   return in;
 }
 

@@ -42,6 +42,9 @@ struct InpaintInputs {
   Tensor valid;       // Batch::valid            [B, T, 1], undefined when no window is padded
 };
 
+// z ~ N(0, 1) per frame [B, T, 1] from `gen`, 0 where `valid` (when defined) is 0.
+Tensor inpaint_noise(std::int64_t batch, std::int64_t frames, const Tensor& valid, Generator& gen);
+
 // The generator's inputs for `batch` (its clean track is X_gt) under `mask`. Keyframes are
 // drawn here (at `fps`); noisy guidance needs the batch's noisy track, visemes its visemes,
 // controls the rig's 8 control distances over the N channels (relative to the neutral face,

@@ -27,6 +27,7 @@
 // In L_D, G's fill is detached (the D step does not train G) and the penalty differentiates
 // through D twice (layers/losses.h gradient_penalty), so it reaches D's weights.
 #include <functional>
+#include <vector>
 
 #include "autograd/var.h"
 #include "tensor/random.h"
@@ -58,6 +59,8 @@ AdversarialForm parse_adversarial_form(const std::string& name);  // throws on a
 struct InpaintLossWeights {
   double alpha_gt = 10, feat = 1, dis = 1, gp = 10;
   bool feat_squared = false;  // the thesis: false
+  // > 1: the variety form of L_G (generator_loss_of_draws; mograd's, the thesis has 1).
+  int variety = 1;
   double adversarial = 0.05;  // the thesis: 1
   bool alpha_on_kept = false; // the thesis: true
   AdversarialForm form = AdversarialForm::hinge;
@@ -76,6 +79,17 @@ struct GeneratorLoss {
 // fill = G(X_i) [B, T, N], truth X_gt, mask [B, T, 1], the rig's 6 loss distances over N channels.
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
                              const DistanceMap& loss_distances, const InpaintLossWeights& w, const Tensor& valid = Tensor());
+
+// The variety form of L_G (mograd's; the "variety loss" of Gupta et al. 2018, Social GAN):
+// `fills` are the generator's fills of the same inputs from K different noise draws. L_feat
+// is, for each window, the lowest of the K fills' L_feat (the fill nearest the truth),
+// averaged over the windows; the adversarial term and L_dis are the K fills' means. Only the
+// nearest fill is pulled towards the truth, so the K draws are free to be K different
+// plausible fills where one regression fill would settle on their mean; the critic keeps
+// every draw plausible. One fill gives generator_loss exactly.
+GeneratorLoss generator_loss_of_draws(const Critic& critic, const std::vector<Var>& fills, const Tensor& truth,
+                                      const Tensor& mask, const DistanceMap& loss_distances, const InpaintLossWeights& w,
+                                      const Tensor& valid = Tensor());
 
 struct DiscriminatorLoss {
   Var total;

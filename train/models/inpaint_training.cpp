@@ -159,7 +159,7 @@ InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminat
   }
   opt_d.step();
 
-  l.g = generator_loss(critic, inpaint_fill(g, in), truth, in.mask, loss_distances, w, in.valid);
+  l.g = generator_step_loss(g, critic, in, truth, loss_distances, w, gen);
   opt_g.zero_grad();
   backward(l.g.total);
   if (step_ok && !step_ok(GanStep::generator,
@@ -190,6 +190,8 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
       fail("{}: config 'inpaint.feat_loss' is '{}', expected absolute or squared", path, feat->second);
     n.loss.feat_squared = feat->second == "squared";
   }
+  if (c.config.count("inpaint.variety"))  // absent before the option: one fill
+    n.loss.variety = static_cast<int>(config_int(c.config, "inpaint.variety", path, 1, 64));
   for (auto [key, w] : {std::pair{"inpaint.alpha_gt", &n.loss.alpha_gt}, std::pair{"inpaint.w_adv", &n.loss.adversarial},
                         std::pair{"inpaint.w_feat", &n.loss.feat},
                         std::pair{"inpaint.w_dis", &n.loss.dis}, std::pair{"inpaint.w_gp", &n.loss.gp}}) {
@@ -269,6 +271,7 @@ std::map<std::string, std::string> saved_config(const InpaintConfig& config, con
                                            {"inpaint.alpha_gt", fmt::format("{}", options.loss.alpha_gt)},
                                            {"inpaint.alpha_on", options.loss.alpha_on_kept ? "kept" : "erased"},
                                            {"inpaint.feat_loss", options.loss.feat_squared ? "squared" : "absolute"},
+                                           {"inpaint.variety", std::to_string(options.loss.variety)},
                                            {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
                                            {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
                                            {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},

@@ -80,6 +80,17 @@ Var inpaint_fill(InpaintGenerator& g, const InpaintInputs& in) {
   return g.forward(Var(in.masked), Var(in.mask), Var(in.noise), in.constraint.defined() ? Var(in.constraint) : Var());
 }
 
+GeneratorLoss generator_step_loss(InpaintGenerator& g, const Critic& critic, const InpaintInputs& in, const Tensor& truth,
+                                  const DistanceMap& loss_distances, const InpaintLossWeights& w, Generator& gen) {
+  std::vector<Var> fills{inpaint_fill(g, in)};
+  for (int k = 1; k < w.variety; ++k) {
+    InpaintInputs again = in;
+    again.noise = inpaint_noise(in.noise.shape()[0], in.noise.shape()[1], in.valid, gen);
+    fills.push_back(inpaint_fill(g, again));
+  }
+  return generator_loss_of_draws(critic, fills, truth, in.mask, loss_distances, w, in.valid);
+}
+
 InpaintPair::InpaintPair(std::shared_ptr<InpaintGenerator> g, std::shared_ptr<InpaintDiscriminator> d)
     : gen_(register_module("gen", std::move(g))), disc_(register_module("disc", std::move(d))) {}
 
@@ -122,9 +133,8 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
   opt_g.zero_grad();
   const std::vector<double> g = chunked_backward(
       parallel_, replicas_, draws_, in, truth,
-      [&](InpaintPair& p, const Critic& critic, const InpaintInputs& chunk, const Tensor& chunk_truth, Generator&) {
-        const GeneratorLoss gl =
-            generator_loss(critic, inpaint_fill(p.gen(), chunk), chunk_truth, chunk.mask, loss_distances, w, chunk.valid);
+      [&](InpaintPair& p, const Critic& critic, const InpaintInputs& chunk, const Tensor& chunk_truth, Generator& draws) {
+        const GeneratorLoss gl = generator_step_loss(p.gen(), critic, chunk, chunk_truth, loss_distances, w, draws);
         return ChunkLoss{gl.total, {gl.adversarial, gl.feat, gl.dis}};
       });
   l.g = {scalar_var(g[0]), g[1], g[2], g[3]};

@@ -25,6 +25,11 @@ namespace mograd {
 // G(X_i) for the generator's inputs.
 Var inpaint_fill(InpaintGenerator& g, const InpaintInputs& in);
 
+// L_G of `g` on `in`: of its one fill, or with w.variety = K > 1 of K fills, the K − 1 beyond
+// the first from noise drawn from `gen` (generator_loss_of_draws).
+GeneratorLoss generator_step_loss(InpaintGenerator& g, const Critic& critic, const InpaintInputs& in, const Tensor& truth,
+                                  const DistanceMap& loss_distances, const InpaintLossWeights& w, Generator& gen);
+
 // Both networks as one module ("gen.", "disc."), for the chunks' replicas. Does not own them.
 class InpaintPair final : public Module {
  public:
