@@ -112,7 +112,7 @@ add_test(NAME cli.train_inpaint_reports_worse_than_linear COMMAND sh -c
   "set -e; cd ${cli_dir} && $<TARGET_FILE:mograd> synth --preset demo --out worse_gan_demo.h5 > /dev/null
    $<TARGET_FILE:mograd> train inpaint --data worse_gan_demo.h5 --out worse_gan.h5 --fill whole --epochs 1 --lr 1 --hidden 8 > worse_gan.out 2> worse_gan.err
    grep -q 'WORSE than linear interpolation' worse_gan.err && grep -q '(linear interpolation ' worse_gan.out
-   grep -q \"validation MSE over erased frames .* (linear interpolation's \" worse_gan.out")
+   grep -q \"best epoch 1 of 1 by error+velocity (validation MSE over erased frames .*; linear interpolation's \" worse_gan.out")
 
 # Numeric options refuse NaN, infinities and text, and say the range as a person writes it.
 add_test(NAME cli.numeric_options_say_what_they_expect COMMAND sh -c

@@ -1,7 +1,7 @@
 #pragma once
 // A two-epoch `train_inpaint` run for the tests that need a trained GAN file in seconds:
 // `options` as given (batch, group, …) with the output, the epochs and quiet set here; the
-// run must go through both epochs and validate to a finite L1.
+// run must go through both epochs and validate to finite figures.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,7 +18,9 @@ inline void train_gan_briefly(const Dataset& ds, const InpaintConfig& config, In
   options.run.quiet = true;
   const InpaintTrainResult r = train_inpaint(ds, config, options);
   EXPECT_EQ(r.epochs, 2);
-  EXPECT_TRUE(std::isfinite(r.best_val_error));
+  EXPECT_TRUE(std::isfinite(r.best_score));
+  EXPECT_TRUE(std::isfinite(r.best.error));
+  EXPECT_TRUE(std::isfinite(r.best.velocity_log_error));
 }
 
 }  // namespace mograd::test

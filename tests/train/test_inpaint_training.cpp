@@ -20,6 +20,22 @@ namespace {
 
 class InpaintTraining : public test::TempDirTest {};
 
+// The selection scores: the error alone, or the error and the velocity error each over linear
+// interpolation's, so that linear itself scores 2 and a fill better on both scores below it.
+TEST(InpaintSelection, ScoresEachFigureOverLinearInterpolations) {
+  const InpaintValidation linear{0.02, 3.0}, fill{0.01, 1.5}, still{0.01, 6.0};
+  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error, fill, linear), 0.01);
+  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error_and_velocity, linear, linear), 2.0);
+  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error_and_velocity, fill, linear), 1.0);
+  // The same error, but fills that move too little: error alone cannot tell them apart.
+  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error, still, linear),
+                   selection_score(InpaintSelection::error, fill, linear));
+  EXPECT_GT(selection_score(InpaintSelection::error_and_velocity, still, linear), 2.0);
+  EXPECT_EQ(parse_inpaint_selection("error+velocity"), InpaintSelection::error_and_velocity);
+  EXPECT_EQ(inpaint_selection_name(InpaintSelection::error), std::string("error"));
+  EXPECT_NE(test::error_of([] { parse_inpaint_selection("l1"); }).find("'l1'"), std::string::npos);
+}
+
 TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   const Dataset ds = synth::synthesize_preset("demo", 1);
   InpaintConfig config{.channels = ds.channels, .frames = 48, .hidden = 16};
@@ -30,7 +46,7 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   std::ifstream log(TrainingRun::log_path(options.run.out));
   std::string header;
   std::getline(log, header);
-  for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "val_loss"})
+  for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "val_error", "val_velocity", "val_loss"})
     EXPECT_NE(header.find(column), std::string::npos) << column << " in " << header;
 
   // The checkpoint alone rebuilds both networks.

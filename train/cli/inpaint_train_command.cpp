@@ -1,5 +1,6 @@
 #include "train/cli/inpaint_train_command.h"
 
+#include <cmath>
 #include <fmt/format.h>
 
 #include "train/cli/output_path.h"
@@ -48,6 +49,10 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--feat-loss", a.feat_loss,
                   "L_feat's error: squared (default, mograd's: the gaps are scored by MSE) or absolute (the thesis's)")
       ->check(CLI::IsMember({"squared", "absolute"}));
+  cmd->add_option("--select", a.select,
+                  "The best checkpoint: error+velocity (default: the lowest sum of the validation error and velocity "
+                  "error, each over linear interpolation's) or error (the lowest validation error)")
+      ->check(CLI::IsMember({"error+velocity", "error"}));
   cmd->add_option("--variety", a.options.loss.variety,
                   "Fills per window in the G step, each from its own noise, L_feat taken from the nearest to the "
                   "truth (mograd's; default 1, the thesis's one fill)")
@@ -76,20 +81,28 @@ int run_inpaint_train(InpaintTrainArgs a) {
   a.config.cell = parse_recurrent_cell(a.cell);
   a.config.fill = parse_inpaint_fill(a.fill);
   a.options.loss.feat_squared = a.feat_loss == "squared";
+  a.options.select = parse_inpaint_selection(a.select);
   a.options.loss.form = parse_adversarial_form(a.loss);
   a.options.run.max_seconds = a.minutes * 60.0;
   a.options.run.data = a.data;
   const InpaintTrainResult r = train_inpaint(ds, a.config, a.options);
-  fmt::print("{}: best validation {} over erased frames {:.6f} at epoch {} of {} (linear interpolation's {:.6f}), "
-             "trained in {}\n",
-             a.options.run.out, validation_error_name(a.options.loss), r.best_val_error, r.best_epoch, r.epochs,
-             r.linear_val_error, format_duration(r.seconds));
-  if (!(r.best_val_error < r.linear_val_error))
+  const char* error = validation_error_name(a.options.loss);
+  if (std::isnan(r.best.error)) {  // resumed, and no epoch since beat the earlier best
+    fmt::print("{}: best epoch {} of {} by {}, from before the resume (its figures are in {}), trained in {}\n",
+               a.options.run.out, r.best_epoch, r.epochs, inpaint_selection_name(a.options.select),
+               TrainingRun::log_path(a.options.run.out), format_duration(r.seconds));
+    return 0;
+  }
+  fmt::print("{}: best epoch {} of {} by {} (validation {} over erased frames {:.6f}, velocity error {:.3f}; linear "
+             "interpolation's {:.6f} and {:.3f}), trained in {}\n",
+             a.options.run.out, r.best_epoch, r.epochs, inpaint_selection_name(a.options.select), error, r.best.error,
+             r.best.velocity_log_error, r.linear.error, r.linear.velocity_log_error, format_duration(r.seconds));
+  if (!(r.best.error < r.linear.error))
     fmt::print(stderr,
-               "warning: {}: the best model is WORSE than linear interpolation on the validation set ({:.6f} against "
+               "warning: {}: the best model is WORSE than linear interpolation on the validation set ({} {:.6f} against "
                "{:.6f}): its fills are further from the animation than a straight line. Train longer (--epochs), on "
                "more data, or check the data.\n",
-               a.options.run.out, r.best_val_error, r.linear_val_error);
+               a.options.run.out, error, r.best.error, r.linear.error);
   return 0;
 }
 

@@ -114,15 +114,52 @@ struct Nets {
   InpaintGuide guide;
 };
 
-// The mean |fill − X_gt| (or with `squared` (fill − X_gt)²) over the erased frames of every
-// validation window, masks (and guidance) from `seed`: the generator's fill, or with `linear`
-// the straight line through each erased run (masked_linear_base), the fill to beat.
-double validation_error(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows,
-                        std::int64_t frames, std::uint64_t seed, bool squared, bool linear = false) {
+// Per channel, the sums of squared frame-to-frame steps strictly inside the erased runs
+// (both frames erased) of `track` [B, T, N] under `mask` [B, T, 1].
+std::vector<double> erased_step_energy(const Tensor& track, const Tensor& mask) {
+  const std::int64_t B = track.shape()[0], T = track.shape()[1], N = track.shape()[2];
+  const float* x = track.data<float>();
+  const float* m = mask.data<float>();
+  std::vector<double> energy(static_cast<std::size_t>(N), 0.0);
+  for (std::int64_t b = 0; b < B; ++b)
+    for (std::int64_t t = 1; t < T; ++t) {
+      if (m[b * T + t] == 0.0f || m[b * T + t - 1] == 0.0f) continue;
+      for (std::int64_t c = 0; c < N; ++c) {
+        const double step = x[(b * T + t) * N + c] - x[(b * T + t - 1) * N + c];
+        energy[static_cast<std::size_t>(c)] += step * step;
+      }
+    }
+  return energy;
+}
+
+void add_to(std::vector<double>& sum, const std::vector<double>& more) {
+  sum.resize(more.size(), 0.0);
+  for (std::size_t c = 0; c < more.size(); ++c) sum[c] += more[c];
+}
+
+// The mean over the channels the truth moves of |log(RMS fill step / RMS truth step)|, ratios
+// floored at 1e-3: 0 when the fills move as much as the truth, whichever way a channel misses.
+double velocity_log_error(const std::vector<double>& fill, const std::vector<double>& truth) {
+  double sum = 0, n = 0;
+  for (std::size_t c = 0; c < truth.size(); ++c) {
+    if (!(truth[c] > 0)) continue;
+    sum += std::abs(std::log(std::max(std::sqrt(fill[c] / truth[c]), 1e-3)));
+    n += 1;
+  }
+  return n > 0 ? sum / n : NAN;
+}
+
+// Over the erased frames of every validation window, masks (and guidance) from `seed`: the
+// mean |fill − X_gt| (or with `squared` (fill − X_gt)²), and the fills' velocity error. The
+// generator's fill, or with `linear` the straight line through each erased run
+// (masked_linear_base), the fill to beat.
+InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows,
+                             std::int64_t frames, std::uint64_t seed, bool squared, bool linear = false) {
   NoGradGuard no_grad;
   n.gen.eval();
   Generator gen(seed);
   double sum = 0, count = 0;
+  std::vector<double> fill_energy, truth_energy;
   for (std::span<const Window> w : batch_ranges(windows, 32)) {
     const Batch b = make_batch(val, w, frames);
     const Tensor mask = random_frame_mask(b, gen);
@@ -132,9 +169,11 @@ double validation_error(Nets& n, const std::vector<Sequence>& val, const std::ve
     const Var error = squared ? masked_mse_loss(fill, Var(b.clean), mask) : masked_l1_loss(fill, Var(b.clean), mask);
     sum += error.value().item() * erased;
     count += erased;
+    add_to(fill_energy, erased_step_energy(fill.value(), mask));
+    add_to(truth_energy, erased_step_energy(b.clean, mask));
   }
   n.gen.train();
-  return count > 0 ? sum / count : NAN;
+  return {count > 0 ? sum / count : NAN, velocity_log_error(fill_energy, truth_energy)};
 }
 
 }  // namespace
@@ -217,6 +256,19 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
 
 const char* validation_error_name(const InpaintLossWeights& w) { return w.feat_squared ? "MSE" : "L1"; }
 
+const char* inpaint_selection_name(InpaintSelection s) { return s == InpaintSelection::error ? "error" : "error+velocity"; }
+
+InpaintSelection parse_inpaint_selection(const std::string& name) {
+  for (const InpaintSelection s : {InpaintSelection::error, InpaintSelection::error_and_velocity})
+    if (name == inpaint_selection_name(s)) return s;
+  fail("[train inpaint] unknown checkpoint selection '{}' (expected error or error+velocity)", name);
+}
+
+double selection_score(InpaintSelection s, const InpaintValidation& v, const InpaintValidation& linear) {
+  if (s == InpaintSelection::error) return v.error;
+  return v.error / linear.error + v.velocity_log_error / linear.velocity_log_error;
+}
+
 Sequence at_inpaint_rate(const Sequence& s) { return std::abs(s.fps - kInpaintFps) < 1e-9 ? s : resample(s, kInpaintFps); }
 
 std::vector<Sequence> split_sequences(const Dataset& ds, const std::string& split, const std::string& group) {
@@ -272,6 +324,7 @@ std::map<std::string, std::string> saved_config(const InpaintConfig& config, con
                                            {"inpaint.alpha_on", options.loss.alpha_on_kept ? "kept" : "erased"},
                                            {"inpaint.feat_loss", options.loss.feat_squared ? "squared" : "absolute"},
                                            {"inpaint.variety", std::to_string(options.loss.variety)},
+                                           {"inpaint.select", inpaint_selection_name(options.select)},
                                            {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
                                            {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
                                            {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
@@ -425,16 +478,20 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
                                   data.windows.size(), data.val_windows.size(), config.frames,
                                   inpaint_guide_name(config.guide), adversarial_form_name(options.loss.form)));
   const bool squared = options.loss.feat_squared;
-  const double linear_val =
-      validation_error(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared, true);
-  run.set_val_reference("linear interpolation", linear_val);
+  const InpaintValidation linear =
+      validation(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared, true);
+  run.set_val_reference("linear interpolation", options.select == InpaintSelection::error ? linear.error : 2.0);
   const std::map<std::string, std::string> saved = saved_config(config, options);
+  InpaintValidation best;  // of the best epoch of this run (a resumed run's earlier best is not re-measured)
   while (run.next_epoch()) {
     const EpochLosses losses = epochs.epoch(data.windows, gen);
-    const double val = validation_error(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared);
-    run.epoch_done(losses.means(), val, gan.snapshot(saved, gen));
+    const InpaintValidation v = validation(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared);
+    Metrics metrics = losses.means();
+    metrics.emplace_back("val_error", v.error);
+    metrics.emplace_back("val_velocity", v.velocity_log_error);
+    if (run.epoch_done(metrics, selection_score(options.select, v, linear), gan.snapshot(saved, gen))) best = v;
   }
-  return {run.best_val(), linear_val, run.best_epoch(), run.epoch(), run.seconds()};
+  return {run.best_val(), best, linear, run.best_epoch(), run.epoch(), run.seconds()};
 }
 
 }  // namespace mograd

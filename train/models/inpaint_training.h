@@ -9,12 +9,13 @@
 //   D step: L_D on the detached fill (hinge or WGAN, + w_gp L_gp), Adam on D;
 //   G step: L_G with the updated D, Adam on G;
 // both Adam at lr 1e-3 (the seed). Validation (the val split, evaluation mode, masks from a
-// fixed seed so epochs compare) is the error of L_feat's form over the erased frames, the
-// mean |G − X_gt| or (G − X_gt)² (validation_error_name): what the best checkpoint keeps;
-// linear interpolation's on the same masks is printed beside it, the fill to beat. The epoch's log row and summary hold L_G, L_D, L_gp and their terms.
+// fixed seed so epochs compare) measures the fills over the erased frames (InpaintValidation),
+// and the selection (InpaintSelection) scores them: what the best checkpoint keeps; linear
+// interpolation's on the same masks is printed beside it, the fill to beat. The epoch's log row and summary hold L_G, L_D, L_gp and their terms.
 //
 // Checkpoint weights are the generator's under "gen." and the discriminator's under "disc.",
 // the two optimizers' states under "gen." and "disc." likewise.
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -32,6 +33,25 @@ namespace mograd {
 
 inline constexpr double kInpaintFps = 25.0;
 
+// A fill's validation figures over the erased frames: the error of L_feat's form, and the
+// velocity error (the mean over channels of |log| of the fills' RMS step over the truth's,
+// steps strictly inside erased runs; 0 = moves as much as the truth).
+struct InpaintValidation {
+  double error = NAN, velocity_log_error = NAN;
+};
+
+// Which epoch's checkpoint is the best (mograd's; the thesis does not say):
+//   error             the lowest validation error;
+//   error+velocity    the lowest sum of the two validation figures, each over linear
+//                     interpolation's on the same masks (linear scores 2): what eval inpaint's
+//                     verdicts weigh, the gap MSE and how the fills move, with neither able to
+//                     buy the other for free. An error-only choice favours the early, still
+//                     fills that sit near the mean.
+enum class InpaintSelection { error, error_and_velocity };
+const char* inpaint_selection_name(InpaintSelection s);           // "error", "error+velocity"
+InpaintSelection parse_inpaint_selection(const std::string& name);  // throws on another
+double selection_score(InpaintSelection s, const InpaintValidation& v, const InpaintValidation& linear);
+
 struct InpaintTrainOptions {
   std::string group = "speech";  // "" = every sequence
   double overlap = 0.5;          // between consecutive windows of a sequence
@@ -42,6 +62,7 @@ struct InpaintTrainOptions {
   // same bits on N <= K MPI ranks as in one process with K.
   int chunks = 0;
   InpaintLossWeights loss;
+  InpaintSelection select = InpaintSelection::error;
   // Replace config.distance_scale by rms(weights) / rms(distances) over the training
   // sequences (inpaint_gan.h); false keeps the config's (1 = the thesis's raw centimetres).
   bool fit_distance_scale = true;
@@ -59,8 +80,9 @@ std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& sp
 const char* validation_error_name(const InpaintLossWeights& w);
 
 struct InpaintTrainResult {
-  double best_val_error = 0;
-  double linear_val_error = 0;  // linear interpolation's, on the same masks
+  double best_score = 0;         // the selection's (val_loss in the log)
+  InpaintValidation best;        // the best epoch's figures (NaN if a resumed run found no better epoch)
+  InpaintValidation linear;      // linear interpolation's, on the same masks
   std::int64_t best_epoch = 0, epochs = 0;
   double seconds = 0;
 };
