@@ -26,6 +26,7 @@
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_loss.h"
 #include "train/models/inpaint_training.h"
+#include "train/models/masked_linear_base.h"
 
 namespace mograd {
 namespace {
@@ -39,26 +40,37 @@ double gap_mse(const Tensor& fill, const Tensor& truth, const Tensor& mask) {
   return sum_all(mul(mul(d, d), m)).item() / sum_all(m).item();
 }
 
-TEST_F(InpaintQuality, ASecondsLongGanSeparatesRealFromUnfilledAndFillsBetterThanZeros) {
-  set_num_threads(1);
+// 8 subjects × 4 takes of 3 sentences: 6 subjects train, 1 validates, 1 tests.
+Dataset quality_corpus() {
   constexpr int kTrainSubjects = 6;
-  const Dataset ds = test::simulated_corpus(kTrainSubjects + 2, 4, [&](int s, int k, synth::SequenceSpec& spec) {
+  return test::simulated_corpus(kTrainSubjects + 2, 4, [&](int s, int k, synth::SequenceSpec& spec) {
     spec.id = fmt::format("s{}t{}", s, k);
     spec.subject = fmt::format("s{}", s);
     spec.split = s < kTrainSubjects ? "train" : s == kTrainSubjects ? "val" : "test";
     spec.sentences = 3;
   });
-  InpaintConfig config{.channels = ds.channels, .frames = 48, .hidden = 32};
-  InpaintTrainOptions options;
+}
+
+// 30 epochs of a small GAN (48-frame windows, 2 × BiLSTM(32)) with `options`' losses.
+InpaintTrainResult train_briefly(const Dataset& ds, const InpaintConfig& config, InpaintTrainOptions& options,
+                                 const std::string& out) {
   options.batch = 8;
-  options.run.out = path("gan.h5");
+  options.run.out = out;
   options.run.epochs = 30;
   options.run.max_seconds = 60;  // a guard on a slow machine; the run is its epochs
   options.run.quiet = true;
-  const InpaintTrainResult r = train_inpaint(ds, config, options);
+  return train_inpaint(ds, config, options);
+}
+
+TEST_F(InpaintQuality, ASecondsLongGanSeparatesRealFromUnfilledAndFillsBetterThanZeros) {
+  set_num_threads(1);
+  const Dataset ds = quality_corpus();
+  InpaintConfig config{.channels = ds.channels, .frames = 48, .hidden = 32};
+  InpaintTrainOptions options;
+  const InpaintTrainResult r = train_briefly(ds, config, options, path("gan.h5"));
   ASSERT_EQ(r.epochs, options.run.epochs);
 
-  // The last epoch's pair: the best checkpoint is chosen by the generator's validation L1
+  // The last epoch's pair: the best checkpoint is chosen by the generator's validation figures
   // alone, its discriminator is whichever it was then.
   Generator gen(7);
   const InpaintNetworks nets = load_inpaint_networks(TrainingRun::last_path(options.run.out), gen);
@@ -86,6 +98,34 @@ TEST_F(InpaintQuality, ASecondsLongGanSeparatesRealFromUnfilledAndFillsBetterTha
   EXPECT_LT(gan, 0.7 * zeros) << "gap MSE: GAN " << gan << ", zero-filling " << zeros;
   std::printf("epochs %lld in %.1f s, windows %zu, separated %zu/%zu, gap MSE GAN %.4f zero-filling %.4f (%.2fx)\n",
               static_cast<long long>(r.epochs), r.seconds, windows.size(), separated, real.size(), gan, zeros, gan / zeros);
+}
+
+// mograd's defaults of `train inpaint` (the line read and added to, squared errors, the
+// checkpoint by error and velocity) against the strongest plain fill of a gap, the straight
+// line: on the held-out subject's windows the GAN's gap MSE must be lower. The thesis's whole
+// fill from zeros, trained alike, is the test above's and only has to beat zero-filling.
+TEST_F(InpaintQuality, ASecondsLongGanOnMogradsDefaultsFillsBetterThanLinearInterpolation) {
+  set_num_threads(1);
+  const Dataset ds = quality_corpus();
+  InpaintConfig config{.channels = ds.channels, .frames = 48, .hidden = 32, .fill = InpaintFill::linear_residual};
+  InpaintTrainOptions options;
+  options.loss.feat_squared = true;
+  options.select = InpaintSelection::error_and_velocity;
+  train_briefly(ds, config, options, path("gan.h5"));
+
+  Generator gen(7);
+  const InpaintNetworks nets = load_inpaint_networks(path("gan.h5"), gen);
+  const std::vector<Sequence> test = inpaint_sequences(ds, "test", "speech");
+  const std::vector<Window> windows = make_windows(test, config.frames, 0.0);
+  const Batch b = make_batch(test, windows, config.frames);
+  const Tensor mask = random_frame_mask(static_cast<std::int64_t>(windows.size()), config.frames, gen);
+  const InpaintInputs in = make_inpaint_inputs(InpaintGuide::none, b, mask, {}, kInpaintFps, gen);
+  NoGradGuard no_grad;
+  const Tensor fill = nets.gen->forward(Var(in.masked), Var(in.mask), Var(in.noise), Var()).value();
+  const double gan = gap_mse(fill, b.clean, mask), linear = gap_mse(masked_linear_base(in.masked, mask), b.clean, mask);
+  EXPECT_LT(gan, linear) << "gap MSE: GAN " << gan << ", linear interpolation " << linear;
+  std::printf("windows %zu, gap MSE GAN %.4f linear interpolation %.4f (%.2fx)\n", windows.size(), gan, linear,
+              gan / linear);
 }
 
 }  // namespace
