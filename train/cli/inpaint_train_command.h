@@ -9,7 +9,8 @@
 namespace mograd {
 
 struct InpaintTrainArgs {
-  std::string data, guide = "none", loss = "hinge", cell = "lstm", fill = "linear-residual", feat_loss = "squared", select = "error+velocity";
+  std::string data, guide = "none", loss = "hinge", cell = "lstm";
+  std::string fill = "linear-residual", feat_loss = "squared", select = "error+velocity";
   InpaintConfig config;
   InpaintTrainOptions options;
   double minutes = 0;

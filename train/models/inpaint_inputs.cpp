@@ -110,7 +110,7 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
   in.mask = mask;
   in.valid = batch.valid;
   in.masked = mul(clean, add_scalar(neg(mask), 1.0));
-  const Tensor noise = rand_normal({B, T, 1}, 0.0, 1.0, gen);  // drawn here: the keyframes' draws follow it
+  in.noise = inpaint_noise(B, T, batch.valid, gen);  // drawn here: the keyframes' draws follow it
   const char* name = inpaint_guide_name(guide);
   switch (guide) {
     case InpaintGuide::none: break;
@@ -139,7 +139,6 @@ InpaintInputs make_inpaint_inputs(InpaintGuide guide, const Batch& batch, const 
       fail("[inpaint] the mask erases padded frames: gaps must lie inside the real frames");
     in.masked = mul(in.masked, in.valid);
   }
-  in.noise = in.valid.defined() ? mul(noise, in.valid) : noise;
   return in;
 }
 
