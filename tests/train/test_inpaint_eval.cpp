@@ -75,6 +75,21 @@ TEST(MotionStatistics, ConstantFillHasZeroRatiosAndTheTruthOne) {
   EXPECT_NEAR(motion_ratio(l.acceleration, t.acceleration).mean, 0.0, 1e-6);  // a line does not accelerate
 }
 
+TEST(MotionStatistics, ErasedRunsOfABatchAddAsTheirGapsDo) {
+  // Two rows of one channel: row 0 erases frames 1-3 and 6-7, row 1 frames 4-7 (to the end).
+  const std::vector<double> rows = {0, 2, 5, 1, 4, 4, 9, 3, 1, 1, 1, 1, 0, 6, 2, 8};
+  const Tensor batch = Tensor::from(rows, {2, 8, 1});
+  const Tensor mask = Tensor::from(std::vector<double>{0, 1, 1, 1, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1}, {2, 8, 1});
+  MotionEnergy erased, by_gap;
+  erased.add_erased(batch, mask);
+  by_gap.add(batch, {1, 4}, 0);
+  by_gap.add(batch, {6, 8}, 0);
+  by_gap.add(batch, {4, 8}, 1);
+  EXPECT_EQ(erased.velocity, by_gap.velocity);
+  EXPECT_EQ(erased.acceleration, by_gap.acceleration);
+  // Row 0: (5−2)² + (1−5)² + (3−9)²; row 1: (6−0)² + (2−6)² + (8−2)². No step crosses a kept frame.
+  EXPECT_DOUBLE_EQ(erased.velocity[0], 9 + 16 + 36 + 36 + 16 + 36);
+}
 TEST(MotionStatistics, GapsArePlacedReproduciblyWithKeptFramesEitherSide) {
   Sequence s;
   s.clean = Tensor::zeros({450, 2});

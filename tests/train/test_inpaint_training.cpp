@@ -46,7 +46,7 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   std::ifstream log(TrainingRun::log_path(options.run.out));
   std::string header;
   std::getline(log, header);
-  for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "val_error", "val_velocity", "val_loss"})
+  for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "marg", "val_error", "val_velocity", "val_loss"})
     EXPECT_NE(header.find(column), std::string::npos) << column << " in " << header;
 
   // The checkpoint alone rebuilds both networks.

@@ -48,33 +48,6 @@ Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, st
   return make_batch(sequences, std::span(&c.window, 1), frames).clean.reshape({frames, C});
 }
 
-void MotionEnergy::add(const Tensor& track, FrameGap gap) {
-  const std::int64_t C = track.shape()[1];
-  const float* x = track.data<float>();
-  velocity.resize(static_cast<std::size_t>(C), 0.0);
-  acceleration.resize(static_cast<std::size_t>(C), 0.0);
-  for (std::int64_t c = 0; c < C; ++c) {
-    auto at = [&](std::int64_t t) { return static_cast<double>(x[t * C + c]); };
-    for (std::int64_t t = gap.begin + 1; t < gap.end; ++t) velocity[c] += std::pow(at(t) - at(t - 1), 2);
-    for (std::int64_t t = gap.begin + 1; t + 1 < gap.end; ++t)
-      acceleration[c] += std::pow(at(t + 1) - 2 * at(t) + at(t - 1), 2);
-  }
-}
-
-MotionRatio motion_ratio(const std::vector<double>& fill, const std::vector<double>& truth) {
-  MotionRatio r;
-  std::int64_t n = 0;
-  for (std::size_t c = 0; c < truth.size() && c < fill.size(); ++c) {
-    if (!(truth[c] > 0)) continue;
-    const double ratio = std::sqrt(fill[c] / truth[c]);
-    r.mean += ratio;
-    r.log_error += std::abs(std::log(std::max(ratio, 1e-3)));
-    ++n;
-  }
-  if (n == 0) return {NAN, NAN};
-  return {r.mean / n, r.log_error / n};
-}
-
 double GapScore::bilabial_share() const {
   return bilabials > 0 ? static_cast<double>(bilabials_closed) / static_cast<double>(bilabials) : NAN;
 }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tensor/random.h"
+#include "train/data/motion_energy.h"
 #include "train/data/sequence.h"
 #include "train/data/windows.h"
 #include "train/eval/gap_interpolation.h"
@@ -41,18 +42,6 @@ std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int
 
 // The window's clean track, [frames, C] float32 (padded as make_batch pads).
 Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, std::int64_t frames);
-
-// Per-channel sums of squared velocity and acceleration strictly inside gaps.
-struct MotionEnergy {
-  std::vector<double> velocity, acceleration;  // [C]
-  void add(const Tensor& track, FrameGap gap);
-};
-
-// fill / truth, per channel, over the channels the truth moves (others are left out).
-struct MotionRatio {
-  double mean = 0, log_error = 0;  // mean ratio; mean |log ratio| (ratios floored at 1e-3)
-};
-MotionRatio motion_ratio(const std::vector<double>& fill, const std::vector<double>& truth);
 
 struct GapScore {
   double mse = 0;

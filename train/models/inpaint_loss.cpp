@@ -8,6 +8,7 @@
 #include "tensor/ops_elementwise.h"
 #include "tensor/ops_reduce.h"
 #include "train/models/inpaint_gan.h"
+#include "train/models/marginal_loss.h"
 
 namespace mograd {
 
@@ -66,6 +67,16 @@ Var window_means(const Var& errors, const Tensor& valid) {
   return sum(errors * expand(Var(valid), errors.shape()), {1, 2}, true) / Var(count);
 }
 
+// total += share · w_marg L_marg and marginal += share · L_marg, when w_marg is not 0.
+void add_marginal(GeneratorLoss& l, const Var& fill, const Tensor& truth, const Tensor& mask,
+                  const DistanceMap& loss_distances, const InpaintLossWeights& w, const Tensor& valid,
+                  double share = 1.0) {
+  if (w.marginal == 0) return;
+  const Var marginal = marginal_loss(fill, truth, mask, loss_distances, valid);
+  l.total = l.total + marginal * (w.marginal * share);
+  l.marginal += share * marginal.value().item();
+}
+
 }  // namespace
 
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,
@@ -76,6 +87,7 @@ GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor
   const Var feat = mean_over_real(weighted_errors(fill, truth, mask, w), valid);
   const Var dis = distance_term(fill, truth, loss_distances, valid);
   l.total = adversarial * w.adversarial + feat * w.feat + dis * w.dis;
+  add_marginal(l, fill, truth, mask, loss_distances, w, valid);
   l.adversarial = adversarial.value().item();
   l.feat = feat.value().item();
   l.dis = dis.value().item();
@@ -87,7 +99,9 @@ GeneratorLoss generator_loss_of_draws(const Critic& critic, const std::vector<Va
                                       const Tensor& valid) {
   if (fills.empty()) fail("[inpaint loss] no fills");
   if (fills.size() == 1) return generator_loss(critic, fills[0], truth, mask, loss_distances, w, valid);
+  GeneratorLoss l;
   Var adversarial, dis, nearest;  // the sums over the draws; each window's lowest L_feat
+  const double k = static_cast<double>(fills.size());
   for (const Var& fill : fills) {
     require_fill_shape(fill, truth);
     const Var a = adversarial_term(critic, fill, truth, mask, loss_distances, valid);
@@ -97,12 +111,11 @@ GeneratorLoss generator_loss_of_draws(const Critic& critic, const std::vector<Va
     dis = dis.defined() ? dis + d : d;
     nearest = nearest.defined() ? where(greater(nearest.value(), f.value()), f, nearest) : f;
   }
-  const double k = static_cast<double>(fills.size());
-  GeneratorLoss l;
   const Var feat = mean(nearest);
   adversarial = adversarial * (1.0 / k);
   dis = dis * (1.0 / k);
   l.total = adversarial * w.adversarial + feat * w.feat + dis * w.dis;
+  for (const Var& fill : fills) add_marginal(l, fill, truth, mask, loss_distances, w, valid, 1.0 / k);
   l.adversarial = adversarial.value().item();
   l.feat = feat.value().item();
   l.dis = dis.value().item();

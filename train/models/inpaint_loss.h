@@ -8,6 +8,7 @@
 //                                    distances the second term (α_dis ‖D_i − D̂‖²) would use
 //   L_G    = w_adv E[1 − D(Y_rec)] + w_feat L_feat + w_dis L_dis                    (6.2)
 //            (w_adv = 1 in the thesis, 0.05 by default: see InpaintLossWeights)
+//            + w_marg L_marg, mograd's, 0 unless asked for (train/models/marginal_loss.h)
 // D(X) the rig's loss distances, measured through its DistanceMap (nonlinear in X).
 //   L_D    = E[1 − D(Y_gt)] + E[1 + D(Y_rec)] + w_gp L_gp                           (6.3)
 //   L_gp   = E[(‖∇_U D(U) ⊙ M‖ − 1)²],  U = t Y_gt + (1 − t) Y_rec, t ~ U(0, 1) per sample
@@ -62,6 +63,7 @@ struct InpaintLossWeights {
   // > 1: the variety form of L_G (generator_loss_of_draws; mograd's, the thesis has 1).
   int variety = 1;
   double adversarial = 0.05;  // the thesis: 1
+  double marginal = 0;        // L_marg's weight (train/models/marginal_loss.h; the thesis has none)
   bool alpha_on_kept = false; // the thesis: true
   AdversarialForm form = AdversarialForm::hinge;
 };
@@ -74,7 +76,7 @@ Var recompose(const Var& fill, const Tensor& truth, const Tensor& mask, const Te
 
 struct GeneratorLoss {
   Var total;
-  double adversarial = 0, feat = 0, dis = 0;  // the unweighted terms
+  double adversarial = 0, feat = 0, dis = 0, marginal = 0;  // the unweighted terms (marginal: 0 when w_marg is)
 };
 // fill = G(X_i) [B, T, N], truth X_gt, mask [B, T, 1], the rig's 6 loss distances over N channels.
 GeneratorLoss generator_loss(const Critic& critic, const Var& fill, const Tensor& truth, const Tensor& mask,

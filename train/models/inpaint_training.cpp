@@ -19,6 +19,7 @@
 #include "tensor/ops_reduce.h"
 #include "tensor/ops_shape.h"
 #include "train/data/channel_match.h"
+#include "train/data/motion_energy.h"
 #include "train/data/windows.h"
 #include "train/face/rig.h"
 #include "train/io/checkpoint_config.h"
@@ -114,41 +115,6 @@ struct Nets {
   InpaintGuide guide;
 };
 
-// Per channel, the sums of squared frame-to-frame steps strictly inside the erased runs
-// (both frames erased) of `track` [B, T, N] under `mask` [B, T, 1].
-std::vector<double> erased_step_energy(const Tensor& track, const Tensor& mask) {
-  const std::int64_t B = track.shape()[0], T = track.shape()[1], N = track.shape()[2];
-  const float* x = track.data<float>();
-  const float* m = mask.data<float>();
-  std::vector<double> energy(static_cast<std::size_t>(N), 0.0);
-  for (std::int64_t b = 0; b < B; ++b)
-    for (std::int64_t t = 1; t < T; ++t) {
-      if (m[b * T + t] == 0.0f || m[b * T + t - 1] == 0.0f) continue;
-      for (std::int64_t c = 0; c < N; ++c) {
-        const double step = x[(b * T + t) * N + c] - x[(b * T + t - 1) * N + c];
-        energy[static_cast<std::size_t>(c)] += step * step;
-      }
-    }
-  return energy;
-}
-
-void add_to(std::vector<double>& sum, const std::vector<double>& more) {
-  sum.resize(more.size(), 0.0);
-  for (std::size_t c = 0; c < more.size(); ++c) sum[c] += more[c];
-}
-
-// The mean over the channels the truth moves of |log(RMS fill step / RMS truth step)|, ratios
-// floored at 1e-3: 0 when the fills move as much as the truth, whichever way a channel misses.
-double velocity_log_error(const std::vector<double>& fill, const std::vector<double>& truth) {
-  double sum = 0, n = 0;
-  for (std::size_t c = 0; c < truth.size(); ++c) {
-    if (!(truth[c] > 0)) continue;
-    sum += std::abs(std::log(std::max(std::sqrt(fill[c] / truth[c]), 1e-3)));
-    n += 1;
-  }
-  return n > 0 ? sum / n : NAN;
-}
-
 // Over the erased frames of every validation window, masks (and guidance) from `seed`: the
 // mean |fill − X_gt| (or with `squared` (fill − X_gt)²), and the fills' velocity error. The
 // generator's fill, or with `linear` the straight line through each erased run
@@ -159,7 +125,7 @@ InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const st
   n.gen.eval();
   Generator gen(seed);
   double sum = 0, count = 0;
-  std::vector<double> fill_energy, truth_energy;
+  MotionEnergy fill_energy, truth_energy;
   for (std::span<const Window> w : batch_ranges(windows, 32)) {
     const Batch b = make_batch(val, w, frames);
     const Tensor mask = random_frame_mask(b, gen);
@@ -169,11 +135,11 @@ InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const st
     const Var error = squared ? masked_mse_loss(fill, Var(b.clean), mask) : masked_l1_loss(fill, Var(b.clean), mask);
     sum += error.value().item() * erased;
     count += erased;
-    add_to(fill_energy, erased_step_energy(fill.value(), mask));
-    add_to(truth_energy, erased_step_energy(b.clean, mask));
+    fill_energy.add_erased(fill.value(), mask);
+    truth_energy.add_erased(b.clean, mask);
   }
   n.gen.train();
-  return {count > 0 ? sum / count : NAN, velocity_log_error(fill_energy, truth_energy)};
+  return {count > 0 ? sum / count : NAN, motion_ratio(fill_energy.velocity, truth_energy.velocity).log_error};
 }
 
 }  // namespace
@@ -236,6 +202,8 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
                         std::pair{"inpaint.w_dis", &n.loss.dis}, std::pair{"inpaint.w_gp", &n.loss.gp}}) {
     *w = config_real(c.config, key, path, 0.0, std::numeric_limits<double>::infinity(), "a weight >= 0");
   }
+  if (c.config.count("inpaint.w_marg"))  // absent before the option: no L_marg
+    n.loss.marginal = config_real(c.config, "inpaint.w_marg", path, 0.0, std::numeric_limits<double>::infinity(), "a weight >= 0");
   try {
     std::tie(n.gen, n.disc) = build_under_budget(
         c,
@@ -328,7 +296,8 @@ std::map<std::string, std::string> saved_config(const InpaintConfig& config, con
                                            {"inpaint.w_adv", fmt::format("{}", options.loss.adversarial)},
                                            {"inpaint.w_feat", fmt::format("{}", options.loss.feat)},
                                            {"inpaint.w_dis", fmt::format("{}", options.loss.dis)},
-                                           {"inpaint.w_gp", fmt::format("{}", options.loss.gp)}};
+                                           {"inpaint.w_gp", fmt::format("{}", options.loss.gp)},
+                                           {"inpaint.w_marg", fmt::format("{}", options.loss.marginal)}};
   config.write_to(saved);
   if (options.chunks > 0) saved["inpaint.chunks"] = std::to_string(options.chunks);
   return saved;
@@ -375,19 +344,20 @@ class EpochLosses {
   // Adds a batch's terms; returns its L_G, the progress line's loss.
   double add(const InpaintIterationLosses& l) {
     const double total_g = l.g.total.value().item();
-    const double terms[7] = {total_g, l.g.adversarial, l.g.feat, l.g.dis, l.d.total.value().item(), l.d.real + l.d.fake, l.d.gp};
-    for (int k = 0; k < 7; ++k) sums_[k] += terms[k];
+    const double terms[8] = {total_g, l.g.adversarial, l.g.feat, l.g.dis, l.g.marginal, l.d.total.value().item(),
+                             l.d.real + l.d.fake, l.d.gp};
+    for (int k = 0; k < 8; ++k) sums_[k] += terms[k];
     nb_ += 1;
     return total_g;
   }
 
   Metrics means() const {
     return {{"loss_g", sums_[0] / nb_}, {"adv_g", sums_[1] / nb_}, {"feat", sums_[2] / nb_}, {"dis", sums_[3] / nb_},
-            {"loss_d", sums_[4] / nb_}, {"adv_d", sums_[5] / nb_}, {"gp", sums_[6] / nb_}};
+            {"marg", sums_[4] / nb_}, {"loss_d", sums_[5] / nb_}, {"adv_d", sums_[6] / nb_}, {"gp", sums_[7] / nb_}};
   }
 
  private:
-  double sums_[7] = {};  // L_G, adversarial, feat, dis, L_D, real + fake, gp
+  double sums_[8] = {};  // L_G, adversarial, feat, dis, marg, L_D, real + fake, gp
   double nb_ = 0;
 };
 

@@ -44,17 +44,18 @@ std::vector<double> summed(const std::vector<DataParallel::Results>& parts, std:
 
 Var scalar_var(double v) { return Var(Tensor::scalar(v, Dtype::f64)); }
 
-// A chunk's loss for backward and its three terms (unweighted), from its replica, the
-// critic's forward pass on that replica, its rows of the inputs and truth, and its draws.
+// A chunk's loss for backward and its terms (unweighted; the D step's three, the G step's
+// four), from its replica, the critic's forward pass on that replica, its rows of the inputs
+// and truth, and its draws.
 struct ChunkLoss {
   Var total;
-  std::array<double, 3> terms;
+  std::array<double, 4> terms;
 };
 using ChunkLossOf =
     std::function<ChunkLoss(InpaintPair& replica, const Critic& critic, const InpaintInputs& in, const Tensor& truth,
                             Generator& draws)>;
 
-// One of the two steps' backward over the chunks: the total and the three terms, each
+// One of the two steps' backward over the chunks: the total and the terms, each
 // chunk's weighed by its share of the rows, summed in chunk order.
 std::vector<double> chunked_backward(DataParallel& parallel, const std::vector<std::shared_ptr<InpaintPair>>& replicas,
                                      std::vector<Generator>& draws, const InpaintInputs& in, const Tensor& truth,
@@ -70,8 +71,10 @@ std::vector<double> chunked_backward(DataParallel& parallel, const std::vector<s
     const ChunkLoss l = loss_of(p, critic, chunk, rows_of(truth, r), draws[static_cast<std::size_t>(c)]);
     const double share = static_cast<double>(r.size()) / static_cast<double>(rows);
     backward(mul(l.total, share));
-    return {l.total.value().item() * share, l.terms[0] * share, l.terms[1] * share, l.terms[2] * share};
-  }), 4);
+    DataParallel::Results weighed{l.total.value().item() * share};
+    for (double term : l.terms) weighed.push_back(term * share);
+    return weighed;
+  }), 1 + std::tuple_size_v<decltype(ChunkLoss::terms)>);
 }
 
 }  // namespace
@@ -124,7 +127,7 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
         }
         const DiscriminatorLoss dl =
             discriminator_loss(critic, fill, chunk_truth, chunk.mask, loss_distances, w, draws, chunk.valid);
-        return ChunkLoss{dl.total, {dl.real, dl.fake, dl.gp}};
+        return ChunkLoss{dl.total, {dl.real, dl.fake, dl.gp, 0.0}};
       });
   l.d = {scalar_var(d[0]), d[1], d[2], d[3]};
   l.skipped = !stepped(GanStep::discriminator, {{"L_D", d[0]}, {"real", d[1]}, {"fake", d[2]}, {"gp", d[3]}}, opt_d);
@@ -135,9 +138,9 @@ InpaintIterationLosses InpaintChunkedIteration::run(Adam& opt_g, Adam& opt_d, co
       parallel_, replicas_, draws_, in, truth,
       [&](InpaintPair& p, const Critic& critic, const InpaintInputs& chunk, const Tensor& chunk_truth, Generator& draws) {
         const GeneratorLoss gl = generator_step_loss(p.gen(), critic, chunk, chunk_truth, loss_distances, w, draws);
-        return ChunkLoss{gl.total, {gl.adversarial, gl.feat, gl.dis}};
+        return ChunkLoss{gl.total, {gl.adversarial, gl.feat, gl.dis, gl.marginal}};
       });
-  l.g = {scalar_var(g[0]), g[1], g[2], g[3]};
+  l.g = {scalar_var(g[0]), g[1], g[2], g[3], g[4]};
   l.skipped = !stepped(GanStep::generator, {{"L_G", g[0]}, {"adv", g[1]}, {"feat", g[2]}, {"dis", g[3]}}, opt_g);
   return l;
 }
