@@ -100,8 +100,8 @@ TEST_F(InpaintQuality, ASecondsLongGanSeparatesRealFromUnfilledAndFillsBetterTha
               static_cast<long long>(r.epochs), r.seconds, windows.size(), separated, real.size(), gan, zeros, gan / zeros);
 }
 
-// mograd's defaults of `train inpaint` (the line read and added to, squared errors, the
-// checkpoint by error and velocity) against the strongest plain fill of a gap, the straight
+// mograd's defaults of `train inpaint` (the line read and added to, squared errors, L_marg
+// at 0.1, the checkpoint by error and velocity) against the strongest plain fill of a gap, the straight
 // line: on the held-out subject's windows the GAN's gap MSE must be lower. The thesis's whole
 // fill from zeros, trained alike, is the test above's and only has to beat zero-filling.
 TEST_F(InpaintQuality, ASecondsLongGanOnMogradsDefaultsFillsBetterThanLinearInterpolation) {
@@ -110,6 +110,7 @@ TEST_F(InpaintQuality, ASecondsLongGanOnMogradsDefaultsFillsBetterThanLinearInte
   InpaintConfig config{.channels = ds.channels, .frames = 48, .hidden = 32, .fill = InpaintFill::linear_residual};
   InpaintTrainOptions options;
   options.loss.feat_squared = true;
+  options.loss.marginal = 0.1;
   options.select = InpaintSelection::error_and_velocity;
   train_briefly(ds, config, options, path("gan.h5"));
 

@@ -62,8 +62,9 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)")->check(non_negative_number());
   cmd->add_option("--w-marg", a.options.loss.marginal,
                   "Weight of L_marg, the distance between the fills' and the truth's distributions of values and steps "
-                  "in the gaps, timing aside (mograd's; default 0, none)")
+                  "in the gaps, timing aside (mograd's; default 0.1; 0: none, the thesis's L_G)")
       ->check(non_negative_number());
+  a.options.loss.marginal = 0.1;
   cmd->add_option("--cell", a.cell, "The generator's recurrent cell: lstm (default, the thesis's) or gru")
       ->check(CLI::IsMember({"lstm", "gru"}));
   cmd->add_option("--fill", a.fill,

@@ -44,9 +44,9 @@ constexpr const char* kThesisBetaEditing = "editing_thesis_beta.h5";
 
 // §6.2.4's loss weights, where mograd's defaults depart from them (docs/inpainting.md):
 // L_G's adversarial term at 1, α_gt on the kept frames, the critic on distances in cm, and
-// §6.2's generator and L_feat: the whole fill from zeros in the gaps, absolute errors.
+// §6.2's generator and L_G: the whole fill from zeros in the gaps, absolute errors, no L_marg.
 const std::vector<std::string> kThesisGanWeights = {"--w-adv", "1", "--alpha-on-kept", "--no-fit-distance-scale",
-                                                    "--feat-loss", "absolute", "--fill", "whole"};
+                                                    "--feat-loss", "absolute", "--fill", "whole", "--w-marg", "0"};
 constexpr const char* kThesisWeightsGan = "gan_visemes_thesis_weights.h5";
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
