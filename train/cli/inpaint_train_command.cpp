@@ -51,8 +51,9 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
       ->check(CLI::IsMember({"squared", "absolute"}));
   cmd->add_option("--select", a.select,
                   "The best checkpoint: error+velocity (default: the lowest sum of the validation error and velocity "
-                  "error, each over linear interpolation's) or error (the lowest validation error)")
-      ->check(CLI::IsMember({"error+velocity", "error"}));
+                  "error, each over linear interpolation's), error+marginal (the same with L_marg in place of the "
+                  "velocity error) or error (the lowest validation error)")
+      ->check(CLI::IsMember({"error+velocity", "error+marginal", "error"}));
   cmd->add_option("--variety", a.options.loss.variety,
                   "Fills per window in the G step, each from its own noise, L_feat taken from the nearest to the "
                   "truth (mograd's; default 1, the thesis's one fill)")

@@ -27,6 +27,7 @@
 #include "train/loop/memory_budget.h"
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_training_chunks.h"
+#include "train/models/marginal_loss.h"
 #include "train/models/masked_linear_base.h"
 
 namespace mograd {
@@ -116,7 +117,8 @@ struct Nets {
 };
 
 // Over the erased frames of every validation window, masks (and guidance) from `seed`: the
-// mean |fill − X_gt| (or with `squared` (fill − X_gt)²), and the fills' velocity error. The
+// mean |fill − X_gt| (or with `squared` (fill − X_gt)²), the fills' velocity error, and L_marg
+// (each batch of 32 windows' own, weighed by its erased frames). The
 // generator's fill, or with `linear` the straight line through each erased run
 // (masked_linear_base), the fill to beat.
 InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows,
@@ -124,7 +126,7 @@ InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const st
   NoGradGuard no_grad;
   n.gen.eval();
   Generator gen(seed);
-  double sum = 0, count = 0;
+  double sum = 0, count = 0, marginal = 0;
   MotionEnergy fill_energy, truth_energy;
   for (std::span<const Window> w : batch_ranges(windows, 32)) {
     const Batch b = make_batch(val, w, frames);
@@ -134,12 +136,14 @@ InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const st
     const Var fill = linear ? Var(masked_linear_base(in.masked, mask)) : inpaint_fill(n.gen, in);
     const Var error = squared ? masked_mse_loss(fill, Var(b.clean), mask) : masked_l1_loss(fill, Var(b.clean), mask);
     sum += error.value().item() * erased;
+    marginal += marginal_loss(fill, b.clean, mask, n.loss_distances, in.valid).value().item() * erased;
     count += erased;
     fill_energy.add_erased(fill.value(), mask);
     truth_energy.add_erased(b.clean, mask);
   }
   n.gen.train();
-  return {count > 0 ? sum / count : NAN, motion_ratio(fill_energy.velocity, truth_energy.velocity).log_error};
+  return {count > 0 ? sum / count : NAN, motion_ratio(fill_energy.velocity, truth_energy.velocity).log_error,
+          count > 0 ? marginal / count : NAN};
 }
 
 }  // namespace
@@ -224,17 +228,30 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
 
 const char* validation_error_name(const InpaintLossWeights& w) { return w.feat_squared ? "MSE" : "L1"; }
 
-const char* inpaint_selection_name(InpaintSelection s) { return s == InpaintSelection::error ? "error" : "error+velocity"; }
+const char* inpaint_selection_name(InpaintSelection s) {
+  switch (s) {
+    case InpaintSelection::error: return "error";
+    case InpaintSelection::error_and_velocity: return "error+velocity";
+    case InpaintSelection::error_and_marginal: return "error+marginal";
+  }
+  return "?";
+}
 
 InpaintSelection parse_inpaint_selection(const std::string& name) {
-  for (const InpaintSelection s : {InpaintSelection::error, InpaintSelection::error_and_velocity})
+  for (const InpaintSelection s :
+       {InpaintSelection::error, InpaintSelection::error_and_velocity, InpaintSelection::error_and_marginal})
     if (name == inpaint_selection_name(s)) return s;
-  fail("[train inpaint] unknown checkpoint selection '{}' (expected error or error+velocity)", name);
+  fail("[train inpaint] unknown checkpoint selection '{}' (expected error, error+velocity or error+marginal)", name);
 }
 
 double selection_score(InpaintSelection s, const InpaintValidation& v, const InpaintValidation& linear) {
-  if (s == InpaintSelection::error) return v.error;
-  return v.error / linear.error + v.velocity_log_error / linear.velocity_log_error;
+  switch (s) {
+    case InpaintSelection::error: return v.error;
+    case InpaintSelection::error_and_velocity:
+      return v.error / linear.error + v.velocity_log_error / linear.velocity_log_error;
+    case InpaintSelection::error_and_marginal: return v.error / linear.error + v.marginal / linear.marginal;
+  }
+  return NAN;
 }
 
 Sequence at_inpaint_rate(const Sequence& s) { return std::abs(s.fps - kInpaintFps) < 1e-9 ? s : resample(s, kInpaintFps); }
@@ -459,6 +476,7 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
     Metrics metrics = losses.means();
     metrics.emplace_back("val_error", v.error);
     metrics.emplace_back("val_velocity", v.velocity_log_error);
+    metrics.emplace_back("val_marginal", v.marginal);
     if (run.epoch_done(metrics, selection_score(options.select, v, linear), gan.snapshot(saved, gen))) best = v;
   }
   return {run.best_val(), best, linear, run.best_epoch(), run.epoch(), run.seconds()};

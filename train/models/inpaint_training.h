@@ -33,11 +33,13 @@ namespace mograd {
 
 inline constexpr double kInpaintFps = 25.0;
 
-// A fill's validation figures over the erased frames: the error of L_feat's form, and the
+// A fill's validation figures over the erased frames: the error of L_feat's form, the
 // velocity error (the mean over channels of |log| of the fills' RMS step over the truth's,
-// steps strictly inside erased runs; 0 = moves as much as the truth).
+// steps strictly inside erased runs; 0 = moves as much as the truth), and L_marg
+// (marginal_loss.h: how far the fills' values and steps are distributed from the truth's,
+// timing aside; 0 = alike).
 struct InpaintValidation {
-  double error = NAN, velocity_log_error = NAN;
+  double error = NAN, velocity_log_error = NAN, marginal = NAN;
 };
 
 // Which epoch's checkpoint is the best (mograd's; the thesis does not say):
@@ -47,8 +49,11 @@ struct InpaintValidation {
 //                     verdicts weigh, the gap MSE and how the fills move, with neither able to
 //                     buy the other for free. An error-only choice favours the early, still
 //                     fills that sit near the mean.
-enum class InpaintSelection { error, error_and_velocity };
-const char* inpaint_selection_name(InpaintSelection s);           // "error", "error+velocity"
+//   error+marginal    the same with L_marg in place of the velocity error: it weighs the
+//                     fills' whole distribution (the blinks and closures too, which a mean
+//                     speed barely sees), and favours the later epochs in which they appear.
+enum class InpaintSelection { error, error_and_velocity, error_and_marginal };
+const char* inpaint_selection_name(InpaintSelection s);  // "error", "error+velocity", "error+marginal"
 InpaintSelection parse_inpaint_selection(const std::string& name);  // throws on another
 double selection_score(InpaintSelection s, const InpaintValidation& v, const InpaintValidation& linear);
 
