@@ -8,7 +8,7 @@
 //                                    distances the second term (α_dis ‖D_i − D̂‖²) would use
 //   L_G    = w_adv E[1 − D(Y_rec)] + w_feat L_feat + w_dis L_dis                    (6.2)
 //            (w_adv = 1 in the thesis, 0.05 by default: see InpaintLossWeights)
-//            + w_marg L_marg, mograd's, 0 unless asked for (train/models/marginal_loss.h)
+//            + w_marg L_marg, mograd's (train/models/marginal_loss.h): 0 here, 0.1 in `train inpaint`
 // D(X) the rig's loss distances, measured through its DistanceMap (nonlinear in X).
 //   L_D    = E[1 − D(Y_gt)] + E[1 + D(Y_rec)] + w_gp L_gp                           (6.3)
 //   L_gp   = E[(‖∇_U D(U) ⊙ M‖ − 1)²],  U = t Y_gt + (1 − t) Y_rec, t ~ U(0, 1) per sample

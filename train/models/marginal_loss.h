@@ -5,7 +5,7 @@
 // Why: L_feat's minimiser, for what the generator cannot read off its inputs (when a blink
 // falls in an unguided gap, say), is the conditional mean: a blink placed anywhere but at
 // the truth's moment costs L_feat, so fills that L_feat trains do not blink, and the critic,
-// one term among several, does not make them (docs/inpainting.md, "Fills with life"). L_marg
+// one term among several, does not make them (docs/inpainting.md, `--w-marg`). L_marg
 // does not care when: a blink costs it nothing wherever it falls, and a fill without any
 // misses the top of the eyelids' distribution.
 //
@@ -16,8 +16,10 @@
 //          + the same for the steps F[t] − F[t−1] whose two frames are both erased,
 //
 // each the squared 1-D Wasserstein-2 distance between the two empirical distributions over
-// the truth's variance there (so that every feature and the steps weigh alike). Its gradient
-// flows through the sort as through index_select (the order is a constant of the values).
+// the truth's variance there, in the batch (so that every feature and the steps weigh alike;
+// weighing by the training takes' variance instead did worse, bench/RESULTS.md 2026-12-25
+// 06:55). Its gradient flows through the sort as through index_select (the order is a
+// constant of the values).
 #include "autograd/var.h"
 #include "tensor/tensor.h"
 #include "train/face/distance_map.h"
