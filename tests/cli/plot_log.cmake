@@ -17,7 +17,7 @@ add_test(NAME cli.plot_training_log COMMAND sh -c
    test $(ls e.runs/*.log.csv | wc -l) -eq 6
    $M plot --log e.runs/lower_face.regressor.log.csv --out e.svg | grep -q '^e.svg: 3 metrics over 1 epochs$'
    $M --threads 1 train inpaint --data demo.h5 --out g.h5 --frames 48 --hidden 8 --batch 8 --epochs 1 --quiet > /dev/null
-   $M plot --log g.log.csv | grep -q '^g.log.svg: 12 metrics over 1 epochs$'")
+   $M plot --log g.log.csv | grep -q '^g.log.svg: 14 metrics over 1 epochs$'")
 set_tests_properties(cli.plot_training_log PROPERTIES TIMEOUT 120)
 
 add_test(NAME cli.plot_rejects_bad_logs COMMAND sh -c

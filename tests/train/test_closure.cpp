@@ -1,7 +1,9 @@
 // Closure counting (train/eval/closure.h): frames below a threshold in the truth are the
-// positives, and closures_by_length sorts them by the length of the run they belong to.
+// positives, closures_by_length sorts them by the length of the run they belong to, and
+// closure_onsets counts the closures that begin inside a mask.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "train/eval/closure.h"
@@ -44,6 +46,20 @@ TEST(Closure, ByLengthPutsEachRunInItsBucket) {
   EXPECT_DOUBLE_EQ(by[3].tpr(), 1.0);
   // A run that reaches the last frame is counted too.
   EXPECT_EQ(closures_by_length(track(10, {{7, 10}}), track(10, {}), 0, 0.5)[1].false_neg, 3);
+}
+
+// Only a closure that begins on a masked frame counts: one already closed on the frame before
+// the mask began is the kept frames', and frame 0 has no frame before to be open on.
+TEST(Closure, OnsetsCountOnlyClosuresBegunInsideTheMask) {
+  const Tensor d = track(30, {{0, 3}, {8, 10}, {14, 18}, {24, 26}});
+  std::vector<float> inside(30, 0.0f);
+  for (std::int64_t t = 0; t < 16; ++t) inside[t] = 1.0f;  // frames 0..15: onsets at 8 and 14
+  EXPECT_EQ(closure_onsets(d, 0, 0.5, inside), 2);
+  std::fill(inside.begin(), inside.end(), 0.0f);
+  for (std::int64_t t = 15; t < 30; ++t) inside[t] = 1.0f;  // 14..17 began before: only 24
+  EXPECT_EQ(closure_onsets(d, 0, 0.5, inside), 1);
+  EXPECT_EQ(closure_onsets(track(30, {}), 0, 0.5, inside), 0);
+  EXPECT_THROW(closure_onsets(d, 0, 0.5, std::vector<float>(29, 1.0f)), std::exception);
 }
 
 }  // namespace

@@ -20,27 +20,12 @@ namespace {
 
 class InpaintTraining : public test::TempDirTest {};
 
-// The selection scores: the error alone, or the error and the velocity error each over linear
-// interpolation's, so that linear itself scores 2 and a fill better on both scores below it.
-TEST(InpaintSelection, ScoresEachFigureOverLinearInterpolations) {
-  const InpaintValidation linear{0.02, 3.0}, fill{0.01, 1.5}, still{0.01, 6.0};
-  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error, fill, linear), 0.01);
-  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error_and_velocity, linear, linear), 2.0);
-  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error_and_velocity, fill, linear), 1.0);
-  // The same error, but fills that move too little: error alone cannot tell them apart.
-  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error, still, linear),
-                   selection_score(InpaintSelection::error, fill, linear));
-  EXPECT_GT(selection_score(InpaintSelection::error_and_velocity, still, linear), 2.0);
-  EXPECT_EQ(parse_inpaint_selection("error+velocity"), InpaintSelection::error_and_velocity);
-  // L_marg in the velocity error's place: fills as still as linear's distribution score as it.
-  const InpaintValidation lifeless{0.01, 1.5, 0.4}, lifelike{0.012, 1.5, 0.1}, line{0.02, 3.0, 0.4};
-  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error_and_marginal, line, line), 2.0);
-  EXPECT_DOUBLE_EQ(selection_score(InpaintSelection::error_and_marginal, lifeless, line), 1.5);
-  EXPECT_LT(selection_score(InpaintSelection::error_and_marginal, lifelike, line),
-            selection_score(InpaintSelection::error_and_marginal, lifeless, line));
-  EXPECT_EQ(parse_inpaint_selection("error+marginal"), InpaintSelection::error_and_marginal);
-  EXPECT_EQ(inpaint_selection_name(InpaintSelection::error), std::string("error"));
-  EXPECT_NE(test::error_of([] { parse_inpaint_selection("l1"); }).find("'l1'"), std::string::npos);
+// L_marg by default where the guidance leaves the fill open, not under the controls, which
+// determine it.
+TEST(InpaintTrainingDefaults, MarginalWeightIsZeroOnlyUnderControlsGuidance) {
+  EXPECT_DOUBLE_EQ(default_marginal_weight(InpaintGuide::controls), 0.0);
+  for (InpaintGuide g : {InpaintGuide::none, InpaintGuide::keyframes, InpaintGuide::noisy, InpaintGuide::visemes})
+    EXPECT_GT(default_marginal_weight(g), 0.0) << inpaint_guide_name(g);
 }
 
 TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
@@ -53,7 +38,8 @@ TEST_F(InpaintTraining, WritesBothNetworksAndLogsBothLossesAndThePenalty) {
   std::ifstream log(TrainingRun::log_path(options.run.out));
   std::string header;
   std::getline(log, header);
-  for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "marg", "val_error", "val_velocity", "val_marginal", "val_loss"})
+  for (const char* column : {"loss_g", "loss_d", "gp", "feat", "dis", "marg", "val_error", "val_velocity", "val_marginal", "val_blinks", "val_lips",
+                             "val_loss"})
     EXPECT_NE(header.find(column), std::string::npos) << column << " in " << header;
 
   // The checkpoint alone rebuilds both networks.

@@ -52,8 +52,9 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--select", a.select,
                   "The best checkpoint: error+velocity (default: the lowest sum of the validation error and velocity "
                   "error, each over linear interpolation's), error+marginal (the same with L_marg in place of the "
-                  "velocity error) or error (the lowest validation error)")
-      ->check(CLI::IsMember({"error+velocity", "error+marginal", "error"}));
+                  "velocity error), lifelike (among the epochs below linear's error, the one whose fills move and "
+                  "blink as the truth does) or error (the lowest validation error)")
+      ->check(CLI::IsMember({"error+velocity", "error+marginal", "lifelike", "error"}));
   cmd->add_option("--variety", a.options.loss.variety,
                   "Fills per window in the G step, each from its own noise, L_feat taken from the nearest to the "
                   "truth (mograd's; default 1, the thesis's one fill)")
@@ -61,11 +62,11 @@ void add_inpaint_train_command(CLI::App& train, InpaintTrainArgs& a) {
   cmd->add_option("--w-feat", a.options.loss.feat, "Weight of L_feat (default 1)")->check(non_negative_number());
   cmd->add_option("--w-dis", a.options.loss.dis, "Weight of L_dis (default 1)")->check(non_negative_number());
   cmd->add_option("--w-gp", a.options.loss.gp, "Weight of the gradient penalty (default 10)")->check(non_negative_number());
-  cmd->add_option("--w-marg", a.options.loss.marginal,
+  cmd->add_option("--w-marg", a.w_marg,
                   "Weight of L_marg, the distance between the fills' and the truth's distributions of values and steps "
-                  "in the gaps, timing aside (mograd's; default 0.1; 0: none, the thesis's L_G)")
+                  "in the gaps, timing aside (mograd's; default 0.1, and 0 under controls guidance; 0: none, the "
+                  "thesis's L_G)")
       ->check(non_negative_number());
-  a.options.loss.marginal = 0.1;
   cmd->add_option("--cell", a.cell, "The generator's recurrent cell: lstm (default, the thesis's) or gru")
       ->check(CLI::IsMember({"lstm", "gru"}));
   cmd->add_option("--fill", a.fill,
@@ -84,6 +85,7 @@ int run_inpaint_train(InpaintTrainArgs a) {
   const Dataset ds = read_dataset(a.data);
   a.config.channels = ds.channels;
   a.config.guide = parse_inpaint_guide(a.guide);
+  a.options.loss.marginal = a.w_marg.value_or(default_marginal_weight(a.config.guide));
   a.config.cell = parse_recurrent_cell(a.cell);
   a.config.fill = parse_inpaint_fill(a.fill);
   a.options.loss.feat_squared = a.feat_loss == "squared";
@@ -103,6 +105,16 @@ int run_inpaint_train(InpaintTrainArgs a) {
              "interpolation's {:.6f} and {:.3f}), trained in {}\n",
              a.options.run.out, r.best_epoch, r.epochs, inpaint_selection_name(a.options.select), error, r.best.error,
              r.best.velocity_log_error, r.linear.error, r.linear.velocity_log_error, format_duration(r.seconds));
+  if (!std::isnan(r.best.truth_blinks))
+    fmt::print("{}: in the erased frames its fills blink {:.1f} times and close the lips {:.0f}, the truth {:.1f} and "
+               "{:.0f}, linear interpolation {:.1f} and {:.0f}\n",
+               a.options.run.out, r.best.blinks, r.best.lip_closures, r.best.truth_blinks, r.best.truth_lip_closures,
+               r.linear.blinks, r.linear.lip_closures);
+  if (r.best.error < r.linear.error && !clearly_below(r.best, r.linear))
+    fmt::print(stderr,
+               "note: {}: the best model beats linear interpolation on the validation set by less than two standard "
+               "errors of the windows' differences ({} {:.6f} against {:.6f}): on other takes it may not.\n",
+               a.options.run.out, error, r.best.error, r.linear.error);
   if (!(r.best.error < r.linear.error))
     fmt::print(stderr,
                "warning: {}: the best model is WORSE than linear interpolation on the validation set ({} {:.6f} against "

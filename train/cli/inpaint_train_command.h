@@ -1,6 +1,7 @@
 #pragma once
 // `mograd train inpaint`: the chapter 6 inpainting GAN (train/models/inpaint_training.h).
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 
 #include "train/models/inpaint_gan.h"
@@ -14,6 +15,7 @@ struct InpaintTrainArgs {
   InpaintConfig config;
   InpaintTrainOptions options;
   double minutes = 0;
+  std::optional<double> w_marg;  // unset: default_marginal_weight of the guidance
 };
 
 // Adds "inpaint" under the `train` subcommand.

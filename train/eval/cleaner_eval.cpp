@@ -40,7 +40,7 @@ std::vector<MethodScore> score_methods(const std::vector<Sequence>& sequences, c
                                        const Rig* rig) {
   std::vector<std::int64_t> eyelids;
   if (rig)
-    for (const char* name : {"eyelid_gap_right", "eyelid_gap_left"})
+    for (const char* name : kEyelidGapDistances)
       for (std::int64_t d = 0; d < rig->num_distances(); ++d)
         if (rig->distance_definitions()[d].name == name) eyelids.push_back(d);
   std::vector<MethodScore> scores;

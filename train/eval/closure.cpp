@@ -69,4 +69,17 @@ std::vector<ClosureCounts> closures_by_length(const Tensor& truth, const Tensor&
   return out;
 }
 
+std::int64_t closure_onsets(const Tensor& distances, std::int64_t column, double threshold_cm,
+                            std::span<const float> inside) {
+  closure_curve(distances, distances, column, {});  // the same checks of the track
+  const std::int64_t T = distances.shape()[0], D = distances.shape()[1];
+  if (static_cast<std::int64_t>(inside.size()) != T)
+    fail("[closure] {} mask values for a {}-frame distance track", inside.size(), T);
+  const float* d = distances.data<float>();
+  std::int64_t onsets = 0;
+  for (std::int64_t t = 1; t < T; ++t)
+    onsets += inside[t] != 0 && d[t * D + column] < threshold_cm && !(d[(t - 1) * D + column] < threshold_cm);
+  return onsets;
+}
+
 }  // namespace mograd

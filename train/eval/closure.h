@@ -10,6 +10,7 @@
 // Sweeping the threshold gives Fig. 5.10's curves.
 #include <cstdint>
 #include <iterator>
+#include <span>
 #include <vector>
 
 #include "tensor/tensor.h"
@@ -17,9 +18,14 @@
 namespace mograd {
 
 // Defaults for the standard rig: the eyelids are 1 cm apart at rest and ~0.05 cm in a full
-// blink, so a quarter of the opening is a blink; lips within 1 mm touch (as in corpus_stats).
+// blink, so a quarter of the opening is a blink; lips within 1 mm touch.
 inline constexpr double kEyelidClosedCm = 0.25;
 inline constexpr double kLipContactCm = 0.1;
+
+// The standard rig's distances (train/face/rig.cpp) whose closures are counted: the blinks
+// of both eyes and the contact of the lips.
+inline constexpr const char* kEyelidGapDistances[] = {"eyelid_gap_right", "eyelid_gap_left"};
+inline constexpr const char* kLipGapDistance = "lip_gap_mid";
 
 struct ClosureCounts {
   std::int64_t true_pos = 0, false_neg = 0, false_pos = 0, true_neg = 0;
@@ -48,5 +54,12 @@ inline constexpr std::int64_t kClosureLengths[] = {1, 3, 6, 11};
 inline constexpr std::size_t kClosureLengthBuckets = std::size(kClosureLengths);
 std::vector<ClosureCounts> closures_by_length(const Tensor& truth, const Tensor& method, std::int64_t column,
                                               double threshold_cm);
+
+// Closures of `column` of a [T, D] float32 distance track that begin on a frame t >= 1 with
+// inside[t] != 0 (T values): closed there, open on the frame before. How many blinks or lip
+// contacts a fill makes inside its gaps, where frame-wise TPR cannot judge a fill whose
+// closures are real but fall elsewhere than the truth's.
+std::int64_t closure_onsets(const Tensor& distances, std::int64_t column, double threshold_cm,
+                            std::span<const float> inside);
 
 }  // namespace mograd

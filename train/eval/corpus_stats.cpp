@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 
+#include "train/eval/closure.h"
 #include "train/eval/smoothing.h"
 #include "train/face/rig.h"
 #include "train/face/visemes.h"
@@ -20,8 +21,7 @@ std::int64_t channel_index(const std::vector<std::string>& channels, const std::
 
 // Lip contact inside runs of bilabial frames, for one track. Adds to runs/closed.
 void count_bilabial_closures(const Sequence& s, const Tensor& track, const Rig& rig, std::int64_t& runs, std::int64_t& closed) {
-  constexpr double kContactCm = 0.1;
-  const Tensor gap = rig.distance_map({rig.distance_index("lip_gap_mid")})(track);  // [T, 1]: only the gap is measured
+  const Tensor gap = rig.distance_map({rig.distance_index(kLipGapDistance)})(track);  // [T, 1]: only the gap is measured
   const float* g = gap.data<float>();
   const std::int64_t T = s.frames();
   for (std::int64_t t = 0; t < T; ++t) {
@@ -29,7 +29,7 @@ void count_bilabial_closures(const Sequence& s, const Tensor& track, const Rig& 
     double smallest = g[t];
     while (t + 1 < T && s.visemes[t + 1] == kVisemeMBP) smallest = std::min<double>(smallest, g[++t]);
     ++runs;
-    closed += smallest < kContactCm;
+    closed += smallest < kLipContactCm;
   }
 }
 

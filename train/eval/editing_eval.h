@@ -19,8 +19,8 @@
 
 namespace mograd {
 
-inline constexpr const char* kMouthClosureDistance = "lip_gap_mid";
-inline constexpr const char* kEyelidClosureDistance = "eyelid_gap_right";
+inline constexpr const char* kMouthClosureDistance = kLipGapDistance;
+inline constexpr const char* kEyelidClosureDistance = kEyelidGapDistances[0];  // the right eye, as Fig. 5.10
 inline constexpr double kClosureLengthThresholdCm = 0.025;  // the Holden claim's threshold
 
 // Thresholds of Fig. 5.10: 0.025 to 0.6 cm in steps of 0.025 (so kLipContactCm and

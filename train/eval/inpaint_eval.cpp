@@ -11,19 +11,6 @@
 #include "train/models/inpaint_inputs.h"
 
 namespace mograd {
-namespace {
-
-// Closures of distance column `column` starting inside the gap (open on the frame before).
-std::int64_t closure_onsets(const Tensor& distances, std::int64_t column, FrameGap gap, double threshold_cm) {
-  const std::int64_t D = distances.shape()[1];
-  const float* d = distances.data<float>();
-  std::int64_t onsets = 0;
-  for (std::int64_t t = gap.begin; t < gap.end; ++t)
-    onsets += d[t * D + column] < threshold_cm && !(d[(t - 1) * D + column] < threshold_cm);
-  return onsets;
-}
-
-}  // namespace
 
 std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int64_t frames, std::int64_t gap_frames,
                                 std::uint64_t seed) {
@@ -62,8 +49,8 @@ GapScore score_gap_fills(const std::vector<Sequence>& sequences, const std::vect
   std::vector<std::int64_t> eyes;
   std::int64_t lip = -1;
   if (rig) {
-    eyes = {rig->distance_index("eyelid_gap_right"), rig->distance_index("eyelid_gap_left")};
-    lip = rig->distance_index("lip_gap_mid");
+    for (const char* name : kEyelidGapDistances) eyes.push_back(rig->distance_index(name));
+    lip = rig->distance_index(kLipGapDistance);
   }
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const GapCase& c = cases[i];
@@ -80,8 +67,10 @@ GapScore score_gap_fills(const std::vector<Sequence>& sequences, const std::vect
     truth_energy.add(truth, c.gap);
     if (!rig) continue;
     const Tensor d = rig->distances(fill);
-    for (std::int64_t e : eyes) eye_onsets += closure_onsets(d, e, c.gap, kEyelidClosedCm);
-    lip_onsets += closure_onsets(d, lip, c.gap, kLipContactCm);
+    std::vector<float> in_gap(static_cast<std::size_t>(frames), 0.0f);
+    std::fill(in_gap.begin() + c.gap.begin, in_gap.begin() + c.gap.end, 1.0f);
+    for (std::int64_t e : eyes) eye_onsets += closure_onsets(d, e, kEyelidClosedCm, in_gap);
+    lip_onsets += closure_onsets(d, lip, kLipContactCm, in_gap);
     const std::vector<std::int8_t>& visemes = sequences[c.window.sequence].visemes;
     if (visemes.empty()) continue;
     const std::int64_t D = d.shape()[1];

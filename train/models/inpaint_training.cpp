@@ -108,44 +108,6 @@ double fitted_distance_scale(const std::vector<Sequence>& sequences, const Dista
   return std::sqrt((weights / n_weights) / (distances / n_distances));
 }
 
-struct Nets {
-  InpaintGenerator& gen;
-  InpaintDiscriminator& disc;
-  const DistanceMap& loss_distances;
-  const DistanceMap& controls;
-  InpaintGuide guide;
-};
-
-// Over the erased frames of every validation window, masks (and guidance) from `seed`: the
-// mean |fill − X_gt| (or with `squared` (fill − X_gt)²), the fills' velocity error, and L_marg
-// (each batch of 32 windows' own, weighed by its erased frames). The
-// generator's fill, or with `linear` the straight line through each erased run
-// (masked_linear_base), the fill to beat.
-InpaintValidation validation(Nets& n, const std::vector<Sequence>& val, const std::vector<Window>& windows,
-                             std::int64_t frames, std::uint64_t seed, bool squared, bool linear = false) {
-  NoGradGuard no_grad;
-  n.gen.eval();
-  Generator gen(seed);
-  double sum = 0, count = 0, marginal = 0;
-  MotionEnergy fill_energy, truth_energy;
-  for (std::span<const Window> w : batch_ranges(windows, 32)) {
-    const Batch b = make_batch(val, w, frames);
-    const Tensor mask = random_frame_mask(b, gen);
-    const InpaintInputs in = make_inpaint_inputs(n.guide, b, mask, n.controls, kInpaintFps, gen);
-    const double erased = sum_all(mask).item();
-    const Var fill = linear ? Var(masked_linear_base(in.masked, mask)) : inpaint_fill(n.gen, in);
-    const Var error = squared ? masked_mse_loss(fill, Var(b.clean), mask) : masked_l1_loss(fill, Var(b.clean), mask);
-    sum += error.value().item() * erased;
-    marginal += marginal_loss(fill, b.clean, mask, n.loss_distances, in.valid).value().item() * erased;
-    count += erased;
-    fill_energy.add_erased(fill.value(), mask);
-    truth_energy.add_erased(b.clean, mask);
-  }
-  n.gen.train();
-  return {count > 0 ? sum / count : NAN, motion_ratio(fill_energy.velocity, truth_energy.velocity).log_error,
-          count > 0 ? marginal / count : NAN};
-}
-
 }  // namespace
 
 InpaintIterationLosses inpaint_iteration(InpaintGenerator& g, InpaintDiscriminator& d, Adam& opt_g, Adam& opt_d,
@@ -226,33 +188,9 @@ InpaintNetworks load_inpaint_networks(const std::string& path, Generator& gen) {
   return n;
 }
 
+double default_marginal_weight(InpaintGuide guide) { return guide == InpaintGuide::controls ? 0.0 : 0.1; }
+
 const char* validation_error_name(const InpaintLossWeights& w) { return w.feat_squared ? "MSE" : "L1"; }
-
-const char* inpaint_selection_name(InpaintSelection s) {
-  switch (s) {
-    case InpaintSelection::error: return "error";
-    case InpaintSelection::error_and_velocity: return "error+velocity";
-    case InpaintSelection::error_and_marginal: return "error+marginal";
-  }
-  return "?";
-}
-
-InpaintSelection parse_inpaint_selection(const std::string& name) {
-  for (const InpaintSelection s :
-       {InpaintSelection::error, InpaintSelection::error_and_velocity, InpaintSelection::error_and_marginal})
-    if (name == inpaint_selection_name(s)) return s;
-  fail("[train inpaint] unknown checkpoint selection '{}' (expected error, error+velocity or error+marginal)", name);
-}
-
-double selection_score(InpaintSelection s, const InpaintValidation& v, const InpaintValidation& linear) {
-  switch (s) {
-    case InpaintSelection::error: return v.error;
-    case InpaintSelection::error_and_velocity:
-      return v.error / linear.error + v.velocity_log_error / linear.velocity_log_error;
-    case InpaintSelection::error_and_marginal: return v.error / linear.error + v.marginal / linear.marginal;
-  }
-  return NAN;
-}
 
 Sequence at_inpaint_rate(const Sequence& s) { return std::abs(s.fps - kInpaintFps) < 1e-9 ? s : resample(s, kInpaintFps); }
 
@@ -460,23 +398,29 @@ InpaintTrainResult train_inpaint(const Dataset& ds, const InpaintConfig& given, 
   TrainingRun run(kModel, options.run);
   if (const auto& c = run.resumed()) gan.resume(*c, ds, options.run, gen);
   GanEpochs epochs(gan, run, config, options, data.train, loss_distances, controls);
-  Nets nets{gan.g, gan.d, loss_distances, controls, config.guide};
+  const Rig rig = Rig::from_data(*ds.rig, ds.channels);  // role_distances refused a dataset without one
+  const DistanceMap closures = closure_distances(rig);
+  const InpaintValidationSet val{data.val,    data.val_windows, config.frames, options.seed + 1, config.guide,
+                                 loss_distances, controls,      closures,      options.loss.feat_squared};
   run.progress().line(fmt::format("{} training windows, {} validation windows of {} frames, {} guidance, {} loss",
                                   data.windows.size(), data.val_windows.size(), config.frames,
                                   inpaint_guide_name(config.guide), adversarial_form_name(options.loss.form)));
-  const bool squared = options.loss.feat_squared;
-  const InpaintValidation linear =
-      validation(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared, true);
-  run.set_val_reference("linear interpolation", options.select == InpaintSelection::error ? linear.error : 2.0);
+  if (options.select == InpaintSelection::lifelike && closures.num_distances() == 0)
+    fail("[train inpaint] --select lifelike counts closures on the rig's eyelid_gap_right, eyelid_gap_left and "
+         "lip_gap_mid distances, and the dataset's rig lacks one of them");
+  const InpaintValidation linear = validate_linear_fills(val);
+  run.set_val_reference("linear interpolation", selection_score(options.select, linear, linear));
   const std::map<std::string, std::string> saved = saved_config(config, options);
   InpaintValidation best;  // of the best epoch of this run (a resumed run's earlier best is not re-measured)
   while (run.next_epoch()) {
     const EpochLosses losses = epochs.epoch(data.windows, gen);
-    const InpaintValidation v = validation(nets, data.val, data.val_windows, config.frames, options.seed + 1, squared);
+    const InpaintValidation v = validate_fills(gan.g, val);
     Metrics metrics = losses.means();
     metrics.emplace_back("val_error", v.error);
     metrics.emplace_back("val_velocity", v.velocity_log_error);
     metrics.emplace_back("val_marginal", v.marginal);
+    metrics.emplace_back("val_blinks", v.blink_ratio());
+    metrics.emplace_back("val_lips", v.lip_closure_ratio());
     if (run.epoch_done(metrics, selection_score(options.select, v, linear), gan.snapshot(saved, gen))) best = v;
   }
   return {run.best_val(), best, linear, run.best_epoch(), run.epoch(), run.seconds()};

@@ -28,34 +28,11 @@
 #include "train/models/inpaint_gan.h"
 #include "train/models/inpaint_inputs.h"
 #include "train/models/inpaint_loss.h"
+#include "train/models/inpaint_validation.h"
 
 namespace mograd {
 
 inline constexpr double kInpaintFps = 25.0;
-
-// A fill's validation figures over the erased frames: the error of L_feat's form, the
-// velocity error (the mean over channels of |log| of the fills' RMS step over the truth's,
-// steps strictly inside erased runs; 0 = moves as much as the truth), and L_marg
-// (marginal_loss.h: how far the fills' values and steps are distributed from the truth's,
-// timing aside; 0 = alike).
-struct InpaintValidation {
-  double error = NAN, velocity_log_error = NAN, marginal = NAN;
-};
-
-// Which epoch's checkpoint is the best (mograd's; the thesis does not say):
-//   error             the lowest validation error;
-//   error+velocity    the lowest sum of the two validation figures, each over linear
-//                     interpolation's on the same masks (linear scores 2): what eval inpaint's
-//                     verdicts weigh, the gap MSE and how the fills move, with neither able to
-//                     buy the other for free. An error-only choice favours the early, still
-//                     fills that sit near the mean.
-//   error+marginal    the same with L_marg in place of the velocity error: it weighs the
-//                     fills' whole distribution (the blinks and closures too, which a mean
-//                     speed barely sees), and favours the later epochs in which they appear.
-enum class InpaintSelection { error, error_and_velocity, error_and_marginal };
-const char* inpaint_selection_name(InpaintSelection s);  // "error", "error+velocity", "error+marginal"
-InpaintSelection parse_inpaint_selection(const std::string& name);  // throws on another
-double selection_score(InpaintSelection s, const InpaintValidation& v, const InpaintValidation& linear);
 
 struct InpaintTrainOptions {
   std::string group = "speech";  // "" = every sequence
@@ -80,6 +57,12 @@ Sequence at_inpaint_rate(const Sequence& s);
 // The sequences of `split` ("" = all) in `group` ("" = any), at their own rate, and at 25 fps.
 std::vector<Sequence> split_sequences(const Dataset& ds, const std::string& split, const std::string& group);
 std::vector<Sequence> inpaint_sequences(const Dataset& ds, const std::string& split, const std::string& group);
+
+// L_marg's weight when none is given (`train inpaint --w-marg`): 0.1, where a gap's fill is
+// more than its guidance tells and L_feat alone settles on the conditional mean; 0 under
+// controls guidance, where the eight controls tell nearly all of it: there L_marg doubled
+// Table 6.4's MSE on the thesis corpus (bench/RESULTS.md, 2026-12-25 11:37–12:10).
+double default_marginal_weight(InpaintGuide guide);
 
 // "L1" or "MSE": the validation error of a training with these weights.
 const char* validation_error_name(const InpaintLossWeights& w);
