@@ -13,7 +13,9 @@ add_test(NAME cli.inpaint_trains_on_short_takes COMMAND sh -c
    $M --threads 1 train inpaint --data short_takes.h5 --guide none --epochs 2 --out short_takes_gan.h5 > short_takes.txt
    grep -q '11 training windows, 5 validation windows of 200 frames' short_takes.txt
    $M eval inpaint --model short_takes_gan.h5 --data short_takes.h5 > short_takes_eval.txt
-   grep -q '(5 windows of 200 frames, 5 test sequences' short_takes_eval.txt")
+   grep -q '(5 in 5 windows of 200 frames, 5 test sequences' short_takes_eval.txt
+   $M eval inpaint --model short_takes_gan.h5 --data short_takes.h5 --gaps-per-window 3 > short_takes_eval3.txt
+   grep -q '(15 in 5 windows of 200 frames, 5 test sequences' short_takes_eval3.txt")
 # The cleaner's row reads the gaps of the short takes' padded windows from its whole-take output.
 add_test(NAME cli.inpaint_eval_short_takes_beside_cleaner COMMAND sh -c
   "set -e; M=$<TARGET_FILE:mograd>; cd ${cli_dir}
@@ -21,7 +23,7 @@ add_test(NAME cli.inpaint_eval_short_takes_beside_cleaner COMMAND sh -c
    $M --threads 1 train inpaint --data short_takes2.h5 --guide noisy --hidden 8 --epochs 1 --quiet --out short_takes_noisy.h5 > /dev/null
    $M --threads 1 train cleaner --data short_takes2.h5 --epochs 1 --batches-per-epoch 1 --hidden 16 --layers 1 --quiet --out short_takes_cleaner.h5 > /dev/null
    $M eval inpaint --model short_takes_noisy.h5 --data short_takes2.h5 --cleaner short_takes_cleaner.h5 > short_takes_cleaner.txt
-   grep -q 'Ch. 4 cleaner + Clip' short_takes_cleaner.txt && grep -q '(5 windows of 200 frames' short_takes_cleaner.txt")
+   grep -q 'Ch. 4 cleaner + Clip' short_takes_cleaner.txt && grep -q '(5 in 5 windows of 200 frames' short_takes_cleaner.txt")
 add_test(NAME cli.inpaint_unknown_guide COMMAND mograd train inpaint --data ${CMAKE_CURRENT_LIST_FILE} --out x.h5 --guide audio)
 set_tests_properties(cli.inpaint_unknown_guide PROPERTIES WILL_FAIL TRUE)
 

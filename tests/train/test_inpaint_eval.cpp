@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "tensor/error.h"
 #include "train/eval/gap_interpolation.h"
@@ -103,6 +104,23 @@ TEST(MotionStatistics, GapsArePlacedReproduciblyWithKeptFramesEitherSide) {
     EXPECT_LE(a[i].gap.end, 198);
   }
   EXPECT_THROW(place_gaps({s}, 50, 48, 3), Error);
+}
+TEST(MotionStatistics, SeveralGapsPerWindowAreEachPlacedOnTheirOwn) {
+  Sequence s;
+  s.clean = Tensor::zeros({450, 2});
+  s.fps = 25;
+  const std::vector<GapCase> cases = place_gaps({s}, 200, 75, 3, 4);
+  ASSERT_EQ(cases.size(), 8u);  // two windows, four gaps each
+  std::set<std::int64_t> starts;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    EXPECT_EQ(cases[i].window.start, cases[i / 4 * 4].window.start);
+    EXPECT_GE(cases[i].gap.begin, 2);
+    EXPECT_LE(cases[i].gap.end, 198);
+    starts.insert(cases[i].window.start * 1000 + cases[i].gap.begin);
+  }
+  EXPECT_NE(cases[0].window.start, cases[4].window.start);
+  EXPECT_GT(starts.size(), 4u);  // not one start repeated: each gap draws its own
+  EXPECT_THROW(place_gaps({s}, 200, 75, 3, 0), Error);
 }
 
 // Diversity reads the gaps alone: fills that agree inside them differ by 0 whatever lies

@@ -75,6 +75,10 @@ void add_inpaint_eval_command(CLI::App& eval, InpaintEvalArgs& a) {
   cmd->add_option("--data", a.data, "Dataset (.h5) whose test split is scored")->required()->check(CLI::ExistingFile);
   cmd->add_option("--group", a.group, "Score this sequence group (default speech; '' = all)");
   cmd->add_option("--gap", a.gap, "Frames erased per window, at 25 fps (default 75)")->check(positive_number());
+  cmd->add_option("--gaps-per-window", a.gaps_per_window,
+                  "Gaps placed in each test window, each filled on its own (default 1; more give the blink and closure "
+                  "rates in the gaps a smaller sampling error)")
+      ->check(positive_number());
   cmd->add_option("--cleaner", a.cleaner, "A ch. 4 cleaner (mograd train cleaner) scored on the same gaps from the noisy track")
       ->check(CLI::ExistingFile);
   cmd->add_option("--editing", a.editing,
@@ -111,7 +115,7 @@ EvalSetup load_eval_setup(const InpaintEvalArgs& a, bool table_6_4, Generator& g
   require_same_channels(config.channels, a.model, e.ds.channels, a.data);
   e.test = inpaint_sequences(e.ds, "test", a.group);
   e.native = split_sequences(e.ds, "test", a.group);
-  e.cases = place_gaps(e.test, config.frames, a.gap, a.seed);
+  e.cases = place_gaps(e.test, config.frames, a.gap, a.seed, a.gaps_per_window);
   if (e.cases.empty())
     fail("{}: no test sequence of group '{}' holds a {}-frame gap and two kept frames either side at 25 fps", a.data,
          a.group, a.gap);
@@ -200,8 +204,9 @@ GapRows gap_rows(const InpaintEvalArgs& a, EvalSetup& e, Generator& gen) {
 void print_gap_table(const InpaintEvalArgs& a, const EvalSetup& e, const std::vector<Row>& rows) {
   // Not a table of the thesis's (its Table 6.2 is the animators' timing): its gap MSE is §6.3's.
   ResultTable table("gaps",
-                    fmt::format("Gap filling: {}-frame gaps ({} windows of {} frames, {} test sequences, 25 fps)", a.gap,
-                                e.cases.size(), e.nets.config.frames, e.test.size()),
+                    fmt::format("Gap filling: {}-frame gaps ({} in {} windows of {} frames, {} test sequences, 25 fps)",
+                                a.gap, e.cases.size(), e.cases.size() / a.gaps_per_window, e.nets.config.frames,
+                                e.test.size()),
                     {{"method", ""},
                      {"", "method", -32},
                      {"thesis_mse", "thesis", 7, 3},

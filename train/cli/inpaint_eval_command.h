@@ -18,6 +18,7 @@ struct InpaintEvalArgs {
   std::string cleaner;  // a ch. 4 cleaner scored on the same gaps (optional)
   std::string editing, holden;  // ch. 5 models for Table 6.4 beside a controls-guided GAN (optional)
   std::int64_t gap = 75;  // frames at 25 fps: 3 s, the thesis's long occlusions
+  std::int64_t gaps_per_window = 1;
   std::uint64_t seed = 7;
   bool json = false;
   bool whole_takes = false;  // also §6.3.3.2's whole erased takes (noisy guidance)

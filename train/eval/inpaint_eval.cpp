@@ -13,19 +13,22 @@
 namespace mograd {
 
 std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int64_t frames, std::int64_t gap_frames,
-                                std::uint64_t seed) {
+                                std::uint64_t seed, std::int64_t per_window) {
   // Two kept frames either side: the cubic baseline's boundary slopes read them.
   const std::int64_t starts = frames - gap_frames - 3;
   if (gap_frames < 1 || starts < 1)
     fail("[eval inpaint] a {}-frame gap does not fit a {}-frame window with two kept frames either side", gap_frames,
          frames);
+  if (per_window < 1) fail("[eval inpaint] {} gaps per window: expected at least 1", per_window);
   Generator gen(seed);
   std::vector<GapCase> cases;
   for (const Window& w : make_padded_windows(sequences, frames, 0.0)) {
     const std::int64_t fitting = real_frames(sequences, w, frames) - gap_frames - 3;
     if (fitting < 1) continue;
-    const std::int64_t begin = 2 + static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(fitting)));
-    cases.push_back({w, {begin, begin + gap_frames}});
+    for (std::int64_t k = 0; k < per_window; ++k) {
+      const std::int64_t begin = 2 + static_cast<std::int64_t>(gen.below(static_cast<std::uint64_t>(fitting)));
+      cases.push_back({w, {begin, begin + gap_frames}});
+    }
   }
   return cases;
 }

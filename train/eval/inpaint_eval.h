@@ -31,14 +31,16 @@ struct GapCase {
   FrameGap gap;   // relative to the window's first frame
 };
 
-// Consecutive non-overlapping windows of `frames` over `sequences`, each with one gap of
-// `gap_frames` at a start drawn uniformly (Generator(seed)) among those that leave the two
-// kept frames either side that cubic interpolation reads. Too short a window is an error.
-// A take shorter than `frames` is one padded window (make_padded_windows) whose gap lies
-// inside its real frames; one too short to hold the gap and its kept frames gives no case.
-// Every score reads the gap alone, so padding never counts.
+// Consecutive non-overlapping windows of `frames` over `sequences`, each with `per_window`
+// cases of one gap of `gap_frames`, each at its own start drawn uniformly (Generator(seed))
+// among those that leave the two kept frames either side that cubic interpolation reads.
+// Too short a window is an error. A take shorter than `frames` is one padded window
+// (make_padded_windows) whose gaps lie inside its real frames; one too short to hold a gap
+// and its kept frames gives no case. Every score reads the gap alone, so padding never
+// counts. More cases per window fill more gaps of the same test takes: counts as rare as
+// blinks in the gaps (a few dozen with one per window) get a smaller sampling error.
 std::vector<GapCase> place_gaps(const std::vector<Sequence>& sequences, std::int64_t frames, std::int64_t gap_frames,
-                                std::uint64_t seed);
+                                std::uint64_t seed, std::int64_t per_window = 1);
 
 // The window's clean track, [frames, C] float32 (padded as make_batch pads).
 Tensor window_truth(const std::vector<Sequence>& sequences, const GapCase& c, std::int64_t frames);
