@@ -5,6 +5,19 @@
 #include "tensor/error.h"
 
 namespace mograd {
+namespace {
+
+// Two float32 [T, D] distance tracks of the same shape, `column` among their D distances.
+void check_distance_tracks(const Tensor& truth, const Tensor& method, std::int64_t column) {
+  if (truth.rank() != 2 || !(truth.shape() == method.shape()) || truth.dtype() != Dtype::f32 ||
+      method.dtype() != Dtype::f32)
+    fail("[closure] expected two float32 [T, D] distance tracks of the same shape, got {} and {}",
+         truth.shape().str(), method.shape().str());
+  if (column < 0 || column >= truth.shape()[1])
+    fail("[closure] column {} is outside the {} distances", column, truth.shape()[1]);
+}
+
+}  // namespace
 
 void ClosureCounts::add(const ClosureCounts& o) {
   true_pos += o.true_pos;
@@ -27,12 +40,8 @@ ClosureCounts count_closures(const Tensor& truth, const Tensor& method, std::int
 
 std::vector<ClosureCounts> closure_curve(const Tensor& truth, const Tensor& method, std::int64_t column,
                                          const std::vector<double>& thresholds) {
-  if (truth.rank() != 2 || !(truth.shape() == method.shape()) || truth.dtype() != Dtype::f32 ||
-      method.dtype() != Dtype::f32)
-    fail("[closure] expected two float32 [T, D] distance tracks of the same shape, got {} and {}",
-         truth.shape().str(), method.shape().str());
+  check_distance_tracks(truth, method, column);
   const std::int64_t T = truth.shape()[0], D = truth.shape()[1];
-  if (column < 0 || column >= D) fail("[closure] column {} is outside the {} distances", column, D);
   const float* t = truth.data<float>();
   const float* m = method.data<float>();
   std::vector<ClosureCounts> out(thresholds.size());
@@ -50,7 +59,7 @@ std::vector<ClosureCounts> closure_curve(const Tensor& truth, const Tensor& meth
 
 std::vector<ClosureCounts> closures_by_length(const Tensor& truth, const Tensor& method, std::int64_t column,
                                               double threshold_cm) {
-  closure_curve(truth, method, column, {});  // the same checks of the two tracks
+  check_distance_tracks(truth, method, column);
   const std::int64_t T = truth.shape()[0], D = truth.shape()[1];
   const float* t = truth.data<float>();
   const float* m = method.data<float>();
@@ -71,7 +80,7 @@ std::vector<ClosureCounts> closures_by_length(const Tensor& truth, const Tensor&
 
 std::int64_t closure_onsets(const Tensor& distances, std::int64_t column, double threshold_cm,
                             std::span<const float> inside) {
-  closure_curve(distances, distances, column, {});  // the same checks of the track
+  check_distance_tracks(distances, distances, column);
   const std::int64_t T = distances.shape()[0], D = distances.shape()[1];
   if (static_cast<std::int64_t>(inside.size()) != T)
     fail("[closure] {} mask values for a {}-frame distance track", inside.size(), T);
