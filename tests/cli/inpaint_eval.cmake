@@ -1,6 +1,6 @@
 # mograd eval inpaint through the program: a tiny GAN trained for two epochs on the demo
-# corpus fills 20-frame gaps of 48-frame windows; the JSON has the truth, linear, cubic and
-# GAN rows, the inference time and the claims.
+# corpus fills 20-frame gaps of 48-frame windows; the JSON has the truth, linear, cubic, GAN
+# and linear + real detail rows, the inference time and the claims.
 add_test(NAME cli.inpaint_eval COMMAND sh -c
   "set -e; $<TARGET_FILE:mograd> synth --preset demo --out ${cli_dir}/inpaint_eval_demo.h5 > /dev/null
    $<TARGET_FILE:mograd> --threads 1 train inpaint --data ${cli_dir}/inpaint_eval_demo.h5 --out ${cli_dir}/inpaint_eval.h5 --guide visemes --frames 48 --hidden 16 --batch 8 --epochs 2 --quiet > /dev/null
@@ -9,11 +9,13 @@ add_test(NAME cli.inpaint_eval COMMAND sh -c
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 methods = {r[\"method\"] for r in rows if r[\"table\"] == \"gaps\"}
-assert methods == {\"truth\", \"linear\", \"cubic\", \"gan_visemes\"}, methods
+assert methods == {\"truth\", \"linear\", \"cubic\", \"gan_visemes\", \"linear_plus_real_detail\"}, methods
 truth = [r for r in rows if r[\"method\"] == \"truth\"][0]
 assert truth[\"mse\"] == 0 and abs(truth[\"velocity_ratio\"] - 1) < 1e-9, truth
 linear = [r for r in rows if r[\"method\"] == \"linear\"][0]
 assert linear[\"acceleration_ratio\"] < 0.2, linear
+detail = [r for r in rows if r[\"method\"] == \"linear_plus_real_detail\"][0]
+assert detail[\"acceleration_ratio\"] > 0.5 and detail[\"mse\"] > linear[\"mse\"], detail
 assert any(r[\"table\"] == \"6.3\" and r[\"seconds\"] > 0 for r in rows)
 assert len([r for r in rows if r[\"table\"] == \"claims\"]) == 4
 diversity = [r for r in rows if r[\"table\"] == \"diversity\"]

@@ -59,6 +59,40 @@ TEST(GapInterpolation, GapsWithoutKeptFramesAreErrors) {
   EXPECT_NO_THROW(linear_gap_fill(x, {1, 4}));
 }
 
+TEST(GapInterpolation, RealDetailIsTheDonorsDepartureFromItsLineOverTheLineClamped) {
+  const Tensor x = track({0, 0.2, 9, 9, 9, 0.6, 0.7});  // the line through the gap: 0.3, 0.4, 0.5
+  // The donor's stretch [1, 4) between its kept 0.1 and 0.5: line 0.2, 0.3, 0.4, detail 0.8, −0.1, −0.2.
+  const Tensor donor = track({0.1, 1.0, 0.2, 0.2, 0.5});
+  const Tensor y = real_detail_gap_fill(x, {2, 5}, donor, {1, 4});
+  const std::vector<double> expected{0, 0.2, 1.0 /* 1.1 clamped */, 0.3, 0.3, 0.6, 0.7};
+  for (std::int64_t t = 0; t < 7; ++t) EXPECT_NEAR(y.at({t, 0}), expected[t], 1e-6) << "frame " << t;
+  EXPECT_THROW(real_detail_gap_fill(x, {2, 5}, donor, {1, 3}), Error);  // not as long as the gap
+  EXPECT_THROW(real_detail_gap_fill(x, {2, 5}, donor, {2, 5}), Error);  // no kept frame after it
+}
+
+// Donors are read from the donor takes only, reproducibly, and a donor take too short for
+// the gap gives no fill at all rather than a shorter one.
+TEST(GapInterpolation, RealDetailDonorsAreDrawnFromTheDonorTakes) {
+  Sequence test, donor, short_take;
+  test.clean = track(std::vector<double>(200, 0.5));
+  donor.clean = track(std::vector<double>(120, 0.0));
+  for (std::int64_t t = 0; t < 120; ++t) donor.clean.data<float>()[t] = (t % 2) ? 0.5f : 0.0f;  // a zig-zag
+  short_take.clean = Tensor::zeros({30, 1});
+  test.fps = donor.fps = short_take.fps = 25;
+  const std::vector<GapCase> cases = place_gaps({test}, 200, 75, 3, 3);
+  std::vector<Tensor> truth;
+  for (const GapCase& c : cases) truth.push_back(window_truth({test}, c, 200));
+  const std::vector<Tensor> a = real_detail_gap_fills({short_take, donor}, cases, truth, 5);
+  const std::vector<Tensor> b = real_detail_gap_fills({short_take, donor}, cases, truth, 5);
+  ASSERT_EQ(a.size(), cases.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].to_vector(), b[i].to_vector());
+    // Over the test's flat 0.5, a zig-zag between 0 and 0.5 departs from its own line by 0.25 on average.
+    EXPECT_GT(mean_gap_difference({cases[i]}, {a[i]}, {truth[i]}), 0.1);
+  }
+  EXPECT_TRUE(real_detail_gap_fills({short_take}, cases, truth, 5).empty());
+}
+
 TEST(MotionStatistics, ConstantFillHasZeroRatiosAndTheTruthOne) {
   const Tensor truth = track({0, 1, 3, 2, 5, 4, 8, 6, 7, 9});
   const Tensor constant = track({0, 1, 1, 1, 1, 1, 1, 1, 7, 9});

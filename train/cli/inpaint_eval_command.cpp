@@ -148,7 +148,7 @@ std::vector<Tensor> fills_from(const EvalSetup& e, const std::vector<Tensor>& tr
 // The gap-filling table's rows and its scores of the two baselines that read a whole track (the noisy
 // track copied into the gaps, and the ch. 4 cleaner's output), which the claims compare with.
 struct GapRows {
-  std::vector<Row> rows;  // truth, linear, cubic, the GAN, then the track baselines
+  std::vector<Row> rows;  // truth, linear, cubic, the GAN, then linear + real detail and the track baselines
   std::vector<Tensor> truth, gan, linear;
   std::vector<Tensor> gan_other_draw;  // the GAN's fills from other noise (its diversity)
   std::optional<GapScore> noisy, cleaner;
@@ -177,6 +177,11 @@ GapRows gap_rows(const InpaintEvalArgs& a, EvalSetup& e, Generator& gen) {
             {"cubic", "Cubic (Hermite) interpolation", NAN, score(cubic)},
             // The thesis's one gap-filling figure is the noisy-guided GAN's.
             {"gan_" + guide, "GAN (" + guide + " guidance)", config.guide == InpaintGuide::noisy ? 0.013 : NAN, score(g.gan)}};
+  // Not a baseline of the claims but their scale: real motion's life, placed blind.
+  const std::vector<Tensor> real_detail =
+      real_detail_gap_fills(inpaint_sequences(e.ds, "train", a.group), e.cases, g.truth, a.seed);
+  if (!real_detail.empty())
+    g.rows.push_back({"linear_plus_real_detail", "Linear + real detail (train)", NAN, score(real_detail)});
   // The noisy track copied into the gaps: a baseline of the noisy-guided GAN, which reads it,
   // and of the cleaner, which cleans it.
   if (config.guide == InpaintGuide::noisy || !a.cleaner.empty()) {

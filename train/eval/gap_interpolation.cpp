@@ -65,4 +65,18 @@ Tensor cubic_gap_fill(const Tensor& track, FrameGap gap) {
   });
 }
 
+Tensor real_detail_gap_fill(const Tensor& track, FrameGap gap, const Tensor& donor, FrameGap donor_gap) {
+  if (donor_gap.frames() != gap.frames() || donor.rank() != 2 || track.rank() != 2 || donor.shape()[1] != track.shape()[1])
+    fail("[real detail gap fill] the donor's [{}, {}) is not a gap of a [T, C] track as long as [{}, {})", donor_gap.begin,
+         donor_gap.end, gap.begin, gap.end);
+  Tensor out = linear_gap_fill(track, gap);
+  const Tensor donor_line = linear_gap_fill(donor, donor_gap);
+  const std::int64_t C = track.shape()[1], shift = (donor_gap.begin - gap.begin) * C;
+  const float *d = donor.data<float>(), *l = donor_line.data<float>();
+  float* y = out.data<float>();
+  for (std::int64_t k = gap.begin * C; k < gap.end * C; ++k)
+    y[k] = std::clamp(y[k] + (d[k + shift] - l[k + shift]), 0.0f, 1.0f);
+  return out;
+}
+
 }  // namespace mograd

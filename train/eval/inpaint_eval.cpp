@@ -129,6 +129,30 @@ std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuid
   return fills;
 }
 
+std::vector<Tensor> real_detail_gap_fills(const std::vector<Sequence>& donors, const std::vector<GapCase>& cases,
+                                          const std::vector<Tensor>& truth, std::uint64_t seed) {
+  if (truth.size() != cases.size()) fail("real_detail_gap_fills: {} cases, but {} windows", cases.size(), truth.size());
+  Generator gen(seed);
+  std::vector<Tensor> fills;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const FrameGap gap = cases[i].gap;
+    // A stretch starts at 1 ..= T - frames - 1 of a T-frame donor.
+    auto starts = [&](const Sequence& s) { return std::max<std::int64_t>(0, s.frames() - gap.frames() - 1); };
+    std::uint64_t total = 0;
+    for (const Sequence& s : donors) total += static_cast<std::uint64_t>(starts(s));
+    if (total == 0) return {};
+    std::uint64_t pick = gen.below(total);
+    for (const Sequence& s : donors) {
+      const auto n = static_cast<std::uint64_t>(starts(s));
+      if (pick >= n) { pick -= n; continue; }
+      const std::int64_t begin = 1 + static_cast<std::int64_t>(pick);
+      fills.push_back(real_detail_gap_fill(truth[i], gap, s.clean, {begin, begin + gap.frames()}));
+      break;
+    }
+  }
+  return fills;
+}
+
 double mean_gap_difference(const std::vector<GapCase>& cases, const std::vector<Tensor>& a, const std::vector<Tensor>& b) {
   if (a.size() != cases.size() || b.size() != cases.size())
     fail("mean_gap_difference: {} cases, but {} and {} fills", cases.size(), a.size(), b.size());

@@ -64,6 +64,13 @@ std::vector<Tensor> generator_gap_fills(InpaintGenerator& generator, InpaintGuid
                                         const std::vector<Sequence>& sequences, const std::vector<GapCase>& cases,
                                         std::int64_t frames, const DistanceMap& controls, Generator& gen);
 
+// Each case's real-detail fill (real_detail_gap_fill of `truth[i]`, the case's window): the
+// donor a stretch of one of `donors` (the training takes, so the test's own motion is never
+// read) as long as the gap, with a kept frame either side, drawn uniformly over all such
+// stretches (Generator(seed)). Empty when no donor is long enough.
+std::vector<Tensor> real_detail_gap_fills(const std::vector<Sequence>& donors, const std::vector<GapCase>& cases,
+                                          const std::vector<Tensor>& truth, std::uint64_t seed);
+
 // How far apart two fills of the same cases are inside the gaps: the mean absolute
 // difference over the gaps' frames and channels. Two noise draws of the generator give its
 // diversity (0 for a deterministic fill such as an interpolation); the truth against linear
