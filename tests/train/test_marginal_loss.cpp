@@ -1,4 +1,5 @@
-// L_marg (train/models/marginal_loss.h): blind to when a blink falls, not to whether it does;
+// L_marg (train/models/marginal_loss.h): blind to when a blink falls, not to whether it does,
+// nor to a fill that buzzes;
 // its gradient against finite differences; and its place in L_G.
 #include <gtest/gtest.h>
 
@@ -69,6 +70,20 @@ TEST(MarginalLoss, ABlinkCostsNothingWhereverItFallsAndItsAbsenceCosts) {
   EXPECT_GT(marginal(mean, truth, mask), 0.1);
   // Flat at rest: further still from the truth's distribution.
   EXPECT_GT(marginal(eyelids(-1, -1), truth, mask), marginal(mean, truth, mask));
+}
+
+// Two 5-frame windows, wholly erased, whose values and steps are distributed alike, pooled
+// over the batch (values 0 ×4, 1 ×5, 2; steps +1 ×4, −1 ×4), but not their changes: the
+// truth's are −2, −2, 0, 0, 2, 2, the fill's −2, −2, −2, 0, 2, 2. Only the third term sees
+// it: one sorted change off by 2, (2² / 6) over the changes' variance 8/3, halved by the
+// second feature (the distance, which never moves).
+TEST(MarginalLoss, AFillThatReversesItsStepsMoreOftenThanTheTruthCosts) {
+  const Tensor truth = Tensor::from({0, 1, 2, 1, 0, 1, 0, 1, 0, 1}, {2, 5, 1}, Dtype::f64);
+  const Tensor fill = Tensor::from({1, 0, 1, 2, 1, 0, 1, 0, 1, 0}, {2, 5, 1}, Dtype::f64);
+  const Tensor all = Tensor::full({2, 5, 1}, 1.0, Dtype::f64);
+  EXPECT_NEAR(marginal_loss(Var(fill), truth, all, no_distances(1)).value().item(), 0.5 * (4.0 / 6) / (8.0 / 3 + 1e-4),
+              1e-9);
+  EXPECT_NEAR(marginal_loss(Var(truth), truth, all, no_distances(1)).value().item(), 0.0, 1e-12);
 }
 
 TEST(MarginalLoss, OnlyErasedRealFramesCount) {

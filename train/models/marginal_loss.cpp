@@ -11,6 +11,7 @@ namespace mograd {
 namespace {
 
 constexpr double kVarianceFloor = 1e-4;  // a feature the truth holds still weighs as one that moves a little
+constexpr int kMarginalDifferences = 2;  // steps and their changes (marginal_loss.h)
 
 // The flat row indices b·T + t of the frames that are erased and real.
 std::vector<std::int64_t> erased_rows(const Tensor& mask, const Tensor& valid) {
@@ -57,8 +58,9 @@ Var sorted_distance(const Var& features, const Tensor& truth, const std::vector<
   return sum(square(sorted - Var(t)) * Var(w));
 }
 
-// The steps F[t] − F[t−1] of `x` [B, T, K] as [B·(T − 1), K], and the rows of those whose
-// two frames are both in `rows` (indices b·(T − 1) + t − 1).
+// Of the rows b·T + t in `rows`, the steps F[t] − F[t−1] whose two frames are both there, as
+// rows b·(T − 1) + t − 1 of steps_of's [B, T − 1, K]; applied to those with T − 1, the
+// steps' changes whose three frames are.
 std::vector<std::int64_t> step_rows(const std::vector<std::int64_t>& rows, std::int64_t T) {
   std::vector<std::int64_t> steps;
   for (std::size_t i = 1; i < rows.size(); ++i)
@@ -75,16 +77,21 @@ Var steps_of(const Var& x) {
 
 Var marginal_loss(const Var& fill, const Tensor& truth, const Tensor& mask, const DistanceMap& loss_distances,
                   const Tensor& valid) {
-  const std::vector<std::int64_t> rows = erased_rows(mask, valid);
+  std::vector<std::int64_t> rows = erased_rows(mask, valid);
   if (rows.empty()) return sum(fill) * 0.0;
-  const Var features = critic_input(fill, loss_distances);  // [B, T, K]
-  const Tensor truth_features = critic_input(Var(truth), loss_distances).value();
-  const std::int64_t B = features.shape()[0], T = features.shape()[1], K = features.shape()[2];
+  Var features = critic_input(fill, loss_distances);  // [B, T, K]
+  Tensor truth_features = critic_input(Var(truth), loss_distances).value();
+  const std::int64_t B = features.shape()[0], K = features.shape()[2];
+  std::int64_t T = features.shape()[1];
   Var loss = sorted_distance(reshape(features, {B * T, K}), truth_features.reshape({B * T, K}), rows);
-  const std::vector<std::int64_t> steps = step_rows(rows, T);
-  if (!steps.empty()) {
-    const Tensor truth_steps = steps_of(Var(truth_features)).value().reshape({B * (T - 1), K});
-    loss = loss + sorted_distance(reshape(steps_of(features), {B * (T - 1), K}), truth_steps, steps);
+  // Then the steps, then the steps' changes, each on the rows whose frames are all erased.
+  for (int order = 1; order <= kMarginalDifferences; ++order) {
+    rows = step_rows(rows, T);
+    if (rows.empty()) break;
+    features = steps_of(features);
+    truth_features = steps_of(Var(truth_features)).value();
+    --T;
+    loss = loss + sorted_distance(reshape(features, {B * T, K}), truth_features.reshape({B * T, K}), rows);
   }
   return loss;
 }
