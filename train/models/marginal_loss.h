@@ -10,7 +10,7 @@
 // misses the top of the eyelids' distribution. The steps' changes are there for the fills'
 // texture: fills whose steps are distributed as the truth's can still reverse them every
 // frame, a buzz that moves no more than real motion but accelerates three times as hard
-// (bench/RESULTS.md 2026-12-25 16:40).
+// (bench/RESULTS.md 2026-12-25 16:33).
 //
 // For each feature k (the N channels and the 6 loss distances, critic_input's features) the
 // values at the batch's erased real frames, sorted, against the truth's there, sorted too:
